@@ -1,0 +1,14 @@
+"""``Beam(length=L)``: a rigid bar, state ``T(L,0,0)``."""
+
+from .base import ComponentKind, Static, trans
+
+
+class Beam(ComponentKind):
+    name = "Beam"
+    statics = {"length": Static(1.0, "m", positive=True)}
+    flaggable = False
+    transmits = "pose"
+    summary = "rigid bar along its x axis"
+
+    def ops(self, p):
+        return [trans("x", p["length"])]

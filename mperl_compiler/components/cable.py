@@ -1,0 +1,25 @@
+"""``Cable(length in (lo, hi), FLAG)``: a winch-driven cable, as ``S -> P(x) -> S``.
+
+Only the length is driven; the six angles at its two ends are passive.
+"""
+
+from .base import PI, ComponentKind, Dynamic, rot, trans
+
+_ANGLES = ("yaw", "pitch", "roll")
+
+
+class Cable(ComponentKind):
+    name = "Cable"
+    dynamics = {
+        "length": Dynamic(0.0, 1.0, "m"),
+        **{f"{a}{end}": Dynamic(-PI, PI, "rad") for end in (0, 1) for a in _ANGLES},
+    }
+    flag_targets = ("length",)
+    transmits = "generic"
+    summary = "cable wound on a motorised spool"
+
+    def ops(self, p):
+        def sphere(end: int):
+            return [rot("z", p[f"yaw{end}"]), rot("y", p[f"pitch{end}"]), rot("x", p[f"roll{end}"])]
+
+        return [*sphere(0), trans("x", p["length"]), *sphere(1)]

@@ -1,0 +1,28 @@
+"""``Link(x=, y=, z=, roll=, pitch=, yaw=)``: a fixed offset, ``T(x,y,z)·R_z·R_y·R_x``."""
+
+from .base import ComponentKind, Static, rot, trans
+
+
+class Link(ComponentKind):
+    name = "Link"
+    statics = {
+        "x": Static(0.0, "m"),
+        "y": Static(0.0, "m"),
+        "z": Static(0.0, "m"),
+        "roll": Static(0.0, "rad"),
+        "pitch": Static(0.0, "rad"),
+        "yaw": Static(0.0, "rad"),
+    }
+    flaggable = False
+    transmits = "pose"
+    summary = "fixed offset and rotation (a rigid bracket)"
+
+    def ops(self, p):
+        return [
+            trans("x", p["x"]),
+            trans("y", p["y"]),
+            trans("z", p["z"]),
+            rot("z", p["yaw"]),
+            rot("y", p["pitch"]),
+            rot("x", p["roll"]),
+        ]

@@ -1,0 +1,23 @@
+"""``Parallelogram(length=L)``: twin rods that translate without turning (a delta's forearm).
+
+State ``R_z(yaw)·R_y(pitch)·T(L,0,0)·R_y(-pitch)·R_z(-yaw)``.
+"""
+
+from .base import PI, ComponentKind, Dynamic, Static, rot, trans
+
+
+class Parallelogram(ComponentKind):
+    name = "Parallelogram"
+    statics = {"length": Static(1.0, "m", positive=True)}
+    dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch")}
+    transmits = "generic"
+    summary = "twin-rod forearm that keeps orientation"
+
+    def ops(self, p):
+        return [
+            rot("z", p["yaw"]),
+            rot("y", p["pitch"]),
+            trans("x", p["length"]),
+            rot("y", p["pitch"], coeff=-1.0),
+            rot("z", p["yaw"], coeff=-1.0),
+        ]

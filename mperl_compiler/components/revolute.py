@@ -1,0 +1,14 @@
+"""``Revolute(AXIS in (lo, hi), FLAG)``: a hinge about z (yaw), y (pitch) or x (roll)."""
+
+from .base import ANGLE_AXIS, PI, ComponentKind, Dynamic, rot
+
+
+class Revolute(ComponentKind):
+    name = "Revolute"
+    axis_choice = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch", "roll")}
+    transmits = "position+axis"
+    summary = "hinge about one axis"
+
+    def ops(self, p):
+        (angle,) = [a for a in self.axis_choice if a in p]
+        return [rot(ANGLE_AXIS[angle], p[angle])]

@@ -1,0 +1,13 @@
+"""``Spherical()``: a ball joint, ``R_z(yaw)·R_y(pitch)·R_x(roll)``."""
+
+from .base import PI, ComponentKind, Dynamic, rot
+
+
+class Spherical(ComponentKind):
+    name = "Spherical"
+    dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch", "roll")}
+    transmits = "position"
+    summary = "ball joint"
+
+    def ops(self, p):
+        return [rot("z", p["yaw"]), rot("y", p["pitch"]), rot("x", p["roll"])]

@@ -1,0 +1,13 @@
+"""``Universal()``: a cardan joint, ``R_z(yaw)·R_y(pitch)``."""
+
+from .base import PI, ComponentKind, Dynamic, rot
+
+
+class Universal(ComponentKind):
+    name = "Universal"
+    dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch")}
+    transmits = "generic"
+    summary = "cardan (universal) joint"
+
+    def ops(self, p):
+        return [rot("z", p["yaw"]), rot("y", p["pitch"])]

@@ -1,0 +1,74 @@
+"""Source positions, compiler errors and their rendering.
+
+Every error that reaches a user names a place in the source: ``file:line:col: error: message``,
+then the source line and a caret under the column.  Stages raise :class:`SourceError`; the
+command line collects and prints them.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Span:
+    """A place in the source: 1-based line and column of the first character."""
+
+    line: int
+    column: int
+    end_line: int | None = None
+    end_column: int | None = None
+
+
+NOWHERE = Span(1, 1)
+
+
+class CompileError(Exception):
+    """Base of every error the compiler reports to a user (never a traceback)."""
+
+
+@dataclass
+class SourceError(CompileError):
+    """An error in the user's source, with the place it refers to."""
+
+    message: str
+    span: Span | None = None
+    notes: tuple[str, ...] = field(default_factory=tuple)
+    severity: str = "error"
+
+    def __post_init__(self) -> None:
+        super().__init__(self.message)
+
+    def __str__(self) -> str:
+        return self.message
+
+
+class SourceErrors(CompileError):
+    """Several errors found in one run (the parser and the checker recover where they can)."""
+
+    def __init__(self, errors: list[SourceError]):
+        super().__init__("; ".join(e.message for e in errors))
+        self.errors = errors
+
+
+def did_you_mean(name: str, candidates) -> str:
+    """A ``did you mean 'X'?`` suffix for a misspelt name, or an empty string."""
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def render(error: SourceError, source: str, filename: str) -> str:
+    """Format one error as ``file:line:col: error: message`` plus the line and a caret."""
+    span = error.span or NOWHERE
+    lines = source.splitlines()
+    out = [f"{filename}:{span.line}:{span.column}: {error.severity}: {error.message}"]
+    if 1 <= span.line <= len(lines):
+        text = lines[span.line - 1].expandtabs(1)
+        out.append(f"    {text}")
+        width = 1
+        if span.end_line == span.line and span.end_column and span.end_column > span.column:
+            width = span.end_column - span.column
+        out.append("    " + " " * (span.column - 1) + "^" + "~" * (width - 1))
+    out.extend(f"note: {note}" for note in error.notes)
+    return "\n".join(out)
