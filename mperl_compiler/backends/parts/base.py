@@ -1,0 +1,97 @@
+"""What a part function is given and what it returns.
+
+A part function ``f(spec, ctx) -> Part | None`` models one component's printed part(s) in
+millimetres.  Each :class:`Body` is modelled *as it prints* (flat face on z = 0 or below,
+any x/y) and carries ``placement``: the 4x4 pose (mm) of that print frame in the component's
+input frame.  The assembly applies ``world_in · placement``; the printable STL lays the
+bodies out on the bed.  ``None`` means the component has nothing to print.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from manifold3d import Manifold
+
+from . import dimensions as dim
+
+Matrix = np.ndarray  # 4x4 float
+
+
+@dataclass(frozen=True)
+class PartSpec:
+    """One physical component as the mesh backend needs it (see ``backends/meshes.py``)."""
+
+    name: str  # component name, e.g. "Arm2.B0"
+    kind: str  # "Beam", "Revolute", ...
+    statics: dict[str, float]  # static parameter values by local name
+    dynamics: dict[str, float]  # home values of dynamic parameters by local name
+    flag: str | None  # "actuated" | "sensed" | None
+    axis: str | None  # the chosen axis of a Revolute/Prismatic ("yaw", "x", ...)
+    geometry: str | None  # user STL replacing the default part
+    world_in: tuple  # 4x4 row-major world pose of the input frame at home (metres)
+    world_out: tuple  # 4x4 world pose of the output frame at home
+    # Optional: bounds of the dynamic parameters (a rail's travel, a cable's reach); the
+    # kind's default bounds are used where missing.
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class AnchorSpec:
+    """``Anchor(X, ...)``: X's input frame is fixed in the world at ``world``."""
+
+    component: str
+    world: tuple  # 4x4 pose of the anchor frame (metres)
+
+
+@dataclass(frozen=True)
+class PartContext:
+    """Options every part function sees."""
+
+    scale: float = dim.DEFAULT_SCALE  # metres of kinematics -> scale * 1000 mm of print
+    motor: dim.Motor = dim.BYJ48
+
+    @property
+    def mm(self) -> float:
+        """Millimetres of print per kinematic metre."""
+        return self.scale * 1000.0
+
+
+@dataclass
+class Body:
+    """One printed piece: ``solid`` in its print frame, ``placement`` in the component's
+    input frame (mm)."""
+
+    solid: Manifold
+    placement: Matrix = field(default_factory=lambda: np.eye(4))
+
+
+@dataclass
+class Part:
+    """A component's printed bodies, the bought hardware they take (item -> count) and any
+    notes for the user (reported as warnings)."""
+
+    bodies: list[Body]
+    hardware: dict[str, int] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def add(self, item: str, count: int = 1) -> None:
+        self.hardware[item] = self.hardware.get(item, 0) + count
+
+
+def as_matrix(pose) -> Matrix:
+    """A 4x4 pose given as 16 numbers or 4 rows."""
+    return np.asarray(pose, dtype=float).reshape(4, 4)
+
+
+def local_out(spec: PartSpec) -> Matrix:
+    """The output frame in the input frame at home (metres), from the world poses."""
+    return np.linalg.inv(as_matrix(spec.world_in)) @ as_matrix(spec.world_out)
+
+
+def to_mm(pose: Matrix, mm: float) -> Matrix:
+    """A pose in metres with its translation scaled to millimetres of print."""
+    out = np.array(pose, dtype=float)
+    out[:3, 3] *= mm
+    return out

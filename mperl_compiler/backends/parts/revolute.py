@@ -1,0 +1,31 @@
+"""Revolute: a stepper housing when actuated, a 608 pin joint when passive or sensed.
+
+The housing's axis is the joint axis (local z, y or x for yaw, pitch, roll); it sits on the
+input side of the joint plane so the beam riding on the output turns clear of it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import dimensions as dim
+from .base import Body, Part, PartContext, PartSpec
+from .housings import drive_hardware, joint_top, motor_housing, pin_housing
+from .shapes import ANGLE_AXES, rotation, z_to
+
+
+def revolute_part(spec: PartSpec, ctx: PartContext) -> Part:
+    axis = ANGLE_AXES.get(spec.axis or "yaw", "z")
+    if spec.flag == "actuated":
+        # Printed upside down: the top plate on the bed, the motor cavity open upwards.
+        solid = motor_housing(ctx.motor, joint_top()).rotate((180, 0, 0))
+        body = Body(solid, z_to(axis) @ rotation("x", math.pi))
+    else:
+        body = Body(pin_housing(joint_top(), sensed=spec.flag == "sensed"), z_to(axis))
+    part = Part([body])
+    part.add(f"{dim.M3.name}x12 screw + nut", 4)  # flange
+    if spec.flag != "actuated":
+        part.add(dim.B608.name)
+        part.add("M8x40 bolt + nyloc nut")
+    drive_hardware(part, ctx.motor, spec.flag)
+    return part
