@@ -88,14 +88,21 @@ NEMA17 = Motor(
     screw=M3, shaft=5.0, shaft_offset=0.0, boss=22.0, boss_height=2.0,
     driver="A4988 stepper driver",
 )
-MOTORS = {"28BYJ-48": BYJ48, "28byj48": BYJ48, "NEMA17": NEMA17, "nema17": NEMA17}
-DEFAULT_MOTOR = "28BYJ-48"
+# Keyed as the firmware backend spells them; look up through motor_named().
+MOTORS = {"28byj48": BYJ48, "nema17": NEMA17}
+DEFAULT_MOTOR = "28byj48"
+
+
+def motor_named(name: str) -> Motor | None:
+    """``"28BYJ-48"``, ``"28byj48"``, ``"NEMA 17"``, ``"nema17"`` ... -> the motor, or None."""
+    return MOTORS.get(name.lower().replace("-", "").replace(" ", "").replace("_", ""))
 
 # ------------------------------------------------------------------ joints and drives
 PIN = 8.0  # passive pin joints turn on an M8 bolt through a 608
-ENCODER_BOARD = (23.0, 23.0, 4.0)  # AS5600 breakout, in a pocket under a sensed joint
-ENCODER = "AS5600 magnetic encoder"
-LINEAR_ENCODER = "AS5311 magnetic linear encoder + strip"
+# Sensed joints read a potentiometer on the node's ADC (as the firmware backend assumes).
+POT_BODY = (17.0, 10.0)  # 16 mm rotary pot: body diameter, depth, in a pocket under the pin
+ENCODER = "10k rotary potentiometer, 16 mm, 270 deg"
+LINEAR_ENCODER = "10k slide potentiometer, 100 mm travel"
 
 ROD = 8.0  # smooth rod diameter of a prismatic rail
 ROD_SPACING = 30.0  # between the two rods, centre to centre

@@ -60,9 +60,9 @@ def motor_housing(motor: dim.Motor, z_top: float) -> Manifold:
 
 def pin_housing(z_top: float, sensed: bool) -> Manifold:
     """A passive pin joint: a 608 seated from the top, an M8 pin through it; a sensed joint
-    adds a pocket underneath for an AS5600 board reading a magnet on the pin's end."""
+    adds a pocket underneath for a potentiometer turned by the pin's end."""
     b = dim.B608
-    encoder = dim.ENCODER_BOARD[2] + 2 * dim.WALL if sensed else 0.0
+    encoder = dim.POT_BODY[1] + 2 * dim.WALL if sensed else 0.0
     z_bottom = z_top - b.width - dim.PLATE - dim.FLANGE_THICK - encoder
     body = zcyl(b.outer + 6 * dim.WALL + 4, z_bottom, z_top)
     plate, flange_holes = flange(z_bottom)
@@ -72,10 +72,9 @@ def pin_housing(z_top: float, sensed: bool) -> Manifold:
         *flange_holes,
     ]
     if sensed:
-        ex, ey, ez = dim.ENCODER_BOARD
-        cutters.append(cbox((ex + 2 * dim.CLEARANCE, ey + 2 * dim.CLEARANCE, 2 * ez),
-                            (0, 0, z_bottom)))
-        cutters.append(box(0, dim.FLANGE, -3, 3, z_bottom - 1, z_bottom + ez))  # wires out
+        pot_d, pot_h = dim.POT_BODY
+        cutters.append(zcyl(pot_d + 2 * dim.CLEARANCE, z_bottom - 1, z_bottom + pot_h))
+        cutters.append(box(0, dim.FLANGE, -3, 3, z_bottom - 1, z_bottom + pot_h))  # wires out
     return subtract(union([body, plate]), cutters)
 
 
@@ -93,5 +92,3 @@ def drive_hardware(part, motor: dim.Motor, flag: str | None, count: int = 1,
         part.add(f"{motor.screw.name}x10 screw + nut", count * (2 if motor.round else 4))
     elif flag == "sensed":
         part.add(dim.LINEAR_ENCODER if linear else dim.ENCODER, count)
-        if not linear:
-            part.add("6x2.5 mm diametric magnet", count)

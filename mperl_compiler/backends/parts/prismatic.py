@@ -21,7 +21,6 @@ from .shapes import (
     union,
     x_to,
     xcyl,
-    zcyl,
 )
 
 COUPLER_ROOM = 25.0  # between the motor end block and the carriage's lowest position
@@ -93,8 +92,8 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
                         cx, (0, z_axis)))
         cut += [xcyl(dim.M3.hole, 0, cx, p, 16)
                 for p in circle_points(4, dim.LEADNUT_BOLT_CIRCLE / 2, 0.785, (0, z_axis))]
-    if spec.flag == "sensed":  # the encoder chip under the carriage, over the strip
-        cut.append(zcyl(6, z_axis - cz / 2 - 1, z_axis - cz / 2 + 3))
+    if spec.flag == "sensed":  # the slide pot's knob rides in a slot under the carriage
+        cut.append(box(-2, 2, -3, 3, z_axis - cz / 2 - 1, z_axis - cz / 2 + 6))
     carriage_body = Body(subtract(carriage, cut), x_to(axis) @ translation(home * ctx.mm, 0, 0))
 
     part = Part([rail_body, carriage_body])

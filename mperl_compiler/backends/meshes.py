@@ -1,0 +1,279 @@
+"""The mesh backend: printable STL parts, the home-pose assembly and a bill of materials.
+
+``emit_meshes(module, parts, anchors, options)`` returns a :class:`MeshFiles` — a
+``{path: bytes}`` dict of
+
+- ``meshes/<component>.stl``: one printable part per physical component, its bodies laid
+  out flat on the bed (a component with nothing to print, e.g. an all-zero ``Link``, has
+  no file); ``meshes/<component>.base.stl``: the base plate of each anchor;
+- ``<module>_assembly.stl``: every body at its home world pose, in mm (the kinematic frames
+  times ``scale`` × 1000), for viewing: the parts are separate closed shells, not unioned;
+- ``bom.csv``: category, item, quantity and the components that use it.
+
+Options (all optional):
+
+``scale``       kinematic metres -> scale × 1000 mm of print; default 0.1 (1 m prints 100 mm)
+``motor``       stepper of actuated joints: ``"28byj48"`` (default) or ``"nema17"``
+``motors``      per-component override, ``{"R0": "nema17"}``
+``bed``         printer bed x, y, z in mm; default 220 × 220 × 250
+``oversize``    ``"warn"`` (default): report a part that does not fit the bed and still write
+                it; ``"error"``: raise :class:`~..diagnostics.SourceError` instead
+``source_dir``  (or ``source``, the source file's path) resolves relative ``geometry=`` paths
+``warnings``    a list; every warning is appended to it as a string
+
+Warnings (a part bigger than the bed, a load cell that does not fit) are also on the result's
+``.warnings``; they name the component and its size, so the command line can print them.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import re
+import struct
+
+import numpy as np
+from manifold3d import Manifold
+
+from ..components import KINDS
+from ..diagnostics import SourceError
+from .parts import (
+    AnchorSpec,
+    Part,
+    PartContext,
+    PartSpec,
+    as_matrix,
+    base_plate,
+    build_part,
+    footprint_of,
+    load_geometry,
+    to_mm,
+)
+from .parts import dimensions as dim
+
+__all__ = ["AnchorSpec", "MeshFiles", "PartSpec", "emit_meshes", "stl_bytes", "triangles"]
+
+
+class MeshFiles(dict):
+    """The files ``emit_meshes`` writes (path -> bytes), with its ``warnings``."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.warnings: list[str] = []
+        self.oversize: list[str] = []  # the warnings about parts bigger than the bed
+
+
+def emit_meshes(
+    module: str, parts: list[PartSpec], anchors: list[AnchorSpec], options: dict
+) -> MeshFiles:
+    """{"meshes/<component>.stl": binary STL, "<module>_assembly.stl": ..., "bom.csv": ...}"""
+    scale = float(options.get("scale", dim.DEFAULT_SCALE))
+    if not (math.isfinite(scale) and scale > 0):
+        raise SourceError(f"scale must be a positive number (got {scale:g})")
+    bed = tuple(float(b) for b in options.get("bed", dim.DEFAULT_BED))
+    base_dir = options.get("source_dir")
+    if base_dir is None and options.get("source"):
+        base_dir = os.path.dirname(os.path.abspath(str(options["source"])))
+    default_motor = _motor(str(options.get("motor", dim.DEFAULT_MOTOR)))
+    per_component = dict(options.get("motors") or {})
+
+    out = MeshFiles()
+    assembly: list[tuple[np.ndarray, np.ndarray]] = []
+    bom: dict[str, tuple[int, list[str]]] = {}
+    built: dict[str, Part | None] = {}
+
+    for spec in parts:
+        motor = _motor(str(per_component[spec.name])) if spec.name in per_component else None
+        ctx = PartContext(scale=scale, motor=motor or default_motor)
+        part = build_part(spec, ctx)
+        if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
+            body = load_geometry(spec.geometry, base_dir)
+            part = Part([body], dict(part.hardware) if part else {}, [])
+        built[spec.name] = part
+        nodes = node_count(spec)
+        if nodes:
+            _count(bom, dim.MICROCONTROLLER, nodes, spec.name)
+        if part is None:
+            continue
+        _emit_part(out, spec.name, spec.name, part, as_matrix(spec.world_in), ctx, bed, assembly)
+        for item, n in part.hardware.items():
+            _count(bom, item, n, spec.name)
+        out.warnings.extend(part.notes)
+
+    ctx = PartContext(scale=scale, motor=default_motor)
+    for anchor in anchors:
+        anchored = built.get(anchor.component)
+        footprint = footprint_of([(b.solid, b.placement) for b in anchored.bodies]) if anchored \
+            else None
+        plate = base_plate(footprint)
+        name = f"{anchor.component}.base"
+        _emit_part(out, name, anchor.component, plate, as_matrix(anchor.world), ctx, bed,
+                   assembly)
+        for item, n in plate.hardware.items():
+            _count(bom, item, n, name)
+
+    out[f"{module}_assembly.stl"] = stl_bytes(*_concatenate(assembly), f"{module} assembly")
+    out["bom.csv"] = _bom_csv(bom).encode()
+
+    if out.oversize and options.get("oversize", "warn") == "error":
+        raise SourceError(out.oversize[0], None, tuple(out.oversize[1:]))
+    sink = options.get("warnings")
+    if isinstance(sink, list):
+        sink.extend(out.warnings)
+    return out
+
+
+# ------------------------------------------------------------------ one part
+def _emit_part(out: MeshFiles, name: str, component: str, part: Part, world: np.ndarray,
+               ctx: PartContext, bed: tuple[float, ...], assembly: list) -> None:
+    """Write ``part``'s printable STL and add its bodies, placed, to the assembly."""
+    laid = layout([b.solid for b in part.bodies], bed[0])
+    v, t = _concatenate([triangles(s) for s in laid])
+    size = v.max(axis=0) - v.min(axis=0)
+    if not fits(size, bed):
+        message = (
+            f"{component}: part '{name}' is {size[0]:.0f} x {size[1]:.0f} x {size[2]:.0f} mm,"
+            f" larger than the {bed[0]:g} x {bed[1]:g} x {bed[2]:g} mm print bed"
+            f" (scale {ctx.scale:g}); lower the scale or split the part"
+        )
+        out.warnings.append(message)
+        out.oversize.append(message)
+    out[f"meshes/{safe_name(name)}.stl"] = stl_bytes(v, t, name)
+    world_mm = to_mm(world, ctx.mm)
+    for body in part.bodies:
+        pv, pt = triangles(body.solid)
+        pose = world_mm @ body.placement
+        assembly.append((pv @ pose[:3, :3].T + pose[:3, 3], pt))
+
+
+def layout(solids: list[Manifold], bed_x: float) -> list[Manifold]:
+    """The bodies side by side on the bed, on z = 0, in rows no wider than ``bed_x`` (a row
+    holds at least one body), the whole centred on x = y = 0."""
+    order = sorted(range(len(solids)), key=lambda i: -_extent(solids[i])[1])
+    placed: list[Manifold] = [Manifold()] * len(solids)
+    x = y = row = 0.0
+    for i in order:
+        x0, y0, z0, x1, y1, _ = solids[i].bounding_box()
+        if x > 0 and x + (x1 - x0) > bed_x:
+            x, y, row = 0.0, y + row + dim.LAYOUT_GAP, 0.0
+        placed[i] = solids[i].translate((x - x0, y - y0, -z0))
+        x += x1 - x0 + dim.LAYOUT_GAP
+        row = max(row, y1 - y0)
+    boxes = np.array([s.bounding_box() for s in placed])
+    cx = (boxes[:, 0].min() + boxes[:, 3].max()) / 2
+    cy = (boxes[:, 1].min() + boxes[:, 4].max()) / 2
+    return [s.translate((-cx, -cy, 0)) for s in placed]
+
+
+def _extent(solid: Manifold) -> tuple[float, float, float]:
+    x0, y0, z0, x1, y1, z1 = solid.bounding_box()
+    return x1 - x0, y1 - y0, z1 - z0
+
+
+def fits(size, bed: tuple[float, ...]) -> bool:
+    """Whether a layout of ``size`` (x, y, z mm) fits the bed, turned 90° about z if need be
+    (diagonal placements are not tried: the check errs on the safe side)."""
+    sx, sy, sz = (float(s) for s in size)
+    bx, by, bz = bed[:3]
+    return sz <= bz and ((sx <= bx and sy <= by) or (sy <= bx and sx <= by))
+
+
+# ------------------------------------------------------------------ STL
+def triangles(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
+    """A manifold's vertices (n x 3, float64) and triangles (m x 3 indices)."""
+    mesh = solid.to_mesh()
+    return (np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
+            np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3))
+
+
+def _concatenate(meshes: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    if not meshes:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    offsets = np.cumsum([0] + [len(v) for v, _ in meshes[:-1]])
+    return (np.vstack([v for v, _ in meshes]),
+            np.vstack([t + o for (_, t), o in zip(meshes, offsets)]))
+
+
+_STL_RECORD = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
+
+
+def stl_bytes(vertices: np.ndarray, tris: np.ndarray, name: str = "") -> bytes:
+    """Binary STL: an 80-byte header (never starting with ``solid``, which readers take for
+    ASCII), the triangle count, then a normal, three vertices and a zero word per triangle."""
+    corners = np.asarray(vertices, dtype=np.float64)[np.asarray(tris, dtype=np.int64)]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    lengths = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.divide(normals, lengths, out=np.zeros_like(normals), where=lengths > 0)
+    records = np.zeros(len(corners), dtype=_STL_RECORD)
+    records["normal"] = normals
+    records["vertices"] = corners
+    header = f"mperl binary STL: {name}".encode("ascii", "replace")[:80].ljust(80, b" ")
+    return header + struct.pack("<I", len(records)) + records.tobytes()
+
+
+def safe_name(name: str) -> str:
+    """A component name as a file name: letters, digits, ``_ . -`` kept, others ``_``."""
+    return re.sub(r"[^A-Za-z0-9_.\-]", "_", name).lstrip(".") or "_"
+
+
+# ------------------------------------------------------------------ bill of materials
+def node_count(spec: PartSpec) -> int:
+    """Bus nodes a component needs: one per actuated, sensed or measured parameter."""
+    kind = KINDS.get(spec.kind)
+    if kind is None:
+        return 1 if spec.flag else 0
+    dynamics = dict(kind.dynamics)
+    if kind.axis_choice:
+        axis = spec.axis if spec.axis in kind.axis_choice else next(iter(kind.axis_choice))
+        dynamics[axis] = kind.axis_choice[axis]
+    measured = sum(1 for d in dynamics.values() if d.measured)
+    if not spec.flag:
+        return measured
+    targets = kind.flag_targets if kind.flag_targets is not None else [
+        name for name, d in dynamics.items() if not d.measured
+    ]
+    return measured + len(targets)
+
+
+def _count(bom: dict[str, tuple[int, list[str]]], item: str, n: int, component: str) -> None:
+    total, users = bom.get(item, (0, []))
+    if component not in users:
+        users.append(component)
+    bom[item] = (total + n, users)
+
+
+# First keyword found in an item names its category (order matters: "lead screw" is a rod).
+_CATEGORIES = (
+    ("stepper", "motor"), ("driver", "electronics"), ("microcontroller", "electronics"),
+    ("potentiometer", "sensor"), ("load cell", "sensor"), ("bearing", "bearing"),
+    ("lead screw", "rod"), ("smooth rod", "rod"), ("lead nut", "drive"), ("coupler", "drive"),
+    ("line", "cable"), ("spring", "spring"), ("screw", "fastener"), ("bolt", "fastener"),
+    ("stud", "fastener"),
+)
+_ORDER = ["motor", "electronics", "sensor", "bearing", "rod", "drive", "cable", "spring",
+          "fastener", "other"]
+
+
+def category(item: str) -> str:
+    low = item.lower()
+    return next((c for key, c in _CATEGORIES if key in low), "other")
+
+
+def _bom_csv(bom: dict[str, tuple[int, list[str]]]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["category", "item", "quantity", "used_by"])
+    rows = sorted(bom.items(), key=lambda kv: (_ORDER.index(category(kv[0])), kv[0]))
+    for item, (n, users) in rows:
+        if n > 0:
+            writer.writerow([category(item), item, n, " ".join(users)])
+    return buf.getvalue()
+
+
+def _motor(name: str) -> dim.Motor:
+    motor = dim.motor_named(name)
+    if motor is None:
+        raise SourceError(f"unknown motor '{name}' (motors: {', '.join(dim.MOTORS)})")
+    return motor
