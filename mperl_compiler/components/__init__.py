@@ -13,7 +13,17 @@ from .universal import Universal
 
 KINDS: dict[str, ComponentKind] = {
     kind.name: kind()
-    for kind in (Beam, Link, Revolute, Prismatic, Spherical, Universal, Parallelogram, Cable, FlexBeam)
+    for kind in (
+        Beam,
+        Link,
+        Revolute,
+        Prismatic,
+        Spherical,
+        Universal,
+        Parallelogram,
+        Cable,
+        FlexBeam,
+    )
 }
 
 __all__ = ["Arg", "ComponentKind", "KINDS"]

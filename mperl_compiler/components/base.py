@@ -165,15 +165,21 @@ class ComponentKind:
                 lo, hi, pspan = bounds[local]
                 value = None
                 if decl.positive and lo <= 0:
-                    raise SourceError(f"{self.name}.{local} must be positive: bound it above 0", pspan)
+                    raise SourceError(
+                        f"{self.name}.{local} must be positive: bound it above 0", pspan
+                    )
             elif value is None:
                 lo, hi = UNKNOWN_LENGTH_BOUNDS if decl.unit == "m" else (-math.pi, math.pi)
-            params.append(Param(f"{name}.{local}", local, "static", lo, hi, value, decl.unit, pspan))
+            params.append(
+                Param(f"{name}.{local}", local, "static", lo, hi, value, decl.unit, pspan)
+            )
         dynamics = dict(self.dynamics)
         if chosen_axis is not None:
             dynamics = {chosen_axis: self.axis_choice[chosen_axis], **dynamics}
-        targets = self.flag_targets if self.flag_targets is not None else tuple(
-            d for d, decl in dynamics.items() if not decl.measured
+        targets = (
+            self.flag_targets
+            if self.flag_targets is not None
+            else tuple(d for d, decl in dynamics.items() if not decl.measured)
         )
         for local, decl in dynamics.items():
             lo, hi, pspan = bounds.get(local, (decl.lo, decl.hi, span))

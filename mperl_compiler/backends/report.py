@@ -1,0 +1,94 @@
+"""Report backend: ``<module>.json`` — graph, parameters, mobility, singularity map."""
+
+from __future__ import annotations
+
+import json
+
+from ..ir import Param
+
+
+def _param(p: Param, value: float | None = None) -> dict:
+    out = {"name": p.name, "role": p.role, "unit": p.unit, "lower": p.lo, "upper": p.hi}
+    if value is not None:
+        out["home"] = value
+    return out
+
+
+def report_dict(analysis) -> dict:
+    program, model, m = analysis.program, analysis.model, analysis.mobility
+    kin = analysis.kinematics()
+    home = {n: float(v) for n, v in zip(kin.names, analysis.home)}
+    g = analysis.graph
+    robot = set(model.components)
+    vertices = [{"name": c, "kind": program.components[c].kind} for c in model.components] + [
+        {
+            "name": f"anchor:{k}",
+            "kind": "Anchor",
+            "component": a.component,
+            "position": list(a.position),
+            "rpy": list(a.rpy),
+        }
+        for k, a in enumerate(program.anchors)
+        if a.component in robot
+    ]
+    edges = [
+        [("anchor:" + a.split(":")[1]) if a.startswith("@anchor") else a, b]
+        for a, b in g.edges()
+        if b in robot and (a in robot or a.startswith("@anchor"))
+    ]
+    params = [p for c in model.components for p in program.components[c].params]
+    out = {
+        "module": program.module,
+        "source": program.path,
+        "graph": {"vertices": vertices, "edges": edges},
+        "end_effector": model.end_effector_component,
+        "parameters": {
+            "active": [_param(p, home.get(p.name)) for p in params if p.role == "actuated"],
+            "passive": [
+                _param(p, home.get(p.name)) for p in params if p.role in ("passive", "sensed")
+            ],
+            "measured": [_param(p, home.get(p.name)) for p in params if p.role == "measured"],
+            "static": [
+                {
+                    "name": p.name,
+                    "unit": p.unit,
+                    "value": analysis.statics[p.name],
+                    "synthesised": p.name in analysis.synthesis,
+                }
+                for p in params
+                if p.role == "static"
+            ],
+        },
+        "mobility": {
+            "grubler_kutzbach": m.gk,
+            "planar": m.planar,
+            "loops": m.loops,
+            "joint_freedoms": m.joint_freedoms,
+            "instantaneous": m.instantaneous,
+            "idle": m.idle,
+            "degrees_of_freedom": m.dof,
+            "actuators": m.actuators,
+            "independent_actuators": m.independent_actuators,
+            "status": m.status,
+            "task": m.task,
+            "free_motions": m.free_motions,
+        },
+        "chains": [
+            [s.start if not s.start.startswith("@") else "ground", *s.components, s.end]
+            for s in analysis.segments
+        ],
+        "path_cover": [
+            [v if not v.startswith("@") else "ground" for v in p] for p in analysis.cover
+        ],
+        "home": {"configuration": home, "pose": kin.pose(analysis.home).tolist()},
+    }
+    if analysis.synthesis:
+        out["synthesis"] = {"values": analysis.synthesis, "note": analysis.synthesis_note}
+    smap = getattr(analysis, "singularity_map", None)
+    if smap is not None:
+        out["singularity_map"] = smap
+    return out
+
+
+def emit(analysis, options: dict) -> dict[str, str]:
+    return {f"{analysis.program.module}.json": json.dumps(report_dict(analysis), indent=2) + "\n"}

@@ -1,0 +1,49 @@
+"""The graph IR: a networkx multigraph of components (and, after ``split_anchors``, anchors).
+
+Vertices are component names (attribute ``component``: the :class:`~mperl_compiler.ir.Component`)
+and anchor vertices ``"@anchor:k"`` (attribute ``anchor``).  An edge ``A -> B`` says B's input
+frame sits on A's output frame; its ``order`` is the position of the edge in the source, so
+the first chain written through a vertex stays identifiable (it defines that vertex's frame).
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+
+from ..diagnostics import SourceError
+from ..ir import Program
+
+
+def build_graph(program: Program) -> nx.MultiDiGraph:
+    """One vertex per component, one edge per ``->`` written (duplicates collapse)."""
+    g = nx.MultiDiGraph()
+    for name, component in program.components.items():
+        g.add_node(name, component=component)
+    seen: set[tuple[str, str]] = set()
+    for order, (a, b) in enumerate(program.edges):
+        if (a, b) in seen:
+            continue
+        seen.add((a, b))
+        g.add_edge(a, b, order=order)
+    if not nx.is_directed_acyclic_graph(g):
+        cycle = nx.find_cycle(g)
+        names = " -> ".join([e[0] for e in cycle] + [cycle[0][0]])
+        component = program.components[cycle[0][0]]
+        raise SourceError(
+            f"the chains form a cycle ({names}); frames must flow one way", component.span
+        )
+    return g
+
+
+def is_anchor(g: nx.MultiDiGraph, v: str) -> bool:
+    return "anchor" in g.nodes[v]
+
+
+def in_edges_ordered(g: nx.MultiDiGraph, v: str) -> list[tuple[str, str, dict]]:
+    """Incoming edges of ``v`` in source order: the first one defines v's frame."""
+    return sorted(g.in_edges(v, data=True), key=lambda e: e[2].get("order", -1))
+
+
+def primary_predecessor(g: nx.MultiDiGraph, v: str) -> str | None:
+    edges = in_edges_ordered(g, v)
+    return edges[0][0] if edges else None

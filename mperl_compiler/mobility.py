@@ -1,0 +1,195 @@
+"""Degrees of freedom: the Grübler–Kutzbach count, checked against the mechanism itself.
+
+The Grübler–Kutzbach criterion ``M = Σf − λ·L`` (``L`` independent loops, ``λ`` = 6, or 3
+for a planar mechanism) counts freedoms from the graph alone.  It is fooled by idle freedoms
+(an S-P-S cable that can spin about itself) and by redundant constraints
+(a delta's parallelograms keep the platform level three times over).  So we also measure the
+mechanism at its home configuration: the null space of the closure Jacobian gives the
+instantaneous mobility; with every actuator locked, what is left either moves the end
+effector (under-actuated: an error) or not (idle freedoms); the rank of the actuators over
+the mobility tells redundant actuation (8 cables for 6 freedoms).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from .graph.ir import is_anchor
+from .graph.passes import meetings
+from .model.build import KinematicModel
+from .runtime.core import Kinematics
+
+AGREEMENT_FREEDOMS = {"pose": 0, "position": 3, "position+axis": 1}
+
+
+@dataclass
+class Mobility:
+    gk: int  # Grübler–Kutzbach count
+    planar: bool
+    loops: int
+    joint_freedoms: int
+    instantaneous: int  # motions the closed mechanism has at home
+    idle: int  # of those, motions that move neither an actuator nor the end effector's task
+    dof: int  # end-effector freedoms (task space)
+    actuators: int
+    independent_actuators: int  # actuators that can move independently
+    task: str  # "position" or "pose"
+    free_motions: list[str] = field(default_factory=list)  # EE motions with motors locked
+    msv_idle: int = 0  # idle passive motions (for the direct-singularity measure)
+
+    @property
+    def underactuated(self) -> bool:
+        return bool(self.free_motions)
+
+    @property
+    def redundantly_actuated(self) -> bool:
+        return self.independent_actuators < self.actuators
+
+    @property
+    def status(self) -> str:
+        if self.underactuated:
+            return "under-actuated"
+        if self.dof == 0:
+            return "immobile"
+        if self.redundantly_actuated:
+            return "redundantly actuated"
+        if self.independent_actuators > self.dof:
+            return "kinematically redundant"
+        return "fully actuated"
+
+
+def _null(A: np.ndarray, n: int) -> np.ndarray:
+    if A.shape[0] == 0:
+        return np.eye(n)
+    _, s, vt = np.linalg.svd(A)
+    tol = 1e-8 * max(1.0, s[0] if s.size else 1.0)
+    rank = int(np.sum(s > tol))
+    return vt[rank:].T
+
+
+def _rank(A: np.ndarray) -> int:
+    if A.size == 0:
+        return 0
+    s = np.linalg.svd(A, compute_uv=False)
+    return int(np.sum(s > 1e-8 * max(1.0, s[0])))
+
+
+def _describe(v: np.ndarray) -> str:
+    lin, ang = v[:3], v[3:]
+    parts = []
+    for label, w in (("translation along", lin), ("rotation about", ang)):
+        if np.linalg.norm(w) > 1e-6:
+            u = w / np.linalg.norm(w)
+            parts.append(f"{label} ({u[0]:.2f}, {u[1]:.2f}, {u[2]:.2f})")
+    return " with ".join(parts)
+
+
+def _planar(kin: Kinematics, x: np.ndarray) -> bool:
+    """All joint axes parallel and all slides perpendicular to them (at home)."""
+    axes, slides = [], []
+    for frame in kin.frames:
+        # Walk the frame op by op: the world axis of each op.
+        M = frame.consts[0].copy()
+        for k, (kind, axis, var, coeff, offset) in enumerate(frame.ops):
+            (axes if kind == 0 else slides).append(M[:3, axis].copy())
+            M = M @ _op(kind, axis, coeff * x[var] + offset) @ frame.consts[k + 1]
+    if not axes:
+        return False
+    n = axes[0]
+    return all(np.linalg.norm(np.cross(a, n)) < 1e-9 for a in axes) and all(
+        abs(s @ n) < 1e-9 for s in slides
+    )
+
+
+def _op(kind: int, axis: int, value: float) -> np.ndarray:
+    M = np.eye(4)
+    if kind == 1:
+        M[axis, 3] = value
+    else:
+        a, b = (axis + 1) % 3, (axis + 2) % 3
+        c, s = np.cos(value), np.sin(value)
+        M[a, a], M[a, b], M[b, a], M[b, b] = c, -s, s, c
+    return M
+
+
+def grubler_kutzbach(
+    model: KinematicModel, g: nx.MultiDiGraph, planar: bool
+) -> tuple[int, int, int]:
+    """``(M, Σf, L)`` on the robot's graph with all anchors as one ground."""
+    robot = set(model.components)
+    u = nx.MultiGraph()
+    for v in robot:
+        u.add_node(v)
+    for a, b in g.edges():
+        a2 = "ground" if is_anchor(g, a) else a
+        if b in robot and (a2 == "ground" or a in robot):
+            u.add_edge(a2, b)
+    loops = u.number_of_edges() - u.number_of_nodes() + nx.number_connected_components(u)
+    freedoms = sum(1 for p in model.variables if p.role != "measured" and ".meet" not in p.name)
+    for m in meetings(g.subgraph(robot | {a for a in g if is_anchor(g, a)})):
+        per = AGREEMENT_FREEDOMS.get(m.agreement)
+        if per is None:  # generic: the joint's own freedoms between the arrivals
+            component = g.nodes[m.vertex]["component"]
+            per = sum(1 for p in component.params if p.dynamic)
+        freedoms += per * len(m.others)
+    lam = 3 if planar else 6
+    return freedoms - lam * loops, freedoms, loops
+
+
+def analyse_mobility(
+    model: KinematicModel, g: nx.MultiDiGraph, kin: Kinematics, x: np.ndarray
+) -> Mobility:
+    S = kin.solvable
+    n = S.size
+    poses, jacs = kin.evaluate(x[None, :])
+    E = jacs[kin.ee][0][:, S]
+    if kin.closures:
+        G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])[:, S]
+    else:
+        G = np.zeros((0, n))
+    act = np.array([list(S).index(i) for i in kin.actuated], dtype=int)
+    A = np.zeros((act.size, n))
+    A[np.arange(act.size), act] = 1.0
+
+    N = _null(G, n)
+    locked = _null(np.vstack([G, A]), n)
+    r_pos, r_all = _rank(E[:3] @ N), _rank(E @ N)
+    orientation_free = _rank(E[3:] @ locked) > 0 if locked.size else False
+    task = "position" if (orientation_free or r_pos == r_all) else "pose"
+    rows = [0, 1, 2] if task == "position" else [0, 1, 2, 3, 4, 5]
+    Et = E[rows]
+    free = Et @ locked if locked.size else np.zeros((len(rows), 0))
+    free_motions = []
+    if _rank(free) > 0:
+        u, s, _ = np.linalg.svd(free)
+        for k in range(int(np.sum(s > 1e-8))):
+            full = np.zeros(6)
+            full[rows] = u[:, k]
+            free_motions.append(_describe(full))
+    idle_space = _null(np.vstack([G, A, Et]), n)
+    # Idle motions of the passive parameters alone (actuators fixed), for the MSV measure.
+    P = np.array([list(S).index(i) for i in kin.passive], dtype=int)
+    if P.size:
+        Gp = G[:, P]
+        msv_idle = _null(np.vstack([Gp, Et[:, P]]), P.size).shape[1]
+    else:
+        msv_idle = 0
+    planar = _planar(kin, x)
+    gk, freedoms, loops = grubler_kutzbach(model, g, planar)
+    return Mobility(
+        gk=gk,
+        planar=planar,
+        loops=loops,
+        joint_freedoms=freedoms,
+        instantaneous=N.shape[1],
+        idle=idle_space.shape[1],
+        dof=_rank(Et @ N),
+        actuators=int(kin.actuated.size),
+        independent_actuators=_rank(A @ N),
+        task=task,
+        free_motions=free_motions,
+        msv_idle=msv_idle,
+    )

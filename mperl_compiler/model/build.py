@@ -1,0 +1,268 @@
+"""The kinematic model: frames as products of ops, closure constraints, and the IK plan.
+
+From the normalised graph: every vertex's input frame is the output frame of its *primary*
+predecessor (the first chain written through it), back to an anchor; so every frame of
+interest -- the end effector, each arrival at a meeting vertex -- is an anchor pose times the
+ops of the components along that path.  Each further arrival at a meeting vertex is one
+closure constraint, of the agreement the vertex's joint requires (graph.passes.meet).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from ..diagnostics import SourceError, Span
+from ..graph.ir import in_edges_ordered, is_anchor
+from ..graph.passes import Meeting, meetings
+from ..ir import Component, Op, Param, Program
+from ..runtime.core import pose_matrix
+
+
+@dataclass
+class FrameDef:
+    """``base · op1 · op2 ...``: a world pose as the product of a fixed pose and ops."""
+
+    name: str
+    base: np.ndarray
+    ops: list[Op]
+    path: list[str]  # components along the way, anchor first
+
+
+@dataclass
+class ClosureDef:
+    kind: str  # "pose" | "position" | "position+axis"
+    a: int  # frame index (the primary arrival)
+    b: int  # frame index (the other arrival)
+    vertex: str
+    axis: int = 2
+    span: Span | None = None
+
+
+@dataclass
+class KinematicModel:
+    variables: list[Param]  # every dynamic parameter, then generic meetings' extra ones
+    statics: dict[str, float | None]
+    frames: list[FrameDef]
+    closures: list[ClosureDef]
+    end_effector: int  # frame index
+    end_effector_component: str
+    plan: list[dict] = field(default_factory=list)
+    components: list[str] = field(default_factory=list)  # those in the robot, source order
+    # Every component's input frame along its primary path (for parts and the assembly).
+    inputs: dict[str, FrameDef] = field(default_factory=dict)
+    component_ops: dict[str, list[Op]] = field(default_factory=dict)
+
+    @property
+    def actuators(self) -> list[str]:
+        return [p.name for p in self.variables if p.role == "actuated"]
+
+
+def _anchor_pose(anchor) -> np.ndarray:
+    return pose_matrix(anchor.position, anchor.rpy)
+
+
+def _end_effector(program: Program, g: nx.MultiDiGraph) -> str:
+    if program.end_effector is not None:
+        return program.end_effector
+    sinks = [v for v in g.nodes if not is_anchor(g, v) and g.out_degree(v) == 0]
+    if len(sinks) == 1:
+        return sinks[0]
+    raise SourceError(
+        "no EndEffector(...) given and the structure has "
+        + (f"{len(sinks)} ends ({', '.join(sinks[:4])})" if sinks else "no end")
+        + "; say which component carries the tool",
+        Span(1, 1),
+    )
+
+
+def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
+    """``g`` is the graph after ``split_anchors``."""
+    ee = _end_effector(program, g)
+    # The robot is what is connected to the end effector; the rest is not part of it.
+    robot = nx.node_connected_component(g.to_undirected(as_view=True), ee)
+    sub = g.subgraph(robot)
+    order = [c for c in program.components if c in robot]
+
+    outputs: dict[str, tuple[np.ndarray, list[Op], list[str]]] = {}
+
+    def output(u: str) -> tuple[np.ndarray, list[Op], list[str]]:
+        """World pose of u's output frame along primary predecessors (iterative: deep chains)."""
+        stack = [u]
+        while stack:
+            v = stack[-1]
+            if v in outputs:
+                stack.pop()
+                continue
+            if is_anchor(sub, v):
+                outputs[v] = (_anchor_pose(sub.nodes[v]["anchor"]), [], [])
+                stack.pop()
+                continue
+            edges = in_edges_ordered(sub, v)
+            component: Component = sub.nodes[v]["component"]
+            if not edges:
+                raise SourceError(
+                    f"'{v}' starts a chain but is not anchored: its position in the world is"
+                    f" unknown; add Anchor({v}, (x, y, z)) or attach it to the structure",
+                    component.span,
+                )
+            pred = edges[0][0]
+            if pred not in outputs:
+                stack.append(pred)
+                continue
+            base, ops, path = outputs[pred]
+            outputs[v] = (base, ops + component.ops, path + [v])
+            stack.pop()
+        return outputs[u]
+
+    frames: list[FrameDef] = []
+
+    def add_frame(name: str, base, ops, path) -> int:
+        frames.append(FrameDef(name, base, list(ops), list(path)))
+        return len(frames) - 1
+
+    variables = [p for c in order for p in program.components[c].params if p.dynamic]
+    statics = {
+        p.name: p.value for c in order for p in program.components[c].params if not p.dynamic
+    }
+    ee_frame = add_frame(ee, *output(ee))
+
+    closures: list[ClosureDef] = []
+    for meeting in meetings(sub):
+        closures.extend(_closures(meeting, sub, output, add_frame, variables))
+    inputs = {}
+    for v in order:
+        pred = in_edges_ordered(sub, v)[0][0] if in_edges_ordered(sub, v) else None
+        if pred is not None:
+            inputs[v] = FrameDef(f"{v}.input", *output(pred))
+    return KinematicModel(
+        variables,
+        statics,
+        frames,
+        closures,
+        ee_frame,
+        ee,
+        components=order,
+        inputs=inputs,
+        component_ops={v: program.components[v].ops for v in order},
+    )
+
+
+def _closures(meeting: Meeting, g, output, add_frame, variables: list[Param]) -> list[ClosureDef]:
+    v = meeting.vertex
+    component: Component = g.nodes[v]["component"]
+    primary = add_frame(f"{v}<-{meeting.primary}", *output(meeting.primary))
+    out = []
+    for k, other in enumerate(meeting.others, start=2):
+        b = add_frame(f"{v}<-{other}", *output(other))
+        kind, axis, a = meeting.agreement, 2, primary
+        if kind == "position+axis":
+            axis = component.ops[0].axis
+        elif kind == "generic":
+            # The arrivals may differ by a motion of this joint: fresh passive copies of its
+            # parameters, so  F_primary · S(q') = F_other.
+            rename = {}
+            for p in component.params:
+                if p.dynamic:
+                    copy = Param(
+                        f"{v}.meet{k}.{p.local}",
+                        p.local,
+                        "passive",
+                        p.lo,
+                        p.hi,
+                        None,
+                        p.unit,
+                        p.span,
+                    )
+                    variables.append(copy)
+                    rename[p.name] = copy.name
+            ops = [
+                Op(o.kind, o.axis, rename.get(o.param, o.param), o.coeff, o.const)
+                for o in component.ops
+            ]
+            base, prim_ops, path = output(meeting.primary)
+            a = add_frame(f"{v}<-{meeting.primary}#{k}", base, prim_ops + ops, path + [v])
+            kind = "pose"
+        out.append(ClosureDef(kind, a, b, v, axis, component.span))
+    return out
+
+
+# --------------------------------------------------------------------------- runtime data
+def _op_matrix(op: Op, value: float) -> np.ndarray:
+    M = np.eye(4)
+    if op.kind == "trans":
+        M[op.axis, 3] = value
+    else:
+        a, b = (op.axis + 1) % 3, (op.axis + 2) % 3
+        c, s = math.cos(value), math.sin(value)
+        M[a, a], M[a, b], M[b, a], M[b, b] = c, -s, s, c
+    return M
+
+
+def runtime_frames(model: KinematicModel, statics: dict[str, float], frames=None) -> list[dict]:
+    """Frames in the runtime's form: constants folded, one op per variable motion."""
+    index = {p.name: i for i, p in enumerate(model.variables)}
+    out = []
+    for frame in model.frames if frames is None else frames:
+        consts = [frame.base.copy()]
+        ops = []
+        for op in frame.ops:
+            if op.param is None or op.param in statics:
+                value = op.const + (op.coeff * statics[op.param] if op.param else 0.0)
+                if value != 0.0:
+                    consts[-1] = consts[-1] @ _op_matrix(op, value)
+            else:
+                ops.append(
+                    [0 if op.kind == "rot" else 1, op.axis, index[op.param], op.coeff, op.const]
+                )
+                consts.append(np.eye(4))
+        out.append(
+            {
+                "name": frame.name,
+                "consts": [np.round(c, 15).tolist() for c in consts],
+                "ops": ops,
+            }
+        )
+    return out
+
+
+def runtime_model(model: KinematicModel, statics: dict[str, float], **extra) -> dict:
+    """The plain-data ``MODEL`` a controller (and the compiler's analysis) runs on."""
+    return {
+        "variables": [
+            {"name": p.name, "role": p.role, "lo": p.lo, "hi": p.hi, "unit": p.unit}
+            for p in model.variables
+        ],
+        "frames": runtime_frames(model, statics),
+        "closures": [
+            {"kind": c.kind, "a": c.a, "b": c.b, "axis": c.axis, "vertex": c.vertex}
+            for c in model.closures
+        ],
+        "end_effector": model.end_effector,
+        "plan": model.plan,
+        "task_rows": extra.pop("task_rows", [0, 1, 2, 3, 4, 5]),
+        "idle": extra.pop("idle", 0),
+        **extra,
+    }
+
+
+def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndarray):
+    """World poses ``{component: (input 4x4, output 4x4)}`` at the configuration ``x``."""
+    from ..runtime.core import Frame
+
+    names = list(model.inputs)
+    outs = [
+        FrameDef(f"{v}.output", d.base, d.ops + _component_ops(model, v), d.path)
+        for v, d in model.inputs.items()
+    ]
+    data = runtime_frames(model, statics, [model.inputs[v] for v in names] + outs)
+    n = len(model.variables)
+    poses = [Frame(d, n).evaluate(x[None, :], jacobian=False)[0][0] for d in data]
+    return {v: (poses[i], poses[len(names) + i]) for i, v in enumerate(names)}
+
+
+def _component_ops(model: KinematicModel, v: str) -> list[Op]:
+    return model.component_ops[v]

@@ -1,0 +1,252 @@
+"""The compiler's stages in order: program → graph → passes → model → analysis → backends.
+
+``analyse`` is what ``mperlc check`` runs (no sympy, no meshes: it must be quick);
+``build`` runs the backends and writes every output into a folder (the CLI makes that folder
+appear atomically).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+
+from .diagnostics import SourceError, Span
+from .graph.ir import build_graph
+from .graph.passes import Segment, collapse_chains, path_cover, split_anchors
+from .ir import Program
+from .mobility import Mobility, analyse_mobility
+from .model.build import KinematicModel, build_model, runtime_model
+from .model.plan import ik_plan
+from .runtime.core import Kinematics, pose_matrix
+
+VERSION = "0.1.0"
+
+
+@dataclass
+class Analysis:
+    program: Program
+    graph: nx.MultiDiGraph  # after split_anchors
+    segments: list[Segment]  # chains after collapsing
+    cover: list[list[str]]  # minimal path cover (Decompose)
+    model: KinematicModel
+    runtime: dict  # the controller's MODEL data
+    statics: dict[str, float]
+    home: np.ndarray  # every variable at start-up
+    mobility: Mobility
+    warnings: list[SourceError] = field(default_factory=list)
+    synthesis: dict[str, float] = field(default_factory=dict)
+    synthesis_note: str = ""
+
+    def kinematics(self) -> Kinematics:
+        return Kinematics(self.runtime)
+
+
+def home_target(program: Program) -> np.ndarray | None:
+    home = program.home
+    if home is None:
+        return None
+    if home.rpy is None:
+        return np.asarray(home.position, dtype=float)
+    return pose_matrix(home.position, home.rpy)
+
+
+def start_state(kin: Kinematics) -> np.ndarray:
+    """Actuators at the middle of their ranges; other joints at zero where allowed."""
+    mid = 0.5 * (kin.lo + kin.hi)
+    x = np.where((kin.lo <= 0) & (kin.hi >= 0), 0.0, mid)
+    x[kin.actuated] = mid[kin.actuated]
+    return x
+
+
+def analyse(program: Program, options: dict | None = None) -> Analysis:
+    options = options or {}
+    g = split_anchors(build_graph(program), program.anchors)
+    if not program.anchors:
+        raise SourceError("the robot has no Anchor(...): nothing fixes it to the world", Span(1, 1))
+    model = build_model(program, g)
+    robot_vertices = set(model.components) | {v for v in g if "anchor" in g.nodes[v]}
+    collapsed, segments = collapse_chains(
+        g.subgraph(robot_vertices), keep={model.end_effector_component}
+    )
+    cover = path_cover(g.subgraph(robot_vertices))
+    warnings = [
+        SourceError(
+            f"'{name}' is not connected to the end effector and takes no part in the robot",
+            program.components[name].span,
+            severity="warning",
+        )
+        for name in program.components
+        if name not in robot_vertices
+    ]
+
+    synthesis: dict[str, float] = {}
+    note = ""
+    unknown = [name for name, value in model.statics.items() if value is None]
+    if unknown:
+        from .synthesis import synthesise  # scipy-free, but only needed here
+
+        synthesis, note = synthesise(program, model, unknown)
+    statics = {
+        name: (synthesis[name] if value is None else value) for name, value in model.statics.items()
+    }
+
+    model.plan = ik_plan(model)
+    runtime = runtime_model(model, statics)
+    kin = Kinematics(runtime)
+    home = _solve_home(program, kin)
+    mobility = analyse_mobility(model, g, kin, home)
+    runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
+    runtime["idle"] = mobility.msv_idle
+    runtime["home"] = home.tolist()
+    _check_mobility(program, mobility, options)
+    return Analysis(
+        program,
+        g,
+        segments,
+        cover,
+        model,
+        runtime,
+        statics,
+        home,
+        mobility,
+        warnings,
+        synthesis,
+        note,
+    )
+
+
+def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
+    x0 = start_state(kin)
+    rng = np.random.default_rng(0)
+    target = home_target(program)
+    if target is None:
+        x, err, ok = kin.assemble(x0, rng, restarts=20)
+        if not ok:
+            raise SourceError(
+                "the mechanism cannot be assembled with its actuators at the middle of their"
+                f" ranges (closure error {err:.3g}); give Home(...) to say where it starts",
+                program.end_effector_span,
+            )
+        return x
+    # Several starts: where the pose has several assemblies (elbow up/down, a five-bar's
+    # modes), start in the best-conditioned one, farthest from a singularity.
+    found = []
+    err = float("inf")
+    for attempt in range(12):
+        start = x0 if attempt == 0 else kin._random(rng, x0)
+        x, e, ok = kin.solve_target(start, target, rng, restarts=10 if attempt == 0 else 0)
+        err = min(err, e)
+        if ok:
+            found.append(x)
+    ok = bool(found)
+    if ok:
+        x = max(found, key=kin.min_singular_value)
+    if not ok:
+        where = ", ".join(f"{v:g}" for v in program.home.position)
+        raise SourceError(
+            f"the home pose ({where}) cannot be reached within the joint limits"
+            f" (closest miss {err:.3g})",
+            program.home.span,
+        )
+    return x
+
+
+def _check_mobility(program: Program, m: Mobility, options: dict) -> None:
+    if m.dof == 0:
+        raise SourceError(
+            "the mechanism cannot move: with these joints and closures it has no degree of"
+            " freedom at its home configuration",
+            program.end_effector_span,
+        )
+    if m.underactuated:
+        message = (
+            f"the mechanism has {m.dof} degree{'s' if m.dof != 1 else ''} of freedom but"
+            f" {m.actuators} actuator{'s' if m.actuators != 1 else ''} control only"
+            f" {m.dof - len(m.free_motions)}: with every motor locked the end effector can still"
+            f" move ({'; '.join(m.free_motions)}); mark more joints 'actuated'"
+        )
+        if options.get("allow_underactuated"):
+            return
+        raise SourceError(
+            message,
+            program.end_effector_span,
+            notes=("pass --allow-underactuated to compile it anyway",),
+        )
+
+
+# --------------------------------------------------------------------------- summary
+def summary_text(a: Analysis) -> str:
+    m = a.mobility
+    params = [p for p in a.model.variables]
+    active = [p.name for p in params if p.role == "actuated"]
+    passive = [p.name for p in params if p.role in ("passive", "sensed")]
+    measured = [p.name for p in params if p.role == "measured"]
+    lines = [
+        f"robot {a.program.module}: {len(a.model.components)} components,"
+        f" {a.graph.subgraph(set(a.model.components)).number_of_edges()} connections,"
+        f" {len(a.program.anchors)} anchor{'s' if len(a.program.anchors) != 1 else ''}",
+        f"  end effector: {a.model.end_effector_component} ({m.task} target)",
+        f"  active parameters ({len(active)}): {', '.join(active) or '-'}",
+        f"  passive parameters ({len(passive)}): {', '.join(passive) or '-'}",
+    ]
+    if measured:
+        lines.append(f"  measured parameters ({len(measured)}): {', '.join(measured)}")
+    lines.append(
+        f"  mobility: Grübler–Kutzbach M = {m.joint_freedoms} - {3 if m.planar else 6}*{m.loops}"
+        f" = {m.gk}{' (planar)' if m.planar else ''}; at home {m.instantaneous} motion"
+        f"{'s' if m.instantaneous != 1 else ''}, {m.idle} idle, {m.dof} end-effector degree"
+        f"{'s' if m.dof != 1 else ''} of freedom"
+    )
+    lines.append(f"  actuators: {m.actuators} ({m.status})")
+    lines.append("  chains after normalisation:")
+    for s in a.segments:
+        inner = " -> ".join(s.components)
+        lines.append(f"    {_vertex(s.start)} -> {inner + ' -> ' if inner else ''}{_vertex(s.end)}")
+    for name, value in a.synthesis.items():
+        lines.append(f"{name} = {value:.3f}")
+    return "\n".join(lines)
+
+
+def _vertex(v: str) -> str:
+    return "ground" if v.startswith("@anchor") else v
+
+
+# --------------------------------------------------------------------------- build
+def build(program: Program, options: dict, out_dir: Path) -> list[str]:
+    """Write every output into ``out_dir``; returns the messages to print (simulation output)."""
+    from .backends import controller, report
+
+    analysis = analyse(program, options)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files: dict[str, bytes | str] = {}
+    files.update(controller.emit(analysis, VERSION))
+    files.update(report.emit(analysis, options))
+    files.update(_optional_backends(analysis, options))
+    for rel, content in files.items():
+        path = out_dir / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, str):
+            path.write_text(content, encoding="utf-8")
+        else:
+            path.write_bytes(content)
+    from .simulate import run_actions
+
+    return run_actions(analysis)
+
+
+def _optional_backends(analysis: Analysis, options: dict) -> dict[str, bytes | str]:
+    """Meshes and firmware headers (their backends are separate modules)."""
+    files: dict[str, bytes | str] = {}
+    from .backends import firmware_bridge, mesh_bridge
+
+    files.update(firmware_bridge.emit(analysis))
+    files.update(mesh_bridge.emit(analysis, options))
+    return files
+
+
+def angle_text(value: float) -> str:
+    return f"{value:.6g}" if math.isfinite(value) else "inf"

@@ -1,0 +1,439 @@
+"""Kinematics and solvers of a generated controller, as ordinary tested Python.
+
+This file is inlined verbatim into every generated ``<module>.py`` (and imported by the
+compiler for its own analysis), so it imports nothing but the standard library and numpy and
+nothing from the rest of the compiler.
+
+The model it runs is plain data (``MODEL``, a dict of lists and floats emitted by the
+compiler):
+
+* ``variables``: every dynamic parameter (and the extra passive parameters of generic meeting
+  vertices): name, role (actuated / sensed / passive / measured), bounds, unit;
+* ``frames``: each frame of interest (the end effector, every arrival at a meeting vertex) as
+  a product ``M0 · op1(q) · M1 · op2(q) · ... · Mk`` of constant 4x4 matrices and elementary
+  motions ``(kind, axis, variable, coeff, offset)`` -- a rotation or translation along a local
+  axis by ``coeff * q[variable] + offset``;
+* ``closures``: what two frames must agree on (``pose``, ``position``, ``position+axis``);
+* ``plan``: the order in which to solve inverse kinematics block by block.
+
+Frames are evaluated for a batch of configurations at once (``q`` of shape ``(B, n)``), so a
+workspace grid is one call; the Jacobian is geometric (twist of the frame origin in the
+world, rows vx vy vz wx wy wz) and exact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+ROT, TRANS = 0, 1
+
+
+# --------------------------------------------------------------------------- errors
+class MperlError(Exception):
+    """Base of every error the controller raises."""
+
+
+class Unreachable(MperlError):
+    """No configuration inside the joint limits reaches the target."""
+
+    def __init__(self, message: str, residual: float = math.inf):
+        super().__init__(message)
+        self.residual = residual
+
+
+class LimitError(MperlError, ValueError):
+    """An actuator value given to ``forward``/``actuate`` lies outside its limits."""
+
+
+class AssemblyError(MperlError):
+    """The mechanism cannot be assembled with the given actuator values."""
+
+    def __init__(self, message: str, residual: float = math.inf):
+        super().__init__(message)
+        self.residual = residual
+
+
+class SingularityError(MperlError):
+    """A motion passes through or too near a singular configuration."""
+
+
+class ParameterError(MperlError, KeyError):
+    """A parameter name that the robot does not have."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+# --------------------------------------------------------------------------- rotations
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``R_z(yaw)·R_y(pitch)·R_x(roll)`` (the contract's order)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def pose_matrix(position, rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = rpy_matrix(*rpy)
+    T[:3, 3] = position
+    return T
+
+
+def rotvec(R: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis × angle) of rotation matrices ``R`` of shape ``(..., 3, 3)``."""
+    skew = np.stack(
+        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]],
+        axis=-1,
+    )
+    cos = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) * 0.5, -1.0, 1.0)
+    sin = 0.5 * np.linalg.norm(skew, axis=-1)
+    angle = np.arctan2(sin, cos)
+    small = sin < 1e-7
+    scale = np.where(small, 0.5 + angle**2 / 12.0, angle / (2.0 * np.where(small, 1.0, sin)))
+    out = skew * scale[..., None]
+    near_pi = small & (cos < 0)
+    if np.any(near_pi):  # angle ≈ π: the axis comes from R + I = 2·u·uᵀ
+        flat_R, flat_out = R.reshape(-1, 3, 3), out.reshape(-1, 3)
+        flat_skew, flat_angle = skew.reshape(-1, 3), angle.reshape(-1)
+        for i in np.flatnonzero(near_pi.ravel()):
+            S = flat_R[i] + np.eye(3)
+            u = S[:, int(np.argmax(np.diagonal(S)))]
+            u = u / np.linalg.norm(u)
+            if u @ flat_skew[i] < 0:
+                u = -u
+            flat_out[i] = u * flat_angle[i]
+        out = flat_out.reshape(out.shape)
+    return out
+
+
+# --------------------------------------------------------------------------- frames
+class Frame:
+    """A frame as a product of constant matrices and elementary motions (see module doc)."""
+
+    def __init__(self, data: dict, n: int):
+        self.name: str = data["name"]
+        self.consts = [np.asarray(m, dtype=float) for m in data["consts"]]
+        self.ops = [tuple(op) for op in data["ops"]]
+        self.n = n
+        self.variables = sorted({int(op[2]) for op in self.ops})
+        # Skip multiplying by identities: most constants between joint ops are identity.
+        self._identity = [bool(np.allclose(m, np.eye(4), atol=0.0)) for m in self.consts]
+
+    def evaluate(self, q: np.ndarray, jacobian: bool = True):
+        """Pose ``(B, 4, 4)`` and Jacobian ``(B, 6, n)`` at configurations ``q`` ``(B, n)``."""
+        B = q.shape[0]
+        T = np.broadcast_to(self.consts[0], (B, 4, 4)).copy()
+        records = []
+        for k, (kind, axis, var, coeff, offset) in enumerate(self.ops):
+            value = coeff * q[:, var] + offset
+            if kind == ROT:
+                a, b = (axis + 1) % 3, (axis + 2) % 3
+                if jacobian:
+                    records.append((ROT, var, coeff, T[:, :3, axis].copy(), T[:, :3, 3].copy()))
+                c, s = np.cos(value)[:, None], np.sin(value)[:, None]
+                ca, cb = T[:, :3, a].copy(), T[:, :3, b]
+                T[:, :3, a] = c * ca + s * cb
+                T[:, :3, b] = c * cb - s * ca
+            else:
+                if jacobian:
+                    records.append((TRANS, var, coeff, T[:, :3, axis].copy(), None))
+                T[:, :3, 3] += value[:, None] * T[:, :3, axis]
+            if not self._identity[k + 1]:
+                T = T @ self.consts[k + 1]
+        if not jacobian:
+            return T, None
+        J = np.zeros((B, 6, self.n))
+        p = T[:, :3, 3]
+        for kind, var, coeff, w, origin in records:
+            if kind == ROT:
+                J[:, :3, var] += coeff * np.cross(w, p - origin)
+                J[:, 3:, var] += coeff * w
+            else:
+                J[:, :3, var] += coeff * w
+        return T, J
+
+
+def _skew_apply(v: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """``[v]× · J`` for ``v (B,3)`` and ``J (B,3,n)``."""
+    return np.cross(v[:, :, None], J, axisa=1, axisb=1, axisc=1)
+
+
+class Closure:
+    """Two frames that must agree on a pose, a position, or a position and one axis."""
+
+    SIZES = {"pose": 6, "position": 3, "position+axis": 6}
+
+    def __init__(self, data: dict):
+        self.kind: str = data["kind"]
+        self.a: int = data["a"]
+        self.b: int = data["b"]
+        self.axis: int = data.get("axis", 2)
+        self.vertex: str = data["vertex"]
+        self.size = self.SIZES[self.kind]
+
+    def residual(self, poses, jacs):
+        Ta, Tb = poses[self.a], poses[self.b]
+        Ja, Jb = jacs[self.a], jacs[self.b]
+        r_pos = Ta[:, :3, 3] - Tb[:, :3, 3]
+        J_pos = Ja[:, :3] - Jb[:, :3]
+        if self.kind == "position":
+            return r_pos, J_pos
+        if self.kind == "pose":
+            r_rot = rotvec(Ta[:, :3, :3] @ np.swapaxes(Tb[:, :3, :3], 1, 2))
+            return np.concatenate([r_pos, r_rot], 1), np.concatenate(
+                [J_pos, Ja[:, 3:] - Jb[:, 3:]], 1
+            )
+        za, zb = Ta[:, :3, self.axis], Tb[:, :3, self.axis]
+        J_axis = -_skew_apply(za, Ja[:, 3:]) + _skew_apply(zb, Jb[:, 3:])
+        return np.concatenate([r_pos, za - zb], 1), np.concatenate([J_pos, J_axis], 1)
+
+
+def task_residual(T: np.ndarray, J: np.ndarray, target: np.ndarray):
+    """End-effector error against a 3-vector (position) or a 4x4 (pose) target."""
+    if target.shape == (3,):
+        return T[:, :3, 3] - target, J[:, :3]
+    r_rot = rotvec(T[:, :3, :3] @ target[:3, :3].T)
+    return np.concatenate([T[:, :3, 3] - target[:3, 3], r_rot], 1), J
+
+
+# --------------------------------------------------------------------------- solver
+def solve_least_squares(
+    fun,
+    x0: np.ndarray,
+    unknowns: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    periodic: np.ndarray,
+    tol: float = 1e-10,
+    max_iter: int = 60,
+):
+    """Bounded Levenberg–Marquardt on ``fun(x) -> (r, J)`` over the ``unknowns`` of ``x``.
+
+    Steps are bounded, not clamped after the fact: a variable at a bound whose descent
+    direction points outward is held there and the step is re-solved for the others.
+    Periodic angles (range ≥ 2π) wrap instead.  Returns ``(x, max |r|, converged)``.
+    """
+    x = x0.copy()
+    idx = np.asarray(unknowns, dtype=int)
+    lo_u, hi_u, per_u = lo[idx], hi[idx], periodic[idx]
+    r, J = fun(x)
+    J = J[:, idx]
+    cost = float(r @ r)
+    lam = 1e-4
+    for _ in range(max_iter):
+        err = float(np.max(np.abs(r))) if r.size else 0.0
+        if err < tol:
+            return x, err, True
+        g = J.T @ r
+        xu = x[idx]
+        held = ~per_u & (((xu <= lo_u) & (g > 0)) | ((xu >= hi_u) & (g < 0)))
+        accepted = False
+        for _attempt in range(8):
+            free = ~held
+            A = J[:, free]
+            H = A.T @ A
+            H[np.diag_indices_from(H)] += lam * (1.0 + np.diag(H))
+            try:
+                step = -np.linalg.solve(H, A.T @ r)
+            except np.linalg.LinAlgError:
+                lam *= 10.0
+                continue
+            new = xu.copy()
+            new[free] += step
+            # Variables that would leave their range stop at the bound and are held.
+            out = ~per_u & ((new < lo_u) | (new > hi_u))
+            if np.any(out & free):
+                held = held | (out & free)
+                continue
+            new = np.where(per_u, lo_u + np.mod(new - lo_u, hi_u - lo_u), new)
+            trial = x.copy()
+            trial[idx] = new
+            r_new, J_new = fun(trial)
+            cost_new = float(r_new @ r_new)
+            if cost_new < cost:
+                x, r, J, cost = trial, r_new, J_new[:, idx], cost_new
+                lam = max(lam / 5.0, 1e-12)
+                accepted = True
+                break
+            lam *= 6.0
+            if lam > 1e8:
+                break
+        if not accepted:
+            # Held variables stop exactly at their bound before giving up.
+            break
+    err = float(np.max(np.abs(r))) if r.size else 0.0
+    return x, err, err < tol
+
+
+class Kinematics:
+    """Frames, closures and solvers of one robot (everything but devices and state)."""
+
+    def __init__(self, model: dict):
+        self.model = model
+        self.variables = model["variables"]
+        self.names = [v["name"] for v in self.variables]
+        self.index = {name: i for i, name in enumerate(self.names)}
+        self.n = len(self.variables)
+        self.lo = np.array([v["lo"] for v in self.variables], dtype=float)
+        self.hi = np.array([v["hi"] for v in self.variables], dtype=float)
+        self.periodic = np.array(
+            [v["unit"] == "rad" and v["hi"] - v["lo"] >= 2 * math.pi - 1e-9 for v in self.variables]
+        )
+        roles = [v["role"] for v in self.variables]
+        self.actuated = np.array([i for i, r in enumerate(roles) if r == "actuated"], dtype=int)
+        self.solvable = np.array([i for i, r in enumerate(roles) if r != "measured"], dtype=int)
+        self.passive = np.array(
+            [i for i, r in enumerate(roles) if r in ("passive", "sensed")], dtype=int
+        )
+        self.frames = [Frame(f, self.n) for f in model["frames"]]
+        self.closures = [Closure(c) for c in model["closures"]]
+        self.ee = model["end_effector"]
+        self.plan = model["plan"]
+        self.task_rows = np.asarray(model["task_rows"], dtype=int)
+        self.idle = int(model.get("idle", 0))
+        self.tol = float(model.get("tolerance", 1e-10))
+
+    # ---- evaluation
+    def evaluate(self, q: np.ndarray, frames=None, jacobian: bool = True):
+        """Poses and Jacobians of the frames (all by default) at ``q`` of shape ``(B, n)``."""
+        poses: dict[int, np.ndarray] = {}
+        jacs: dict[int, np.ndarray] = {}
+        for k in range(len(self.frames)) if frames is None else frames:
+            poses[k], jacs[k] = self.frames[k].evaluate(q, jacobian)
+        return poses, jacs
+
+    def pose(self, x: np.ndarray) -> np.ndarray:
+        return self.frames[self.ee].evaluate(x[None, :], jacobian=False)[0][0]
+
+    def residual(self, x: np.ndarray, closures, target=None):
+        """Stacked residual and Jacobian of the task (if ``target``) and ``closures``."""
+        frames = {c.a for c in closures} | {c.b for c in closures}
+        if target is not None:
+            frames.add(self.ee)
+        poses, jacs = self.evaluate(x[None, :], sorted(frames))
+        rs, Js = [], []
+        if target is not None:
+            r, J = task_residual(poses[self.ee], jacs[self.ee], target)
+            rs.append(r[0])
+            Js.append(J[0])
+        for c in closures:
+            r, J = c.residual(poses, jacs)
+            rs.append(r[0])
+            Js.append(J[0])
+        if not rs:
+            return np.zeros(0), np.zeros((0, self.n))
+        return np.concatenate(rs), np.concatenate(Js)
+
+    def closure_error(self, x: np.ndarray) -> float:
+        if not self.closures:
+            return 0.0
+        r, _ = self.residual(x, self.closures)
+        return float(np.max(np.abs(r)))
+
+    # ---- forward kinematics: passive parameters from the actuators
+    def assemble(self, x0: np.ndarray, rng: np.random.Generator, restarts: int = 8):
+        """Solve the passive parameters of ``x0`` (actuators fixed), nearest ``x0`` first."""
+        if not self.closures or self.passive.size == 0:
+            err = self.closure_error(x0)
+            return x0, err, err < 1e-7
+        fun = lambda x: self.residual(x, self.closures)  # noqa: E731
+        best = (x0, math.inf, False)
+        for attempt in range(restarts + 1):
+            start = x0.copy()
+            if attempt:
+                start[self.passive] = self._random(rng)[self.passive]
+            x, err, ok = solve_least_squares(
+                fun, start, self.passive, self.lo, self.hi, self.periodic, self.tol
+            )
+            if ok:
+                return x, err, True
+            if err < best[1]:
+                best = (x, err, False)
+        return best
+
+    # ---- inverse kinematics
+    def solve_target(self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30):
+        """All solvable variables reaching ``target``; the solution nearest ``x0`` first."""
+        best = (x0, math.inf)
+        for attempt in range(restarts + 1):
+            start = x0 if attempt == 0 else self._random(rng, x0)
+            x, err, ok = self._solve_planned(start, target)
+            if not ok:
+                x, err, ok = self._solve_joint(x if err < math.inf else start, target)
+            if ok:
+                return x, err, True
+            if err < best[1]:
+                best = (x, err)
+        return best[0], best[1], False
+
+    def _solve_planned(self, x: np.ndarray, target: np.ndarray):
+        """Block by block: the chain to the end effector, then each closure block."""
+        x = x.copy()
+        for block in self.plan:
+            closures = [self.closures[k] for k in block["closures"]]
+            t = target if block["task"] else None
+            fun = lambda v, c=closures, t=t: self.residual(v, c, t)  # noqa: E731
+            x, err, ok = solve_least_squares(
+                fun, x, block["unknowns"], self.lo, self.hi, self.periodic, self.tol
+            )
+            if not ok:
+                return x, err, False
+        r, _ = self.residual(x, self.closures, target)
+        err = float(np.max(np.abs(r)))
+        return x, err, err < self.tol * 10
+
+    def _solve_joint(self, x: np.ndarray, target: np.ndarray):
+        fun = lambda v: self.residual(v, self.closures, target)  # noqa: E731
+        return solve_least_squares(
+            fun, x, self.solvable, self.lo, self.hi, self.periodic, self.tol, max_iter=150
+        )
+
+    def _random(self, rng: np.random.Generator, around: np.ndarray | None = None) -> np.ndarray:
+        x = rng.uniform(self.lo, self.hi) if around is None else around.copy()
+        if around is not None:
+            x[self.solvable] = rng.uniform(self.lo, self.hi)[self.solvable]
+        return x
+
+    # ---- velocities and singularities
+    def split_jacobians(self, x: np.ndarray):
+        """EE Jacobian columns (actuated, passive) and constraint Jacobian (actuated, passive)."""
+        poses, jacs = self.evaluate(x[None, :])
+        E = jacs[self.ee][0]
+        if self.closures:
+            G = np.concatenate([c.residual(poses, jacs)[1][0] for c in self.closures])
+        else:
+            G = np.zeros((0, self.n))
+        return E[:, self.actuated], E[:, self.passive], G[:, self.actuated], G[:, self.passive]
+
+    def actuator_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Actuator rates → EE twist, the passive rates eliminated through the constraints."""
+        Ea, Ep, Ga, Gp = self.split_jacobians(x)
+        if Gp.shape[0] == 0 or Gp.shape[1] == 0:
+            return Ea
+        return Ea - Ep @ (np.linalg.pinv(Gp, rcond=1e-10) @ Ga)
+
+    def min_singular_value(self, x: np.ndarray) -> float:
+        """Distance to a singularity (0 at one): the smaller of the task Jacobian's least
+        singular value (the end effector loses a direction: boundary/inverse singularity)
+        and the constraint Jacobian's least non-idle singular value over the passive
+        parameters (the locked mechanism gains a motion: direct singularity)."""
+        Ea, Ep, Ga, Gp = self.split_jacobians(x)
+        J = self.actuator_jacobian(x)[self.task_rows]
+        sigma = float(np.linalg.svd(J, compute_uv=False).min()) if J.size else 0.0
+        if Gp.size:
+            s = np.linalg.svd(Gp, compute_uv=False)
+            k = Gp.shape[1] - self.idle  # singular values that are not idle motions
+            if 0 < k <= s.size:
+                sigma = min(sigma, float(s[k - 1]))
+            elif k > s.size:
+                sigma = 0.0
+        return sigma

@@ -1,0 +1,275 @@
+"""The ``Robot`` of a generated controller: state, devices and the contract's API (§4).
+
+Inlined into every generated module after ``core.py`` (lines between the ``inline:`` markers
+are dropped there, since the names they import are already defined).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+
+import numpy as np
+
+# inline: strip-begin
+from .core import (
+    AssemblyError,
+    Kinematics,
+    LimitError,
+    MperlError,
+    ParameterError,
+    SingularityError,
+    Unreachable,
+    rotvec,
+)
+
+# inline: strip-end
+
+
+class VirtualDevice:
+    """A simulated node: an actuator follows its target at once; a sensor reports ``value``."""
+
+    def __init__(self, name: str, role: str, value: float = 0.0):
+        self.name = name
+        self.role = role
+        self.value = value
+
+    def set_target(self, value: float) -> None:
+        self.value = value
+
+    def read(self) -> float:
+        return self.value
+
+
+class VirtualFlexSensor(VirtualDevice):
+    """A FlexBeam's load cell: the bend angle is proportional to the load hung on it."""
+
+    def __init__(self, name: str, compliance: float = 0.02):
+        super().__init__(name, "measured")
+        self.compliance = compliance  # rad per unit load
+        self.load = 0.0
+
+    def read(self) -> float:
+        return self.compliance * self.load
+
+
+class RobotBase:
+    """Forward and inverse kinematics, devices and feedback for one robot (see ``MODEL``)."""
+
+    MODEL: dict = {}
+    FEEDBACK_GAIN = 0.8
+
+    def __init__(self, bus=None, seed: int = 0):
+        self._kin = Kinematics(self.MODEL)
+        self._rng = np.random.default_rng(seed)
+        kin = self._kin
+        self.actuators: tuple[str, ...] = tuple(kin.names[i] for i in kin.actuated)
+        self.limits: dict[str, tuple[float, float]] = {
+            v["name"]: (float(v["lo"]), float(v["hi"]))
+            for v in self.MODEL["variables"]
+            if ".meet" not in v["name"]
+        }
+        self._x = np.array(self.MODEL["home"], dtype=float)
+        self._target: np.ndarray | None = None
+        self.devices: dict[str, VirtualDevice] = {}
+        for v in self.MODEL["variables"]:
+            if v["role"] == "measured":
+                self.devices[v["name"]] = VirtualFlexSensor(v["name"])
+            elif v["role"] in ("actuated", "sensed"):
+                self.devices[v["name"]] = VirtualDevice(
+                    v["name"], v["role"], self._value(v["name"])
+                )
+        self.bus = bus
+        if bus is not None and hasattr(bus, "attach"):
+            bus.attach(self)
+
+    # ------------------------------------------------------------------ state
+    def _value(self, name: str) -> float:
+        return float(self._x[self._kin.index[name]])
+
+    @property
+    def state(self) -> dict[str, float]:
+        """Every joint variable of the current configuration (actuated and passive)."""
+        return {n: float(v) for n, v in zip(self._kin.names, self._x)}
+
+    @property
+    def configuration(self) -> dict[str, float]:
+        """The actuator values of the current configuration."""
+        return {n: self._value(n) for n in self.actuators}
+
+    @property
+    def pose(self) -> np.ndarray:
+        """The end effector's current pose (4x4, world frame)."""
+        return self._kin.pose(self._x)
+
+    # ------------------------------------------------------------------ checks
+    def _with_actuators(self, values: Mapping[str, float]) -> np.ndarray:
+        x = self._x.copy()
+        for name, value in values.items():
+            if name not in self._kin.index or name not in self.actuators:
+                close = [a for a in self.actuators if a.lower() == str(name).lower()]
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise ParameterError(
+                    f"'{name}' is not an actuator of this robot{hint}"
+                    f" (actuators: {', '.join(self.actuators)})"
+                )
+            value = float(value)
+            lo, hi = self.limits[name]
+            if not (lo - 1e-12 <= value <= hi + 1e-12) or not math.isfinite(value):
+                raise LimitError(f"{name} = {value:.6g} is outside its limits [{lo:.6g}, {hi:.6g}]")
+            x[self._kin.index[name]] = value
+        return x
+
+    @staticmethod
+    def _target_array(target) -> np.ndarray:
+        t = np.asarray(target, dtype=float)
+        if t.shape not in ((3,), (4, 4)):
+            raise ValueError("a target is a point (x, y, z) or a 4x4 pose")
+        if not np.all(np.isfinite(t)):
+            raise ValueError("a target must be finite")
+        if t.shape == (4, 4):
+            R = t[:3, :3]
+            if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+                raise ValueError("the rotation part of a 4x4 target must be a rotation matrix")
+        return t
+
+    # ------------------------------------------------------------------ kinematics
+    def _assemble(self, values: Mapping[str, float]) -> np.ndarray:
+        x, err, ok = self._kin.assemble(self._with_actuators(values), self._rng)
+        if not ok:
+            raise AssemblyError(
+                f"the mechanism cannot be assembled with these actuator values"
+                f" (closure error {err:.3g})",
+                err,
+            )
+        return x
+
+    def _solve(self, target, start: np.ndarray | None = None) -> np.ndarray:
+        t = self._target_array(target)
+        x, err, ok = self._kin.solve_target(self._x if start is None else start, t, self._rng)
+        if not ok:
+            what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
+            raise Unreachable(
+                f"the {what} cannot be reached within the joint limits (closest miss {err:.3g})",
+                err,
+            )
+        return x
+
+    def forward(self, values: Mapping[str, float]) -> np.ndarray:
+        """End-effector pose (4x4) for these actuator values; the state does not change."""
+        return self._kin.pose(self._assemble(values))
+
+    def inverse(self, target) -> dict[str, float]:
+        """Actuator values reaching ``target`` (a point, or a 4x4 pose), nearest the current
+        configuration and inside every limit; the state does not change."""
+        x = self._solve(target)
+        return {n: float(x[self._kin.index[n]]) for n in self.actuators}
+
+    def actuate(self, values: Mapping[str, float]) -> np.ndarray:
+        """Drive the actuators to ``values``; returns the reached pose."""
+        x = self._assemble(values)
+        self._drive(x)
+        return self.pose
+
+    def move(self, target) -> np.ndarray:
+        """Move the end effector to ``target`` (inverse + actuate); returns the reached pose."""
+        x = self._solve(target)
+        self._drive(x)
+        self._target = self._target_array(target)
+        return self.pose
+
+    def _drive(self, x: np.ndarray) -> None:
+        """Send every actuator its target, then adopt the configuration (all or nothing)."""
+        targets = {n: float(x[self._kin.index[n]]) for n in self.actuators}
+        if self.bus is not None:
+            self.bus.send_targets(targets)
+        for name, value in targets.items():
+            self.devices[name].set_target(value)
+        self._x = x
+
+    def _configuration(self, values: Mapping[str, float] | None) -> np.ndarray:
+        return self._x if values is None else self._assemble(values)
+
+    def jacobian(self, values: Mapping[str, float] | None = None) -> np.ndarray:
+        """6 x len(actuators): actuator rates to the end effector's twist (vx vy vz wx wy wz
+        of its origin, world frame); passive rates follow from the closures."""
+        return self._kin.actuator_jacobian(self._configuration(values))
+
+    def min_singular_value(self, values: Mapping[str, float] | None = None) -> float:
+        """Distance to a singularity: 0 at any singularity, serial or parallel."""
+        return self._kin.min_singular_value(self._configuration(values))
+
+    # ------------------------------------------------------------------ motion
+    def trajectory(self, waypoints: Iterable, steps: int = 50) -> list[dict[str, float]]:
+        """Actuator values along straight lines between the waypoints: ``steps``
+        configurations per segment, both ends included.  Each step starts from the last, so
+        the path stays on one branch; ``SingularityError`` near a singularity,
+        ``Unreachable`` where the line leaves the workspace."""
+        points = [self._target_array(w) for w in waypoints]
+        if len(points) < 2:
+            raise ValueError("a trajectory needs at least two waypoints")
+        if steps < 2:
+            raise ValueError("steps must be at least 2 (both ends of each segment)")
+        threshold = float(self.MODEL.get("singularity_threshold", 1e-3))
+        x = self._x
+        path: list[dict[str, float]] = []
+        for a, b in zip(points, points[1:]):
+            for k in range(steps):
+                s = k / (steps - 1)
+                x = self._solve(_interpolate(a, b, s), start=x)
+                sigma = self._kin.min_singular_value(x)
+                if sigma < threshold:
+                    raise SingularityError(
+                        f"the path passes a singularity near step {k} of a segment"
+                        f" (distance {sigma:.3g} < {threshold:.3g})"
+                    )
+                path.append({n: float(x[self._kin.index[n]]) for n in self.actuators})
+        return path
+
+    def step(self) -> float:
+        """One feedback cycle: read the sensors, update the model, re-solve and correct.
+
+        Returns the end effector's distance from its target before the correction."""
+        x = self._x.copy()
+        for name, device in self.devices.items():
+            if device.role in ("measured", "sensed"):
+                x[self._kin.index[name]] = device.read()
+        if self.bus is not None:
+            x = self.bus.read_state(self, x)
+        target = self._target if self._target is not None else self._kin.pose(self._x)
+        if self._target is None:
+            self._target = target
+        pose = self._kin.pose(x)
+        if target.shape == (3,):
+            residual = float(np.linalg.norm(pose[:3, 3] - target))
+        else:
+            residual = float(np.linalg.norm(pose[:3, 3] - target[:3, 3]))
+        solved = self._solve(target, start=x)
+        corrected = x.copy()
+        for i in self._kin.actuated:
+            corrected[i] = x[i] + self.FEEDBACK_GAIN * (solved[i] - x[i])
+        corrected, err, ok = self._kin.assemble(corrected, self._rng)
+        if not ok:
+            raise AssemblyError("the feedback correction cannot be assembled", err)
+        self._drive(corrected)
+        return residual
+
+
+def _interpolate(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    if a.shape == (3,):
+        return (1 - s) * a + s * b
+    # Poses: straight line for the origin, rotation along the geodesic.
+    out = np.eye(4)
+    out[:3, 3] = (1 - s) * a[:3, 3] + s * b[:3, 3]
+    relative = rotvec((a[:3, :3].T @ b[:3, :3])[None])[0]
+    out[:3, :3] = a[:3, :3] @ _axis_angle_matrix(relative * s)
+    return out
+
+
+def _axis_angle_matrix(v: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = v / angle
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
