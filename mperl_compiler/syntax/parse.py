@@ -1,0 +1,435 @@
+"""Source text to :class:`~.ast.Module`, with syntax errors a user can act on.
+
+The text is cut into statements first (a line break outside brackets ends one), and each
+statement is parsed on its own with lark's LALR parser, so one run reports a syntax error in
+every broken statement instead of stopping at the first.  Positions are shifted back to the
+whole file.  Lark's ``UnexpectedInput`` never escapes: it becomes a :class:`SourceError` that
+says in plain words what was expected ("expected ')' or ','").
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from lark import Lark, Token, Transformer_NonRecursive, Tree, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+from lark.lark import PostLex
+
+from ..diagnostics import SourceError, SourceErrors, Span
+from . import ast
+
+OPEN = {"(": ")", "[": "]", "{": "}"}
+CLOSE = set(OPEN.values())
+_OPEN_TYPES = {"LPAR", "LSQB", "LBRACE"}
+_CLOSE_TYPES = {"RPAR", "RSQB", "RBRACE"}
+
+
+def grammar_text() -> str:
+    """The grammar, from the installed package data or, in a checkout, from ``grammar/``."""
+    try:
+        from importlib.resources import files
+
+        return files("mperl_compiler.grammar").joinpath("mperl.lark").read_text("utf-8")
+    except (ModuleNotFoundError, FileNotFoundError, OSError, TypeError):
+        path = Path(__file__).resolve().parents[2] / "grammar" / "mperl.lark"
+        return path.read_text("utf-8")
+
+
+class _Brackets(PostLex):
+    """Drop line breaks inside brackets, so a call may span several lines."""
+
+    always_accept = ("_NL",)
+
+    def process(self, stream):
+        depth = 0
+        for token in stream:
+            if token.type in _OPEN_TYPES:
+                depth += 1
+            elif token.type in _CLOSE_TYPES:
+                depth = max(0, depth - 1)
+            elif token.type == "_NL" and depth:
+                continue
+            yield token
+
+
+@lru_cache(maxsize=1)
+def parser() -> Lark:
+    """The LALR parser for the grammar (built once per process)."""
+    return Lark(
+        grammar_text(),
+        parser="lalr",
+        lexer="contextual",
+        postlex=_Brackets(),
+        propagate_positions=True,
+        maybe_placeholders=True,
+    )
+
+
+# ---------------------------------------------------------------- cutting into statements
+@dataclass(frozen=True)
+class Piece:
+    """One statement's text: ``text[start:end]``, beginning at the start of line ``line``.
+
+    ``unclosed`` lists the offsets of brackets still open at its end."""
+
+    start: int
+    end: int
+    line: int
+    unclosed: tuple[int, ...] = ()
+
+
+# A line that starts, unindented, like a new statement: `Name =`, `Name(` or `component`.
+_STATEMENT_START = re.compile(r"(component\b|[A-Za-z_][A-Za-z0-9_]*\s*(=(?!=)|\())")
+
+
+def split_statements(text: str, start: int = 0, end: int | None = None, line: int = 1,
+                     guess: bool = False) -> list[Piece]:
+    """Cut ``text[start:end]`` at every line break outside brackets, strings and comments.
+
+    With ``guess``, an unindented line that looks like a new statement also ends an
+    unclosed one: that keeps a forgotten ')' from swallowing the rest of the file.  It is only
+    used to report errors, never to accept a file.
+    """
+    end = len(text) if end is None else end
+    pieces: list[Piece] = []
+    stack: list[int] = []
+    i, piece_start, piece_line = start, start, line
+    while i < end:
+        c = text[i]
+        if c == "#":
+            j = text.find("\n", i, end)
+            i = end if j < 0 else j
+            continue
+        if c == '"':
+            j = i + 1
+            while j < end and text[j] not in '"\n':
+                j += 1
+            i = j + 1 if j < end and text[j] == '"' else j
+            continue
+        if c in OPEN:
+            stack.append(i)
+        elif c in CLOSE:
+            if stack:
+                stack.pop()
+        elif c == "\n":
+            line += 1
+            split = not stack
+            if not split and guess and _STATEMENT_START.match(text, i + 1, end):
+                split = True
+            if split:
+                pieces.append(Piece(piece_start, i + 1, piece_line, tuple(stack)))
+                stack = []
+                piece_start, piece_line = i + 1, line
+        i += 1
+    if piece_start < end:
+        pieces.append(Piece(piece_start, end, piece_line, tuple(stack)))
+    return pieces
+
+
+# ---------------------------------------------------------------- parse tree to AST
+class _Builder(Transformer_NonRecursive):
+    """Lark's tree to AST nodes; non-recursive, so deep nesting cannot overflow the stack."""
+
+    def __init__(self, line_offset: int, pos_offset: int):
+        super().__init__()
+        self.dl = line_offset
+        self.dp = pos_offset
+
+    # positions ----------------------------------------------------------
+    def _span(self, meta) -> dict:
+        return {
+            "span": Span(meta.line + self.dl, meta.column, meta.end_line + self.dl, meta.end_column),
+            "start": meta.start_pos + self.dp,
+            "end": meta.end_pos + self.dp,
+        }
+
+    def _tok(self, token: Token) -> Span:
+        return Span(token.line + self.dl, token.column, token.end_line + self.dl, token.end_column)
+
+    # statements ---------------------------------------------------------
+    @v_args(meta=True)
+    def start(self, meta, children):
+        return ast.Module([c for c in children if c is not None])
+
+    @v_args(meta=True)
+    def binding(self, meta, children):
+        name, value = children
+        return ast.Binding(str(name), value, name_span=self._tok(name), **self._span(meta))
+
+    @v_args(meta=True)
+    def component_def(self, meta, children):
+        name, *params, body = children
+        return ast.ComponentDef(str(name), [p for p in params if p is not None], body,
+                                name_span=self._tok(name), **self._span(meta))
+
+    @v_args(meta=True)
+    def param_decl(self, meta, children):
+        name, default = children
+        return ast.ParamDecl(str(name), default, **self._span(meta))
+
+    @v_args(meta=True)
+    def call_statement(self, meta, children):
+        return ast.CallStatement(children[0], **self._span(meta))
+
+    # expressions --------------------------------------------------------
+    @v_args(meta=True)
+    def chain(self, meta, children):
+        items = children[0::2]
+        arrows = [self._tok(t) for t in children[1::2]]
+        return ast.ChainExpr(items, arrows, **self._span(meta))
+
+    def _binop(op):  # noqa: N805 - a factory used in the class body
+        @v_args(meta=True)
+        def build(self, meta, children):
+            left, right = children
+            return ast.BinOp(op, left, right, **self._span(meta))
+
+        return build
+
+    add = _binop("+")
+    sub = _binop("-")
+    mul = _binop("*")
+    div = _binop("/")
+    pow = _binop("**")
+
+    @v_args(meta=True)
+    def neg(self, meta, children):
+        return ast.UnaryOp("-", children[0], **self._span(meta))
+
+    @v_args(meta=True)
+    def pos(self, meta, children):
+        return ast.UnaryOp("+", children[0], **self._span(meta))
+
+    @v_args(meta=True)
+    def attribute(self, meta, children):
+        value, name = children
+        return ast.Attribute(value, str(name), attr_span=self._tok(name), **self._span(meta))
+
+    @v_args(meta=True)
+    def index(self, meta, children):
+        value, index = children
+        return ast.Index(value, index, **self._span(meta))
+
+    @v_args(meta=True)
+    def number(self, meta, children):
+        text = str(children[0])
+        return ast.Number(float(text), text, **self._span(meta))
+
+    @v_args(meta=True)
+    def name(self, meta, children):
+        return ast.Name(str(children[0]), **self._span(meta))
+
+    @v_args(meta=True)
+    def string(self, meta, children):
+        return ast.String(str(children[0])[1:-1], **self._span(meta))
+
+    @v_args(meta=True)
+    def unknown(self, meta, children):
+        return ast.Unknown(**self._span(meta))
+
+    @v_args(meta=True)
+    def call(self, meta, children):
+        name, *args = children
+        return ast.Call(str(name), [a for a in args if a is not None], func_span=self._tok(name),
+                        **self._span(meta))
+
+    @v_args(meta=True)
+    def positional(self, meta, children):
+        return ast.Positional(children[0], **self._span(meta))
+
+    @v_args(meta=True)
+    def keyword(self, meta, children):
+        name, value = children
+        return ast.Keyword(str(name), value, name_span=self._tok(name), **self._span(meta))
+
+    @v_args(meta=True)
+    def bound(self, meta, children):
+        name, value = children
+        return ast.Bound(str(name), value, name_span=self._tok(name), **self._span(meta))
+
+    @v_args(meta=True)
+    def tuple(self, meta, children):
+        return ast.Tuple(list(children), **self._span(meta))
+
+    @v_args(meta=True)
+    def table(self, meta, children):
+        return ast.Table([c for c in children if c is not None], **self._span(meta))
+
+    @v_args(meta=True)
+    def pair(self, meta, children):
+        key, value = children
+        return ast.Pair(key, value, **self._span(meta))
+
+
+# ---------------------------------------------------------------- errors in plain words
+_WORDS = {
+    "NAME": "a name",
+    "NUMBER": "a number",
+    "STRING": "a string",
+    "_NL": "end of line",
+    "$END": "end of file",
+    "ARROW": "'->'",
+}
+# Tokens that can begin an expression: listed together as "an expression".
+_EXPRESSION_START = {"NAME", "NUMBER", "STRING", "LPAR", "LBRACE", "MINUS", "PLUS", "QMARK"}
+
+
+_RESERVED_BINDING = re.compile(r"\s*(component|in)\s*$")
+
+
+def _terminal_words(name: str) -> str:
+    if name in _WORDS:
+        return _WORDS[name]
+    try:
+        pattern = parser().get_terminal(name).pattern
+    except KeyError:
+        return name.lower()
+    if pattern.type == "str":
+        return f"'{pattern.value}'"
+    return name.lower()
+
+
+def _is_continuation(name: str) -> bool:
+    try:
+        value = parser().get_terminal(name).pattern.value
+    except KeyError:
+        return False
+    return value in {"->", "+", "-", "*", "/", "**", ".", "[", "("}
+
+
+def _expected(names: set[str]) -> str:
+    names = set(names)
+    words: list[str] = []
+    if "NUMBER" in names:  # a place where any expression may stand
+        names -= _EXPRESSION_START
+        words.append("an expression")
+    if names & {"RPAR", "RSQB", "RBRACE", "COMMA", "_NL", "$END", "COLON"}:
+        names = {n for n in names if not _is_continuation(n)}
+    if "_NL" in names:
+        names.discard("$END")
+    order = ["RPAR", "RSQB", "RBRACE", "COMMA", "COLON", "EQUAL"]
+    ranked = sorted(names, key=lambda n: (n not in order, order.index(n) if n in order else 0,
+                                          n == "_NL", _terminal_words(n)))
+    words = [_terminal_words(n) for n in ranked] + words
+    if not words:
+        return ""
+    if len(words) > 6:
+        words = words[:5] + ["..."]
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _describe(token: Token) -> str:
+    if token.type == "_NL":
+        return "end of line"
+    if token.type == "$END":
+        return "end of file"
+    if token.type == "NAME":
+        return f"name '{token}'"
+    if token.type == "NUMBER":
+        return f"number {token}"
+    if token.type == "STRING":
+        return f"string {token}"
+    return f"'{token}'"
+
+
+def describe_char(ch: str) -> str:
+    """A character as a user can recognise it, even when it is invisible."""
+    if ch.isprintable() and not ch.isspace():
+        return f"'{ch}'"
+    return f"U+{ord(ch):04X}"
+
+
+def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
+    """Turn lark's exception into a SourceError with a plain message, in file positions."""
+    dl = piece.line - 1
+    if isinstance(err, UnexpectedCharacters):
+        ch = text[piece.start + err.pos_in_stream] if piece.start + err.pos_in_stream < len(text) else ""
+        span = Span(err.line + dl, err.column, err.line + dl, err.column + 1)
+        if ch == '"':
+            return SourceError("this string is not closed: it needs a '\"' on the same line", span)
+        allowed = _expected(set(err.allowed or ()) - {"_NL"})
+        message = f"unexpected character {describe_char(ch)}"
+        if ch in "!@$%^&|;`'\\<>~":
+            message += " (MPERL has only + - * / ** for arithmetic)" if ch in "^%" else ""
+        return SourceError(message + (f"; expected {allowed}" if allowed else ""), span)
+    if isinstance(err, UnexpectedToken):
+        token = err.token
+        expected = _expected(set(err.accepts or err.expected))
+        if token.type == "$END" or (token.type == "_NL" and piece.unclosed):
+            return _unclosed(text, piece, expected)
+        line = (token.line or 1) + dl
+        column = token.column or 1
+        width = max(1, len(str(token))) if token.type not in ("_NL",) else 1
+        span = Span(line, column, line, column + width)
+        before = text[piece.start:piece.start + (token.start_pos or 0)]
+        reserved = _RESERVED_BINDING.match(before)
+        if token.type == "EQUAL" and reserved:
+            return SourceError(f"'{reserved.group(1)}' is a reserved word; choose another name",
+                               Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1))
+        message = f"unexpected {_describe(token)}"
+        return SourceError(message + (f"; expected {expected}" if expected else ""), span)
+    if isinstance(err, UnexpectedEOF):
+        return _unclosed(text, piece, _expected(set(err.expected)))
+    return SourceError("syntax error", Span(piece.line, 1))  # pragma: no cover - lark's other kinds
+
+
+def _unclosed(text: str, piece: Piece, expected: str) -> SourceError:
+    if piece.unclosed:
+        at = piece.unclosed[-1]
+        line = text.count("\n", 0, at) + 1
+        column = at - (text.rfind("\n", 0, at) + 1) + 1
+        return SourceError(f"this '{text[at]}' is never closed; expected '{OPEN[text[at]]}'",
+                           Span(line, column, line, column + 1))
+    end = piece.end
+    while end > piece.start and text[end - 1] in " \t\r\n\f":
+        end -= 1
+    line = text.count("\n", 0, end) + 1
+    column = end - (text.rfind("\n", 0, end) + 1) + 1
+    return SourceError("unexpected end of the statement" + (f"; expected {expected}" if expected else ""),
+                       Span(line, column))
+
+
+# ---------------------------------------------------------------- entry point
+def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
+    chunk = text[piece.start:piece.end]
+    try:
+        tree = parser().parse(chunk + "\n")
+        module = _Builder(piece.line - 1, piece.start).transform(tree)
+    except UnexpectedInput as err:
+        raise _syntax_error(err, text, piece) from None
+    except RecursionError:
+        raise SourceError("this statement is nested too deeply", Span(piece.line, 1)) from None
+    assert isinstance(module, ast.Module), type(module)
+    return module.statements
+
+
+def parse(text: str) -> ast.Module:
+    """Parse a whole file.  Raises :class:`SourceErrors` listing every broken statement."""
+    statements: list[ast.Statement] = []
+    errors: list[SourceError] = []
+    for piece in split_statements(text):
+        try:
+            statements.extend(_parse_piece(text, piece))
+        except SourceError as first:
+            if not piece.unclosed:
+                errors.append(first)
+                continue
+            # An unclosed bracket: cut the piece where new statements seem to begin, so the
+            # statements after a forgotten ')' are still checked.
+            for sub in split_statements(text, piece.start, piece.end, piece.line, guess=True):
+                try:
+                    _parse_piece(text, sub)
+                except SourceError as err:
+                    errors.append(err)
+    if errors:
+        raise SourceErrors(errors)
+    module = ast.Module(statements, span=Span(1, 1), start=0, end=len(text))
+    return module
+
+
+def parse_tree(text: str) -> Tree:
+    """Lark's raw parse tree of a well-formed file (for debugging the grammar)."""
+    return parser().parse(text + "\n")
