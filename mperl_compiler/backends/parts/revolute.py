@@ -6,20 +6,18 @@ input side of the joint plane so the beam riding on the output turns clear of it
 
 from __future__ import annotations
 
-import math
-
 from . import dimensions as dim
 from .base import Body, Part, PartContext, PartSpec
 from .housings import drive_hardware, joint_top, motor_housing, pin_housing
-from .shapes import ANGLE_AXES, rotation, z_to
+from .shapes import ANGLE_AXES, z_to
 
 
 def revolute_part(spec: PartSpec, ctx: PartContext) -> Part:
     axis = ANGLE_AXES.get(spec.axis or "yaw", "z")
     if spec.flag == "actuated":
-        # Printed upside down: the top plate on the bed, the motor cavity open upwards.
-        solid = motor_housing(ctx.motor, joint_top()).rotate((180, 0, 0))
-        body = Body(solid, z_to(axis) @ rotation("x", math.pi))
+        # Printed as modelled, flange down: the top plate bridges the motor cavity, which
+        # prints cleaner than the wide flange overhanging if it were turned over.
+        body = Body(motor_housing(ctx.motor, joint_top()), z_to(axis))
     else:
         body = Body(pin_housing(joint_top(), sensed=spec.flag == "sensed"), z_to(axis))
     part = Part([body])
