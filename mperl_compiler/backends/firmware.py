@@ -1,0 +1,230 @@
+"""The firmware backend: one C header describing every bus node of a robot.
+
+``emit_firmware`` turns a list of :class:`NodeSpec` (one per actuated or sensed parameter, in
+source order) into ``firmware/<module>_nodes.h``, which the node firmware in ``firmware/``
+includes: addresses, node kinds, limits and home in the node's integer micro-units, and the
+step (or count) scale.  The wire protocol the nodes speak is ``docs/protocol.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from importlib import metadata, resources
+from pathlib import Path
+
+import jinja2
+
+MICRO = 1_000_000  # node units per SI unit: 1e-6 rad, 1e-6 m
+INT32_MAX = 2**31 - 1
+MAX_ADDRESS = 126  # 0 is broadcast, 127 the host
+STEPPER_MAX_SPEED = 5000  # steps/s: firmware/src/stepper.h, STEPPER_TICK_HZ / 2
+STEPPER_MAX_ACCEL = 200_000  # steps/s^2: keeps the planner's integer arithmetic in range
+
+KIND_UNITS = {
+    "rotary_stepper": "rad",
+    "linear_stepper": "m",
+    "spool": "m",
+    "rotary_encoder": "rad",
+    "linear_encoder": "m",
+    "load_cell": "rad",
+}
+KIND_ENUMS = {
+    "rotary_stepper": "MPERL_KIND_ROTARY_STEPPER",
+    "linear_stepper": "MPERL_KIND_LINEAR_STEPPER",
+    "spool": "MPERL_KIND_SPOOL",
+    "rotary_encoder": "MPERL_KIND_ROTARY_ENCODER",
+    "linear_encoder": "MPERL_KIND_LINEAR_ENCODER",
+    "load_cell": "MPERL_KIND_LOAD_CELL",
+}
+STEPPERS = ("rotary_stepper", "linear_stepper", "spool")
+
+# Motors: (micro)steps per output revolution.
+MOTOR_STEPS_PER_REV = {
+    "28byj48": 4096.0,  # 28BYJ-48 geared, half-stepping
+    "nema17": 200.0 * 16,  # 1.8 degree, 16 microsteps
+}
+LEAD_SCREW_PITCH = 0.008  # m per revolution (T8 lead screw)
+SPOOL_RADIUS = 0.015  # m
+POT_COUNTS = 1024.0  # 10-bit ADC
+POT_TRAVEL_RAD = 1.5 * math.pi  # a 270 degree potentiometer
+POT_TRAVEL_M = 0.1  # a 100 mm slide potentiometer
+LOAD_CELL_COUNTS_PER_RAD = 1.0e6  # HX711 counts per radian of bend: a placeholder to calibrate
+
+# Default motion limits in SI units (per second, per second squared).
+DEFAULT_SPEED = {"rotary_stepper": 1.0, "linear_stepper": 0.01, "spool": 0.05}
+DEFAULT_ACCEL = {"rotary_stepper": 4.0, "linear_stepper": 0.05, "spool": 0.2}
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One bus node: an actuated or sensed parameter and the hardware behind it."""
+
+    name: str  # parameter name, e.g. "R0.yaw", "Arm2.R0.yaw", "S0.bend_pitch"
+    address: int  # bus address, 1..N in source order
+    kind: str  # one of KIND_UNITS
+    unit: str  # "rad" | "m"
+    lo: float
+    hi: float
+    home: float  # joint limits and home value in SI units
+    steps_per_unit: float  # motor steps per rad / per m (sensor counts per unit for sensors)
+    max_speed: float | None = None  # SI units/s; None: the kind's default
+    max_accel: float | None = None  # SI units/s^2; None: the kind's default
+    endstop: bool = True  # steppers: home against a lower-limit switch
+
+
+def default_steps_per_unit(kind: str, motor: str = "nema17") -> float:
+    """Steps (or counts) per SI unit for the stock hardware of ``kind``.
+
+    Steppers use ``motor`` ("nema17": 3200 microsteps/rev, "28byj48": 4096 half-steps/rev)
+    directly on a rotary joint, on an 8 mm lead screw for a linear one, or on a 15 mm spool
+    for a cable.  Encoders are potentiometers on a 10-bit ADC (270 degrees, or 100 mm);
+    a load cell's scale is a placeholder to calibrate.
+    """
+    if kind not in KIND_UNITS:
+        raise ValueError(f"unknown node kind {kind!r} (kinds: {', '.join(KIND_UNITS)})")
+    if kind in STEPPERS:
+        if motor not in MOTOR_STEPS_PER_REV:
+            raise ValueError(f"unknown motor {motor!r} (motors: {', '.join(MOTOR_STEPS_PER_REV)})")
+        per_rev = MOTOR_STEPS_PER_REV[motor]
+        if kind == "rotary_stepper":
+            return per_rev / (2 * math.pi)
+        if kind == "linear_stepper":
+            return per_rev / LEAD_SCREW_PITCH
+        return per_rev / (2 * math.pi * SPOOL_RADIUS)
+    if kind == "rotary_encoder":
+        return POT_COUNTS / POT_TRAVEL_RAD
+    if kind == "linear_encoder":
+        return POT_COUNTS / POT_TRAVEL_M
+    return LOAD_CELL_COUNTS_PER_RAD
+
+
+def c_identifier(name: str) -> str:
+    """``Arm2.R0.yaw`` -> ``ARM2_R0_YAW``."""
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", name).upper()
+    return ident if not ident[:1].isdigit() else "_" + ident
+
+
+def _micro(value: float, what: str) -> int:
+    micro = round(value * MICRO)
+    if not math.isfinite(value) or abs(micro) > INT32_MAX:
+        raise ValueError(f"{what} = {value!r} does not fit the node's 32-bit micro-units")
+    return micro
+
+
+def _c_float(x: float) -> str:
+    text = f"{x:.9g}"
+    if not any(c in text for c in ".en"):
+        text += ".0"
+    return text + "f"
+
+
+def _c_comment(text: str) -> str:
+    return text.replace("*/", "* /").replace("\n", " ")
+
+
+def _steps_per_second(value: float | None, default: float, spu: float, most: int) -> int:
+    si = default if value is None else value
+    if not (math.isfinite(si) and si > 0):
+        raise ValueError(f"motion limit {si!r} must be a positive number")
+    return max(1, min(most, round(si * spu)))
+
+
+def _entry(node: NodeSpec) -> dict[str, object]:
+    what = f"node {node.name!r}"
+    if node.kind not in KIND_UNITS:
+        raise ValueError(f"{what}: unknown kind {node.kind!r} (kinds: {', '.join(KIND_UNITS)})")
+    if node.unit != KIND_UNITS[node.kind]:
+        raise ValueError(
+            f"{what}: a {node.kind} node measures {KIND_UNITS[node.kind]}, not {node.unit}"
+        )
+    if not 1 <= node.address <= MAX_ADDRESS:
+        raise ValueError(f"{what}: address {node.address} is outside 1..{MAX_ADDRESS}")
+    if not (math.isfinite(node.steps_per_unit) and node.steps_per_unit > 0):
+        raise ValueError(f"{what}: steps_per_unit must be positive, got {node.steps_per_unit!r}")
+    lo, hi, home = (
+        _micro(v, f"{node.name}.{k}")
+        for k, v in (("lo", node.lo), ("hi", node.hi), ("home", node.home))
+    )
+    if not lo < hi:
+        raise ValueError(f"{what}: lower limit {node.lo} is not below upper limit {node.hi}")
+    if not lo <= home <= hi:
+        raise ValueError(f"{what}: home {node.home} is outside [{node.lo}, {node.hi}]")
+    stepper = node.kind in STEPPERS
+    spu = node.steps_per_unit
+    return {
+        "name": _c_comment(node.name).replace("\\", "\\\\").replace('"', '\\"'),
+        "macro": c_identifier(node.name),
+        "address": node.address,
+        "kind": node.kind,
+        "kind_enum": KIND_ENUMS[node.kind],
+        "unit": node.unit,
+        "unit_enum": "MPERL_UNIT_RAD" if node.unit == "rad" else "MPERL_UNIT_M",
+        "has_endstop": int(stepper and node.endstop),
+        "lo": lo,
+        "hi": hi,
+        "home": home,
+        "lo_si": f"{node.lo:.6g}",
+        "hi_si": f"{node.hi:.6g}",
+        "home_si": f"{node.home:.6g}",
+        "steps_per_unit": _c_float(spu),
+        "max_speed": _steps_per_second(
+            node.max_speed, DEFAULT_SPEED.get(node.kind, 1.0), spu, STEPPER_MAX_SPEED
+        )
+        if stepper
+        else 0,
+        "max_accel": _steps_per_second(
+            node.max_accel, DEFAULT_ACCEL.get(node.kind, 1.0), spu, STEPPER_MAX_ACCEL
+        )
+        if stepper
+        else 0,
+    }
+
+
+def _template() -> jinja2.Template:
+    try:
+        text = resources.files("mperl_compiler.templates").joinpath("nodes.h.j2").read_text()
+    except (ModuleNotFoundError, FileNotFoundError):  # running from a checkout, not installed
+        text = (Path(__file__).resolve().parents[2] / "templates" / "nodes.h.j2").read_text()
+    env = jinja2.Environment(
+        keep_trailing_newline=True, undefined=jinja2.StrictUndefined, autoescape=False
+    )
+    return env.from_string(text)
+
+
+def _compiler_name() -> str:
+    try:
+        return f"mperlc {metadata.version('mperl-compiler')}"
+    except metadata.PackageNotFoundError:  # not installed: a checkout
+        return "mperlc"
+
+
+def emit_firmware(module: str, nodes: list[NodeSpec], source: str) -> dict[str, str]:
+    """Render the node header of ``module``; returns ``{"firmware/<module>_nodes.h": text}``.
+
+    ``source`` names the .mperl file in the header's comment.  Raises ValueError for a node
+    that the firmware could not hold (bad kind, unit, address, limits, or duplicate address).
+    """
+    entries = [_entry(n) for n in nodes]
+    addresses = [n.address for n in nodes]
+    if len(set(addresses)) != len(addresses):
+        raise ValueError(f"duplicate bus addresses in {addresses}")
+    if sorted(addresses) != list(range(1, len(nodes) + 1)):
+        raise ValueError(f"bus addresses must be 1..{len(nodes)}, got {addresses}")
+    entries.sort(key=lambda e: int(e["address"]))  # type: ignore[call-overload]
+    seen: dict[str, int] = {}
+    for e in entries:  # `A_B.c` and `A.B_c` would share a macro: keep both, apart
+        macro = str(e["macro"])
+        if macro in seen:
+            e["macro"] = f"{macro}_{e['address']}"
+        seen[macro] = int(e["address"])  # type: ignore[call-overload]
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", module)
+    text = _template().render(
+        module=ident,
+        guard=f"MPERL_{ident.upper()}_NODES_H",
+        compiler=_c_comment(_compiler_name()),
+        source=_c_comment(source),
+        nodes=entries,
+    )
+    return {f"firmware/{ident}_nodes.h": text}
