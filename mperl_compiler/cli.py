@@ -1,0 +1,303 @@
+"""``mperlc``: the command line (CONTRACT §3).
+
+    mperlc FILE -o DIR          compile into DIR (controller, meshes, firmware, report)
+    mperlc check FILE           parse and analyse only; print the summary
+
+Exit status: 0 success, 1 an error in the source (or the output folder cannot be written),
+2 a usage error, 3 an internal error of the compiler (a bug: please report it).  No Python
+traceback reaches the user; set ``MPERLC_TRACEBACK=1`` to see one for an internal error.
+
+The heavy stages (``pipeline``: sympy, scipy, meshes) are imported only when needed, so
+``mperlc check`` and ``--help`` start fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import sys
+import tempfile
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+
+from .diagnostics import CompileError, SourceError, SourceErrors, render
+
+PROG = "mperlc"
+# Written into every build folder, so a later build knows it may replace the folder.
+MARKER = ".mperlc-build"
+MAX_ERRORS = 30  # beyond this many errors in one run, only their count is printed
+
+USAGE = """\
+mperlc FILE -o DIR [--scale S] [--allow-underactuated]
+       mperlc check FILE [--scale S] [--allow-underactuated]"""
+
+DESCRIPTION = """\
+Compile a kinematic description of a robot arm (a .mperl file) into a Python controller,
+printable STL parts, firmware headers and an analysis report.
+
+  mperlc robot.mperl -o build/   compile into build/ (replaced as a whole, atomically)
+  mperlc check robot.mperl       parse and analyse only; print the summary
+
+exit status: 0 ok, 1 error in the source or output folder, 2 usage error, 3 internal error"""
+
+
+class UsageError(Exception):
+    """A wrong command line: exit status 2."""
+
+
+class OutputError(Exception):
+    """The output folder cannot be written: exit status 1."""
+
+
+def version() -> str:
+    """The compiler's version, from the installed package or the checkout's pyproject."""
+    try:
+        from importlib.metadata import PackageNotFoundError
+        from importlib.metadata import version as dist_version
+
+        try:
+            return dist_version("mperl-compiler")
+        except PackageNotFoundError:
+            pass
+    except ImportError:  # pragma: no cover
+        pass
+    pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+    try:
+        for line in pyproject.read_text("utf-8").splitlines():
+            if line.startswith("version"):
+                return line.split("=", 1)[1].strip().strip('"')
+    except OSError:
+        pass
+    return "unknown"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse would print and exit; we decide the exit
+        raise UsageError(message)
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"the scale must be a positive number, not '{text}'")
+    return value
+
+
+def make_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog=PROG,
+        usage=USAGE,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("args", nargs="*", metavar="FILE",
+                        help="the .mperl file (after 'check' to only check it)")
+    parser.add_argument("-o", "--output", metavar="DIR",
+                        help="the folder to compile into (created, or replaced as a whole)")
+    parser.add_argument("--scale", type=_positive, metavar="S",
+                        help="scale factor of the printed parts (overrides Settings(scale=...))")
+    parser.add_argument("--allow-underactuated", action="store_true",
+                        help="compile a mechanism with fewer actuators than freedoms")
+    parser.add_argument("--version", action="version", version=f"{PROG} {version()}")
+    return parser
+
+
+def _pipeline():
+    """The analysis and backends: imported late, they pull in numpy, sympy and more."""
+    from . import pipeline
+
+    return pipeline
+
+
+# ---------------------------------------------------------------- output folder
+def check_output(out: Path, source: Path) -> None:
+    """Refuse an output folder that cannot or must not be replaced, before any work."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"the output '{out}' exists and is not a folder")
+    target = Path(os.path.abspath(out))
+    cwd = Path(os.path.abspath(os.getcwd()))
+    if target == cwd or target in cwd.parents:
+        raise UsageError(f"refusing to replace '{out}': it contains the current folder;"
+                         " choose a folder of its own, such as build/")
+    if target in Path(os.path.abspath(source)).parents:
+        raise UsageError(f"refusing to replace '{out}': it contains the source file")
+    if out.is_dir() and not (out / MARKER).exists():
+        try:
+            empty = not any(out.iterdir())
+        except OSError as error:
+            raise OutputError(f"cannot read the output folder '{out}': {error.strerror}") from None
+        if not empty:
+            raise UsageError(f"refusing to replace '{out}': it is not empty and was not made by"
+                             " mperlc; remove it or choose another folder")
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_atomically(out: Path, write) -> object:
+    """Build into a fresh folder next to ``out``, then swap it into place.
+
+    A failed build leaves the previous ``out`` untouched and no half-written folder: the new
+    folder is made on the same filesystem, renamed in only when complete, and the old one is
+    renamed away first and deleted last.
+    """
+    target = Path(os.path.abspath(out))
+    parent = target.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        fresh = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-", dir=parent))
+        fresh.chmod(0o777 & ~_umask())  # mkdtemp makes it private; a build folder is not
+    except OSError as error:
+        raise OutputError(f"cannot write to '{out}': {error.strerror or error}") from None
+    try:
+        result = write(fresh)
+        (fresh / MARKER).write_text(f"built by {PROG} {version()}\n", encoding="utf-8")
+        if target.is_symlink() or target.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
+            os.replace(target, old)  # onto the empty placeholder folder
+            try:
+                os.replace(fresh, target)
+            except OSError:
+                os.replace(old, target)
+                raise
+            if old.is_symlink():
+                old.unlink()
+            else:
+                shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(fresh, target)
+    except OSError as error:
+        shutil.rmtree(fresh, ignore_errors=True)
+        name = error.filename or out
+        raise OutputError(f"cannot write to '{name}': {error.strerror or error}") from None
+    except BaseException:
+        shutil.rmtree(fresh, ignore_errors=True)
+        raise
+    return result
+
+
+# ---------------------------------------------------------------- reporting
+def report(error: CompileError, source: str, filename: str) -> None:
+    """Print compiler errors as ``file:line:col: error: message`` with the line and a caret."""
+    errors = error.errors if isinstance(error, SourceErrors) else [error]
+    shown = 0
+    for item in errors:
+        if not isinstance(item, SourceError):
+            print(f"{PROG}: error: {item}", file=sys.stderr)
+            continue
+        if shown == MAX_ERRORS:
+            print(f"{PROG}: ... and {len(errors) - shown} more errors", file=sys.stderr)
+            break
+        print(render(item, source, filename), file=sys.stderr)
+        shown += 1
+
+
+def _warnings(analysis, source: str, filename: str) -> None:
+    for warning in getattr(analysis, "warnings", None) or ():
+        print(render(warning, source, filename), file=sys.stderr)
+
+
+# ---------------------------------------------------------------- main
+def run(argv: list[str]) -> int:
+    """The command itself; errors propagate as exceptions for :func:`main` to print."""
+    parser = make_parser()
+    if not argv:
+        parser.print_usage(sys.stderr)
+        print(f"{PROG}: error: give a file: {PROG} FILE -o DIR, or {PROG} check FILE",
+              file=sys.stderr)
+        return 2
+    args = parser.parse_args(argv)
+    checking = bool(args.args) and args.args[0] == "check" and len(args.args) == 2
+    if checking:
+        filename = args.args[1]
+        if args.output is not None:
+            raise UsageError("'check' writes nothing; drop -o or leave out 'check'")
+    elif len(args.args) == 1 and args.args[0] != "check":
+        filename = args.args[0]
+        if args.output is None:
+            raise UsageError(f"say where to put the outputs: {PROG} {filename} -o DIR")
+    elif args.args == ["check"]:
+        raise UsageError(f"give the file to check: {PROG} check FILE")
+    else:
+        raise UsageError(f"expected one file, got {len(args.args)}: {' '.join(args.args)}")
+
+    from .frontend import load, read_source
+
+    path = Path(filename)
+    if not path.is_file():
+        raise UsageError(f"cannot read '{filename}': "
+                         + ("it is a folder" if path.is_dir() else "no such file"))
+    if not checking:
+        check_output(Path(args.output), path)
+    try:
+        text = read_source(path)
+    except SourceError as error:  # not UTF-8: show the line as best we can
+        report(error, path.read_bytes().decode("utf-8", "replace"), filename)
+        return 1
+    except OSError as error:
+        print(f"{PROG}: error: cannot read '{filename}': {error.strerror}", file=sys.stderr)
+        return 1
+    try:
+        program = load(filename, text)
+        options: dict[str, object] = dict(program.options)
+        options["source"] = str(path)
+        options["source_dir"] = str(Path(os.path.abspath(path)).parent)
+        if args.scale is not None:  # the command line wins over Settings(...)
+            options["scale"] = args.scale
+        if args.allow_underactuated:
+            options["allow_underactuated"] = True
+        pipeline = _pipeline()
+        if checking:
+            analysis = pipeline.analyse(program, options)
+            _warnings(analysis, text, filename)
+            print(pipeline.summary_text(analysis))
+            return 0
+        messages = write_atomically(
+            Path(args.output), lambda folder: pipeline.build(program, options, folder)
+        )
+    except CompileError as error:
+        report(error, text, filename)
+        return 1
+    for message in messages or ():
+        print(message)
+    print(f"{PROG}: wrote {args.output}", file=sys.stderr)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``mperlc``; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return run(argv)
+    except UsageError as error:
+        print(f"usage: {USAGE}", file=sys.stderr)
+        print(f"{PROG}: error: {error}", file=sys.stderr)
+        return 2
+    except OutputError as error:
+        print(f"{PROG}: error: {error}", file=sys.stderr)
+        return 1
+    except SystemExit as exit_:  # --help and --version
+        return exit_.code if isinstance(exit_.code, int) else 0
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:  # noqa: BLE001 - the last line of defence: never a traceback
+        if os.environ.get("MPERLC_TRACEBACK"):
+            traceback.print_exc()
+        detail = " ".join(f"{type(error).__name__}: {error}".split())
+        print(f"{PROG}: internal error: {detail} (this is a bug in mperlc; please report it"
+              " with the input file)", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())
