@@ -61,10 +61,14 @@ def did_you_mean(name: str, candidates) -> str:
 def render(error: SourceError, source: str, filename: str) -> str:
     """Format one error as ``file:line:col: error: message`` plus the line and a caret."""
     span = error.span or NOWHERE
-    lines = source.splitlines()
+    # Lines as the parser counts them: only "\n" ends one (splitlines would also split at
+    # form feeds and U+2028, and the caret would land on the wrong line).
+    lines = [line.removesuffix("\r") for line in source.split("\n")]
     out = [f"{filename}:{span.line}:{span.column}: {error.severity}: {error.message}"]
     if 1 <= span.line <= len(lines):
-        text = lines[span.line - 1].expandtabs(1)
+        # One column per character: tabs become one space, invisible characters a visible mark.
+        text = "".join(c if c.isprintable() else " " if c == "\t" else "\ufffd"
+                       for c in lines[span.line - 1])
         out.append(f"    {text}")
         width = 1
         if span.end_line == span.line and span.end_column and span.end_column > span.column:
