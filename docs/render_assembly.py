@@ -25,9 +25,31 @@ def read_stl(path: Path) -> np.ndarray:
     return np.frombuffer(data, dtype=record, count=count, offset=84)["vertices"].astype(float)
 
 
+def subdivide(tris: np.ndarray, max_triangles: int, rounds: int = 4) -> np.ndarray:
+    """Split long triangles in four until no edge is longer than a 40th of the scene.
+
+    matplotlib paints polygons back to front by their mean depth, so one long sliver across
+    a plate gets drawn over the parts standing on it; short triangles sort correctly.
+    """
+    pts = tris.reshape(-1, 3)
+    longest = np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)) / 40 or 1.0
+    for _ in range(rounds):
+        edges = np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2).max(axis=1)
+        long = edges > longest
+        if not long.any() or len(tris) + 3 * long.sum() > max_triangles:
+            break
+        a, b, c = (tris[long, i] for i in range(3))
+        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+        tris = np.concatenate([tris[~long], np.stack([a, ab, ca], 1), np.stack([ab, b, bc], 1),
+                               np.stack([ca, bc, c], 1), np.stack([ab, bc, ca], 1)])
+    if len(tris) > max_triangles:  # keep big assemblies quick to draw
+        tris = tris[np.linspace(0, len(tris) - 1, max_triangles).astype(int)]
+    return tris
+
+
 def render(tris: np.ndarray, out: Path, elev: float = 28.0, azim: float = -60.0,
            size: tuple[float, float] = (8.0, 6.0), dpi: int = 150,
-           max_triangles: int = 60_000) -> None:
+           max_triangles: int = 120_000) -> None:
     """Draw ``tris`` shaded in a 3-D axes and save it to ``out``."""
     import matplotlib
 
@@ -35,19 +57,21 @@ def render(tris: np.ndarray, out: Path, elev: float = 28.0, azim: float = -60.0,
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    if len(tris) > max_triangles:  # keep big assemblies quick to draw
-        tris = tris[np.linspace(0, len(tris) - 1, max_triangles).astype(int)]
+    tris = subdivide(tris, max_triangles)
     normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     lengths = np.linalg.norm(normals, axis=1, keepdims=True)
     normals = np.divide(normals, lengths, out=np.zeros_like(normals), where=lengths > 0)
-    light = np.array([0.4, -0.5, 0.77])
-    shade = 0.35 + 0.65 * np.clip(normals @ (light / np.linalg.norm(light)), 0.0, 1.0)
-    base = np.array([0.25, 0.5, 0.85])
+    light = np.array([0.3, -0.6, 0.75])
+    lambert = normals @ (light / np.linalg.norm(light))
+    shade = 0.25 + 0.6 * np.clip(lambert, 0.0, 1.0) + 0.15 * np.clip(-lambert, 0.0, 1.0)
+    base = np.array([0.95, 0.62, 0.25])  # PLA orange
     colours = np.clip(shade[:, None] * base, 0, 1)
 
     fig = plt.figure(figsize=size)
     ax = fig.add_subplot(projection="3d")
-    ax.add_collection3d(Poly3DCollection(tris, facecolors=colours, edgecolors="none"))
+    # Edges in the face colour close the hairline gaps between neighbouring triangles.
+    ax.add_collection3d(Poly3DCollection(tris, facecolors=colours, edgecolors=colours,
+                                         linewidths=0.2))
     lo, hi = tris.reshape(-1, 3).min(axis=0), tris.reshape(-1, 3).max(axis=0)
     centre, half = (lo + hi) / 2, (hi - lo).max() / 2 or 1.0
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):

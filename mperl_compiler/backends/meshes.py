@@ -69,14 +69,17 @@ def emit_meshes(
     module: str, parts: list[PartSpec], anchors: list[AnchorSpec], options: dict
 ) -> MeshFiles:
     """{"meshes/<component>.stl": binary STL, "<module>_assembly.stl": ..., "bom.csv": ...}"""
-    scale = float(options.get("scale", dim.DEFAULT_SCALE))
+    # A key present with None (an unset command-line option) means the default too.
+    scale = float(options.get("scale") or dim.DEFAULT_SCALE)
     if not (math.isfinite(scale) and scale > 0):
         raise SourceError(f"scale must be a positive number (got {scale:g})")
-    bed = tuple(float(b) for b in options.get("bed", dim.DEFAULT_BED))
+    bed = tuple(float(b) for b in options.get("bed") or dim.DEFAULT_BED)
+    if len(bed) != 3 or min(bed) <= 0:
+        raise SourceError(f"bed takes three positive sizes in mm, x y z (got {bed})")
     base_dir = options.get("source_dir")
     if base_dir is None and options.get("source"):
         base_dir = os.path.dirname(os.path.abspath(str(options["source"])))
-    default_motor = _motor(str(options.get("motor", dim.DEFAULT_MOTOR)))
+    default_motor = _motor(str(options.get("motor") or dim.DEFAULT_MOTOR))
     per_component = dict(options.get("motors") or {})
 
     out = MeshFiles()
@@ -89,7 +92,7 @@ def emit_meshes(
         ctx = PartContext(scale=scale, motor=motor or default_motor)
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
-            body = load_geometry(spec.geometry, base_dir)
+            body = load_geometry(spec.geometry, base_dir, spec.name)
             part = Part([body], dict(part.hardware) if part else {}, [])
         built[spec.name] = part
         nodes = node_count(spec)
@@ -105,8 +108,10 @@ def emit_meshes(
     ctx = PartContext(scale=scale, motor=default_motor)
     for anchor in anchors:
         anchored = built.get(anchor.component)
-        footprint = footprint_of([(b.solid, b.placement) for b in anchored.bodies]) if anchored \
-            else None
+        # Only the first body is fixed to the input frame (a cable's far eyelet, a rail's
+        # carriage move away from it), so only it stands on the plate.
+        footprint = footprint_of([(b.solid, b.placement) for b in anchored.bodies[:1]]) \
+            if anchored else None
         plate = base_plate(footprint)
         name = f"{anchor.component}.base"
         _emit_part(out, name, anchor.component, plate, as_matrix(anchor.world), ctx, bed,

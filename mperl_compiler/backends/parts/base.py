@@ -70,7 +70,8 @@ class Body:
 @dataclass
 class Part:
     """A component's printed bodies, the bought hardware they take (item -> count) and any
-    notes for the user (reported as warnings)."""
+    notes for the user (reported as warnings).  ``bodies[0]`` is the piece fixed to the
+    input frame (what an anchor's base plate carries)."""
 
     bodies: list[Body]
     hardware: dict[str, int] = field(default_factory=dict)

@@ -15,26 +15,28 @@ from ...diagnostics import SourceError
 from .base import Body
 
 
-def load_geometry(path: str, base_dir: str | None) -> Body:
-    """Load ``path`` (relative to ``base_dir``) as a watertight solid; SourceError if not."""
+def load_geometry(path: str, base_dir: str | None, component: str = "") -> Body:
+    """Load ``path`` (relative to ``base_dir``) as a watertight solid; SourceError if not.
+    Messages name ``component`` so the caller can attach its source position."""
     import trimesh
 
+    who = f"{component}: " if component else ""
     full = path if os.path.isabs(path) or base_dir is None else os.path.join(base_dir, path)
     if not os.path.isfile(full):
-        raise SourceError(f"geometry file '{path}' not found (looked for {full})")
+        raise SourceError(f"{who}geometry file '{path}' not found (looked for {full})")
     try:
         mesh = trimesh.load(full, force="mesh")
     except Exception as exc:  # noqa: BLE001 -- trimesh raises many kinds on a bad file
-        raise SourceError(f"cannot read geometry file '{path}': {exc}") from None
+        raise SourceError(f"{who}cannot read geometry file '{path}': {exc}") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise SourceError(f"geometry file '{path}' holds no triangles")
+        raise SourceError(f"{who}geometry file '{path}' holds no triangles")
     if not (mesh.is_watertight and mesh.is_volume and mesh.volume > 0):
         raise SourceError(
-            f"geometry file '{path}' is not a closed solid (watertight: {mesh.is_watertight},"
+            f"{who}geometry file '{path}' is not a closed solid (watertight: {mesh.is_watertight},"
             f" volume: {mesh.volume:.3g} mm^3); a printable part must be one"
         )
     solid = Manifold(Mesh(vert_properties=np.asarray(mesh.vertices, dtype=np.float32),
                           tri_verts=np.asarray(mesh.faces, dtype=np.uint32)))
     if solid.is_empty():
-        raise SourceError(f"geometry file '{path}' is not a manifold solid ({solid.status()})")
+        raise SourceError(f"{who}geometry file '{path}' is not a manifold ({solid.status()})")
     return Body(solid)
