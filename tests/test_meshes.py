@@ -217,9 +217,18 @@ def test_bad_custom_geometry_is_a_source_error(tmp_path: Path) -> None:
     open_box = trimesh.Trimesh(box.vertices, box.faces[:-2])
     open_box.export(tmp_path / "open.stl")
     for name, message in (("open.stl", "not a closed solid"), ("missing.stl", "not found")):
-        with pytest.raises(SourceError, match=message):
-            emit_meshes("m", [spec("B", "Beam", geometry=name)], [],
+        with pytest.raises(SourceError, match=message) as error:
+            emit_meshes("m", [spec("Arm2.B0", "Beam", geometry=name)], [],
                         {"source": str(tmp_path / "robot.mperl")})
+        assert error.value.span is None and error.value.message.startswith("Arm2.B0: ")
+
+
+def test_bad_options_are_reported() -> None:
+    beam = [spec("B", "Beam")]
+    assert emit_meshes("m", beam, [], {"scale": None, "bed": None, "motor": None})
+    for options in ({"scale": 0}, {"scale": -1.0}, {"bed": (220, 220)}, {"motor": "servo"}):
+        with pytest.raises(SourceError):
+            emit_meshes("m", beam, [], options)
 
 
 def test_oversize_part_is_reported() -> None:
@@ -266,8 +275,6 @@ def test_bill_of_materials() -> None:
     assert bom[dim.B608.name] == 2 + 1 + 1  # beam ends, sensed pin, lead screw end
     assert bom[dim.LM8UU.name] == 2
     assert any(item.startswith("T8 lead screw") for item in bom)
-    with pytest.raises(SourceError, match="unknown motor"):
-        emit_meshes("m", parts, [], {"motor": "servo"})
 
 
 def test_forty_components_build_quickly() -> None:

@@ -70,16 +70,16 @@ def emit_meshes(
 ) -> MeshFiles:
     """{"meshes/<component>.stl": binary STL, "<module>_assembly.stl": ..., "bom.csv": ...}"""
     # A key present with None (an unset command-line option) means the default too.
-    scale = float(options.get("scale") or dim.DEFAULT_SCALE)
+    scale = float(_given(options, "scale", dim.DEFAULT_SCALE))
     if not (math.isfinite(scale) and scale > 0):
         raise SourceError(f"scale must be a positive number (got {scale:g})")
-    bed = tuple(float(b) for b in options.get("bed") or dim.DEFAULT_BED)
+    bed = tuple(float(b) for b in _given(options, "bed", dim.DEFAULT_BED))
     if len(bed) != 3 or min(bed) <= 0:
         raise SourceError(f"bed takes three positive sizes in mm, x y z (got {bed})")
     base_dir = options.get("source_dir")
     if base_dir is None and options.get("source"):
         base_dir = os.path.dirname(os.path.abspath(str(options["source"])))
-    default_motor = _motor(str(options.get("motor") or dim.DEFAULT_MOTOR))
+    default_motor = _motor(str(_given(options, "motor", dim.DEFAULT_MOTOR)))
     per_component = dict(options.get("motors") or {})
 
     out = MeshFiles()
@@ -275,6 +275,11 @@ def _bom_csv(bom: dict[str, tuple[int, list[str]]]) -> str:
         if n > 0:
             writer.writerow([category(item), item, n, " ".join(users)])
     return buf.getvalue()
+
+
+def _given(options: dict, key: str, default: object) -> object:
+    value = options.get(key)
+    return default if value is None else value
 
 
 def _motor(name: str) -> dim.Motor:
