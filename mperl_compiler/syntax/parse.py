@@ -181,7 +181,7 @@ class _Builder(Transformer_NonRecursive):
         arrows = [self._tok(t) for t in children[1::2]]
         return ast.ChainExpr(items, arrows, **self._span(meta))
 
-    def _binop(op):  # noqa: N805 - a factory used in the class body
+    def _binop(op):  # a factory for the operator callbacks below, not a method
         @v_args(meta=True)
         def build(self, meta, children):
             left, right = children
@@ -351,6 +351,10 @@ def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
         if ch == '"':
             return SourceError("this string is not closed: it needs a '\"' on the same line", span)
         allowed = _expected(set(err.allowed or ()) - {"_NL"})
+        at = piece.start + err.pos_in_stream
+        if ch == ">" and at > 0 and text[at - 1] == "-":  # '->' where it cannot stand
+            return SourceError(f"unexpected '->'; expected {allowed or 'something else'}",
+                               Span(span.line, span.column - 1, span.line, span.column + 1))
         message = f"unexpected character {describe_char(ch)}"
         if ch in "!@$%^&|;`'\\<>~":
             message += " (MPERL has only + - * / ** for arithmetic)" if ch in "^%" else ""
