@@ -30,6 +30,7 @@ import keyword
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import pairwise
 from pathlib import PurePath
 
 from .components import KINDS, Arg
@@ -195,7 +196,7 @@ def serial_chains(components: list[str], edges: list[tuple[str, str]]) -> list[l
         before = extend(u, pred, forward=False)
         after = extend(v, succ, forward=True)
         path = [*reversed(before), u, v, *after]
-        covered.update(zip(path, path[1:]))
+        covered.update(pairwise(path))
         chains.append(path)
     on_a_chain = {c for chain in chains for c in chain}
     chains += [[c] for c in components if c not in on_a_chain]
@@ -304,12 +305,12 @@ class Checker:
         name = statement.name
         if isinstance(value, Structure):
             self.finalize(value, scope, direct=name)
-            if value.single != name:
+            if value.single is None:  # a chain or system, not a component or its alias
                 self.systems.setdefault(name, list(value.components))
-        elif isinstance(value, float):
-            pass
-        elif isinstance(value, tuple) and all(isinstance(v, float) for v in value):
-            pass
+        elif isinstance(value, float) or (
+            isinstance(value, tuple) and all(isinstance(v, float) for v in value)
+        ):
+            pass  # a named number or point
         elif isinstance(value, UserComponent):
             raise SourceError(
                 f"'{value.node.name}' is a component definition; make one with"
@@ -853,7 +854,7 @@ class Checker:
             )
         rec = base.chains[int(value)]
         path = rec.components
-        return Structure(list(path), list(zip(path, path[1:])), [rec], rec.name or base.label)
+        return Structure(list(path), list(pairwise(path)), [rec], rec.name or base.label)
 
     def attribute(self, node: ast.Attribute, scope: _Scope) -> Structure:
         full = ast.dotted(node)
@@ -994,4 +995,4 @@ def resolve(module: ast.Module, path: str, source: str) -> Program:
     return Checker(module, path, source).run()
 
 
-__all__ = ["resolve", "module_name", "serial_chains", "Structure", "SETTINGS", "RESERVED"]
+__all__ = ["RESERVED", "SETTINGS", "Structure", "module_name", "resolve", "serial_chains"]
