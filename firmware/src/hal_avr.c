@@ -11,6 +11,7 @@
 #include <util/delay.h>
 
 #include "hal.h"
+#include "node_config.h"
 #include "stepper.h"
 
 #define RX_SIZE 64u /* a power of two */
@@ -178,7 +179,7 @@ static int32_t adc_read(void)
 
 int32_t hal_sensor_raw(uint8_t kind, uint8_t *ok)
 {
-    if (kind == 6u) { /* MPERL_KIND_LOAD_CELL */
+    if (kind == MPERL_KIND_LOAD_CELL) {
         return hx711_read(ok);
     }
     *ok = 1;

@@ -11,6 +11,7 @@
  * ("raw N" sets the sensor reading, "quit") and exits when stdin closes.
  */
 #define _DEFAULT_SOURCE
+#define _XOPEN_SOURCE 600
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>

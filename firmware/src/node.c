@@ -407,8 +407,10 @@ static void poll_stepper(node_t *n, uint32_t now)
         if (!m.moving) {
             n->homing = 0;
         }
-    } else if (n->endstop && m.speed < 0) {
-        /* Hit the switch in normal motion: the counter had slipped; stop where we are. */
+    } else if (n->endstop && m.speed < 0 &&
+               m.pos > n->lo_steps + 4 + (n->hi_steps - n->lo_steps) / 64) {
+        /* The switch closed well above the lower limit: the counter had slipped (lost
+         * steps).  Stop at once; the node must be homed again. */
         motion_halt_at(n, n->lo_steps);
         n->latched |= FLAG_FAULT | FLAG_STOPPED;
         n->homed = 0;

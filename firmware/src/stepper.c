@@ -99,7 +99,7 @@ void stepper_control(stepper_t *s)
 {
     int32_t v = s->v_q8;
     int32_t speed = v < 0 ? -v : v;
-    int32_t dist, adist, dir, speed_steps, stop_dist, prev;
+    int32_t dist, adist, dir, speed_steps, vmax_steps, want;
 
     if (s->stopping) {
         speed -= s->dv_q8;
@@ -115,7 +115,7 @@ void stepper_control(stepper_t *s)
     dist = s->target - s->pos;
     adist = dist < 0 ? -dist : dist;
     dir = dist > 0 ? 1 : (dist < 0 ? -1 : 0);
-    if (dist == 0 && speed <= s->vfloor_q8) {
+    if (dist == 0 && speed <= s->vfloor_q8 + s->dv_q8) {
         set_velocity(s, 0);
         return;
     }
@@ -128,24 +128,31 @@ void stepper_control(stepper_t *s)
         set_velocity(s, v < 0 ? -speed : speed);
         return;
     }
+    /* The fastest speed from which the motor can still stop on the target, looking one
+     * period ahead: v = sqrt(2 a d).  Follow it, changing speed by at most dv a period. */
     speed_steps = speed >> 8;
-    /* Distance to brake from here, plus what one more period at this speed covers. */
-    stop_dist = (speed_steps * speed_steps) / (2L * s->accel) + speed_steps / STEPPER_CONTROL_HZ +
-                1L;
-    prev = speed;
-    if (adist <= stop_dist) {
-        speed -= s->dv_q8;
-        if (speed < s->vfloor_q8) {
-            speed = s->vfloor_q8; /* creep the last steps at the start/stop speed */
-        }
-    } else if (speed == 0) {
-        speed = s->vfloor_q8;
-    } else {
-        speed += s->dv_q8;
+    adist -= speed_steps / STEPPER_CONTROL_HZ;
+    if (adist < 1) {
+        adist = 1;
     }
-    if (speed > s->vmax_q8) {
-        /* A lowered limit (homing) is reached by braking one dv at a time. */
-        speed = prev - s->dv_q8 > s->vmax_q8 ? prev - s->dv_q8 : s->vmax_q8;
+    vmax_steps = s->vmax_q8 >> 8;
+    if (adist >= (vmax_steps * vmax_steps) / (2L * s->accel) + 1L) {
+        want = s->vmax_q8;
+    } else {
+        want = isqrt32(2L * s->accel * adist) * 256L;
+    }
+    if (want > s->vmax_q8) {
+        want = s->vmax_q8;
+    }
+    if (speed == 0) {
+        speed = s->vfloor_q8;
+    } else if (speed < want) {
+        speed = speed + s->dv_q8 < want ? speed + s->dv_q8 : want;
+    } else {
+        speed = speed - s->dv_q8 > want ? speed - s->dv_q8 : want;
+    }
+    if (speed < s->vfloor_q8) {
+        speed = s->vfloor_q8; /* creep the last steps at the start/stop speed */
     }
     set_velocity(s, dir * speed);
 }
@@ -167,8 +174,8 @@ int8_t stepper_tick(stepper_t *s)
     }
     s->phase -= 65536UL;
     step = s->v_q8 > 0 ? 1 : -1;
-    if (s->pos == s->target && !s->stopping && s->v_q8 <= s->vfloor_q8 &&
-        s->v_q8 >= -s->vfloor_q8) {
+    if (s->pos == s->target && !s->stopping && s->v_q8 <= s->vfloor_q8 + s->dv_q8 &&
+        s->v_q8 >= -(s->vfloor_q8 + s->dv_q8)) {
         /* Arrived at creep speed: do not step past the target. */
         set_velocity(s, 0);
         return 0;
