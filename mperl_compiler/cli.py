@@ -152,6 +152,9 @@ def write_atomically(out: Path, write) -> object:
     """
     target = Path(os.path.abspath(out))
     parent = target.parent
+    existing = next(p for p in parent.parents if p.exists()) if not parent.exists() else parent
+    if not existing.is_dir():
+        raise OutputError(f"cannot write to '{out}': '{existing}' is a file, not a folder")
     try:
         parent.mkdir(parents=True, exist_ok=True)
         fresh = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-", dir=parent))
