@@ -582,7 +582,7 @@ class Bus:
             raise ValueError(f"address {address} is outside 1..{MAX_NODE}")
         try:
             reply = self._exchange(address, cmd, payload)
-        except NodeTimeout:
+        except BusError:  # silent node, or a failed port: stop everything that still listens
             self._emergency_stop(address)
             raise
         self._seen.add(address)
@@ -765,9 +765,14 @@ class SerialBus(Bus):
         attempts = 1 + max(0, self.retries)
         with self._lock:
             for _ in range(attempts):
-                self._serial.reset_input_buffer()  # a late reply to an earlier try
-                self._send(request)
-                reply = self._await_reply(address, cmd | REPLY)
+                try:
+                    self._serial.reset_input_buffer()  # a late reply to an earlier try
+                    self._send(request)
+                    reply = self._await_reply(address, cmd | REPLY)
+                except OSError as e:  # pyserial's SerialException is an OSError
+                    raise BusError(
+                        f"serial port {self.port} failed talking to {self.describe(address)}: {e}"
+                    ) from e
                 if reply is not None:
                     return reply
         raise self._timeout(address, cmd, attempts)
@@ -787,7 +792,10 @@ class SerialBus(Bus):
 
     def _broadcast(self, cmd: int, payload: bytes = b"") -> None:
         with self._lock:
-            self._send(encode_frame(Frame(BROADCAST, HOST, cmd, payload)))
+            try:
+                self._send(encode_frame(Frame(BROADCAST, HOST, cmd, payload)))
+            except OSError as e:
+                raise BusError(f"serial port {self.port} failed: {e}") from e
 
 
 class MixedBus(Bus):
