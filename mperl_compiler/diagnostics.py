@@ -69,10 +69,17 @@ def render(error: SourceError, source: str, filename: str) -> str:
         # One column per character: tabs become one space, invisible characters a visible mark.
         text = "".join(c if c.isprintable() else " " if c == "\t" else "\ufffd"
                        for c in lines[span.line - 1])
-        out.append(f"    {text}")
         width = 1
         if span.end_line == span.line and span.end_column and span.end_column > span.column:
             width = span.end_column - span.column
-        out.append("    " + " " * (span.column - 1) + "^" + "~" * (width - 1))
+        column = span.column - 1
+        if len(text) > 120:  # show a window around the column, not a whole generated line
+            first = max(0, column - 50)
+            last = first + 100
+            column = column - first + (3 if first else 0)
+            text = ("..." if first else "") + text[first:last] + ("..." if last < len(text) else "")
+            width = max(1, min(width, len(text) - column))
+        out.append(f"    {text}")
+        out.append("    " + " " * column + "^" + "~" * (width - 1))
     out.extend(f"note: {note}" for note in error.notes)
     return "\n".join(out)

@@ -26,6 +26,7 @@ Naming, beyond CONTRACT §2:
 
 from __future__ import annotations
 
+import difflib
 import keyword
 import re
 from collections.abc import Callable
@@ -158,6 +159,15 @@ def _describe_value(value: object) -> str:
     if isinstance(value, Structure):
         return f"'{value.label}'"
     return "something else"
+
+
+def _suggest(name: str, candidates: list[str]) -> str:
+    """did_you_mean, a little more willing for short names (R1 for R0, B2 for B1)."""
+    hint = did_you_mean(name, candidates)
+    if hint or len(name) > 3:
+        return hint
+    close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.5)
+    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 # ---------------------------------------------------------------- serial chains
@@ -511,9 +521,8 @@ class Checker:
         else:
             raise SourceError(f"expected {what} (x, y, z), found {describe(node)}", node.span)
         if len(values) != 3:
-            raise SourceError(
-                f"{what} has three coordinates (x, y, z), not {len(values)}", node.span
-            )
+            axes = "(roll, pitch, yaw) angles" if what == "rpy" else "coordinates (x, y, z)"
+            raise SourceError(f"{what} has three {axes}, not {len(values)}", node.span)
         return values  # type: ignore[return-value]
 
     def parameter(self, key: ast.Expr, structure: Structure, scope: _Scope) -> Param:
@@ -632,7 +641,7 @@ class Checker:
         if name in STATEMENTS:
             return SourceError(f"'{name}' is a statement of its own, not a value", node.span)
         candidates = [n for n, v in self.env.items() if v is not POISON] + list(scope.params)
-        return SourceError(f"'{name}' is not defined{did_you_mean(name, candidates)}", node.span)
+        return SourceError(f"'{name}' is not defined{_suggest(name, candidates)}", node.span)
 
     def structure(self, node: ast.Expr, scope: _Scope, role: str) -> Structure:
         """A value that must be a component, chain or system."""
