@@ -1,0 +1,221 @@
+"""Several node simulators as processes on one emulated RS-485 bus, driven by SerialBus.
+
+Each node_host process gets its own pseudo terminal; a hub thread joins them and the host's
+pty into one multi-drop bus (every byte written by one party reaches all the others, as on
+RS-485), so the host talks to all nodes through one SerialBus, with real pyserial I/O.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import shutil
+import subprocess
+import threading
+import time
+import tty
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from mperl_compiler.runtime import bus
+
+serial = pytest.importorskip("serial")
+
+ROOT = Path(__file__).resolve().parents[1]
+FIRMWARE = ROOT / "firmware"
+NODE_HOST = FIRMWARE / "build" / "node_host"
+NAMES = {1: "R0.yaw", 2: "P1.x", 3: "S0.bend_pitch"}  # firmware/test/test_robot_nodes.h
+
+pytestmark = pytest.mark.skipif(
+    shutil.which("gcc") is None or shutil.which("make") is None, reason="needs gcc and make"
+)
+
+
+class PtyHub:
+    """A multi-drop bus of pseudo terminals, forwarded by a thread."""
+
+    def __init__(self) -> None:
+        self._parties: list[int] = []
+        self._keep: list[int] = []
+        self._lock = threading.Lock()
+        self._running = True
+        self.host_path = self._new_pty(keep=True)
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _new_pty(self, keep: bool) -> str:
+        master, slave = os.openpty()
+        tty.setraw(slave)
+        os.set_blocking(master, False)
+        path = os.ttyname(slave)
+        with self._lock:
+            self._parties.append(master)
+        if keep:
+            self._keep.append(slave)
+        else:
+            self._pending = slave
+        return path
+
+    def add_node(self) -> tuple[str, int]:
+        """A new pty for a node: its path, and our copy of the slave end (close it once the
+        node has opened the path, so that the node's death reads as EIO here)."""
+        path = self._new_pty(keep=False)
+        return path, self._pending
+
+    def _run(self) -> None:
+        while self._running:
+            with self._lock:
+                parties = list(self._parties)
+            try:
+                readable, _, _ = select.select(parties, [], [], 0.02)
+            except (OSError, ValueError):
+                continue
+            for fd in readable:
+                try:
+                    data = os.read(fd, 4096)
+                except BlockingIOError:
+                    continue
+                except OSError:  # EIO: the node at the far end is gone
+                    self._drop(fd)
+                    continue
+                for other in parties:
+                    if other != fd:
+                        try:
+                            os.write(other, data)
+                        except OSError:  # full or gone: that party misses the bytes
+                            pass
+
+    def _drop(self, fd: int) -> None:
+        with self._lock:
+            if fd in self._parties:
+                self._parties.remove(fd)
+        os.close(fd)
+
+    def close(self) -> None:
+        self._running = False
+        self._thread.join(timeout=2)
+        for fd in self._parties + self._keep:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+class Node:
+    """A node_host process on one of the hub's ptys."""
+
+    def __init__(self, hub: PtyHub, address: int, *extra: str) -> None:
+        path, slave = hub.add_node()
+        self.address = address
+        self.proc = subprocess.Popen(
+            [str(NODE_HOST), "--node", str(address), "--device", path, "--control-stdin", *extra],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        assert self.proc.stdout is not None
+        assert self.proc.stdout.readline().strip() == path  # it has opened the device
+        os.close(slave)
+
+    def control(self, line: str) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
+
+    def kill(self) -> None:
+        self.proc.kill()
+        self.proc.wait(timeout=5)
+
+
+@pytest.fixture(scope="module")
+def built() -> None:
+    result = subprocess.run(
+        ["make", "-C", str(FIRMWARE), "host"], check=False, capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+@pytest.fixture
+def robot(built) -> Iterator[tuple[bus.SerialBus, dict[int, Node]]]:
+    hub = PtyHub()
+    nodes = {
+        1: Node(hub, 1),
+        2: Node(hub, 2),
+        3: Node(hub, 3, "--sensor-raw", "5000"),
+    }
+    link = bus.SerialBus(hub.host_path, names=NAMES)
+    try:
+        yield link, nodes
+    finally:
+        link.close()
+        for node in nodes.values():
+            node.kill()
+        hub.close()
+
+
+def test_three_nodes_reach_their_targets(robot):
+    link, nodes = robot
+    kinds = {a: link.ping(a).kind for a in NAMES}
+    assert kinds == {1: "rotary_stepper", 2: "linear_stepper", 3: "load_cell"}
+    # R0.yaw has an endstop: it refuses targets until homed.
+    with pytest.raises(bus.NodeError) as err:
+        link.set_target(1, 0.7)
+    assert err.value.status == bus.NOT_HOMED
+    link.home(1)
+    assert link.wait([1], timeout=10)[1].homed
+    assert link.read_state(1) == pytest.approx(0.0, abs=2e-3)
+
+    link.set_target(1, 0.7)
+    link.set_target(2, 0.06)  # 1 cm at 1 cm/s
+    assert link.state(1).moving
+    states = link.wait([1, 2], timeout=10)
+    step_rad, step_m = 1 / 509.295818, 1 / 400000
+    assert states[1].position == pytest.approx(0.7, abs=step_rad)
+    assert states[2].position == pytest.approx(0.06, abs=step_m)
+    assert link.read_state(1) == pytest.approx(0.7, abs=step_rad)
+    assert link.read_sensor(1).raw == round(0.7 * 509.295818)
+
+    # A refused target leaves the others' motion and its own position alone.
+    with pytest.raises(bus.NodeError) as err:
+        link.set_target(1, 1.6)
+    assert err.value.status == bus.OUT_OF_LIMITS
+    assert link.read_state(1) == pytest.approx(0.7, abs=step_rad)
+
+    # The load cell was zeroed at power-up; 250000 counts later it reads 0.25 rad.
+    nodes[3].control("raw 255000")
+    deadline = time.monotonic() + 2
+    while link.read_sensor(3).raw != 255000 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    reading = link.read_sensor(3)
+    assert (reading.raw, reading.value) == (255000, pytest.approx(0.25))
+    with pytest.raises(bus.NodeError) as err:
+        link.set_target(3, 0.1)
+    assert err.value.status == bus.UNSUPPORTED
+
+
+def test_killed_node_times_out_and_the_others_stop(robot):
+    link, nodes = robot
+    link.set_target(2, 0.2)  # a long move: 0.15 m at 0.01 m/s
+    link.read_sensor(3)
+    time.sleep(0.3)
+    moving = link.state(2)
+    assert moving.moving and not moving.stopped
+    nodes[3].kill()
+    start = time.monotonic()
+    with pytest.raises(bus.NodeTimeout) as err:
+        link.read_sensor(3)
+    elapsed = time.monotonic() - start
+    assert err.value.address == 3 and err.value.name == "S0.bend_pitch"
+    message = str(err.value)
+    assert "'S0.bend_pitch' (address 3)" in message and "READ_SENSOR" in message
+    assert "STOP" in message
+    assert elapsed < 1.0  # 4 attempts of 50 ms, and the STOPs
+    assert link.state(2).stopped
+    time.sleep(0.3)
+    after = link.state(2)
+    assert not after.moving
+    assert 0.05 < after.position < 0.2  # it stopped part-way
+    assert link.state(1).stopped
