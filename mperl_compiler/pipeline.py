@@ -98,7 +98,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     runtime = runtime_model(model, statics)
     kin = Kinematics(runtime)
     home = _solve_home(program, kin)
-    mobility = analyse_mobility(model, g, kin, home)
+    mobility = _generic_mobility(model, g, kin, home)
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
     runtime["home"] = home.tolist()
@@ -119,6 +119,29 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     )
 
 
+def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarray) -> Mobility:
+    """Mobility at a generic configuration: home may sit on a singularity (a UR5 at zero
+    has its wrist axes aligned), which would under-count freedoms; a few assembled
+    configurations near it are measured too and the most mobile one is kept."""
+    from .runtime.core import solve_least_squares
+
+    rng = np.random.default_rng(1)
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
+    candidates = [home]
+    for _ in range(3):
+        x = home.copy()
+        x[kin.solvable] += rng.uniform(-0.05, 0.05, kin.solvable.size) * span[kin.solvable]
+        x = np.clip(x, kin.lo, kin.hi)
+        if kin.closures:
+            fun = lambda v: kin.residual(v, kin.closures)  # noqa: E731
+            x, _, ok = solve_least_squares(fun, x, kin.solvable, kin.lo, kin.hi, kin.periodic)
+            if not ok:
+                continue
+        candidates.append(x)
+    results = [analyse_mobility(model, g, kin, x) for x in candidates]
+    return max(results, key=lambda m: (m.dof, m.independent_actuators, -len(m.free_motions)))
+
+
 def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
     x0 = start_state(kin)
     rng = np.random.default_rng(0)
@@ -136,7 +159,7 @@ def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
     # modes), start in the best-conditioned one, farthest from a singularity.
     found = []
     err = float("inf")
-    for attempt in range(12):
+    for attempt in range(40):
         start = x0 if attempt == 0 else kin._random(rng, x0)
         x, e, ok = kin.solve_target(start, target, rng, restarts=10 if attempt == 0 else 0)
         err = min(err, e)

@@ -362,18 +362,45 @@ class Kinematics:
 
     # ---- inverse kinematics
     def solve_target(self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30):
-        """All solvable variables reaching ``target``; the solution nearest ``x0`` first."""
+        """All solvable variables reaching ``target``; the solution nearest ``x0`` first.
+
+        For a closed mechanism a solution is preferred whose actuator values, assembled from
+        ``x0`` (what ``forward``/``actuate`` do), give that same configuration back: one in
+        the current assembly mode, reachable without passing a singularity."""
         best = (x0, math.inf)
+        other_mode = None
         for attempt in range(restarts + 1):
             start = x0 if attempt == 0 else self._random(rng, x0)
             x, err, ok = self._solve_planned(start, target)
             if not ok:
                 x, err, ok = self._solve_joint(x if err < math.inf else start, target)
             if ok:
-                return x, err, True
-            if err < best[1]:
+                if self._same_assembly(x0, x, rng):
+                    return x, err, True
+                other_mode = x
+            elif err < best[1]:
                 best = (x, err)
+        if other_mode is not None:
+            # Reachable only in another assembly mode: the actuators cannot take the mechanism
+            # there from here without passing a singularity, so it is not reachable from here.
+            return other_mode, 0.0, False
         return best[0], best[1], False
+
+    def _same_assembly(self, x0: np.ndarray, x: np.ndarray, rng) -> bool:
+        if not self.closures or self.passive.size == 0:
+            return True
+        start = x0.copy()
+        start[self.actuated] = x[self.actuated]
+        assembled, _, ok = self.assemble(start, rng, restarts=0)
+        if not ok:
+            return False
+        return self.same_task_pose(self.pose(assembled), self.pose(x))
+
+    def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = 1e-7) -> bool:
+        """Equal where the task looks: the position, and the orientation for pose tasks."""
+        if np.max(np.abs(T0[:3, 3] - T1[:3, 3])) >= tol:
+            return False
+        return self.task_rows.size == 3 or bool(np.max(np.abs(T0[:3, :3] - T1[:3, :3])) < tol)
 
     def _solve_planned(self, x: np.ndarray, target: np.ndarray):
         """Block by block: the chain to the end effector, then each closure block."""

@@ -149,6 +149,12 @@ class RobotBase:
         x, err, ok = self._kin.solve_target(self._x if start is None else start, t, self._rng)
         if not ok:
             what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
+            if err == 0.0:
+                raise Unreachable(
+                    f"the {what} is reachable only in another assembly mode of the mechanism,"
+                    " not from its current configuration without passing a singularity",
+                    err,
+                )
             raise Unreachable(
                 f"the {what} cannot be reached within the joint limits (closest miss {err:.3g})",
                 err,

@@ -1,0 +1,82 @@
+"""Shared helpers for the kinematics tests: compile an example, import its controller, and
+draw reachable targets without using the IK under test."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from mperl_compiler import pipeline
+from mperl_compiler.backends import controller
+from mperl_compiler.frontend import load
+from mperl_compiler.runtime.core import Kinematics, solve_least_squares
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = sorted((ROOT / "examples").glob("*.mperl"))
+KINEMATIC_EXAMPLES = [p for p in EXAMPLES if p.stem != "synthesis"] + [
+    p for p in EXAMPLES if p.stem == "synthesis"
+]
+
+
+@cache
+def analysis(stem: str):
+    path = ROOT / "examples" / f"{stem}.mperl"
+    return pipeline.analyse(load(str(path)), {})
+
+
+@cache
+def controller_module(stem: str, tmp: str = "/tmp/mperl-test-controllers"):
+    """Generate ``<stem>.py`` and import it the way a user would."""
+    a = analysis(stem)
+    out = Path(tmp)
+    out.mkdir(parents=True, exist_ok=True)
+    ((name, text),) = controller.emit(a, pipeline.VERSION).items()
+    path = out / name
+    path.write_text(text)
+    spec = importlib.util.spec_from_file_location(f"gen_{a.program.module}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def random_configurations(stem: str, count: int, seed: int = 0, spread: float = 0.5):
+    """Random assembled configurations near home: every solvable variable perturbed, then
+    projected back onto the closure constraints (by the closure solver alone, not by IK)."""
+    a = analysis(stem)
+    kin = Kinematics(a.runtime)
+    rng = np.random.default_rng(seed)
+    out = []
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 2.0)
+    tries = 0
+    while len(out) < count and tries < count * 20:
+        tries += 1
+        x = a.home.copy()
+        x[kin.solvable] += rng.uniform(-0.5, 0.5, kin.solvable.size) * spread * span[kin.solvable]
+        x = np.clip(x, kin.lo, kin.hi)
+        if kin.closures:
+            fun = lambda v: kin.residual(v, kin.closures)  # noqa: E731
+            x, err, ok = solve_least_squares(fun, x, kin.solvable, kin.lo, kin.hi, kin.periodic)
+            if not ok:
+                continue
+        # At a singular configuration the forward kinematics is not unique (a five-bar with
+        # its elbows together lets the tip swing freely): such targets are not used.
+        inside = np.all(x >= kin.lo - 1e-12) and np.all(x <= kin.hi + 1e-12)
+        if inside and kin.min_singular_value(x) > 1e-3 and same_mode(kin, a.home, x):
+            out.append(x)
+    return kin, out
+
+
+def same_mode(kin: Kinematics, home: np.ndarray, x: np.ndarray) -> bool:
+    """Whether ``x`` is in home's assembly mode: its actuator values, assembled from home
+    (as ``forward`` does), give ``x``'s end-effector pose back."""
+    if not kin.closures:
+        return True
+    start = home.copy()
+    start[kin.actuated] = x[kin.actuated]
+    assembled, _, ok = kin.assemble(start, np.random.default_rng(0), restarts=0)
+    return bool(ok and kin.same_task_pose(kin.pose(assembled), kin.pose(x)))

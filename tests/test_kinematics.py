@@ -1,0 +1,217 @@
+"""Kinematics of every example, checked against independent math.
+
+FK∘IK round trips on random reachable targets (drawn without the IK under test), the
+Jacobian against finite differences, and closed forms: the delta's published inverse
+kinematics, Stewart and cable legs as |p + R·b_i - a_i|, the five-bar as a circle
+intersection, the UR5 against its Denavit–Hartenberg product.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.robots import analysis, controller_module, random_configurations
+
+ROUND_TRIP = ["single_scara", "dual_scara", "cable_robot", "delta", "gough_stewart", "arm6",
+              "planar_3rpr"]
+TARGETS = 200
+
+
+def _target(robot_module, kin, x, task):
+    T = kin.pose(x)
+    return T[:3, 3].copy() if task == "position" else T
+
+
+@pytest.mark.parametrize("stem", ROUND_TRIP)
+def test_round_trip(stem):
+    """inverse() of a reachable target, then forward(): back on the target, within limits."""
+    a = analysis(stem)
+    mod = controller_module(stem)
+    kin, configs = random_configurations(stem, TARGETS, seed=1)
+    assert len(configs) == TARGETS
+    failures = []
+    for x in configs:
+        robot = mod.Robot()
+        target = _target(mod, kin, x, a.mobility.task)
+        try:
+            q = robot.inverse(target)
+        except mod.Unreachable as e:
+            failures.append(f"unreachable {e}")
+            continue
+        for name, value in q.items():
+            lo, hi = robot.limits[name]
+            assert lo - 1e-12 <= value <= hi + 1e-12, (name, value)
+        pose = robot.forward(q)
+        if target.shape == (3,):
+            err = np.linalg.norm(pose[:3, 3] - target)
+        else:
+            cos = np.clip((np.trace(pose[:3, :3].T @ target[:3, :3]) - 1) / 2, -1, 1)
+            err = max(np.linalg.norm(pose[:3, 3] - target[:3, 3]), math.acos(cos))
+        if err > 1e-6:
+            failures.append(f"error {err:.3g}")
+    assert not failures, f"{len(failures)}/{TARGETS}: {failures[:5]}"
+
+
+@pytest.mark.parametrize("stem", ROUND_TRIP)
+def test_jacobian_matches_finite_differences(stem):
+    mod = controller_module(stem)
+    robot = mod.Robot()
+    q0 = robot.configuration
+    J = robot.jacobian(q0)
+    h = 1e-6
+    base = robot.forward(q0)
+    for k, name in enumerate(robot.actuators):
+        lo, hi = robot.limits[name]
+        step = h if q0[name] + h <= hi else -h
+        q = dict(q0)
+        q[name] += step
+        try:
+            T = robot.forward(q)
+        except mod.AssemblyError:
+            continue  # redundantly actuated: a single actuator cannot move alone
+        dp = (T[:3, 3] - base[:3, 3]) / step
+        dR = (T[:3, :3] - base[:3, :3]) / step @ base[:3, :3].T
+        w = np.array([dR[2, 1], dR[0, 2], dR[1, 0]])
+        np.testing.assert_allclose(J[:3, k], dp, atol=1e-4)
+        np.testing.assert_allclose(J[3:, k], w, atol=1e-4)
+
+
+def test_cable_jacobian_consistent_motion():
+    """Redundant actuation: actuator rates consistent with a platform twist map back to it."""
+    mod = controller_module("cable_robot")
+    robot = mod.Robot()
+    J = robot.jacobian()
+    assert J.shape == (6, 8)
+    assert np.linalg.matrix_rank(J, tol=1e-8) == 6
+
+
+# --------------------------------------------------------------------------- closed forms
+def test_gough_stewart_leg_lengths():
+    mod = controller_module("gough_stewart")
+    robot = mod.Robot()
+    base = [-15, 15, 105, 135, 225, 255]
+    plat = [-45, 45, 75, 165, 195, 285]
+    a = [np.array([0.5 * math.cos(math.radians(t)), 0.5 * math.sin(math.radians(t)), 0]) for t in base]
+    b = [np.array([0.3 * math.cos(math.radians(t)), 0.3 * math.sin(math.radians(t)), 0]) for t in plat]
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        p = np.array([0, 0, 0.8]) + rng.uniform(-0.1, 0.1, 3)
+        rpy = rng.uniform(-0.15, 0.15, 3)
+        T = mod.pose_matrix(p, rpy)
+        q = robot.inverse(T)
+        for i in range(6):
+            expected = np.linalg.norm(p + T[:3, :3] @ b[i] - a[i])
+            assert q[f"Leg{i + 1}.Prismatic1.x"] == pytest.approx(expected, abs=1e-8)
+
+
+def test_cable_lengths():
+    mod = controller_module("cable_robot")
+    robot = mod.Robot()
+    corners = [(1, 1, 2), (-1, 1, 2), (-1, -1, 2), (1, -1, 2), (1, 1, 0), (-1, 1, 0), (-1, -1, 0), (1, -1, 0)]
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        p = np.array([0, 0, 1.0]) + rng.uniform(-0.4, 0.4, 3)
+        T = mod.pose_matrix(p, rng.uniform(-0.2, 0.2, 3))
+        q = robot.inverse(T)
+        for i, c in enumerate(corners):
+            sx, sy, sz = np.sign(np.array(c, dtype=float) - np.array([0, 0, 1.0]))
+            b = 0.1 * np.array([-sy, sx, sz])  # a quarter turn from the winch's corner
+            expected = np.linalg.norm(p + T[:3, :3] @ b - np.array(c))
+            assert q[f"C{i + 1}.length"] == pytest.approx(expected, abs=1e-8)
+
+
+def delta_closed_form(p, phi, r_base=0.2, r_plat=0.05, upper=0.3, fore=0.6):
+    """The classic delta inverse kinematics: each arm's angle from a circle–sphere
+    intersection in the arm's vertical plane (both solutions)."""
+    c, s = math.cos(phi), math.sin(phi)
+    x = c * p[0] + s * p[1] - (r_base - r_plat)
+    y = -s * p[0] + c * p[1]
+    z = p[2]
+    # (x - U cos t)^2 + y^2 + (z + U sin t)^2 = F^2
+    A, B = -2 * x * upper, 2 * z * upper
+    C = fore**2 - x * x - y * y - z * z - upper**2
+    r = math.hypot(A, B)
+    base = math.atan2(B, A)
+    d = math.acos(max(-1.0, min(1.0, C / r)))
+    return base + d, base - d
+
+
+def test_delta_against_closed_form():
+    mod = controller_module("delta")
+    robot = mod.Robot()
+    rng = np.random.default_rng(5)
+    phis = [0, 2 * math.pi / 3, -2 * math.pi / 3]
+    for _ in range(30):
+        p = np.array([0, 0, -0.55]) + rng.uniform(-0.12, 0.12, 3)
+        q = robot.inverse(p)
+        for i, phi in enumerate(phis):
+            sols = delta_closed_form(p, phi)
+            got = q[f"M{i + 1}.pitch"]
+            assert min(abs(math.remainder(got - s, 2 * math.pi)) for s in sols) < 1e-7
+
+
+def test_five_bar_against_circle_intersection():
+    mod = controller_module("dual_scara")
+    robot = mod.Robot()
+    rng = np.random.default_rng(6)
+    for _ in range(30):
+        p = np.array([1.0, 1.2, 0.0]) + np.append(rng.uniform(-0.3, 0.3, 2), 0)
+        q = robot.inverse(p)
+        for name, base, yaw in (("R0.yaw", (0, 0), 0.0), ("Arm2.R0.yaw", (2, 0), math.pi)):
+            dx, dy = p[0] - base[0], p[1] - base[1]
+            d = math.hypot(dx, dy)
+            heading = math.atan2(dy, dx) - yaw
+            sols = [heading + math.acos(d / 2), heading - math.acos(d / 2)]
+            assert min(abs(math.remainder(q[name] - s, 2 * math.pi)) for s in sols) < 1e-7
+
+
+def ur5_dh(q):
+    d = [0.089159, 0, 0, 0.10915, 0.09465, 0.0823]
+    a = [0, -0.425, -0.39225, 0, 0, 0]
+    alpha = [math.pi / 2, 0, 0, math.pi / 2, -math.pi / 2, 0]
+    T = np.eye(4)
+    for i in range(6):
+        ct, st = math.cos(q[i]), math.sin(q[i])
+        ca, sa = math.cos(alpha[i]), math.sin(alpha[i])
+        T = T @ np.array([[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st],
+                          [0, sa, ca, d[i]], [0, 0, 0, 1]])
+    return T
+
+
+def test_arm6_forward_is_the_dh_product():
+    mod = controller_module("arm6")
+    robot = mod.Robot()
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        q = rng.uniform(-math.pi, math.pi, 6)
+        T = robot.forward({f"J{i + 1}.yaw": q[i] for i in range(6)})
+        np.testing.assert_allclose(T, ur5_dh(q), atol=1e-12)
+
+
+def test_unreachable_is_reported_not_approximated():
+    mod = controller_module("dual_scara")
+    robot = mod.Robot()
+    with pytest.raises(mod.Unreachable) as info:
+        robot.inverse((5.0, 5.0, 0.0))
+    assert info.value.residual > 1
+
+
+def test_limit_error_and_no_half_move():
+    mod = controller_module("single_scara")
+    robot = mod.Robot()
+    before = robot.state
+    with pytest.raises(mod.LimitError):
+        robot.actuate({"R0.yaw": 2.0, "R1.yaw": 0.0, "Z.z": 0.0})
+    assert robot.state == before
+
+
+def test_inverse_prefers_nearest_solution():
+    """Two elbow solutions reach the point; the one nearer the current state is returned."""
+    mod = controller_module("single_scara")
+    robot = mod.Robot()
+    robot.move((0.6, 0.3, -0.05))
+    q = robot.inverse((0.62, 0.28, -0.05))
+    assert abs(q["R1.yaw"] - robot.configuration["R1.yaw"]) < 0.2
