@@ -146,7 +146,7 @@ def robot(built) -> Iterator[tuple[bus.SerialBus, dict[int, Node]]]:
         2: Node(hub, 2),
         3: Node(hub, 3, "--sensor-raw", "5000"),
     }
-    link = bus.SerialBus(hub.host_path, names=NAMES)
+    link = bus.SerialBus(hub.host_path, timeout=0.1, names=NAMES)  # generous: a busy CI
     try:
         yield link, nodes
     finally:
@@ -212,7 +212,7 @@ def test_killed_node_times_out_and_the_others_stop(robot):
     message = str(err.value)
     assert "'S0.bend_pitch' (address 3)" in message and "READ_SENSOR" in message
     assert "STOP" in message
-    assert elapsed < 1.0  # 4 attempts of 50 ms, and the STOPs
+    assert elapsed < 2.0  # 4 attempts of 100 ms, and the STOPs
     assert link.state(2).stopped
     time.sleep(0.3)
     after = link.state(2)

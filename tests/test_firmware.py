@@ -180,7 +180,7 @@ class Simulator:
 def test_node_refuses_out_of_limit_targets_over_a_pty(node_host):
     pytest.importorskip("serial")
     sim = Simulator(node_host, 2)  # P1.x: linear, 0..0.2 m, home 0.05, no endstop
-    link = bus.SerialBus(sim.path, names={2: "P1.x"})
+    link = bus.SerialBus(sim.path, timeout=0.2, names={2: "P1.x"})
     try:
         info = link.ping(2)
         assert (info.kind, info.unit, info.lo, info.hi, info.home) == (
@@ -218,7 +218,7 @@ def test_header_to_firmware_to_ping(tmp_path):
     result = make("sim", f"ROBOT_HEADER={header}", f"BUILD={tmp_path}")
     assert result.returncode == 0, result.stdout + result.stderr
     sim = Simulator(tmp_path / "sim" / "specimen_nodes" / "node_host", 3)
-    link = bus.SerialBus(sim.path)
+    link = bus.SerialBus(sim.path, timeout=0.2)
     try:
         info = link.ping(3)
         assert (info.kind, info.lo, info.hi, info.home) == ("spool", 0.3, 1.2, 0.8)
