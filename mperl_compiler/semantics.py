@@ -22,6 +22,18 @@ Naming, beyond CONTRACT §2:
   an unbound one under ``BINDING.ChainK`` (or its Clone's / instance's name).
 * Components, chains and edges are only made in bindings; a statement's arguments only refer
   to what exists.
+
+Meaning, where the contract leaves it open:
+
+* ``Anchor(X, ...)`` of a chain anchors its head; ``EndEffector(X)`` of a chain is its tail;
+  ``Home(X, ...)`` names the end effector (a chain: its tail; a system: the end effector it
+  contains) and must agree with ``EndEffector``.
+* ``L = 0.5`` and ``P1 = (1, 2, 0)`` bind a named number and a named point.
+* ``Settings(scale=0.1, units="mm")`` fills ``Program.options`` (see ``SETTINGS``); the
+  command line's ``--scale`` overrides it.
+* ``Actuate`` values must lie within the parameter's limits; its keys are joint variables of
+  the system it names.
+* ``Decompose(RS)[i]`` counts from 0; see :func:`serial_chains` for the order.
 """
 
 from __future__ import annotations
