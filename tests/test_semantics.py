@@ -220,7 +220,7 @@ def test_several_errors_are_reported_and_failed_names_stay_quiet():
         ("Revolute()\n", "Revolute(...) makes a component or system; bind it to a name"),
         ("A = Revolute()\nAnchor(A, (0, 0, 0))\nAnchor(A, (1, 0, 0))\n",
          "'A' is already anchored at line 2"),
-        ("A = Revolute()\nAnchor(A, (0, 0, 0), rpy=(0, 0))\n", "rpy has three coordinates"),
+        ("A = Revolute()\nAnchor(A, (0, 0, 0), rpy=(0, 0))\n", "rpy has three (roll, pitch, yaw) angles, not 2"),
         ("A = Revolute()\nAnchor(A)\n", "usage: Anchor(X, (x, y, z))"),
         ("A = Revolute()\nAnchor(A, (0,0,0), rp=(0,0,0))\n", "Anchor has no option 'rp'; did you mean 'rpy'?"),
         ("A = Revolute()\nB = Beam()\nS = Merge(A -> B, B -> Link())\nEndEffector(S)\n",
