@@ -20,6 +20,7 @@ from .graph.passes import Segment, collapse_chains, path_cover, split_anchors
 from .ir import Program
 from .mobility import Mobility, analyse_mobility
 from .model.build import KinematicModel, build_model, runtime_model
+from .model.closed_form import distance_legs
 from .model.plan import ik_plan
 from .runtime.core import Kinematics, pose_matrix
 
@@ -102,6 +103,9 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
     runtime["home"] = home.tolist()
+    legs = distance_legs(runtime)
+    if legs is not None:
+        runtime["legs"] = legs
     _check_mobility(program, mobility, options)
     return Analysis(
         program,

@@ -15,8 +15,15 @@ import pytest
 
 from tests.robots import analysis, controller_module, random_configurations
 
-ROUND_TRIP = ["single_scara", "dual_scara", "cable_robot", "delta", "gough_stewart", "arm6",
-              "planar_3rpr"]
+ROUND_TRIP = [
+    "single_scara",
+    "dual_scara",
+    "cable_robot",
+    "delta",
+    "gough_stewart",
+    "arm6",
+    "planar_3rpr",
+]
 TARGETS = 200
 
 
@@ -57,26 +64,33 @@ def test_round_trip(stem):
 
 @pytest.mark.parametrize("stem", ROUND_TRIP)
 def test_jacobian_matches_finite_differences(stem):
+    """Central differences of forward(); only the task rows where the orientation is free
+    (a passive tip joint's angle is not set by the actuators)."""
     mod = controller_module(stem)
+    task = analysis(stem).mobility.task
     robot = mod.Robot()
     q0 = robot.configuration
     J = robot.jacobian(q0)
-    h = 1e-6
-    base = robot.forward(q0)
+    h = 1e-5
+    checked = 0
     for k, name in enumerate(robot.actuators):
         lo, hi = robot.limits[name]
-        step = h if q0[name] + h <= hi else -h
-        q = dict(q0)
-        q[name] += step
+        plus, minus = dict(q0), dict(q0)
+        plus[name] = min(q0[name] + h, hi)
+        minus[name] = max(q0[name] - h, lo)
         try:
-            T = robot.forward(q)
+            Tp, Tm = robot.forward(plus), robot.forward(minus)
         except mod.AssemblyError:
-            continue  # redundantly actuated: a single actuator cannot move alone
-        dp = (T[:3, 3] - base[:3, 3]) / step
-        dR = (T[:3, :3] - base[:3, :3]) / step @ base[:3, :3].T
+            continue  # redundantly actuated: one cable cannot change length alone
+        d = plus[name] - minus[name]
+        dp = (Tp[:3, 3] - Tm[:3, 3]) / d
+        dR = (Tp[:3, :3] - Tm[:3, :3]) / d @ robot.pose[:3, :3].T
         w = np.array([dR[2, 1], dR[0, 2], dR[1, 0]])
-        np.testing.assert_allclose(J[:3, k], dp, atol=1e-4)
-        np.testing.assert_allclose(J[3:, k], w, atol=1e-4)
+        np.testing.assert_allclose(J[:3, k], dp, atol=2e-5)
+        if task == "pose":
+            np.testing.assert_allclose(J[3:, k], w, atol=2e-5)
+        checked += 1
+    assert checked == len(robot.actuators) or stem == "cable_robot"
 
 
 def test_cable_jacobian_consistent_motion():
@@ -94,8 +108,14 @@ def test_gough_stewart_leg_lengths():
     robot = mod.Robot()
     base = [-15, 15, 105, 135, 225, 255]
     plat = [-45, 45, 75, 165, 195, 285]
-    a = [np.array([0.5 * math.cos(math.radians(t)), 0.5 * math.sin(math.radians(t)), 0]) for t in base]
-    b = [np.array([0.3 * math.cos(math.radians(t)), 0.3 * math.sin(math.radians(t)), 0]) for t in plat]
+    a = [
+        np.array([0.5 * math.cos(math.radians(t)), 0.5 * math.sin(math.radians(t)), 0])
+        for t in base
+    ]
+    b = [
+        np.array([0.3 * math.cos(math.radians(t)), 0.3 * math.sin(math.radians(t)), 0])
+        for t in plat
+    ]
     rng = np.random.default_rng(3)
     for _ in range(20):
         p = np.array([0, 0, 0.8]) + rng.uniform(-0.1, 0.1, 3)
@@ -110,7 +130,16 @@ def test_gough_stewart_leg_lengths():
 def test_cable_lengths():
     mod = controller_module("cable_robot")
     robot = mod.Robot()
-    corners = [(1, 1, 2), (-1, 1, 2), (-1, -1, 2), (1, -1, 2), (1, 1, 0), (-1, 1, 0), (-1, -1, 0), (1, -1, 0)]
+    corners = [
+        (1, 1, 2),
+        (-1, 1, 2),
+        (-1, -1, 2),
+        (1, -1, 2),
+        (1, 1, 0),
+        (-1, 1, 0),
+        (-1, -1, 0),
+        (1, -1, 0),
+    ]
     rng = np.random.default_rng(4)
     for _ in range(20):
         p = np.array([0, 0, 1.0]) + rng.uniform(-0.4, 0.4, 3)
@@ -176,8 +205,14 @@ def ur5_dh(q):
     for i in range(6):
         ct, st = math.cos(q[i]), math.sin(q[i])
         ca, sa = math.cos(alpha[i]), math.sin(alpha[i])
-        T = T @ np.array([[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st],
-                          [0, sa, ca, d[i]], [0, 0, 0, 1]])
+        T = T @ np.array(
+            [
+                [ct, -st * ca, st * sa, a[i] * ct],
+                [st, ct * ca, -ct * sa, a[i] * st],
+                [0, sa, ca, d[i]],
+                [0, 0, 0, 1],
+            ]
+        )
     return T
 
 

@@ -15,7 +15,7 @@ from ..templating import render
 from .pyliteral import literal
 
 RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
-RUNTIME_MODULES = ("core.py", "robot.py")
+RUNTIME_MODULES = ("core.py", "legs.py", "robot.py")
 
 
 def inline_source(path: Path) -> str:

@@ -301,6 +301,13 @@ class Kinematics:
         self.task_rows = np.asarray(model["task_rows"], dtype=int)
         self.idle = int(model.get("idle", 0))
         self.tol = float(model.get("tolerance", 1e-10))
+        self.legs = None  # closed-form legs (runtime/legs.py) where the robot has them
+        if model.get("legs"):
+            # inline: strip-begin
+            from .legs import DistanceLegs
+
+            # inline: strip-end
+            self.legs = DistanceLegs(model["legs"], self)
 
     # ---- evaluation
     def evaluate(self, q: np.ndarray, frames=None, jacobian: bool = True):
@@ -345,6 +352,11 @@ class Kinematics:
         if not self.closures or self.passive.size == 0:
             err = self.closure_error(x0)
             return x0, err, err < 1e-7
+        if self.legs is not None:
+            T, err, ok = self.legs.forward(self.pose(x0), x0[self.legs.length], self.tol)
+            x = self.legs.solve(T, x0) if ok else None
+            if x is not None:
+                return x, err, True
         fun = lambda x: self.residual(x, self.closures)  # noqa: E731
         best = (x0, math.inf, False)
         for attempt in range(restarts + 1):
@@ -367,6 +379,10 @@ class Kinematics:
         For a closed mechanism a solution is preferred whose actuator values, assembled from
         ``x0`` (what ``forward``/``actuate`` do), give that same configuration back: one in
         the current assembly mode, reachable without passing a singularity."""
+        if self.legs is not None:
+            x = self._solve_legs(x0, target)
+            if x is not None:
+                return x, 0.0, True
         best = (x0, math.inf)
         other_mode = None
         for attempt in range(restarts + 1):
@@ -385,6 +401,17 @@ class Kinematics:
             # there from here without passing a singularity, so it is not reachable from here.
             return other_mode, 0.0, False
         return best[0], best[1], False
+
+    def _solve_legs(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """Closed form: a point target keeps the current orientation (the nearest pose)."""
+        T = target
+        if target.shape == (3,):
+            T = self.pose(x0)
+            T[:3, 3] = target
+        x = self.legs.solve(T, x0)
+        if x is None or not self._same_assembly(x0, x, None):
+            return None
+        return x
 
     def _same_assembly(self, x0: np.ndarray, x: np.ndarray, rng) -> bool:
         if not self.closures or self.passive.size == 0:

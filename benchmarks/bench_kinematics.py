@@ -1,0 +1,112 @@
+"""Forward and inverse kinematics of every example: median / p90 in µs and success rate,
+beside the MPERL paper's Table II (ms, mean over 20).  Run: ``python benchmarks/bench_kinematics.py``.
+
+Targets are drawn as in the tests: random assembled configurations near home (in home's
+assembly mode, away from singularities), their end-effector pose the target; each IK starts
+from the robot's home state, as a fresh ``Robot()`` would.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from tests.robots import analysis, controller_module, random_configurations  # noqa: E402
+
+PAPER = (
+    {
+        row["robot"]: row
+        for row in csv.DictReader(
+            line
+            for line in (ROOT.parent / "shared" / "paper" / "tables.csv").open()
+            if not line.startswith("#")
+        )
+    }
+    if (ROOT.parent / "shared" / "paper" / "tables.csv").exists()
+    else {}
+)
+
+EXAMPLES = [
+    "single_scara",
+    "dual_scara",
+    "cable_robot",
+    "delta",
+    "gough_stewart",
+    "arm6",
+    "planar_3rpr",
+]
+PAPER_NAME = {"cable_robot": "cable_robot_8"}
+
+
+def percentile(values, p):
+    return float(np.percentile(values, p))
+
+
+def bench(stem: str, count: int):
+    a = analysis(stem)
+    mod = controller_module(stem)
+    kin, configs = random_configurations(stem, count, seed=11)
+    robot = mod.Robot()
+    home = robot._x.copy()
+    ik_times, fk_times, ok = [], [], 0
+    for x in configs:
+        T = kin.pose(x)
+        target = T[:3, 3].copy() if a.mobility.task == "position" else T
+        robot._x = home.copy()
+        t0 = time.perf_counter()
+        try:
+            q = robot.inverse(target)
+        except mod.Unreachable:
+            ik_times.append(time.perf_counter() - t0)
+            continue
+        ik_times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        pose = robot.forward(q)
+        fk_times.append(time.perf_counter() - t0)
+        err = np.max(np.abs(pose[:3, 3] - T[:3, 3]))
+        if a.mobility.task == "pose":
+            err = max(err, np.max(np.abs(pose[:3, :3] - T[:3, :3])))
+        ok += err < 1e-6
+    return {
+        "robot": stem,
+        "ik_median_us": statistics.median(ik_times) * 1e6,
+        "ik_p90_us": percentile(ik_times, 90) * 1e6,
+        "fk_median_us": statistics.median(fk_times) * 1e6 if fk_times else float("nan"),
+        "fk_p90_us": percentile(fk_times, 90) * 1e6 if fk_times else float("nan"),
+        "success": ok / len(configs),
+        "n": len(configs),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--count", type=int, default=100)
+    parser.add_argument("--only", nargs="*")
+    args = parser.parse_args()
+    rows = [bench(stem, args.count) for stem in (args.only or EXAMPLES)]
+    print(
+        "| robot | IK median µs | IK p90 µs | FK median µs | FK p90 µs | success | "
+        "paper IK LS ms | paper IK CCD ms | paper FK ms |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        p = PAPER.get(PAPER_NAME.get(r["robot"], r["robot"]), {})
+        print(
+            f"| {r['robot']} | {r['ik_median_us']:.0f} | {r['ik_p90_us']:.0f} | "
+            f"{r['fk_median_us']:.0f} | {r['fk_p90_us']:.0f} | {100 * r['success']:.1f} % "
+            f"(n={r['n']}) | {p.get('ik_least_squares_ms', '-')} | {p.get('ik_ccd_ms', '-')} | "
+            f"{p.get('fk_dreal_ms', '-')} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
