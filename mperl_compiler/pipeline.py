@@ -248,11 +248,13 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str]:
     from .backends import controller, report
 
     analysis = analyse(program, options)
+    _singularity_map(analysis)
     out_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, bytes | str] = {}
     files.update(controller.emit(analysis, VERSION))
     files.update(report.emit(analysis, options))
     files.update(_optional_backends(analysis, options))
+    files.update(_picture(analysis))
     for rel, content in files.items():
         path = out_dir / rel
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -263,6 +265,22 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str]:
     from .simulate import run_actions
 
     return run_actions(analysis)
+
+
+def _singularity_map(analysis: Analysis) -> None:
+    """The workspace and singularity map (build only: ``mperlc check`` stays quick).  Sets
+    ``analysis.singularity_map`` (the report) and the threshold and a compact copy of the map
+    in ``analysis.runtime`` (the controller's MODEL, for ``Robot.trajectory``)."""
+    from . import workspace
+
+    workspace.attach(analysis)
+
+
+def _picture(analysis: Analysis) -> dict[str, bytes | str]:
+    """``<module>_singularities.png`` (matplotlib, imported only here)."""
+    from .backends import picture
+
+    return dict(picture.emit(analysis))
 
 
 def _optional_backends(analysis: Analysis, options: dict) -> dict[str, bytes | str]:

@@ -1,0 +1,433 @@
+"""The workspace and singularity map: a grid around home, each point solved and measured.
+
+The grid (the MPERL paper's "starting from the centre, the work space is evenly divided in
+each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
+
+* **shape** — the points of a square (planar robots, in the motion plane) or cubic
+  (spatial robots) lattice within ``GRID_RADIUS`` = 5 spacings of the home end-effector
+  position.  In the plane that is exactly 81 points (the Gauss circle count for r = 5).
+  In space a lattice ball holds 515 points (r² ≤ 25) or 587 (r² ≤ 26), never 541, so the
+  spatial grid adds the 26 points at half a spacing around home (a 3x3x3 block without its
+  centre): 515 + 26 = 541, and the neighbourhood the robot starts in is mapped twice as
+  finely.
+* **extent** — "starting from the centre, the work space is evenly divided in each
+  direction": the spacing along each axis, on each side of home, is a fifth of the robot's
+  reach from home that way (plus 10 %), so the ball becomes a (piecewise) ellipsoid whose
+  semi-axes are those reaches, and a home near one edge of the workspace does not waste
+  half the cells outside it.  The reach is estimated by sampling: 160 actuator settings
+  (half uniform over their ranges, half near home), each assembled from home's passive
+  joints by a batched least squares (what ``Robot.forward`` does); the largest distance of
+  their end effector from home each way along each axis is the reach.  A planar robot's
+  motion plane is the plane of those samples (the world's xy/yz/zx plane when it is one of
+  them, so the picture's axes are world axes).
+* **measure** — each point is solved by inverse kinematics (a position target; a "pose" task
+  robot keeps its home orientation) and its distance to a singularity is
+  ``Kinematics.min_singular_value`` (computed here for the whole batch at once, by the same
+  definition).  Points that cannot be solved are unreachable (``msv`` None).
+* **threshold** — "near singular" is ``THRESHOLD_FRACTION`` (a tenth) of the median msv over
+  the reachable grid points: the measure has units (m/rad for a SCARA, mixed for a pose
+  task), so only a value relative to the robot's own typical conditioning means anything.
+* **refinement** — ``levels`` times, every lattice edge with an endpoint below
+  ``REFINE_FACTOR`` (3) times the threshold (a thin singular curve between two grid points
+  leaves both well above the threshold itself: the five-bar's direct singularity), or with one endpoint reachable and the other not, gets its midpoint solved (started from
+  the reachable endpoint); the edges around refined points are considered on the next level
+  at half the spacing.
+
+Everything is batched: one damped least-squares over a whole wave of points at once (stacks
+of ``np.linalg.solve``), the waves growing outward from home so every point starts from its
+nearest solved neighbour (continuation keeps the solutions on home's branch and assembly
+mode); a per-point solve only for a few interior holes the batch missed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .runtime.core import Kinematics, rotvec
+
+GRID_RADIUS = 5
+THRESHOLD_FRACTION = 0.1
+# Cells are refined around points below REFINE_FACTOR x the threshold: a thin singular
+# curve between two grid points leaves both of them well above the threshold itself.
+REFINE_FACTOR = 3.0
+SAMPLES = 160
+TOLERANCE = 1e-9  # max |residual| for a point to count as reached
+NEIGHBOUR = 1.8  # a solved point this near (in spacings; > √3) may start a continuation
+# From a neighbour's solution Newton-like steps converge in 3-10 iterations; a point still
+# unsolved after 15 is almost always outside the workspace (and gets a second try from
+# another neighbour), so more iterations would only be spent on unreachable points.
+WAVE_ITERATIONS = 15
+# The sampled reach falls a little short of the true one; a margin puts the workspace's
+# edge inside the grid, where refinement can follow it.
+REACH_MARGIN = 1.1
+
+
+# --------------------------------------------------------------------------- batched solver
+class BatchSolver:
+    """Damped least squares on many configurations at once (each row its own problem)."""
+
+    def __init__(
+        self, kin: Kinematics, orientation: np.ndarray | None, unknowns: np.ndarray | None = None
+    ):
+        self.kin = kin
+        self.orientation = orientation  # fixed end-effector rotation for "pose" tasks
+        self.idx = kin.solvable if unknowns is None else np.asarray(unknowns, dtype=int)
+        self.lo, self.hi = kin.lo[self.idx], kin.hi[self.idx]
+        self.periodic = kin.periodic[self.idx]
+        self.width = np.where(self.periodic, self.hi - self.lo, 1.0)
+
+    def residual(self, X: np.ndarray, targets: np.ndarray | None):
+        """Residuals ``(B, m)`` and Jacobians ``(B, m, solvable)``: the task (if ``targets``,
+        positions ``(B, 3)``) then every closure."""
+        kin = self.kin
+        frames = {c.a for c in kin.closures} | {c.b for c in kin.closures}
+        if targets is not None:
+            frames.add(kin.ee)
+        poses, jacs = kin.evaluate(X, sorted(frames))
+        rs, Js = [], []
+        if targets is not None:
+            T, J = poses[kin.ee], jacs[kin.ee]
+            rs.append(T[:, :3, 3] - targets)
+            if self.orientation is not None:
+                rs.append(rotvec(T[:, :3, :3] @ self.orientation.T))
+                Js.append(J)
+            else:
+                Js.append(J[:, :3])
+        for c in kin.closures:
+            r, J = c.residual(poses, jacs)
+            rs.append(r)
+            Js.append(J)
+        if not rs:
+            return np.zeros((X.shape[0], 0)), np.zeros((X.shape[0], 0, self.idx.size))
+        return np.concatenate(rs, 1), np.concatenate(Js, 1)[:, :, self.idx]
+
+    def solve(
+        self,
+        X0: np.ndarray,
+        targets: np.ndarray | None,
+        max_iter: int = 40,
+        tol: float = TOLERANCE,
+    ):
+        """Bounded Levenberg–Marquardt per row, as ``core.solve_least_squares`` but batched:
+        a variable at a bound whose descent points outward is held for that step.  Returns
+        ``(X, max |r| per row, converged per row)``."""
+        X = X0.copy()
+        B = X.shape[0]
+        if B == 0:
+            return X, np.zeros(0), np.zeros(0, bool)
+        r, J = self.residual(X, targets)
+        cost = np.einsum("bm,bm->b", r, r)
+        err = np.abs(r).max(1) if r.shape[1] else np.zeros(B)
+        lam = np.full(B, 1e-4)
+        active = err >= tol
+        eye = np.eye(self.idx.size)
+        for _ in range(max_iter):
+            a = np.flatnonzero(active)
+            if a.size == 0:
+                break
+            xa, ra, Ja = X[a][:, self.idx], r[a], J[a]
+            g = (ra[:, None, :] @ Ja)[:, 0]
+            held = ~self.periodic & (((xa <= self.lo) & (g > 0)) | ((xa >= self.hi) & (g < 0)))
+            Jf = Ja * ~held[:, None, :]
+            JfT = np.swapaxes(Jf, 1, 2)
+            H = JfT @ Jf
+            diag = np.diagonal(H, axis1=1, axis2=2)
+            H = H + eye * (lam[a, None] * (1.0 + diag) + held)[:, None, :]
+            step = -np.linalg.solve(H, JfT @ ra[..., None])[..., 0]
+            new = xa + step
+            new = np.where(
+                self.periodic,
+                self.lo + np.mod(new - self.lo, self.width),
+                np.clip(new, self.lo, self.hi),
+            )
+            trial = X[a].copy()
+            trial[:, self.idx] = new
+            tr = targets[a] if targets is not None else None
+            r_new, J_new = self.residual(trial, tr)
+            cost_new = np.einsum("bm,bm->b", r_new, r_new)
+            better = cost_new < cost[a]
+            b = a[better]
+            X[b], r[b], J[b], cost[b] = (
+                trial[better],
+                r_new[better],
+                J_new[better],
+                cost_new[better],
+            )
+            lam[b] = np.maximum(lam[b] / 5.0, 1e-12)
+            lam[a[~better]] *= 6.0
+            err[b] = np.abs(r_new[better]).max(1)
+            # Converged, or stalled (the damping would have to exceed 1e8): stop that row.
+            active[a] = (err[a] >= tol) & (lam[a] <= 1e8)
+        return X, err, err < tol
+
+
+def min_singular_values(kin: Kinematics, X: np.ndarray) -> np.ndarray:
+    """``kin.min_singular_value`` of every row of ``X`` at once (the same definition: the
+    task Jacobian's least singular value, and the passive constraint Jacobian's least
+    non-idle one)."""
+    B = X.shape[0]
+    if B == 0:
+        return np.zeros(0)
+    poses, jacs = kin.evaluate(X)
+    E = jacs[kin.ee]
+    if kin.closures:
+        G = np.concatenate([c.residual(poses, jacs)[1] for c in kin.closures], 1)
+    else:
+        G = np.zeros((B, 0, kin.n))
+    act, pas = kin.actuated, kin.passive
+    Ea, Ep, Ga, Gp = E[:, :, act], E[:, :, pas], G[:, :, act], G[:, :, pas]
+    closed = bool(Gp.shape[1] and Gp.shape[2])
+    if closed:
+        s = np.linalg.svd(Gp, compute_uv=False)
+        # Gp⁺·Ga by regularised normal equations, not np.linalg.pinv: a stacked SVD with
+        # singular vectors runs ~100x slower than this under a threaded OpenBLAS on a busy
+        # machine.  The damping (1e-12 of the largest σ²) changes directions with
+        # σ > 1e-3·σmax by < 1e-6; idle directions (σ = 0) move neither the actuators nor
+        # the task, so what the damping leaves there does not reach ``J``.
+        GpT = np.swapaxes(Gp, 1, 2)
+        damping = 1e-12 * s[:, 0] ** 2 + 1e-300
+        H = GpT @ Gp + np.eye(Gp.shape[2]) * damping[:, None, None]
+        J = Ea - Ep @ np.linalg.solve(H, GpT @ Ga)
+    else:
+        J = Ea
+    J = J[:, kin.task_rows]
+    sigma = np.linalg.svd(J, compute_uv=False).min(1) if J[0].size else np.zeros(B)
+    if closed:
+        k = Gp.shape[2] - kin.idle
+        if 0 < k <= s.shape[1]:
+            sigma = np.minimum(sigma, s[:, k - 1])
+        elif k > s.shape[1]:
+            sigma = np.zeros(B)
+    return sigma
+
+
+# --------------------------------------------------------------------------- the grid
+@dataclass
+class Grid:
+    """Lattice points ``centre + Σ key_i / 2 · spacing_i · axis_i`` (keys in half spacings);
+    the spacing along an axis may differ on its two sides of home (row 0: the negative side,
+    row 1: the positive side), so a home near the workspace's edge still gets its cells."""
+
+    centre: np.ndarray  # (3,)
+    axes: np.ndarray  # (d, 3) orthonormal directions
+    spacing: np.ndarray  # (2, d) metres: towards -axis, towards +axis
+
+    def points(self, keys: np.ndarray) -> np.ndarray:
+        step = np.where(keys < 0, self.spacing[0], self.spacing[1])
+        return self.centre + (0.5 * keys * step) @ self.axes
+
+    def initial_keys(self) -> np.ndarray:
+        d = self.axes.shape[0]
+        r = np.arange(-GRID_RADIUS, GRID_RADIUS + 1)
+        lattice = np.stack(np.meshgrid(*[r] * d, indexing="ij"), -1).reshape(-1, d)
+        keys = 2 * lattice[(lattice**2).sum(1) <= GRID_RADIUS**2]
+        if d == 3:  # the 26 half-spacing points around home: 515 + 26 = 541
+            core = np.stack(np.meshgrid(*[np.arange(-1, 2)] * 3, indexing="ij"), -1)
+            core = core.reshape(-1, 3)
+            keys = np.concatenate([keys, core[np.abs(core).sum(1) > 0]])
+        # Sorted by distance from home, so continuation waves grow outward.
+        return keys[np.argsort((keys**2).sum(1), kind="stable")]
+
+
+def _sample_reach(kin: Kinematics, home: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """End-effector positions the robot's forward kinematics reaches from home: actuator
+    values spread over their ranges (half uniform, half near home), every other joint
+    assembled from its home value (as ``Robot.forward`` does: the assembly nearest home).
+    Serial joints that are not actuated are spread over their ranges too."""
+    lo = np.where(np.isfinite(kin.lo), kin.lo, home - 1.0)
+    hi = np.where(np.isfinite(kin.hi), kin.hi, home + 1.0)
+    X = np.tile(home, (SAMPLES, 1))
+    free = kin.actuated if kin.closures else kin.solvable
+    half = SAMPLES // 2
+    X[:half, free] = rng.uniform(lo[free], hi[free], (half, free.size))
+    X[half:, free] += rng.uniform(-0.25, 0.25, (SAMPLES - half, free.size)) * (hi - lo)[free]
+    X = np.clip(X, lo, hi)
+    ok = np.ones(SAMPLES, bool)
+    if kin.closures and kin.passive.size:
+        # The reach needs no more than millimetres: a loose tolerance, few iterations.
+        solver = BatchSolver(kin, None, kin.passive)
+        X, _, ok = solver.solve(X, None, max_iter=30, tol=1e-6)
+    poses, _ = kin.evaluate(X[ok], [kin.ee], jacobian=False)
+    return poses[kin.ee][:, :3, 3]
+
+
+def make_grid(kin: Kinematics, home: np.ndarray, planar: bool, seed: int = 0) -> Grid:
+    """The grid's centre (home), axes (world axes; the motion plane for planar robots) and
+    spacing (a fifth of the sampled reach, plus a margin, along each axis on each side)."""
+    centre = kin.pose(home)[:3, 3]
+    delta = _sample_reach(kin, home, np.random.default_rng(seed)) - centre
+    if planar:
+        axes = _plane_axes(delta)
+    else:
+        axes = np.eye(3)
+    along = delta @ axes.T
+    if along.shape[0]:
+        reach = np.stack([np.maximum(-along.min(0), 0.0), np.maximum(along.max(0), 0.0)])
+    else:
+        reach = np.zeros((2, axes.shape[0]))
+    if not np.any(reach > 1e-9):
+        reach = np.ones_like(reach)  # nothing moved: map a metre around home
+    # A side the samples barely reach still gets cells (home may sit on the workspace's
+    # edge, or a direction be nearly flat): at least a tenth of the largest reach.
+    reach = np.maximum(reach, 0.1 * reach.max()) * REACH_MARGIN
+    return Grid(centre, axes, reach / GRID_RADIUS)
+
+
+def _plane_axes(delta: np.ndarray) -> np.ndarray:
+    if delta.shape[0] < 3:
+        return np.eye(3)[:2]
+    _, _, vt = np.linalg.svd(delta - delta.mean(0))
+    normal = vt[2]
+    k = int(np.argmax(np.abs(normal)))
+    if abs(normal[k]) > 1 - 1e-6:  # a world plane: keep its world axes (x,y / y,z / z,x)
+        return np.eye(3)[[(k + 1) % 3, (k + 2) % 3]] if k != 2 else np.eye(3)[:2]
+    return vt[:2]
+
+
+# --------------------------------------------------------------------------- the map
+def _solve_waves(
+    solver: BatchSolver, grid: Grid, keys: np.ndarray, home: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Continuation outward from home: each wave is every untried point with a solved point
+    within ``NEIGHBOUR`` spacings, started from its nearest; one batched solve per wave."""
+    N = keys.shape[0]
+    points = grid.points(keys)
+    X = np.tile(home, (N, 1))
+    ok = np.zeros(N, bool)
+    tried = np.zeros(N, int)
+    unit = 0.5 * keys  # positions in spacings
+    dist = np.sqrt(((unit[:, None, :] - unit[None, :, :]) ** 2).sum(-1))
+    start_from = np.full(N, -1)
+    wave = np.array([int(np.argmin((keys**2).sum(1)))])
+    while wave.size:
+        starts = np.where(start_from[wave, None] >= 0, X[np.maximum(start_from[wave], 0)], home)
+        Xw, _, okw = solver.solve(starts, points[wave], max_iter=WAVE_ITERATIONS)
+        X[wave[okw]] = Xw[okw]
+        ok[wave] = okw
+        tried[wave] += 1
+        # Next wave: untried points (or ones tried once, now with a nearer solved point).
+        near = np.where(ok[None, :], dist, np.inf)
+        nearest = np.argmin(near, 1)
+        reach = near[np.arange(N), nearest] <= NEIGHBOUR
+        fresh = reach & ~ok & (tried == 0)
+        again = reach & ~ok & (tried == 1) & (nearest != start_from) & ~np.isin(np.arange(N), wave)
+        wave = np.flatnonzero(fresh | again)
+        start_from[wave] = nearest[wave]
+    return X, ok
+
+
+def _fill_holes(kin: Kinematics, grid: Grid, keys, X, ok, target_of, limit: int = 10) -> None:
+    """Per point, with restarts: unreached points all of whose lattice neighbours were
+    reached (a solver miss, not the workspace's edge).  Only a few, so Python is fine."""
+    rng = np.random.default_rng(0)
+    index = {tuple(k): i for i, k in enumerate(keys)}
+    d = keys.shape[1]
+    steps = 2 * np.eye(d, dtype=int)
+    holes = []
+    for i in np.flatnonzero(~ok):
+        around = [index.get(tuple(keys[i] + s * sign)) for s in steps for sign in (1, -1)]
+        if all(j is not None and ok[j] for j in around):
+            holes.append((i, around[0]))
+    for i, j in holes[:limit]:
+        x, _, found = kin.solve_target(X[j], target_of(grid.points(keys[i : i + 1])[0]), rng, 3)
+        if found:
+            X[i], ok[i] = x, True
+
+
+def _refine(keys: np.ndarray, ok: np.ndarray, msv: np.ndarray, threshold: float):
+    """Midpoints of lattice edges (two keys apart along one axis) with an endpoint below
+    ``threshold``, or with one endpoint reached and the other not; each with the index of the
+    endpoint to start its solve from (a reached one where there is one)."""
+    index = {tuple(k): i for i, k in enumerate(keys)}
+    d = keys.shape[1]
+    new: dict[tuple, int] = {}
+    for i, key in enumerate(keys):
+        for axis in range(d):
+            other = key.copy()
+            other[axis] += 2  # each edge once: towards +axis
+            j = index.get(tuple(other))
+            if j is None:
+                continue
+            low = (ok[i] and msv[i] < threshold) or (ok[j] and msv[j] < threshold)
+            if not (low or ok[i] != ok[j]):
+                continue
+            mid = tuple((key + other) // 2)
+            if mid not in index and mid not in new:
+                new[mid] = i if ok[i] else j
+    if not new:
+        return np.zeros((0, d), int), np.zeros(0, int)
+    return np.array(list(new.keys()), dtype=int), np.array(list(new.values()), dtype=int)
+
+
+def singularity_map(analysis, levels: int = 1) -> dict:
+    """The workspace grid of ``analysis`` solved and measured (see the module docstring):
+    ``{"points", "msv", "threshold", "cells", "refined"}`` plus the grid's geometry."""
+    kin = Kinematics(analysis.runtime)
+    home = np.asarray(analysis.home, dtype=float)
+    pose_task = analysis.mobility.task == "pose"
+    orientation = kin.pose(home)[:3, :3] if pose_task else None
+    grid = make_grid(kin, home, bool(analysis.mobility.planar))
+    solver = BatchSolver(kin, orientation)
+
+    def target_of(p: np.ndarray) -> np.ndarray:
+        if orientation is None:
+            return p
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = orientation, p
+        return T
+
+    keys = grid.initial_keys()
+    X, ok = _solve_waves(solver, grid, keys, home)
+    _fill_holes(kin, grid, keys, X, ok, target_of)
+    msv = np.full(keys.shape[0], np.nan)
+    msv[ok] = min_singular_values(kin, X[ok])
+    cells = keys.shape[0]
+    reached = msv[ok]
+    threshold = float(THRESHOLD_FRACTION * np.median(reached)) if reached.size else 1e-3
+    if not threshold > 0:
+        threshold = 1e-3  # every reached point singular: fall back to an absolute value
+    spacing = grid.spacing.copy()
+    for level in range(levels):
+        if level:  # finer lattice: double the keys, halve the unit
+            keys, grid = 2 * keys, Grid(grid.centre, grid.axes, grid.spacing / 2)
+        mids, parents = _refine(keys, ok, msv, REFINE_FACTOR * threshold)
+        if mids.size == 0:
+            break
+        starts = np.where(ok[parents, None], X[parents], home)
+        Xm, _, okm = solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
+        msvm = np.full(mids.shape[0], np.nan)
+        msvm[okm] = min_singular_values(kin, Xm[okm])
+        keys = np.concatenate([keys, mids])
+        X, ok, msv = np.concatenate([X, Xm]), np.concatenate([ok, okm]), np.concatenate([msv, msvm])
+    points = grid.points(keys)
+    return {
+        "points": [[float(v) for v in p] for p in points],
+        "msv": [float(s) if math.isfinite(s) else None for s in msv],
+        "threshold": threshold,
+        "cells": int(cells),
+        "refined": int(keys.shape[0] - cells),
+        "centre": [float(v) for v in grid.centre],
+        "axes": [[float(v) for v in a] for a in grid.axes],
+        "spacing": [[float(v) for v in side] for side in spacing],
+        "task": analysis.mobility.task,
+        "planar": bool(analysis.mobility.planar),
+    }
+
+
+def attach(analysis, levels: int = 1) -> dict:
+    """Compute the map and store it where the backends look: ``analysis.singularity_map``
+    (the report) and, compactly, ``analysis.runtime`` (the controller's ``MODEL``, so that
+    ``Robot.trajectory`` can look up singular regions)."""
+    smap = singularity_map(analysis, levels)
+    analysis.singularity_map = smap
+    analysis.runtime["singularity_threshold"] = smap["threshold"]
+    analysis.runtime["singularity_map"] = {
+        "points": [[round(v, 6) for v in p] for p in smap["points"]],
+        "msv": [None if s is None else float(f"{s:.4g}") for s in smap["msv"]],
+        # A path point nearer than this to a map point is judged by that point.
+        "radius": float(np.max(smap["spacing"])),
+    }
+    return smap
