@@ -96,14 +96,26 @@ def make_parser() -> argparse.ArgumentParser:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("args", nargs="*", metavar="FILE",
-                        help="the .mperl file (after 'check' to only check it)")
-    parser.add_argument("-o", "--output", metavar="DIR",
-                        help="the folder to compile into (created, or replaced as a whole)")
-    parser.add_argument("--scale", type=_positive, metavar="S",
-                        help="scale factor of the printed parts (overrides Settings(scale=...))")
-    parser.add_argument("--allow-underactuated", action="store_true",
-                        help="compile a mechanism with fewer actuators than freedoms")
+    parser.add_argument(
+        "args", nargs="*", metavar="FILE", help="the .mperl file (after 'check' to only check it)"
+    )
+    parser.add_argument(
+        "-o",
+        "--output",
+        metavar="DIR",
+        help="the folder to compile into (created, or replaced as a whole)",
+    )
+    parser.add_argument(
+        "--scale",
+        type=_positive,
+        metavar="S",
+        help="scale factor of the printed parts (overrides Settings(scale=...))",
+    )
+    parser.add_argument(
+        "--allow-underactuated",
+        action="store_true",
+        help="compile a mechanism with fewer actuators than freedoms",
+    )
     parser.add_argument("--version", action="version", version=f"{PROG} {version()}")
     return parser
 
@@ -123,8 +135,10 @@ def check_output(out: Path, source: Path) -> None:
     target = Path(os.path.abspath(out))
     cwd = Path(os.path.abspath(os.getcwd()))
     if target == cwd or target in cwd.parents:
-        raise UsageError(f"refusing to replace '{out}': it contains the current folder;"
-                         " choose a folder of its own, such as build/")
+        raise UsageError(
+            f"refusing to replace '{out}': it contains the current folder;"
+            " choose a folder of its own, such as build/"
+        )
     if target in Path(os.path.abspath(source)).parents:
         raise UsageError(f"refusing to replace '{out}': it contains the source file")
     if out.is_dir() and not (out / MARKER).exists():
@@ -133,8 +147,10 @@ def check_output(out: Path, source: Path) -> None:
         except OSError as error:
             raise OutputError(f"cannot read the output folder '{out}': {error.strerror}") from None
         if not empty:
-            raise UsageError(f"refusing to replace '{out}': it is not empty and was not made by"
-                             " mperlc; remove it or choose another folder")
+            raise UsageError(
+                f"refusing to replace '{out}': it is not empty and was not made by"
+                " mperlc; remove it or choose another folder"
+            )
 
 
 def _umask() -> int:
@@ -215,8 +231,9 @@ def run(argv: list[str]) -> int:
     parser = make_parser()
     if not argv:
         parser.print_usage(sys.stderr)
-        print(f"{PROG}: error: give a file: {PROG} FILE -o DIR, or {PROG} check FILE",
-              file=sys.stderr)
+        print(
+            f"{PROG}: error: give a file: {PROG} FILE -o DIR, or {PROG} check FILE", file=sys.stderr
+        )
         return 2
     args = parser.parse_args(argv)
     checking = bool(args.args) and args.args[0] == "check" and len(args.args) == 2
@@ -237,8 +254,9 @@ def run(argv: list[str]) -> int:
 
     path = Path(filename)
     if not path.is_file():
-        raise UsageError(f"cannot read '{filename}': "
-                         + ("it is a folder" if path.is_dir() else "no such file"))
+        raise UsageError(
+            f"cannot read '{filename}': " + ("it is a folder" if path.is_dir() else "no such file")
+        )
     if not checking:
         check_output(Path(args.output), path)
     try:
@@ -297,8 +315,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if os.environ.get("MPERLC_TRACEBACK"):
             traceback.print_exc()
         detail = " ".join(f"{type(error).__name__}: {error}".split())
-        print(f"{PROG}: internal error: {detail} (this is a bug in mperlc; please report it"
-              " with the input file)", file=sys.stderr)
+        print(
+            f"{PROG}: internal error: {detail} (this is a bug in mperlc; please report it"
+            " with the input file)",
+            file=sys.stderr,
+        )
         return 3
 
 

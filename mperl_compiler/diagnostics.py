@@ -67,8 +67,9 @@ def render(error: SourceError, source: str, filename: str) -> str:
     out = [f"{filename}:{span.line}:{span.column}: {error.severity}: {error.message}"]
     if 1 <= span.line <= len(lines):
         # One column per character: tabs become one space, invisible characters a visible mark.
-        text = "".join(c if c.isprintable() else " " if c == "\t" else "\ufffd"
-                       for c in lines[span.line - 1])
+        text = "".join(
+            c if c.isprintable() else " " if c == "\t" else "\ufffd" for c in lines[span.line - 1]
+        )
         width = 1
         if span.end_line == span.line and span.end_column and span.end_column > span.column:
             width = span.end_column - span.column

@@ -19,6 +19,7 @@ from .graph.ir import build_graph
 from .graph.passes import Segment, collapse_chains, path_cover, split_anchors
 from .ir import Program
 from .mobility import Mobility, analyse_mobility
+from .nodes import Node, node_table
 from .model.build import KinematicModel, build_model, runtime_model
 from .model.closed_form import distance_legs
 from .model.plan import ik_plan
@@ -41,6 +42,7 @@ class Analysis:
     warnings: list[SourceError] = field(default_factory=list)
     synthesis: dict[str, float] = field(default_factory=dict)
     synthesis_note: str = ""
+    nodes: list[Node] = field(default_factory=list)
 
     def kinematics(self) -> Kinematics:
         return Kinematics(self.runtime)
@@ -107,6 +109,10 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     if legs is not None:
         runtime["legs"] = legs
     _check_mobility(program, mobility, options)
+    nodes = node_table(program, model, home)
+    runtime["nodes"] = [
+        {"name": n.name, "address": n.address, "kind": n.kind, "unit": n.unit} for n in nodes
+    ]
     return Analysis(
         program,
         g,
@@ -120,6 +126,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         warnings,
         synthesis,
         note,
+        nodes,
     )
 
 

@@ -269,7 +269,9 @@ class Checker:
             except _Poisoned:
                 self.poison(statement)
             except RecursionError:
-                self.errors.append(SourceError("this statement is nested too deeply", statement.span))
+                self.errors.append(
+                    SourceError("this statement is nested too deeply", statement.span)
+                )
                 self.poison(statement)
         for check in (self.check_cycles, self.resolve_home):
             try:
@@ -298,7 +300,7 @@ class Checker:
             self.env.setdefault(statement.name, POISON)
 
     def text(self, node: ast.Node) -> str:
-        return self.source[node.start:node.end]
+        return self.source[node.start : node.end]
 
     # ------------------------------------------------------------ statements
     def statement(self, statement: ast.Statement) -> None:
@@ -375,7 +377,11 @@ class Checker:
         if handler is not None:
             handler(call)
             return
-        if call.func in KINDS or call.func in BUILDERS or isinstance(self.env.get(call.func), UserComponent):
+        if (
+            call.func in KINDS
+            or call.func in BUILDERS
+            or isinstance(self.env.get(call.func), UserComponent)
+        ):
             raise SourceError(
                 f"{call.func}(...) makes a component or system; bind it to a name:"
                 f" X = {call.func}(...)",
@@ -387,16 +393,22 @@ class Checker:
             call.func_span,
         )
 
-    def signature(self, call: ast.Call, usage: str, count: tuple[int, int | None],
-                  keywords: tuple[str, ...] = ()) -> tuple[list[ast.Expr], dict[str, ast.Keyword]]:
+    def signature(
+        self,
+        call: ast.Call,
+        usage: str,
+        count: tuple[int, int | None],
+        keywords: tuple[str, ...] = (),
+    ) -> tuple[list[ast.Expr], dict[str, ast.Keyword]]:
         """The positional and keyword arguments of a statement or builder, checked."""
         positional: list[ast.Expr] = []
         named: dict[str, ast.Keyword] = {}
         for arg in call.args:
             if isinstance(arg, ast.Positional):
                 if named:
-                    raise SourceError(f"a positional argument after a keyword; usage: {usage}",
-                                      arg.span)
+                    raise SourceError(
+                        f"a positional argument after a keyword; usage: {usage}", arg.span
+                    )
                 positional.append(arg.value)
             elif isinstance(arg, ast.Keyword) and arg.name in keywords:
                 if arg.name in named:
@@ -404,8 +416,9 @@ class Checker:
                 named[arg.name] = arg
             else:
                 hint = did_you_mean(arg.name, keywords)
-                raise SourceError(f"{call.func} has no option '{arg.name}'{hint}; usage: {usage}",
-                                  arg.span)
+                raise SourceError(
+                    f"{call.func} has no option '{arg.name}'{hint}; usage: {usage}", arg.span
+                )
         low, high = count
         if len(positional) < low or (high is not None and len(positional) > high):
             raise SourceError(f"usage: {usage}", call.span)
@@ -444,8 +457,9 @@ class Checker:
         position = self.point(where, scope, "a position")
         rpy = self.point(named["rpy"].value, scope, "rpy") if "rpy" in named else None
         if self.home is not None:
-            raise SourceError(f"the home pose is already given at line {self.home[3].line}",
-                              call.span)
+            raise SourceError(
+                f"the home pose is already given at line {self.home[3].line}", call.span
+            )
         self.home = (structure, position, rpy, call.span)
 
     def st_property(self, call: ast.Call) -> None:
@@ -460,8 +474,9 @@ class Checker:
         scope = _Scope(None)
         structure = self.structure(target, scope, "Actuate")
         if not isinstance(table, ast.Table):
-            raise SourceError(f"Actuate takes a table of parameter values; usage: {usage}",
-                              table.span)
+            raise SourceError(
+                f"Actuate takes a table of parameter values; usage: {usage}", table.span
+            )
         values: dict[str, float] = {}
         for pair in table.items:
             param = self.parameter(pair.key, structure, scope)
@@ -491,7 +506,7 @@ class Checker:
         scope = _Scope(None)
         for arg in call.args:
             if not isinstance(arg, ast.Keyword):
-                raise SourceError("usage: Settings(scale=0.1, units=\"mm\")", arg.span)
+                raise SourceError('usage: Settings(scale=0.1, units="mm")', arg.span)
             if arg.name not in SETTINGS:
                 raise SourceError(
                     f"unknown setting '{arg.name}'{did_you_mean(arg.name, SETTINGS)}"
@@ -503,8 +518,11 @@ class Checker:
                     f"'{arg.name}' is already set at line {self.option_spans[arg.name].line}",
                     arg.span,
                 )
-            value: object = (arg.value.value if isinstance(arg.value, ast.String)
-                             else self.number(arg.value, scope))
+            value: object = (
+                arg.value.value
+                if isinstance(arg.value, ast.String)
+                else self.number(arg.value, scope)
+            )
             check, wanted = SETTINGS[arg.name]
             if not check(value):
                 raise SourceError(f"{arg.name} must be {wanted}", arg.value.span)
@@ -541,8 +559,7 @@ class Checker:
         """The parameter a key of an Actuate table names: ``R0.yaw``, ``Arm2.R0.yaw``."""
         text = ast.dotted(key)
         if text is None or "." not in text:
-            raise SourceError("a parameter is named COMPONENT.PARAM, for example R0.yaw",
-                              key.span)
+            raise SourceError("a parameter is named COMPONENT.PARAM, for example R0.yaw", key.span)
         every = {p.name: p for c in self.components.values() for p in c.params}
         param = every.get(text)
         if param is None and isinstance(key, ast.Attribute):
@@ -557,11 +574,11 @@ class Checker:
             raise SourceError(f"unknown parameter '{text}'{did_you_mean(text, every)}", key.span)
         owner_name = param.name.rpartition(".")[0]
         if owner_name not in structure.components:
-            raise SourceError(f"'{param.name}' is not a parameter of '{structure.label}'",
-                              key.span)
+            raise SourceError(f"'{param.name}' is not a parameter of '{structure.label}'", key.span)
         if not param.dynamic:
-            joints = [p.name for c in structure.components for p in self.components[c].params
-                      if p.dynamic]
+            joints = [
+                p.name for c in structure.components for p in self.components[c].params if p.dynamic
+            ]
             example = f" (such as {joints[0]})" if joints else ""
             raise SourceError(
                 f"'{param.name}' is a fixed dimension; Actuate sets joint variables{example}",
@@ -596,11 +613,13 @@ class Checker:
         if isinstance(node, ast.String):
             return node.value
         if isinstance(node, ast.Unknown):
-            raise SourceError("'?' stands for an unknown dimension, as in Beam(length=?)",
-                              node.span)
+            raise SourceError(
+                "'?' stands for an unknown dimension, as in Beam(length=?)", node.span
+            )
         if isinstance(node, ast.Table):
-            raise SourceError("a {...} table only gives the values of Actuate(RS, {...})",
-                              node.span)
+            raise SourceError(
+                "a {...} table only gives the values of Actuate(RS, {...})", node.span
+            )
         raise SourceError("this cannot be evaluated", node.span)  # pragma: no cover
 
     def number(self, node: ast.Expr, scope: _Scope) -> float:
@@ -629,8 +648,9 @@ class Checker:
         if value is None:
             raise self.unknown_name(node, scope)
         if isinstance(value, UserComponent):
-            raise SourceError(f"'{node.id}' is a component definition; make one with"
-                              f" {node.id}(...)", node.span)
+            raise SourceError(
+                f"'{node.id}' is a component definition; make one with {node.id}(...)", node.span
+            )
         if scope.owner is not None and isinstance(value, Structure):
             raise SourceError(
                 f"a component definition makes new parts; '{node.id}' is made outside"
@@ -643,11 +663,13 @@ class Checker:
         name = node.id
         later = self.binds_later.get(name)
         if later is not None and (later.line, later.column) > (node.span.line, node.span.column):
-            return SourceError(f"'{name}' is used before it is bound (at line {later.line})",
-                               node.span)
+            return SourceError(
+                f"'{name}' is used before it is bound (at line {later.line})", node.span
+            )
         if name in KINDS or name in BUILDERS:
-            return SourceError(f"'{name}' is a component kind; write {name}(...) to make one",
-                               node.span)
+            return SourceError(
+                f"'{name}' is a component kind; write {name}(...) to make one", node.span
+            )
         if name in FUNCTIONS:
             return SourceError(f"'{name}' is a function; write {name}(...)", node.span)
         if name in STATEMENTS:
@@ -686,11 +708,11 @@ class Checker:
         if definition is POISON:
             raise _Poisoned(func)
         if func in STATEMENTS:
-            raise SourceError(f"{func}(...) is a statement of its own, not a value",
-                              node.func_span)
+            raise SourceError(f"{func}(...) is a statement of its own, not a value", node.func_span)
         if definition is not None:
-            raise SourceError(f"'{func}' is {_describe_value(definition)}; it cannot be called",
-                              node.func_span)
+            raise SourceError(
+                f"'{func}' is {_describe_value(definition)}; it cannot be called", node.func_span
+            )
         users = [n for n, v in self.env.items() if isinstance(v, UserComponent)]
         known = [*KINDS, *users, *BUILDERS]
         hint = did_you_mean(func, [*known, *FUNCTIONS])
@@ -708,8 +730,10 @@ class Checker:
 
     def add_component(self, component: Component, kind: str, args: list[Arg]) -> None:
         if component.name in self.components:
-            raise SourceError(f"the name '{component.name}' is already taken by a component"
-                              " made earlier", component.span)
+            raise SourceError(
+                f"the name '{component.name}' is already taken by a component made earlier",
+                component.span,
+            )
         self.components[component.name] = component
         self.recipes[component.name] = (kind, args)
 
@@ -741,9 +765,14 @@ class Checker:
                 )
             return Arg("value", arg.name, value=self.number(node, scope), span=arg.span)
         assert isinstance(arg, ast.Bound)
-        value = self.value(arg.value, scope) if isinstance(arg.value, (ast.Tuple, ast.Name)) else None
-        if not (isinstance(value, tuple) and len(value) == 2
-                and all(isinstance(v, float) for v in value)):
+        value = (
+            self.value(arg.value, scope) if isinstance(arg.value, (ast.Tuple, ast.Name)) else None
+        )
+        if not (
+            isinstance(value, tuple)
+            and len(value) == 2
+            and all(isinstance(v, float) for v in value)
+        ):
             raise SourceError(f"bounds are two numbers: '{arg.name} in (lo, hi)'", arg.value.span)
         return Arg("bound", arg.name, value[0], value[1], span=arg.span)
 
@@ -753,8 +782,11 @@ class Checker:
 
     def chain(self, node: ast.ChainExpr, scope: _Scope, direct: str | None) -> Structure:
         if scope.prefix is None:
-            raise SourceError("a chain makes new connections; bind it to a name first"
-                              " (Arm = A -> B) and use the name here", node.span)
+            raise SourceError(
+                "a chain makes new connections; bind it to a name first"
+                " (Arm = A -> B) and use the name here",
+                node.span,
+            )
         parts: list[Structure] = []
         for item in node.items:
             part = self.structure(item, scope, "a chain")
@@ -810,8 +842,7 @@ class Checker:
                 if part.single is None:
                     raise SourceError("preserve lists components, not chains", item.span)
                 if part.single not in source.components:
-                    raise SourceError(f"'{part.single}' is not part of '{source.label}'",
-                                      item.span)
+                    raise SourceError(f"'{part.single}' is not part of '{source.label}'", item.span)
                 preserved.append(part.single)
         prefix = direct or scope.fresh("Clone", node.span)
         copy = {c: c if c in preserved else f"{prefix}.{c}" for c in source.components}
@@ -825,8 +856,11 @@ class Checker:
             self.edge(u, v, node.span)
         several = len(source.chains) > 1
         chains = [
-            _ChainRec([copy[c] for c in rec.components], node.span,
-                      hint=f"{prefix}.{rec.name}" if several else prefix)
+            _ChainRec(
+                [copy[c] for c in rec.components],
+                node.span,
+                hint=f"{prefix}.{rec.name}" if several else prefix,
+            )
             for rec in source.chains
         ]
         return Structure([copy[c] for c in source.components], edges, chains, prefix)
@@ -904,8 +938,7 @@ class Checker:
         if len(matches) == 1:
             return self.single(matches[0], node.span)
         if len(matches) > 1:
-            raise SourceError(f"'{node.attr}' could be any of {', '.join(matches)}",
-                              node.attr_span)
+            raise SourceError(f"'{node.attr}' could be any of {', '.join(matches)}", node.attr_span)
         candidates = ["head", "tail", *(c.rpartition(".")[2] for c in base.components)]
         raise SourceError(
             f"'{base.label}' has no component '{node.attr}'{did_you_mean(node.attr, candidates)}",
@@ -913,8 +946,9 @@ class Checker:
         )
 
     # ------------------------------------------------------------ user components
-    def instantiate(self, definition: UserComponent, node: ast.Call, scope: _Scope,
-                    direct: str | None) -> Structure:
+    def instantiate(
+        self, definition: UserComponent, node: ast.Call, scope: _Scope, direct: str | None
+    ) -> Structure:
         spec = definition.node
         if spec.name in self.expanding:
             raise SourceError(f"'{spec.name}' is built from itself", node.span)
@@ -923,24 +957,31 @@ class Checker:
         values: dict[str, float] = {}
         positional = [a for a in node.args if isinstance(a, ast.Positional)]
         if len(positional) > len(names):
-            raise SourceError(f"{spec.name} takes {len(names)} parameter"
-                              f"{'s' if len(names) != 1 else ''}; usage: {usage}", node.span)
+            raise SourceError(
+                f"{spec.name} takes {len(names)} parameter"
+                f"{'s' if len(names) != 1 else ''}; usage: {usage}",
+                node.span,
+            )
         for name, arg in zip(names, positional):
             values[name] = self.number(arg.value, scope)
         for arg in node.args:
             if isinstance(arg, ast.Positional):
                 continue
             if not isinstance(arg, ast.Keyword) or arg.name not in names:
-                raise SourceError(f"{spec.name} has no parameter '{arg.name}'"
-                                  f"{did_you_mean(arg.name, names)}; usage: {usage}", arg.span)
+                raise SourceError(
+                    f"{spec.name} has no parameter '{arg.name}'"
+                    f"{did_you_mean(arg.name, names)}; usage: {usage}",
+                    arg.span,
+                )
             if arg.name in values:
                 raise SourceError(f"'{arg.name}' is given twice", arg.span)
             values[arg.name] = self.number(arg.value, scope)
         for name in names:
             if name not in values:
                 if name not in definition.defaults:
-                    raise SourceError(f"{spec.name} needs a value for '{name}'; usage: {usage}",
-                                      node.span)
+                    raise SourceError(
+                        f"{spec.name} needs a value for '{name}'; usage: {usage}", node.span
+                    )
                 values[name] = definition.defaults[name]
         instance = direct or scope.fresh(spec.name, node.span)
         inner = _Scope(instance, values, owner=spec.name)
@@ -953,8 +994,10 @@ class Checker:
         finally:
             self.expanding.pop()
         if not isinstance(body, Structure):
-            raise SourceError(f"a component definition is a chain of components, not"
-                              f" {_describe_value(body)}", spec.body.span)
+            raise SourceError(
+                f"a component definition is a chain of components, not {_describe_value(body)}",
+                spec.body.span,
+            )
         for rec in body.chains:
             if not rec.recorded and rec.hint is None:
                 rec.hint = instance
@@ -979,9 +1022,10 @@ class Checker:
                     stack.pop()
                     state[path.pop()] = 2
                 elif state.get(nxt) == 1:
-                    loop = path[path.index(nxt):] + [nxt]
+                    loop = path[path.index(nxt) :] + [nxt]
                     raise SourceError(
-                        "this makes a cycle: " + " -> ".join(loop)
+                        "this makes a cycle: "
+                        + " -> ".join(loop)
                         + "; frames must run one way along the graph",
                         self.edges[(path[-1], nxt)],
                     )

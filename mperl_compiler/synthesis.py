@@ -31,7 +31,9 @@ def _targets(program: Program) -> list[tuple[np.ndarray, object]]:
     return out
 
 
-def synthesise(program: Program, model: KinematicModel, unknown: list[str]) -> tuple[dict[str, float], str]:
+def synthesise(
+    program: Program, model: KinematicModel, unknown: list[str]
+) -> tuple[dict[str, float], str]:
     targets = _targets(program)
     first = program.param(unknown[0])
     if not targets:
@@ -85,8 +87,10 @@ def synthesise(program: Program, model: KinematicModel, unknown: list[str]) -> t
     if not found:
         worst = 0
         if best_z is not None:
-            errs = [np.max(np.abs(kin.residual(expand(best_z, k), kin.closures, t)[0]))
-                    for k, (t, _) in enumerate(targets)]
+            errs = [
+                np.max(np.abs(kin.residual(expand(best_z, k), kin.closures, t)[0]))
+                for k, (t, _) in enumerate(targets)
+            ]
             worst = int(np.argmax(errs))
         t, span = targets[worst]
         raise SourceError(

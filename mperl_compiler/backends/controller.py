@@ -15,21 +15,28 @@ from ..templating import render
 from .pyliteral import literal
 
 RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
-RUNTIME_MODULES = ("core.py", "legs.py", "robot.py")
+RUNTIME_MODULES = ("core.py", "legs.py", "bus.py", "robot.py")
 
 
-def inline_source(path: Path) -> str:
-    """A runtime module's body: without its docstring, imports and ``inline:`` blocks."""
+def inline_source(path: Path) -> tuple[list[str], str]:
+    """A runtime module's standard-library/numpy imports, and its body without its
+    docstring, imports and ``inline:`` blocks."""
     text = path.read_text(encoding="utf-8")
     tree = ast.parse(text)
     lines = text.splitlines()
     drop: set[int] = set()
+    imports: list[str] = []
     for node in tree.body:
         is_doc = isinstance(node, ast.Expr) and isinstance(
             getattr(node, "value", None), ast.Constant
         )
         if isinstance(node, (ast.Import, ast.ImportFrom)) or (is_doc and node is tree.body[0]):
             drop.update(range(node.lineno - 1, node.end_lineno))
+            relative = isinstance(node, ast.ImportFrom) and (
+                node.level or node.module == "__future__"
+            )
+            if isinstance(node, (ast.Import, ast.ImportFrom)) and not relative:
+                imports.append(ast.unparse(node))
     out, skipping = [], False
     for i, line in enumerate(lines):
         if line.strip() == "# inline: strip-begin":
@@ -40,12 +47,24 @@ def inline_source(path: Path) -> str:
             out.append(line)
     body = "\n".join(out).strip("\n")
     rule = "# " + "-" * 70
-    return f"{rule}\n# from mperl_compiler/runtime/{path.name}\n{rule}\n\n\n{body}\n"
+    return imports, f"{rule}\n# from mperl_compiler/runtime/{path.name}\n{rule}\n\n\n{body}\n"
+
+
+def _sorted_imports(imports: list[str]) -> str:
+    """``import x`` lines first, then ``from x import ...``, standard library before numpy."""
+    unique = sorted(
+        set(imports), key=lambda s: (s.startswith("import numpy"), s.startswith("from"), s)
+    )
+    std = [i for i in unique if "numpy" not in i]
+    third = [i for i in unique if "numpy" in i]
+    return "\n".join(std) + "\n\n" + "\n".join(third)
 
 
 def emit(analysis, version: str) -> dict[str, str]:
     model = analysis.model
-    runtime = "\n\n".join(inline_source(RUNTIME / name) for name in RUNTIME_MODULES)
+    parts = [inline_source(RUNTIME / name) for name in RUNTIME_MODULES]
+    runtime = "\n\n".join(body for _, body in parts)
+    imports = _sorted_imports([i for imp, _ in parts for i in imp])
     statics = analysis.statics
     equations = [describe_frame(f, statics) for f in model.frames]
     closures = [describe_closure(c, model.frames) for c in model.closures]
@@ -71,6 +90,7 @@ def emit(analysis, version: str) -> dict[str, str]:
         equations=equations,
         closures=closures,
         runtime=runtime,
+        imports=imports,
         model=data,
     )
     return {f"{analysis.program.module}.py": text}

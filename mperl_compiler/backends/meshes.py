@@ -110,12 +110,14 @@ def emit_meshes(
         anchored = built.get(anchor.component)
         # Only the first body is fixed to the input frame (a cable's far eyelet, a rail's
         # carriage move away from it), so only it stands on the plate.
-        footprint = footprint_of([(b.solid, b.placement) for b in anchored.bodies[:1]]) \
-            if anchored else None
+        footprint = (
+            footprint_of([(b.solid, b.placement) for b in anchored.bodies[:1]])
+            if anchored
+            else None
+        )
         plate = base_plate(footprint)
         name = f"{anchor.component}.base"
-        _emit_part(out, name, anchor.component, plate, as_matrix(anchor.world), ctx, bed,
-                   assembly)
+        _emit_part(out, name, anchor.component, plate, as_matrix(anchor.world), ctx, bed, assembly)
         for item, n in plate.hardware.items():
             _count(bom, item, n, name)
 
@@ -131,8 +133,16 @@ def emit_meshes(
 
 
 # ------------------------------------------------------------------ one part
-def _emit_part(out: MeshFiles, name: str, component: str, part: Part, world: np.ndarray,
-               ctx: PartContext, bed: tuple[float, ...], assembly: list) -> None:
+def _emit_part(
+    out: MeshFiles,
+    name: str,
+    component: str,
+    part: Part,
+    world: np.ndarray,
+    ctx: PartContext,
+    bed: tuple[float, ...],
+    assembly: list,
+) -> None:
     """Write ``part``'s printable STL and add its bodies, placed, to the assembly."""
     laid = layout([b.solid for b in part.bodies], bed[0])
     v, t = _concatenate([triangles(s) for s in laid])
@@ -189,16 +199,20 @@ def fits(size, bed: tuple[float, ...]) -> bool:
 def triangles(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
     """A manifold's vertices (n x 3, float64) and triangles (m x 3 indices)."""
     mesh = solid.to_mesh()
-    return (np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
-            np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3))
+    return (
+        np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
+        np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3),
+    )
 
 
 def _concatenate(meshes: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
     if not meshes:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     offsets = np.cumsum([0] + [len(v) for v, _ in meshes[:-1]])
-    return (np.vstack([v for v, _ in meshes]),
-            np.vstack([t + o for (_, t), o in zip(meshes, offsets)]))
+    return (
+        np.vstack([v for v, _ in meshes]),
+        np.vstack([t + o for (_, t), o in zip(meshes, offsets)]),
+    )
 
 
 _STL_RECORD = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
@@ -236,9 +250,11 @@ def node_count(spec: PartSpec) -> int:
     measured = sum(1 for d in dynamics.values() if d.measured)
     if not spec.flag:
         return measured
-    targets = kind.flag_targets if kind.flag_targets is not None else [
-        name for name, d in dynamics.items() if not d.measured
-    ]
+    targets = (
+        kind.flag_targets
+        if kind.flag_targets is not None
+        else [name for name, d in dynamics.items() if not d.measured]
+    )
     return measured + len(targets)
 
 
@@ -251,14 +267,34 @@ def _count(bom: dict[str, tuple[int, list[str]]], item: str, n: int, component: 
 
 # First keyword found in an item names its category (order matters: "lead screw" is a rod).
 _CATEGORIES = (
-    ("stepper", "motor"), ("driver", "electronics"), ("microcontroller", "electronics"),
-    ("potentiometer", "sensor"), ("load cell", "sensor"), ("bearing", "bearing"),
-    ("lead screw", "rod"), ("smooth rod", "rod"), ("lead nut", "drive"), ("coupler", "drive"),
-    ("line", "cable"), ("spring", "spring"), ("screw", "fastener"), ("bolt", "fastener"),
+    ("stepper", "motor"),
+    ("driver", "electronics"),
+    ("microcontroller", "electronics"),
+    ("potentiometer", "sensor"),
+    ("load cell", "sensor"),
+    ("bearing", "bearing"),
+    ("lead screw", "rod"),
+    ("smooth rod", "rod"),
+    ("lead nut", "drive"),
+    ("coupler", "drive"),
+    ("line", "cable"),
+    ("spring", "spring"),
+    ("screw", "fastener"),
+    ("bolt", "fastener"),
     ("stud", "fastener"),
 )
-_ORDER = ["motor", "electronics", "sensor", "bearing", "rod", "drive", "cable", "spring",
-          "fastener", "other"]
+_ORDER = [
+    "motor",
+    "electronics",
+    "sensor",
+    "bearing",
+    "rod",
+    "drive",
+    "cable",
+    "spring",
+    "fastener",
+    "other",
+]
 
 
 def category(item: str) -> str:

@@ -251,7 +251,7 @@ def runtime_model(model: KinematicModel, statics: dict[str, float], **extra) -> 
 
 def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndarray):
     """World poses ``{component: (input 4x4, output 4x4)}`` at the configuration ``x``."""
-    from ..runtime.core import Frame
+    from ..runtime.core import KinematicFrame
 
     names = list(model.inputs)
     outs = [
@@ -260,7 +260,7 @@ def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndar
     ]
     data = runtime_frames(model, statics, [model.inputs[v] for v in names] + outs)
     n = len(model.variables)
-    poses = [Frame(d, n).evaluate(x[None, :], jacobian=False)[0][0] for d in data]
+    poses = [KinematicFrame(d, n).evaluate(x[None, :], jacobian=False)[0][0] for d in data]
     return {v: (poses[i], poses[len(names) + i]) for i, v in enumerate(names)}
 
 

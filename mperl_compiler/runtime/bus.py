@@ -97,8 +97,10 @@ UNIT_NAMES = {v: k for k, v in UNITS.items()}
 
 
 # ----------------------------------------------------------------------------- errors
-class MperlError(Exception):
-    """Base of every error the controller raises (the controller replaces this class)."""
+# inline: strip-begin
+from .core import MperlError
+
+# inline: strip-end
 
 
 class BusError(MperlError):

@@ -116,7 +116,7 @@ def rotvec(R: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- frames
-class Frame:
+class KinematicFrame:
     """A frame as a product of constant matrices and elementary motions (see module doc)."""
 
     def __init__(self, data: dict, n: int):
@@ -294,7 +294,7 @@ class Kinematics:
         self.passive = np.array(
             [i for i, r in enumerate(roles) if r in ("passive", "sensed")], dtype=int
         )
-        self.frames = [Frame(f, self.n) for f in model["frames"]]
+        self.frames = [KinematicFrame(f, self.n) for f in model["frames"]]
         self.closures = [Closure(c) for c in model["closures"]]
         self.ee = model["end_effector"]
         self.plan = model["plan"]
@@ -357,7 +357,7 @@ class Kinematics:
             x = self.legs.solve(T, x0) if ok else None
             if x is not None:
                 return x, err, True
-        fun = lambda x: self.residual(x, self.closures)  # noqa: E731
+        fun = lambda x: self.residual(x, self.closures)
         best = (x0, math.inf, False)
         for attempt in range(restarts + 1):
             start = x0.copy()
@@ -435,7 +435,7 @@ class Kinematics:
         for block in self.plan:
             closures = [self.closures[k] for k in block["closures"]]
             t = target if block["task"] else None
-            fun = lambda v, c=closures, t=t: self.residual(v, c, t)  # noqa: E731
+            fun = lambda v, c=closures, t=t: self.residual(v, c, t)
             x, err, ok = solve_least_squares(
                 fun, x, block["unknowns"], self.lo, self.hi, self.periodic, self.tol
             )
@@ -446,7 +446,7 @@ class Kinematics:
         return x, err, err < self.tol * 10
 
     def _solve_joint(self, x: np.ndarray, target: np.ndarray):
-        fun = lambda v: self.residual(v, self.closures, target)  # noqa: E731
+        fun = lambda v: self.residual(v, self.closures, target)
         return solve_least_squares(
             fun, x, self.solvable, self.lo, self.hi, self.periodic, self.tol, max_iter=150
         )

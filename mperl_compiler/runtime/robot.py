@@ -11,12 +11,13 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
+from .bus import OUT_OF_LIMITS, NodeError
+
 # inline: strip-begin
 from .core import (
     AssemblyError,
     Kinematics,
     LimitError,
-    MperlError,
     ParameterError,
     SingularityError,
     Unreachable,
@@ -79,9 +80,55 @@ class RobotBase:
                 self.devices[v["name"]] = VirtualDevice(
                     v["name"], v["role"], self._value(v["name"])
                 )
+        self.nodes: dict[str, dict] = {n["name"]: n for n in self.MODEL.get("nodes", [])}
         self.bus = bus
-        if bus is not None and hasattr(bus, "attach"):
-            bus.attach(self)
+        if bus is not None:
+            self._connect()
+
+    # ------------------------------------------------------------------ devices
+    STEPPERS = ("rotary_stepper", "linear_stepper", "spool")
+
+    def _connect(self) -> None:
+        """Ping every node on the bus, home the steppers that need it, then go home.
+
+        A node that does not answer raises ``NodeTimeout`` (and every node is stopped)."""
+        for node in self.nodes.values():
+            self.bus.ping(node["address"])
+        steppers = [n["address"] for n in self.nodes.values() if n["kind"] in self.STEPPERS]
+        for address in steppers:
+            if not self.bus.state(address).homed:
+                self.bus.home(address)
+        if steppers:
+            self.bus.wait(steppers)
+        self._send({n: self._value(n) for n in self.actuators})
+
+    def _send(self, targets: Mapping[str, float]) -> None:
+        """Send every actuator on the bus its target and wait until all have arrived."""
+        addresses = []
+        try:
+            for name, value in targets.items():
+                node = self.nodes.get(name)
+                if node is not None:
+                    self.bus.set_target(node["address"], value)
+                    addresses.append(node["address"])
+            if addresses:
+                self.bus.wait(addresses)
+        except NodeError as e:
+            self.bus.stop_all()
+            if e.status == OUT_OF_LIMITS:
+                raise LimitError(
+                    f"the node of {e.name or e.address} refused its target: {e}"
+                ) from e
+            raise
+
+    def _read(self, name: str) -> float:
+        """A sensed or measured parameter: from its node on the bus, or its virtual device."""
+        node = self.nodes.get(name) if self.bus is not None else None
+        if node is None:
+            return self.devices[name].read()
+        if node["kind"] == "load_cell":
+            return self.bus.read_sensor(node["address"]).value
+        return self.bus.read_state(node["address"])
 
     # ------------------------------------------------------------------ state
     def _value(self, name: str) -> float:
@@ -188,7 +235,7 @@ class RobotBase:
         """Send every actuator its target, then adopt the configuration (all or nothing)."""
         targets = {n: float(x[self._kin.index[n]]) for n in self.actuators}
         if self.bus is not None:
-            self.bus.send_targets(targets)
+            self._send(targets)
         for name, value in targets.items():
             self.devices[name].set_target(value)
         self._x = x
@@ -239,9 +286,7 @@ class RobotBase:
         x = self._x.copy()
         for name, device in self.devices.items():
             if device.role in ("measured", "sensed"):
-                x[self._kin.index[name]] = device.read()
-        if self.bus is not None:
-            x = self.bus.read_state(self, x)
+                x[self._kin.index[name]] = self._read(name)
         target = self._target if self._target is not None else self._kin.pose(self._x)
         if self._target is None:
             self._target = target

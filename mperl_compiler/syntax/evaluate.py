@@ -149,8 +149,8 @@ def evaluate(expr: ast.Expr, lookup: Lookup | None = None) -> float:
         elif isinstance(node, ast.Call):
             if ready:
                 count = FUNCTIONS[node.func][0]
-                args = values[len(values) - count:]
-                del values[len(values) - count:]
+                args = values[len(values) - count :]
+                del values[len(values) - count :]
                 values.append(_call(node, args))
             else:
                 todo.append((node, True))

@@ -85,8 +85,9 @@ class Piece:
 _STATEMENT_START = re.compile(r"(component\b|[A-Za-z_][A-Za-z0-9_]*\s*(=(?!=)|\())")
 
 
-def split_statements(text: str, start: int = 0, end: int | None = None, line: int = 1,
-                     guess: bool = False) -> list[Piece]:
+def split_statements(
+    text: str, start: int = 0, end: int | None = None, line: int = 1, guess: bool = False
+) -> list[Piece]:
     """Cut ``text[start:end]`` at every line break outside brackets, strings and comments.
 
     With ``guess``, an unindented line that looks like a new statement also ends an
@@ -141,7 +142,9 @@ class _Builder(Transformer_NonRecursive):
     # positions ----------------------------------------------------------
     def _span(self, meta) -> dict:
         return {
-            "span": Span(meta.line + self.dl, meta.column, meta.end_line + self.dl, meta.end_column),
+            "span": Span(
+                meta.line + self.dl, meta.column, meta.end_line + self.dl, meta.end_column
+            ),
             "start": meta.start_pos + self.dp,
             "end": meta.end_pos + self.dp,
         }
@@ -162,8 +165,13 @@ class _Builder(Transformer_NonRecursive):
     @v_args(meta=True)
     def component_def(self, meta, children):
         name, *params, body = children
-        return ast.ComponentDef(str(name), [p for p in params if p is not None], body,
-                                name_span=self._tok(name), **self._span(meta))
+        return ast.ComponentDef(
+            str(name),
+            [p for p in params if p is not None],
+            body,
+            name_span=self._tok(name),
+            **self._span(meta),
+        )
 
     @v_args(meta=True)
     def param_decl(self, meta, children):
@@ -233,8 +241,12 @@ class _Builder(Transformer_NonRecursive):
     @v_args(meta=True)
     def call(self, meta, children):
         name, *args = children
-        return ast.Call(str(name), [a for a in args if a is not None], func_span=self._tok(name),
-                        **self._span(meta))
+        return ast.Call(
+            str(name),
+            [a for a in args if a is not None],
+            func_span=self._tok(name),
+            **self._span(meta),
+        )
 
     @v_args(meta=True)
     def positional(self, meta, children):
@@ -311,8 +323,15 @@ def _expected(names: set[str]) -> str:
     if "_NL" in names:
         names.discard("$END")
     order = ["RPAR", "RSQB", "RBRACE", "COMMA", "COLON", "EQUAL"]
-    ranked = sorted(names, key=lambda n: (n not in order, order.index(n) if n in order else 0,
-                                          n == "_NL", _terminal_words(n)))
+    ranked = sorted(
+        names,
+        key=lambda n: (
+            n not in order,
+            order.index(n) if n in order else 0,
+            n == "_NL",
+            _terminal_words(n),
+        ),
+    )
     words = [_terminal_words(n) for n in ranked] + words
     if not words:
         return ""
@@ -346,15 +365,21 @@ def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
     """Turn lark's exception into a SourceError with a plain message, in file positions."""
     dl = piece.line - 1
     if isinstance(err, UnexpectedCharacters):
-        ch = text[piece.start + err.pos_in_stream] if piece.start + err.pos_in_stream < len(text) else ""
+        ch = (
+            text[piece.start + err.pos_in_stream]
+            if piece.start + err.pos_in_stream < len(text)
+            else ""
+        )
         span = Span(err.line + dl, err.column, err.line + dl, err.column + 1)
         if ch == '"':
             return SourceError("this string is not closed: it needs a '\"' on the same line", span)
         allowed = _expected(set(err.allowed or ()) - {"_NL"})
         at = piece.start + err.pos_in_stream
         if ch == ">" and at > 0 and text[at - 1] == "-":  # '->' where it cannot stand
-            return SourceError(f"unexpected '->'; expected {allowed or 'something else'}",
-                               Span(span.line, span.column - 1, span.line, span.column + 1))
+            return SourceError(
+                f"unexpected '->'; expected {allowed or 'something else'}",
+                Span(span.line, span.column - 1, span.line, span.column + 1),
+            )
         message = f"unexpected character {describe_char(ch)}"
         if ch in "!@$%^&|;`'\\<>~":
             message += " (MPERL has only + - * / ** for arithmetic)" if ch in "^%" else ""
@@ -368,11 +393,13 @@ def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
         column = token.column or 1
         width = max(1, len(str(token))) if token.type not in ("_NL",) else 1
         span = Span(line, column, line, column + width)
-        before = text[piece.start:piece.start + (token.start_pos or 0)]
+        before = text[piece.start : piece.start + (token.start_pos or 0)]
         reserved = _RESERVED_BINDING.match(before)
         if token.type == "EQUAL" and reserved:
-            return SourceError(f"'{reserved.group(1)}' is a reserved word; choose another name",
-                               Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1))
+            return SourceError(
+                f"'{reserved.group(1)}' is a reserved word; choose another name",
+                Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1),
+            )
         message = f"unexpected {_describe(token)}"
         return SourceError(message + (f"; expected {expected}" if expected else ""), span)
     if isinstance(err, UnexpectedEOF):
@@ -385,20 +412,24 @@ def _unclosed(text: str, piece: Piece, expected: str) -> SourceError:
         at = piece.unclosed[-1]
         line = text.count("\n", 0, at) + 1
         column = at - (text.rfind("\n", 0, at) + 1) + 1
-        return SourceError(f"this '{text[at]}' is never closed; expected '{OPEN[text[at]]}'",
-                           Span(line, column, line, column + 1))
+        return SourceError(
+            f"this '{text[at]}' is never closed; expected '{OPEN[text[at]]}'",
+            Span(line, column, line, column + 1),
+        )
     end = piece.end
     while end > piece.start and text[end - 1] in " \t\r\n\f":
         end -= 1
     line = text.count("\n", 0, end) + 1
     column = end - (text.rfind("\n", 0, end) + 1) + 1
-    return SourceError("unexpected end of the statement" + (f"; expected {expected}" if expected else ""),
-                       Span(line, column))
+    return SourceError(
+        "unexpected end of the statement" + (f"; expected {expected}" if expected else ""),
+        Span(line, column),
+    )
 
 
 # ---------------------------------------------------------------- entry point
 def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
-    chunk = text[piece.start:piece.end]
+    chunk = text[piece.start : piece.end]
     try:
         tree = parser().parse(chunk + "\n")
         module = _Builder(piece.line - 1, piece.start).transform(tree)

@@ -18,8 +18,13 @@ def base_plate(footprint: tuple[float, float, float, float, float] | None) -> Pa
     """``footprint`` = (xmin, xmax, ymin, ymax, zmin) of the anchored part in the anchor
     frame (mm), or None for an anchored component without a part."""
     if footprint is None:
-        footprint = (-dim.BASE_MIN / 2, dim.BASE_MIN / 2, -dim.BASE_MIN / 2, dim.BASE_MIN / 2,
-                     -dim.BEAM_HEIGHT / 2)
+        footprint = (
+            -dim.BASE_MIN / 2,
+            dim.BASE_MIN / 2,
+            -dim.BASE_MIN / 2,
+            dim.BASE_MIN / 2,
+            -dim.BEAM_HEIGHT / 2,
+        )
     x0, x1, y0, y1, z_top = footprint
     m = dim.BASE_MARGIN
     x0, x1 = min(x0 - m, -dim.BASE_MIN / 2), max(x1 + m, dim.BASE_MIN / 2)

@@ -26,10 +26,12 @@ def beam_body(length_mm: float) -> Body:
     """The bar, centred on the x axis (z = 0 is the joint plane); prints flat as modelled."""
     h = dim.BEAM_HEIGHT / 2
     ends = (0.0, length_mm)
-    solid = union([
-        box(0, length_mm, -dim.BEAM_WIDTH / 2, dim.BEAM_WIDTH / 2, -h, h),
-        *[zcyl(BOSS, -h, h, (x, 0)) for x in ends],
-    ])
+    solid = union(
+        [
+            box(0, length_mm, -dim.BEAM_WIDTH / 2, dim.BEAM_WIDTH / 2, -h, h),
+            *[zcyl(BOSS, -h, h, (x, 0)) for x in ends],
+        ]
+    )
     cutters = []
     for x, phase in zip(ends, (math.pi / 3, 0.0)):  # keep the bolts off the bar's centre line
         cutters += [c.translate((x, 0, 0)) for c in bearing_seat(dim.B608, h)]

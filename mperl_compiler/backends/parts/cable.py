@@ -28,9 +28,13 @@ def eyelet(z_bottom: float) -> Manifold:
 def spool() -> Manifold:
     """The drum between two flanges, axis z, D-bore for a 5 mm shaft; prints flange-down."""
     d, w, f = dim.SPOOL_DIAMETER, dim.SPOOL_WIDTH, dim.SPOOL_FLANGE
-    solid = union([
-        zcyl(d + 2 * f, 0, 2), zcyl(d, 0, w + 4), zcyl(d + 2 * f, w + 2, w + 4),
-    ])
+    solid = union(
+        [
+            zcyl(d + 2 * f, 0, 2),
+            zcyl(d, 0, w + 4),
+            zcyl(d + 2 * f, w + 2, w + 4),
+        ]
+    )
     bore = zcyl(5.0 + 2 * dim.CLEARANCE, -1, w + 5) - box(1.5 + dim.CLEARANCE, 5, -5, 5, -2, w + 6)
     tie = xcyl(2.0, 0, d / 2 + 1, (0, w / 2 + 2))  # the cable's end is knotted through this
     return subtract(solid, [bore, tie])
@@ -47,8 +51,13 @@ def cable_part(spec: PartSpec, ctx: PartContext) -> Part:
             housing = pin_housing(z_housing, sensed=True)
         housing = housing.translate((SPOOL_X, 0, 0))
         z_bottom = housing.bounding_box()[2]
-        anchor = union([housing, eyelet(z_bottom),
-                        box(SPOOL_X, 0, -4, 4, z_bottom, z_bottom + dim.FLANGE_THICK)])
+        anchor = union(
+            [
+                housing,
+                eyelet(z_bottom),
+                box(SPOOL_X, 0, -4, 4, z_bottom, z_bottom + dim.FLANGE_THICK),
+            ]
+        )
         bodies.append(Body(anchor))
         bodies.append(Body(spool(), translation(SPOOL_X, 0, spool_bottom)))
     else:
@@ -58,13 +67,16 @@ def cable_part(spec: PartSpec, ctx: PartContext) -> Part:
         bodies.append(Body(subtract(union([base, eyelet(z_bottom)]), holes)))
     # The far end: an eyelet tab on the output frame.
     tab_bottom = -RING / 2 - 3.0
-    tab = subtract(union([eyelet(tab_bottom), box(-10, 3, -8, 8, tab_bottom, tab_bottom + 3)]),
-                   screw_holes(dim.M3, [(-6, 0)], tab_bottom, tab_bottom + 3))
+    tab = subtract(
+        union([eyelet(tab_bottom), box(-10, 3, -8, 8, tab_bottom, tab_bottom + 3)]),
+        screw_holes(dim.M3, [(-6, 0)], tab_bottom, tab_bottom + 3),
+    )
     bodies.append(Body(tab, to_mm(local_out(spec), ctx.mm)))
 
     part = Part(bodies)
-    _, hi = spec.bounds.get("length", (KINDS["Cable"].dynamics["length"].lo,
-                                        KINDS["Cable"].dynamics["length"].hi))
+    _, hi = spec.bounds.get(
+        "length", (KINDS["Cable"].dynamics["length"].lo, KINDS["Cable"].dynamics["length"].hi)
+    )
     part.add(f"{dim.CABLE}, {round(hi * ctx.mm + 200)} mm")  # reach plus winding and knots
     part.add(f"{dim.M3.name}x12 screw + nut", 5 if spec.flag else 3)  # flange/base + tab
     if spec.flag == "sensed":

@@ -35,8 +35,12 @@ def load_geometry(path: str, base_dir: str | None, component: str = "") -> Body:
             f"{who}geometry file '{path}' is not a closed solid (watertight: {mesh.is_watertight},"
             f" volume: {mesh.volume:.3g} mm^3); a printable part must be one"
         )
-    solid = Manifold(Mesh(vert_properties=np.asarray(mesh.vertices, dtype=np.float32),
-                          tri_verts=np.asarray(mesh.faces, dtype=np.uint32)))
+    solid = Manifold(
+        Mesh(
+            vert_properties=np.asarray(mesh.vertices, dtype=np.float32),
+            tri_verts=np.asarray(mesh.faces, dtype=np.uint32),
+        )
+    )
     if solid.is_empty():
         raise SourceError(f"{who}geometry file '{path}' is not a manifold ({solid.status()})")
     return Body(solid)

@@ -79,13 +79,30 @@ class Motor:
 
 
 BYJ48 = Motor(
-    "28BYJ-48 stepper (5 V)", round=True, body=28.0, length=19.0, hole_spacing=35.0,
-    screw=M3, shaft=5.0, shaft_offset=8.0, boss=9.0, boss_height=1.5,
-    driver="ULN2003 driver board", tab=15.0,
+    "28BYJ-48 stepper (5 V)",
+    round=True,
+    body=28.0,
+    length=19.0,
+    hole_spacing=35.0,
+    screw=M3,
+    shaft=5.0,
+    shaft_offset=8.0,
+    boss=9.0,
+    boss_height=1.5,
+    driver="ULN2003 driver board",
+    tab=15.0,
 )
 NEMA17 = Motor(
-    "NEMA 17 stepper (42x40)", round=False, body=42.3, length=40.0, hole_spacing=31.0,
-    screw=M3, shaft=5.0, shaft_offset=0.0, boss=22.0, boss_height=2.0,
+    "NEMA 17 stepper (42x40)",
+    round=False,
+    body=42.3,
+    length=40.0,
+    hole_spacing=31.0,
+    screw=M3,
+    shaft=5.0,
+    shaft_offset=0.0,
+    boss=22.0,
+    boss_height=2.0,
     driver="A4988 stepper driver",
 )
 # Keyed as the firmware backend spells them; look up through motor_named().
@@ -96,6 +113,7 @@ DEFAULT_MOTOR = "28byj48"
 def motor_named(name: str) -> Motor | None:
     """``"28BYJ-48"``, ``"28byj48"``, ``"NEMA 17"``, ``"nema17"`` ... -> the motor, or None."""
     return MOTORS.get(name.lower().replace("-", "").replace(" ", "").replace("_", ""))
+
 
 # ------------------------------------------------------------------ joints and drives
 PIN = 8.0  # passive pin joints turn on an M8 bolt through a 608

@@ -17,8 +17,9 @@ def flange(z_bottom: float) -> tuple[Manifold, list[Manifold]]:
     """The square mounting flange on ``z_bottom`` and its four holes."""
     half = dim.MOUNT_HOLES / 2
     pts = [(sx * half, sy * half) for sx in (-1, 1) for sy in (-1, 1)]
-    plate = cbox((dim.FLANGE, dim.FLANGE, dim.FLANGE_THICK),
-                 (0, 0, z_bottom + dim.FLANGE_THICK / 2))
+    plate = cbox(
+        (dim.FLANGE, dim.FLANGE, dim.FLANGE_THICK), (0, 0, z_bottom + dim.FLANGE_THICK / 2)
+    )
     return plate, screw_holes(dim.M3, pts, z_bottom, z_bottom + dim.FLANGE_THICK)
 
 
@@ -31,28 +32,53 @@ def motor_housing(motor: dim.Motor, z_top: float) -> Manifold:
     if motor.round:
         cy = -motor.shaft_offset  # body centre: the shaft sits off-centre on +y
         ear = motor.hole_spacing / 2
-        outer = union([
-            zcyl(motor.body + 2 * (clear + wall), z_bottom, z_top, (0, cy)),
-            box(-ear - 6, ear + 6, cy - 5, cy + 5, z_bottom, z_top),
-            box(-motor.tab / 2 - wall, motor.tab / 2 + wall, cy - motor.body / 2 - 6,
-                cy, z_bottom, z_top),
-        ])
+        outer = union(
+            [
+                zcyl(motor.body + 2 * (clear + wall), z_bottom, z_top, (0, cy)),
+                box(-ear - 6, ear + 6, cy - 5, cy + 5, z_bottom, z_top),
+                box(
+                    -motor.tab / 2 - wall,
+                    motor.tab / 2 + wall,
+                    cy - motor.body / 2 - 6,
+                    cy,
+                    z_bottom,
+                    z_top,
+                ),
+            ]
+        )
         cavity = [
             zcyl(motor.body + 2 * clear, z_bottom - 1, z_cavity, (0, cy)),
-            box(-ear - 3.5 - clear, ear + 3.5 + clear, cy - 3.5 - clear, cy + 3.5 + clear,
-                z_bottom - 1, z_cavity),
-            box(-motor.tab / 2 - clear, motor.tab / 2 + clear, cy - motor.body / 2 - 4,
-                cy, z_bottom - 1, z_cavity),  # the wire box
+            box(
+                -ear - 3.5 - clear,
+                ear + 3.5 + clear,
+                cy - 3.5 - clear,
+                cy + 3.5 + clear,
+                z_bottom - 1,
+                z_cavity,
+            ),
+            box(
+                -motor.tab / 2 - clear,
+                motor.tab / 2 + clear,
+                cy - motor.body / 2 - 4,
+                cy,
+                z_bottom - 1,
+                z_cavity,
+            ),  # the wire box
         ]
         holes = screw_holes(motor.screw, [(-ear, cy), (ear, cy)], z_cavity, z_top)
     else:
         side = motor.body + 2 * (clear + wall)
         outer = cbox((side, side, z_top - z_bottom), (0, 0, (z_top + z_bottom) / 2))
-        cavity = [cbox((motor.body + 2 * clear,) * 2 + (motor.length + 1,),
-                       (0, 0, z_cavity - (motor.length + 1) / 2))]
+        cavity = [
+            cbox(
+                (motor.body + 2 * clear,) * 2 + (motor.length + 1,),
+                (0, 0, z_cavity - (motor.length + 1) / 2),
+            )
+        ]
         h = motor.hole_spacing / 2
-        holes = screw_holes(motor.screw, [(sx * h, sy * h) for sx in (-1, 1) for sy in (-1, 1)],
-                            z_cavity, z_top)
+        holes = screw_holes(
+            motor.screw, [(sx * h, sy * h) for sx in (-1, 1) for sy in (-1, 1)], z_cavity, z_top
+        )
     spigot = zcyl(motor.boss + 2 * clear + 1, z_cavity - 1, z_top + 1)
     plate, flange_holes = flange(z_bottom)
     return subtract(union([outer, plate]), [*cavity, *holes, spigot, *flange_holes])
@@ -83,8 +109,9 @@ def joint_top() -> float:
     return -(dim.BEAM_HEIGHT / 2 + dim.JOINT_GAP)
 
 
-def drive_hardware(part, motor: dim.Motor, flag: str | None, count: int = 1,
-                   linear: bool = False) -> None:
+def drive_hardware(
+    part, motor: dim.Motor, flag: str | None, count: int = 1, linear: bool = False
+) -> None:
     """Add what drives or reads ``count`` joint variables to ``part``'s hardware."""
     if flag == "actuated":
         part.add(motor.name, count)

@@ -19,14 +19,19 @@ BLOCK = 20.0  # side of each mounting block; as thick as a beam
 def link_pose(statics: dict[str, float]) -> np.ndarray:
     """``T(x,y,z)·R_z(yaw)·R_y(pitch)·R_x(roll)`` in metres."""
     g = statics.get
-    return (translation(g("x", 0.0), g("y", 0.0), g("z", 0.0)) @ rotation("z", g("yaw", 0.0))
-            @ rotation("y", g("pitch", 0.0)) @ rotation("x", g("roll", 0.0)))
+    return (
+        translation(g("x", 0.0), g("y", 0.0), g("z", 0.0))
+        @ rotation("z", g("yaw", 0.0))
+        @ rotation("y", g("pitch", 0.0))
+        @ rotation("x", g("roll", 0.0))
+    )
 
 
 def _block() -> tuple[Manifold, list[Manifold]]:
     h = dim.BEAM_HEIGHT
-    holes = screw_holes(dim.M3, [(sx * 6, sy * 6) for sx in (-1, 1) for sy in (-1, 1)],
-                        -h / 2, h / 2)
+    holes = screw_holes(
+        dim.M3, [(sx * 6, sy * 6) for sx in (-1, 1) for sy in (-1, 1)], -h / 2, h / 2
+    )
     return cbox((BLOCK, BLOCK, h)), holes
 
 

@@ -56,22 +56,29 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
         z_motor_top = z_axis + motor.shaft_offset + motor.body / 2 + dim.WALL
     else:
         z_motor_top = z_axis + (motor.body / 2 + dim.WALL if actuated else 0)
-    rail = union([
-        box(x0, x1, -half_y, half_y, z_base, z_base + dim.BASE_THICK),
-        box(x0, x0 + dim.RAIL_END, -half_y, half_y, z_base, max(z_block, z_motor_top)),
-        box(x1 - dim.RAIL_END, x1, -cy / 2, cy / 2, z_base, z_block),
-    ])
+    rail = union(
+        [
+            box(x0, x1, -half_y, half_y, z_base, z_base + dim.BASE_THICK),
+            box(x0, x0 + dim.RAIL_END, -half_y, half_y, z_base, max(z_block, z_motor_top)),
+            box(x1 - dim.RAIL_END, x1, -cy / 2, cy / 2, z_base, z_block),
+        ]
+    )
     rods = [(sy * dim.ROD_SPACING / 2, z_axis) for sy in (-1, 1)]
     cutters = [xcyl(dim.ROD + 2 * dim.PRESS, x0 - 1, x1 + 1, p) for p in rods]
-    cutters += screw_holes(dim.M3, [(x, sy * (half_y - 6)) for x in (x0 + 30, x1 - 30)
-                                    for sy in (-1, 1)], z_base, z_base + dim.BASE_THICK)
+    cutters += screw_holes(
+        dim.M3,
+        [(x, sy * (half_y - 6)) for x in (x0 + 30, x1 - 30) for sy in (-1, 1)],
+        z_base,
+        z_base + dim.BASE_THICK,
+    )
     if actuated:
         b = dim.B608
         cutters.append(xcyl(b.outer + 2 * dim.PRESS, x1 - b.width, x1 + 1, (0, z_axis)))
         cutters.append(xcyl(b.bore + 2, x1 - dim.RAIL_END - 1, x1, (0, z_axis)))
         # Motor face on the outside of the input end block: spigot and screw holes along x.
-        cutters.append(xcyl(motor.boss + 2 * dim.CLEARANCE + 1, x0 - 1, x0 + dim.RAIL_END + 1,
-                            (0, z_axis)))
+        cutters.append(
+            xcyl(motor.boss + 2 * dim.CLEARANCE + 1, x0 - 1, x0 + dim.RAIL_END + 1, (0, z_axis))
+        )
         if motor.round:
             mz = z_axis + motor.shaft_offset
             pts = [(sy * motor.hole_spacing / 2, mz) for sy in (-1, 1)]
@@ -84,14 +91,23 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
     # The carriage, centred on x = 0 in its own frame and placed at the home position.
     carriage = cbox((cx, cy, cz), (0, 0, z_axis))
     cut = [xcyl(dim.LM8UU.outer + 2 * dim.PRESS, -cx, cx, p) for p in rods]
-    cut += screw_holes(dim.M3, [(sx * 12, sy * 8) for sx in (-1, 1) for sy in (-1, 1)],
-                       z_top - 6, z_top)
+    cut += screw_holes(
+        dim.M3, [(sx * 12, sy * 8) for sx in (-1, 1) for sy in (-1, 1)], z_top - 6, z_top
+    )
     if actuated:
         cut.append(xcyl(dim.LEADNUT_BODY + 2 * dim.CLEARANCE, -cx, cx, (0, z_axis)))
-        cut.append(xcyl(dim.LEADNUT_FLANGE + 2 * dim.CLEARANCE, cx / 2 - dim.LEADNUT_FLANGE_THICK,
-                        cx, (0, z_axis)))
-        cut += [xcyl(dim.M3.hole, 0, cx, p, 16)
-                for p in circle_points(4, dim.LEADNUT_BOLT_CIRCLE / 2, 0.785, (0, z_axis))]
+        cut.append(
+            xcyl(
+                dim.LEADNUT_FLANGE + 2 * dim.CLEARANCE,
+                cx / 2 - dim.LEADNUT_FLANGE_THICK,
+                cx,
+                (0, z_axis),
+            )
+        )
+        cut += [
+            xcyl(dim.M3.hole, 0, cx, p, 16)
+            for p in circle_points(4, dim.LEADNUT_BOLT_CIRCLE / 2, 0.785, (0, z_axis))
+        ]
     if spec.flag == "sensed":  # the slide pot's knob rides in a slot under the carriage
         cut.append(box(-2, 2, -3, 3, z_axis - cz / 2 - 1, z_axis - cz / 2 + 6))
     carriage_body = Body(subtract(carriage, cut), x_to(axis) @ translation(home * ctx.mm, 0, 0))

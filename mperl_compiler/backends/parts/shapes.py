@@ -20,21 +20,36 @@ def cbox(size: tuple[float, float, float], at: tuple[float, float, float] = (0, 
     return Manifold.cube(size, True).translate(at)
 
 
-def zcyl(d: float, z0: float, z1: float, at: tuple[float, float] = (0.0, 0.0),
-         segments: int = dim.SEGMENTS) -> Manifold:
+def zcyl(
+    d: float,
+    z0: float,
+    z1: float,
+    at: tuple[float, float] = (0.0, 0.0),
+    segments: int = dim.SEGMENTS,
+) -> Manifold:
     """A cylinder of diameter ``d`` along z from ``z0`` to ``z1`` at ``at`` = (x, y)."""
     return Manifold.cylinder(z1 - z0, d / 2, d / 2, segments).translate((at[0], at[1], z0))
 
 
-def xcyl(d: float, x0: float, x1: float, at: tuple[float, float] = (0.0, 0.0),
-         segments: int = dim.SEGMENTS) -> Manifold:
+def xcyl(
+    d: float,
+    x0: float,
+    x1: float,
+    at: tuple[float, float] = (0.0, 0.0),
+    segments: int = dim.SEGMENTS,
+) -> Manifold:
     """A cylinder along x from ``x0`` to ``x1`` through (y, z) = ``at``."""
     c = Manifold.cylinder(x1 - x0, d / 2, d / 2, segments).rotate((0, 90, 0))
     return c.translate((x0, at[0], at[1]))
 
 
-def ycyl(d: float, y0: float, y1: float, at: tuple[float, float] = (0.0, 0.0),
-         segments: int = dim.SEGMENTS) -> Manifold:
+def ycyl(
+    d: float,
+    y0: float,
+    y1: float,
+    at: tuple[float, float] = (0.0, 0.0),
+    segments: int = dim.SEGMENTS,
+) -> Manifold:
     """A cylinder along y from ``y0`` to ``y1`` through (x, z) = ``at``."""
     c = Manifold.cylinder(y1 - y0, d / 2, d / 2, segments).rotate((-90, 0, 0))
     return c.translate((at[0], y0, at[1]))
@@ -62,22 +77,32 @@ def _op(name: str):
     return getattr(OpType, name)
 
 
-def screw_holes(screw: dim.Screw, points: list[tuple[float, float]], z0: float, z1: float,
-                counterbore_top: bool = False) -> list[Manifold]:
+def screw_holes(
+    screw: dim.Screw,
+    points: list[tuple[float, float]],
+    z0: float,
+    z1: float,
+    counterbore_top: bool = False,
+) -> list[Manifold]:
     """Clearance holes along z through ``z0..z1`` (optionally head counterbores at the top)."""
     d = screw.hole
     holes = [zcyl(d, z0 - 1, z1 + 1, p, 16) for p in points]
     if counterbore_top:
-        holes += [zcyl(screw.head + 2 * dim.CLEARANCE, z1 - screw.head_height, z1 + 1, p, 24)
-                  for p in points]
+        holes += [
+            zcyl(screw.head + 2 * dim.CLEARANCE, z1 - screw.head_height, z1 + 1, p, 24)
+            for p in points
+        ]
     return holes
 
 
-def circle_points(n: int, radius: float, phase: float = 0.0,
-                  centre: tuple[float, float] = (0.0, 0.0)) -> list[tuple[float, float]]:
+def circle_points(
+    n: int, radius: float, phase: float = 0.0, centre: tuple[float, float] = (0.0, 0.0)
+) -> list[tuple[float, float]]:
     return [
-        (centre[0] + radius * math.cos(phase + 2 * math.pi * i / n),
-         centre[1] + radius * math.sin(phase + 2 * math.pi * i / n))
+        (
+            centre[0] + radius * math.cos(phase + 2 * math.pi * i / n),
+            centre[1] + radius * math.sin(phase + 2 * math.pi * i / n),
+        )
         for i in range(n)
     ]
 

@@ -35,8 +35,7 @@ def socket_solid() -> Manifold:
     z_mouth = math.sqrt(r_cavity**2 - r_mouth**2)
     outer_d = dim.BALL + 2 * dim.CLEARANCE + 6 * dim.WALL
     z_bottom = -(r_cavity + 3 * dim.WALL)
-    body = union([zcyl(outer_d, z_bottom, z_mouth),
-                  zcyl(FLANGE_D, z_bottom, z_bottom + FLANGE_T)])
+    body = union([zcyl(outer_d, z_bottom, z_mouth), zcyl(FLANGE_D, z_bottom, z_bottom + FLANGE_T)])
     holes = screw_holes(dim.M3, circle_points(3, FLANGE_D / 2 - 4), z_bottom, z_bottom + FLANGE_T)
     # A cone past the mouth clears the stem through ±40° of tilt.
     cone = _cone(2 * r_mouth, 2 * r_mouth + 2 * 20 * math.tan(math.radians(40)), z_mouth, 20)
@@ -50,11 +49,13 @@ def _cone(d0: float, d1: float, z0: float, height: float) -> Manifold:
 def ball_solid() -> Manifold:
     """The ball on a stem, ball centre at the origin, stem and flange towards +z."""
     stem_top = dim.BALL / 2 + 14
-    solid = union([
-        sphere(dim.BALL),
-        zcyl(dim.BALL_STEM, 0, stem_top),
-        zcyl(FLANGE_D, stem_top - FLANGE_T, stem_top),
-    ])
+    solid = union(
+        [
+            sphere(dim.BALL),
+            zcyl(dim.BALL_STEM, 0, stem_top),
+            zcyl(FLANGE_D, stem_top - FLANGE_T, stem_top),
+        ]
+    )
     holes = screw_holes(dim.M3, circle_points(3, FLANGE_D / 2 - 4), stem_top - FLANGE_T, stem_top)
     return subtract(solid, holes)
 
@@ -62,10 +63,12 @@ def ball_solid() -> Manifold:
 def spherical_part(spec: PartSpec, ctx: PartContext) -> Part:
     out = to_mm(local_out(spec), ctx.mm)
     flip = np.diag([1.0, -1.0, -1.0, 1.0])  # print the ball flange-down
-    part = Part([
-        Body(socket_solid(), z_to("x")),
-        Body(ball_solid().rotate((180, 0, 0)), out @ z_to("x") @ flip),
-    ])
+    part = Part(
+        [
+            Body(socket_solid(), z_to("x")),
+            Body(ball_solid().rotate((180, 0, 0)), out @ z_to("x") @ flip),
+        ]
+    )
     part.add(f"{dim.M3.name}x10 screw + nut", 6)
     drive_hardware(part, ctx.motor, spec.flag, count=3)
     return part

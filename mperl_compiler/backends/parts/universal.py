@@ -30,12 +30,17 @@ def yoke_solid() -> Manifold:
     """A fork: base below (-z), two arms at x = ±ARM_IN..ARM_OUT, pin holes along x."""
     w = 12.0
     base_top = -REACH
-    solid = union([
-        box(-ARM_OUT, ARM_OUT, -w / 2, w / 2, base_top - 6, base_top),
-        *[box(s0, s1, -w / 2, w / 2, base_top, 0) for s0, s1 in
-          ((-ARM_OUT, -ARM_IN), (ARM_IN, ARM_OUT))],
-        xcyl(w, -ARM_OUT, -ARM_IN), xcyl(w, ARM_IN, ARM_OUT),
-    ])
+    solid = union(
+        [
+            box(-ARM_OUT, ARM_OUT, -w / 2, w / 2, base_top - 6, base_top),
+            *[
+                box(s0, s1, -w / 2, w / 2, base_top, 0)
+                for s0, s1 in ((-ARM_OUT, -ARM_IN), (ARM_IN, ARM_OUT))
+            ],
+            xcyl(w, -ARM_OUT, -ARM_IN),
+            xcyl(w, ARM_IN, ARM_OUT),
+        ]
+    )
     holes = [xcyl(dim.CROSS_PIN + 2 * dim.CLEARANCE, -ARM_OUT - 1, ARM_OUT + 1)]
     holes += screw_holes(dim.M3, [(0, 0)], base_top - 6, base_top)
     return subtract(solid, holes)
@@ -44,20 +49,25 @@ def yoke_solid() -> Manifold:
 def cross_solid() -> Manifold:
     """The spider: a hub and pins along x and y, lying flat on z = -pin/2."""
     half = dim.CROSS_ARM / 2
-    return union([
-        cbox((HUB, HUB, dim.CROSS_PIN)),
-        xcyl(dim.CROSS_PIN, -half, half), ycyl(dim.CROSS_PIN, -half, half),
-    ])
+    return union(
+        [
+            cbox((HUB, HUB, dim.CROSS_PIN)),
+            xcyl(dim.CROSS_PIN, -half, half),
+            ycyl(dim.CROSS_PIN, -half, half),
+        ]
+    )
 
 
 def universal_part(spec: PartSpec, ctx: PartContext) -> Part:
     yaw = spec.dynamics.get("yaw", 0.0)
     out = to_mm(local_out(spec), ctx.mm)
-    part = Part([
-        Body(yoke_solid(), IN_YOKE),
-        Body(cross_solid(), rotation("z", yaw) @ CROSS),
-        Body(yoke_solid(), out @ OUT_YOKE),
-    ])
+    part = Part(
+        [
+            Body(yoke_solid(), IN_YOKE),
+            Body(cross_solid(), rotation("z", yaw) @ CROSS),
+            Body(yoke_solid(), out @ OUT_YOKE),
+        ]
+    )
     part.add(f"{dim.M3.name}x20 screw + nut", 2)
     drive_hardware(part, ctx.motor, spec.flag, count=2)
     return part

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Install everything the tests need (system packages for the firmware, a virtual
+# environment with the package and its test extras) and run the whole test suite.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# Firmware toolchain: host gcc for `make -C firmware test`, avr-gcc + simavr for the AVR build.
+need=()
+for tool in gcc make avr-gcc simavr; do command -v "$tool" >/dev/null || need+=("$tool"); done
+[ -f /usr/include/simavr/sim_avr.h ] || need+=(libsimavr-dev)
+if [ ${#need[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq gcc make gcc-avr avr-libc binutils-avr simavr libsimavr-dev >/dev/null
+fi
+
+VENV="${VENV:-.venv}"
+python3 -m venv "$VENV"
+"$VENV/bin/python" -m pip install -q --upgrade pip
+"$VENV/bin/python" -m pip install -q ".[test]"
+
+make -C firmware test
+# The node firmware for a real robot: compile an example and build node 1 for the ATmega328P.
+out="$(mktemp -d)"
+"$VENV/bin/mperlc" examples/dual_scara.mperl -o "$out/build" >/dev/null
+make -s -C firmware avr ROBOT_HEADER="$out/build/firmware/dual_scara_nodes.h" NODE=1
+rm -rf "$out"
+# Run from outside the checkout's package dir so the installed package (with its package
+# data) is what the tests import.
+"$VENV/bin/python" -m pytest -q "$@"
