@@ -19,10 +19,10 @@ from .graph.ir import build_graph
 from .graph.passes import Segment, collapse_chains, path_cover, split_anchors
 from .ir import Program
 from .mobility import Mobility, analyse_mobility
-from .nodes import Node, node_table
 from .model.build import KinematicModel, build_model, runtime_model
 from .model.closed_form import distance_legs
 from .model.plan import ik_plan
+from .nodes import Node, node_table
 from .runtime.core import Kinematics, pose_matrix
 
 VERSION = "0.1.0"

@@ -98,7 +98,7 @@ UNIT_NAMES = {v: k for k, v in UNITS.items()}
 
 # ----------------------------------------------------------------------------- errors
 # inline: strip-begin
-from .core import MperlError
+from .core import MperlError  # noqa: E402 (an inlined controller has it above)
 
 # inline: strip-end
 

@@ -15,7 +15,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from mperl_compiler.runtime import bus
+from mperl_compiler.runtime import bus  # noqa: E402
 
 H = bus.HOST
 
