@@ -427,7 +427,10 @@ def attach(analysis, levels: int = 1) -> dict:
     analysis.runtime["singularity_map"] = {
         "points": [[round(v, 6) for v in p] for p in smap["points"]],
         "msv": [None if s is None else float(f"{s:.4g}") for s in smap["msv"]],
-        # A path point nearer than this to a map point is judged by that point.
-        "radius": float(np.max(smap["spacing"])),
+        # The grid's geometry, so a path point can be measured in cells (the spacing differs
+        # by axis and side): a near-singular map point within one cell of the path counts.
+        "centre": smap["centre"],
+        "axes": smap["axes"],
+        "spacing": smap["spacing"],
     }
     return smap

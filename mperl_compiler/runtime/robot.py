@@ -254,29 +254,159 @@ class RobotBase:
 
     # ------------------------------------------------------------------ motion
     def trajectory(self, waypoints: Iterable, steps: int = 50) -> list[dict[str, float]]:
-        """Actuator values along straight lines between the waypoints: ``steps``
-        configurations per segment, both ends included.  Each step starts from the last, so
-        the path stays on one branch; ``SingularityError`` near a singularity,
-        ``Unreachable`` where the line leaves the workspace."""
+        """Actuator values along straight lines between the waypoints (points, or 4x4 poses
+        whose rotation follows the geodesic): ``steps`` configurations per segment, both ends
+        included.  The state does not change: nothing is moved.
+
+        Each configuration is solved from the one before, so the path stays on one branch of
+        the inverse kinematics; a step whose actuator change is out of proportion to its
+        length (a jump to another branch) is bisected until it is not, and refused with
+        ``SingularityError`` if it stays a jump.  ``SingularityError`` also where the
+        distance to a singularity (``min_singular_value``) drops below the compiled
+        threshold: where the stored singularity map has a near-singular point close to the
+        line, the step is checked at finer sub-steps; the live value decides.
+        ``Unreachable`` where the line leaves the workspace.
+
+        Periodic joints are reported wrapped into their range, as ``inverse`` reports them.
+        """
         points = [self._target_array(w) for w in waypoints]
         if len(points) < 2:
             raise ValueError("a trajectory needs at least two waypoints")
         if steps < 2:
             raise ValueError("steps must be at least 2 (both ends of each segment)")
+        kin = self._kin
+        act = kin.actuated
+        period = np.where(kin.periodic[act], (kin.hi - kin.lo)[act], 0.0)
         threshold = float(self.MODEL.get("singularity_threshold", 1e-3))
-        x = self._x
+        max_depth = 6  # bisections of one step: 64 times finer before a jump is refused
+        growth = 4.0  # how much the joint rate may grow from one step to the next
+        map_substeps = 4  # live checks per step near a singular region of the map
+        smap = self.MODEL.get("singularity_map") or {}
+        if smap:
+            centre = np.asarray(smap["centre"], dtype=float)
+            axes = np.asarray(smap["axes"], dtype=float)
+            spacing = np.asarray(smap["spacing"], dtype=float)  # (side, axis)
+
+            def cells(p: np.ndarray) -> np.ndarray:
+                """Positions in grid cells from the map's centre (the spacing differs by
+                axis and by side of the centre)."""
+                u = (p - centre) @ axes.T
+                return u / np.where(u < 0, spacing[0], spacing[1])
+
+            flagged = cells(
+                np.array(
+                    [
+                        p
+                        for p, s in zip(smap["points"], smap["msv"])
+                        if s is not None and s < threshold
+                    ],
+                    dtype=float,
+                ).reshape(-1, 3)
+            )
+
+        def position(t: np.ndarray) -> np.ndarray:
+            return t if t.shape == (3,) else t[:3, 3]
+
+        def describe(t: np.ndarray) -> str:
+            p = position(t)
+            return f"({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
+
+        def length(ta: np.ndarray, tb: np.ndarray) -> float:
+            """Metres of travel, plus radians of turn for poses."""
+            d = float(np.linalg.norm(position(tb) - position(ta)))
+            if ta.shape == (4, 4):
+                d += float(np.linalg.norm(rotvec((tb[:3, :3] @ ta[:3, :3].T)[None])[0]))
+            return d
+
+        def joint_step(x0: np.ndarray, x1: np.ndarray) -> float:
+            d = x1[act] - x0[act]
+            d = np.where(
+                period > 0, (d + 0.5 * period) % np.where(period > 0, period, 1.0) - 0.5 * period, d
+            )
+            return float(np.linalg.norm(d))
+
+        def live_check(x: np.ndarray, t: np.ndarray) -> None:
+            sigma = kin.min_singular_value(x)
+            if sigma < threshold:
+                raise SingularityError(
+                    f"the path passes a singularity near {describe(t)}: distance to it"
+                    f" (minimum singular value) {sigma:.3g} < threshold {threshold:.3g}"
+                )
+
+        def near_singular_region(ta: np.ndarray, tb: np.ndarray) -> bool:
+            """Whether a near-singular point of the stored map lies within one grid cell of
+            the line from ``ta`` to ``tb``."""
+            if not smap or flagged.shape[0] == 0:
+                return False
+            a, b = cells(position(ta)), cells(position(tb))
+            ab = b - a
+            s = np.clip((flagged - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+            gap = np.linalg.norm(flagged - (a + s[:, None] * ab), axis=1)
+            return bool(np.any(gap <= 1.0))
+
+        def solve_near(x: np.ndarray, t: np.ndarray) -> np.ndarray | None:
+            """The solution continued from ``x``; None when ``t`` is reachable only from
+            elsewhere (another branch); ``Unreachable`` when it is not reachable at all."""
+            x1, _, ok = kin.solve_target(x, t, self._rng, restarts=0)
+            if ok:
+                return x1
+            try:
+                self._solve(t, start=x)
+            except Unreachable as e:
+                raise Unreachable(
+                    f"the path leaves the workspace at {describe(t)}: {e}", e.residual
+                ) from e
+            return None
+
+        def advance(x, ta, tb, rate, depth):
+            """Configuration at ``tb`` continued from ``x`` at ``ta``, and the joint rate
+            (joint change per unit of travel).  Without a rate yet (a segment's first step)
+            the step is tested against its own midpoint instead."""
+            h = length(ta, tb)
+            x1 = solve_near(x, tb)
+            if x1 is not None:
+                d = joint_step(x, x1)
+                if rate is not None:
+                    smooth = d <= growth * rate * h + 1e-9
+                else:
+                    xm = solve_near(x, _interpolate(ta, tb, 0.5))
+                    # On one branch each half is about half of the whole; across a jump
+                    # one half carries all of it.
+                    smooth = xm is not None and (
+                        max(joint_step(x, xm), joint_step(xm, x1)) <= 0.75 * d + 1e-9
+                    )
+                    if smooth:
+                        live_check(xm, _interpolate(ta, tb, 0.5))
+                if smooth:
+                    live_check(x1, tb)
+                    return x1, (d / h if h > 0 else rate)
+            if depth >= max_depth:
+                raise SingularityError(
+                    f"the path cannot be followed continuously near {describe(tb)}: the"
+                    " joints would jump to another branch of the inverse kinematics (a"
+                    " singularity lies on or beside the line)"
+                )
+            mid = _interpolate(ta, tb, 0.5)
+            xm, rate = advance(x, ta, mid, rate, depth + 1)
+            return advance(xm, mid, tb, rate, depth + 1)
+
+        x = self._solve(points[0])  # the start is reached from wherever the robot is
+        live_check(x, points[0])
         path: list[dict[str, float]] = []
         for a, b in zip(points, points[1:]):
-            for k in range(steps):
-                s = k / (steps - 1)
-                x = self._solve(_interpolate(a, b, s), start=x)
-                sigma = self._kin.min_singular_value(x)
-                if sigma < threshold:
-                    raise SingularityError(
-                        f"the path passes a singularity near step {k} of a segment"
-                        f" (distance {sigma:.3g} < {threshold:.3g})"
+            path.append({n: float(x[kin.index[n]]) for n in self.actuators})
+            rate = None  # a corner may change the joint rates at once
+            previous = a
+            for k in range(1, steps):
+                target = _interpolate(a, b, k / (steps - 1))
+                pieces = map_substeps if near_singular_region(previous, target) else 1
+                for j in range(1, pieces + 1):
+                    sub = _interpolate(previous, target, j / pieces)
+                    x, rate = advance(
+                        x, _interpolate(previous, target, (j - 1) / pieces), sub, rate, 0
                     )
-                path.append({n: float(x[self._kin.index[n]]) for n in self.actuators})
+                previous = target
+                path.append({n: float(x[kin.index[n]]) for n in self.actuators})
         return path
 
     def step(self) -> float:
