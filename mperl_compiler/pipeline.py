@@ -99,15 +99,15 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
 
     model.plan = ik_plan(model)
     runtime = runtime_model(model, statics)
+    legs = distance_legs(runtime)
+    if legs is not None:
+        runtime["legs"] = legs
     kin = Kinematics(runtime)
     home = _solve_home(program, kin)
     mobility = _generic_mobility(model, g, kin, home)
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
     runtime["home"] = home.tolist()
-    legs = distance_legs(runtime)
-    if legs is not None:
-        runtime["legs"] = legs
     _check_mobility(program, mobility, options)
     nodes = node_table(program, model, home)
     runtime["nodes"] = [
@@ -167,12 +167,15 @@ def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
             )
         return x
     # Several starts: where the pose has several assemblies (elbow up/down, a five-bar's
-    # modes), start in the best-conditioned one, farthest from a singularity.
+    # modes), start in the best-conditioned one, farthest from a singularity.  (A closed-form
+    # robot reaching a full pose has just one.)
+    attempts = 1 if kin.legs is not None and target.shape == (4, 4) else 16
     found = []
     err = float("inf")
-    for attempt in range(40):
+    for attempt in range(attempts):
         start = x0 if attempt == 0 else kin._random(rng, x0)
-        x, e, ok = kin.solve_target(start, target, rng, restarts=10 if attempt == 0 else 0)
+        x, e, ok = kin.solve_target(start, target, rng, restarts=10 if attempt == 0 else 0,
+                                    same_mode=False)
         err = min(err, e)
         if ok:
             found.append(x)

@@ -40,8 +40,6 @@ def _leg(frame: dict) -> dict | None:
 
 def distance_legs(runtime: dict) -> dict | None:
     """The ``legs`` data for ``runtime/legs.py``, or None if the robot does not qualify."""
-    if list(runtime["task_rows"]) != [0, 1, 2, 3, 4, 5]:
-        return None
     frames = runtime["frames"]
     ee = _leg(frames[runtime["end_effector"]])
     if ee is None:

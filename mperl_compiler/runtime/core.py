@@ -373,14 +373,16 @@ class Kinematics:
         return best
 
     # ---- inverse kinematics
-    def solve_target(self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30):
+    def solve_target(
+        self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30, same_mode: bool = True
+    ):
         """All solvable variables reaching ``target``; the solution nearest ``x0`` first.
 
         For a closed mechanism a solution is preferred whose actuator values, assembled from
         ``x0`` (what ``forward``/``actuate`` do), give that same configuration back: one in
         the current assembly mode, reachable without passing a singularity."""
         if self.legs is not None:
-            x = self._solve_legs(x0, target)
+            x = self._solve_legs(x0, target, same_mode)
             if x is not None:
                 return x, 0.0, True
         best = (x0, math.inf)
@@ -391,7 +393,7 @@ class Kinematics:
             if not ok:
                 x, err, ok = self._solve_joint(x if err < math.inf else start, target)
             if ok:
-                if self._same_assembly(x0, x, rng):
+                if not same_mode or self._same_assembly(x0, x, rng):
                     return x, err, True
                 other_mode = x
             elif err < best[1]:
@@ -402,14 +404,14 @@ class Kinematics:
             return other_mode, 0.0, False
         return best[0], best[1], False
 
-    def _solve_legs(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+    def _solve_legs(self, x0: np.ndarray, target: np.ndarray, same_mode: bool) -> np.ndarray | None:
         """Closed form: a point target keeps the current orientation (the nearest pose)."""
         T = target
         if target.shape == (3,):
             T = self.pose(x0)
             T[:3, 3] = target
         x = self.legs.solve(T, x0)
-        if x is None or not self._same_assembly(x0, x, None):
+        if x is None or (same_mode and not self._same_assembly(x0, x, None)):
             return None
         return x
 
