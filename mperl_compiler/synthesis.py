@@ -5,7 +5,9 @@ configuration ``q_k`` per target point are solved together, all inside their bou
 ``task(q_k, u) = target_k`` and every closure holds at each ``q_k``.  Usually many designs
 work; from several solutions we keep the best-conditioned one: the largest worst case over
 the targets of ``σ_min / σ_max`` of the end-effector Jacobian (the ratio, not ``σ_min``
-itself, so a design does not win merely by having longer beams).
+itself, so a design does not win merely by having longer beams).  For a closed mechanism the
+design must also reach every target from its home configuration without changing assembly
+mode (what its controller can do): the best-conditioned design that does is kept.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from .model.plan import ik_plan
 from .runtime.core import Kinematics, solve_least_squares
 
 STARTS = 24
+HOME_CHECKS = 6  # distinct designs checked for reaching every target from home
 
 
 def _targets(program: Program) -> list[tuple[np.ndarray, object]]:
@@ -37,9 +40,11 @@ def synthesise(
     targets = _targets(program)
     first = program.param(unknown[0])
     if not targets:
+        names = f"{unknown[0]} has" if len(unknown) == 1 else f"{', '.join(unknown)} have"
         raise SourceError(
-            f"{unknown[0]} has no value: give it one, or list target points with"
-            f" Move(..., (x, y, z)) so that mperlc can choose it",
+            f"{names} no value: give {'it one' if len(unknown) == 1 else 'them values'}, or"
+            f" list target points with Move(..., (x, y, z)) so that mperlc can choose"
+            f" {'it' if len(unknown) == 1 else 'them'}",
             first.span,
         )
     known = {n: v for n, v in model.statics.items() if v is not None}
@@ -99,13 +104,63 @@ def synthesise(
             f" {best_err:.3g})",
             span,
         )
-    score, z = max(found, key=lambda s: s[0])
+    ranked = sorted(found, key=lambda s: -s[0])
+    score, z = ranked[0]
+    problem = ""
+    if kin.closures:
+        # A closed mechanism may reach a target only in another assembly mode than the one
+        # it starts in, which its controller cannot get to: keep the best-conditioned design
+        # whose every target is reachable from home, as the generated Robot() starts.
+        problem = "?"
+        tried: list[np.ndarray] = []
+        for candidate_score, candidate in ranked:
+            u = candidate[:m]
+            if any(np.allclose(u, v, rtol=1e-6, atol=1e-9) for v in tried):
+                continue
+            tried.append(u)
+            statics = dict(known)
+            statics.update({name: float(u[i]) for i, name in enumerate(unknown)})
+            problem = _unreachable_from_home(program, model, statics, targets)
+            if not problem:
+                score, z = candidate_score, candidate
+                break
+            if len(tried) >= HOME_CHECKS:
+                break
+        if problem:
+            score, z = ranked[0]
     values = {name: float(z[i]) for i, name in enumerate(unknown)}
     note = (
         f"{len(found)} of {STARTS} starts found a design; kept the best conditioned"
         f" (worst σmin/σmax over the targets = {score:.3f})"
     )
+    if kin.closures and not problem:
+        note += "; every target is reachable from the home configuration"
+    elif problem:
+        note += f"; but in no design tried is every target reachable from home: {problem}"
     return values, note
+
+
+def _unreachable_from_home(program: Program, model: KinematicModel, statics, targets) -> str:
+    """Empty if, with these statics, the robot at its home configuration (solved as the
+    compiler solves it) reaches every target in its own assembly mode; else what fails."""
+    from .pipeline import _solve_home  # pipeline imports this module; import late
+
+    planned = dataclasses.replace(model)
+    planned.plan = ik_plan(model)
+    runtime = runtime_model(planned, statics)
+    runtime["task_rows"] = [0, 1, 2]  # Move targets are points
+    kin = Kinematics(runtime)
+    try:
+        home = _solve_home(program, kin)
+    except SourceError as e:
+        return e.message
+    rng = np.random.default_rng(0)
+    for target, _ in targets:
+        _, _, ok = kin.solve_target(home, target, rng, restarts=5)
+        if not ok:
+            where = ", ".join(f"{v:g}" for v in target)
+            return f"({where}) is reachable only in another assembly mode"
+    return ""
 
 
 def _conditioning(model, known, unknown, z, expand, K) -> float:
