@@ -174,8 +174,9 @@ def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
     err = float("inf")
     for attempt in range(attempts):
         start = x0 if attempt == 0 else kin._random(rng, x0)
-        x, e, ok = kin.solve_target(start, target, rng, restarts=10 if attempt == 0 else 0,
-                                    same_mode=False)
+        x, e, ok = kin.solve_target(
+            start, target, rng, restarts=10 if attempt == 0 else 0, same_mode=False
+        )
         err = min(err, e)
         if ok:
             found.append(x)

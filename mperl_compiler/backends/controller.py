@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 
 from ..model.describe import describe_closure, describe_frame
+from ..model.symbolic import frame_functions
 from ..templating import render
 from .pyliteral import literal
 
@@ -62,12 +63,13 @@ def _sorted_imports(imports: list[str]) -> str:
 
 def emit(analysis, version: str) -> dict[str, str]:
     model = analysis.model
+    frame_code, frame_names = frame_functions(analysis.runtime)
     parts = [inline_source(RUNTIME / name) for name in RUNTIME_MODULES]
     runtime = "\n\n".join(body for _, body in parts)
     imports = _sorted_imports([i for imp, _ in parts for i in imp])
     statics = analysis.statics
-    equations = [describe_frame(f, statics) for f in model.frames]
-    closures = [describe_closure(c, model.frames) for c in model.closures]
+    equations = [_wrap(describe_frame(f, statics)) for f in model.frames]
+    closures = [_wrap(describe_closure(c, model.frames)) for c in model.closures]
     kin = analysis.kinematics()
     home_pose = kin.pose(analysis.home)
     target = ", ".join(f"{v:.3g}" for v in home_pose[:3, 3])
@@ -91,6 +93,8 @@ def emit(analysis, version: str) -> dict[str, str]:
         closures=closures,
         runtime=runtime,
         imports=imports,
+        frame_code=frame_code,
+        frame_tuple=_name_tuple(frame_names, indent=4, used=len("    FRAME_FUNCTIONS = ")),
         model=data,
     )
     return {f"{analysis.program.module}.py": text}
@@ -105,3 +109,19 @@ def _rounded(value):
     if isinstance(value, (list, tuple)):
         return [_rounded(v) for v in value]
     return value
+
+
+def _wrap(line: str, width: int = 92) -> str:
+    """An equation broken after its ``·`` so that the docstring stays within 100 columns."""
+    import textwrap
+
+    return "\n        ".join(textwrap.wrap(line, width, break_on_hyphens=False))
+
+
+def _name_tuple(names: list[str], indent: int, used: int) -> str:
+    """A tuple of names laid out as ``ruff format`` would."""
+    flat = "(" + ", ".join(names) + ("," if len(names) == 1 else "") + ")"
+    if used + len(flat) <= 100:
+        return flat
+    pad = " " * (indent + 4)
+    return "(\n" + "".join(f"{pad}{n},\n" for n in names) + " " * indent + ")"

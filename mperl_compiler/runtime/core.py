@@ -23,6 +23,7 @@ world, rows vx vy vz wx wy wz) and exact.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -127,10 +128,14 @@ class KinematicFrame:
         self.variables = sorted({int(op[2]) for op in self.ops})
         # Skip multiplying by identities: most constants between joint ops are identity.
         self._identity = [bool(np.allclose(m, np.eye(4), atol=0.0)) for m in self.consts]
+        # Generated straight-line code for one configuration (see model/symbolic.py).
+        self.fast = None
 
     def evaluate(self, q: np.ndarray, jacobian: bool = True):
         """Pose ``(B, 4, 4)`` and Jacobian ``(B, 6, n)`` at configurations ``q`` ``(B, n)``."""
         B = q.shape[0]
+        if B == 1 and self.fast is not None:
+            return self._evaluate_fast(q[0], jacobian)
         T = np.broadcast_to(self.consts[0], (B, 4, 4)).copy()
         records = []
         for k, (kind, axis, var, coeff, offset) in enumerate(self.ops):
@@ -159,6 +164,20 @@ class KinematicFrame:
                 J[:, 3:, var] += coeff * w
             else:
                 J[:, :3, var] += coeff * w
+        return T, J
+
+    def _evaluate_fast(self, q: np.ndarray, jacobian: bool):
+        p, R, columns = self.fast(q.tolist())
+        T = np.empty((1, 4, 4))
+        T[0, :3, :3] = np.reshape(R, (3, 3))
+        T[0, :3, 3] = p
+        T[0, 3] = (0.0, 0.0, 0.0, 1.0)
+        if not jacobian:
+            return T, None
+        J = np.zeros((1, 6, self.n))
+        if columns:
+            cols = np.array(columns, dtype=float)
+            J[0][:, cols[:, 0].astype(int)] = cols[:, 1:].T
         return T, J
 
 
@@ -277,7 +296,7 @@ def solve_least_squares(
 class Kinematics:
     """Frames, closures and solvers of one robot (everything but devices and state)."""
 
-    def __init__(self, model: dict):
+    def __init__(self, model: dict, fast_frames=()):
         self.model = model
         self.variables = model["variables"]
         self.names = [v["name"] for v in self.variables]
@@ -295,6 +314,8 @@ class Kinematics:
             [i for i, r in enumerate(roles) if r in ("passive", "sensed")], dtype=int
         )
         self.frames = [KinematicFrame(f, self.n) for f in model["frames"]]
+        for frame, fast in zip(self.frames, fast_frames):
+            frame.fast = fast
         self.closures = [Closure(c) for c in model["closures"]]
         self.ee = model["end_effector"]
         self.plan = model["plan"]
@@ -357,7 +378,7 @@ class Kinematics:
             x = self.legs.solve(T, x0) if ok else None
             if x is not None:
                 return x, err, True
-        fun = lambda x: self.residual(x, self.closures)
+        fun = functools.partial(self.residual, closures=self.closures)
         best = (x0, math.inf, False)
         for attempt in range(restarts + 1):
             start = x0.copy()
@@ -437,7 +458,7 @@ class Kinematics:
         for block in self.plan:
             closures = [self.closures[k] for k in block["closures"]]
             t = target if block["task"] else None
-            fun = lambda v, c=closures, t=t: self.residual(v, c, t)
+            fun = functools.partial(self.residual, closures=closures, target=t)
             x, err, ok = solve_least_squares(
                 fun, x, block["unknowns"], self.lo, self.hi, self.periodic, self.tol
             )
@@ -448,7 +469,7 @@ class Kinematics:
         return x, err, err < self.tol * 10
 
     def _solve_joint(self, x: np.ndarray, target: np.ndarray):
-        fun = lambda v: self.residual(v, self.closures, target)
+        fun = functools.partial(self.residual, closures=self.closures, target=target)
         return solve_least_squares(
             fun, x, self.solvable, self.lo, self.hi, self.periodic, self.tol, max_iter=150
         )

@@ -58,10 +58,11 @@ class RobotBase:
     """Forward and inverse kinematics, devices and feedback for one robot (see ``MODEL``)."""
 
     MODEL: dict = {}
+    FRAME_FUNCTIONS: tuple = ()  # generated straight-line code, one per frame
     FEEDBACK_GAIN = 0.8
 
     def __init__(self, bus=None, seed: int = 0):
-        self._kin = Kinematics(self.MODEL)
+        self._kin = Kinematics(self.MODEL, self.FRAME_FUNCTIONS)
         self._rng = np.random.default_rng(seed)
         kin = self._kin
         self.actuators: tuple[str, ...] = tuple(kin.names[i] for i in kin.actuated)
