@@ -168,7 +168,28 @@ def _normalise(source: str) -> str:
         out.append(line)
     text = "\n".join(out)
     text = re.sub(r"(?<=\w) \*\* (?=\w)", "**", text)
-    return re.sub(r"(?<=\w)\*(?=[\w(])", " * ", text)
+    text = re.sub(r"(?<=\w)\*(?=[\w(])", " * ", text)
+    return "\n".join(_split_long(line) for line in text.splitlines())
+
+
+def _split_long(line: str, width: int = 100) -> str:
+    """``name = a + b - c`` too long for one line, as a formatter breaks it: in parentheses,
+    one term a line, each starting with its operator."""
+    match = re.match(r"^(\s*)(\w+) = (.*)$", line)
+    if len(line) <= width or not match:
+        return line
+    indent, name, expr = match.groups()
+    terms, depth, start = [], 0, 0
+    for i, ch in enumerate(expr):
+        depth += ch in "(["
+        depth -= ch in ")]"
+        if depth == 0 and i > 0 and expr[i - 1 : i + 2] in (" + ", " - "):
+            terms.append(expr[start : i - 1])
+            start = i
+    terms.append(expr[start:])
+    inner = indent + "    "
+    body = "\n".join(inner + t for t in terms)
+    return f"{indent}{name} = (\n{body}\n{indent})"
 
 
 def frame_functions(runtime: dict) -> tuple[str, list[str]]:
