@@ -311,6 +311,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `mperlc check x | head`: the reader left; not our error
+        sys.stderr.close()
+        return 0
     except Exception as error:  # noqa: BLE001 - the last line of defence: never a traceback
         if os.environ.get("MPERLC_TRACEBACK"):
             traceback.print_exc()

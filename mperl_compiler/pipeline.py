@@ -103,10 +103,14 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     if legs is not None:
         runtime["legs"] = legs
     kin = Kinematics(runtime)
-    home = _solve_home(program, kin)
-    mobility = _generic_mobility(model, g, kin, home)
+    candidates = _home_candidates(program, kin)
+    mobility = _generic_mobility(model, g, kin, candidates[0])
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
+    # Where the home pose has several assemblies (elbow up/down, a five-bar's modes), start
+    # in the best-conditioned one: farthest from a singularity.
+    kin = Kinematics(runtime)
+    home = max(candidates, key=kin.min_singular_value)
     runtime["home"] = home.tolist()
     _check_mobility(program, mobility, options)
     nodes = node_table(program, model, home)
@@ -153,7 +157,9 @@ def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarra
     return max(results, key=lambda m: (m.dof, m.independent_actuators, -len(m.free_motions)))
 
 
-def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
+def _home_candidates(program: Program, kin: Kinematics) -> list[np.ndarray]:
+    """Configurations at start-up: every assembly found for the Home pose (or the one with
+    the actuators mid-range)."""
     x0 = start_state(kin)
     rng = np.random.default_rng(0)
     target = home_target(program)
@@ -165,10 +171,8 @@ def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
                 f" ranges (closure error {err:.3g}); give Home(...) to say where it starts",
                 program.end_effector_span,
             )
-        return x
-    # Several starts: where the pose has several assemblies (elbow up/down, a five-bar's
-    # modes), start in the best-conditioned one, farthest from a singularity.  (A closed-form
-    # robot reaching a full pose has just one.)
+        return [x]
+    # Several starts find the assemblies (a closed-form robot reaching a full pose has one).
     attempts = 1 if kin.legs is not None and target.shape == (4, 4) else 16
     found = []
     err = float("inf")
@@ -180,17 +184,14 @@ def _solve_home(program: Program, kin: Kinematics) -> np.ndarray:
         err = min(err, e)
         if ok:
             found.append(x)
-    ok = bool(found)
-    if ok:
-        x = max(found, key=kin.min_singular_value)
-    if not ok:
+    if not found:
         where = ", ".join(f"{v:g}" for v in program.home.position)
         raise SourceError(
             f"the home pose ({where}) cannot be reached within the joint limits"
             f" (closest miss {err:.3g})",
             program.home.span,
         )
-    return x
+    return found
 
 
 def _check_mobility(program: Program, m: Mobility, options: dict) -> None:

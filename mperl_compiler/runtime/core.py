@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 ROT, TRANS = 0, 1
+MAX_STEP = 2.0  # largest change of one variable in one solver step (rad or m)
 
 
 # --------------------------------------------------------------------------- errors
@@ -114,6 +115,39 @@ def rotvec(R: np.ndarray) -> np.ndarray:
             flat_out[i] = u * flat_angle[i]
         out = flat_out.reshape(out.shape)
     return out
+
+
+def log_error(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation vector ``e`` of one rotation matrix and the inverse left Jacobian
+    ``J_l⁻¹(e)``: for ``R(t) = exp([ω t]) R``, ``de/dt = J_l⁻¹(e)·ω``, so Gauss–Newton on a
+    rotation error with the geometric Jacobian converges quadratically."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    cos = max(-1.0, min(1.0, (tr - 1.0) * 0.5))
+    sx, sy, sz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
+    sin = 0.5 * math.sqrt(sx * sx + sy * sy + sz * sz)
+    angle = math.atan2(sin, cos)
+    if sin < 1e-7 and cos < 0:  # angle ≈ π: no usable derivative direction; plain log
+        return rotvec(R[None])[0], np.eye(3)
+    scale = 0.5 + angle * angle / 12.0 if sin < 1e-7 else angle / (2.0 * sin)
+    e = np.array((sx * scale, sy * scale, sz * scale))
+    P = np.array(((0.0, -e[2], e[1]), (e[2], 0.0, -e[0]), (-e[1], e[0], 0.0)))
+    if angle < 1e-6:
+        k = 1.0 / 12.0
+    elif math.pi - angle < 1e-3:
+        return e, np.eye(3)
+    else:
+        k = 1.0 / angle**2 - (1.0 + cos) / (2.0 * angle * sin)
+    return e, np.eye(3) - 0.5 * P + k * (P @ P)
+
+
+def _rotation_error(Ra: np.ndarray, Rb: np.ndarray, Jw: np.ndarray):
+    """Error ``log(Ra·Rbᵀ)`` (batch) and its Jacobian from the angular-velocity rows ``Jw``
+    (the difference of the two frames' ``ω`` rows)."""
+    M = Ra @ np.swapaxes(Rb, 1, 2)
+    if M.shape[0] == 1:
+        e, Jinv = log_error(M[0])
+        return e[None], (Jinv @ Jw[0])[None]
+    return rotvec(M), Jw
 
 
 # --------------------------------------------------------------------------- frames
@@ -207,10 +241,8 @@ class Closure:
         if self.kind == "position":
             return r_pos, J_pos
         if self.kind == "pose":
-            r_rot = rotvec(Ta[:, :3, :3] @ np.swapaxes(Tb[:, :3, :3], 1, 2))
-            return np.concatenate([r_pos, r_rot], 1), np.concatenate(
-                [J_pos, Ja[:, 3:] - Jb[:, 3:]], 1
-            )
+            r_rot, J_rot = _rotation_error(Ta[:, :3, :3], Tb[:, :3, :3], Ja[:, 3:] - Jb[:, 3:])
+            return np.concatenate([r_pos, r_rot], 1), np.concatenate([J_pos, J_rot], 1)
         za, zb = Ta[:, :3, self.axis], Tb[:, :3, self.axis]
         J_axis = -_skew_apply(za, Ja[:, 3:]) + _skew_apply(zb, Jb[:, 3:])
         return np.concatenate([r_pos, za - zb], 1), np.concatenate([J_pos, J_axis], 1)
@@ -220,8 +252,11 @@ def task_residual(T: np.ndarray, J: np.ndarray, target: np.ndarray):
     """End-effector error against a 3-vector (position) or a 4x4 (pose) target."""
     if target.shape == (3,):
         return T[:, :3, 3] - target, J[:, :3]
-    r_rot = rotvec(T[:, :3, :3] @ target[:3, :3].T)
-    return np.concatenate([T[:, :3, 3] - target[:3, 3], r_rot], 1), J
+    Rt = np.broadcast_to(target[:3, :3], T[:, :3, :3].shape)
+    r_rot, J_rot = _rotation_error(T[:, :3, :3], Rt, J[:, 3:])
+    return np.concatenate([T[:, :3, 3] - target[:3, 3], r_rot], 1), np.concatenate(
+        [J[:, :3], J_rot], 1
+    )
 
 
 # --------------------------------------------------------------------------- solver
@@ -244,36 +279,38 @@ def solve_least_squares(
     x = x0.copy()
     idx = np.asarray(unknowns, dtype=int)
     lo_u, hi_u, per_u = lo[idx], hi[idx], periodic[idx]
+    span_u = hi_u - lo_u
     r, J = fun(x)
     J = J[:, idx]
     cost = float(r @ r)
-    lam = 1e-4
+    lam = 1e-6
     for _ in range(max_iter):
         err = float(np.max(np.abs(r))) if r.size else 0.0
         if err < tol:
             return x, err, True
         g = J.T @ r
         xu = x[idx]
-        held = ~per_u & (((xu <= lo_u) & (g > 0)) | ((xu >= hi_u) & (g < 0)))
+        # A variable at a bound whose descent direction points outward is held there.
+        free = per_u | ~(((xu <= lo_u) & (g > 0)) | ((xu >= hi_u) & (g < 0)))
+        A = J[:, free]
+        H = A.T @ A
+        d = np.diag(H).copy()
+        rhs = A.T @ r
         accepted = False
-        for _attempt in range(8):
-            free = ~held
-            A = J[:, free]
-            H = A.T @ A
-            H[np.diag_indices_from(H)] += lam * (1.0 + np.diag(H))
+        for _attempt in range(10):
+            H[np.diag_indices(d.size)] = d + lam * (1.0 + d)
             try:
-                step = -np.linalg.solve(H, A.T @ r)
+                step = np.linalg.solve(H, -rhs)
             except np.linalg.LinAlgError:
                 lam *= 10.0
                 continue
+            biggest = float(np.max(np.abs(step))) if step.size else 0.0
+            if biggest > MAX_STEP:  # a trust region: linearisations do not hold further
+                step = step * (MAX_STEP / biggest)
             new = xu.copy()
             new[free] += step
-            # Variables that would leave their range stop at the bound and are held.
-            out = ~per_u & ((new < lo_u) | (new > hi_u))
-            if np.any(out & free):
-                held = held | (out & free)
-                continue
-            new = np.where(per_u, lo_u + np.mod(new - lo_u, hi_u - lo_u), new)
+            # The step ends at the bounds: the iterate never leaves the box.
+            new = np.where(per_u, lo_u + np.mod(new - lo_u, span_u), np.clip(new, lo_u, hi_u))
             trial = x.copy()
             trial[idx] = new
             r_new, J_new = fun(trial)
@@ -287,7 +324,6 @@ def solve_least_squares(
             if lam > 1e8:
                 break
         if not accepted:
-            # Held variables stop exactly at their bound before giving up.
             break
     err = float(np.max(np.abs(r))) if r.size else 0.0
     return x, err, err < tol
