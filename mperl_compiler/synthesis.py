@@ -143,7 +143,8 @@ def synthesise(
 def _unreachable_from_home(program: Program, model: KinematicModel, statics, targets) -> str:
     """Empty if, with these statics, the robot at its home configuration (solved as the
     compiler solves it) reaches every target in its own assembly mode; else what fails."""
-    from .pipeline import _solve_home  # pipeline imports this module; import late
+    # The pipeline's own choice of home (imported late: the pipeline imports this module).
+    from .pipeline import _home_candidates
 
     planned = dataclasses.replace(model)
     planned.plan = ik_plan(model)
@@ -151,7 +152,7 @@ def _unreachable_from_home(program: Program, model: KinematicModel, statics, tar
     runtime["task_rows"] = [0, 1, 2]  # Move targets are points
     kin = Kinematics(runtime)
     try:
-        home = _solve_home(program, kin)
+        home = max(_home_candidates(program, kin), key=kin.min_singular_value)
     except SourceError as e:
         return e.message
     rng = np.random.default_rng(0)

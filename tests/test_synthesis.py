@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -151,10 +152,12 @@ def test_five_bar_design_reaches_every_target(tmp_path):
     text = (ROOT / "examples" / "dual_scara.mperl").read_text()
     text = text.replace("B1 = Beam(length=1)", "B1 = Beam(length in (0.5, 2))")
     targets = [(1.0, 1.8, 0.0), (1.4, 1.5, 0.0)]
-    text = text.replace(
-        "Home(R2, (1, 1.2, 0))",
+    text = re.sub(
+        r"Home\(R2, .*\)",
         f"Home(R2, (1.2, 1.4, 0))\nMove(DualScara, {', '.join(str(t) for t in targets)})",
+        text,
     )
+    assert "Move(DualScara" in text
     a, module = compile_source(tmp_path, "five_bar", text)
     l1, l2 = a.synthesis["B1.length"], a.synthesis["Arm2.B1.length"]
     for t in targets:
