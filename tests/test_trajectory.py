@@ -23,7 +23,7 @@ from mperl_compiler import pipeline, workspace
 from mperl_compiler.backends import controller
 
 from .robots import analysis, controller_module
-from .test_singularity import SHOULDER2, circle_meet, ur5_frames
+from .test_singularity import SHOULDER2, circle_meet, cross, ur5_frames
 
 
 @cache
@@ -71,6 +71,60 @@ def five_bar_pens(q) -> list[np.ndarray]:
     return [np.array([*p, 0.0]) for p in circle_meet(e1, e2)]
 
 
+def five_bar_modes(q, pen) -> tuple[float, float]:
+    """Each arm's working mode: the side its forearm turns to (sign of the cross product of
+    upper arm and forearm) with the pen at ``pen``."""
+    e1 = np.array([math.cos(q["R0.yaw"]), math.sin(q["R0.yaw"])])
+    phi2 = q["Arm2.R0.yaw"] + math.pi
+    e2 = SHOULDER2 + np.array([math.cos(phi2), math.sin(phi2)])
+    p = np.asarray(pen, dtype=float)[:2]
+    return float(np.sign(cross(e1, p - e1))), float(np.sign(cross(e2 - SHOULDER2, p - e2)))
+
+
+def direct_singular_lines():
+    """Lines across the five-bar's direct singularity: the forearms collinear with the pen
+    between the elbows (e1, p = e1 + u, e2 = e1 + 2u, |e2 - (2, 0)| = 1), crossed along the
+    normal of the forearms; with the working modes of that singular configuration."""
+    for phi1 in np.linspace(0.9, 1.4, 11):
+        e1 = np.array([math.cos(phi1), math.sin(phi1)])
+
+        def f(b, e1=e1):
+            return np.linalg.norm(e1 + 2 * np.array([math.cos(b), math.sin(b)]) - SHOULDER2) - 1
+
+        betas = np.linspace(-math.pi, math.pi, 721)
+        for lo, hi in zip(betas, betas[1:]):
+            if f(lo) * f(hi) > 0:
+                continue
+            for _ in range(60):
+                m = 0.5 * (lo + hi)
+                lo, hi = (m, hi) if f(lo) * f(m) > 0 else (lo, m)
+            u = np.array([math.cos(lo), math.sin(lo)])
+            p, e2 = e1 + u, e1 + 2 * u
+            if (
+                not abs((math.atan2(*(e2 - SHOULDER2)[::-1]) % (2 * math.pi)) - math.pi)
+                < math.pi / 2
+            ):
+                continue  # arm 2's shoulder outside its limits
+            modes = (float(np.sign(cross(e1, u))), float(np.sign(cross(e2 - SHOULDER2, -u))))
+            n = np.array([-u[1], u[0]])
+            yield (*(p + 0.15 * n), 0.0), (*(p - 0.15 * n), 0.0), modes
+
+
+def line_across_direct_singularity(robot):
+    """A line the robot starts on (from home) in the working modes of a direct singular
+    configuration lying on it: following it in those modes must pass that configuration
+    (beyond it the same modes belong to the other assembly mode)."""
+    for a, b, modes in direct_singular_lines():
+        try:
+            qa = robot.inverse(a)
+            robot.inverse(b)
+        except Exception:  # noqa: BLE001 - an end outside the workspace: try another line
+            continue
+        if five_bar_modes(qa, a) == modes:
+            return a, b
+    raise AssertionError("no line across the direct singularity in home's working modes")
+
+
 # --------------------------------------------------------------------------- on the line
 def test_single_scara_steps_lie_on_the_line():
     mod = mapped_controller("single_scara")
@@ -91,7 +145,8 @@ def test_single_scara_steps_lie_on_the_line():
 def test_five_bar_steps_lie_on_the_line_in_one_assembly():
     mod = mapped_controller("dual_scara")
     robot = mod.Robot()
-    a, b, c = (1.0, 1.3, 0.0), (1.3, 1.5, 0.0), (0.7, 1.5, 0.0)
+    h = robot.pose[:3, 3]
+    a, b, c = tuple(h + (0.1, -0.1, 0)), tuple(h + (0.3, -0.3, 0)), tuple(h + (0.1, -0.4, 0))
     path = robot.trajectory([a, b, c], steps=25)
     assert len(path) == 50  # steps per segment, both ends included
     assert path[24] == path[25]  # the middle waypoint ends one segment and starts the next
@@ -141,21 +196,22 @@ def test_trajectory_does_not_move_the_robot():
     mod = mapped_controller("dual_scara")
     robot = mod.Robot()
     before = robot.state, robot.pose.copy()
-    robot.trajectory([(1.0, 1.3, 0.0), (1.3, 1.5, 0.0)], steps=10)
+    h = robot.pose[:3, 3]
+    robot.trajectory([tuple(h + (0.1, -0.1, 0)), tuple(h + (0.2, -0.2, 0))], steps=10)
     assert robot.state == before[0]
     assert np.array_equal(robot.pose, before[1])
     with pytest.raises(mod.SingularityError):
-        robot.trajectory([(1.0, 1.2, 0.0), (1.0, 0.8, 0.0)], steps=20)
+        robot.trajectory(line_across_direct_singularity(robot), steps=20)
     assert robot.state == before[0]
 
 
 # --------------------------------------------------------------------------- refused
 def test_five_bar_through_its_direct_singularity():
-    """(1, 1) with both forearms horizontal: the distal links are collinear."""
+    """Across the configuration with the distal links collinear (found by geometry above)."""
     mod = mapped_controller("dual_scara")
     robot = mod.Robot()
     with pytest.raises(mod.SingularityError, match="singular"):
-        robot.trajectory([(1.0, 1.2, 0.0), (1.0, 0.8, 0.0)], steps=40)
+        robot.trajectory(line_across_direct_singularity(robot), steps=40)
 
 
 def test_arm6_through_the_wrist_singularity():
@@ -187,8 +243,12 @@ def test_leaving_the_workspace_is_unreachable():
     # Beyond the arms' reach (y = √3 with both arms straight): refused either where the
     # arms stretch (a boundary singularity) or where the line leaves the reach.
     with pytest.raises((five_bar.Unreachable, five_bar.SingularityError)) as e:
-        five_bar.Robot().trajectory([(1.0, 1.3, 0.0), (1.0, 2.0, 0.0)], steps=20)
-    assert "1.7" in str(e.value)  # names where, near the edge
+        five_bar.Robot().trajectory([(1.0, 1.5, 0.0), (1.0, 2.0, 0.0)], steps=20)
+    assert "(1, 1.7" in str(e.value)  # names where, near the edge
+    # Within reach, but a shoulder reaches its limit: the rest of the line would need the
+    # other elbow posture, which the arm cannot switch to on the way.
+    with pytest.raises(five_bar.Unreachable, match="R0.yaw reaches its limit"):
+        five_bar.Robot().trajectory([(1.3, 1.5, 0.0), (0.7, 1.5, 0.0)], steps=25)
 
 
 def test_arguments_checked():

@@ -345,12 +345,19 @@ class RobotBase:
             gap = np.linalg.norm(flagged - (a + s[:, None] * ab), axis=1)
             return bool(np.any(gap <= 1.0))
 
+        blocked: list[str] = []  # joints at a limit where the last local solve failed
+
         def solve_near(x: np.ndarray, t: np.ndarray) -> np.ndarray | None:
             """The solution continued from ``x``; None when ``t`` is reachable only from
             elsewhere (another branch); ``Unreachable`` when it is not reachable at all."""
             x1, _, ok = kin.solve_target(x, t, self._rng, restarts=0)
             if ok:
                 return x1
+            bounded = ~kin.periodic[kin.solvable]
+            lo, hi = kin.lo[kin.solvable], kin.hi[kin.solvable]
+            xs = x1[kin.solvable]
+            stuck = bounded & ((xs <= lo + 1e-9) | (xs >= hi - 1e-9))
+            blocked[:] = [kin.names[i] for i in kin.solvable[stuck]]
             try:
                 self._solve(t, start=x)
             except Unreachable as e:
@@ -382,6 +389,13 @@ class RobotBase:
                     live_check(x1, tb)
                     return x1, (d / h if h > 0 else rate)
             if depth >= max_depth:
+                if x1 is None and blocked:
+                    limit = "reaches its limit" if len(blocked) == 1 else "reach their limits"
+                    raise Unreachable(
+                        f"the path leaves the workspace at {describe(tb)}: {', '.join(blocked)}"
+                        f" {limit}; beyond, the line is reachable only on another branch of the"
+                        " inverse kinematics, which the robot cannot switch to on the way"
+                    )
                 raise SingularityError(
                     f"the path cannot be followed continuously near {describe(tb)}: the"
                     " joints would jump to another branch of the inverse kinematics (a"
