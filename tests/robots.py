@@ -72,11 +72,11 @@ def random_configurations(stem: str, count: int, seed: int = 0, spread: float = 
 
 
 def same_mode(kin: Kinematics, home: np.ndarray, x: np.ndarray) -> bool:
-    """Whether ``x`` is in home's assembly mode: its actuator values, assembled from home
-    (as ``forward`` does), give ``x``'s end-effector pose back."""
+    """Whether ``x`` is in home's assembly mode: its actuator values, reached from home with
+    the passive joints following (as ``forward`` does), give ``x``'s end-effector pose back."""
     if not kin.closures:
         return True
     start = home.copy()
     start[kin.actuated] = x[kin.actuated]
-    assembled, _, ok = kin.assemble(start, np.random.default_rng(0), restarts=0)
+    assembled, _, ok = kin.follow(home, start, np.random.default_rng(0))
     return bool(ok and kin.same_task_pose(kin.pose(assembled), kin.pose(x)))

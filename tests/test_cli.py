@@ -115,8 +115,10 @@ def test_errors_of_the_analysis_are_rendered_too(fake, robot, capsys, monkeypatc
     monkeypatch.setattr(fake, "analyse", analyse)
     code, _, err = run(capsys, "check", str(robot))
     assert code == 1
-    assert err == (f"{robot}:4:1: error: the mechanism cannot move\n"
-                   "    EndEffector(Arm.tail)\n    ^~~~~~~~~~~\n")
+    assert err == (
+        f"{robot}:4:1: error: the mechanism cannot move\n"
+        "    EndEffector(Arm.tail)\n    ^~~~~~~~~~~\n"
+    )
 
 
 def test_an_internal_error_is_one_line_and_exit_3(fake, robot, capsys, monkeypatch):
@@ -216,8 +218,10 @@ def test_output_under_a_file_cannot_be_written(fake, robot, tmp_path, capsys):
     (tmp_path / "file").write_text("")
     code, _, err = run(capsys, str(robot), "-o", str(tmp_path / "file" / "build"))
     assert code == 1
-    assert err == (f"mperlc: error: cannot write to '{tmp_path / 'file' / 'build'}':"
-                   f" '{tmp_path / 'file'}' is a file, not a folder\n")
+    assert err == (
+        f"mperlc: error: cannot write to '{tmp_path / 'file' / 'build'}':"
+        f" '{tmp_path / 'file'}' is a file, not a folder\n"
+    )
     code, _, err = run(capsys, str(robot), "-o", str(tmp_path / "file" / "deeper" / "build"))
     assert code == 1 and "is a file, not a folder" in err
 
@@ -269,7 +273,11 @@ def test_as_a_subprocess_end_to_end(tmp_path):
     start = time.perf_counter()
     result = subprocess.run(
         [sys.executable, "-m", "mperl_compiler.cli", "check", str(example)],
-        capture_output=True, text=True, cwd=ROOT, timeout=120, check=False,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
     )
     assert result.returncode == 0, result.stderr
     assert "R0.yaw" in result.stdout
@@ -277,7 +285,11 @@ def test_as_a_subprocess_end_to_end(tmp_path):
     out = tmp_path / "build"
     result = subprocess.run(
         [sys.executable, "-m", "mperl_compiler.cli", str(example), "-o", str(out)],
-        capture_output=True, text=True, cwd=ROOT, timeout=300, check=False,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+        check=False,
     )
     assert result.returncode == 0, result.stderr
     assert (out / "dual_scara.py").exists()
@@ -289,8 +301,15 @@ def test_installed_console_script(tmp_path):
         pytest.skip("mperlc is not installed (pip install -e .)")
     bad = tmp_path / "bad.mperl"
     bad.write_text("X = (1, 2\n")
-    result = subprocess.run([mperlc, "check", str(bad)], capture_output=True, text=True,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60, check=False)
+    result = subprocess.run(
+        [mperlc, "check", str(bad)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=60,
+        check=False,
+    )
     assert result.returncode == 1
-    assert result.stderr == (f"{bad}:1:5: error: this '(' is never closed; expected ')'\n"
-                             "    X = (1, 2\n        ^\n")
+    assert result.stderr == (
+        f"{bad}:1:5: error: this '(' is never closed; expected ')'\n    X = (1, 2\n        ^\n"
+    )

@@ -40,11 +40,15 @@ def test_imports_only_stdlib_and_numpy(stem):
 @pytest.mark.parametrize("stem", ["dual_scara", "gough_stewart", "arm6"])
 def test_generated_code_is_formatted_and_clean(stem):
     path = controller_module(stem).__file__
-    fmt = subprocess.run(["ruff", "format", "--check", "--line-length", "100", path],
-                         capture_output=True, text=True)
+    fmt = subprocess.run(
+        ["ruff", "format", "--check", "--line-length", "100", path], capture_output=True, text=True
+    )
     assert fmt.returncode == 0, fmt.stdout + fmt.stderr
-    lint = subprocess.run(["ruff", "check", "--select", "E,F,W", "--line-length", "100",
-                           "--no-cache", path], capture_output=True, text=True)
+    lint = subprocess.run(
+        ["ruff", "check", "--select", "E,F,W", "--line-length", "100", "--no-cache", path],
+        capture_output=True,
+        text=True,
+    )
     assert lint.returncode == 0, lint.stdout
 
 

@@ -35,17 +35,29 @@ def mutated(draw) -> str:
     text = EXAMPLES[draw(st.sampled_from(sorted(EXAMPLES)))]
     for _ in range(draw(st.integers(1, 3))):
         tokens = [m.span() for m in TOKEN.finditer(text)]
-        op = draw(st.sampled_from(
-            ["delete", "duplicate", "swap", "insert", "delete token", "duplicate token",
-             "swap tokens", "number", "delete line", "duplicate line"]
-        ))
+        op = draw(
+            st.sampled_from(
+                [
+                    "delete",
+                    "duplicate",
+                    "swap",
+                    "insert",
+                    "delete token",
+                    "duplicate token",
+                    "swap tokens",
+                    "number",
+                    "delete line",
+                    "duplicate line",
+                ]
+            )
+        )
         at = draw(st.integers(0, max(0, len(text) - 1)))
         if op == "delete":
-            text = text[:at] + text[at + 1:]
+            text = text[:at] + text[at + 1 :]
         elif op == "duplicate":
-            text = text[:at] + text[at:at + 1] + text[at:]
+            text = text[:at] + text[at : at + 1] + text[at:]
         elif op == "swap" and at + 1 < len(text):
-            text = text[:at] + text[at + 1] + text[at] + text[at + 2:]
+            text = text[:at] + text[at + 1] + text[at] + text[at + 2 :]
         elif op == "insert":
             text = text[:at] + draw(st.sampled_from(ODD)) + text[at:]
         elif op == "number":
@@ -56,7 +68,7 @@ def mutated(draw) -> str:
         elif op in ("delete line", "duplicate line"):
             lines = text.split("\n")
             i = draw(st.integers(0, len(lines) - 1))
-            lines[i:i + 1] = [] if op == "delete line" else [lines[i], lines[i]]
+            lines[i : i + 1] = [] if op == "delete line" else [lines[i], lines[i]]
             text = "\n".join(lines)
         elif tokens:
             i = draw(st.integers(0, len(tokens) - 1))
@@ -71,8 +83,9 @@ def mutated(draw) -> str:
     return text
 
 
-@settings(max_examples=400, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=400, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(mutated())
 def test_front_end_gives_only_source_errors(text):
     try:
@@ -86,8 +99,9 @@ def test_front_end_gives_only_source_errors(text):
         render(error, text, "fuzz.mperl")
 
 
-@settings(max_examples=12, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=12, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(mutated())
 def test_check_never_reaches_an_internal_error(text):
     with tempfile.TemporaryDirectory() as folder:

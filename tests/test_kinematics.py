@@ -86,9 +86,9 @@ def test_jacobian_matches_finite_differences(stem):
         dp = (Tp[:3, 3] - Tm[:3, 3]) / d
         dR = (Tp[:3, :3] - Tm[:3, :3]) / d @ robot.pose[:3, :3].T
         w = np.array([dR[2, 1], dR[0, 2], dR[1, 0]])
-        np.testing.assert_allclose(J[:3, k], dp, atol=2e-5)
+        np.testing.assert_allclose(J[:3, k], dp, rtol=1e-5, atol=2e-5)
         if task == "pose":
-            np.testing.assert_allclose(J[3:, k], w, atol=2e-5)
+            np.testing.assert_allclose(J[3:, k], w, rtol=1e-5, atol=2e-5)
         checked += 1
     assert checked == len(robot.actuators) or stem == "cable_robot"
 

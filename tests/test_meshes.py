@@ -56,12 +56,31 @@ def state(kind: str, statics: dict, dynamics: dict, axis: str | None) -> np.ndar
     return m
 
 
-def spec(name: str, kind: str, statics=None, dynamics=None, flag=None, axis=None,
-         world_in=IDENTITY, geometry=None, bounds=None) -> PartSpec:
+def spec(
+    name: str,
+    kind: str,
+    statics=None,
+    dynamics=None,
+    flag=None,
+    axis=None,
+    world_in=IDENTITY,
+    geometry=None,
+    bounds=None,
+) -> PartSpec:
     statics, dynamics = statics or {}, dynamics or {}
     s = state(kind, statics, dynamics, axis) if kind in KINDS else _translate(0.3, 0, 0)
-    return PartSpec(name, kind, statics, dynamics, flag, axis, geometry,
-                    tuple(world_in.ravel()), tuple((world_in @ s).ravel()), bounds or {})
+    return PartSpec(
+        name,
+        kind,
+        statics,
+        dynamics,
+        flag,
+        axis,
+        geometry,
+        tuple(world_in.ravel()),
+        tuple((world_in @ s).ravel()),
+        bounds or {},
+    )
 
 
 def _translate(x: float, y: float, z: float) -> np.ndarray:
@@ -73,21 +92,38 @@ def _translate(x: float, y: float, z: float) -> np.ndarray:
 FLAGS = (None, "actuated", "sensed")
 VARIANTS: list[tuple[PartSpec, str]] = [
     *[(spec("B", "Beam", {"length": L}), "28byj48") for L in (0.05, 0.3, 1.0, 1.8)],
-    *[(spec("L", "Link", s), "28byj48") for s in (
-        {"x": 0.1}, {"z": 0.2, "pitch": 0.5}, {"yaw": 1.0},
-        {"x": 0.1, "y": 0.2, "z": 0.3, "roll": 0.1, "pitch": 0.2, "yaw": 0.3})],
-    *[(spec("R", "Revolute", {}, {a: 0.4}, f, a), m)
-      for a, f, m in itertools.product(("yaw", "pitch", "roll"), FLAGS, ("28byj48", "nema17"))],
-    *[(spec("P", "Prismatic", {}, {a: h}, f, a, bounds=b), m)
-      for a, f, m, (h, b) in itertools.product(
-          ("x", "y", "z"), FLAGS, ("28byj48", "nema17"), ((0.5, None), (0.1, {"x": (0, 0.3)})))],
-    *[(spec("S", "Spherical", {}, d, f), "28byj48") for d, f in (
-        ({}, None), ({"yaw": 0.3, "pitch": -0.2, "roll": 0.1}, "actuated"))],
+    *[
+        (spec("L", "Link", s), "28byj48")
+        for s in (
+            {"x": 0.1},
+            {"z": 0.2, "pitch": 0.5},
+            {"yaw": 1.0},
+            {"x": 0.1, "y": 0.2, "z": 0.3, "roll": 0.1, "pitch": 0.2, "yaw": 0.3},
+        )
+    ],
+    *[
+        (spec("R", "Revolute", {}, {a: 0.4}, f, a), m)
+        for a, f, m in itertools.product(("yaw", "pitch", "roll"), FLAGS, ("28byj48", "nema17"))
+    ],
+    *[
+        (spec("P", "Prismatic", {}, {a: h}, f, a, bounds=b), m)
+        for a, f, m, (h, b) in itertools.product(
+            ("x", "y", "z"), FLAGS, ("28byj48", "nema17"), ((0.5, None), (0.1, {"x": (0, 0.3)}))
+        )
+    ],
+    *[
+        (spec("S", "Spherical", {}, d, f), "28byj48")
+        for d, f in (({}, None), ({"yaw": 0.3, "pitch": -0.2, "roll": 0.1}, "actuated"))
+    ],
     *[(spec("U", "Universal", {}, d), "28byj48") for d in ({}, {"yaw": 0.5, "pitch": 0.3})],
-    *[(spec("G", "Parallelogram", {"length": L}, d), "28byj48") for L, d in (
-        (0.5, {}), (1.0, {"yaw": 0.4, "pitch": -0.6}))],
-    *[(spec("C", "Cable", {}, {"length": L}, f), m)
-      for L, f, m in itertools.product((0.2, 0.9), FLAGS, ("28byj48", "nema17"))],
+    *[
+        (spec("G", "Parallelogram", {"length": L}, d), "28byj48")
+        for L, d in ((0.5, {}), (1.0, {"yaw": 0.4, "pitch": -0.6}))
+    ],
+    *[
+        (spec("C", "Cable", {}, {"length": L}, f), m)
+        for L, f, m in itertools.product((0.2, 0.9), FLAGS, ("28byj48", "nema17"))
+    ],
     *[(spec("F", "FlexBeam", {"length": L}), "28byj48") for L in (0.3, 1.0, 1.5)],
     (spec("X", "Gripper"), "28byj48"),
 ]
@@ -105,9 +141,11 @@ def _assert_solid(mesh: trimesh.Trimesh, what: str) -> None:
     assert mesh.volume > 0, f"{what} has no volume"
 
 
-@pytest.mark.parametrize(("part_spec", "motor"), VARIANTS,
-                         ids=[f"{s.kind}-{s.flag}-{s.axis}-{m}-{i}"
-                              for i, (s, m) in enumerate(VARIANTS)])
+@pytest.mark.parametrize(
+    ("part_spec", "motor"),
+    VARIANTS,
+    ids=[f"{s.kind}-{s.flag}-{s.axis}-{m}-{i}" for i, (s, m) in enumerate(VARIANTS)],
+)
 def test_every_default_part_is_a_closed_solid(part_spec: PartSpec, motor: str) -> None:
     part = build_part(part_spec, PartContext(motor=dim.motor_named(motor)))
     assert part is not None and part.bodies
@@ -137,8 +175,9 @@ def test_stl_writer_round_trips_through_trimesh() -> None:
     mesh = trimesh.load(io.BytesIO(data), file_type="stl")
     assert len(mesh.faces) == len(t)
     assert mesh.volume == pytest.approx(solid.volume(), rel=1e-5)
-    assert np.allclose(mesh.bounds.ravel(), np.array(solid.bounding_box()).reshape(2, 3).ravel(),
-                       atol=1e-4)
+    assert np.allclose(
+        mesh.bounds.ravel(), np.array(solid.bounding_box()).reshape(2, 3).ravel(), atol=1e-4
+    )
     # The stored normals are unit vectors along each triangle's (outward) winding normal.
     normals = np.frombuffer(data[84:], dtype=[("n", "<f4", 3), ("v", "<f4", 9), ("a", "<u2")])["n"]
     assert np.allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-4)
@@ -152,8 +191,9 @@ def _assembly(files, module: str = "m") -> trimesh.Trimesh:
 def test_assembly_places_the_input_frame_at_the_world_pose() -> None:
     # Turned 90 degrees about z and moved to (1, 2, 3) m: the beam runs along world +y.
     pose = _translate(1.0, 2.0, 3.0) @ _rot(2, math.pi / 2)
-    files = emit_meshes("m", [spec("B", "Beam", {"length": 1.0}, world_in=pose)], [],
-                        {"scale": 0.1})
+    files = emit_meshes(
+        "m", [spec("B", "Beam", {"length": 1.0}, world_in=pose)], [], {"scale": 0.1}
+    )
     from mperl_compiler.backends.parts.beam import BOSS
 
     r = BOSS / 2
@@ -180,8 +220,9 @@ def test_joint_frames_coincide_along_a_chain() -> None:
 def test_moving_pieces_follow_the_home_pose() -> None:
     """A prismatic carriage sits at its home travel; a ball at the joint centre."""
     home = 0.4
-    files = emit_meshes("m", [spec("P", "Prismatic", {}, {"z": home}, None, "z")], [],
-                        {"scale": 0.1})
+    files = emit_meshes(
+        "m", [spec("P", "Prismatic", {}, {"z": home}, None, "z")], [], {"scale": 0.1}
+    )
     carriage = min(_assembly(files).split(only_watertight=False), key=lambda m: m.volume)
     assert carriage.bounds.mean(axis=0)[2] == pytest.approx(home * 100, abs=0.5)
 
@@ -196,7 +237,8 @@ def test_anchor_base_plate_sits_under_the_anchored_part() -> None:
     assembly = _assembly(files)
     # Plate top at the housing's bottom; the whole assembly is housing height + plate deep.
     assert assembly.bounds[1][2] - assembly.bounds[0][2] == pytest.approx(
-        part.extents[2] + plate.extents[2], abs=1e-3)
+        part.extents[2] + plate.extents[2], abs=1e-3
+    )
 
 
 def test_custom_geometry_replaces_the_default_part(tmp_path: Path) -> None:
@@ -218,8 +260,12 @@ def test_bad_custom_geometry_is_a_source_error(tmp_path: Path) -> None:
     open_box.export(tmp_path / "open.stl")
     for name, message in (("open.stl", "not a closed solid"), ("missing.stl", "not found")):
         with pytest.raises(SourceError, match=message) as error:
-            emit_meshes("m", [spec("Arm2.B0", "Beam", geometry=name)], [],
-                        {"source": str(tmp_path / "robot.mperl")})
+            emit_meshes(
+                "m",
+                [spec("Arm2.B0", "Beam", geometry=name)],
+                [],
+                {"source": str(tmp_path / "robot.mperl")},
+            )
         assert error.value.span is None and error.value.message.startswith("Arm2.B0: ")
 
 
@@ -245,8 +291,11 @@ def test_oversize_part_is_reported() -> None:
 
 
 def test_links_unknown_kinds_and_file_names() -> None:
-    parts = [spec("L0", "Link"), spec("Arm2.L1", "Link", {"yaw": 0.5}),
-             spec("Weird kind/1", "Gripper")]
+    parts = [
+        spec("L0", "Link"),
+        spec("Arm2.L1", "Link", {"yaw": 0.5}),
+        spec("Weird kind/1", "Gripper"),
+    ]
     files = emit_meshes("m", parts, [], {})
     assert "meshes/L0.stl" not in files  # an all-zero link is only a frame name
     assert "meshes/Arm2.L1.stl" in files  # a pure rotation is an adapter
@@ -278,9 +327,12 @@ def test_bill_of_materials() -> None:
 
 
 def test_forty_components_build_quickly() -> None:
-    kinds = [("Revolute", {}, {"yaw": 0.1}, "actuated", "yaw"), ("Beam", {"length": 0.8}, {},
-             None, None), ("Revolute", {}, {"pitch": 0.1}, None, "pitch"),
-             ("Beam", {"length": 0.5}, {}, None, None)]
+    kinds = [
+        ("Revolute", {}, {"yaw": 0.1}, "actuated", "yaw"),
+        ("Beam", {"length": 0.8}, {}, None, None),
+        ("Revolute", {}, {"pitch": 0.1}, None, "pitch"),
+        ("Beam", {"length": 0.5}, {}, None, None),
+    ]
     parts, pose = [], np.eye(4)
     for i in range(40):
         kind, statics, dynamics, flag, axis = kinds[i % 4]

@@ -44,11 +44,24 @@ def failures(text: str) -> list[SourceError]:
 def test_dual_scara():
     p = program(DUAL_SCARA)
     assert set(p.components) == {
-        "R0", "B0", "R1", "B1", "R2", "Arm2.R0", "Arm2.B0", "Arm2.R1", "Arm2.B1",
+        "R0",
+        "B0",
+        "R1",
+        "B1",
+        "R2",
+        "Arm2.R0",
+        "Arm2.B0",
+        "Arm2.R1",
+        "Arm2.B1",
     }
     assert p.edges == [
-        ("R0", "B0"), ("B0", "R1"), ("R1", "B1"), ("B1", "R2"),
-        ("Arm2.R0", "Arm2.B0"), ("Arm2.B0", "Arm2.R1"), ("Arm2.R1", "Arm2.B1"),
+        ("R0", "B0"),
+        ("B0", "R1"),
+        ("R1", "B1"),
+        ("B1", "R2"),
+        ("Arm2.R0", "Arm2.B0"),
+        ("Arm2.B0", "Arm2.R1"),
+        ("Arm2.R1", "Arm2.B1"),
         ("Arm2.B1", "R2"),
     ]
     roles = {q.name: q.role for q in p.params()}
@@ -60,7 +73,15 @@ def test_dual_scara():
     assert [c.name for c in p.chains] == ["Arm1", "Arm2"]
     assert p.chains[1].components == ["Arm2.R0", "Arm2.B0", "Arm2.R1", "Arm2.B1", "R2"]
     assert p.systems["DualScara"] == [
-        "R0", "B0", "R1", "B1", "R2", "Arm2.R0", "Arm2.B0", "Arm2.R1", "Arm2.B1",
+        "R0",
+        "B0",
+        "R1",
+        "B1",
+        "R2",
+        "Arm2.R0",
+        "Arm2.B0",
+        "Arm2.R1",
+        "Arm2.B1",
     ]
     assert [a.component for a in p.anchors] == ["R0", "Arm2.R0"]
     assert p.anchors[1].position == (2.0, 0.0, 0.0) and p.anchors[1].rpy == (0.0, 0.0, 0.0)
@@ -74,7 +95,11 @@ def test_inline_components_are_named_after_their_chain():
         "Leg1 = U1 -> Prismatic(x in (0.5, 1), actuated) -> Link(z=1) -> Prismatic() -> Link()\n"
     )
     assert list(p.components) == [
-        "U1", "Leg1.Prismatic1", "Leg1.Link1", "Leg1.Prismatic2", "Leg1.Link2",
+        "U1",
+        "Leg1.Prismatic1",
+        "Leg1.Link1",
+        "Leg1.Prismatic2",
+        "Leg1.Link2",
     ]
     assert p.param("Leg1.Prismatic1.x").role == "actuated"
     assert p.param("Leg1.Prismatic1.x").lo == 0.5
@@ -132,8 +157,10 @@ def test_clone_of_a_system_and_preserve_tuple():
 
 
 def test_decompose_and_index():
-    p = program(DUAL_SCARA + "D = Decompose(DualScara)\nFirst = D[0]\nSecond = Decompose(DualScara)[1]\n"
-                "Jacobian(Decompose(DualScara)[1])\n")
+    p = program(
+        DUAL_SCARA + "D = Decompose(DualScara)\nFirst = D[0]\nSecond = Decompose(DualScara)[1]\n"
+        "Jacobian(Decompose(DualScara)[1])\n"
+    )
     assert p.systems["First"] == ["R0", "B0", "R1", "B1", "R2"]
     assert p.systems["Second"] == ["Arm2.R0", "Arm2.B0", "Arm2.R1", "Arm2.B1", "R2"]
     assert p.actions[0].system == "Decompose(DualScara)[1]"
@@ -144,11 +171,14 @@ def test_decompose_and_index():
 def test_serial_chains_cover_every_edge_base_to_tip():
     delta = [("M1", "A1"), ("A1", "T"), ("M2", "A2"), ("A2", "T"), ("T", "Tool")]
     assert serial_chains(["M1", "A1", "M2", "A2", "T", "Tool"], delta) == [
-        ["M1", "A1", "T", "Tool"], ["M2", "A2", "T", "Tool"],
+        ["M1", "A1", "T", "Tool"],
+        ["M2", "A2", "T", "Tool"],
     ]
     tree = [("B", "X1"), ("X1", "X2"), ("B", "Y1")]
     assert serial_chains(["B", "X1", "X2", "Y1", "Lone"], tree) == [
-        ["B", "X1", "X2"], ["B", "Y1"], ["Lone"],
+        ["B", "X1", "X2"],
+        ["B", "Y1"],
+        ["Lone"],
     ]
 
 
@@ -161,8 +191,14 @@ def test_user_components_make_fresh_parts():
         "Arm = J -> Leg(0.3) -> Leg(L=0.4, lo=0.2) -> Joint(2)\n"
     )
     assert list(p.components) == [
-        "Leg1.Revolute1", "Leg1.Beam1", "J",
-        "Arm.Leg1.Revolute1", "Arm.Leg1.Beam1", "Arm.Leg2.Revolute1", "Arm.Leg2.Beam1", "Arm.Joint1",
+        "Leg1.Revolute1",
+        "Leg1.Beam1",
+        "J",
+        "Arm.Leg1.Revolute1",
+        "Arm.Leg1.Beam1",
+        "Arm.Leg2.Revolute1",
+        "Arm.Leg2.Beam1",
+        "Arm.Joint1",
     ]
     assert (p.param("Leg1.Beam1.length").lo, p.param("Leg1.Beam1.length").hi) == (0.1, 0.5)
     assert p.param("Arm.Leg2.Beam1.length").lo == 0.2
@@ -174,7 +210,7 @@ def test_user_components_make_fresh_parts():
 def test_constants_points_settings_and_actions():
     p = program(
         "L = 0.5\nP1 = (1, 2, 0)\nR0 = Revolute(actuated)\nB0 = Beam(length=2*L)\n"
-        "Arm = R0 -> B0\nSettings(scale=0.1, units=\"mm\")\n"
+        'Arm = R0 -> B0\nSettings(scale=0.1, units="mm")\n'
         "Move(Arm, P1, (0, L, 0))\nTransformationMatrix(Arm)\nGetParameters(R0)\n"
     )
     assert p.param("B0.length").value == 1.0
@@ -193,11 +229,11 @@ def test_unknown_lengths_for_synthesis():
 
 def test_several_errors_are_reported_and_failed_names_stay_quiet():
     found = failures(
-        "A = Revolut()\n"          # unknown kind
-        "B = A -> Beam()\n"        # uses the failed A: no second error
-        "C = Beam(length=0)\n"     # non-positive
-        "D = Q\n"                  # unknown name
-        "C = Link()\n"             # bound twice
+        "A = Revolut()\n"  # unknown kind
+        "B = A -> Beam()\n"  # uses the failed A: no second error
+        "C = Beam(length=0)\n"  # non-positive
+        "D = Q\n"  # unknown name
+        "C = Link()\n"  # bound twice
     )
     assert [(e.span.line, e.message.split(";")[0]) for e in found] == [
         (1, "unknown component kind 'Revolut'"),
@@ -213,18 +249,33 @@ def test_several_errors_are_reported_and_failed_names_stay_quiet():
         ("A = B\nB = Beam()\n", "'B' is used before it is bound (at line 2)"),
         ("Revolute = Beam()\n", "'Revolute' is a built-in name; choose another name"),
         ("A = Revolute\n", "'Revolute' is a component kind; write Revolute(...) to make one"),
-        ("A = Revolute()\nA2 = A -> A\n", "this chain passes through 'A' twice, which makes a cycle"),
-        ("A = Revolute()\nB = Revolute()\nX = A -> B\nY = B -> A\n",
-         "this makes a cycle: A -> B -> A; frames must run one way along the graph"),
+        (
+            "A = Revolute()\nA2 = A -> A\n",
+            "this chain passes through 'A' twice, which makes a cycle",
+        ),
+        (
+            "A = Revolute()\nB = Revolute()\nX = A -> B\nY = B -> A\n",
+            "this makes a cycle: A -> B -> A; frames must run one way along the graph",
+        ),
         ("Anchr(R0, (0, 0, 0))\n", "unknown statement 'Anchr'; did you mean 'Anchor'?"),
         ("Revolute()\n", "Revolute(...) makes a component or system; bind it to a name"),
-        ("A = Revolute()\nAnchor(A, (0, 0, 0))\nAnchor(A, (1, 0, 0))\n",
-         "'A' is already anchored at line 2"),
-        ("A = Revolute()\nAnchor(A, (0, 0, 0), rpy=(0, 0))\n", "rpy has three (roll, pitch, yaw) angles, not 2"),
+        (
+            "A = Revolute()\nAnchor(A, (0, 0, 0))\nAnchor(A, (1, 0, 0))\n",
+            "'A' is already anchored at line 2",
+        ),
+        (
+            "A = Revolute()\nAnchor(A, (0, 0, 0), rpy=(0, 0))\n",
+            "rpy has three (roll, pitch, yaw) angles, not 2",
+        ),
         ("A = Revolute()\nAnchor(A)\n", "usage: Anchor(X, (x, y, z))"),
-        ("A = Revolute()\nAnchor(A, (0,0,0), rp=(0,0,0))\n", "Anchor has no option 'rp'; did you mean 'rpy'?"),
-        ("A = Revolute()\nB = Beam()\nS = Merge(A -> B, B -> Link())\nEndEffector(S)\n",
-         "'S' has 2 chains; name one component"),
+        (
+            "A = Revolute()\nAnchor(A, (0,0,0), rp=(0,0,0))\n",
+            "Anchor has no option 'rp'; did you mean 'rpy'?",
+        ),
+        (
+            "A = Revolute()\nB = Beam()\nS = Merge(A -> B, B -> Link())\nEndEffector(S)\n",
+            "'S' has 2 chains; name one component",
+        ),
         ("A = Beam(length=(1, 2))\n", "Beam.length takes one number; bounds are written"),
         ("A = Revolute(yaw in 1)\n", "bounds are two numbers: 'yaw in (lo, hi)'"),
         ("A = Revolute(3)\n", "Revolute takes named arguments"),
@@ -235,17 +286,23 @@ def test_several_errors_are_reported_and_failed_names_stay_quiet():
         ("component L(a) = Beam(length=a)\nX = L()\n", "L needs a value for 'a'"),
         ("component L(a) = Beam(length=a)\nX = L(1, b=2)\n", "L has no parameter 'b'"),
         ("A = Revolute()\nActuate(A, (1, 2))\n", "Actuate takes a table of parameter values"),
-        ("A = Revolute()\nB = Revolute()\nActuate(A, {B.yaw: 0})\n", "'B.yaw' is not a parameter of 'A'"),
+        (
+            "A = Revolute()\nB = Revolute()\nActuate(A, {B.yaw: 0})\n",
+            "'B.yaw' is not a parameter of 'A'",
+        ),
         ("A = Revolute()\nActuate(A, {yaw: 0})\n", "a parameter is named COMPONENT.PARAM"),
         ("A = Revolute()\nX = A.yaw\n", "'A.yaw' is a parameter"),
         ("A = Revolute()\nMove(A)\n", "usage: Move(RS, (x, y, z))"),
         ("A = Revolute()\nMove(A, 1)\n", "expected a target (x, y, z), found something else"),
-        ("Settings(units=\"inch\")\n", 'units must be one of "m", "cm", "mm"'),
+        ('Settings(units="inch")\n', 'units must be one of "m", "cm", "mm"'),
         ("X = ?\n", "'?' stands for an unknown dimension"),
         ("X = {}\n", "a {...} table only gives the values of Actuate"),
-        ("X = \"name\"\n", "a name stands for a component, a chain, a system, a number or a point"),
+        ('X = "name"\n', "a name stands for a component, a chain, a system, a number or a point"),
         ("A = Revolute()\nX = A + 1\n", "'A' is 'A', not a number"),
-        ("A = Revolute()\nHome(A, (0, 0, 0))\nHome(A, (0, 0, 1))\n", "the home pose is already given"),
+        (
+            "A = Revolute()\nHome(A, (0, 0, 0))\nHome(A, (0, 0, 1))\n",
+            "the home pose is already given",
+        ),
         ("A = Revolute()\nActuate(A, {A.yaw: 0, A.yaw: 1})\n", "'A.yaw' is given twice"),
     ],
 )
@@ -285,6 +342,7 @@ def test_front_end_imports_nothing_heavy():
         " heavy = {'sympy', 'scipy', 'trimesh', 'matplotlib', 'manifold3d', 'numpy', 'networkx'};"
         " print(sorted(heavy & set(sys.modules)))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                         check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True
+    )
     assert out.stdout.strip() == "[]"

@@ -49,22 +49,35 @@ def test_statements_and_their_shapes():
         "# a comment\n"
         "R0 = Revolute(yaw in (-pi/2, pi/2), actuated)  # trailing comment\n"
         "\n"
-        "B = Beam(length=?, geometry=\"arm.stl\")\n"
+        'B = Beam(length=?, geometry="arm.stl")\n'
         "Arm = R0 -> B -> Revolute()\n"
         "component Leg(L, lo=0.1) = Revolute(actuated) -> Beam(length in (lo, L))\n"
         "Actuate(Arm, {R0.yaw: 0.3, Arm2.R0.yaw: 0.1})\n"
         "E = Decompose(S)[1].head\n"
     )
     r0, b, arm, leg, actuate, e = module.statements
-    assert r0 == ast.Binding("R0", ast.Call("Revolute", [
-        ast.Bound("yaw", ast.Tuple([
-            ast.BinOp("/", ast.UnaryOp("-", ast.Name("pi")), ast.Number(2.0)),
-            ast.BinOp("/", ast.Name("pi"), ast.Number(2.0)),
-        ])),
-        ast.Positional(ast.Name("actuated")),
-    ]))
-    assert b.value.args == [ast.Keyword("length", ast.Unknown()),
-                            ast.Keyword("geometry", ast.String("arm.stl"))]
+    assert r0 == ast.Binding(
+        "R0",
+        ast.Call(
+            "Revolute",
+            [
+                ast.Bound(
+                    "yaw",
+                    ast.Tuple(
+                        [
+                            ast.BinOp("/", ast.UnaryOp("-", ast.Name("pi")), ast.Number(2.0)),
+                            ast.BinOp("/", ast.Name("pi"), ast.Number(2.0)),
+                        ]
+                    ),
+                ),
+                ast.Positional(ast.Name("actuated")),
+            ],
+        ),
+    )
+    assert b.value.args == [
+        ast.Keyword("length", ast.Unknown()),
+        ast.Keyword("geometry", ast.String("arm.stl")),
+    ]
     assert isinstance(arm.value, ast.ChainExpr) and len(arm.value.items) == 3
     assert len(arm.value.arrows) == 2
     assert isinstance(leg, ast.ComponentDef)
@@ -86,7 +99,7 @@ def test_positions_are_file_positions():
     beam = chain.items[1]
     assert (beam.span.line, beam.span.column, beam.span.end_column) == (5, 12, 26)
     source = "\n\nA = Revolute()\n  \nArm = A -> Beam(length=1)\n"
-    assert source[beam.start:beam.end] == "Beam(length=1)"
+    assert source[beam.start : beam.end] == "Beam(length=1)"
 
 
 def test_a_call_may_span_lines():
@@ -140,7 +153,7 @@ def test_arithmetic(text, expected):
         ("(-8) ** (1/3)", "a negative number (-8) cannot be raised to a fractional power", 5),
         ("atan2(1)", "atan2 takes 2 arguments, not 1", 5),
         ("sine(1)", "'sine' is not a function of numbers; did you mean 'sin'?", 5),
-        ("1 + \"a\"", "expected a number, found a string", 9),
+        ('1 + "a"', "expected a number, found a string", 9),
     ],
 )
 def test_arithmetic_errors_point_at_the_cause(text, message, column):
@@ -164,14 +177,19 @@ def test_several_syntax_errors_in_one_run():
 
 
 def test_a_forgotten_bracket_does_not_hide_the_next_statements():
-    found = errors("R0 = Revolute(yaw in (-1, 1), actuated\nR1 = Revolute(\nR2 = Beam(length=1 2)\n")
+    found = errors(
+        "R0 = Revolute(yaw in (-1, 1), actuated\nR1 = Revolute(\nR2 = Beam(length=1 2)\n"
+    )
     assert [e.span.line for e in found] == [1, 2, 3]
 
 
 @pytest.mark.parametrize(
     "text, message",
     [
-        ("R0 = Revolute(yaw in (-1, 1) actuated)\n", "unexpected name 'actuated'; expected ')' or ','"),
+        (
+            "R0 = Revolute(yaw in (-1, 1) actuated)\n",
+            "unexpected name 'actuated'; expected ')' or ','",
+        ),
         ("R0 Revolute()\n", "unexpected name 'Revolute'; expected '=' or '('"),
         ("A = B C\n", "unexpected name 'C'; expected end of line"),
         ("A = B)\n", "unexpected ')'; expected end of line"),

@@ -429,6 +429,25 @@ class Kinematics:
                 best = (x, err, False)
         return best
 
+    def follow(self, x: np.ndarray, target: np.ndarray, rng, max_steps: int = 40):
+        """Assemble ``target``'s actuator values by moving there from ``x`` in small steps,
+        the passive joints following (as the real mechanism does when its motors turn), so
+        the assembly mode is the one the robot actually ends up in."""
+        if not self.closures or self.passive.size == 0:
+            return self.assemble(target, rng, restarts=0)
+        act = self.actuated
+        a0, a1 = x[act], target[act]
+        span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 1.0)[act]
+        n = int(min(max_steps, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.05 * span)))))))
+        current = x
+        for k in range(1, n + 1):
+            start = current.copy()
+            start[act] = a0 + (a1 - a0) * (k / n)
+            current, err, ok = self.assemble(start, rng, restarts=0)
+            if not ok:  # a singular point on the way: assemble directly instead
+                return self.assemble(target, rng)
+        return current, err, ok
+
     # ---- inverse kinematics
     def solve_target(
         self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30, same_mode: bool = True
@@ -477,7 +496,9 @@ class Kinematics:
             return True
         start = x0.copy()
         start[self.actuated] = x[self.actuated]
-        assembled, _, ok = self.assemble(start, rng, restarts=0)
+        assembled, _, ok = self.follow(
+            x0, start, rng if rng is not None else np.random.default_rng(0)
+        )
         if not ok:
             return False
         return self.same_task_pose(self.pose(assembled), self.pose(x))

@@ -60,6 +60,7 @@ class RobotBase:
     MODEL: dict = {}
     FRAME_FUNCTIONS: tuple = ()  # generated straight-line code, one per frame
     FEEDBACK_GAIN = 0.8
+    MOVE_TIMEOUT = 60.0  # s: a geared hobby stepper homing across its range is slow
 
     def __init__(self, bus=None, seed: int = 0):
         self._kin = Kinematics(self.MODEL, self.FRAME_FUNCTIONS)
@@ -100,7 +101,7 @@ class RobotBase:
             if not self.bus.state(address).homed:
                 self.bus.home(address)
         if steppers:
-            self.bus.wait(steppers)
+            self.bus.wait(steppers, timeout=self.MOVE_TIMEOUT)
         self._send({n: self._value(n) for n in self.actuators})
 
     def _send(self, targets: Mapping[str, float]) -> None:
@@ -113,7 +114,7 @@ class RobotBase:
                     self.bus.set_target(node["address"], value)
                     addresses.append(node["address"])
             if addresses:
-                self.bus.wait(addresses)
+                self.bus.wait(addresses, timeout=self.MOVE_TIMEOUT)
         except NodeError as e:
             self.bus.stop_all()
             if e.status == OUT_OF_LIMITS:
@@ -183,7 +184,7 @@ class RobotBase:
 
     # ------------------------------------------------------------------ kinematics
     def _assemble(self, values: Mapping[str, float]) -> np.ndarray:
-        x, err, ok = self._kin.assemble(self._with_actuators(values), self._rng)
+        x, err, ok = self._kin.follow(self._x, self._with_actuators(values), self._rng)
         if not ok:
             raise AssemblyError(
                 f"the mechanism cannot be assembled with these actuator values"
