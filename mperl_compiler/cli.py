@@ -296,6 +296,9 @@ def run(argv: list[str]) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``mperlc``; returns the exit status."""
+    # The analysis works on many small matrices: one BLAS thread is fastest (set before
+    # numpy is first imported, lazily, by the pipeline).
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return run(argv)

@@ -19,6 +19,7 @@ python3 -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q --upgrade pip
 "$VENV/bin/python" -m pip install -q ".[test]"
 
+export OPENBLAS_NUM_THREADS=1  # small matrices; immune to a busy second core
 make -C firmware test
 # The node firmware for a real robot: compile an example and build node 1 for the ATmega328P.
 out="$(mktemp -d)"

@@ -52,13 +52,10 @@ def inline_source(path: Path) -> tuple[list[str], str]:
 
 
 def _sorted_imports(imports: list[str]) -> str:
-    """``import x`` lines first, then ``from x import ...``, standard library before numpy."""
-    unique = sorted(
-        set(imports), key=lambda s: (s.startswith("import numpy"), s.startswith("from"), s)
-    )
-    std = [i for i in unique if "numpy" not in i]
-    third = [i for i in unique if "numpy" in i]
-    return "\n".join(std) + "\n\n" + "\n".join(third)
+    """The standard-library imports, ``import x`` lines before ``from x import ...``
+    (numpy is imported by the template, after limiting BLAS to one thread)."""
+    std = {i for i in imports if "numpy" not in i} | {"import os"}
+    return "\n".join(sorted(std, key=lambda s: (s.startswith("from"), s)))
 
 
 def emit(analysis, version: str) -> dict[str, str]:

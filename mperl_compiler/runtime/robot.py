@@ -426,13 +426,15 @@ class RobotBase:
         return path
 
     def step(self) -> float:
-        """One feedback cycle: read the sensors, update the model, re-solve and correct.
+        """One feedback cycle: read every node (actuator positions, encoders, a FlexBeam's
+        bend), update the model, re-solve the inverse kinematics for the target with what was
+        read, and move the actuators part of the way there (a proportional controller: the
+        gain below one keeps closed chains stable).
 
         Returns the end effector's distance from its target before the correction."""
         x = self._x.copy()
-        for name, device in self.devices.items():
-            if device.role in ("measured", "sensed"):
-                x[self._kin.index[name]] = self._read(name)
+        for name in self.devices:
+            x[self._kin.index[name]] = self._read(name)
         target = self._target if self._target is not None else self._kin.pose(self._x)
         if self._target is None:
             self._target = target
@@ -445,7 +447,7 @@ class RobotBase:
         corrected = x.copy()
         for i in self._kin.actuated:
             corrected[i] = x[i] + self.FEEDBACK_GAIN * (solved[i] - x[i])
-        corrected, err, ok = self._kin.assemble(corrected, self._rng)
+        corrected, err, ok = self._kin.follow(x, corrected, self._rng)
         if not ok:
             raise AssemblyError("the feedback correction cannot be assembled", err)
         self._drive(corrected)
