@@ -429,24 +429,30 @@ class Kinematics:
                 best = (x, err, False)
         return best
 
-    def follow(self, x: np.ndarray, target: np.ndarray, rng, max_steps: int = 40):
+    def follow(self, x: np.ndarray, target: np.ndarray, rng, max_steps: int = 12):
         """Assemble ``target``'s actuator values by moving there from ``x`` in small steps,
         the passive joints following (as the real mechanism does when its motors turn), so
-        the assembly mode is the one the robot actually ends up in."""
+        the assembly mode is the one the robot actually ends up in.  A step that cannot be
+        assembled is halved; never a random restart, which could land in another mode."""
         if not self.closures or self.passive.size == 0:
             return self.assemble(target, rng, restarts=0)
         act = self.actuated
         a0, a1 = x[act], target[act]
         span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 1.0)[act]
-        n = int(min(max_steps, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.05 * span)))))))
-        current = x
-        for k in range(1, n + 1):
+        n = int(min(max_steps, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
+        done, h, current, err = 0.0, 1.0 / n, x, 0.0
+        while done < 1.0 - 1e-12:
+            h = min(h, 1.0 - done)
             start = current.copy()
-            start[act] = a0 + (a1 - a0) * (k / n)
-            current, err, ok = self.assemble(start, rng, restarts=0)
-            if not ok:  # a singular point on the way: assemble directly instead
-                return self.assemble(target, rng)
-        return current, err, ok
+            start[act] = a0 + (a1 - a0) * (done + h)
+            trial, err, ok = self.assemble(start, rng, restarts=0)
+            if ok:
+                current, done = trial, done + h
+            else:
+                h *= 0.5
+                if h < 1.0 / (64 * n):  # blocked: the motors cannot take it there
+                    return current, err, False
+        return current, err, True
 
     # ---- inverse kinematics
     def solve_target(
