@@ -250,3 +250,23 @@ def test_inverse_prefers_nearest_solution():
     robot.move((0.6, 0.3, -0.05))
     q = robot.inverse((0.62, 0.28, -0.05))
     assert abs(q["R1.yaw"] - robot.configuration["R1.yaw"]) < 0.2
+
+
+@pytest.mark.parametrize("stem", ["single_scara", "dual_scara", "arm6"])
+def test_ccd_solver_round_trip(stem):
+    """The selectable cyclic-coordinate-descent solver reaches the same targets."""
+    a = analysis(stem)
+    mod = controller_module(stem)
+    kin, configs = random_configurations(stem, 10, seed=9)
+    for x in configs:
+        robot = mod.Robot(solver="ccd")
+        target = _target(mod, kin, x, a.mobility.task)
+        pose = robot.forward(robot.inverse(target))
+        want = target if target.shape == (3,) else target[:3, 3]
+        assert np.linalg.norm(pose[:3, 3] - want) < 1e-6
+
+
+def test_unknown_solver_is_refused():
+    mod = controller_module("single_scara")
+    with pytest.raises(ValueError):
+        mod.Robot(solver="newton")

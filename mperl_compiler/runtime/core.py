@@ -358,6 +358,7 @@ class Kinematics:
         self.task_rows = np.asarray(model["task_rows"], dtype=int)
         self.idle = int(model.get("idle", 0))
         self.tol = float(model.get("tolerance", 1e-10))
+        self.solver = "lm"  # or "ccd": cyclic coordinate descent on the end-effector chain
         self.legs = None  # closed-form legs (runtime/legs.py) where the robot has them
         if model.get("legs"):
             # inline: strip-begin
@@ -521,6 +522,8 @@ class Kinematics:
         for block in self.plan:
             closures = [self.closures[k] for k in block["closures"]]
             t = target if block["task"] else None
+            if block["task"] and self.solver == "ccd":
+                x = self._ccd(x, target, block["unknowns"])
             fun = functools.partial(self.residual, closures=closures, target=t)
             x, err, ok = solve_least_squares(
                 fun, x, block["unknowns"], self.lo, self.hi, self.periodic, self.tol
@@ -530,6 +533,49 @@ class Kinematics:
         r, _ = self.residual(x, self.closures, target)
         err = float(np.max(np.abs(r)))
         return x, err, err < self.tol * 10
+
+    def _ccd(self, x: np.ndarray, target: np.ndarray, unknowns, sweeps: int = 200) -> np.ndarray:
+        """Cyclic coordinate descent (as in the MPERL prototype) on the chain to the end
+        effector: joint by joint from the tip, the one motion that best turns the end effector
+        towards the target (a rotation's angle in closed form: ``atan2(B, A)`` of the
+        weighted position and axis alignments), each kept inside its limits.  The result
+        is polished by the Levenberg–Marquardt step that follows, which it rarely needs."""
+        frame = self.frames[self.ee]
+        order = [op[2] for op in reversed(frame.ops) if op[2] in set(unknowns)]
+        order = list(dict.fromkeys(order))
+        pose = target.shape == (4, 4)
+        pt = target[:3, 3] if pose else target
+        x = x.copy()
+        for _ in range(sweeps):
+            for var in order:
+                T, J = frame.evaluate(x[None])
+                T, col = T[0], J[0][:, var]
+                p = T[:3, 3]
+                k = float(np.linalg.norm(col[3:]))
+                if k > 1e-12:  # a rotation about the unit axis a, at k radians per unit
+                    a = col[3:] / k
+                    r = np.cross(col[:3] / k, a)  # lever from the axis, perpendicular to it
+                    d = pt - p
+                    v = r + d - a * (a @ d)
+                    pairs = [(r, v, 1.0)]
+                    if pose:
+                        w = max(float(r @ r), 1e-2)  # orientation weighed like the lever
+                        pairs += [(T[:3, i], target[:3, i], w) for i in range(3)]
+                    A = sum(wt * (vv @ u - (vv @ a) * (u @ a)) for u, vv, wt in pairs)
+                    B = sum(wt * (a @ np.cross(u, vv)) for u, vv, wt in pairs)
+                    value = x[var] + math.atan2(B, A) / k
+                else:  # a slide along the unit axis
+                    k = float(np.linalg.norm(col[:3]))
+                    if k < 1e-12:
+                        continue
+                    value = x[var] + (col[:3] / k) @ (pt - p) / k
+                if self.periodic[var]:
+                    value = self.lo[var] + (value - self.lo[var]) % (self.hi[var] - self.lo[var])
+                x[var] = min(max(value, self.lo[var]), self.hi[var])
+            r, _ = self.residual(x, [], target)
+            if float(np.max(np.abs(r))) < self.tol:
+                break
+        return x
 
     def _solve_joint(self, x: np.ndarray, target: np.ndarray):
         fun = functools.partial(self.residual, closures=self.closures, target=target)

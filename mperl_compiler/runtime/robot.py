@@ -62,8 +62,14 @@ class RobotBase:
     FEEDBACK_GAIN = 0.8
     MOVE_TIMEOUT = 60.0  # s: a geared hobby stepper homing across its range is slow
 
-    def __init__(self, bus=None, seed: int = 0):
+    def __init__(self, bus=None, seed: int = 0, solver: str = "lm"):
+        """``bus``: a bus of real nodes (``SerialBus``), None for simulated ones;
+        ``solver``: ``"lm"`` (Levenberg–Marquardt, the default) or ``"ccd"`` (cyclic
+        coordinate descent on the chain to the end effector, as the MPERL prototype)."""
+        if solver not in ("lm", "ccd"):
+            raise ValueError(f"solver is 'lm' or 'ccd', not {solver!r}")
         self._kin = Kinematics(self.MODEL, self.FRAME_FUNCTIONS)
+        self._kin.solver = solver
         self._rng = np.random.default_rng(seed)
         kin = self._kin
         self.actuators: tuple[str, ...] = tuple(kin.names[i] for i in kin.actuated)
