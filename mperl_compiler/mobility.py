@@ -157,8 +157,12 @@ def analyse_mobility(
     N = _null(G, n)
     locked = _null(np.vstack([G, A]), n)
     r_pos, r_all = _rank(E[:3] @ N), _rank(E @ N)
-    orientation_free = _rank(E[3:] @ locked) > 0 if locked.size else False
-    task = "position" if (orientation_free or r_pos == r_all) else "pose"
+    # A positioning robot: its orientation never changes independently of the position, or
+    # only through joints that move nothing else (a free tip joint) when the motors are locked.
+    only_orientation_free = (
+        locked.size > 0 and _rank(E[3:] @ locked) > 0 and _rank(E[:3] @ locked) == 0
+    )
+    task = "position" if (only_orientation_free or r_pos == r_all) else "pose"
     rows = [0, 1, 2] if task == "position" else [0, 1, 2, 3, 4, 5]
     Et = E[rows]
     free = Et @ locked if locked.size else np.zeros((len(rows), 0))

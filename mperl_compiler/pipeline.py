@@ -202,11 +202,12 @@ def _check_mobility(program: Program, m: Mobility, options: dict) -> None:
             program.end_effector_span,
         )
     if m.underactuated:
+        controlled = m.dof - len(m.free_motions)
         message = (
-            f"the mechanism has {m.dof} degree{'s' if m.dof != 1 else ''} of freedom but"
-            f" {m.actuators} actuator{'s' if m.actuators != 1 else ''} control only"
-            f" {m.dof - len(m.free_motions)}: with every motor locked the end effector can still"
-            f" move ({'; '.join(m.free_motions)}); mark more joints 'actuated'"
+            f"the end effector has {m.dof} degree{'s' if m.dof != 1 else ''} of freedom but the"
+            f" {m.actuators} actuator{'s' if m.actuators != 1 else ''} control only {controlled}"
+            f" of them: with every motor locked it can still move ({'; '.join(m.free_motions)});"
+            " mark more joints 'actuated'"
         )
         if options.get("allow_underactuated"):
             return

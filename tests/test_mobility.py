@@ -1,0 +1,58 @@
+"""Degrees of freedom: Grübler–Kutzbach counts, idle freedoms, under- and redundant actuation."""
+
+from __future__ import annotations
+
+import pytest
+
+from mperl_compiler import pipeline
+from mperl_compiler.diagnostics import SourceError
+from mperl_compiler.frontend import load
+from tests.robots import ROOT, analysis
+
+
+@pytest.mark.parametrize(
+    ("stem", "gk", "planar", "idle", "dof", "status"),
+    [
+        ("single_scara", 3, False, 0, 3, "fully actuated"),
+        ("dual_scara", 3, True, 1, 2, "fully actuated"),  # the tip joint's own spin is idle
+        ("cable_robot", 14, False, 8, 6, "redundantly actuated"),  # 8 cables spin idly
+        ("delta", 0, False, 0, 3, "fully actuated"),  # GK is fooled by the parallelograms
+        ("gough_stewart", 6, False, 0, 6, "fully actuated"),
+        ("arm6", 6, False, 0, 6, "fully actuated"),
+        ("planar_3rpr", 3, True, 0, 3, "fully actuated"),
+    ],
+)
+def test_example_mobility(stem, gk, planar, idle, dof, status):
+    m = analysis(stem).mobility
+    assert (m.gk, m.planar, m.idle, m.dof, m.status) == (gk, planar, idle, dof, status)
+
+
+def _stewart_with_a_passive_leg() -> str:
+    text = (ROOT / "examples" / "gough_stewart.mperl").read_text()
+    lines = text.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith("Leg6 ="))
+    lines[i] = lines[i].replace("Prismatic(x in (0.55, 1.3), actuated)", "Prismatic(x in (0.55, 1.3))")
+    return "\n".join(lines) + "\n"
+
+
+def test_underactuated_is_an_error_naming_both_numbers_and_the_free_motion():
+    program = load("stewart5.mperl", _stewart_with_a_passive_leg())
+    with pytest.raises(SourceError) as info:
+        pipeline.analyse(program, {})
+    message = info.value.message
+    assert "6 degrees of freedom but the 5 actuators control only 5" in message
+    assert "translation along" in message or "rotation about" in message
+    assert info.value.span is not None
+
+
+def test_allow_underactuated_compiles_it():
+    program = load("stewart5.mperl", _stewart_with_a_passive_leg())
+    a = pipeline.analyse(program, {"allow_underactuated": True})
+    assert a.mobility.underactuated and a.mobility.actuators == 5
+
+
+def test_a_locked_mechanism_is_an_error():
+    text = ("A = Revolute()\nX = A -> Beam()\nAnchor(A, (0,0,0))\nAnchor(X.tail, (1,0,0))\n"
+            "EndEffector(A)\n")
+    with pytest.raises(SourceError):
+        pipeline.analyse(load("locked.mperl", text), {})
