@@ -50,9 +50,9 @@ class URArm:
         self.hi = [float(kin.hi[j]) for j in self.joints]
 
     # ---- all solutions in DH angles
-    def solutions(self, T: np.ndarray, x0: np.ndarray) -> list[list[float]]:
+    def solutions(self, T: np.ndarray, x0: list[float]) -> list[list[float]]:
         """Every closed-form solution ``(θ1..θ6)`` (DH angles, unwrapped) for pose ``T``;
-        ``x0`` gives the free joint's value at a singularity."""
+        ``x0`` (all variables, a list) gives the free joint's value at a singularity."""
         if self.base_inv is not None:
             T = self.base_inv @ T
         if self.tool_inv is not None:
@@ -67,7 +67,7 @@ class URArm:
         if r < SINGULAR:
             if abs(d4) >= SINGULAR:
                 return []
-            theta1s = [theta0[0] + sign[0] * float(x0[j1])]  # on the base axis: θ1 is free
+            theta1s = [theta0[0] + sign[0] * x0[j1]]  # on the base axis: θ1 is free
         else:
             s = d4 / r
             if abs(s) > 1.0:
@@ -84,7 +84,7 @@ class URArm:
             ux, uy, uz = Xx * s1 - Xy * c1, Yx * s1 - Yy * c1, Zx * s1 - Zy * c1
             h = math.hypot(ux, uy)
             if h < SINGULAR:  # axes 4 and 6 aligned: θ6 is free, keep the current one
-                wrists = [(math.atan2(0.0, uz), theta0[5] + sign[5] * float(x0[j6]))]
+                wrists = [(math.atan2(0.0, uz), theta0[5] + sign[5] * x0[j6])]
             else:
                 wrists = [
                     (math.atan2(h, uz), math.atan2(-uy, ux)),
@@ -114,11 +114,11 @@ class URArm:
         return out
 
     # ---- the solution nearest x0
-    def candidates(self, T: np.ndarray, x0: np.ndarray) -> list[tuple[float, list[float]]]:
+    def candidates(self, T: np.ndarray, x0: list[float]) -> list[tuple[float, list[float]]]:
         """``(squared distance to x0, joint values)`` of every solution that fits the joint
-        limits, each joint wrapped by 2π to its representative nearest ``x0``, nearest
-        first; not yet verified."""
-        near = [float(x0[j]) for j in self.joints]
+        limits, each joint wrapped by 2π to its representative nearest ``x0`` (all variables,
+        a list), nearest first; not yet verified."""
+        near = [x0[j] for j in self.joints]
         per_joint = list(zip(self.sign, self.theta0, near, self.lo, self.hi))
         remainder = math.remainder
         out = []
@@ -147,9 +147,10 @@ class URArm:
 
     def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
         """The verified solution nearest ``x0`` (all variables), or None if there is none
-        inside the limits (or none the closed form computes to within ``VERIFY``)."""
+        inside the limits (or none the closed form computes to within ``VERIFY``).  A point
+        target (3-vector) keeps the current orientation."""
         T = np.asarray(T, dtype=float)
-        if T.shape == (3,):  # a point: keep the current orientation
+        if T.shape == (3,):
             point = T
             T = self.kin.pose(x0)
             T[:3, 3] = point
@@ -157,15 +158,17 @@ class URArm:
         wanted = (p0, p1, p2, r00, r01, r02, r10, r11, r12, r20, r21, r22)
         fast = self.kin.frames[self.kin.ee].fast
         joints = self.joints
-        for _cost, q in self.candidates(T, x0):
-            x = x0.copy()
-            x[joints] = q
+        start = x0.tolist()
+        for _cost, q in self.candidates(T, start):
+            x = start.copy()
+            for j, v in zip(joints, q):
+                x[j] = v
             if fast is not None:
-                p, R, _ = fast(x.tolist())
+                p, R, _ = fast(x)
                 got = (*p, *R)
             else:
-                M = self.kin.pose(x)
+                M = self.kin.pose(np.array(x))
                 got = (*M[:3, 3].tolist(), *M[:3, :3].ravel().tolist())
-            if max(abs(a - b) for a, b in zip(got, wanted)) <= VERIFY:
-                return x
+            if max([abs(a - b) for a, b in zip(got, wanted)]) <= VERIFY:
+                return np.array(x)
         return None
