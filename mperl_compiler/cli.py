@@ -289,7 +289,10 @@ def run(argv: list[str]) -> int:
         report(error, text, filename)
         return 1
     for message in messages or ():
-        print(message)
+        if isinstance(message, SourceError):  # a warning, with its place in the source
+            print(render(message, text, filename), file=sys.stderr)
+        else:
+            print(message)
     print(f"{PROG}: wrote {args.output}", file=sys.stderr)
     return 0
 

@@ -19,6 +19,7 @@ from .graph.ir import build_graph
 from .graph.passes import Segment, collapse_chains, path_cover, split_anchors
 from .ir import Program
 from .mobility import Mobility, analyse_mobility
+from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model
 from .model.closed_form import distance_legs
 from .model.plan import ik_plan
@@ -102,6 +103,9 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     legs = distance_legs(runtime)
     if legs is not None:
         runtime["legs"] = legs
+    arm = ur_arm(runtime)
+    if arm is not None:
+        runtime["ur_arm"] = arm
     kin = Kinematics(runtime)
     candidates = _home_candidates(program, kin)
     mobility = _generic_mobility(model, g, kin, candidates[0])
@@ -256,8 +260,9 @@ def _vertex(v: str) -> str:
 
 
 # --------------------------------------------------------------------------- build
-def build(program: Program, options: dict, out_dir: Path) -> list[str]:
-    """Write every output into ``out_dir``; returns the messages to print (simulation output)."""
+def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceError]:
+    """Write every output into ``out_dir``; returns what to print: warnings (SourceError with
+    severity "warning") and the output of the source's compile-time actions."""
     from .backends import controller, report
 
     analysis = analyse(program, options)
@@ -277,7 +282,7 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str]:
             path.write_bytes(content)
     from .simulate import run_actions
 
-    return run_actions(analysis)
+    return [*analysis.warnings, *run_actions(analysis)]
 
 
 def _singularity_map(analysis: Analysis) -> None:

@@ -57,7 +57,7 @@ def emit(analysis, options: dict) -> dict[str, bytes]:
 
     parts, anchors = part_specs(analysis)
     try:
-        return emit_meshes(analysis.program.module, parts, anchors, options)
+        files = emit_meshes(analysis.program.module, parts, anchors, options)
     except SourceError as e:
         if e.span is None:  # attach the component's position (custom geometry problems)
             for part in parts:
@@ -65,3 +65,12 @@ def emit(analysis, options: dict) -> dict[str, bytes]:
                     e.span = analysis.program.components[part.name].span
                     break
         raise
+    # Warnings name their component first ("Arm2.B0: part ... is bigger than the bed"): point
+    # them at the component's line.
+    for text in files.warnings:
+        name = text.split(":", 1)[0]
+        component = analysis.program.components.get(name)
+        analysis.warnings.append(
+            SourceError(text, component.span if component else None, severity="warning")
+        )
+    return files

@@ -366,6 +366,13 @@ class Kinematics:
 
             # inline: strip-end
             self.legs = DistanceLegs(model["legs"], self)
+        self.ur_arm = None  # closed-form UR-type 6R arm (runtime/analytic6r.py)
+        if model.get("ur_arm"):
+            # inline: strip-begin
+            from .analytic6r import URArm
+
+            # inline: strip-end
+            self.ur_arm = URArm(model["ur_arm"], self)
 
     # ---- evaluation
     def evaluate(self, q: np.ndarray, frames=None, jacobian: bool = True):
@@ -464,6 +471,10 @@ class Kinematics:
         For a closed mechanism a solution is preferred whose actuator values, assembled from
         ``x0`` (what ``forward``/``actuate`` do), give that same configuration back: one in
         the current assembly mode, reachable without passing a singularity."""
+        if self.ur_arm is not None and self.solver == "lm":  # closed form (no closures)
+            x = self.ur_arm.solve(target, x0)
+            if x is not None:
+                return x, 0.0, True
         if self.legs is not None:
             x = self._solve_legs(x0, target, same_mode)
             if x is not None:
