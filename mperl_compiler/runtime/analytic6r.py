@@ -48,6 +48,7 @@ class URArm:
         self.tool_inv = None if np.array_equal(tool, eye) else np.linalg.inv(tool)
         self.lo = [float(kin.lo[j]) for j in self.joints]
         self.hi = [float(kin.hi[j]) for j in self.joints]
+        self._per_joint = list(zip(self.sign, self.theta0, self.lo, self.hi))
 
     # ---- all solutions in DH angles
     def solutions(self, T: np.ndarray, x0: list[float]) -> list[list[float]]:
@@ -119,27 +120,25 @@ class URArm:
         limits, each joint wrapped by 2π to its representative nearest ``x0`` (all variables,
         a list), nearest first; not yet verified."""
         near = [x0[j] for j in self.joints]
-        per_joint = list(zip(self.sign, self.theta0, near, self.lo, self.hi))
+        per_joint = self._per_joint
         remainder = math.remainder
         out = []
         for thetas in self.solutions(T, x0):
             q, cost = [], 0.0
-            for t, (s, t0, n, lo, hi) in zip(thetas, per_joint):
-                v = n + remainder(s * (t - t0) - n, TWO_PI)  # the representative nearest n
-                if v > hi:
+            for t, n, (s, t0, lo, hi) in zip(thetas, near, per_joint):
+                step = remainder(s * (t - t0) - n, TWO_PI)  # to the representative nearest n
+                v = n + step
+                if not lo <= v <= hi:
                     if v > hi + 1e-12:
                         v -= TWO_PI
-                    if v < lo - 1e-12:
-                        break
-                    v = min(v, hi)
-                elif v < lo:
-                    if v < lo - 1e-12:
+                    elif v < lo - 1e-12:
                         v += TWO_PI
-                    if v > hi + 1e-12:
+                    if not lo - 1e-12 <= v <= hi + 1e-12:
                         break
-                    v = max(v, lo)
+                    v = min(max(v, lo), hi)
+                    step = v - n
                 q.append(v)
-                cost += (v - n) * (v - n)
+                cost += step * step
             else:
                 out.append((cost, q))
         out.sort(key=lambda item: item[0])
