@@ -61,8 +61,9 @@ def bench_rtb(targets, q0):
     import roboticstoolbox as rtb
 
     # The same geometry as ours (rtb's bundled UR5 has d1 = 0.08946, a later datasheet value).
-    robot = rtb.DHRobot([rtb.RevoluteDH(d=D[i], a=A[i], alpha=ALPHA[i], qlim=[-math.pi, math.pi])
-                         for i in range(6)])
+    robot = rtb.DHRobot(
+        [rtb.RevoluteDH(d=D[i], a=A[i], alpha=ALPHA[i], qlim=[-math.pi, math.pi]) for i in range(6)]
+    )
     ets = robot.ets()
     times, ok = [], 0
     for T in targets:
@@ -82,19 +83,32 @@ def bench_ikpy(targets, q0):
     # Standard DH: joint i turns about z after the previous link's T(a, 0, d)·Rx(alpha).
     prev_a, prev_d, prev_alpha = 0.0, 0.0, 0.0
     for i in range(6):
-        links.append(URDFLink(name=f"j{i + 1}", origin_translation=[prev_a, 0, prev_d],
-                              origin_orientation=[prev_alpha, 0, 0], rotation=[0, 0, 1],
-                              bounds=(-math.pi, math.pi)))
+        links.append(
+            URDFLink(
+                name=f"j{i + 1}",
+                origin_translation=[prev_a, 0, prev_d],
+                origin_orientation=[prev_alpha, 0, 0],
+                rotation=[0, 0, 1],
+                bounds=(-math.pi, math.pi),
+            )
+        )
         prev_a, prev_d, prev_alpha = A[i], D[i], ALPHA[i]
-    links.append(URDFLink(name="tool", origin_translation=[prev_a, 0, prev_d],
-                          origin_orientation=[prev_alpha, 0, 0], joint_type="fixed"))
+    links.append(
+        URDFLink(
+            name="tool",
+            origin_translation=[prev_a, 0, prev_d],
+            origin_orientation=[prev_alpha, 0, 0],
+            joint_type="fixed",
+        )
+    )
     chain = Chain(links, active_links_mask=[False] + [True] * 6 + [False])
     times, ok = [], 0
     start = [0.0, *q0, 0.0]
     for T in targets:
         t0 = time.perf_counter()
-        q = chain.inverse_kinematics(T[:3, 3], T[:3, :3], orientation_mode="all",
-                                     initial_position=start)
+        q = chain.inverse_kinematics(
+            T[:3, 3], T[:3, :3], orientation_mode="all", initial_position=start
+        )
         times.append(time.perf_counter() - t0)
         ok += pose_error(ur5_dh(q[1:7]), T) < 1e-6
     return times, ok
@@ -110,15 +124,24 @@ def main() -> None:
     targets = [ur5_dh(q) for q in qs]
     q0 = np.array([0.3, -1.2, 1.4, -0.6, 1.2, 0.1])  # a non-singular start, shared by all
     rows = []
-    for name, fn in (("mperl (ours)", bench_ours), ("roboticstoolbox ik_LM (C++)", bench_rtb),
-                     ("ikpy", bench_ikpy)):
+    for name, fn in (
+        ("mperl (ours)", bench_ours),
+        ("roboticstoolbox ik_LM (C++)", bench_rtb),
+        ("ikpy", bench_ikpy),
+    ):
         try:
             times, ok = fn(targets, q0)
         except ImportError as e:
             rows.append((name, None, None, f"not installed ({e.name})"))
             continue
-        rows.append((name, statistics.median(times) * 1e6, float(np.percentile(times, 90)) * 1e6,
-                     f"{100 * ok / len(targets):.1f} %"))
+        rows.append(
+            (
+                name,
+                statistics.median(times) * 1e6,
+                float(np.percentile(times, 90)) * 1e6,
+                f"{100 * ok / len(targets):.1f} %",
+            )
+        )
     ours = rows[0][1]
     print(f"UR5 full-pose IK, {args.count} targets, seed {args.seed}\n")
     print("| solver | median µs | p90 µs | success | median vs ours |")

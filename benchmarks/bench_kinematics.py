@@ -9,7 +9,6 @@ from the robot's home state, as a fresh ``Robot()`` would.
 from __future__ import annotations
 
 import argparse
-import csv
 import statistics
 import sys
 import time
@@ -20,31 +19,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tests.robots import analysis, controller_module, random_configurations  # noqa: E402
+from benchmarks.paper import paper_row  # noqa: E402
+from tests.robots import ROBOTS, analysis, controller_module, random_configurations  # noqa: E402
 
-PAPER = (
-    {
-        row["robot"]: row
-        for row in csv.DictReader(
-            line
-            for line in (ROOT.parent / "shared" / "paper" / "tables.csv").open()
-            if not line.startswith("#")
-        )
-    }
-    if (ROOT.parent / "shared" / "paper" / "tables.csv").exists()
-    else {}
-)
-
-EXAMPLES = [
-    "single_scara",
-    "dual_scara",
-    "cable_robot",
-    "delta",
-    "gough_stewart",
-    "arm6",
-    "planar_3rpr",
-]
-PAPER_NAME = {"cable_robot": "cable_robot_8"}
+EXAMPLES = ROBOTS
 
 
 def percentile(values, p):
@@ -99,7 +77,7 @@ def main() -> None:
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        p = PAPER.get(PAPER_NAME.get(r["robot"], r["robot"]), {})
+        p = paper_row(r["robot"])
         print(
             f"| {r['robot']} | {r['ik_median_us']:.0f} | {r['ik_p90_us']:.0f} | "
             f"{r['fk_median_us']:.0f} | {r['fk_p90_us']:.0f} | {100 * r['success']:.1f} % "

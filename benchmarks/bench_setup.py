@@ -5,7 +5,6 @@ start configuration — what ``mperlc check`` does).  Run: ``python benchmarks/b
 
 from __future__ import annotations
 
-import csv
 import statistics
 import sys
 import time
@@ -14,19 +13,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.paper import paper_row  # noqa: E402
 from mperl_compiler import pipeline  # noqa: E402
 from mperl_compiler.frontend import load  # noqa: E402
 
-TABLES = ROOT.parent / "shared" / "paper" / "tables.csv"
-PAPER = {}
-if TABLES.exists():
-    PAPER = {r["robot"]: r for r in csv.DictReader(l for l in TABLES.open() if not l.startswith("#"))}
-NAMES = {"cable_robot": "cable_robot_8"}
-
 
 def main() -> None:
-    print("| robot | vertices (ours) | paper | passive (ours) | paper | active (ours) | paper |"
-          " setup ms (ours, median of 5) | paper setup ms |")
+    print(
+        "| robot | vertices (ours) | paper | passive (ours) | paper | active (ours) | paper |"
+        " setup ms (ours, median of 5) | paper setup ms |"
+    )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for path in sorted((ROOT / "examples").glob("*.mperl")):
         times = []
@@ -37,10 +33,12 @@ def main() -> None:
         vertices = len(a.model.components) + len(a.program.anchors)
         passive = sum(p.role in ("passive", "sensed") for p in a.model.variables)
         active = sum(p.role == "actuated" for p in a.model.variables)
-        p = PAPER.get(NAMES.get(path.stem, path.stem), {})
-        print(f"| {path.stem} | {vertices} | {p.get('graph_nodes', '-')} | {passive} | "
-              f"{p.get('passive_params', '-')} | {active} | {p.get('active_params', '-')} | "
-              f"{statistics.median(times) * 1e3:.0f} | {p.get('setup_ms', '-')} |")
+        p = paper_row(path.stem)
+        print(
+            f"| {path.stem} | {vertices} | {p.get('graph_nodes', '-')} | {passive} | "
+            f"{p.get('passive_params', '-')} | {active} | {p.get('active_params', '-')} | "
+            f"{statistics.median(times) * 1e3:.0f} | {p.get('setup_ms', '-')} |"
+        )
 
 
 if __name__ == "__main__":

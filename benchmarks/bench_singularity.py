@@ -21,18 +21,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from mperl_compiler import workspace  # noqa: E402
-from tests.robots import analysis  # noqa: E402
+from tests.robots import ROBOTS, analysis  # noqa: E402
 
-EXAMPLES = [
-    "single_scara",
-    "dual_scara",
-    "cable_robot",
-    "delta",
-    "gough_stewart",
-    "arm6",
-    "planar_3rpr",
-    "synthesis",
-]
+EXAMPLES = ROBOTS + ["synthesis"]
 # Cell counts given in the paper's text (its single SCARA is planar; ours has a z slide).
 PAPER_CELLS = {
     "single_scara": 81,

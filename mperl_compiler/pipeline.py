@@ -142,20 +142,15 @@ def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarra
     """Mobility at a generic configuration: home may sit on a singularity (a UR5 at zero
     has its wrist axes aligned), which would under-count freedoms; a few assembled
     configurations near it are measured too and the most mobile one is kept."""
-    from .runtime.core import solve_least_squares
-
     rng = np.random.default_rng(1)
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
     candidates = [home]
     for _ in range(3):
         x = home.copy()
         x[kin.solvable] += rng.uniform(-0.05, 0.05, kin.solvable.size) * span[kin.solvable]
-        x = np.clip(x, kin.lo, kin.hi)
-        if kin.closures:
-            fun = lambda v: kin.residual(v, kin.closures)  # noqa: E731
-            x, _, ok = solve_least_squares(fun, x, kin.solvable, kin.lo, kin.hi, kin.periodic)
-            if not ok:
-                continue
+        x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
+        if not ok:
+            continue
         candidates.append(x)
     results = [analyse_mobility(model, g, kin, x) for x in candidates]
     return max(results, key=lambda m: (m.dof, m.independent_actuators, -len(m.free_motions)))

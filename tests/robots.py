@@ -13,12 +13,19 @@ import numpy as np
 from mperl_compiler import pipeline
 from mperl_compiler.backends import controller
 from mperl_compiler.frontend import load
-from mperl_compiler.runtime.core import Kinematics, solve_least_squares
+from mperl_compiler.runtime.core import Kinematics
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted((ROOT / "examples").glob("*.mperl"))
-KINEMATIC_EXAMPLES = [p for p in EXAMPLES if p.stem != "synthesis"] + [
-    p for p in EXAMPLES if p.stem == "synthesis"
+# The examples with a fixed design (synthesis chooses its own), in the order tables list them.
+ROBOTS = [
+    "single_scara",
+    "dual_scara",
+    "cable_robot",
+    "delta",
+    "gough_stewart",
+    "arm6",
+    "planar_3rpr",
 ]
 
 
@@ -57,12 +64,9 @@ def random_configurations(stem: str, count: int, seed: int = 0, spread: float = 
         tries += 1
         x = a.home.copy()
         x[kin.solvable] += rng.uniform(-0.5, 0.5, kin.solvable.size) * spread * span[kin.solvable]
-        x = np.clip(x, kin.lo, kin.hi)
-        if kin.closures:
-            fun = lambda v: kin.residual(v, kin.closures)  # noqa: E731
-            x, err, ok = solve_least_squares(fun, x, kin.solvable, kin.lo, kin.hi, kin.periodic)
-            if not ok:
-                continue
+        x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
+        if not ok:
+            continue
         # At a singular configuration the forward kinematics is not unique (a five-bar with
         # its elbows together lets the tip swing freely): such targets are not used.
         inside = np.all(x >= kin.lo - 1e-12) and np.all(x <= kin.hi + 1e-12)

@@ -21,12 +21,12 @@ def test_flexbeam_load_is_corrected():
     robot.devices["S0.bend_yaw"].load = -1.0
     first = robot.step()
     assert first > 5e-3  # the bend was seen
-    for cycle in range(30):
-        if _distance(robot, target) < 1e-4:
-            break
+    cycles = 1
+    while _distance(robot, target) >= 1e-4 and cycles < 30:
         robot.step()
-    assert _distance(robot, target) < 1e-4, cycle
-    assert cycle <= 15
+        cycles += 1
+    assert _distance(robot, target) < 1e-4
+    assert cycles <= 15
     # The model now holds the measured bend; the motors compensate for it.
     assert robot.state["S0.bend_pitch"] == np.float64(0.04)
 

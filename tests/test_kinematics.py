@@ -13,17 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from tests.robots import analysis, controller_module, random_configurations
+from tests.robots import ROBOTS, analysis, controller_module, random_configurations
 
-ROUND_TRIP = [
-    "single_scara",
-    "dual_scara",
-    "cable_robot",
-    "delta",
-    "gough_stewart",
-    "arm6",
-    "planar_3rpr",
-]
+ROUND_TRIP = ROBOTS
 TARGETS = 200
 
 

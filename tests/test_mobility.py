@@ -31,7 +31,9 @@ def _stewart_with_a_passive_leg() -> str:
     text = (ROOT / "examples" / "gough_stewart.mperl").read_text()
     lines = text.splitlines()
     i = next(k for k, line in enumerate(lines) if line.startswith("Leg6 ="))
-    lines[i] = lines[i].replace("Prismatic(x in (0.55, 1.3), actuated)", "Prismatic(x in (0.55, 1.3))")
+    lines[i] = lines[i].replace(
+        "Prismatic(x in (0.55, 1.3), actuated)", "Prismatic(x in (0.55, 1.3))"
+    )
     return "\n".join(lines) + "\n"
 
 
@@ -52,7 +54,9 @@ def test_allow_underactuated_compiles_it():
 
 
 def test_a_locked_mechanism_is_an_error():
-    text = ("A = Revolute()\nX = A -> Beam()\nAnchor(A, (0,0,0))\nAnchor(X.tail, (1,0,0))\n"
-            "EndEffector(A)\n")
+    text = (
+        "A = Revolute()\nX = A -> Beam()\nAnchor(A, (0,0,0))\nAnchor(X.tail, (1,0,0))\n"
+        "EndEffector(A)\n"
+    )
     with pytest.raises(SourceError):
         pipeline.analyse(load("locked.mperl", text), {})

@@ -73,8 +73,10 @@ def test_collapse_chains_makes_one_edge_per_serial_run():
 
 
 def test_collapse_keeps_a_branch_point():
-    text = ("A = Revolute(actuated)\nB = Beam()\nC = Revolute(actuated)\nD = Revolute(actuated)\n"
-            "X = A -> B -> C\nY = B -> D\nAnchor(A, (0,0,0))\nEndEffector(C)\n")
+    text = (
+        "A = Revolute(actuated)\nB = Beam()\nC = Revolute(actuated)\nD = Revolute(actuated)\n"
+        "X = A -> B -> C\nY = B -> D\nAnchor(A, (0,0,0))\nEndEffector(C)\n"
+    )
     p = program(text)
     _, segments = collapse_chains(split_anchors(build_graph(p), p.anchors))
     assert {(s.start, s.end) for s in segments} >= {("B", "C"), ("B", "D")}
@@ -91,13 +93,20 @@ def test_path_cover_uses_every_edge_once_in_few_paths():
 
 @pytest.mark.parametrize(
     ("kind", "agreement"),
-    [("Revolute()", "position+axis"), ("Spherical()", "position"), ("Link()", "pose"),
-     ("Prismatic()", "generic"), ("Universal()", "generic")],
+    [
+        ("Revolute()", "position+axis"),
+        ("Spherical()", "position"),
+        ("Link()", "pose"),
+        ("Prismatic()", "generic"),
+        ("Universal()", "generic"),
+    ],
 )
 def test_meeting_agreement_follows_the_joint_kind(kind, agreement):
-    text = (f"M = {kind}\nA = Revolute(actuated)\nB = Revolute(actuated)\n"
-            "L1 = A -> Beam() -> M\nL2 = B -> Beam() -> M\n"
-            "Anchor(A, (0,0,0))\nAnchor(B, (1,0,0))\nEndEffector(M)\n")
+    text = (
+        f"M = {kind}\nA = Revolute(actuated)\nB = Revolute(actuated)\n"
+        "L1 = A -> Beam() -> M\nL2 = B -> Beam() -> M\n"
+        "Anchor(A, (0,0,0))\nAnchor(B, (1,0,0))\nEndEffector(M)\n"
+    )
     p = program(text)
     (m,) = meetings(split_anchors(build_graph(p), p.anchors))
     assert (m.vertex, m.agreement) == ("M", agreement)

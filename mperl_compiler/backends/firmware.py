@@ -16,20 +16,14 @@ from pathlib import Path
 
 import jinja2
 
+from ..runtime.bus import KIND_UNITS  # the node kinds, as the bus protocol defines them
+
 MICRO = 1_000_000  # node units per SI unit: 1e-6 rad, 1e-6 m
 INT32_MAX = 2**31 - 1
 MAX_ADDRESS = 126  # 0 is broadcast, 127 the host
 STEPPER_MAX_SPEED = 5000  # steps/s: firmware/src/stepper.h, STEPPER_TICK_HZ / 2
 STEPPER_MAX_ACCEL = 200_000  # steps/s^2: keeps the planner's integer arithmetic in range
 
-KIND_UNITS = {
-    "rotary_stepper": "rad",
-    "linear_stepper": "m",
-    "spool": "m",
-    "rotary_encoder": "rad",
-    "linear_encoder": "m",
-    "load_cell": "rad",
-}
 KIND_ENUMS = {
     "rotary_stepper": "MPERL_KIND_ROTARY_STEPPER",
     "linear_stepper": "MPERL_KIND_LINEAR_STEPPER",

@@ -411,6 +411,15 @@ class Kinematics:
         r, _ = self.residual(x, self.closures)
         return float(np.max(np.abs(r)))
 
+    def project(self, x: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The assembled configuration nearest ``x`` (every solvable variable free): what a
+        perturbed configuration snaps back to.  Used to sample the mechanism's motions."""
+        if not self.closures:
+            return x, True
+        fun = functools.partial(self.residual, closures=self.closures)
+        x, _, ok = solve_least_squares(fun, x, self.solvable, self.lo, self.hi, self.periodic)
+        return x, ok
+
     # ---- forward kinematics: passive parameters from the actuators
     def assemble(self, x0: np.ndarray, rng: np.random.Generator, restarts: int = 8):
         """Solve the passive parameters of ``x0`` (actuators fixed), nearest ``x0`` first."""
