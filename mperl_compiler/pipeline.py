@@ -111,6 +111,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     mobility = _generic_mobility(model, g, kin, candidates[0])
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
+    runtime["redundant_actuation"] = mobility.redundantly_actuated
     # Where the home pose has several assemblies (elbow up/down, a five-bar's modes), start
     # in the best-conditioned one: farthest from a singularity.
     kin = Kinematics(runtime)

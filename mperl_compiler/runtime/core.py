@@ -359,6 +359,7 @@ class Kinematics:
         self.idle = int(model.get("idle", 0))
         self.tol = float(model.get("tolerance", 1e-10))
         self.solver = "lm"  # or "ccd": cyclic coordinate descent on the end-effector chain
+        self.redundant = bool(model.get("redundant_actuation", False))
         self.legs = None  # closed-form legs (runtime/legs.py) where the robot has them
         if model.get("legs"):
             # inline: strip-begin
@@ -451,7 +452,9 @@ class Kinematics:
         the passive joints following (as the real mechanism does when its motors turn), so
         the assembly mode is the one the robot actually ends up in.  A step that cannot be
         assembled is halved; never a random restart, which could land in another mode."""
-        if not self.closures or self.passive.size == 0:
+        if not self.closures or self.passive.size == 0 or self.redundant:
+            # Redundant actuation (8 cables, 6 freedoms): values between two assemblies do
+            # not assemble, so there is no path to follow; solve from here at once.
             return self.assemble(target, rng, restarts=0)
         act = self.actuated
         a0, a1 = x[act], target[act]
@@ -464,7 +467,7 @@ class Kinematics:
             start[act] = a0 + (a1 - a0) * (done + h)
             trial, err, ok = self.assemble(start, rng, restarts=0)
             if ok:
-                current, done = trial, done + h
+                current, done, h = trial, done + h, min(2.0 * h, 1.0 / n)
             else:
                 h *= 0.5
                 if h < 1.0 / (64 * n):  # blocked: the motors cannot take it there
