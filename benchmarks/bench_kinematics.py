@@ -25,6 +25,34 @@ from tests.robots import ROBOTS, analysis, controller_module, random_configurati
 EXAMPLES = ROBOTS
 
 
+def tracking(mod, task: str, steps: int = 60, seed: int = 3) -> float:
+    """Median IK time while following a random walk of small steps from home (the
+    controller's everyday use: each target near the current state).  Each target is the
+    pose of a configuration perturbed by 1 % of every joint's range and snapped back onto
+    the closures, so it is reachable; ``move`` then adopts it."""
+    robot = mod.Robot()
+    kin = robot._kin
+    rng = np.random.default_rng(seed)
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
+    times = []
+    for _ in range(steps):
+        x = robot._x.copy()
+        x[kin.solvable] += rng.normal(size=kin.solvable.size) * 0.01 * span[kin.solvable]
+        x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
+        if not ok:
+            continue
+        T = kin.pose(x)
+        target = T[:3, 3].copy() if task == "position" else T
+        t0 = time.perf_counter()
+        try:
+            robot.inverse(target)
+        except mod.Unreachable:
+            continue
+        times.append(time.perf_counter() - t0)
+        robot.move(target)
+    return statistics.median(times) * 1e6 if times else float("nan")
+
+
 def percentile(values, p):
     return float(np.percentile(values, p))
 
@@ -54,8 +82,10 @@ def bench(stem: str, count: int):
         if a.mobility.task == "pose":
             err = max(err, np.max(np.abs(pose[:3, :3] - T[:3, :3])))
         ok += err < 1e-6
+    track = tracking(mod, a.mobility.task)
     return {
         "robot": stem,
+        "track_ik_median_us": track,
         "ik_median_us": statistics.median(ik_times) * 1e6,
         "ik_p90_us": percentile(ik_times, 90) * 1e6,
         "fk_median_us": statistics.median(fk_times) * 1e6 if fk_times else float("nan"),
@@ -72,16 +102,16 @@ def main() -> None:
     args = parser.parse_args()
     rows = [bench(stem, args.count) for stem in (args.only or EXAMPLES)]
     print(
-        "| robot | IK median µs | IK p90 µs | FK median µs | FK p90 µs | success | "
-        "paper IK LS ms | paper IK CCD ms | paper FK ms |"
+        "| robot | IK median µs | IK p90 µs | FK median µs | FK p90 µs | success |"
+        " IK tracking, median µs | paper IK LS ms | paper IK CCD ms | paper FK ms |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         p = paper_row(r["robot"])
         print(
             f"| {r['robot']} | {r['ik_median_us']:.0f} | {r['ik_p90_us']:.0f} | "
             f"{r['fk_median_us']:.0f} | {r['fk_p90_us']:.0f} | {100 * r['success']:.1f} % "
-            f"(n={r['n']}) | {p.get('ik_least_squares_ms', '-')} | {p.get('ik_ccd_ms', '-')} | "
+            f"(n={r['n']}) | {r['track_ik_median_us']:.0f} | {p.get('ik_least_squares_ms', '-')} | {p.get('ik_ccd_ms', '-')} | "
             f"{p.get('fk_dreal_ms', '-')} |"
         )
 

@@ -524,6 +524,17 @@ class Kinematics:
     def _same_assembly(self, x0: np.ndarray, x: np.ndarray, rng) -> bool:
         if not self.closures or self.passive.size == 0:
             return True
+        if self.legs is not None and not self.redundant:
+            # Closed-form legs: follow the platform pose alone (no angles needed to compare).
+            T = self.pose(x0)
+            a0, a1 = x0[self.legs.length], x[self.legs.length]
+            span = (self.hi - self.lo)[self.legs.length]
+            n = int(min(12, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
+            for k in range(1, n + 1):
+                T, _, ok = self.legs.forward(T, a0 + (a1 - a0) * (k / n), self.tol)
+                if not ok:
+                    return False
+            return self.same_task_pose(T, self.pose(x))
         start = x0.copy()
         start[self.actuated] = x[self.actuated]
         assembled, _, ok = self.follow(
