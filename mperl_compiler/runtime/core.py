@@ -456,6 +456,12 @@ class Kinematics:
             # Redundant actuation (8 cables, 6 freedoms): values between two assemblies do
             # not assemble, so there is no path to follow; solve from here at once.
             return self.assemble(target, rng, restarts=0)
+        if self.legs is not None:  # closed-form legs: follow the platform pose, then solve once
+            T = self._follow_pose(self.pose(x), x[self.legs.length], target[self.legs.length])
+            solved = self.legs.solve(T, x) if T is not None else None
+            if solved is None:
+                return x, math.inf, False
+            return solved, 0.0, True
         act = self.actuated
         a0, a1 = x[act], target[act]
         span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 1.0)[act]
@@ -526,15 +532,8 @@ class Kinematics:
             return True
         if self.legs is not None and not self.redundant:
             # Closed-form legs: follow the platform pose alone (no angles needed to compare).
-            T = self.pose(x0)
-            a0, a1 = x0[self.legs.length], x[self.legs.length]
-            span = (self.hi - self.lo)[self.legs.length]
-            n = int(min(12, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
-            for k in range(1, n + 1):
-                T, _, ok = self.legs.forward(T, a0 + (a1 - a0) * (k / n), self.tol)
-                if not ok:
-                    return False
-            return self.same_task_pose(T, self.pose(x))
+            T = self._follow_pose(self.pose(x0), x0[self.legs.length], x[self.legs.length])
+            return T is not None and self.same_task_pose(T, self.pose(x))
         start = x0.copy()
         start[self.actuated] = x[self.actuated]
         assembled, _, ok = self.follow(
@@ -543,6 +542,23 @@ class Kinematics:
         if not ok:
             return False
         return self.same_task_pose(self.pose(assembled), self.pose(x))
+
+    def _follow_pose(self, T: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray | None:
+        """The platform pose reached by changing the leg lengths from ``a0`` to ``a1`` in small
+        steps (halved where Newton fails), from pose ``T``; None if it cannot get there."""
+        span = (self.hi - self.lo)[self.legs.length]
+        n = int(min(12, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
+        done, h = 0.0, 1.0 / n
+        while done < 1.0 - 1e-12:
+            h = min(h, 1.0 - done)
+            trial, _, ok = self.legs.forward(T, a0 + (a1 - a0) * (done + h), self.tol)
+            if ok:
+                T, done, h = trial, done + h, min(2.0 * h, 1.0 / n)
+            else:
+                h *= 0.5
+                if h < 1.0 / (64 * n):
+                    return None
+        return T
 
     def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = 1e-7) -> bool:
         """Equal where the task looks: the position, and the orientation for pose tasks."""

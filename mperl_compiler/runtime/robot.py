@@ -177,15 +177,30 @@ class RobotBase:
 
     @staticmethod
     def _target_array(target) -> np.ndarray:
+        """A point ``(x, y, z)`` or a 4x4 pose, checked (finite; a proper rotation), in plain
+        Python: this runs before every solve, and numpy's checks cost more than a solve."""
         t = np.asarray(target, dtype=float)
         if t.shape not in ((3,), (4, 4)):
             raise ValueError("a target is a point (x, y, z) or a 4x4 pose")
-        if not np.all(np.isfinite(t)):
+        rows = t.tolist()
+        flat = rows if t.shape == (3,) else [v for row in rows for v in row]
+        if not math.isfinite(sum(flat)):
             raise ValueError("a target must be finite")
         if t.shape == (4, 4):
-            R = t[:3, :3]
-            if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+            (a, b, c, _), (d, e, f, _), (g, h, i, _), last = rows
+            gram = (
+                a * a + b * b + c * c - 1,
+                d * d + e * e + f * f - 1,
+                g * g + h * h + i * i - 1,
+                a * d + b * e + c * f,
+                a * g + b * h + c * i,
+                d * g + e * h + f * i,
+            )
+            det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+            if max(map(abs, gram)) > 1e-6 or det < 0:
                 raise ValueError("the rotation part of a 4x4 target must be a rotation matrix")
+            if last != [0.0, 0.0, 0.0, 1.0]:
+                raise ValueError("the last row of a 4x4 target must be (0, 0, 0, 1)")
         return t
 
     # ------------------------------------------------------------------ kinematics
