@@ -173,7 +173,7 @@ def _home_candidates(program: Program, kin: Kinematics) -> list[np.ndarray]:
             )
         return [x]
     # Several starts find the assemblies (a closed-form robot reaching a full pose has one).
-    attempts = 1 if kin.legs is not None and target.shape == (4, 4) else 16
+    attempts = 1 if kin.legs is not None and target.shape == (4, 4) else 8
     found = []
     err = float("inf")
     for attempt in range(attempts):
