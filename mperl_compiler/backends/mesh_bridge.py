@@ -42,6 +42,7 @@ def part_specs(analysis):
                 geometry=geometry,
                 world_in=_flat(T_in),
                 world_out=_flat(T_out),
+                bounds={p.local: (float(p.lo), float(p.hi)) for p in c.params if p.dynamic},
             )
         )
     anchors = [
