@@ -115,7 +115,19 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     # Where the home pose has several assemblies (elbow up/down, a five-bar's modes), start
     # in the best-conditioned one: farthest from a singularity.
     kin = Kinematics(runtime)
-    home = max(candidates, key=kin.min_singular_value)
+    mid = start_state(kin)[kin.actuated]
+
+    def preference(x: np.ndarray):
+        # Best conditioned; among equals (mirror-image modes), motors nearest mid-range, then
+        # a fixed order of their values, so the same source always starts the same way.
+        a = x[kin.actuated]
+        return (
+            round(kin.min_singular_value(x), 6),
+            -round(float(np.sum((a - mid) ** 2)), 6),
+            tuple(np.round(a, 6)),
+        )
+
+    home = max(candidates, key=preference)
     runtime["home"] = home.tolist()
     _check_mobility(program, mobility, options)
     nodes = node_table(program, model, home)
