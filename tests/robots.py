@@ -38,13 +38,17 @@ def analysis(stem: str):
 @cache
 def controller_module(stem: str, tmp: str = "/tmp/mperl-test-controllers"):
     """Generate ``<stem>.py`` and import it the way a user would."""
-    a = analysis(stem)
+    return import_controller(analysis(stem), tmp, "gen")
+
+
+def import_controller(a, tmp: str, prefix: str):
+    """Write the controller of analysis ``a`` into ``tmp`` and import it (as ``prefix_<module>``)."""
     out = Path(tmp)
     out.mkdir(parents=True, exist_ok=True)
     ((name, text),) = controller.emit(a, pipeline.VERSION).items()
     path = out / name
     path.write_text(text)
-    spec = importlib.util.spec_from_file_location(f"gen_{a.program.module}", path)
+    spec = importlib.util.spec_from_file_location(f"{prefix}_{a.program.module}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)

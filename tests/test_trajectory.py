@@ -10,19 +10,15 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import importlib.util
 import math
-import sys
 from functools import cache
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mperl_compiler import pipeline, workspace
-from mperl_compiler.backends import controller
+from mperl_compiler import workspace
 
-from .robots import analysis, controller_module
+from .robots import analysis, controller_module, import_controller
 from .test_singularity import SHOULDER2, circle_meet, cross, ur5_frames
 
 
@@ -32,16 +28,7 @@ def mapped_controller(stem: str):
     a = analysis(stem)
     a = dataclasses.replace(a, runtime=copy.deepcopy(a.runtime))  # the cached one stays clean
     workspace.attach(a)
-    ((name, text),) = controller.emit(a, pipeline.VERSION).items()
-    out = Path("/tmp/mperl-test-trajectory")
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / name
-    path.write_text(text)
-    spec = importlib.util.spec_from_file_location(f"traj_{a.program.module}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return import_controller(a, "/tmp/mperl-test-trajectory", "traj")
 
 
 def distance_to_segment(p, a, b) -> float:
