@@ -216,8 +216,11 @@ class KinematicFrame:
 
 
 def _skew_apply(v: np.ndarray, J: np.ndarray) -> np.ndarray:
-    """``[v]× · J`` for ``v (B,3)`` and ``J (B,3,n)``."""
-    return np.cross(v[:, :, None], J, axisa=1, axisb=1, axisc=1)
+    """``[v]× · J`` for ``v (B,3)`` and ``J (B,3,n)`` (written out: ``np.cross`` with axis
+    arguments costs more than the whole product here)."""
+    vx, vy, vz = v[:, 0, None], v[:, 1, None], v[:, 2, None]
+    Jx, Jy, Jz = J[:, 0], J[:, 1], J[:, 2]
+    return np.stack([vy * Jz - vz * Jy, vz * Jx - vx * Jz, vx * Jy - vy * Jx], axis=1)
 
 
 class Closure:
