@@ -168,4 +168,4 @@ BASE_MARGIN = 15.0  # around the anchored part's footprint
 BASE_MIN = 60.0
 BASE_SCREW = M4
 
-MICROCONTROLLER = "microcontroller node (RP2040 + CAN transceiver)"
+MICROCONTROLLER = "microcontroller node (ATmega328P, e.g. Arduino Nano, + RS-485 transceiver)"
