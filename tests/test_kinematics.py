@@ -262,3 +262,23 @@ def test_unknown_solver_is_refused():
     mod = controller_module("single_scara")
     with pytest.raises(ValueError):
         mod.Robot(solver="newton")
+
+
+def test_planar_3rpr_leg_lengths():
+    """Closed-form planar legs: each length is the distance from its ground pivot to its
+    platform pivot, |p + R·b_i - a_i|."""
+    mod = controller_module("planar_3rpr")
+    robot = mod.Robot()
+    anchors = [np.array([0.0, 0, 0]), np.array([1.2, 0, 0]), np.array([0.6, 1.0, 0])]
+    pivots = [
+        0.2 * np.array([math.cos(t), math.sin(t), 0])
+        for t in (0, 2 * math.pi / 3, -2 * math.pi / 3)
+    ]
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        p = np.array([0.6, 0.4, 0]) + np.append(rng.uniform(-0.1, 0.1, 2), 0)
+        T = mod.pose_matrix(p, (0, 0, rng.uniform(-0.3, 0.3)))
+        q = robot.inverse(T)
+        for i in range(3):
+            expected = np.linalg.norm(p + T[:3, :3] @ pivots[i] - anchors[i])
+            assert q[f"Leg{i + 1}.Prismatic1.x"] == pytest.approx(expected, abs=1e-9)

@@ -2,7 +2,8 @@
 
 A platform robot qualifies when the end effector and every closure are *distance legs*
 (see ``runtime/legs.py``): the chain to the end effector, and every other leg meeting it at
-the platform, read ``M0 · rotations · T(d,0,0) · Rz·Ry·Rx · Mk``, and the platform side of
+the platform, read ``M0 · rotations · T(d,0,0) · Rz·Ry·Rx · Mk`` (or, for a planar leg,
+``M0 · Rz · T(d,0,0) · Rz · Mk``), and the platform side of
 each closure is the end-effector frame times a constant.  Nothing here knows robot names:
 a Stewart platform, a cable robot, or any U-P-S / S-P-S hexapod of the user's fits.
 """
@@ -24,9 +25,13 @@ def _leg(frame: dict) -> dict | None:
         return None
     s = slides[0]
     base, end = kinds[:s], kinds[s + 1 :]
-    if base not in ([(ROT, 2), (ROT, 1)], [(ROT, 2), (ROT, 1), (ROT, 0)]):
-        return None
-    if end != [(ROT, 2), (ROT, 1), (ROT, 0)]:
+    planar = base == [(ROT, 2)] and end == [(ROT, 2)]  # R-P-R: hinges about z at both ends
+    spatial = base in ([(ROT, 2), (ROT, 1)], [(ROT, 2), (ROT, 1), (ROT, 0)]) and end == [
+        (ROT, 2),
+        (ROT, 1),
+        (ROT, 0),
+    ]
+    if not (planar or spatial):
         return None
     return {
         "M0": consts[0],

@@ -67,10 +67,17 @@ class DistanceLegs:
         self.g = self.G[:, :3, 3]  # platform-frame point each leg reaches
         self.o0 = self.M0[:, :3, 3]  # each leg's base point
         self.length = np.array([leg["length"] for leg in self.legs], dtype=int)
-        self.base2 = np.array([leg["base"][:2] for leg in self.legs], dtype=int)  # yaw, pitch
-        self.has_roll = np.array([len(leg["base"]) == 3 for leg in self.legs])
-        self.roll = np.array([leg["base"][-1] for leg in self.legs], dtype=int)  # the idle spin
-        self.end = np.array([leg["end"] for leg in self.legs], dtype=int)
+        # Planar legs (R-P-R: one hinge at each end, about z) and spatial ones (U/S-P-S).
+        planar = np.array([len(leg["base"]) == 1 for leg in self.legs])
+        self.planar, self.spatial = np.flatnonzero(planar), np.flatnonzero(~planar)
+        spatial = [self.legs[j] for j in self.spatial]
+        self.base2 = np.array([leg["base"][:2] for leg in spatial], dtype=int).reshape(-1, 2)
+        self.has_roll = np.array([len(leg["base"]) == 3 for leg in spatial], dtype=bool)
+        self.roll = np.array([leg["base"][-1] for leg in spatial], dtype=int)  # the idle spin
+        self.end = np.array([leg["end"] for leg in spatial], dtype=int).reshape(-1, 3)
+        hinged = [self.legs[j] for j in self.planar]
+        self.hinge0 = np.array([leg["base"][0] for leg in hinged], dtype=int)
+        self.hinge1 = np.array([leg["end"][0] for leg in hinged], dtype=int)
 
     # ---- inverse: one platform pose -> every variable
     def lengths(self, T: np.ndarray) -> np.ndarray:
@@ -82,32 +89,78 @@ class DistanceLegs:
         a leg cannot (length or angle out of its limits).  All legs at once."""
         kin = self.kin
         W = T @ self.G  # (L, 4, 4): where each leg's end-rotation frame must be
-        M0R = self.M0[:, :3, :3]
-        v = np.einsum("lji,lj->li", M0R, W[:, :3, 3] - self.o0)
+        v = np.einsum("lji,lj->li", self.M0[:, :3, :3], W[:, :3, 3] - self.o0)
         d = np.linalg.norm(v, axis=1)
         i = self.length
         if np.any(d < 1e-12) or np.any(d < kin.lo[i] - 1e-12) or np.any(d > kin.hi[i] + 1e-12):
             return None
-        u = v / d[:, None]
+        x = x0.copy()
+        x[i] = d
+        if self.spatial.size and not self._spatial(W[self.spatial], v[self.spatial], x0, x):
+            return None
+        if self.planar.size and not self._planar(W[self.planar], v[self.planar], x0, x):
+            return None
+        return x
+
+    def _spatial(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, x: np.ndarray) -> bool:
+        """U/S-P-S legs: base angles point the slide along ``v``, the end's Z-Y-X angles
+        take what is left of the rotation."""
+        kin = self.kin
+        M0R = self.M0[self.spatial, :3, :3]
+        u = v / np.linalg.norm(v, axis=1)[:, None]
         yaw = np.arctan2(u[:, 1], u[:, 0])
         pitch = np.arctan2(-u[:, 2], np.hypot(u[:, 0], u[:, 1]))
         b = self.base2
         options = np.stack([np.stack([yaw, pitch], 1), np.stack([yaw + np.pi, np.pi - pitch], 1)])
         base, ok = _nearest(options, x0[b], kin.lo[b], kin.hi[b], kin.periodic[b])
         if not np.all(ok):
-            return None
+            return False
         roll = np.where(self.has_roll, x0[self.roll], 0.0)
         R1 = _rot(2, base[:, 0]) @ _rot(1, base[:, 1]) @ _rot(0, roll)
         R_end = np.swapaxes(M0R @ R1, 1, 2) @ W[:, :3, :3]
         e = self.end
         end, ok = _nearest(_euler_zyx(R_end), x0[e], kin.lo[e], kin.hi[e], kin.periodic[e])
         if not np.all(ok):
-            return None
-        x = x0.copy()
-        x[i] = d
+            return False
         x[b] = base
         x[e] = end
-        return x
+        return True
+
+    def _planar(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, x: np.ndarray) -> bool:
+        """R-P-R legs: the base hinge points the slide along ``v`` (which must lie in the
+        hinge's plane), the end hinge takes the rest (which must be a turn about z)."""
+        kin = self.kin
+        d = np.linalg.norm(v, axis=1)
+        if np.any(np.abs(v[:, 2]) > 1e-9 * np.maximum(d, 1.0)):
+            return False
+        h0, h1 = self.hinge0, self.hinge1
+        yaw = np.arctan2(v[:, 1], v[:, 0])
+        base, ok = _nearest(
+            yaw[None, :, None],
+            x0[h0][:, None],
+            kin.lo[h0][:, None],
+            kin.hi[h0][:, None],
+            kin.periodic[h0][:, None],
+        )
+        if not np.all(ok):
+            return False
+        M0R = self.M0[self.planar, :3, :3]
+        R_end = np.swapaxes(M0R @ _rot(2, base[:, 0]), 1, 2) @ W[:, :3, :3]
+        if np.any(np.abs(R_end[:, 2, 2] - 1.0) > 1e-9):
+            return False
+        turn = np.arctan2(R_end[:, 1, 0], R_end[:, 0, 0])
+        end, ok = _nearest(
+            turn[None, :, None],
+            x0[h1][:, None],
+            kin.lo[h1][:, None],
+            kin.hi[h1][:, None],
+            kin.periodic[h1][:, None],
+        )
+        if not np.all(ok):
+            return False
+        x[h0] = base[:, 0]
+        x[h1] = end[:, 0]
+        return True
 
     # ---- forward: actuator values -> platform pose, Newton from the current pose
     def forward(self, T0: np.ndarray, lengths: np.ndarray, tol: float, max_iter: int = 50):
