@@ -279,8 +279,11 @@ def run(argv: list[str]) -> int:
         pipeline = _pipeline()
         if checking:
             analysis = pipeline.analyse(program, options)
+            actions = pipeline.run_actions(analysis)  # Move/Actuate/...: errors count here too
             _warnings(analysis, text, filename)
             print(pipeline.summary_text(analysis))
+            for line in actions:
+                print(line)
             return 0
         messages = write_atomically(
             Path(args.output), lambda folder: pipeline.build(program, options, folder)

@@ -157,7 +157,7 @@ def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarra
     configurations near it are measured too and the most mobile one is kept."""
     rng = np.random.default_rng(1)
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
-    candidates = [home]
+    candidates = []
     for _ in range(3):
         x = home.copy()
         x[kin.solvable] += rng.uniform(-0.05, 0.05, kin.solvable.size) * span[kin.solvable]
@@ -165,6 +165,7 @@ def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarra
         if not ok:
             continue
         candidates.append(x)
+    candidates.append(home)  # last: among equals, a generic configuration wins
     results = [analyse_mobility(model, g, kin, x) for x in candidates]
     return max(results, key=lambda m: (m.dof, m.independent_actuators, -len(m.free_motions)))
 
@@ -258,9 +259,15 @@ def summary_text(a: Analysis) -> str:
     for s in a.segments:
         inner = " -> ".join(s.components)
         lines.append(f"    {_vertex(s.start)} -> {inner + ' -> ' if inner else ''}{_vertex(s.end)}")
-    for name, value in a.synthesis.items():
-        lines.append(f"{name} = {value:.3f}")
+    # (Synthesised values are printed by the Move actions that asked for them.)
     return "\n".join(lines)
+
+
+def run_actions(analysis: Analysis) -> list[str]:
+    """The source's compile-time properties and actions, simulated (see ``simulate``)."""
+    from .simulate import run_actions as simulate
+
+    return simulate(analysis)
 
 
 def _vertex(v: str) -> str:
@@ -288,8 +295,6 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
             path.write_text(content, encoding="utf-8")
         else:
             path.write_bytes(content)
-    from .simulate import run_actions
-
     return [*analysis.warnings, *run_actions(analysis)]
 
 

@@ -44,6 +44,9 @@ class FakePipeline:
     def summary_text(self, analysis):
         return f"robot {analysis.program.module}: {len(analysis.program.components)} components"
 
+    def run_actions(self, analysis):
+        return []
+
     def build(self, program, options, out_dir: Path):
         self.calls.append(("build", dict(options)))
         (out_dir / f"{program.module}.py").write_text("# controller\n")
