@@ -282,3 +282,49 @@ def test_planar_3rpr_leg_lengths():
         for i in range(3):
             expected = np.linalg.norm(p + T[:3, :3] @ pivots[i] - anchors[i])
             assert q[f"Leg{i + 1}.Prismatic1.x"] == pytest.approx(expected, abs=1e-9)
+
+
+SENSED_TIP = """
+R0 = Revolute(yaw in (-pi/2, pi/2), actuated)
+R1 = Revolute(yaw in (-2.5, 2.5), actuated)
+W = Revolute(yaw in (-pi, pi), sensed)
+Arm = R0 -> Beam(length=0.4) -> R1 -> Beam(length=0.3) -> W -> Link(x=0.05)
+Anchor(R0, (0, 0, 0.2))
+EndEffector(W)
+Home(W, (0.5, 0.2, 0.2))
+"""
+
+
+def test_joints_no_motor_steers_are_not_used_to_reach_a_target(tmp_path):
+    """A sensed/passive joint tied to nothing cannot be set by the motors: a pose that only
+    it could reach is Unreachable, not 'solved' with it (and forward would miss it)."""
+    from mperl_compiler import pipeline
+    from mperl_compiler.frontend import load
+    from tests.robots import import_controller
+
+    a = pipeline.analyse(load("sensed_tip.mperl", SENSED_TIP), {})
+    mod = import_controller(a, str(tmp_path), "sensed")
+    robot = mod.Robot()
+    T = robot.forward({"R0.yaw": 0.3, "R1.yaw": 1.0})
+    turned = T.copy()
+    turned[:3, :3] = mod.pose_matrix((0, 0, 0), (0, 0, 2.0))[:3, :3] @ T[:3, :3]
+    with pytest.raises(mod.Unreachable):
+        robot.inverse(turned)
+    q = robot.inverse(T)
+    np.testing.assert_allclose(robot.forward(q), T, atol=1e-9)
+
+
+def test_underactuated_arm_does_not_pretend(tmp_path):
+    from mperl_compiler import pipeline
+    from mperl_compiler.frontend import load
+    from tests.robots import import_controller
+
+    text = (
+        "R0 = Revolute(yaw in (-pi, pi), actuated)\nR1 = Revolute()\n"
+        "A = R0 -> Beam(length=1) -> R1 -> Beam(length=1)\nAnchor(R0, (0, 0, 0))\n"
+        "EndEffector(A.tail)\n"
+    )
+    a = pipeline.analyse(load("underact.mperl", text), {"allow_underactuated": True})
+    mod = import_controller(a, str(tmp_path), "underact")
+    with pytest.raises(mod.Unreachable):
+        mod.Robot().inverse((1.5, 0.5, 0.0))

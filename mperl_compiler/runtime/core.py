@@ -356,6 +356,13 @@ class Kinematics:
         for frame, fast in zip(self.frames, fast_frames):
             frame.fast = fast
         self.closures = [Closure(c) for c in model["closures"]]
+        # Passive joints that no closure ties to the actuators (a free tip joint, the elbow of
+        # an under-actuated arm) are not steered by anything: inverse kinematics must not
+        # move them, or it would reach targets the motors cannot.
+        tied = {v for c in self.closures for k in (c.a, c.b) for v in self.frames[k].variables}
+        free = {int(i) for i in self.passive if int(i) not in tied}
+        self.steerable = np.array([i for i in self.solvable if int(i) not in free], dtype=int)
+        self._steerable_set = {int(i) for i in self.steerable}
         self.ee = model["end_effector"]
         self.plan = model["plan"]
         self.task_rows = np.asarray(model["task_rows"], dtype=int)
@@ -575,11 +582,12 @@ class Kinematics:
         for block in self.plan:
             closures = [self.closures[k] for k in block["closures"]]
             t = target if block["task"] else None
+            unknowns = [v for v in block["unknowns"] if v in self._steerable_set]
             if block["task"] and self.solver == "ccd":
-                x = self._ccd(x, target, block["unknowns"])
+                x = self._ccd(x, target, unknowns)
             fun = functools.partial(self.residual, closures=closures, target=t)
             x, err, ok = solve_least_squares(
-                fun, x, block["unknowns"], self.lo, self.hi, self.periodic, self.tol
+                fun, x, unknowns, self.lo, self.hi, self.periodic, self.tol
             )
             if not ok:
                 return x, err, False
@@ -633,13 +641,13 @@ class Kinematics:
     def _solve_joint(self, x: np.ndarray, target: np.ndarray):
         fun = functools.partial(self.residual, closures=self.closures, target=target)
         return solve_least_squares(
-            fun, x, self.solvable, self.lo, self.hi, self.periodic, self.tol, max_iter=150
+            fun, x, self.steerable, self.lo, self.hi, self.periodic, self.tol, max_iter=150
         )
 
     def _random(self, rng: np.random.Generator, around: np.ndarray | None = None) -> np.ndarray:
         x = rng.uniform(self.lo, self.hi) if around is None else around.copy()
         if around is not None:
-            x[self.solvable] = rng.uniform(self.lo, self.hi)[self.solvable]
+            x[self.steerable] = rng.uniform(self.lo, self.hi)[self.steerable]
         return x
 
     # ---- velocities and singularities
