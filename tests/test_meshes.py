@@ -354,3 +354,19 @@ def test_render_script_writes_a_png(tmp_path: Path) -> None:
     (tmp_path / "a.stl").write_bytes(files["m_assembly.stl"])
     assert render.main([str(tmp_path / "a.stl"), str(tmp_path / "a.png")]) == 0
     assert (tmp_path / "a.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_a_part_many_beds_long_is_a_source_error(tmp_path):
+    """Metres typed as millimetres: a clear error at the component, not minutes of booleans."""
+    import time
+
+    from mperl_compiler import pipeline
+    from mperl_compiler.diagnostics import SourceError
+    from mperl_compiler.frontend import load
+
+    text = "R0 = Revolute(actuated)\nA = R0 -> Beam(length=5000)\nAnchor(R0, (0, 0, 0))\nEndEffector(A.tail)\n"
+    t0 = time.perf_counter()
+    with pytest.raises(SourceError) as info:
+        pipeline.build(load("mm.mperl", text), {}, tmp_path / "out")
+    assert time.perf_counter() - t0 < 30
+    assert "A.Beam1 would print" in info.value.message and info.value.span.line == 2

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..diagnostics import SourceError
 from ..model.build import component_poses
 from ..runtime.core import pose_matrix
@@ -53,10 +55,42 @@ def part_specs(analysis):
     return parts, anchors
 
 
+# Beyond this many print beds a part is a mistake in the source (metres typed as millimetres,
+# a huge scale), not something to model: building its bolt holes alone would take minutes.
+TOO_BIG_BEDS = 8
+
+
+def _check_sizes(analysis, parts, options: dict) -> None:
+    from .parts import dimensions as dim
+
+    scale = options.get("scale") or dim.DEFAULT_SCALE
+    bed = max(options.get("bed") or dim.DEFAULT_BED)
+    for part in parts:
+        c = analysis.program.components[part.name]
+        T_in, T_out = np.array(part.world_in), np.array(part.world_out)
+        metres = [float(np.linalg.norm(T_out[:3, 3] - T_in[:3, 3]))]
+        metres += [
+            abs(v)
+            for p in c.params
+            if p.unit == "m" and not p.dynamic
+            for v in [analysis.statics[p.name]]
+        ]
+        metres += [max(abs(p.lo), abs(p.hi)) for p in c.params if p.unit == "m" and p.dynamic]
+        size = max(metres) * 1000.0 * float(scale)
+        if not np.isfinite(size) or size > TOO_BIG_BEDS * bed:
+            raise SourceError(
+                f"{part.name} would print {size:.3g} mm long at scale {float(scale):g}, more than"
+                f" {TOO_BIG_BEDS} print beds ({bed:g} mm); lengths are in metres — check the"
+                " numbers, or lower the scale with Settings(scale=...) or --scale",
+                c.span,
+            )
+
+
 def emit(analysis, options: dict) -> dict[str, bytes]:
     from .meshes import emit_meshes
 
     parts, anchors = part_specs(analysis)
+    _check_sizes(analysis, parts, options)
     try:
         files = emit_meshes(analysis.program.module, parts, anchors, options)
     except SourceError as e:
