@@ -41,6 +41,7 @@ from __future__ import annotations
 import difflib
 import keyword
 import re
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import pairwise
@@ -70,7 +71,9 @@ SETTINGS: dict[str, tuple[Callable[[object], bool], str]] = {
 def module_name(path: str) -> str:
     """The controller's module name: the file's stem, every character that is not a letter,
     digit or ``_`` replaced by ``_`` (CONTRACT §3); prefixed with ``_`` where that would still
-    not be an importable name (it starts with a digit, is empty, or is a Python keyword)."""
+    not be an importable name (it starts with a digit, is empty, or is a Python keyword), and
+    suffixed with ``_robot`` where it would shadow a module the controller imports (a
+    standard-library module, numpy, pyserial's ``serial``: ``math.mperl`` -> ``math_robot``)."""
     stem = PurePath(path).name
     if stem.endswith(".mperl"):
         stem = stem[: -len(".mperl")]
@@ -79,6 +82,8 @@ def module_name(path: str) -> str:
     name = re.sub(r"[^A-Za-z0-9_]", "_", stem)
     if not name or name[0].isdigit() or keyword.iskeyword(name):
         name = "_" + name
+    if name in sys.stdlib_module_names or name in ("numpy", "serial"):
+        name += "_robot"
     return name
 
 

@@ -346,3 +346,12 @@ def test_front_end_imports_nothing_heavy():
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True
     )
     assert out.stdout.strip() == "[]"
+
+
+def test_module_names_never_shadow_what_the_controller_imports():
+    from mperl_compiler.semantics import module_name
+
+    assert module_name("math.mperl") == "math_robot"
+    assert module_name("numpy.mperl") == "numpy_robot"
+    assert module_name("serial.mperl") == "serial_robot"
+    assert module_name("my-arm.mperl") == "my_arm"
