@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 import math
-import sys
 from functools import cache
 from pathlib import Path
 
@@ -13,13 +11,12 @@ import numpy as np
 import pytest
 
 from mperl_compiler import pipeline
-from mperl_compiler.backends import controller
 from mperl_compiler.frontend import load
 from mperl_compiler.model.analytic6r import dh_matrix, ur_arm, ur_forward
 from mperl_compiler.runtime.analytic6r import URArm
 from mperl_compiler.runtime.core import Kinematics, pose_matrix
 
-from .robots import EXAMPLES, analysis, controller_module
+from .robots import EXAMPLES, analysis, controller_module, import_controller
 from .test_kinematics import ur5_dh
 
 UR5 = {"d1": 0.089159, "a2": -0.425, "a3": -0.39225, "d4": 0.10915, "d5": 0.09465, "d6": 0.0823}
@@ -74,13 +71,7 @@ def _compiled(text: str, name: str, tmp: str = "/tmp/mperl-test-analytic6r"):
     path = out / f"{name}.mperl"
     path.write_text(text)
     a = pipeline.analyse(load(str(path)), {})
-    ((module, code),) = controller.emit(a, pipeline.VERSION).items()
-    (out / module).write_text(code)
-    spec = importlib.util.spec_from_file_location(f"gen6r_{name}", out / module)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return a, mod
+    return a, import_controller(a, tmp, f"gen6r_{name}")
 
 
 def ur10_reference(q) -> np.ndarray:

@@ -7,7 +7,6 @@ generated and imported as a user would.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
 import subprocess
@@ -18,11 +17,10 @@ import numpy as np
 import pytest
 
 from mperl_compiler import pipeline
-from mperl_compiler.backends import controller
 from mperl_compiler.diagnostics import SourceError
 from mperl_compiler.frontend import load
 
-from .robots import ROOT, analysis, controller_module
+from .robots import ROOT, analysis, controller_module, import_controller
 
 TWO_LINK = """\
 B0 = Beam(length in (0.2, 2))
@@ -41,13 +39,7 @@ def compile_source(tmp_path: Path, name: str, text: str):
     path = tmp_path / f"{name}.mperl"
     path.write_text(text)
     a = pipeline.analyse(load(str(path)), {})
-    ((filename, code),) = controller.emit(a, pipeline.VERSION).items()
-    (tmp_path / filename).write_text(code)
-    spec = importlib.util.spec_from_file_location(f"synth_{name}", tmp_path / filename)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return a, module
+    return a, import_controller(a, str(tmp_path), f"synth_{name}")
 
 
 def two_link_tip(l0: float, l1: float, q0: float, q1: float) -> np.ndarray:
