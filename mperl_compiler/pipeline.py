@@ -129,7 +129,9 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
 
     home = max(candidates, key=preference)
     runtime["home"] = home.tolist()
-    _check_mobility(program, mobility, options)
+    warning = _check_mobility(program, mobility, options)
+    if warning is not None:
+        warnings.append(warning)
     nodes = node_table(program, model, home)
     runtime["nodes"] = [
         {"name": n.name, "address": n.address, "kind": n.kind, "unit": n.unit} for n in nodes
@@ -207,7 +209,9 @@ def _home_candidates(program: Program, kin: Kinematics) -> list[np.ndarray]:
     return found
 
 
-def _check_mobility(program: Program, m: Mobility, options: dict) -> None:
+def _check_mobility(program: Program, m: Mobility, options: dict) -> SourceError | None:
+    """An error for a mechanism that cannot move, or whose motors leave it free to move (a
+    warning instead, returned, with ``allow_underactuated``)."""
     if m.dof == 0:
         raise SourceError(
             "the mechanism cannot move: with these joints and closures it has no degree of"
@@ -223,7 +227,7 @@ def _check_mobility(program: Program, m: Mobility, options: dict) -> None:
             " mark more joints 'actuated'"
         )
         if options.get("allow_underactuated"):
-            return
+            return SourceError(message, program.end_effector_span, severity="warning")
         raise SourceError(
             message,
             program.end_effector_span,
