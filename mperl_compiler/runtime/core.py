@@ -332,6 +332,25 @@ def solve_least_squares(
     return x, err, err < tol
 
 
+def continuation(state, a0: np.ndarray, a1: np.ndarray, span: np.ndarray, step, max_steps=12):
+    """Move actuator values from ``a0`` to ``a1`` in steps of at most 15 % of their ``span``,
+    ``step(state, values) -> (state, ok)`` carrying the mechanism along; a step that fails is
+    halved (and grows back after a success).  Returns ``(state, ok)``: ``ok`` False when the
+    steps become 64 times finer than planned, i.e. the motors cannot take it there."""
+    n = int(min(max_steps, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
+    done, h = 0.0, 1.0 / n
+    while done < 1.0 - 1e-12:
+        h = min(h, 1.0 - done)
+        trial, ok = step(state, a0 + (a1 - a0) * (done + h))
+        if ok:
+            state, done, h = trial, done + h, min(2.0 * h, 1.0 / n)
+        else:
+            h *= 0.5
+            if h < 1.0 / (64 * n):
+                return state, False
+    return state, True
+
+
 class Kinematics:
     """Frames, closures and solvers of one robot (everything but devices and state)."""
 
@@ -473,22 +492,16 @@ class Kinematics:
                 return x, math.inf, False
             return solved, 0.0, True
         act = self.actuated
-        a0, a1 = x[act], target[act]
         span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 1.0)[act]
-        n = int(min(max_steps, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
-        done, h, current, err = 0.0, 1.0 / n, x, 0.0
-        while done < 1.0 - 1e-12:
-            h = min(h, 1.0 - done)
+
+        def step(current, values):
             start = current.copy()
-            start[act] = a0 + (a1 - a0) * (done + h)
-            trial, err, ok = self.assemble(start, rng, restarts=0)
-            if ok:
-                current, done, h = trial, done + h, min(2.0 * h, 1.0 / n)
-            else:
-                h *= 0.5
-                if h < 1.0 / (64 * n):  # blocked: the motors cannot take it there
-                    return current, err, False
-        return current, err, True
+            start[act] = values
+            trial, _, ok = self.assemble(start, rng, restarts=0)
+            return trial, ok
+
+        current, ok = continuation(x, x[act], target[act], span, step, max_steps)
+        return current, (0.0 if ok else math.inf), ok
 
     # ---- inverse kinematics
     def solve_target(
@@ -556,19 +569,13 @@ class Kinematics:
     def _follow_pose(self, T: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray | None:
         """The platform pose reached by changing the leg lengths from ``a0`` to ``a1`` in small
         steps (halved where Newton fails), from pose ``T``; None if it cannot get there."""
-        span = (self.hi - self.lo)[self.legs.length]
-        n = int(min(12, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
-        done, h = 0.0, 1.0 / n
-        while done < 1.0 - 1e-12:
-            h = min(h, 1.0 - done)
-            trial, _, ok = self.legs.forward(T, a0 + (a1 - a0) * (done + h), self.tol)
-            if ok:
-                T, done, h = trial, done + h, min(2.0 * h, 1.0 / n)
-            else:
-                h *= 0.5
-                if h < 1.0 / (64 * n):
-                    return None
-        return T
+
+        def step(pose, lengths):
+            trial, _, ok = self.legs.forward(pose, lengths, self.tol)
+            return trial, ok
+
+        T, ok = continuation(T, a0, a1, (self.hi - self.lo)[self.legs.length], step)
+        return T if ok else None
 
     def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = 1e-7) -> bool:
         """Equal where the task looks: the position, and the orientation for pose tasks."""
