@@ -248,7 +248,8 @@ def run(argv: list[str]) -> int:
     elif args.args == ["check"]:
         raise UsageError(f"give the file to check: {PROG} check FILE")
     else:
-        raise UsageError(f"expected one file, got {len(args.args)}: {' '.join(args.args)}")
+        files = args.args[1:] if args.args[0] == "check" else args.args
+        raise UsageError(f"expected one file, got {len(files)}: {' '.join(files)}")
 
     from .frontend import load, read_source
 

@@ -201,6 +201,8 @@ def _home_candidates(program: Program, kin: Kinematics) -> list[np.ndarray]:
             found.append(x)
     if not found:
         where = ", ".join(f"{v:g}" for v in program.home.position)
+        if program.home.rpy is not None:
+            where += "), rpy=(" + ", ".join(f"{v:g}" for v in program.home.rpy)
         raise SourceError(
             f"the home pose ({where}) cannot be reached within the joint limits"
             f" (closest miss {err:.3g})",
