@@ -19,7 +19,8 @@ import numpy as np
 
 from .graph.ir import is_anchor
 from .graph.passes import meetings
-from .model.build import KinematicModel
+from .ir import Op
+from .model.build import KinematicModel, _op_matrix
 from .runtime.core import Kinematics
 
 AGREEMENT_FREEDOMS = {"pose": 0, "position": 3, "position+axis": 1}
@@ -95,24 +96,14 @@ def _planar(kin: Kinematics, x: np.ndarray) -> bool:
         M = frame.consts[0].copy()
         for k, (kind, axis, var, coeff, offset) in enumerate(frame.ops):
             (axes if kind == 0 else slides).append(M[:3, axis].copy())
-            M = M @ _op(kind, axis, coeff * x[var] + offset) @ frame.consts[k + 1]
+            M = M @ _op_matrix(Op("rot" if kind == 0 else "trans", axis), coeff * x[var] + offset)
+            M = M @ frame.consts[k + 1]
     if not axes:
         return False
     n = axes[0]
     return all(np.linalg.norm(np.cross(a, n)) < 1e-9 for a in axes) and all(
         abs(s @ n) < 1e-9 for s in slides
     )
-
-
-def _op(kind: int, axis: int, value: float) -> np.ndarray:
-    M = np.eye(4)
-    if kind == 1:
-        M[axis, 3] = value
-    else:
-        a, b = (axis + 1) % 3, (axis + 2) % 3
-        c, s = np.cos(value), np.sin(value)
-        M[a, a], M[a, b], M[b, a], M[b, b] = c, -s, s, c
-    return M
 
 
 def grubler_kutzbach(

@@ -117,6 +117,16 @@ def rotvec(R: np.ndarray) -> np.ndarray:
     return out
 
 
+def axis_angle_matrix(v: np.ndarray) -> np.ndarray:
+    """The rotation matrix of rotation vector ``v`` (Rodrigues' formula)."""
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = v / angle
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+
+
 def log_error(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rotation vector ``e`` of one rotation matrix and the inverse left Jacobian
     ``J_l⁻¹(e)``: for ``R(t) = exp([ω t]) R``, ``de/dt = J_l⁻¹(e)·ω``, so Gauss–Newton on a

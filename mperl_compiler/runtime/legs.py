@@ -15,9 +15,12 @@ the analytic derivative of every length: ``∂d/∂p = u``, ``∂d/∂ω = (R·g
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
+
+# inline: strip-begin
+from .core import axis_angle_matrix
+
+# inline: strip-end
 
 
 def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarray, periodic):
@@ -196,9 +199,5 @@ def _moved(T: np.ndarray, step: np.ndarray) -> np.ndarray:
     """``T`` translated by ``step[:3]`` and turned by the world rotation vector ``step[3:]``."""
     out = T.copy()
     out[:3, 3] = T[:3, 3] + step[:3]
-    angle = float(np.linalg.norm(step[3:]))
-    if angle > 0:
-        k = step[3:] / angle
-        K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        out[:3, :3] = (np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K) @ T[:3, :3]
+    out[:3, :3] = axis_angle_matrix(step[3:]) @ T[:3, :3]
     return out

@@ -21,6 +21,7 @@ from .core import (
     ParameterError,
     SingularityError,
     Unreachable,
+    axis_angle_matrix,
     rotvec,
 )
 
@@ -482,14 +483,5 @@ def _interpolate(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     out = np.eye(4)
     out[:3, 3] = (1 - s) * a[:3, 3] + s * b[:3, 3]
     relative = rotvec((a[:3, :3].T @ b[:3, :3])[None])[0]
-    out[:3, :3] = a[:3, :3] @ _axis_angle_matrix(relative * s)
+    out[:3, :3] = a[:3, :3] @ axis_angle_matrix(relative * s)
     return out
-
-
-def _axis_angle_matrix(v: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(v))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = v / angle
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
