@@ -21,7 +21,7 @@ from .ir import Program
 from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model
-from .model.closed_form import distance_legs
+from .model.closed_form import crank_legs, distance_legs
 from .model.plan import ik_plan
 from .nodes import Node, node_table
 from .runtime.core import Kinematics, pose_matrix
@@ -112,6 +112,9 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
     runtime["redundant_actuation"] = mobility.redundantly_actuated
+    cranks = crank_legs(runtime) if legs is None else None
+    if cranks is not None and _platform_keeps_orientation(kin, candidates[0], cranks):
+        runtime["cranks"] = cranks
     # Where the home pose has several assemblies (elbow up/down, a five-bar's modes), start
     # in the best-conditioned one: farthest from a singularity.
     kin = Kinematics(runtime)
@@ -151,6 +154,24 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         note,
         nodes,
     )
+
+
+def _platform_keeps_orientation(kin: Kinematics, home: np.ndarray, cranks: dict) -> bool:
+    """Whether crank legs' forward kinematics (Newton on the platform position alone) holds:
+    their rods all end at the platform origin, or the platform never turns -- checked on
+    assembled configurations spread around home (a delta's parallelograms keep it level)."""
+    if not any(np.any(np.abs(leg["point"]) > 1e-12) for leg in cranks["legs"]):
+        return True
+    rng = np.random.default_rng(2)
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
+    R0 = kin.pose(home)[:3, :3]
+    for _ in range(6):
+        x = home.copy()
+        x[kin.solvable] += rng.uniform(-0.1, 0.1, kin.solvable.size) * span[kin.solvable]
+        x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
+        if ok and np.max(np.abs(kin.pose(x)[:3, :3] - R0)) > 1e-8:
+            return False
+    return True
 
 
 def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarray) -> Mobility:

@@ -1,5 +1,9 @@
 """Recognise robots whose inverse kinematics has a closed form, from the runtime frames.
 
+Two kinds of leg are recognised: *distance legs* (a slide between two multi-axis joints) and
+*crank legs* (a motorised crank carrying a rod of fixed length to the platform; see
+``crank_legs`` below).
+
 A platform robot qualifies when the end effector and every closure are *distance legs*
 (see ``runtime/legs.py``): the chain to the end effector, and every other leg meeting it at
 the platform, read ``M0 · rotations · T(d,0,0) · Rz·Ry·Rx · Mk`` (or, for a planar leg,
@@ -98,4 +102,172 @@ def distance_legs(runtime: dict) -> dict | None:
             for leg in legs
         ],
         "actuated_rows": [lengths.index(i) for i in actuated],
+    }
+
+
+# --------------------------------------------------------------------------- crank legs
+# A crank leg reads ``M0 · R(θ) · C1 · [passive rotations, one constant with a translation t
+# (the rod), passive rotations] · Ck``: the motor turns the crank, whose end (the elbow,
+# ``M0·R(θ)·c1``) carries a rod of length |t|; the rotations around the rod only turn it,
+# so the point ``q`` of the leg's last frame (``Ck⁻¹·0``) is always |t| from the elbow.  With
+# the platform point known, the crank angle is a circle–sphere intersection (a delta robot's
+# upper arm, a five-bar's shoulder).  The platform must keep its orientation (a delta) or
+# meet the legs in a point (a five-bar): the runtime checks the rest by solving it.
+
+
+def _translated(C: np.ndarray) -> bool:
+    return bool(np.linalg.norm(C[:3, 3]) > 1e-12)
+
+
+def _crank(frame: dict, roles: list[str]) -> dict | None:
+    ops, consts = frame["ops"], [np.asarray(c, dtype=float) for c in frame["consts"]]
+    if len(ops) < 2 or any(op[0] != ROT for op in ops):
+        return None
+    first = ops[0]
+    if roles[first[2]] != "actuated" or first[3] != 1.0 or first[4] != 0.0:
+        return None
+    if any(roles[op[2]] not in ("passive", "sensed") for op in ops[1:]):
+        return None
+    c1 = consts[1][:3, 3]
+    axis = np.eye(3)[first[1]]
+    if np.linalg.norm(c1 - axis * (axis @ c1)) < 1e-9:
+        return None  # the elbow sits on the motor axis: the motor does not move it
+    rods = [k for k in range(2, len(consts) - 1) if _translated(consts[k])]
+    if len(rods) > 1:
+        return None
+    if rods:
+        rod, q = consts[rods[0]], np.linalg.inv(consts[-1])[:3, 3]
+    else:  # the rod is the last constant: its end is the frame's origin
+        rod, q = consts[-1], np.zeros(3)
+    length = float(np.linalg.norm(rod[:3, 3]))
+    if length < 1e-9:
+        return None
+    return {
+        "shape": _joint_shape(ops, consts),
+        "M0": consts[0],
+        "Mk": consts[-1],
+        "C1": consts[1],
+        "rod_vector": rod[:3, 3],
+        "axis": int(first[1]),
+        "crank": int(first[2]),
+        "c1": c1,
+        "rod": length,
+        "q": q,
+        "passive": list(dict.fromkeys(int(op[2]) for op in ops[1:])),
+        "ops": ops,
+    }
+
+
+def _platform_offset(ee: dict, a: dict, pose: bool) -> np.ndarray | None:
+    """``C`` with frame ``a = EE · C`` (a pose closure), or, where only positions must meet,
+    with ``a``'s origin at ``EE · C · 0`` -- one frame a prefix of the other, the rest turning
+    about the common origin (a five-bar's tip joint).  None if ``a`` is not on the platform."""
+    ops_e, ops_a = ee["ops"], a["ops"]
+    ce = [np.asarray(c, dtype=float) for c in ee["consts"]]
+    ca = [np.asarray(c, dtype=float) for c in a["consts"]]
+    if ops_a == ops_e:
+        if all(np.allclose(x, y, atol=1e-12) for x, y in zip(ca[:-1], ce[:-1])):
+            return np.linalg.inv(ce[-1]) @ ca[-1]
+        return None
+    if pose:
+        return None
+    short, long_ = (ca, ce) if len(ops_a) < len(ops_e) else (ce, ca)
+    n = min(len(ops_a), len(ops_e))
+    if ops_a[:n] != ops_e[:n] or any(
+        not np.allclose(x, y, atol=1e-12) for x, y in zip(short[:-1], long_[:n])
+    ):
+        return None
+    if not np.allclose(short[-1][:3, 3], long_[n][:3, 3], atol=1e-12):
+        return None
+    if any(_translated(c) for c in long_[n + 1 :]):
+        return None
+    return np.eye(4)
+
+
+def _joint_shape(ops: list, consts: list[np.ndarray]) -> dict | None:
+    """The passive joints between the elbow and the rod's end, where they have a closed form:
+
+    * ``parallelogram``: an elbow hinge, then a rod that translates without turning
+      (``R_b(e) · Rz(y)·Ry(p)·T(rod)·Ry(-p)·Rz(-y)``: a delta's forearm);
+    * ``hinge``: an elbow hinge, the rod, and at most one more hinge (a five-bar's arm).
+
+    None for anything else (the block solver then finds those angles)."""
+    inner = consts[2:-1]
+    if any(not np.allclose(c[:3, :3], np.eye(3), atol=1e-12) for c in inner):
+        return None
+    elbow = {"var": int(ops[1][2]), "axis": int(ops[1][1])}
+    if ops[1][3] != 1.0 or ops[1][4] != 0.0:
+        return None
+    rest = [(int(op[1]), int(op[2]), float(op[3]), float(op[4])) for op in ops[2:]]
+    moved = [k for k, c in enumerate(inner) if _translated(c)]  # index into ops[1:]
+    rod_after = moved[0] if moved else len(ops) - 2  # the rod follows ops[1 + rod_after]
+    if len(rest) == 4 and rod_after == 2:
+        (za, y, c1, o1), (ya, p, c2, o2), (yb, p2, c3, o3), (zb, y2, c4, o4) = rest
+        if (
+            (za, ya, yb, zb) == (2, 1, 1, 2)
+            and (y2, p2) == (y, p)
+            and (c1, c2, c3, c4) == (1.0, 1.0, -1.0, -1.0)
+            and not any((o1, o2, o3, o4))
+            and len({elbow["var"], y, p}) == 3
+        ):
+            return {"kind": "parallelogram", "elbow": elbow, "yaw": y, "pitch": p}
+        return None
+    if rod_after == 0 and len(rest) <= 1 and all(c == 1.0 and o == 0.0 for _, _, c, o in rest):
+        end = {"var": rest[0][1], "axis": rest[0][0]} if rest else None
+        if end is not None and end["var"] == elbow["var"]:
+            return None
+        return {"kind": "hinge", "elbow": elbow, "end": end}
+    return None
+
+
+def crank_legs(runtime: dict) -> dict | None:
+    """The ``cranks`` data for ``runtime/legs.py``, or None if the robot does not qualify:
+    the end effector's chain and every leg closing on it are crank legs, the closures'
+    platform side is the end-effector frame times a constant, and the cranks are exactly the
+    actuators."""
+    frames, roles = runtime["frames"], [v["role"] for v in runtime["variables"]]
+    if not runtime["closures"]:
+        return None  # a serial arm: its passive joints are not driven by anything
+    ee_frame = frames[runtime["end_effector"]]
+    ee = _crank(ee_frame, roles)
+    if ee is None:
+        return None
+    # The end effector's own rod ends at its frame origin: a point target is enough.
+    point_task = bool(np.linalg.norm(ee["q"]) < 1e-12)
+    legs = [dict(ee, G=np.eye(4), oriented=not point_task)]
+    for closure in runtime["closures"]:
+        a, other = frames[closure["a"]], _crank(frames[closure["b"]], roles)
+        if other is None:
+            return None
+        C = _platform_offset(ee_frame, a, closure["kind"] == "pose")
+        if C is None:
+            return None
+        if closure["kind"] != "pose" and np.linalg.norm(other["q"]) > 1e-12:
+            return None  # only a position is shared: the rod must end at the frame origin
+        legs.append(dict(other, G=C, oriented=closure["kind"] == "pose"))
+    used = [v for leg in legs for v in (leg["crank"], *leg["passive"])]
+    actuated = [i for i, r in enumerate(roles) if r == "actuated"]
+    if len(used) != len(set(used)) or sorted(actuated) != sorted(leg["crank"] for leg in legs):
+        return None
+    return {
+        "legs": [
+            {
+                "M0": np.round(leg["M0"], 15).tolist(),
+                "axis": leg["axis"],
+                "crank": leg["crank"],
+                "c1": np.round(leg["c1"], 15).tolist(),
+                "rod": leg["rod"],
+                "point": np.round(leg["G"][:3, :3] @ leg["q"] + leg["G"][:3, 3], 15).tolist(),
+                "C1": np.round(leg["C1"], 15).tolist(),
+                "rod_vector": np.round(leg["rod_vector"], 15).tolist(),
+                "Rk": np.round(leg["Mk"][:3, :3], 15).tolist(),
+                "G": np.round(leg["G"], 15).tolist(),
+                # Whether this leg's whole frame is known from the platform pose (a pose
+                # closure, or the end effector of a pose task), not only its rod's end.
+                "oriented": leg["oriented"],
+                "shape": leg["shape"],
+            }
+            for leg in legs
+        ],
+        "point_task": point_task,
     }

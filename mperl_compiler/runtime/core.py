@@ -30,6 +30,9 @@ import numpy as np
 
 ROT, TRANS = 0, 1
 MAX_STEP = 2.0  # largest change of one variable in one solver step (rad or m)
+# Precision of the intermediate steps when the passive joints follow the motors: they only
+# have to stay on the mechanism's branch (the last step is solved to the model's tolerance).
+FOLLOW_TOL = 1e-6
 
 
 # --------------------------------------------------------------------------- errors
@@ -118,13 +121,21 @@ def rotvec(R: np.ndarray) -> np.ndarray:
 
 
 def axis_angle_matrix(v: np.ndarray) -> np.ndarray:
-    """The rotation matrix of rotation vector ``v`` (Rodrigues' formula)."""
-    angle = float(np.linalg.norm(v))
+    """The rotation matrix of rotation vector ``v`` (Rodrigues' formula, in plain floats:
+    it runs in every Newton step)."""
+    x, y, z = float(v[0]), float(v[1]), float(v[2])
+    angle = math.sqrt(x * x + y * y + z * z)
     if angle < 1e-12:
         return np.eye(3)
-    k = v / angle
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+    s, c = math.sin(angle), 1.0 - math.cos(angle)
+    x, y, z = x / angle, y / angle, z / angle
+    return np.array(
+        (
+            (1.0 - c * (y * y + z * z), c * x * y - s * z, c * x * z + s * y),
+            (c * x * y + s * z, 1.0 - c * (x * x + z * z), c * y * z - s * x),
+            (c * x * z - s * y, c * y * z + s * x, 1.0 - c * (x * x + y * y)),
+        )
+    )
 
 
 def log_error(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -344,14 +355,17 @@ def solve_least_squares(
 
 def continuation(state, a0: np.ndarray, a1: np.ndarray, span: np.ndarray, step, max_steps=12):
     """Move actuator values from ``a0`` to ``a1`` in steps of at most 15 % of their ``span``,
-    ``step(state, values) -> (state, ok)`` carrying the mechanism along; a step that fails is
-    halved (and grows back after a success).  Returns ``(state, ok)``: ``ok`` False when the
-    steps become 64 times finer than planned, i.e. the motors cannot take it there."""
+    ``step(state, values, last) -> (state, ok)`` carrying the mechanism along (``last``: the
+    final step, which must be solved to full precision; the ones before only have to stay on
+    the branch); a step that fails is halved (and grows back after a success).  Returns
+    ``(state, ok)``: ``ok`` False when the steps become 64 times finer than planned, i.e. the
+    motors cannot take it there."""
     n = int(min(max_steps, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
     done, h = 0.0, 1.0 / n
     while done < 1.0 - 1e-12:
         h = min(h, 1.0 - done)
-        trial, ok = step(state, a0 + (a1 - a0) * (done + h))
+        last = done + h >= 1.0 - 1e-12
+        trial, ok = step(state, a1 if last else a0 + (a1 - a0) * (done + h), last)
         if ok:
             state, done, h = trial, done + h, min(2.0 * h, 1.0 / n)
         else:
@@ -406,6 +420,12 @@ class Kinematics:
 
             # inline: strip-end
             self.legs = DistanceLegs(model["legs"], self)
+        elif model.get("cranks"):
+            # inline: strip-begin
+            from .legs import CrankLegs
+
+            # inline: strip-end
+            self.legs = CrankLegs(model["cranks"], self)
         self.ur_arm = None  # closed-form UR-type 6R arm (runtime/analytic6r.py)
         if model.get("ur_arm"):
             # inline: strip-begin
@@ -445,6 +465,29 @@ class Kinematics:
             return np.zeros(0), np.zeros((0, self.n))
         return np.concatenate(rs), np.concatenate(Js)
 
+    def mismatch(self, x: np.ndarray, target: np.ndarray | None = None) -> float:
+        """How far ``x`` is from meeting every closure (and ``target``), from the poses alone
+        (largest difference of the compared matrix entries): a cheap check of a solution."""
+        frames = {c.a for c in self.closures} | {c.b for c in self.closures}
+        if target is not None:
+            frames.add(self.ee)
+        poses, _ = self.evaluate(x[None, :], sorted(frames), jacobian=False)
+        worst = 0.0
+        if target is not None:
+            T = poses[self.ee][0]
+            d = T[:3, 3] - target if target.shape == (3,) else T[:3] - target[:3]
+            worst = float(np.max(np.abs(d)))
+        for c in self.closures:
+            Ta, Tb = poses[c.a][0], poses[c.b][0]
+            if c.kind == "pose":
+                d = Ta[:3] - Tb[:3]
+            elif c.kind == "position":
+                d = Ta[:3, 3] - Tb[:3, 3]
+            else:
+                d = np.concatenate([Ta[:3, 3] - Tb[:3, 3], Ta[:3, c.axis] - Tb[:3, c.axis]])
+            worst = max(worst, float(np.max(np.abs(d))))
+        return worst
+
     def closure_error(self, x: np.ndarray) -> float:
         if not self.closures:
             return 0.0
@@ -461,15 +504,20 @@ class Kinematics:
         return x, ok
 
     # ---- forward kinematics: passive parameters from the actuators
-    def assemble(self, x0: np.ndarray, rng: np.random.Generator, restarts: int = 8):
-        """Solve the passive parameters of ``x0`` (actuators fixed), nearest ``x0`` first."""
+    def assemble(
+        self, x0: np.ndarray, rng: np.random.Generator, restarts: int = 8, tol: float | None = None
+    ):
+        """Solve the passive parameters of ``x0`` (actuators fixed), nearest ``x0`` first, to
+        ``tol`` (the model's tolerance by default)."""
+        tol = self.tol if tol is None else tol
         if not self.closures or self.passive.size == 0:
             err = self.closure_error(x0)
             return x0, err, err < 1e-7
         if self.legs is not None:
-            T, err, ok = self.legs.forward(self.pose(x0), x0[self.legs.length], self.tol)
+            act = self.legs.actuators
+            T, err, ok = self.legs.forward(self.pose(x0), x0[act], tol)
             x = self.legs.solve(T, x0) if ok else None
-            if x is not None:
+            if x is not None and float(np.max(np.abs(x[act] - x0[act]))) < 1e-9:
                 return x, err, True
         fun = functools.partial(self.residual, closures=self.closures)
         best = (x0, math.inf, False)
@@ -478,7 +526,7 @@ class Kinematics:
             if attempt:
                 start[self.passive] = self._random(rng)[self.passive]
             x, err, ok = solve_least_squares(
-                fun, start, self.passive, self.lo, self.hi, self.periodic, self.tol
+                fun, start, self.passive, self.lo, self.hi, self.periodic, tol
             )
             if ok:
                 return x, err, True
@@ -496,18 +544,22 @@ class Kinematics:
             # not assemble, so there is no path to follow; solve from here at once.
             return self.assemble(target, rng, restarts=0)
         if self.legs is not None:  # closed-form legs: follow the platform pose, then solve once
-            T = self._follow_pose(self.pose(x), x[self.legs.length], target[self.legs.length])
-            solved = self.legs.solve(T, x) if T is not None else None
-            if solved is None:
+            act = self.legs.actuators
+            T = self._follow_pose(self.pose(x), x[act], target[act])
+            start = x.copy()
+            start[act] = target[act]
+            solved = self.legs.solve(T, start) if T is not None else None
+            if solved is not None and float(np.max(np.abs(solved[act] - target[act]))) < 1e-9:
+                return solved, 0.0, True
+            if self.legs.exact:
                 return x, math.inf, False
-            return solved, 0.0, True
         act = self.actuated
         span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 1.0)[act]
 
-        def step(current, values):
+        def step(current, values, last):
             start = current.copy()
             start[act] = values
-            trial, _, ok = self.assemble(start, rng, restarts=0)
+            trial, _, ok = self.assemble(start, rng, 0, self.tol if last else FOLLOW_TOL)
             return trial, ok
 
         current, ok = continuation(x, x[act], target[act], span, step, max_steps)
@@ -565,8 +617,9 @@ class Kinematics:
             return True
         if self.legs is not None and not self.redundant:
             # Closed-form legs: follow the platform pose alone (no angles needed to compare).
-            T = self._follow_pose(self.pose(x0), x0[self.legs.length], x[self.legs.length])
-            return T is not None and self.same_task_pose(T, self.pose(x))
+            T = self._follow_pose(self.pose(x0), x0[self.legs.actuators], x[self.legs.actuators])
+            if T is not None or self.legs.exact:
+                return T is not None and self.same_task_pose(T, self.pose(x))
         start = x0.copy()
         start[self.actuated] = x[self.actuated]
         assembled, _, ok = self.follow(
@@ -580,11 +633,11 @@ class Kinematics:
         """The platform pose reached by changing the leg lengths from ``a0`` to ``a1`` in small
         steps (halved where Newton fails), from pose ``T``; None if it cannot get there."""
 
-        def step(pose, lengths):
-            trial, _, ok = self.legs.forward(pose, lengths, self.tol)
+        def step(pose, lengths, last):
+            trial, _, ok = self.legs.forward(pose, lengths, self.tol if last else FOLLOW_TOL)
             return trial, ok
 
-        T, ok = continuation(T, a0, a1, (self.hi - self.lo)[self.legs.length], step)
+        T, ok = continuation(T, a0, a1, (self.hi - self.lo)[self.legs.actuators], step)
         return T if ok else None
 
     def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = 1e-7) -> bool:
@@ -593,13 +646,15 @@ class Kinematics:
             return False
         return self.task_rows.size == 3 or bool(np.max(np.abs(T0[:3, :3] - T1[:3, :3])) < tol)
 
-    def _solve_planned(self, x: np.ndarray, target: np.ndarray):
-        """Block by block: the chain to the end effector, then each closure block."""
+    def _solve_planned(self, x: np.ndarray, target: np.ndarray, fixed=()):
+        """Block by block: the chain to the end effector, then each closure block (the
+        variables in ``fixed`` kept as they are in ``x``)."""
         x = x.copy()
+        keep = {int(i) for i in fixed}
         for block in self.plan:
             closures = [self.closures[k] for k in block["closures"]]
             t = target if block["task"] else None
-            unknowns = [v for v in block["unknowns"] if v in self._steerable_set]
+            unknowns = [v for v in block["unknowns"] if v in self._steerable_set and v not in keep]
             if block["task"] and self.solver == "ccd":
                 x = self._ccd(x, target, unknowns)
             fun = functools.partial(self.residual, closures=closures, target=t)

@@ -1,4 +1,7 @@
-"""Closed-form kinematics of robots whose legs are distances (Stewart platforms, cable robots).
+"""Closed-form kinematics of parallel robots whose legs have a known shape.
+
+*Distance legs* (``DistanceLegs``: Stewart platforms, cable robots, planar R-P-R legs) and
+*crank legs* (``CrankLegs``: a delta robot, a five-bar), below.
 
 Inlined into generated controllers after ``core.py``.  A *distance leg* is a chain
 ``M0 · R_base(angles) · T(d, 0, 0) · R_end(z, y, x) · Mk`` from an anchor to the platform:
@@ -14,6 +17,8 @@ the analytic derivative of every length: ``∂d/∂p = u``, ``∂d/∂ω = (R·g
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -49,6 +54,13 @@ def _rot(axis: int, angle: np.ndarray) -> np.ndarray:
     return R
 
 
+def _rot4(axis: int, angle: float) -> np.ndarray:
+    """A 4x4 rotation about one axis."""
+    M = np.eye(4)
+    M[:3, :3] = _rot(axis, np.array([angle]))[0]
+    return M
+
+
 def _euler_zyx(R: np.ndarray) -> np.ndarray:
     """Both Z-Y-X triples (yaw, pitch, roll) with ``R = Rz·Ry·Rx``: (2, L, 3)."""
     yaw = np.arctan2(R[:, 1, 0], R[:, 0, 0])
@@ -62,6 +74,8 @@ def _euler_zyx(R: np.ndarray) -> np.ndarray:
 class DistanceLegs:
     """Every leg of a platform robot, solved in closed form from the platform pose."""
 
+    exact = True  # no other solver would find what this one does not
+
     def __init__(self, data: dict, kin):
         self.kin = kin
         self.legs = data["legs"]
@@ -69,7 +83,7 @@ class DistanceLegs:
         self.G = np.array([leg["G"] for leg in self.legs], dtype=float)
         self.g = self.G[:, :3, 3]  # platform-frame point each leg reaches
         self.o0 = self.M0[:, :3, 3]  # each leg's base point
-        self.length = np.array([leg["length"] for leg in self.legs], dtype=int)
+        self.actuators = np.array([leg["length"] for leg in self.legs], dtype=int)
         # Planar legs (R-P-R: one hinge at each end, about z) and spatial ones (U/S-P-S).
         planar = np.array([len(leg["base"]) == 1 for leg in self.legs])
         self.planar, self.spatial = np.flatnonzero(planar), np.flatnonzero(~planar)
@@ -94,7 +108,7 @@ class DistanceLegs:
         W = T @ self.G  # (L, 4, 4): where each leg's end-rotation frame must be
         v = np.einsum("lji,lj->li", self.M0[:, :3, :3], W[:, :3, 3] - self.o0)
         d = np.linalg.norm(v, axis=1)
-        i = self.length
+        i = self.actuators
         if np.any(d < 1e-12) or np.any(d < kin.lo[i] - 1e-12) or np.any(d > kin.hi[i] + 1e-12):
             return None
         x = x0.copy()
@@ -166,38 +180,227 @@ class DistanceLegs:
         return True
 
     # ---- forward: actuator values -> platform pose, Newton from the current pose
+    def _reach(self, R: np.ndarray, p: np.ndarray):
+        """Each leg's platform point relative to the platform origin (``R·g``), its vector
+        from the leg's base point, and its length."""
+        arm = self.g @ R.T
+        diff = arm + (p - self.o0)
+        return arm, diff, np.sqrt((diff * diff).sum(1))
+
     def forward(self, T0: np.ndarray, lengths: np.ndarray, tol: float, max_iter: int = 50):
         """Platform pose with these leg lengths, by Gauss–Newton from ``T0`` (the current
         pose, so the nearest assembly), halving steps that would not reduce the error."""
-        T = T0.copy()
-        r = self.lengths(T) - lengths
+        R, p = T0[:3, :3], T0[:3, 3]
+        arm, diff, d = self._reach(R, p)
+        r = d - lengths
         cost = float(r @ r)
+        J = np.empty((r.size, 6))
+        square = r.size == 6
         for _ in range(max_iter):
-            if np.max(np.abs(r)) < tol:
-                return T, float(np.max(np.abs(r))), True
-            R, p = T[:3, :3], T[:3, 3]
-            arm = self.g @ R.T  # R·g for every leg
-            diff = arm + p - self.o0
-            u = diff / np.linalg.norm(diff, axis=1)[:, None]
-            J = np.hstack([u, np.cross(arm, u)])  # ∂d/∂(p, ω)
-            step = np.linalg.solve(J.T @ J + 1e-12 * np.eye(6), -(J.T @ r))
+            if max(map(abs, r.tolist())) < tol:
+                break
+            u = diff / d[:, None]
+            J[:, :3] = u  # ∂d/∂p
+            J[:, 3:] = arm[:, _I1] * u[:, _I2] - arm[:, _I2] * u[:, _I1]  # ∂d/∂ω = (R·g) × u
+            try:  # six legs: Newton; more (a cable robot): Gauss–Newton
+                step = np.linalg.solve(J, -r) if square else np.linalg.solve(J.T @ J, -(J.T @ r))
+            except np.linalg.LinAlgError:  # a singular pose: regularised normal equations
+                step = np.linalg.solve(J.T @ J + 1e-12 * np.eye(6), -(J.T @ r))
             for _halving in range(12):
-                trial = _moved(T, step)
-                r_new = self.lengths(trial) - lengths
+                R_new = axis_angle_matrix(step[3:]) @ R
+                p_new = p + step[:3]
+                arm_new, diff_new, d_new = self._reach(R_new, p_new)
+                r_new = d_new - lengths
                 cost_new = float(r_new @ r_new)
                 if cost_new < cost:
-                    T, r, cost = trial, r_new, cost_new
+                    R, p, arm, diff, d, r, cost = (
+                        R_new,
+                        p_new,
+                        arm_new,
+                        diff_new,
+                        d_new,
+                        r_new,
+                        cost_new,
+                    )
                     break
                 step = step * 0.5
             else:
                 break
-        err = float(np.max(np.abs(r)))
+        T = np.empty((4, 4))
+        T[:3, :3], T[:3, 3], T[3] = R, p, (0.0, 0.0, 0.0, 1.0)
+        err = max(map(abs, r.tolist()))
         return T, err, err < tol
 
 
-def _moved(T: np.ndarray, step: np.ndarray) -> np.ndarray:
-    """``T`` translated by ``step[:3]`` and turned by the world rotation vector ``step[3:]``."""
-    out = T.copy()
-    out[:3, 3] = T[:3, 3] + step[:3]
-    out[:3, :3] = axis_angle_matrix(step[3:]) @ T[:3, :3]
-    return out
+_I1, _I2 = np.array([1, 2, 0]), np.array([2, 0, 1])  # row-wise a × b = a[I1]·b[I2] − a[I2]·b[I1]
+
+
+class CrankLegs:
+    """Legs whose motor turns a crank carrying a rod of fixed length to the platform (a delta
+    robot's upper arms and parallelogram forearms, a five-bar's arms).
+
+    Each leg's elbow is ``e(θ) = M0 · R_a(θ) · c1``, on a circle about the motor axis, and its
+    rod ends at platform point ``g`` (platform coordinates), so with the platform at
+    ``(R, p)``: ``|p + R·g − e(θ)| = rod``.  Inverse kinematics: the crank angle is the
+    intersection of that circle with the sphere of radius ``rod`` about ``p + R·g``
+    (``A·cos θ + B·sin θ = C``, two solutions, the one nearest the current angle inside its
+    limits); the passive joints of each leg, now a chain with both ends known, are polished
+    by the block solver.  Forward kinematics: Newton on the platform position alone (the
+    compiler only recognises these legs where the platform keeps its orientation or meets
+    the legs in one point).
+    """
+
+    exact = False  # where these fail (a configuration they do not cover), the numeric solver runs
+
+    def __init__(self, data: dict, kin):
+        self.kin = kin
+        legs = data["legs"]
+        self.M0 = np.array([leg["M0"] for leg in legs], dtype=float)
+        self.actuators = np.array([leg["crank"] for leg in legs], dtype=int)
+        self.rod = np.array([leg["rod"] for leg in legs], dtype=float)
+        self.g = np.array([leg["point"] for leg in legs], dtype=float)
+        self.point_task = bool(data["point_task"])
+        a = np.eye(3)[[leg["axis"] for leg in legs]]  # crank axes in the M0 frames
+        c1 = np.array([leg["c1"] for leg in legs], dtype=float)
+        self.c_par = a * (a * c1).sum(1)[:, None]
+        self.c_perp = c1 - self.c_par
+        self.c_side = np.cross(a, self.c_perp)  # R_a(θ)·c1 = c_par + cos θ·c_perp + sin θ·c_side
+        self.c1_sq = (c1 * c1).sum(1)
+        self.axes = [leg["axis"] for leg in legs]
+        self.C1 = np.array([leg["C1"] for leg in legs], dtype=float)
+        self.rod_vector = np.array([leg["rod_vector"] for leg in legs], dtype=float)
+        self.Rk = np.array([leg["Rk"] for leg in legs], dtype=float)
+        self.GR = np.array([leg["G"] for leg in legs], dtype=float)[:, :3, :3]
+        self.oriented = [leg["oriented"] for leg in legs]
+        self.shapes = [leg["shape"] for leg in legs]
+
+    def elbows(self, theta: np.ndarray) -> np.ndarray:
+        """World positions of the elbows at crank angles ``theta``: (L, 3)."""
+        local = self.c_par + np.cos(theta)[:, None] * self.c_perp
+        local += np.sin(theta)[:, None] * self.c_side
+        return np.einsum("lij,lj->li", self.M0[:, :3, :3], local) + self.M0[:, :3, 3]
+
+    def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
+        """Every variable reaching platform pose ``T`` (for a point task, its position), the
+        crank angles nearest ``x0``'s; None where a crank cannot reach or the legs' joints
+        cannot follow."""
+        kin = self.kin
+        ends = self.g @ T[:3, :3].T + T[:3, 3]
+        u = np.einsum("lji,lj->li", self.M0[:, :3, :3], ends - self.M0[:, :3, 3])
+        A = (u * self.c_perp).sum(1)
+        B = (u * self.c_side).sum(1)
+        C = 0.5 * ((u * u).sum(1) + self.c1_sq - self.rod**2) - (u * self.c_par).sum(1)
+        rho = np.hypot(A, B)
+        if np.any(np.abs(C) > rho * (1.0 + 1e-12) + 1e-15):
+            return None  # the sphere about the rod's end misses the elbow's circle
+        base = np.arctan2(B, A)
+        half = np.arccos(np.clip(C / np.where(rho > 0, rho, 1.0), -1.0, 1.0))
+        i = self.actuators
+        options = np.stack([base + half, base - half])[:, :, None]
+        theta, ok = _nearest(
+            options,
+            x0[i][:, None],
+            kin.lo[i][:, None],
+            kin.hi[i][:, None],
+            kin.periodic[i][:, None],
+        )
+        if not np.all(ok):
+            return None
+        x = x0.copy()
+        x[i] = theta[:, 0]
+        target = T[:3, 3].copy() if self.point_task else T
+        if self._joints(T, theta[:, 0], ends, x0, x) and kin.mismatch(x, target) < 10 * kin.tol:
+            return x
+        x, _, ok = kin._solve_planned(x, target, fixed=i)  # shapes without a closed form
+        return x if ok else None
+
+    def _joints(self, T, theta, ends, x0, x) -> bool:
+        """Each leg's passive angles in closed form, into ``x``, nearest ``x0`` inside their
+        limits; False where a leg's joints have no closed form here or cannot reach."""
+        kin = self.kin
+        for k, shape in enumerate(self.shapes):
+            if shape is None:
+                return False
+            E = self.M0[k] @ _rot4(self.axes[k], theta[k]) @ self.C1[k]  # the elbow frame
+            ER = E[:3, :3]
+            v = ER.T @ (ends[k] - E[:3, 3])  # the rod in the elbow frame
+            b = shape["elbow"]["axis"]
+            a, c = (b + 1) % 3, (b + 2) % 3
+            rows = [shape["elbow"]["var"]]
+            if shape["kind"] == "parallelogram":  # the elbow alone turns the rod's frame
+                if not self.oriented[k]:
+                    return False
+                Q = ER.T @ T[:3, :3] @ self.GR[k] @ self.Rk[k].T
+                if abs(Q[b, b] - 1.0) > 1e-9:
+                    return False  # the platform is turned in a way this leg cannot follow
+                e = math.atan2(Q[c, a], Q[a, a])
+                w = _rot(b, np.array([-e]))[0] @ v / self.rod[k]  # = Rz(yaw)·Ry(pitch)·x̂
+                yaw, pitch = math.atan2(w[1], w[0]), math.atan2(-w[2], math.hypot(w[0], w[1]))
+                rows += [shape["yaw"], shape["pitch"]]
+                options = [[e, yaw, pitch], [e, yaw + math.pi, math.pi - pitch]]
+            else:  # a hinge turns the rod about its axis onto v
+                t = self.rod_vector[k]
+                if abs(v[b] - t[b]) > 1e-9 * max(1.0, self.rod[k]):
+                    return False  # the rod's end is off the hinge's plane
+                e = math.atan2(v[c], v[a]) - math.atan2(t[c], t[a])
+                options = [[e]]
+                end = shape["end"]
+                if end is not None and self.oriented[k]:
+                    Q = (ER @ _rot(b, np.array([e]))[0]).T @ T[:3, :3] @ self.GR[k] @ self.Rk[k].T
+                    ea = end["axis"]
+                    if abs(Q[ea, ea] - 1.0) > 1e-9:
+                        return False
+                    a2, c2 = (ea + 1) % 3, (ea + 2) % 3
+                    rows.append(end["var"])
+                    options[0].append(math.atan2(Q[c2, a2], Q[a2, a2]))
+            chosen, ok = _nearest(
+                np.array(options)[:, None, :],
+                x0[rows][None, :],
+                kin.lo[rows][None, :],
+                kin.hi[rows][None, :],
+                kin.periodic[rows][None, :],
+            )
+            if not ok[0] or not all(r in kin._steerable_set for r in rows):
+                return False
+            x[rows] = chosen[0]
+        return True
+
+    def forward(self, T0: np.ndarray, theta: np.ndarray, tol: float, max_iter: int = 50):
+        """Platform pose with these crank angles, by Newton on its position from ``T0``'s
+        (its orientation kept), halving steps that would not reduce the error; where fewer
+        than three legs fix the position (a five-bar's point), the step is the least change."""
+        R, p = T0[:3, :3], T0[:3, 3]
+        arm = self.g @ R.T
+        base = self.elbows(theta) - arm  # the platform origin lies ``rod`` from each of these
+        diff = p - base
+        d = np.sqrt((diff * diff).sum(1))
+        r = d - self.rod
+        cost = float(r @ r)
+        legs = r.size
+        for _ in range(max_iter):
+            if max(map(abs, r.tolist())) < tol:
+                break
+            J = diff / d[:, None]
+            try:
+                if legs >= 3:
+                    step = np.linalg.solve(J.T @ J, -(J.T @ r))
+                else:
+                    step = -(J.T @ np.linalg.solve(J @ J.T, r))
+            except np.linalg.LinAlgError:
+                break  # a singular configuration: no usable direction
+            for _halving in range(12):
+                p_new = p + step
+                diff_new = p_new - base
+                d_new = np.sqrt((diff_new * diff_new).sum(1))
+                r_new = d_new - self.rod
+                cost_new = float(r_new @ r_new)
+                if cost_new < cost:
+                    p, diff, d, r, cost = p_new, diff_new, d_new, r_new, cost_new
+                    break
+                step = step * 0.5
+            else:
+                break
+        T = T0.copy()
+        T[:3, 3] = p
+        err = max(map(abs, r.tolist()))
+        return T, err, err < tol
