@@ -44,6 +44,25 @@ def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarr
     return chosen, np.isfinite(cost[pick, legs])
 
 
+def _pick(options, near, lo, hi, periodic) -> list[float] | None:
+    """``_nearest`` for one leg in plain floats: of the ``options`` (tuples of angles, each
+    wrapped by 2π towards ``near``), the one closest to ``near`` inside the limits ``lo``,
+    ``hi`` (a ``periodic`` angle is wrapped into its range instead); None if none fits."""
+    best, best_cost = None, math.inf
+    for option in options:
+        values, cost = [], 0.0
+        for v, n, low, high, per in zip(option, near, lo, hi, periodic):
+            w = v + 2 * math.pi * round((n - v) / (2 * math.pi))
+            if not per and not (low - 1e-12 <= w <= high + 1e-12):
+                break
+            cost += (w - n) ** 2
+            values.append(low + (w - low) % (2 * math.pi) if per else w)
+        else:
+            if cost < best_cost:
+                best, best_cost = values, cost
+    return best
+
+
 def _rot(axis: int, angle: np.ndarray) -> np.ndarray:
     """Rotation matrices about one axis for a vector of angles: (L, 3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
@@ -273,6 +292,8 @@ class CrankLegs:
         self.GR = np.array([leg["G"] for leg in legs], dtype=float)[:, :3, :3]
         self.oriented = [leg["oriented"] for leg in legs]
         self.shapes = [leg["shape"] for leg in legs]
+        self._lo, self._hi = kin.lo.tolist(), kin.hi.tolist()
+        self._periodic = kin.periodic.tolist()
 
     def elbows(self, theta: np.ndarray) -> np.ndarray:
         """World positions of the elbows at crank angles ``theta``: (L, 3)."""
@@ -293,23 +314,20 @@ class CrankLegs:
         rho = np.hypot(A, B)
         if np.any(np.abs(C) > rho * (1.0 + 1e-12) + 1e-15):
             return None  # the sphere about the rod's end misses the elbow's circle
-        base = np.arctan2(B, A)
-        half = np.arccos(np.clip(C / np.where(rho > 0, rho, 1.0), -1.0, 1.0))
-        i = self.actuators
-        options = np.stack([base + half, base - half])[:, :, None]
-        theta, ok = _nearest(
-            options,
-            x0[i][:, None],
-            kin.lo[i][:, None],
-            kin.hi[i][:, None],
-            kin.periodic[i][:, None],
-        )
-        if not np.all(ok):
-            return None
+        base = np.arctan2(B, A).tolist()
+        half = np.arccos(np.clip(C / np.where(rho > 0, rho, 1.0), -1.0, 1.0)).tolist()
         x = x0.copy()
-        x[i] = theta[:, 0]
+        theta = []
+        for k, var in enumerate(self.actuators.tolist()):
+            options = ((base[k] + half[k],), (base[k] - half[k],))
+            chosen = self._pick(options, x0, [var])
+            if chosen is None:
+                return None  # both crank angles outside the motor's limits
+            theta += chosen
+        i = self.actuators
+        x[i] = theta
         target = T[:3, 3].copy() if self.point_task else T
-        if self._joints(T, theta[:, 0], ends, x0, x) and kin.mismatch(x, target) < 10 * kin.tol:
+        if self._joints(T, theta, ends, x0, x) and kin.mismatch(x, target) < 10 * kin.tol:
             return x
         x, _, ok = kin._solve_planned(x, target, fixed=i)  # shapes without a closed form
         return x if ok else None
@@ -353,17 +371,20 @@ class CrankLegs:
                     a2, c2 = (ea + 1) % 3, (ea + 2) % 3
                     rows.append(end["var"])
                     options[0].append(math.atan2(Q[c2, a2], Q[a2, a2]))
-            chosen, ok = _nearest(
-                np.array(options)[:, None, :],
-                x0[rows][None, :],
-                kin.lo[rows][None, :],
-                kin.hi[rows][None, :],
-                kin.periodic[rows][None, :],
-            )
-            if not ok[0] or not all(r in kin._steerable_set for r in rows):
+            chosen = self._pick(options, x0, rows)
+            if chosen is None or not all(r in kin._steerable_set for r in rows):
                 return False
-            x[rows] = chosen[0]
+            x[rows] = chosen
         return True
+
+    def _pick(self, options, x0: np.ndarray, rows: list[int]) -> list[float] | None:
+        return _pick(
+            options,
+            [float(x0[r]) for r in rows],
+            [self._lo[r] for r in rows],
+            [self._hi[r] for r in rows],
+            [self._periodic[r] for r in rows],
+        )
 
     def forward(self, T0: np.ndarray, theta: np.ndarray, tol: float, max_iter: int = 50):
         """Platform pose with these crank angles, by Newton on its position from ``T0``'s
@@ -376,17 +397,12 @@ class CrankLegs:
         d = np.sqrt((diff * diff).sum(1))
         r = d - self.rod
         cost = float(r @ r)
-        legs = r.size
         for _ in range(max_iter):
             if max(map(abs, r.tolist())) < tol:
                 break
             J = diff / d[:, None]
-            try:
-                if legs >= 3:
-                    step = np.linalg.solve(J.T @ J, -(J.T @ r))
-                else:
-                    step = -(J.T @ np.linalg.solve(J @ J.T, r))
-            except np.linalg.LinAlgError:
+            step = _position_step(J, r)
+            if step is None:
                 break  # a singular configuration: no usable direction
             for _halving in range(12):
                 p_new = p + step
@@ -404,3 +420,30 @@ class CrankLegs:
         T[:3, 3] = p
         err = max(map(abs, r.tolist()))
         return T, err, err < tol
+
+
+def _position_step(J: np.ndarray, r: np.ndarray) -> np.ndarray | None:
+    """The Newton step ``s`` of a position (3 unknowns) with ``J·s = -r``: exact for three
+    rows (by cross products), the least change for two, least squares for more; None where
+    ``J`` is singular.  Plain floats for the small cases: numpy's solver costs more."""
+    if len(r) == 3:
+        (a, b, c), (r0, r1, r2) = J.tolist(), r.tolist()
+        bc = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
+        ca = (c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0])
+        ab = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+        det = a[0] * bc[0] + a[1] * bc[1] + a[2] * bc[2]
+        if abs(det) < 1e-12:
+            return None
+        return np.array([-(r0 * bc[k] + r1 * ca[k] + r2 * ab[k]) / det for k in range(3)])
+    if len(r) == 2:
+        (a, b), (r0, r1) = J.tolist(), r.tolist()
+        aa, ab, bb = sum(v * v for v in a), sum(u * v for u, v in zip(a, b)), sum(v * v for v in b)
+        det = aa * bb - ab * ab
+        if abs(det) < 1e-12:
+            return None
+        y0, y1 = (bb * r0 - ab * r1) / det, (aa * r1 - ab * r0) / det  # (J·Jᵀ)⁻¹·r
+        return np.array([-(y0 * a[k] + y1 * b[k]) for k in range(3)])
+    try:
+        return np.linalg.solve(J.T @ J, -(J.T @ r))
+    except np.linalg.LinAlgError:
+        return None

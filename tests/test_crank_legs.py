@@ -1,0 +1,169 @@
+"""Crank legs (a motor turning a crank that carries a fixed-length rod to the platform) on
+robots that are not examples: they are recognised from the frames, solved in closed form,
+checked against independent geometry, and left to the numeric solver where the platform
+turns (their forward kinematics assumes it does not)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mperl_compiler import pipeline
+from mperl_compiler.frontend import load
+from mperl_compiler.model.closed_form import crank_legs
+from mperl_compiler.runtime.core import Kinematics
+from tests.robots import import_controller
+
+DELTA = """
+Top = Link()
+M1 = Revolute(pitch in (-0.8, 1.5), actuated)
+M2 = Revolute(pitch in (-0.8, 1.5), actuated)
+M3 = Revolute(pitch in (-0.8, 1.5), actuated)
+Leg1 = M1 -> Beam(length=0.25) -> Revolute(pitch) -> Parallelogram(length=0.5) -> Link(x=-0.04) -> Top
+Leg2 = M2 -> Beam(length=0.25) -> Revolute(pitch) -> Parallelogram(length=0.5) -> Link(x=-0.04, yaw=-2*pi/3) -> Top
+Leg3 = M3 -> Beam(length=0.25) -> Revolute(pitch) -> Parallelogram(length=0.5) -> Link(x=-0.04, yaw=2*pi/3) -> Top
+Anchor(M1, (0.15, 0, 0.1))
+Anchor(M2, (0.15*cos(2*pi/3), 0.15*sin(2*pi/3), 0.1), rpy=(0, 0, 2*pi/3))
+Anchor(M3, (0.15*cos(2*pi/3), -0.15*sin(2*pi/3), 0.1), rpy=(0, 0, -2*pi/3))
+EndEffector(Top)
+Home(Top, (0, 0, -0.35))
+"""
+
+FIVE_BAR = """
+B0 = Beam(length=0.8)
+B1 = Beam(length=1.1)
+C0 = Beam(length=0.9)
+C1 = Beam(length=1.0)
+R0 = Revolute(yaw in (-pi, pi), actuated)
+S0 = Revolute(yaw in (-pi, pi), actuated)
+Tip = Revolute()
+Arm1 = R0 -> B0 -> Revolute() -> B1 -> Tip
+Arm2 = S0 -> C0 -> Revolute() -> C1 -> Tip
+Anchor(R0, (0, 0, 0))
+Anchor(S0, (1.5, 0, 0), rpy=(0, 0, pi))
+EndEffector(Tip)
+Home(Tip, (0.7, 1.2, 0))
+"""
+
+# Three cranks with hinged rods to a triangular platform that turns as it moves (3-RRR).
+PLANAR_3RRR = """
+Top = Link()
+Leg1 = Revolute(yaw in (-pi, pi), actuated) -> Beam(length=0.5) -> Revolute() -> Beam(length=0.5) -> Revolute() -> Link(x=-0.15) -> Top
+Leg2 = Revolute(yaw in (-pi, pi), actuated) -> Beam(length=0.5) -> Revolute() -> Beam(length=0.5) -> Revolute() -> Link(x=-0.15, yaw=2*pi/3) -> Top
+Leg3 = Revolute(yaw in (-pi, pi), actuated) -> Beam(length=0.5) -> Revolute() -> Beam(length=0.5) -> Revolute() -> Link(x=-0.15, yaw=-2*pi/3) -> Top
+Anchor(Leg1.head, (0, 0, 0))
+Anchor(Leg2.head, (1.2, 0, 0), rpy=(0, 0, 2*pi/3))
+Anchor(Leg3.head, (0.6, 1.0, 0), rpy=(0, 0, -2*pi/3))
+EndEffector(Top)
+Home(Top, (0.6, 0.35, 0), rpy=(0, 0, 0))
+"""
+
+
+def _compile(tmp_path, name: str, text: str):
+    a = pipeline.analyse(load(f"{name}.mperl", text), {})
+    return a, import_controller(a, str(tmp_path), name)
+
+
+def _targets(a, count: int, seed: int, spread: float):
+    """Reachable targets drawn with the numeric closure solver alone (no crank code): the
+    home configuration perturbed and projected back onto the closures, in home's mode."""
+    runtime = {k: v for k, v in a.runtime.items() if k != "cranks"}
+    kin = Kinematics(runtime)
+    rng = np.random.default_rng(seed)
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 2.0)
+    out = []
+    while len(out) < count:
+        x = a.home.copy()
+        x[kin.solvable] += rng.uniform(-0.5, 0.5, kin.solvable.size) * spread * span[kin.solvable]
+        x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
+        if not ok or kin.min_singular_value(x) < 1e-2:
+            continue
+        start = a.home.copy()
+        start[kin.actuated] = x[kin.actuated]
+        y, _, ok = kin.follow(a.home, start, rng)
+        if ok and kin.same_task_pose(kin.pose(y), kin.pose(x)):
+            out.append(x)
+    return kin, out
+
+
+def _delta_closed_form(p, phi, R=0.15, r=0.04, upper=0.25, fore=0.5, z0=0.1):
+    """Textbook delta IK for one arm (arm plane at angle ``phi``): the elbow circle about the
+    motor axis meets the sphere of radius ``fore`` about the wrist point."""
+    c, s = math.cos(phi), math.sin(phi)
+    x = c * p[0] + s * p[1] + r - R  # wrist relative to the motor, in the arm's plane frame
+    y = -s * p[0] + c * p[1]
+    z = p[2] - z0
+    # elbow = (upper·cos θ, 0, -upper·sin θ) for pitch θ (rotation about y turns x down)
+    k = (x * x + y * y + z * z + upper * upper - fore * fore) / (2 * upper)
+    rho = math.hypot(x, z)
+    base = math.atan2(-z, x)
+    half = math.acos(k / rho)
+    return base + half, base - half
+
+
+def test_a_delta_of_other_dimensions_is_solved_by_its_cranks(tmp_path):
+    a, mod = _compile(tmp_path, "delta2", DELTA)
+    assert "cranks" in a.runtime
+    assert [leg["shape"]["kind"] for leg in a.runtime["cranks"]["legs"]] == ["parallelogram"] * 3
+    kin, configs = _targets(a, 40, seed=3, spread=0.4)
+    phis = [0.0, 2 * math.pi / 3, -2 * math.pi / 3]
+    for x in configs:
+        robot = mod.Robot()
+        p = kin.pose(x)[:3, 3]
+        q = robot.inverse(p)
+        assert np.linalg.norm(robot.forward(q)[:3, 3] - p) < 1e-8
+        for i, phi in enumerate(phis):
+            got = q[f"M{i + 1}.pitch"]
+            sols = _delta_closed_form(p, phi)
+            assert min(abs(math.remainder(got - s, 2 * math.pi)) for s in sols) < 1e-7
+
+
+def test_an_unequal_five_bar_against_circle_intersections(tmp_path):
+    a, mod = _compile(tmp_path, "fivebar2", FIVE_BAR)
+    assert "cranks" in a.runtime
+    kin, configs = _targets(a, 40, seed=4, spread=0.3)
+    for x in configs:
+        robot = mod.Robot()
+        p = kin.pose(x)[:3, 3]
+        q = robot.inverse(p)
+        assert np.linalg.norm(robot.forward(q)[:3, 3] - p) < 1e-8
+        for name, base, yaw, l0, l1 in (
+            ("R0.yaw", (0, 0), 0.0, 0.8, 1.1),
+            ("S0.yaw", (1.5, 0), math.pi, 0.9, 1.0),
+        ):
+            dx, dy = p[0] - base[0], p[1] - base[1]
+            d = math.hypot(dx, dy)
+            heading = math.atan2(dy, dx) - yaw
+            # law of cosines: the shoulder angle between the tip direction and the upper arm
+            inner = math.acos((l0 * l0 + d * d - l1 * l1) / (2 * l0 * d))
+            sols = [heading + inner, heading - inner]
+            assert min(abs(math.remainder(q[name] - s, 2 * math.pi)) for s in sols) < 1e-7
+
+
+def test_a_turning_platform_is_left_to_the_numeric_solver(tmp_path):
+    """A 3-RRR's platform turns as it translates: Newton on its position alone would be
+    wrong, so the compiler does not use crank legs there, and IK still round-trips."""
+    a, mod = _compile(tmp_path, "rrr3", PLANAR_3RRR)
+    assert crank_legs(a.runtime) is not None  # the legs have the shape ...
+    assert "cranks" not in a.runtime  # ... but the platform turns
+    kin, configs = _targets(a, 10, seed=5, spread=0.2)
+    for x in configs:
+        robot = mod.Robot()
+        T = kin.pose(x)
+        target = T[:3, 3].copy() if len(a.runtime["task_rows"]) == 3 else T
+        q = robot.inverse(target)
+        pose = robot.forward(q)
+        assert np.max(np.abs((pose[:3, 3] - T[:3, 3]))) < 1e-7
+
+
+@pytest.mark.parametrize("text", [DELTA, FIVE_BAR])
+def test_crank_and_numeric_forward_kinematics_agree(tmp_path, text):
+    """forward() through the cranks against the generic closure solver from the same state."""
+    a, mod = _compile(tmp_path, "agree", text)
+    kin, configs = _targets(a, 15, seed=6, spread=0.3)
+    for x in configs:
+        robot = mod.Robot()
+        pose = robot.forward({n: x[kin.index[n]] for n in robot.actuators})
+        assert np.max(np.abs(pose[:3, 3] - kin.pose(x)[:3, 3])) < 1e-8
