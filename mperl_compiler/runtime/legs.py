@@ -207,24 +207,24 @@ class DistanceLegs:
         return arm, diff, np.sqrt((diff * diff).sum(1))
 
     def forward(self, T0: np.ndarray, lengths: np.ndarray, tol: float, max_iter: int = 50):
-        """Platform pose with these leg lengths, by Gauss–Newton from ``T0`` (the current
-        pose, so the nearest assembly), halving steps that would not reduce the error."""
+        """Platform pose with these leg lengths, by Newton from ``T0`` (the current pose, so
+        the nearest assembly), halving steps that would not reduce the error.  The inverse
+        Jacobian is kept while the error falls fast (a chord step costs a matrix-vector
+        product) and recomputed when it does not."""
         R, p = T0[:3, :3], T0[:3, 3]
         arm, diff, d = self._reach(R, p)
         r = d - lengths
         cost = float(r @ r)
-        J = np.empty((r.size, 6))
-        square = r.size == 6
+        step_map = None  # (J⁻¹ or the least-squares pseudo-inverse) at a recent iterate
         for _ in range(max_iter):
             if max(map(abs, r.tolist())) < tol:
                 break
-            u = diff / d[:, None]
-            J[:, :3] = u  # ∂d/∂p
-            J[:, 3:] = arm[:, _I1] * u[:, _I2] - arm[:, _I2] * u[:, _I1]  # ∂d/∂ω = (R·g) × u
-            try:  # six legs: Newton; more (a cable robot): Gauss–Newton
-                step = np.linalg.solve(J, -r) if square else np.linalg.solve(J.T @ J, -(J.T @ r))
-            except np.linalg.LinAlgError:  # a singular pose: regularised normal equations
-                step = np.linalg.solve(J.T @ J + 1e-12 * np.eye(6), -(J.T @ r))
+            if step_map is None:
+                step_map = self._inverse_jacobian(arm, diff, d)
+                if step_map is None:
+                    break
+                fresh = True
+            step = -(step_map @ r)
             for _halving in range(12):
                 R_new = axis_angle_matrix(step[3:]) @ R
                 p_new = p + step[:3]
@@ -232,23 +232,41 @@ class DistanceLegs:
                 r_new = d_new - lengths
                 cost_new = float(r_new @ r_new)
                 if cost_new < cost:
-                    R, p, arm, diff, d, r, cost = (
-                        R_new,
-                        p_new,
-                        arm_new,
-                        diff_new,
-                        d_new,
-                        r_new,
-                        cost_new,
-                    )
+                    break
+                if not fresh:  # an old Jacobian: renew it before shortening the step
                     break
                 step = step * 0.5
             else:
                 break
+            if cost_new >= cost:
+                step_map = None
+                continue
+            if cost_new > 0.0625 * cost:  # the error fell less than 4-fold: renew J
+                step_map = None
+            R, p, arm, diff, d, r, cost = R_new, p_new, arm_new, diff_new, d_new, r_new, cost_new
+            fresh = False
         T = np.empty((4, 4))
         T[:3, :3], T[:3, 3], T[3] = R, p, (0.0, 0.0, 0.0, 1.0)
         err = max(map(abs, r.tolist()))
         return T, err, err < tol
+
+    @staticmethod
+    def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:
+        """The map from length errors to the pose step: ``J⁻¹`` for six legs, the
+        least-squares ``(JᵀJ)⁻¹Jᵀ`` for more (a cable robot), the least change
+        ``Jᵀ(JJᵀ)⁻¹`` for fewer (a planar platform's three); None at a singular pose."""
+        u = diff / d[:, None]
+        J = np.empty((u.shape[0], 6))
+        J[:, :3] = u  # ∂d/∂p
+        J[:, 3:] = arm[:, _I1] * u[:, _I2] - arm[:, _I2] * u[:, _I1]  # ∂d/∂ω = (R·g) × u
+        try:
+            if J.shape[0] == 6:
+                return np.linalg.inv(J)
+            if J.shape[0] > 6:
+                return np.linalg.solve(J.T @ J, J.T)
+            return J.T @ np.linalg.inv(J @ J.T)
+        except np.linalg.LinAlgError:
+            return None
 
 
 _I1, _I2 = np.array([1, 2, 0]), np.array([2, 0, 1])  # row-wise a × b = a[I1]·b[I2] − a[I2]·b[I1]

@@ -412,7 +412,18 @@ class RobotBase:
                     live_check(x1, tb)
                     return x1, (d / h if h > 0 else rate)
             if depth >= max_depth:
-                if x1 is None and blocked:
+                if x1 is not None:
+                    # A jump: where a joint is about to reach its limit, the solver has
+                    # taken the other branch, within limits, instead of stopping there.
+                    margin = max(1e-6, growth * (rate or 0.0) * h)
+                    bounded = ~kin.periodic[kin.solvable]
+                    xs = x[kin.solvable]
+                    near = bounded & (
+                        (xs <= kin.lo[kin.solvable] + margin)
+                        | (xs >= kin.hi[kin.solvable] - margin)
+                    )
+                    blocked[:] = [kin.names[i] for i in kin.solvable[near]]
+                if blocked:
                     limit = "reaches its limit" if len(blocked) == 1 else "reach their limits"
                     raise Unreachable(
                         f"the path leaves the workspace at {describe(tb)}: {', '.join(blocked)}"
