@@ -281,10 +281,11 @@ class CrankLegs:
     ``(R, p)``: ``|p + R·g − e(θ)| = rod``.  Inverse kinematics: the crank angle is the
     intersection of that circle with the sphere of radius ``rod`` about ``p + R·g``
     (``A·cos θ + B·sin θ = C``, two solutions, the one nearest the current angle inside its
-    limits); the passive joints of each leg, now a chain with both ends known, are polished
-    by the block solver.  Forward kinematics: Newton on the platform position alone (the
-    compiler only recognises these legs where the platform keeps its orientation or meets
-    the legs in one point).
+    limits); the passive joints of each leg, now a chain with both ends known, follow in
+    closed form for the shapes ``_joints`` knows (elbow hinge + parallelogram, elbow hinge +
+    rod + hinge) and from the block solver otherwise; every answer is checked against all
+    closures.  Forward kinematics: Newton on the platform position alone (the compiler only
+    uses these legs where the platform keeps its orientation or meets the legs in one point).
     """
 
     exact = False  # where these fail (a configuration they do not cover), the numeric solver runs
