@@ -165,13 +165,16 @@ def _platform_keeps_orientation(kin: Kinematics, home: np.ndarray, cranks: dict)
     rng = np.random.default_rng(2)
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
     R0 = kin.pose(home)[:3, :3]
+    checked = 0
     for _ in range(6):
         x = home.copy()
         x[kin.solvable] += rng.uniform(-0.1, 0.1, kin.solvable.size) * span[kin.solvable]
         x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
-        if ok and np.max(np.abs(kin.pose(x)[:3, :3] - R0)) > 1e-8:
-            return False
-    return True
+        if ok:
+            if np.max(np.abs(kin.pose(x)[:3, :3] - R0)) > 1e-8:
+                return False
+            checked += 1
+    return checked >= 3  # too few assembled samples to tell: keep the numeric solver
 
 
 def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarray) -> Mobility:
