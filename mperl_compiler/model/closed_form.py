@@ -50,7 +50,8 @@ def _leg(frame: dict) -> dict | None:
 def distance_legs(runtime: dict) -> dict | None:
     """The ``legs`` data for ``runtime/legs.py``, or None if the robot does not qualify."""
     frames = runtime["frames"]
-    ee = _leg(frames[runtime["end_effector"]])
+    ee_frame = frames[runtime["end_effector"]]
+    ee = _leg(ee_frame)
     if ee is None:
         return None
     legs = [
@@ -65,14 +66,10 @@ def distance_legs(runtime: dict) -> dict | None:
     for closure in runtime["closures"]:
         if closure["kind"] != "pose":
             return None
-        a = frames[closure["a"]]
         other = _leg(frames[closure["b"]])
-        platform = _leg(a)
-        if other is None or platform is None or platform["ops"] != ee["ops"]:
+        C = _platform_offset(ee_frame, frames[closure["a"]], pose=True)  # frame a = EE · C
+        if other is None or C is None:
             return None
-        if not np.allclose(platform["M0"], ee["M0"], atol=1e-12):
-            return None
-        C = np.linalg.inv(ee["Mk"]) @ platform["Mk"]  # frame a = EE · C
         legs.append(
             {
                 "M0": other["M0"],

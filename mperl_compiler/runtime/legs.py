@@ -29,19 +29,20 @@ from .core import axis_angle_matrix
 
 
 def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarray, periodic):
-    """Per leg, the option (rows of angle triples, each wrapped by 2π towards ``near``)
-    closest to ``near`` with every angle inside its limits (a full-turn joint has none: its
-    angle is wrapped into its range).  ``options``: (k, L, m).  Returns the chosen (L, m)
-    angles and a mask of the legs where some option fits."""
-    wrapped = options + 2 * np.pi * np.round((near - options) / (2 * np.pi))
-    fits = periodic | ((wrapped >= lo - 1e-12) & (wrapped <= hi + 1e-12))
-    inside = np.all(fits, axis=2)  # (k, L)
-    cost = np.where(inside, np.sum((wrapped - near) ** 2, axis=2), np.inf)
-    pick = np.argmin(cost, axis=0)
-    legs = np.arange(options.shape[1])
-    chosen = wrapped[pick, legs]
-    chosen = np.where(periodic, lo + np.mod(chosen - lo, 2 * np.pi), chosen)
-    return chosen, np.isfinite(cost[pick, legs])
+    """``_pick`` for every leg: ``options`` (k, L, m), the rest (L, m).  Returns the chosen
+    (L, m) angles (a leg where nothing fits keeps ``near``) and a mask of the legs where some
+    option fits."""
+    legs = options.shape[1]
+    chosen = np.array(near, dtype=float)
+    ok = np.zeros(legs, dtype=bool)
+    per_leg = np.swapaxes(options, 0, 1).tolist()  # (L, k, m)
+    for leg, leg_options, n, low, high, per in zip(
+        range(legs), per_leg, near.tolist(), lo.tolist(), hi.tolist(), periodic.tolist()
+    ):
+        values = _pick(leg_options, n, low, high, per)
+        if values is not None:
+            chosen[leg], ok[leg] = values, True
+    return chosen, ok
 
 
 def _pick(options, near, lo, hi, periodic) -> list[float] | None:
@@ -116,10 +117,6 @@ class DistanceLegs:
         self.hinge1 = np.array([leg["end"][0] for leg in hinged], dtype=int)
 
     # ---- inverse: one platform pose -> every variable
-    def lengths(self, T: np.ndarray) -> np.ndarray:
-        ends = self.g @ T[:3, :3].T + T[:3, 3]
-        return np.linalg.norm(ends - self.o0, axis=1)
-
     def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
         """All leg variables reaching platform pose ``T``, angles nearest ``x0``; None where
         a leg cannot (length or angle out of its limits).  All legs at once."""
