@@ -162,35 +162,35 @@ def _platform_keeps_orientation(kin: Kinematics, home: np.ndarray, cranks: dict)
     assembled configurations spread around home (a delta's parallelograms keep it level)."""
     if not any(np.any(np.abs(leg["point"]) > 1e-12) for leg in cranks["legs"]):
         return True
-    rng = np.random.default_rng(2)
-    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
     R0 = kin.pose(home)[:3, :3]
-    checked = 0
-    for _ in range(6):
+    samples = _assembled_near(kin, home, count=6, spread=0.1, seed=2)
+    if any(np.max(np.abs(kin.pose(x)[:3, :3] - R0)) > 1e-8 for x in samples):
+        return False
+    return len(samples) >= 3  # too few assembled samples to tell: keep the numeric solver
+
+
+def _assembled_near(
+    kin: Kinematics, home: np.ndarray, count: int, spread: float, seed: int
+) -> list[np.ndarray]:
+    """Of ``count`` tries, the configurations assembled from ``home`` with every solvable
+    variable moved by up to ``spread`` of its range (then projected onto the closures)."""
+    rng = np.random.default_rng(seed)
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
+    out = []
+    for _ in range(count):
         x = home.copy()
-        x[kin.solvable] += rng.uniform(-0.1, 0.1, kin.solvable.size) * span[kin.solvable]
+        x[kin.solvable] += rng.uniform(-spread, spread, kin.solvable.size) * span[kin.solvable]
         x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
         if ok:
-            if np.max(np.abs(kin.pose(x)[:3, :3] - R0)) > 1e-8:
-                return False
-            checked += 1
-    return checked >= 3  # too few assembled samples to tell: keep the numeric solver
+            out.append(x)
+    return out
 
 
 def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarray) -> Mobility:
     """Mobility at a generic configuration: home may sit on a singularity (a UR5 at zero
     has its wrist axes aligned), which would under-count freedoms; a few assembled
     configurations near it are measured too and the most mobile one is kept."""
-    rng = np.random.default_rng(1)
-    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
-    candidates = []
-    for _ in range(3):
-        x = home.copy()
-        x[kin.solvable] += rng.uniform(-0.05, 0.05, kin.solvable.size) * span[kin.solvable]
-        x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
-        if not ok:
-            continue
-        candidates.append(x)
+    candidates = _assembled_near(kin, home, count=3, spread=0.05, seed=1)
     candidates.append(home)  # last: among equals, a generic configuration wins
     results = [analyse_mobility(model, g, kin, x) for x in candidates]
     return max(results, key=lambda m: (m.dof, m.independent_actuators, -len(m.free_motions)))

@@ -271,6 +271,17 @@ class Closure:
         J_axis = -_skew_apply(za, Ja[:, 3:]) + _skew_apply(zb, Jb[:, 3:])
         return np.concatenate([r_pos, za - zb], 1), np.concatenate([J_pos, J_axis], 1)
 
+    def mismatch(self, poses) -> float:
+        """Largest difference of the compared entries of the two poses (no Jacobians)."""
+        Ta, Tb = poses[self.a][0], poses[self.b][0]
+        if self.kind == "pose":
+            d = Ta[:3] - Tb[:3]
+        elif self.kind == "position":
+            d = Ta[:3, 3] - Tb[:3, 3]
+        else:
+            d = np.concatenate([Ta[:3, 3] - Tb[:3, 3], Ta[:3, self.axis] - Tb[:3, self.axis]])
+        return float(np.max(np.abs(d)))
+
 
 def task_residual(T: np.ndarray, J: np.ndarray, target: np.ndarray):
     """End-effector error against a 3-vector (position) or a 4x4 (pose) target."""
@@ -477,16 +488,7 @@ class Kinematics:
             T = poses[self.ee][0]
             d = T[:3, 3] - target if target.shape == (3,) else T[:3] - target[:3]
             worst = float(np.max(np.abs(d)))
-        for c in self.closures:
-            Ta, Tb = poses[c.a][0], poses[c.b][0]
-            if c.kind == "pose":
-                d = Ta[:3] - Tb[:3]
-            elif c.kind == "position":
-                d = Ta[:3, 3] - Tb[:3, 3]
-            else:
-                d = np.concatenate([Ta[:3, 3] - Tb[:3, 3], Ta[:3, c.axis] - Tb[:3, c.axis]])
-            worst = max(worst, float(np.max(np.abs(d))))
-        return worst
+        return max([worst] + [c.mismatch(poses) for c in self.closures])
 
     def closure_error(self, x: np.ndarray) -> float:
         if not self.closures:
@@ -514,10 +516,9 @@ class Kinematics:
             err = self.closure_error(x0)
             return x0, err, err < 1e-7
         if self.legs is not None:
-            act = self.legs.actuators
-            T, err, ok = self.legs.forward(self.pose(x0), x0[act], tol)
-            x = self.legs.solve(T, x0) if ok else None
-            if x is not None and float(np.max(np.abs(x[act] - x0[act]))) < 1e-9:
+            T, err, ok = self.legs.forward(self.pose(x0), x0[self.legs.actuators], tol)
+            x = self._legs_at(T, x0) if ok else None
+            if x is not None:
                 return x, err, True
         fun = functools.partial(self.residual, closures=self.closures)
         best = (x0, math.inf, False)
@@ -548,8 +549,8 @@ class Kinematics:
             T = self._follow_pose(self.pose(x), x[act], target[act])
             start = x.copy()
             start[act] = target[act]
-            solved = self.legs.solve(T, start) if T is not None else None
-            if solved is not None and float(np.max(np.abs(solved[act] - target[act]))) < 1e-9:
+            solved = self._legs_at(T, start) if T is not None else None
+            if solved is not None:
                 return solved, 0.0, True
             if self.legs.exact:
                 return x, math.inf, False
@@ -628,6 +629,15 @@ class Kinematics:
         if not ok:
             return False
         return self.same_task_pose(self.pose(assembled), self.pose(x))
+
+    def _legs_at(self, T: np.ndarray, start: np.ndarray) -> np.ndarray | None:
+        """The closed-form legs' configuration at platform pose ``T`` with ``start``'s
+        actuator values (angles nearest ``start``'s), or None if it has other ones."""
+        act = self.legs.actuators
+        x = self.legs.solve(T, start)
+        if x is None or float(np.max(np.abs(x[act] - start[act]))) >= 1e-9:
+            return None
+        return x
 
     def _follow_pose(self, T: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray | None:
         """The platform pose reached by changing the leg lengths from ``a0`` to ``a1`` in small
