@@ -53,6 +53,27 @@ def tracking(mod, task: str, steps: int = 60, seed: int = 3) -> float:
     return statistics.median(times) * 1e6 if times else float("nan")
 
 
+def batched(mod, kin, configs, task: str, copies: int = 10):
+    """``inverse_many`` from home on the targets, ``copies`` times over in one call (each
+    entry solved in full: nothing is cached): time per target, and the share whose
+    ``forward`` lands on its target within 1e-6."""
+    poses = [kin.pose(x) for x in configs] * copies
+    targets = [T[:3, 3].copy() if task == "position" else T for T in poses]
+    robot = mod.Robot()
+    t0 = time.perf_counter()
+    values, reached = robot.inverse_many(targets)
+    per_target = (time.perf_counter() - t0) / len(targets) * 1e6
+    good = 0
+    for T, row, ok in zip(poses, values, reached):
+        if ok:
+            pose = robot.forward(dict(zip(robot.actuators, row)))
+            err = np.max(np.abs(pose[:3, 3] - T[:3, 3]))
+            if task == "pose":
+                err = max(err, np.max(np.abs(pose[:3, :3] - T[:3, :3])))
+            good += err < 1e-6
+    return per_target, good / len(targets), len(targets)
+
+
 def percentile(values, p):
     return float(np.percentile(values, p))
 
@@ -83,8 +104,12 @@ def bench(stem: str, count: int):
             err = max(err, np.max(np.abs(pose[:3, :3] - T[:3, :3])))
         ok += err < 1e-6
     track = tracking(mod, a.mobility.task)
+    batch_us, batch_ok, batch_n = batched(mod, kin, configs, a.mobility.task)
     return {
         "robot": stem,
+        "batch_us": batch_us,
+        "batch_success": batch_ok,
+        "batch_n": batch_n,
         "track_ik_median_us": track,
         "ik_median_us": statistics.median(ik_times) * 1e6,
         "ik_p90_us": percentile(ik_times, 90) * 1e6,
@@ -103,15 +128,18 @@ def main() -> None:
     rows = [bench(stem, args.count) for stem in (args.only or EXAMPLES)]
     print(
         "| robot | IK median µs | IK p90 µs | FK median µs | FK p90 µs | success |"
-        " IK tracking, median µs | paper IK LS ms | paper IK CCD ms | paper FK ms |"
+        " IK tracking, median µs | IK batched, µs per target (success) |"
+        " paper IK LS ms | paper IK CCD ms | paper FK ms |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         p = paper_row(r["robot"])
         print(
             f"| {r['robot']} | {r['ik_median_us']:.0f} | {r['ik_p90_us']:.0f} | "
             f"{r['fk_median_us']:.0f} | {r['fk_p90_us']:.0f} | {100 * r['success']:.1f} % "
-            f"(n={r['n']}) | {r['track_ik_median_us']:.0f} | {p.get('ik_least_squares_ms', '-')} | {p.get('ik_ccd_ms', '-')} | "
+            f"(n={r['n']}) | {r['track_ik_median_us']:.0f} | {r['batch_us']:.0f}"
+            f" ({100 * r['batch_success']:.1f} %, n={r['batch_n']}) |"
+            f" {p.get('ik_least_squares_ms', '-')} | {p.get('ik_ccd_ms', '-')} | "
             f"{p.get('fk_dreal_ms', '-')} |"
         )
 

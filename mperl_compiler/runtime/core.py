@@ -507,16 +507,23 @@ class Kinematics:
 
     # ---- forward kinematics: passive parameters from the actuators
     def assemble(
-        self, x0: np.ndarray, rng: np.random.Generator, restarts: int = 8, tol: float | None = None
+        self,
+        x0: np.ndarray,
+        rng: np.random.Generator,
+        restarts: int = 8,
+        tol: float | None = None,
+        platform: np.ndarray | None = None,
     ):
         """Solve the passive parameters of ``x0`` (actuators fixed), nearest ``x0`` first, to
-        ``tol`` (the model's tolerance by default)."""
+        ``tol`` (the model's tolerance by default); closed-form legs start their Newton
+        from ``platform`` (a pose; by default ``x0``'s end-effector pose)."""
         tol = self.tol if tol is None else tol
         if not self.closures or self.passive.size == 0:
             err = self.closure_error(x0)
             return x0, err, err < 1e-7
         if self.legs is not None:
-            T, err, ok = self.legs.forward(self.pose(x0), x0[self.legs.actuators], tol)
+            start = self.pose(x0) if platform is None else platform
+            T, err, ok = self.legs.forward(start, x0[self.legs.actuators], tol)
             x = self._legs_at(T, x0) if ok else None
             if x is not None:
                 return x, err, True
@@ -542,8 +549,11 @@ class Kinematics:
         assembled is halved; never a random restart, which could land in another mode."""
         if not self.closures or self.passive.size == 0 or self.redundant:
             # Redundant actuation (8 cables, 6 freedoms): values between two assemblies do
-            # not assemble, so there is no path to follow; solve from here at once.
-            return self.assemble(target, rng, restarts=0)
+            # not assemble, so there is no path to follow; solve from here at once (closed-
+            # form legs from the current platform pose: ``target``'s own end-effector pose
+            # mixes its new lengths with the old angles).
+            platform = self.pose(x) if self.legs is not None else None
+            return self.assemble(target, rng, restarts=0, platform=platform)
         if self.legs is not None:  # closed-form legs: follow the platform pose, then solve once
             act = self.legs.actuators
             T = self._follow_pose(self.pose(x), x[act], target[act])
@@ -601,6 +611,65 @@ class Kinematics:
             # there from here without passing a singularity, so it is not reachable from here.
             return other_mode, 0.0, False
         return best[0], best[1], False
+
+    def solve_targets(self, x0: np.ndarray, targets: np.ndarray, rng):
+        """``solve_target`` from ``x0`` for every one of ``targets`` (B, 3) or (B, 4, 4): the
+        configurations (B, n) and a mask of the reached ones.  A platform robot's
+        closed-form legs, and the following of its motors that checks the assembly mode, run
+        for all targets at once; whatever that does not settle is solved one by one."""
+        X = np.repeat(x0[None], len(targets), axis=0)
+        ok = np.zeros(len(targets), dtype=bool)
+        if getattr(self.legs, "batched", False) and self.solver == "lm" and len(targets):
+            T = targets
+            if targets.shape[1:] == (3,):  # a point keeps the current orientation
+                T = np.repeat(self.pose(x0)[None], len(targets), axis=0)
+                T[:, :3, 3] = targets
+            X, ok = self.legs.solve_many(T, x0)
+            ok[ok] = self._same_assembly_many(x0, X[ok])
+        for b in np.flatnonzero(~ok):
+            X[b], _, ok[b] = self.solve_target(x0, targets[b], rng)
+        return X, ok
+
+    def _same_assembly_many(self, x0: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """``_same_assembly`` of closed-form legs for many solutions ``X`` at once (a False
+        is only "not shown here": the caller then asks ``_same_assembly`` itself)."""
+        legs, act, B = self.legs, self.legs.actuators, len(X)
+        if B == 0:
+            return np.zeros(0, dtype=bool)
+        poses = self.frames[self.ee].evaluate(X, jacobian=False)[0]
+        if self.redundant:  # no path to follow: assemble at once from each solution's start
+            start = np.repeat(x0[None], B, axis=0)
+            start[:, act] = X[:, act]
+            T0 = np.repeat(self.pose(x0)[None], B, axis=0)
+            T, _, ok = legs.forward_many(T0, X[:, act], np.full(B, self.tol))
+            if ok.any():
+                ok[ok] = self._legs_at_many(T[ok], start[ok])
+        else:  # the steps of ``continuation``, taken by every solution together
+            a0, a1 = x0[act], X[:, act]
+            span = (self.hi - self.lo)[act]
+            n = np.ceil(np.max(np.abs(a1 - a0) / (0.15 * span), axis=1))
+            n = np.clip(n, 1, 12).astype(int)
+            T = np.repeat(self.pose(x0)[None], B, axis=0)
+            ok = np.ones(B, dtype=bool)
+            for k in range(1, int(n.max()) + 1):
+                idx = np.flatnonzero(ok & (k <= n))
+                last = k == n[idx]
+                frac = np.where(last, 1.0, k / n[idx])[:, None]
+                lengths = a0 + (a1[idx] - a0) * frac
+                tol = np.where(last, self.tol, FOLLOW_TOL)
+                T[idx], _, good = legs.forward_many(T[idx], lengths, tol)
+                ok[idx[~good]] = False
+        same = np.abs(T[:, :3, 3] - poses[:, :3, 3]).max(1) < 1e-7
+        if self.task_rows.size != 3:
+            same &= np.abs(T[:, :3, :3] - poses[:, :3, :3]).max((1, 2)) < 1e-7
+        return ok & same
+
+    def _legs_at_many(self, T: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Whether the legs at poses ``T`` have ``start``'s actuator values (``_legs_at``;
+        the rows of ``start`` differ only in those)."""
+        act = self.legs.actuators
+        Y, ok = self.legs.solve_many(T, start[0])
+        return ok & (np.abs(Y[:, act] - start[:, act]).max(1) < 1e-9)
 
     def _solve_legs(self, x0: np.ndarray, target: np.ndarray, same_mode: bool) -> np.ndarray | None:
         """Closed form: a point target keeps the current orientation (the nearest pose)."""

@@ -29,20 +29,18 @@ from .core import axis_angle_matrix
 
 
 def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarray, periodic):
-    """``_pick`` for every leg: ``options`` (k, L, m), the rest (L, m).  Returns the chosen
-    (L, m) angles (a leg where nothing fits keeps ``near``) and a mask of the legs where some
-    option fits."""
-    legs = options.shape[1]
-    chosen = np.array(near, dtype=float)
-    ok = np.zeros(legs, dtype=bool)
-    per_leg = np.swapaxes(options, 0, 1).tolist()  # (L, k, m)
-    for leg, leg_options, n, low, high, per in zip(
-        range(legs), per_leg, near.tolist(), lo.tolist(), hi.tolist(), periodic.tolist()
-    ):
-        values = _pick(leg_options, n, low, high, per)
-        if values is not None:
-            chosen[leg], ok[leg] = values, True
-    return chosen, ok
+    """``_pick`` for arrays (every leg of a batch at once; ``tests/test_crank_legs.py`` holds
+    the two to the same answers): ``options`` (k, N, m), the rest (N, m).  Returns the
+    chosen (N, m) angles and a mask of the rows where some option fits."""
+    wrapped = options + 2 * np.pi * np.round((near - options) / (2 * np.pi))
+    fits = periodic | ((wrapped >= lo - 1e-12) & (wrapped <= hi + 1e-12))
+    inside = np.all(fits, axis=2)  # (k, N)
+    cost = np.where(inside, np.sum((wrapped - near) ** 2, axis=2), np.inf)
+    pick = np.argmin(cost, axis=0)
+    rows = np.arange(options.shape[1])
+    chosen = wrapped[pick, rows]
+    chosen = np.where(periodic, lo + np.mod(chosen - lo, 2 * np.pi), chosen)
+    return chosen, np.isfinite(cost[pick, rows])
 
 
 def _pick(options, near, lo, hi, periodic) -> list[float] | None:
@@ -117,83 +115,78 @@ class DistanceLegs:
         self.hinge1 = np.array([leg["end"][0] for leg in hinged], dtype=int)
 
     # ---- inverse: one platform pose -> every variable
+    batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
+
     def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
         """All leg variables reaching platform pose ``T``, angles nearest ``x0``; None where
-        a leg cannot (length or angle out of its limits).  All legs at once."""
-        kin = self.kin
-        W = T @ self.G  # (L, 4, 4): where each leg's end-rotation frame must be
-        v = np.einsum("lji,lj->li", self.M0[:, :3, :3], W[:, :3, 3] - self.o0)
-        d = np.linalg.norm(v, axis=1)
-        i = self.actuators
-        if np.any(d < 1e-12) or np.any(d < kin.lo[i] - 1e-12) or np.any(d > kin.hi[i] + 1e-12):
-            return None
-        x = x0.copy()
-        x[i] = d
-        if self.spatial.size and not self._spatial(W[self.spatial], v[self.spatial], x0, x):
-            return None
-        if self.planar.size and not self._planar(W[self.planar], v[self.planar], x0, x):
-            return None
-        return x
+        a leg cannot (length or angle out of its limits)."""
+        X, ok = self.solve_many(T[None], x0)
+        return X[0] if ok[0] else None
 
-    def _spatial(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, x: np.ndarray) -> bool:
-        """U/S-P-S legs: base angles point the slide along ``v``, the end's Z-Y-X angles
-        take what is left of the rotation."""
+    def solve_many(self, T: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``solve`` for platform poses ``T`` (B, 4, 4), every leg of every pose at once:
+        the configurations (B, n) and a mask of the poses every leg reaches."""
         kin = self.kin
-        M0R = self.M0[self.spatial, :3, :3]
-        u = v / np.linalg.norm(v, axis=1)[:, None]
+        W = T[:, None] @ self.G  # (B, L, 4, 4): where each leg's end-rotation frame must be
+        v = np.einsum("lji,blj->bli", self.M0[:, :3, :3], W[..., :3, 3] - self.o0)
+        d = np.sqrt((v * v).sum(2))
+        i = self.actuators
+        lo, hi = kin.lo[i], kin.hi[i]
+        # A length beyond its limit by no more than the solver's tolerance is at the limit.
+        ok = np.all((d >= 1e-12) & (d >= lo - kin.tol) & (d <= hi + kin.tol), axis=1)
+        X = np.repeat(x0[None], T.shape[0], axis=0)
+        X[:, i] = np.clip(d, lo, hi)
+        if self.spatial.size:
+            ok &= self._spatial(W[:, self.spatial], v[:, self.spatial], x0, X)
+        if self.planar.size:
+            ok &= self._planar(W[:, self.planar], v[:, self.planar], x0, X)
+        return X, ok
+
+    @staticmethod
+    def _choose(options, x0, rows, kin, batch):
+        """``_nearest`` over a batch: the variables ``rows`` (L, m) of every pose."""
+        tiled = np.tile(rows, (batch, 1))
+        chosen, ok = _nearest(options, x0[tiled], kin.lo[tiled], kin.hi[tiled], kin.periodic[tiled])
+        return chosen.reshape(batch, *rows.shape), ok.reshape(batch, -1).all(1)
+
+    def _spatial(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
+        """U/S-P-S legs: base angles point the slide along ``v``, the end's Z-Y-X angles
+        take what is left of the rotation.  ``W``, ``v``: (B, L, ...)."""
+        kin, batch = self.kin, W.shape[0]
+        W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
+        M0R = np.tile(self.M0[self.spatial, :3, :3], (batch, 1, 1))
+        u = v / np.sqrt((v * v).sum(1))[:, None]
         yaw = np.arctan2(u[:, 1], u[:, 0])
         pitch = np.arctan2(-u[:, 2], np.hypot(u[:, 0], u[:, 1]))
-        b = self.base2
         options = np.stack([np.stack([yaw, pitch], 1), np.stack([yaw + np.pi, np.pi - pitch], 1)])
-        base, ok = _nearest(options, x0[b], kin.lo[b], kin.hi[b], kin.periodic[b])
-        if not np.all(ok):
-            return False
-        roll = np.where(self.has_roll, x0[self.roll], 0.0)
-        R1 = _rot(2, base[:, 0]) @ _rot(1, base[:, 1]) @ _rot(0, roll)
+        base, ok_base = self._choose(options, x0, self.base2, kin, batch)
+        flat = base.reshape(-1, 2)
+        roll = np.tile(np.where(self.has_roll, x0[self.roll], 0.0), batch)
+        R1 = _rot(2, flat[:, 0]) @ _rot(1, flat[:, 1]) @ _rot(0, roll)
         R_end = np.swapaxes(M0R @ R1, 1, 2) @ W[:, :3, :3]
-        e = self.end
-        end, ok = _nearest(_euler_zyx(R_end), x0[e], kin.lo[e], kin.hi[e], kin.periodic[e])
-        if not np.all(ok):
-            return False
-        x[b] = base
-        x[e] = end
-        return True
+        end, ok_end = self._choose(_euler_zyx(R_end), x0, self.end, kin, batch)
+        X[:, self.base2] = base
+        X[:, self.end] = end
+        return ok_base & ok_end
 
-    def _planar(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, x: np.ndarray) -> bool:
+    def _planar(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
         """R-P-R legs: the base hinge points the slide along ``v`` (which must lie in the
         hinge's plane), the end hinge takes the rest (which must be a turn about z)."""
-        kin = self.kin
-        d = np.linalg.norm(v, axis=1)
-        if np.any(np.abs(v[:, 2]) > 1e-9 * np.maximum(d, 1.0)):
-            return False
-        h0, h1 = self.hinge0, self.hinge1
+        kin, batch = self.kin, W.shape[0]
+        d = np.sqrt((v * v).sum(2))
+        ok = np.all(np.abs(v[..., 2]) <= 1e-9 * np.maximum(d, 1.0), axis=1)
+        W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
+        h0, h1 = self.hinge0[:, None], self.hinge1[:, None]
         yaw = np.arctan2(v[:, 1], v[:, 0])
-        base, ok = _nearest(
-            yaw[None, :, None],
-            x0[h0][:, None],
-            kin.lo[h0][:, None],
-            kin.hi[h0][:, None],
-            kin.periodic[h0][:, None],
-        )
-        if not np.all(ok):
-            return False
-        M0R = self.M0[self.planar, :3, :3]
-        R_end = np.swapaxes(M0R @ _rot(2, base[:, 0]), 1, 2) @ W[:, :3, :3]
-        if np.any(np.abs(R_end[:, 2, 2] - 1.0) > 1e-9):
-            return False
+        base, ok_base = self._choose(yaw[None, :, None], x0, h0, kin, batch)
+        M0R = np.tile(self.M0[self.planar, :3, :3], (batch, 1, 1))
+        R_end = np.swapaxes(M0R @ _rot(2, base.reshape(-1)), 1, 2) @ W[:, :3, :3]
+        ok &= np.all(np.abs(R_end[:, 2, 2] - 1.0).reshape(batch, -1) <= 1e-9, axis=1)
         turn = np.arctan2(R_end[:, 1, 0], R_end[:, 0, 0])
-        end, ok = _nearest(
-            turn[None, :, None],
-            x0[h1][:, None],
-            kin.lo[h1][:, None],
-            kin.hi[h1][:, None],
-            kin.periodic[h1][:, None],
-        )
-        if not np.all(ok):
-            return False
-        x[h0] = base[:, 0]
-        x[h1] = end[:, 0]
-        return True
+        end, ok_end = self._choose(turn[None, :, None], x0, h1, kin, batch)
+        X[:, self.hinge0] = base[..., 0]
+        X[:, self.hinge1] = end[..., 0]
+        return ok & ok_base & ok_end
 
     # ---- forward: actuator values -> platform pose, Newton from the current pose
     def _reach(self, R: np.ndarray, p: np.ndarray):
@@ -205,22 +198,17 @@ class DistanceLegs:
 
     def forward(self, T0: np.ndarray, lengths: np.ndarray, tol: float, max_iter: int = 50):
         """Platform pose with these leg lengths, by Newton from ``T0`` (the current pose, so
-        the nearest assembly), halving steps that would not reduce the error.  The inverse
-        Jacobian is kept while the error falls fast (a chord step costs a matrix-vector
-        product) and recomputed when it does not."""
+        the nearest assembly), halving steps that would not reduce the error."""
         R, p = T0[:3, :3], T0[:3, 3]
         arm, diff, d = self._reach(R, p)
         r = d - lengths
         cost = float(r @ r)
-        step_map = None  # (J⁻¹ or the least-squares pseudo-inverse) at a recent iterate
         for _ in range(max_iter):
             if max(map(abs, r.tolist())) < tol:
                 break
+            step_map = self._inverse_jacobian(arm, diff, d)
             if step_map is None:
-                step_map = self._inverse_jacobian(arm, diff, d)
-                if step_map is None:
-                    break
-                fresh = True
+                break
             step = -(step_map @ r)
             for _halving in range(12):
                 R_new = axis_angle_matrix(step[3:]) @ R
@@ -229,19 +217,19 @@ class DistanceLegs:
                 r_new = d_new - lengths
                 cost_new = float(r_new @ r_new)
                 if cost_new < cost:
-                    break
-                if not fresh:  # an old Jacobian: renew it before shortening the step
+                    R, p, arm, diff, d, r, cost = (
+                        R_new,
+                        p_new,
+                        arm_new,
+                        diff_new,
+                        d_new,
+                        r_new,
+                        cost_new,
+                    )
                     break
                 step = step * 0.5
             else:
                 break
-            if cost_new >= cost:
-                step_map = None
-                continue
-            if cost_new > 0.0625 * cost:  # the error fell less than 4-fold: renew J
-                step_map = None
-            R, p, arm, diff, d, r, cost = R_new, p_new, arm_new, diff_new, d_new, r_new, cost_new
-            fresh = False
         T = np.empty((4, 4))
         T[:3, :3], T[:3, 3], T[3] = R, p, (0.0, 0.0, 0.0, 1.0)
         err = max(map(abs, r.tolist()))
@@ -264,6 +252,98 @@ class DistanceLegs:
             return J.T @ np.linalg.inv(J @ J.T)
         except np.linalg.LinAlgError:
             return None
+
+    def forward_many(self, T0: np.ndarray, lengths: np.ndarray, tol: np.ndarray, max_iter=50):
+        """``forward`` for many starts at once -- poses ``T0`` (B, 4, 4), leg lengths (B, L),
+        tolerances (B,) -- step for step the same iteration.  Returns poses, errors and a
+        mask of the converged ones."""
+        B = len(T0)
+        R, p = T0[:, :3, :3].copy(), T0[:, :3, 3].copy()
+        arm, diff, d = self._reach_many(R, p)
+        r = d - lengths
+        cost = (r * r).sum(1)
+        live = np.ones(B, dtype=bool)  # neither converged nor stuck
+        for _ in range(max_iter):
+            live &= np.max(np.abs(r), axis=1) >= tol
+            idx = np.flatnonzero(live)
+            if idx.size == 0:
+                break
+            step, singular = _pose_steps(arm[idx], diff[idx], d[idx], r[idx])
+            live[idx[singular]] = False
+            pending = ~singular
+            for _halving in range(12):
+                k = idx[pending]
+                R_new = _rotations(step[pending, 3:]) @ R[k]
+                p_new = p[k] + step[pending, :3]
+                arm_new, diff_new, d_new = self._reach_many(R_new, p_new)
+                r_new = d_new - lengths[k]
+                cost_new = (r_new * r_new).sum(1)
+                better = cost_new < cost[k]
+                kb = k[better]
+                R[kb], p[kb], arm[kb], diff[kb] = (
+                    R_new[better],
+                    p_new[better],
+                    arm_new[better],
+                    diff_new[better],
+                )
+                d[kb], r[kb], cost[kb] = d_new[better], r_new[better], cost_new[better]
+                pending[np.flatnonzero(pending)[better]] = False
+                if not pending.any():
+                    break
+                step[pending] *= 0.5
+            live[idx[pending]] = False  # no step reduced the error: stuck
+        T = np.zeros((B, 4, 4))
+        T[:, :3, :3], T[:, :3, 3], T[:, 3, 3] = R, p, 1.0
+        err = np.max(np.abs(r), axis=1)
+        return T, err, err < tol
+
+    def _reach_many(self, R: np.ndarray, p: np.ndarray):
+        """``_reach`` for poses (B, 3, 3), (B, 3)."""
+        arm = np.einsum("bij,lj->bli", R, self.g)
+        diff = arm + (p[:, None] - self.o0)
+        return arm, diff, np.sqrt((diff * diff).sum(2))
+
+
+def _pose_steps(arm: np.ndarray, diff: np.ndarray, d: np.ndarray, r: np.ndarray):
+    """The Newton steps of ``DistanceLegs.forward`` for many poses (B, L, ...): ``J⁻¹·r``
+    (``J``: ∂lengths/∂pose), least squares for more than six legs, the least change for
+    fewer; and a mask of the singular poses (their steps are zero)."""
+    u = diff / d[..., None]
+    J = np.concatenate([u, np.cross(arm, u)], axis=2)  # (B, L, 6): ∂d/∂p, ∂d/∂ω
+    legs, rhs = J.shape[1], -r[..., None]
+    Jt = np.swapaxes(J, 1, 2)
+    try:
+        if legs == 6:
+            step = np.linalg.solve(J, rhs)
+        elif legs > 6:
+            step = np.linalg.solve(Jt @ J, Jt @ rhs)
+        else:
+            step = Jt @ np.linalg.solve(J @ Jt, rhs)
+        return step[..., 0], np.zeros(len(J), dtype=bool)
+    except np.linalg.LinAlgError:  # some pose is singular: one by one
+        steps = np.zeros((len(J), 6))
+        singular = np.zeros(len(J), dtype=bool)
+        for b in range(len(J)):
+            m = DistanceLegs._inverse_jacobian(arm[b], diff[b], d[b])
+            if m is None:
+                singular[b] = True
+            else:
+                steps[b] = -(m @ r[b])
+        return steps, singular
+
+
+def _rotations(w: np.ndarray) -> np.ndarray:
+    """``axis_angle_matrix`` for rotation vectors ``w`` (B, 3): (B, 3, 3)."""
+    angle = np.sqrt((w * w).sum(1))
+    safe = np.where(angle < 1e-12, 1.0, angle)
+    k = w / safe[:, None]
+    K = np.zeros((len(w), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    s, c = np.sin(angle)[:, None, None], (1.0 - np.cos(angle))[:, None, None]
+    R = np.eye(3) + s * K + c * (K @ K)
+    R[angle < 1e-12] = np.eye(3)
+    return R
 
 
 _I1, _I2 = np.array([1, 2, 0]), np.array([2, 0, 1])  # row-wise a × b = a[I1]·b[I2] − a[I2]·b[I1]

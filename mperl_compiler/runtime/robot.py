@@ -204,6 +204,23 @@ class RobotBase:
                 raise ValueError("the last row of a 4x4 target must be (0, 0, 0, 1)")
         return t
 
+    @staticmethod
+    def _targets_array(targets) -> np.ndarray:
+        """``_target_array`` for many targets at once: (B, 3) points or (B, 4, 4) poses."""
+        t = np.asarray(targets, dtype=float)
+        if t.ndim < 2 or t.shape[1:] not in ((3,), (4, 4)):
+            raise ValueError("targets are a sequence of points (x, y, z) or of 4x4 poses")
+        if not np.all(np.isfinite(t)):
+            raise ValueError("a target must be finite")
+        if t.shape[1:] == (4, 4):
+            R = t[:, :3, :3]
+            gram = np.swapaxes(R, 1, 2) @ R - np.eye(3)
+            if np.any(np.abs(gram) > 1e-6) or np.any(np.linalg.det(R) < 0):
+                raise ValueError("the rotation part of a 4x4 target must be a rotation matrix")
+            if np.any(t[:, 3] != (0.0, 0.0, 0.0, 1.0)):
+                raise ValueError("the last row of a 4x4 target must be (0, 0, 0, 1)")
+        return t
+
     # ------------------------------------------------------------------ kinematics
     def _assemble(self, values: Mapping[str, float]) -> np.ndarray:
         x, err, ok = self._kin.follow(self._x, self._with_actuators(values), self._rng)
@@ -241,6 +258,18 @@ class RobotBase:
         configuration and inside every limit; the state does not change."""
         x = self._solve(target)
         return {n: float(x[self._kin.index[n]]) for n in self.actuators}
+
+    def inverse_many(self, targets) -> tuple[np.ndarray, np.ndarray]:
+        """``inverse`` of every one of ``targets`` (points, or 4x4 poses), each from the
+        current configuration, as separate calls would give, but solved together where the
+        robot has closed-form legs.  Returns the actuator values (B x len(actuators), in the
+        order of ``actuators``; NaN where unreachable) and a mask of the reached targets.
+        The state does not change."""
+        t = self._targets_array(targets)
+        X, ok = self._kin.solve_targets(self._x, t, self._rng)
+        values = X[:, self._kin.actuated]
+        values[~ok] = np.nan
+        return values, ok
 
     def actuate(self, values: Mapping[str, float]) -> np.ndarray:
         """Drive the actuators to ``values``; returns the reached pose."""

@@ -1,0 +1,96 @@
+"""``Robot.inverse_many``: the same answers as one ``inverse`` call per target (the closed-form
+legs of platform robots solve them together), NaN and False where a target is unreachable."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mperl_compiler.runtime import legs
+from tests.robots import analysis, controller_module, random_configurations
+
+
+def _targets(stem: str, count: int):
+    a = analysis(stem)
+    kin, configs = random_configurations(stem, count, seed=21)
+    poses = [kin.pose(x) for x in configs]
+    if a.mobility.task == "position":
+        return [T[:3, 3].copy() for T in poses] + [np.array([40.0, 0.0, 0.0])]
+    far = np.eye(4)
+    far[:3, 3] = (40.0, 0.0, 0.0)
+    return poses + [far]
+
+
+@pytest.mark.parametrize("stem", ["gough_stewart", "cable_robot", "planar_3rpr", "delta"])
+def test_inverse_many_is_inverse_of_each(stem):
+    mod = controller_module(stem)
+    robot = mod.Robot()
+    before = robot.state
+    targets = _targets(stem, 25)
+    values, reached = robot.inverse_many(targets)
+    assert robot.state == before
+    assert values.shape == (len(targets), len(robot.actuators))
+    for t, row, ok in zip(targets, values, reached):
+        try:
+            q = robot.inverse(t)
+        except mod.Unreachable:
+            assert not ok and np.all(np.isnan(row))
+            continue
+        assert ok
+        assert np.max(np.abs(row - [q[n] for n in robot.actuators])) < 1e-9
+    assert reached[:-1].all() and not reached[-1]  # the far target is out of reach
+
+
+def test_inverse_many_checks_its_targets():
+    robot = controller_module("gough_stewart").Robot()
+    with pytest.raises(ValueError, match="sequence of points"):
+        robot.inverse_many([[1.0, 2.0]])
+    with pytest.raises(ValueError, match="finite"):
+        robot.inverse_many([[0.0, 0.0, float("nan")]])
+    bad = np.eye(4)[None].repeat(2, 0)
+    bad[1, 0, 0] = 2.0
+    with pytest.raises(ValueError, match="rotation"):
+        robot.inverse_many(bad)
+
+
+def test_batched_newton_is_the_single_newton():
+    """``forward_many`` takes the steps ``forward`` takes: same poses from the same starts."""
+    robot = controller_module("gough_stewart").Robot()
+    kin = robot._kin
+    rng = np.random.default_rng(3)
+    starts, lengths = [], []
+    for _ in range(20):
+        T = kin.pose(robot._x).copy()
+        T[:3, 3] += rng.uniform(-0.05, 0.05, 3)
+        starts.append(T)
+        lengths.append(robot._x[kin.legs.actuators] + rng.uniform(-0.08, 0.08, 6))
+    starts, lengths = np.array(starts), np.array(lengths)
+    T, err, ok = kin.legs.forward_many(starts, lengths, np.full(20, 1e-10))
+    for b in range(20):
+        Tb, eb, okb = kin.legs.forward(starts[b], lengths[b], 1e-10)
+        assert okb == ok[b]
+        if okb:
+            assert np.max(np.abs(Tb - T[b])) < 1e-9
+
+
+def test_nearest_and_pick_choose_alike():
+    """The array and the plain-float choice of leg angles give the same answers."""
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        k, m = rng.integers(1, 4), rng.integers(1, 4)
+        options = rng.uniform(-8, 8, (k, 1, m))
+        near = rng.uniform(-4, 4, (1, m))
+        lo = rng.uniform(-3, 0, (1, m))
+        hi = lo + rng.uniform(0.5, 7, (1, m))
+        periodic = hi - lo >= 2 * np.pi
+        chosen, ok = legs._nearest(options, near, lo, hi, periodic)
+        picked = legs._pick(
+            options[:, 0].tolist(),
+            near[0].tolist(),
+            lo[0].tolist(),
+            hi[0].tolist(),
+            periodic[0].tolist(),
+        )
+        assert ok[0] == (picked is not None)
+        if picked is not None:
+            assert np.allclose(chosen[0], picked, atol=1e-12)
