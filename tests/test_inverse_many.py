@@ -76,7 +76,7 @@ def test_batched_newton_is_the_single_newton():
 def test_nearest_and_pick_choose_alike():
     """The array and the plain-float choice of leg angles give the same answers."""
     rng = np.random.default_rng(4)
-    for _ in range(200):
+    for _ in range(300):
         k, m = rng.integers(1, 4), rng.integers(1, 4)
         options = rng.uniform(-8, 8, (k, 1, m))
         near = rng.uniform(-4, 4, (1, m))

@@ -271,16 +271,16 @@ class Closure:
         J_axis = -_skew_apply(za, Ja[:, 3:]) + _skew_apply(zb, Jb[:, 3:])
         return np.concatenate([r_pos, za - zb], 1), np.concatenate([J_pos, J_axis], 1)
 
-    def mismatch(self, poses) -> float:
-        """Largest difference of the compared entries of the two poses (no Jacobians)."""
-        Ta, Tb = poses[self.a][0], poses[self.b][0]
+    def mismatch(self, poses) -> np.ndarray:
+        """Per configuration, the largest difference of the compared entries of the two
+        poses (B, 4, 4) (no Jacobians)."""
+        Ta, Tb = poses[self.a], poses[self.b]
+        gap = np.abs(Ta[:, :3, 3] - Tb[:, :3, 3]).max(1)
         if self.kind == "pose":
-            d = Ta[:3] - Tb[:3]
-        elif self.kind == "position":
-            d = Ta[:3, 3] - Tb[:3, 3]
-        else:
-            d = np.concatenate([Ta[:3, 3] - Tb[:3, 3], Ta[:3, self.axis] - Tb[:3, self.axis]])
-        return float(np.max(np.abs(d)))
+            return np.maximum(gap, np.abs(Ta[:, :3, :3] - Tb[:, :3, :3]).max((1, 2)))
+        if self.kind == "position+axis":
+            return np.maximum(gap, np.abs(Ta[:, :3, self.axis] - Tb[:, :3, self.axis]).max(1))
+        return gap
 
 
 def task_residual(T: np.ndarray, J: np.ndarray, target: np.ndarray):
@@ -477,18 +477,27 @@ class Kinematics:
         return np.concatenate(rs), np.concatenate(Js)
 
     def mismatch(self, x: np.ndarray, target: np.ndarray | None = None) -> float:
-        """How far ``x`` is from meeting every closure (and ``target``), from the poses alone
-        (largest difference of the compared matrix entries): a cheap check of a solution."""
+        """``mismatch_many`` of one configuration."""
+        return float(self.mismatch_many(x[None], None if target is None else target[None])[0])
+
+    def mismatch_many(self, X: np.ndarray, targets: np.ndarray | None = None) -> np.ndarray:
+        """How far each configuration of ``X`` (B, n) is from meeting every closure (and its
+        target, (B, 3) or (B, 4, 4)), from the poses alone (largest difference of the
+        compared matrix entries): a cheap check of solutions."""
         frames = {c.a for c in self.closures} | {c.b for c in self.closures}
-        if target is not None:
+        if targets is not None:
             frames.add(self.ee)
-        poses, _ = self.evaluate(x[None, :], sorted(frames), jacobian=False)
-        worst = 0.0
-        if target is not None:
-            T = poses[self.ee][0]
-            d = T[:3, 3] - target if target.shape == (3,) else T[:3] - target[:3]
-            worst = float(np.max(np.abs(d)))
-        return max([worst] + [c.mismatch(poses) for c in self.closures])
+        poses, _ = self.evaluate(X, sorted(frames), jacobian=False)
+        worst = np.zeros(len(X))
+        if targets is not None:
+            T = poses[self.ee]
+            if targets.shape[1:] == (3,):
+                worst = np.abs(T[:, :3, 3] - targets).max(1)
+            else:
+                worst = np.abs(T[:, :3] - targets[:, :3]).max((1, 2))
+        for c in self.closures:
+            worst = np.maximum(worst, c.mismatch(poses))
+        return worst
 
     def closure_error(self, x: np.ndarray) -> float:
         if not self.closures:

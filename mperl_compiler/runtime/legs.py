@@ -29,22 +29,25 @@ from .core import axis_angle_matrix
 
 
 def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarray, periodic):
-    """``_pick`` for arrays (every leg of a batch at once; ``tests/test_crank_legs.py`` holds
-    the two to the same answers): ``options`` (k, N, m), the rest (N, m).  Returns the
-    chosen (N, m) angles and a mask of the rows where some option fits."""
+    """Per row (a leg of a pose), the option (rows of angles, each wrapped by 2π towards
+    ``near``) closest to ``near`` with every angle inside its limits (a full-turn joint has
+    none: its angle is wrapped into its range).  ``options``: (k, N, m), the rest (N, m).
+    Returns the chosen (N, m) angles and a mask of the rows where some option fits."""
     wrapped = options + 2 * np.pi * np.round((near - options) / (2 * np.pi))
-    fits = periodic | ((wrapped >= lo - 1e-12) & (wrapped <= hi + 1e-12))
+    # An angle past its limit by rounding only (a pose computed at the limit) is at the limit.
+    fits = periodic | ((wrapped >= lo - 1e-10) & (wrapped <= hi + 1e-10))
     inside = np.all(fits, axis=2)  # (k, N)
     cost = np.where(inside, np.sum((wrapped - near) ** 2, axis=2), np.inf)
     pick = np.argmin(cost, axis=0)
     rows = np.arange(options.shape[1])
     chosen = wrapped[pick, rows]
-    chosen = np.where(periodic, lo + np.mod(chosen - lo, 2 * np.pi), chosen)
+    chosen = np.where(periodic, lo + np.mod(chosen - lo, 2 * np.pi), np.clip(chosen, lo, hi))
     return chosen, np.isfinite(cost[pick, rows])
 
 
 def _pick(options, near, lo, hi, periodic) -> list[float] | None:
-    """``_nearest`` for one leg in plain floats: of the ``options`` (tuples of angles, each
+    """``_nearest`` for one leg in plain floats (``tests/test_inverse_many.py`` holds the
+    two to one answer): of the ``options`` (tuples of angles, each
     wrapped by 2π towards ``near``), the one closest to ``near`` inside the limits ``lo``,
     ``hi`` (a ``periodic`` angle is wrapped into its range instead); None if none fits."""
     best, best_cost = None, math.inf
@@ -52,10 +55,10 @@ def _pick(options, near, lo, hi, periodic) -> list[float] | None:
         values, cost = [], 0.0
         for v, n, low, high, per in zip(option, near, lo, hi, periodic):
             w = v + 2 * math.pi * round((n - v) / (2 * math.pi))
-            if not per and not (low - 1e-12 <= w <= high + 1e-12):
+            if not per and not (low - 1e-10 <= w <= high + 1e-10):
                 break
             cost += (w - n) ** 2
-            values.append(low + (w - low) % (2 * math.pi) if per else w)
+            values.append(low + (w - low) % (2 * math.pi) if per else min(max(w, low), high))
         else:
             if cost < best_cost:
                 best, best_cost = values, cost
@@ -74,8 +77,14 @@ def _rot(axis: int, angle: np.ndarray) -> np.ndarray:
 
 def _rot4(axis: int, angle: float) -> np.ndarray:
     """A 4x4 rotation about one axis."""
-    M = np.eye(4)
-    M[:3, :3] = _rot(axis, np.array([angle]))[0]
+    return _rot4_many(axis, np.array(angle))
+
+
+def _rot4_many(axis: int, angle: np.ndarray) -> np.ndarray:
+    """4x4 rotations about one axis for a vector of angles: (B, 4, 4)."""
+    M = np.zeros(angle.shape + (4, 4))
+    M[..., :3, :3] = _rot(axis, angle)
+    M[..., 3, 3] = 1.0
     return M
 
 
@@ -257,44 +266,22 @@ class DistanceLegs:
         """``forward`` for many starts at once -- poses ``T0`` (B, 4, 4), leg lengths (B, L),
         tolerances (B,) -- step for step the same iteration.  Returns poses, errors and a
         mask of the converged ones."""
-        B = len(T0)
-        R, p = T0[:, :3, :3].copy(), T0[:, :3, 3].copy()
-        arm, diff, d = self._reach_many(R, p)
-        r = d - lengths
-        cost = (r * r).sum(1)
-        live = np.ones(B, dtype=bool)  # neither converged nor stuck
-        for _ in range(max_iter):
-            live &= np.max(np.abs(r), axis=1) >= tol
-            idx = np.flatnonzero(live)
-            if idx.size == 0:
-                break
-            step, singular = _pose_steps(arm[idx], diff[idx], d[idx], r[idx])
-            live[idx[singular]] = False
-            pending = ~singular
-            for _halving in range(12):
-                k = idx[pending]
-                R_new = _rotations(step[pending, 3:]) @ R[k]
-                p_new = p[k] + step[pending, :3]
-                arm_new, diff_new, d_new = self._reach_many(R_new, p_new)
-                r_new = d_new - lengths[k]
-                cost_new = (r_new * r_new).sum(1)
-                better = cost_new < cost[k]
-                kb = k[better]
-                R[kb], p[kb], arm[kb], diff[kb] = (
-                    R_new[better],
-                    p_new[better],
-                    arm_new[better],
-                    diff_new[better],
-                )
-                d[kb], r[kb], cost[kb] = d_new[better], r_new[better], cost_new[better]
-                pending[np.flatnonzero(pending)[better]] = False
-                if not pending.any():
-                    break
-                step[pending] *= 0.5
-            live[idx[pending]] = False  # no step reduced the error: stuck
-        T = np.zeros((B, 4, 4))
+
+        def evaluate(state):
+            R, p, target = state
+            arm, diff, d = self._reach_many(R, p)
+            return [arm, diff, d], d - target
+
+        def move(state, step):
+            R, p, target = state
+            return [_rotations(step[:, 3:]) @ R, p + step[:, :3], target]
+
+        start = [T0[:, :3, :3].copy(), T0[:, :3, 3].copy(), np.array(lengths, dtype=float)]
+        (R, p, _), err = _newton_many(
+            start, evaluate, lambda aux, r: _pose_steps(*aux, r), move, tol, max_iter
+        )
+        T = np.zeros((len(T0), 4, 4))
         T[:, :3, :3], T[:, :3, 3], T[:, 3, 3] = R, p, 1.0
-        err = np.max(np.abs(r), axis=1)
         return T, err, err < tol
 
     def _reach_many(self, R: np.ndarray, p: np.ndarray):
@@ -302,6 +289,43 @@ class DistanceLegs:
         arm = np.einsum("bij,lj->bli", R, self.g)
         diff = arm + (p[:, None] - self.o0)
         return arm, diff, np.sqrt((diff * diff).sum(2))
+
+
+def _newton_many(state: list, evaluate, step_of, move, tol: np.ndarray, max_iter: int = 50):
+    """Newton's method on many problems at once, as the single solvers here run it: every
+    unconverged problem takes its step together; a step that does not reduce a problem's
+    squared error is halved (up to 12 times, then that problem is stuck).
+
+    ``state``: arrays with a leading batch axis (updated in place); ``evaluate(state) ->
+    (aux, r)`` (arrays, residuals (B, m)); ``step_of(aux, r) -> (steps, singular)``;
+    ``move(state, steps) -> state``.  Returns the state and each problem's max |r|."""
+    aux, r = evaluate(state)
+    cost = (r * r).sum(1)
+    live = np.ones(len(r), dtype=bool)  # neither converged nor stuck
+    for _ in range(max_iter):
+        live &= np.max(np.abs(r), axis=1) >= tol
+        idx = np.flatnonzero(live)
+        if idx.size == 0:
+            break
+        step, singular = step_of([a[idx] for a in aux], r[idx])
+        live[idx[singular]] = False
+        pending = ~singular
+        for _halving in range(12):
+            k = idx[pending]
+            trial = move([a[k] for a in state], step[pending])
+            aux_new, r_new = evaluate(trial)
+            cost_new = (r_new * r_new).sum(1)
+            better = cost_new < cost[k]
+            kb = k[better]
+            for old, new in zip(state + aux, trial + aux_new):
+                old[kb] = new[better]
+            r[kb], cost[kb] = r_new[better], cost_new[better]
+            pending[np.flatnonzero(pending)[better]] = False
+            if not pending.any():
+                break
+            step[pending] *= 0.5
+        live[idx[pending]] = False  # no step reduced the error: stuck
+    return state, np.max(np.abs(r), axis=1)
 
 
 def _pose_steps(arm: np.ndarray, diff: np.ndarray, d: np.ndarray, r: np.ndarray):
@@ -386,21 +410,60 @@ class CrankLegs:
         self.rod_vector = np.array([leg["rod_vector"] for leg in legs], dtype=float)
         self.Rk = np.array([leg["Rk"] for leg in legs], dtype=float)
         self.GR = np.array([leg["G"] for leg in legs], dtype=float)[:, :3, :3]
+        self.leg_frame = self.GR @ np.swapaxes(self.Rk, 1, 2)  # platform → last rotation
         self.oriented = [leg["oriented"] for leg in legs]
         self.shapes = [leg["shape"] for leg in legs]
         self._lo, self._hi = kin.lo.tolist(), kin.hi.tolist()
         self._periodic = kin.periodic.tolist()
+        self.groups = self._groups(self.shapes, self.oriented, kin)
+
+    def _groups(self, shapes, oriented, kin) -> list[dict] | None:
+        """The legs whose joints are solved alike, grouped (one shape, the same axes), with
+        the variables each solves: None if some leg has no closed form here."""
+        groups: dict[tuple, dict] = {}
+        for k, (shape, known) in enumerate(zip(shapes, oriented)):
+            if shape is None or (shape["kind"] == "parallelogram" and not known):
+                return None
+            rows = [shape["elbow"]["var"]]
+            end_axis = None
+            if shape["kind"] == "parallelogram":
+                rows += [shape["yaw"], shape["pitch"]]
+            elif shape["end"] is not None and known:  # else the end hinge is free
+                end_axis = shape["end"]["axis"]
+                rows.append(shape["end"]["var"])
+            if not all(r in kin._steerable_set for r in rows):
+                return None
+            key = (shape["kind"], self.axes[k], shape["elbow"]["axis"], end_axis)
+            group = groups.setdefault(
+                key,
+                {
+                    "kind": key[0],
+                    "crank_axis": key[1],
+                    "elbow_axis": key[2],
+                    "end_axis": end_axis,
+                    "legs": [],
+                    "rows": [],
+                },
+            )
+            group["legs"].append(k)
+            group["rows"].append(rows)
+        return [
+            dict(g, legs=np.array(g["legs"]), rows=np.array(g["rows"])) for g in groups.values()
+        ]
 
     def elbows(self, theta: np.ndarray) -> np.ndarray:
-        """World positions of the elbows at crank angles ``theta``: (L, 3)."""
-        local = self.c_par + np.cos(theta)[:, None] * self.c_perp
-        local += np.sin(theta)[:, None] * self.c_side
-        return np.einsum("lij,lj->li", self.M0[:, :3, :3], local) + self.M0[:, :3, 3]
+        """World positions of the elbows at crank angles ``theta`` (..., L): (..., L, 3)."""
+        local = self.c_par + np.cos(theta)[..., None] * self.c_perp
+        local = local + np.sin(theta)[..., None] * self.c_side
+        return np.einsum("lij,...lj->...li", self.M0[:, :3, :3], local) + self.M0[:, :3, 3]
+
+    batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
 
     def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
         """Every variable reaching platform pose ``T`` (for a point task, its position), the
         crank angles nearest ``x0``'s; None where a crank cannot reach or the legs' joints
-        cannot follow."""
+        cannot follow.  One pose in plain floats (a solve's latency); ``solve_many`` is the
+        same for arrays of poses (``tests/test_inverse_many.py`` holds them to one answer)."""
         kin = self.kin
         ends = self.g @ T[:3, :3].T + T[:3, 3]
         u = np.einsum("lji,lj->li", self.M0[:, :3, :3], ends - self.M0[:, :3, 3])
@@ -482,6 +545,74 @@ class CrankLegs:
             [self._periodic[r] for r in rows],
         )
 
+    def solve_many(self, T: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``solve`` in closed form for platform poses ``T`` (B, 4, 4): the configurations
+        and a mask of those every leg's joints reach (each checked against all closures;
+        the shapes without a closed form are left to ``solve`` one by one)."""
+        kin, batch = self.kin, len(T)
+        ends = np.einsum("bij,lj->bli", T[:, :3, :3], self.g) + T[:, None, :3, 3]
+        u = np.einsum("lji,blj->bli", self.M0[:, :3, :3], ends - self.M0[:, :3, 3])
+        A = (u * self.c_perp).sum(2)
+        B = (u * self.c_side).sum(2)
+        C = 0.5 * ((u * u).sum(2) + self.c1_sq - self.rod**2) - (u * self.c_par).sum(2)
+        rho = np.hypot(A, B)
+        meets = np.all(np.abs(C) <= rho * (1.0 + 1e-12) + 1e-15, axis=1)  # circle and sphere
+        base = np.arctan2(B, A)
+        half = np.arccos(np.clip(C / np.where(rho > 0, rho, 1.0), -1.0, 1.0))
+        options = np.stack([base + half, base - half]).reshape(2, -1, 1)
+        theta, fits = DistanceLegs._choose(options, x0, self.actuators[:, None], kin, batch)
+        theta = theta[..., 0]  # (B, L)
+        X = np.repeat(x0[None], batch, axis=0)
+        X[:, self.actuators] = theta
+        ok = fits & meets & self._joints_many(T, theta, ends, x0, X)
+        if ok.any():
+            targets = T[ok, :3, 3] if self.point_task else T[ok]
+            ok[ok] = kin.mismatch_many(X[ok], targets) < 10 * kin.tol
+        return X, ok
+
+    def _joints_many(self, T, theta, ends, x0, X) -> np.ndarray:
+        """Each leg's passive angles in closed form, into ``X``, nearest ``x0`` inside their
+        limits; False for the poses where some leg's joints have no closed form here or
+        cannot reach.  Legs of one shape (``self.groups``) are solved together."""
+        kin, batch = self.kin, len(T)
+        if self.groups is None:
+            return np.zeros(batch, dtype=bool)
+        ok = np.ones(batch, dtype=bool)
+        for group in self.groups:
+            ks, b, rows = group["legs"], group["elbow_axis"], group["rows"]
+            a, c = (b + 1) % 3, (b + 2) % 3
+            E = self.M0[ks] @ _rot4_many(group["crank_axis"], theta[:, ks]) @ self.C1[ks]
+            ER = E[..., :3, :3]  # (B, G, 3, 3): the elbow frames
+            v = np.einsum("bgji,bgj->bgi", ER, ends[:, ks] - E[..., :3, 3])  # the rods in them
+            frame = T[:, None, :3, :3] @ self.leg_frame[ks]  # each leg's last rotation
+            if group["kind"] == "parallelogram":  # the elbow alone turns the rod's frame
+                Q = np.swapaxes(ER, 2, 3) @ frame
+                ok &= np.all(np.abs(Q[..., b, b] - 1.0) <= 1e-9, axis=1)  # else it turned
+                e = np.arctan2(Q[..., c, a], Q[..., a, a])
+                w = np.einsum("bgji,bgj->bgi", _rot(b, e), v) / self.rod[ks, None]
+                yaw = np.arctan2(w[..., 1], w[..., 0])  # w = Rz(yaw)·Ry(pitch)·x̂
+                pitch = np.arctan2(-w[..., 2], np.hypot(w[..., 0], w[..., 1]))
+                first = np.stack([e, yaw, pitch], -1)
+                second = np.stack([e, yaw + np.pi, np.pi - pitch], -1)
+                options = np.stack([first, second]).reshape(2, -1, 3)
+            else:  # a hinge turns the rod about its axis onto v
+                t = self.rod_vector[ks]
+                scale = np.maximum(1.0, self.rod[ks])
+                ok &= np.all(np.abs(v[..., b] - t[:, b]) <= 1e-9 * scale, axis=1)  # in plane
+                e = np.arctan2(v[..., c], v[..., a]) - np.arctan2(t[:, c], t[:, a])
+                columns = [e]
+                if group["end_axis"] is not None:
+                    ea = group["end_axis"]
+                    Q = np.swapaxes(ER @ _rot(b, e), 2, 3) @ frame
+                    ok &= np.all(np.abs(Q[..., ea, ea] - 1.0) <= 1e-9, axis=1)
+                    a2, c2 = (ea + 1) % 3, (ea + 2) % 3
+                    columns.append(np.arctan2(Q[..., c2, a2], Q[..., a2, a2]))
+                options = np.stack(columns, -1).reshape(1, -1, len(columns))
+            chosen, fits = DistanceLegs._choose(options, x0, rows, kin, batch)
+            X[:, rows] = chosen
+            ok &= fits
+        return ok
+
     def forward(self, T0: np.ndarray, theta: np.ndarray, tol: float, max_iter: int = 50):
         """Platform pose with these crank angles, by Newton on its position from ``T0``'s
         (its orientation kept), halving steps that would not reduce the error; where fewer
@@ -516,6 +647,55 @@ class CrankLegs:
         T[:3, 3] = p
         err = max(map(abs, r.tolist()))
         return T, err, err < tol
+
+    def forward_many(self, T0: np.ndarray, theta: np.ndarray, tol: np.ndarray, max_iter=50):
+        """``forward`` for many starts at once -- poses ``T0`` (B, 4, 4), crank angles (B, L),
+        tolerances (B,) -- step for step the same iteration."""
+        arm = np.einsum("bij,lj->bli", T0[:, :3, :3], self.g)
+
+        def evaluate(state):
+            p, base = state
+            diff = p[:, None] - base
+            d = np.sqrt((diff * diff).sum(2))
+            return [diff, d], d - self.rod
+
+        def step_of(aux, r):
+            diff, d = aux
+            return _position_steps(diff / d[..., None], r)
+
+        def move(state, step):
+            return [state[0] + step, state[1]]
+
+        start = [T0[:, :3, 3].copy(), self.elbows(theta) - arm]  # ``rod`` from each of these
+        (p, _), err = _newton_many(start, evaluate, step_of, move, tol, max_iter)
+        T = T0.copy()
+        T[:, :3, 3] = p
+        return T, err, err < tol
+
+
+def _position_steps(J: np.ndarray, r: np.ndarray):
+    """``_position_step`` for many positions: ``J`` (B, L, 3), ``r`` (B, L).  Returns the
+    steps (B, 3) and a mask of the singular ones (their steps are zero)."""
+    rhs = -r[..., None]
+    Jt = np.swapaxes(J, 1, 2)
+    try:
+        if J.shape[1] == 3:
+            step = np.linalg.solve(J, rhs)
+        elif J.shape[1] == 2:
+            step = Jt @ np.linalg.solve(J @ Jt, rhs)
+        else:
+            step = np.linalg.solve(Jt @ J, Jt @ rhs)
+        return step[..., 0], np.zeros(len(J), dtype=bool)
+    except np.linalg.LinAlgError:  # some position is singular: one by one
+        steps = np.zeros((len(J), 3))
+        singular = np.zeros(len(J), dtype=bool)
+        for b in range(len(J)):
+            one = _position_step(J[b], r[b])
+            if one is None:
+                singular[b] = True
+            else:
+                steps[b] = one
+        return steps, singular
 
 
 def _position_step(J: np.ndarray, r: np.ndarray) -> np.ndarray | None:
