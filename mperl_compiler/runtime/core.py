@@ -687,9 +687,14 @@ class Kinematics:
             T = self.pose(x0)
             T[:3, 3] = target
         x = self.legs.solve(T, x0)
-        if x is None or (same_mode and not self._same_assembly(x0, x, None)):
-            return None
-        return x
+        if x is not None and (not same_mode or self._same_assembly(x0, x, None)):
+            return x
+        if same_mode and hasattr(self.legs, "alternatives"):  # another working mode
+            for flip in self.legs.alternatives():
+                x = self.legs.solve(T, x0, flip)
+                if x is not None and self._same_assembly(x0, x, None):
+                    return x
+        return None
 
     def _same_assembly(self, x0: np.ndarray, x: np.ndarray, rng) -> bool:
         if not self.closures or self.passive.size == 0:

@@ -18,6 +18,7 @@ the analytic derivative of every length: ``∂d/∂p = u``, ``∂d/∂ω = (R·g
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -28,14 +29,19 @@ from .core import axis_angle_matrix
 # inline: strip-end
 
 
+# A length or angle computed past its limit by no more than this is at the limit (and set
+# there): a target computed at a limit carries the closures' tolerance (1e-10 m), which the
+# closed forms can amplify several-fold.
+LIMIT_SLACK = 1e-9
+
+
 def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarray, periodic):
     """Per row (a leg of a pose), the option (rows of angles, each wrapped by 2π towards
     ``near``) closest to ``near`` with every angle inside its limits (a full-turn joint has
     none: its angle is wrapped into its range).  ``options``: (k, N, m), the rest (N, m).
     Returns the chosen (N, m) angles and a mask of the rows where some option fits."""
     wrapped = options + 2 * np.pi * np.round((near - options) / (2 * np.pi))
-    # An angle past its limit by rounding only (a pose computed at the limit) is at the limit.
-    fits = periodic | ((wrapped >= lo - 1e-10) & (wrapped <= hi + 1e-10))
+    fits = periodic | ((wrapped >= lo - LIMIT_SLACK) & (wrapped <= hi + LIMIT_SLACK))
     inside = np.all(fits, axis=2)  # (k, N)
     cost = np.where(inside, np.sum((wrapped - near) ** 2, axis=2), np.inf)
     pick = np.argmin(cost, axis=0)
@@ -55,7 +61,7 @@ def _pick(options, near, lo, hi, periodic) -> list[float] | None:
         values, cost = [], 0.0
         for v, n, low, high, per in zip(option, near, lo, hi, periodic):
             w = v + 2 * math.pi * round((n - v) / (2 * math.pi))
-            if not per and not (low - 1e-10 <= w <= high + 1e-10):
+            if not per and not (low - LIMIT_SLACK <= w <= high + LIMIT_SLACK):
                 break
             cost += (w - n) ** 2
             values.append(low + (w - low) % (2 * math.pi) if per else min(max(w, low), high))
@@ -141,8 +147,7 @@ class DistanceLegs:
         d = np.sqrt((v * v).sum(2))
         i = self.actuators
         lo, hi = kin.lo[i], kin.hi[i]
-        # A length beyond its limit by no more than the solver's tolerance is at the limit.
-        ok = np.all((d >= 1e-12) & (d >= lo - kin.tol) & (d <= hi + kin.tol), axis=1)
+        ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
         X = np.repeat(x0[None], T.shape[0], axis=0)
         X[:, i] = np.clip(d, lo, hi)
         if self.spatial.size:
@@ -459,11 +464,19 @@ class CrankLegs:
 
     batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
 
-    def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
+    def alternatives(self):
+        """The other choices of crank angles ``solve`` can make (sets of legs whose crank
+        takes its farther solution), fewest flips first: another working mode may be the
+        one the motors reach from the current state."""
+        legs = range(len(self.actuators))
+        return [set(c) for n in range(1, len(legs) + 1) for c in itertools.combinations(legs, n)]
+
+    def solve(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()) -> np.ndarray | None:
         """Every variable reaching platform pose ``T`` (for a point task, its position), the
-        crank angles nearest ``x0``'s; None where a crank cannot reach or the legs' joints
-        cannot follow.  One pose in plain floats (a solve's latency); ``solve_many`` is the
-        same for arrays of poses (``tests/test_inverse_many.py`` holds them to one answer)."""
+        crank angles nearest ``x0``'s (the other one for the legs in ``flip``); None where a
+        crank cannot reach or the legs' joints cannot follow.  One pose in plain floats (a
+        solve's latency); ``solve_many`` is the same for arrays of poses
+        (``tests/test_inverse_many.py`` holds them to one answer)."""
         kin = self.kin
         ends = self.g @ T[:3, :3].T + T[:3, 3]
         u = np.einsum("lji,lj->li", self.M0[:, :3, :3], ends - self.M0[:, :3, 3])
@@ -478,10 +491,14 @@ class CrankLegs:
         x = x0.copy()
         theta = []
         for k, var in enumerate(self.actuators.tolist()):
-            options = ((base[k] + half[k],), (base[k] - half[k],))
+            options = [(base[k] + half[k],), (base[k] - half[k],)]
             chosen = self._pick(options, x0, [var])
+            if chosen is not None and k in flip:  # the other crank angle, if it fits
+                near_first = abs(math.remainder(chosen[0] - options[0][0], 2 * math.pi)) < 1e-8
+                other = options[1] if near_first else options[0]
+                chosen = self._pick([other], x0, [var])
             if chosen is None:
-                return None  # both crank angles outside the motor's limits
+                return None  # the crank angle(s) outside the motor's limits
             theta += chosen
         i = self.actuators
         x[i] = theta
