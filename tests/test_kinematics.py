@@ -226,6 +226,32 @@ def test_unreachable_is_reported_not_approximated():
     assert info.value.residual > 1
 
 
+def test_stewart_mirror_pose_is_another_assembly_mode():
+    """The home pose mirrored through the base plane has the same six leg lengths (the base
+    and platform points lie in their planes), so the motors cannot tell the two apart:
+    from home, those lengths give home back, and the mirror pose is not reachable from here."""
+    mod = controller_module("gough_stewart")
+    robot = mod.Robot()
+    kin = robot._kin
+    T = kin.pose(robot._x)
+    M = np.diag([1.0, 1.0, -1.0])
+    mirror = T.copy()
+    mirror[:3, :3], mirror[:3, 3] = M @ T[:3, :3] @ M, M @ T[:3, 3]
+    act = kin.legs.actuators
+    for leg in kin.legs.legs:  # the premise: points in their planes
+        assert abs(leg["M0"][2][3]) < 1e-12 and abs(leg["G"][2][3]) < 1e-12
+    mirrored = np.array(
+        [
+            np.linalg.norm(mirror[:3, :3] @ g + mirror[:3, 3] - o)
+            for g, o in zip(kin.legs.g, kin.legs.o0)
+        ]
+    )
+    assert np.allclose(mirrored, robot._x[act], atol=1e-12)
+    with pytest.raises(mod.Unreachable, match="another assembly mode"):
+        robot.inverse(mirror)
+    np.testing.assert_allclose(robot.forward(robot.inverse(T)), T, atol=1e-9)
+
+
 def test_limit_error_and_no_half_move():
     mod = controller_module("single_scara")
     robot = mod.Robot()

@@ -602,6 +602,12 @@ class Kinematics:
             x = self._solve_legs(x0, target, same_mode)
             if x is not None:
                 return x, 0.0, True
+            if self.legs.exact and target.shape == (4, 4):
+                # A pose has one set of leg values: if they exist, they are in another mode
+                # (and a search would find them again, slowly).
+                other = self.legs.solve(target, x0)
+                if other is not None:
+                    return other, 0.0, False
         best = (x0, math.inf)
         other_mode = None
         for attempt in range(restarts + 1):
