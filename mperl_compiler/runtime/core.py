@@ -652,13 +652,9 @@ class Kinematics:
         if B == 0:
             return np.zeros(0, dtype=bool)
         poses = self.frames[self.ee].evaluate(X, jacobian=False)[0]
-        if self.redundant:  # no path to follow: assemble at once from each solution's start
-            start = np.repeat(x0[None], B, axis=0)
-            start[:, act] = X[:, act]
+        if self.redundant:  # no path to follow: the pose at once, as ``_same_assembly``
             T0 = np.repeat(self.pose(x0)[None], B, axis=0)
             T, _, ok = legs.forward_many(T0, X[:, act], np.full(B, self.tol))
-            if ok.any():
-                ok[ok] = self._legs_at_many(T[ok], start[ok])
         else:  # the steps of ``continuation``, taken by every solution together
             a0, a1 = x0[act], X[:, act]
             span = (self.hi - self.lo)[act]
@@ -678,13 +674,6 @@ class Kinematics:
         if self.task_rows.size != 3:
             same &= np.abs(T[:, :3, :3] - poses[:, :3, :3]).max((1, 2)) < 1e-7
         return ok & same
-
-    def _legs_at_many(self, T: np.ndarray, start: np.ndarray) -> np.ndarray:
-        """Whether the legs at poses ``T`` have ``start``'s actuator values (``_legs_at``;
-        the rows of ``start`` differ only in those)."""
-        act = self.legs.actuators
-        Y, ok = self.legs.solve_many(T, start[0])
-        return ok & (np.abs(Y[:, act] - start[:, act]).max(1) < 1e-9)
 
     def _solve_legs(self, x0: np.ndarray, target: np.ndarray, same_mode: bool) -> np.ndarray | None:
         """Closed form: a point target keeps the current orientation (the nearest pose)."""
@@ -710,6 +699,12 @@ class Kinematics:
             T = self._follow_pose(self.pose(x0), x0[self.legs.actuators], x[self.legs.actuators])
             if T is not None or self.legs.exact:
                 return T is not None and self.same_task_pose(T, self.pose(x))
+        if self.legs is not None:
+            # Redundant (no path to follow): where Newton from the current platform pose goes
+            # to this one, so does ``follow`` (whose angles this one's are); else ask it.
+            T, _, ok = self.legs.forward(self.pose(x0), x[self.legs.actuators], self.tol)
+            if ok and self.same_task_pose(T, self.pose(x)):
+                return True
         start = x0.copy()
         start[self.actuated] = x[self.actuated]
         assembled, _, ok = self.follow(
