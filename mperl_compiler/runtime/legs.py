@@ -51,6 +51,15 @@ def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarr
     return chosen, np.isfinite(cost[pick, rows])
 
 
+def _choose(options: np.ndarray, x0: np.ndarray, rows: np.ndarray, kin, batch: int):
+    """``_nearest`` over a batch of poses: ``options`` (k, batch·L, m) for the variables
+    ``rows`` (L, m) of every pose.  Returns the chosen (batch, L, m) and a mask of the poses
+    where every row fits."""
+    tiled = rows if batch == 1 else np.tile(rows, (batch, 1))
+    chosen, ok = _nearest(options, x0[tiled], kin.lo[tiled], kin.hi[tiled], kin.periodic[tiled])
+    return chosen.reshape(batch, *rows.shape), ok.reshape(batch, -1).all(1)
+
+
 def _pick(options, near, lo, hi, periodic) -> list[float] | None:
     """``_nearest`` for one leg in plain floats (``tests/test_inverse_many.py`` holds the
     two to one answer): of the ``options`` (tuples of angles, each
@@ -78,6 +87,20 @@ def _rot(axis: int, angle: np.ndarray) -> np.ndarray:
     a, b = (axis + 1) % 3, (axis + 2) % 3
     R[..., axis, axis] = 1.0
     R[..., a, a], R[..., a, b], R[..., b, a], R[..., b, b] = c, -s, s, c
+    return R
+
+
+def _rot_zyx(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
+    """``Rz(yaw)·Ry(pitch)·Rx(roll)`` for vectors of angles: (L, 3, 3)."""
+    cz, sz, cy, sy, cx, sx = (f(a) for a in (yaw, pitch, roll) for f in (np.cos, np.sin))
+    R = np.empty(yaw.shape + (3, 3))
+    R[..., 0, 0], R[..., 1, 0], R[..., 2, 0] = cz * cy, sz * cy, -sy
+    R[..., 0, 1] = cz * sy * sx - sz * cx
+    R[..., 1, 1] = sz * sy * sx + cz * cx
+    R[..., 2, 1] = cy * sx
+    R[..., 0, 2] = cz * sy * cx + sz * sx
+    R[..., 1, 2] = sz * sy * cx - cz * sx
+    R[..., 2, 2] = cy * cx
     return R
 
 
@@ -156,13 +179,6 @@ class DistanceLegs:
             ok &= self._planar(W[:, self.planar], v[:, self.planar], x0, X)
         return X, ok
 
-    @staticmethod
-    def _choose(options, x0, rows, kin, batch):
-        """``_nearest`` over a batch: the variables ``rows`` (L, m) of every pose."""
-        tiled = np.tile(rows, (batch, 1))
-        chosen, ok = _nearest(options, x0[tiled], kin.lo[tiled], kin.hi[tiled], kin.periodic[tiled])
-        return chosen.reshape(batch, *rows.shape), ok.reshape(batch, -1).all(1)
-
     def _spatial(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
         """U/S-P-S legs: base angles point the slide along ``v``, the end's Z-Y-X angles
         take what is left of the rotation.  ``W``, ``v``: (B, L, ...)."""
@@ -173,12 +189,12 @@ class DistanceLegs:
         yaw = np.arctan2(u[:, 1], u[:, 0])
         pitch = np.arctan2(-u[:, 2], np.hypot(u[:, 0], u[:, 1]))
         options = np.stack([np.stack([yaw, pitch], 1), np.stack([yaw + np.pi, np.pi - pitch], 1)])
-        base, ok_base = self._choose(options, x0, self.base2, kin, batch)
+        base, ok_base = _choose(options, x0, self.base2, kin, batch)
         flat = base.reshape(-1, 2)
         roll = np.tile(np.where(self.has_roll, x0[self.roll], 0.0), batch)
-        R1 = _rot(2, flat[:, 0]) @ _rot(1, flat[:, 1]) @ _rot(0, roll)
+        R1 = _rot_zyx(flat[:, 0], flat[:, 1], roll)
         R_end = np.swapaxes(M0R @ R1, 1, 2) @ W[:, :3, :3]
-        end, ok_end = self._choose(_euler_zyx(R_end), x0, self.end, kin, batch)
+        end, ok_end = _choose(_euler_zyx(R_end), x0, self.end, kin, batch)
         X[:, self.base2] = base
         X[:, self.end] = end
         return ok_base & ok_end
@@ -192,12 +208,12 @@ class DistanceLegs:
         W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
         h0, h1 = self.hinge0[:, None], self.hinge1[:, None]
         yaw = np.arctan2(v[:, 1], v[:, 0])
-        base, ok_base = self._choose(yaw[None, :, None], x0, h0, kin, batch)
+        base, ok_base = _choose(yaw[None, :, None], x0, h0, kin, batch)
         M0R = np.tile(self.M0[self.planar, :3, :3], (batch, 1, 1))
         R_end = np.swapaxes(M0R @ _rot(2, base.reshape(-1)), 1, 2) @ W[:, :3, :3]
         ok &= np.all(np.abs(R_end[:, 2, 2] - 1.0).reshape(batch, -1) <= 1e-9, axis=1)
         turn = np.arctan2(R_end[:, 1, 0], R_end[:, 0, 0])
-        end, ok_end = self._choose(turn[None, :, None], x0, h1, kin, batch)
+        end, ok_end = _choose(turn[None, :, None], x0, h1, kin, batch)
         X[:, self.hinge0] = base[..., 0]
         X[:, self.hinge1] = end[..., 0]
         return ok & ok_base & ok_end
@@ -577,7 +593,7 @@ class CrankLegs:
         base = np.arctan2(B, A)
         half = np.arccos(np.clip(C / np.where(rho > 0, rho, 1.0), -1.0, 1.0))
         options = np.stack([base + half, base - half]).reshape(2, -1, 1)
-        theta, fits = DistanceLegs._choose(options, x0, self.actuators[:, None], kin, batch)
+        theta, fits = _choose(options, x0, self.actuators[:, None], kin, batch)
         theta = theta[..., 0]  # (B, L)
         X = np.repeat(x0[None], batch, axis=0)
         X[:, self.actuators] = theta
@@ -625,7 +641,7 @@ class CrankLegs:
                     a2, c2 = (ea + 1) % 3, (ea + 2) % 3
                     columns.append(np.arctan2(Q[..., c2, a2], Q[..., a2, a2]))
                 options = np.stack(columns, -1).reshape(1, -1, len(columns))
-            chosen, fits = DistanceLegs._choose(options, x0, rows, kin, batch)
+            chosen, fits = _choose(options, x0, rows, kin, batch)
             X[:, rows] = chosen
             ok &= fits
         return ok
