@@ -131,7 +131,7 @@ def _pipeline():
 def check_output(out: Path, source: Path) -> None:
     """Refuse an output folder that cannot or must not be replaced, before any work."""
     if out.exists() and not out.is_dir():
-        raise UsageError(f"the output '{out}' exists and is not a folder")
+        raise OutputError(f"the output '{out}' exists and is not a folder")
     target = Path(os.path.abspath(out))
     cwd = Path(os.path.abspath(os.getcwd()))
     if target == cwd or target in cwd.parents:

@@ -213,7 +213,8 @@ def test_output_that_is_a_file(fake, robot, tmp_path, capsys):
     target = tmp_path / "build"
     target.write_text("not a folder")
     code, _, err = run(capsys, str(robot), "-o", str(target))
-    assert code == 2 and f"the output '{target}' exists and is not a folder" in err
+    assert code == 1  # an output-folder error, as for a folder under a file (no usage line)
+    assert err == f"mperlc: error: the output '{target}' exists and is not a folder\n"
     assert target.read_text() == "not a folder" and fake.calls == []
 
 

@@ -375,7 +375,7 @@ def test_output_folder_is_a_file(tmp_path, capsys):
     path.write_text("R0 = Revolute(actuated)\n")
     (tmp_path / "build").write_text("")
     code, err = run(capsys, str(path), "-o", str(tmp_path / "build"))
-    assert code == 2
+    assert code == 1
     assert err.splitlines()[-1] == (
         f"mperlc: error: the output '{tmp_path}/build' exists and is not a folder"
     )
