@@ -258,7 +258,12 @@ def test_bad_custom_geometry_is_a_source_error(tmp_path: Path) -> None:
     box = trimesh.creation.box((10.0, 10.0, 10.0))
     open_box = trimesh.Trimesh(box.vertices, box.faces[:-2])
     open_box.export(tmp_path / "open.stl")
-    for name, message in (("open.stl", "not a closed solid"), ("missing.stl", "not found")):
+    trimesh.creation.box((0.05, 0.02, 0.01)).export(tmp_path / "metres.stl")  # a 50 mm part in m
+    for name, message in (
+        ("open.stl", "not a closed solid"),
+        ("missing.stl", "not found"),
+        ("metres.stl", r"only 0\.05 mm across; parts are read in millimetres"),
+    ):
         with pytest.raises(SourceError, match=message) as error:
             emit_meshes(
                 "m",

@@ -35,6 +35,12 @@ def load_geometry(path: str, base_dir: str | None, component: str = "") -> Body:
             f"{who}geometry file '{path}' is not a closed solid (watertight: {mesh.is_watertight},"
             f" volume: {mesh.volume:.3g} mm^3); a printable part must be one"
         )
+    extent = float(np.max(mesh.extents))
+    if extent < 1.0:  # nothing a printer can make: most likely a file drawn in metres
+        raise SourceError(
+            f"{who}geometry file '{path}' is only {extent:.3g} mm across; parts are read in"
+            f" millimetres (a file drawn in metres is 1000 times too small)"
+        )
     solid = Manifold(
         Mesh(
             vert_properties=np.asarray(mesh.vertices, dtype=np.float32),
