@@ -522,15 +522,17 @@ class Kinematics:
         restarts: int = 8,
         tol: float | None = None,
         platform: np.ndarray | None = None,
+        closed_form: bool = True,
     ):
         """Solve the passive parameters of ``x0`` (actuators fixed), nearest ``x0`` first, to
-        ``tol`` (the model's tolerance by default); closed-form legs start their Newton
-        from ``platform`` (a pose; by default ``x0``'s end-effector pose)."""
+        ``tol`` (the model's tolerance by default); closed-form legs (unless not
+        ``closed_form``) start their Newton from ``platform`` (a pose; by default ``x0``'s
+        end-effector pose), the closure solver where they do not settle it."""
         tol = self.tol if tol is None else tol
         if not self.closures or self.passive.size == 0:
             err = self.closure_error(x0)
             return x0, err, err < 1e-7
-        if self.legs is not None:
+        if self.legs is not None and closed_form:
             start = self.pose(x0) if platform is None else platform
             T, err, ok = self.legs.forward(start, x0[self.legs.actuators], tol)
             x = self._legs_at(T, x0) if ok else None
@@ -699,20 +701,20 @@ class Kinematics:
             T = self._follow_pose(self.pose(x0), x0[self.legs.actuators], x[self.legs.actuators])
             if T is not None or self.legs.exact:
                 return T is not None and self.same_task_pose(T, self.pose(x))
-        if self.legs is not None:
-            # Redundant (no path to follow): where Newton from the current platform pose goes
-            # to this one, so does ``follow`` (whose angles this one's are); else ask it.
-            T, _, ok = self.legs.forward(self.pose(x0), x[self.legs.actuators], self.tol)
-            if ok and self.same_task_pose(T, self.pose(x)):
-                return True
         start = x0.copy()
         start[self.actuated] = x[self.actuated]
-        assembled, _, ok = self.follow(
-            x0, start, rng if rng is not None else np.random.default_rng(0)
-        )
-        if not ok:
-            return False
-        return self.same_task_pose(self.pose(assembled), self.pose(x))
+        rng = rng if rng is not None else np.random.default_rng(0)
+        if self.legs is not None and self.redundant:
+            # Redundant (no path to follow): ``follow`` step by step, without solving every
+            # leg angle where the pose Newton reaches from the current one is this one.
+            T, _, ok = self.legs.forward(self.pose(x0), x[self.legs.actuators], self.tol)
+            same = ok and self.same_task_pose(T, self.pose(x))
+            if same or (ok and self._legs_at(T, start) is not None):
+                return same
+            assembled, _, ok = self.assemble(start, rng, restarts=0, closed_form=False)
+        else:
+            assembled, _, ok = self.follow(x0, start, rng)
+        return ok and self.same_task_pose(self.pose(assembled), self.pose(x))
 
     def _legs_at(self, T: np.ndarray, start: np.ndarray) -> np.ndarray | None:
         """The closed-form legs' configuration at platform pose ``T`` with ``start``'s
