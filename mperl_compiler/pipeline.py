@@ -21,7 +21,7 @@ from .ir import Program
 from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model
-from .model.closed_form import crank_legs, distance_legs
+from .model.closed_form import crank_legs, distance_legs, point_legs
 from .model.plan import ik_plan
 from .nodes import Node, node_table
 from .runtime.core import Kinematics, pose_matrix
@@ -103,6 +103,9 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     legs = distance_legs(runtime)
     if legs is not None:
         runtime["legs"] = legs
+    points = point_legs(runtime) if legs is None else None
+    if points is not None:
+        runtime["points"] = points
     arm = ur_arm(runtime)
     if arm is not None:
         runtime["ur_arm"] = arm
@@ -112,7 +115,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
     runtime["redundant_actuation"] = mobility.redundantly_actuated
-    cranks = crank_legs(runtime) if legs is None else None
+    cranks = crank_legs(runtime) if legs is None and points is None else None
     if cranks is not None and _platform_keeps_orientation(kin, candidates[0], cranks):
         runtime["cranks"] = cranks
     # Where the home pose has several assemblies (elbow up/down, a five-bar's modes), start

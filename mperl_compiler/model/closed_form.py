@@ -102,6 +102,76 @@ def distance_legs(runtime: dict) -> dict | None:
     }
 
 
+# --------------------------------------------------------------------------- point legs
+# A *point leg* is a slide from a base point that turns about it (Z-Y or Z-Y-X rotations)
+# to a point where every leg ends, whatever turns there after the slide (the cable's own
+# end joint, a shared spherical joint): ``M0 · rotations · T(d,0,0) · rotations · Mk`` with
+# ``Mk`` a pure rotation.  The end effector is that point (a cable cam, a tripod of slides
+# meeting in a ball joint), so its position is all the task can ask for, the lengths are the
+# distances from the base points, and the turns at the point are left as they are.
+
+
+def _point_leg(frame: dict) -> dict | None:
+    ops, consts = frame["ops"], [np.asarray(c, dtype=float) for c in frame["consts"]]
+    if not ops or any(not np.allclose(c, np.eye(4), atol=1e-12) for c in consts[1:-1]):
+        return None
+    if np.any(np.abs(consts[-1][:3, 3]) > 1e-12):
+        return None  # the point is not where the slide ends
+    kinds = [(op[0], op[1]) for op in ops]
+    slides = [k for k, kind in enumerate(kinds) if kind == (TRANS, 0)]
+    if len(slides) != 1 or any(op[3] != 1.0 or op[4] != 0.0 for op in ops):
+        return None
+    s = slides[0]
+    if kinds[:s] not in ([(ROT, 2), (ROT, 1)], [(ROT, 2), (ROT, 1), (ROT, 0)]):
+        return None
+    if any(kind[0] != ROT for kind in kinds[s + 1 :]):
+        return None
+    return {"M0": consts[0], "base": [int(op[2]) for op in ops[:s]], "length": int(ops[s][2])}
+
+
+def point_legs(runtime: dict) -> dict | None:
+    """The ``points`` data for ``runtime/legs.py`` (``PointLegs``), or None if the robot
+    is not a point held by point legs (every closure ties two of their ends together, all
+    of them one point with the end effector's, and the slides are exactly the actuators)."""
+    frames = runtime["frames"]
+    ee = _point_leg(frames[runtime["end_effector"]])
+    if ee is None:
+        return None
+    legs = {ee["length"]: ee}
+    joined = {ee["length"]: ee["length"]}  # each leg's group: all must end in one point
+
+    def group(k: int) -> int:
+        while joined[k] != k:
+            k = joined[k]
+        return k
+
+    for closure in runtime["closures"]:
+        if closure["kind"] != "position":
+            return None
+        ends = [_point_leg(frames[closure[side]]) for side in ("a", "b")]
+        if None in ends:
+            return None
+        for leg in ends:
+            known = legs.setdefault(leg["length"], leg)
+            if known["base"] != leg["base"] or not np.allclose(known["M0"], leg["M0"]):
+                return None  # one slide reached along two different paths
+            joined.setdefault(leg["length"], leg["length"])
+        joined[group(ends[0]["length"])] = group(ends[1]["length"])
+    if len({group(k) for k in legs}) != 1:
+        return None
+    used = [v for leg in legs.values() for v in (*leg["base"], leg["length"])]
+    roles = [v["role"] for v in runtime["variables"]]
+    actuated = sorted(i for i, r in enumerate(roles) if r == "actuated")
+    if len(used) != len(set(used)) or actuated != sorted(legs):
+        return None
+    return {
+        "legs": [
+            {"M0": np.round(leg["M0"], 15).tolist(), "base": leg["base"], "length": k}
+            for k, leg in sorted(legs.items())
+        ]
+    }
+
+
 # --------------------------------------------------------------------------- crank legs
 # A crank leg reads ``M0 · R(θ) · C1 · [passive rotations, one constant with a translation t
 # (the rod), passive rotations] · Ck``: the motor turns the crank, whose end (the elbow,

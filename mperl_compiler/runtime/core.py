@@ -431,6 +431,12 @@ class Kinematics:
 
             # inline: strip-end
             self.legs = DistanceLegs(model["legs"], self)
+        elif model.get("points"):
+            # inline: strip-begin
+            from .legs import PointLegs
+
+            # inline: strip-end
+            self.legs = PointLegs(model["points"], self)
         elif model.get("cranks"):
             # inline: strip-begin
             from .legs import CrankLegs

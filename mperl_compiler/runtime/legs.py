@@ -648,62 +648,131 @@ class CrankLegs:
 
     def forward(self, T0: np.ndarray, theta: np.ndarray, tol: float, max_iter: int = 50):
         """Platform pose with these crank angles, by Newton on its position from ``T0``'s
-        (its orientation kept), halving steps that would not reduce the error; where fewer
-        than three legs fix the position (a five-bar's point), the step is the least change."""
-        R, p = T0[:3, :3], T0[:3, 3]
-        arm = self.g @ R.T
-        base = self.elbows(theta) - arm  # the platform origin lies ``rod`` from each of these
-        diff = p - base
-        d = np.sqrt((diff * diff).sum(1))
-        r = d - self.rod
-        cost = float(r @ r)
-        for _ in range(max_iter):
-            if max(map(abs, r.tolist())) < tol:
-                break
-            J = diff / d[:, None]
-            step = _position_step(J, r)
-            if step is None:
-                break  # a singular configuration: no usable direction
-            for _halving in range(12):
-                p_new = p + step
-                diff_new = p_new - base
-                d_new = np.sqrt((diff_new * diff_new).sum(1))
-                r_new = d_new - self.rod
-                cost_new = float(r_new @ r_new)
-                if cost_new < cost:
-                    p, diff, d, r, cost = p_new, diff_new, d_new, r_new, cost_new
-                    break
-                step = step * 0.5
-            else:
-                break
+        (its orientation kept; ``_trilaterate``)."""
+        base = self.elbows(theta) - self.g @ T0[:3, :3].T  # the origin lies ``rod`` from these
+        p, err = _trilaterate(T0[:3, 3], base, self.rod, tol, max_iter)
         T = T0.copy()
         T[:3, 3] = p
-        err = max(map(abs, r.tolist()))
         return T, err, err < tol
 
     def forward_many(self, T0: np.ndarray, theta: np.ndarray, tol: np.ndarray, max_iter=50):
         """``forward`` for many starts at once -- poses ``T0`` (B, 4, 4), crank angles (B, L),
         tolerances (B,) -- step for step the same iteration."""
-        arm = np.einsum("bij,lj->bli", T0[:, :3, :3], self.g)
-
-        def evaluate(state):
-            p, base = state
-            diff = p[:, None] - base
-            d = np.sqrt((diff * diff).sum(2))
-            return [diff, d], d - self.rod
-
-        def step_of(aux, r):
-            diff, d = aux
-            return _position_steps(diff / d[..., None], r)
-
-        def move(state, step):
-            return [state[0] + step, state[1]]
-
-        start = [T0[:, :3, 3].copy(), self.elbows(theta) - arm]  # ``rod`` from each of these
-        (p, _), err = _newton_many(start, evaluate, step_of, move, tol, max_iter)
+        base = self.elbows(theta) - np.einsum("bij,lj->bli", T0[:, :3, :3], self.g)
+        rod = np.broadcast_to(self.rod, base.shape[:2])
+        p, err = _trilaterate_many(T0[:, :3, 3], base, rod, tol, max_iter)
         T = T0.copy()
         T[:, :3, 3] = p
         return T, err, err < tol
+
+
+class PointLegs:
+    """Slides from fixed base points to one point, the end effector (``point_legs`` in
+    ``model/closed_form.py``: a cable cam, a tripod of slides meeting in a ball joint).
+
+    Inverse kinematics: each length is the point's distance from its base point, the base
+    angles (Z-Y, a Z-Y-X base keeping its spin) point the slide at it, and whatever turns at
+    the point is left as it is.  Forward kinematics: Newton on the point (``_trilaterate``).
+    """
+
+    exact = True  # the lengths are the distances: nothing else reaches the point
+    batched = True
+
+    def __init__(self, data: dict, kin):
+        self.kin = kin
+        legs = data["legs"]
+        self.M0 = np.array([leg["M0"] for leg in legs], dtype=float)
+        self.o0 = self.M0[:, :3, 3]
+        self.actuators = np.array([leg["length"] for leg in legs], dtype=int)
+        self.base2 = np.array([leg["base"][:2] for leg in legs], dtype=int)
+
+    def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
+        """All leg variables putting the point at ``T``'s position, angles nearest ``x0``'s;
+        None where a leg cannot (a length or an angle outside its limits)."""
+        X, ok = self.solve_many(T[None], x0)
+        return X[0] if ok[0] else None
+
+    def solve_many(self, T: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``solve`` for poses ``T`` (B, 4, 4): configurations (B, n) and the reached mask."""
+        kin, batch, i = self.kin, len(T), self.actuators
+        v = np.einsum("lji,blj->bli", self.M0[:, :3, :3], T[:, None, :3, 3] - self.o0)
+        d = np.sqrt((v * v).sum(2))
+        lo, hi = kin.lo[i], kin.hi[i]
+        ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
+        X = np.repeat(x0[None], batch, axis=0)
+        X[:, i] = np.clip(d, lo, hi)
+        u = (v / np.maximum(d, 1e-300)[..., None]).reshape(-1, 3)
+        yaw = np.arctan2(u[:, 1], u[:, 0])
+        pitch = np.arctan2(-u[:, 2], np.hypot(u[:, 0], u[:, 1]))
+        options = np.stack([np.stack([yaw, pitch], 1), np.stack([yaw + np.pi, np.pi - pitch], 1)])
+        base, fits = _choose(options, x0, self.base2, kin, batch)
+        X[:, self.base2] = base
+        return X, ok & fits
+
+    def forward(self, T0: np.ndarray, lengths: np.ndarray, tol: float, max_iter: int = 50):
+        """The point with these lengths, by Newton from ``T0``'s (its orientation kept)."""
+        p, err = _trilaterate(T0[:3, 3], self.o0, lengths, tol, max_iter)
+        T = T0.copy()
+        T[:3, 3] = p
+        return T, err, err < tol
+
+    def forward_many(self, T0: np.ndarray, lengths: np.ndarray, tol: np.ndarray, max_iter=50):
+        """``forward`` for many starts and lengths (B, L) at once, step for step."""
+        base = np.broadcast_to(self.o0, (len(T0),) + self.o0.shape)
+        p, err = _trilaterate_many(T0[:, :3, 3], base, lengths, tol, max_iter)
+        T = T0.copy()
+        T[:, :3, 3] = p
+        return T, err, err < tol
+
+
+def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, max_iter: int):
+    """Newton from ``p`` for the point that lies ``rod[i]`` from each ``base[i]``, halving
+    steps that would not reduce the error; where fewer than three distances fix it (a
+    five-bar's point), the step is the least change.  Returns the point and the max error."""
+    diff = p - base
+    d = np.sqrt((diff * diff).sum(1))
+    r = d - rod
+    cost = float(r @ r)
+    for _ in range(max_iter):
+        if max(map(abs, r.tolist())) < tol:
+            break
+        step = _position_step(diff / d[:, None], r)
+        if step is None:
+            break  # a singular configuration: no usable direction
+        for _halving in range(12):
+            p_new = p + step
+            diff_new = p_new - base
+            d_new = np.sqrt((diff_new * diff_new).sum(1))
+            r_new = d_new - rod
+            cost_new = float(r_new @ r_new)
+            if cost_new < cost:
+                p, diff, d, r, cost = p_new, diff_new, d_new, r_new, cost_new
+                break
+            step = step * 0.5
+        else:
+            break
+    return p, max(map(abs, r.tolist()))
+
+
+def _trilaterate_many(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol, max_iter: int):
+    """``_trilaterate`` for points (B, 3), base points (B, L, 3), distances (B, L) at once."""
+
+    def evaluate(state):
+        p, base, rod = state
+        diff = p[:, None] - base
+        d = np.sqrt((diff * diff).sum(2))
+        return [diff, d], d - rod
+
+    def step_of(aux, r):
+        diff, d = aux
+        return _position_steps(diff / d[..., None], r)
+
+    def move(state, step):
+        return [state[0] + step, state[1], state[2]]
+
+    start = [np.array(p, dtype=float), np.array(base, dtype=float), np.array(rod, dtype=float)]
+    (p, _, _), err = _newton_many(start, evaluate, step_of, move, tol, max_iter)
+    return p, err
 
 
 def _position_steps(J: np.ndarray, r: np.ndarray):

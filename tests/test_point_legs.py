@@ -1,0 +1,140 @@
+"""Point legs (slides from fixed base points to one point, the end effector: a cable cam, a
+tripod of slides meeting in a ball joint) on robots that are not examples: recognised from
+the frames, solved in closed form, and checked against the distances |p - a_i| computed
+here, and by round trips through ``forward``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mperl_compiler import pipeline
+from mperl_compiler.frontend import load
+from mperl_compiler.model.closed_form import point_legs
+from tests.robots import ROBOTS, analysis, import_controller
+
+# A point hung from three winches on a ceiling (a cable cam), its ball joint shared by them.
+CABLES3 = """
+C1 = Cable(length in (0.1, 2), actuated)
+C2 = Cable(length in (0.1, 2), actuated)
+C3 = Cable(length in (0.1, 2), actuated)
+P = Spherical()
+L1 = C1 -> P
+L2 = C2 -> P
+L3 = C3 -> P
+Anchor(C1, (0, 0, 1))
+Anchor(C2, (1, 0, 1))
+Anchor(C3, (0.5, 0.8, 1))
+EndEffector(P)
+Home(P, (0.5, 0.3, 0.3))
+"""
+ANCHORS3 = [(0, 0, 1), (1, 0, 1), (0.5, 0.8, 1)]
+
+# Four winches on a 1 m x 1 m frame, 1.5 m up: one more cable than the point has freedoms.
+CABLES4 = """
+C1 = Cable(length in (0.1, 3), actuated)
+C2 = Cable(length in (0.1, 3), actuated)
+C3 = Cable(length in (0.1, 3), actuated)
+C4 = Cable(length in (0.1, 3), actuated)
+P = Spherical()
+L1 = C1 -> P
+L2 = C2 -> P
+L3 = C3 -> P
+L4 = C4 -> P
+Anchor(C1, (0, 0, 1.5))
+Anchor(C2, (1, 0, 1.5))
+Anchor(C3, (1, 1, 1.5))
+Anchor(C4, (0, 1, 1.5))
+EndEffector(P)
+Home(P, (0.5, 0.5, 0.5))
+"""
+ANCHORS4 = [(0, 0, 1.5), (1, 0, 1.5), (1, 1, 1.5), (0, 1, 1.5)]
+
+# A tripod: three universal joints on the floor, slides meeting in one ball joint above.
+TRIPOD = """
+Top = Spherical()
+Leg1 = Universal() -> Prismatic(x in (0.3, 0.9), actuated) -> Top
+Leg2 = Universal() -> Prismatic(x in (0.3, 0.9), actuated) -> Top
+Leg3 = Universal() -> Prismatic(x in (0.3, 0.9), actuated) -> Top
+Anchor(Leg1.head, (0.4, 0, 0))
+Anchor(Leg2.head, (-0.2, 0.35, 0))
+Anchor(Leg3.head, (-0.2, -0.35, 0))
+EndEffector(Top)
+Home(Top, (0, 0, 0.5))
+"""
+ANCHORS_TRIPOD = [(0.4, 0, 0), (-0.2, 0.35, 0), (-0.2, -0.35, 0)]
+
+
+def _compile(tmp_path, name: str, text: str):
+    a = pipeline.analyse(load(f"{name}.mperl", text), {})
+    return a, import_controller(a, str(tmp_path), name)
+
+
+def _points(robot, anchors, count: int, seed: int, centre, spread: float):
+    """Random points near ``centre`` whose distances from the anchors fit every length range
+    (all below the anchors, on home's side of their plane)."""
+    rng = np.random.default_rng(seed)
+    lo = np.array([robot.limits[n][0] for n in robot.actuators])
+    hi = np.array([robot.limits[n][1] for n in robot.actuators])
+    out = []
+    while len(out) < count:
+        p = np.asarray(centre, dtype=float) + rng.uniform(-spread, spread, 3)
+        d = np.linalg.norm(p - np.asarray(anchors, dtype=float), axis=1)
+        if np.all(d > lo + 0.02) and np.all(d < hi - 0.02):
+            out.append(p)
+    return out
+
+
+@pytest.mark.parametrize(
+    "name, text, anchors, centre, spread",
+    [
+        ("cables3", CABLES3, ANCHORS3, (0.5, 0.3, 0.3), 0.15),
+        ("cables4", CABLES4, ANCHORS4, (0.5, 0.5, 0.5), 0.3),
+        ("tripod", TRIPOD, ANCHORS_TRIPOD, (0.0, 0.0, 0.5), 0.15),
+    ],
+)
+def test_point_legs_are_the_distances(tmp_path, name, text, anchors, centre, spread):
+    a, mod = _compile(tmp_path, name, text)
+    assert "points" in a.runtime
+    robot = mod.Robot()
+    assert isinstance(robot._kin.legs, mod.PointLegs)
+    order = [int(n.split(".")[0][-1]) - 1 for n in robot.actuators]  # C2.length -> anchor 1
+    points = _points(robot, anchors, 40, seed=2, centre=centre, spread=spread)
+    for p in points:
+        q = robot.inverse(p)
+        expected = np.linalg.norm(p - np.asarray(anchors, dtype=float)[order], axis=1)
+        np.testing.assert_allclose([q[n] for n in robot.actuators], expected, atol=1e-9)
+        assert np.linalg.norm(robot.forward(q)[:3, 3] - p) < 1e-9
+    values, reached = robot.inverse_many(points)
+    assert reached.all()
+    for p, row in zip(points, values):
+        q = robot.inverse(p)
+        assert np.max(np.abs(row - [q[n] for n in robot.actuators])) < 1e-9
+    with pytest.raises(mod.Unreachable):
+        robot.inverse((10.0, 10.0, 10.0))
+
+
+def test_a_walk_of_small_moves_stays_on_its_side(tmp_path):
+    """From home, moves keep the point on home's side of the anchors' plane: the mirror
+    point has the same three lengths, and ``move``/``forward`` must not jump to it."""
+    a, mod = _compile(tmp_path, "cables3", CABLES3)
+    robot = mod.Robot()
+    normal = np.cross(np.subtract(ANCHORS3[1], ANCHORS3[0]), np.subtract(ANCHORS3[2], ANCHORS3[0]))
+    side = np.sign(normal @ (robot.pose[:3, 3] - ANCHORS3[0]))
+    for p in _points(robot, ANCHORS3, 30, seed=5, centre=(0.5, 0.3, 0.3), spread=0.12):
+        reached = robot.move(p)
+        assert np.linalg.norm(reached[:3, 3] - p) < 1e-9
+        assert np.sign(normal @ (reached[:3, 3] - ANCHORS3[0])) == side
+
+
+def test_only_point_robots_are_taken_for_point_legs():
+    for stem in ROBOTS:
+        assert point_legs(analysis(stem).runtime) is None, stem
+    # The legs must end where the end effector is: a tool offset from the ball is not a point
+    # (and swings freely about it, hence the under-actuation allowed here).
+    offset = CABLES3.replace(
+        "EndEffector(P)\nHome(P,",
+        "Tool = Link(x=0.1)\nL4 = P -> Tool\nEndEffector(Tool)\nHome(Tool,",
+    )
+    a = pipeline.analyse(load("offset.mperl", offset), {"allow_underactuated": True})
+    assert point_legs(a.runtime) is None and not isinstance(a.runtime.get("points"), dict)
