@@ -90,6 +90,13 @@ def _rot(axis: int, angle: np.ndarray) -> np.ndarray:
     return R
 
 
+def _aim(v: np.ndarray) -> np.ndarray:
+    """Both (yaw, pitch) pairs with ``Rz(yaw)·Ry(pitch)·x̂`` along each ``v`` (N, 3): (2, N, 2)."""
+    yaw = np.arctan2(v[:, 1], v[:, 0])
+    pitch = np.arctan2(-v[:, 2], np.hypot(v[:, 0], v[:, 1]))
+    return np.stack([np.stack([yaw, pitch], 1), np.stack([yaw + np.pi, np.pi - pitch], 1)])
+
+
 def _rot_zyx(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
     """``Rz(yaw)·Ry(pitch)·Rx(roll)`` for vectors of angles: (L, 3, 3)."""
     cz, sz, cy, sy, cx, sx = (f(a) for a in (yaw, pitch, roll) for f in (np.cos, np.sin))
@@ -185,11 +192,7 @@ class DistanceLegs:
         kin, batch = self.kin, W.shape[0]
         W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
         M0R = np.tile(self.M0[self.spatial, :3, :3], (batch, 1, 1))
-        u = v / np.sqrt((v * v).sum(1))[:, None]
-        yaw = np.arctan2(u[:, 1], u[:, 0])
-        pitch = np.arctan2(-u[:, 2], np.hypot(u[:, 0], u[:, 1]))
-        options = np.stack([np.stack([yaw, pitch], 1), np.stack([yaw + np.pi, np.pi - pitch], 1)])
-        base, ok_base = _choose(options, x0, self.base2, kin, batch)
+        base, ok_base = _choose(_aim(v), x0, self.base2, kin, batch)
         flat = base.reshape(-1, 2)
         roll = np.tile(np.where(self.has_roll, x0[self.roll], 0.0), batch)
         R1 = _rot_zyx(flat[:, 0], flat[:, 1], roll)
@@ -701,11 +704,7 @@ class PointLegs:
         ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
         X = np.repeat(x0[None], batch, axis=0)
         X[:, i] = np.clip(d, lo, hi)
-        u = (v / np.maximum(d, 1e-300)[..., None]).reshape(-1, 3)
-        yaw = np.arctan2(u[:, 1], u[:, 0])
-        pitch = np.arctan2(-u[:, 2], np.hypot(u[:, 0], u[:, 1]))
-        options = np.stack([np.stack([yaw, pitch], 1), np.stack([yaw + np.pi, np.pi - pitch], 1)])
-        base, fits = _choose(options, x0, self.base2, kin, batch)
+        base, fits = _choose(_aim(v.reshape(-1, 3)), x0, self.base2, kin, batch)
         X[:, self.base2] = base
         return X, ok & fits
 
