@@ -115,6 +115,9 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
     runtime["redundant_actuation"] = mobility.redundantly_actuated
+    if points is not None and mobility.task != "position":
+        del runtime["points"]  # the point's legs say nothing of a pose task's orientation
+        points = None
     cranks = crank_legs(runtime) if legs is None and points is None else None
     if cranks is not None and _platform_keeps_orientation(kin, candidates[0], cranks):
         runtime["cranks"] = cranks

@@ -64,6 +64,15 @@ Home(Top, (0, 0, 0.5))
 """
 ANCHORS_TRIPOD = [(0.4, 0, 0), (-0.2, 0.35, 0), (-0.2, -0.35, 0)]
 
+# The same tripod with its universal joints turned (anchor rpy) and limited: their frames
+# are no longer the world's.
+TURNED_TRIPOD = (
+    TRIPOD.replace("Universal()", "Universal(yaw in (-2, 2), pitch in (-1.5, 1.5))")
+    .replace("(0.4, 0, 0))", "(0.4, 0, 0), rpy=(0.3, -0.2, 2.5))")
+    .replace("(-0.2, 0.35, 0))", "(-0.2, 0.35, 0), rpy=(0, 0.4, -1.0))")
+    .replace("(-0.2, -0.35, 0))", "(-0.2, -0.35, 0), rpy=(-0.5, 0, 0.7))")
+)
+
 
 def _compile(tmp_path, name: str, text: str):
     a = pipeline.analyse(load(f"{name}.mperl", text), {})
@@ -91,6 +100,7 @@ def _points(robot, anchors, count: int, seed: int, centre, spread: float):
         ("cables3", CABLES3, ANCHORS3, (0.5, 0.3, 0.3), 0.15),
         ("cables4", CABLES4, ANCHORS4, (0.5, 0.5, 0.5), 0.3),
         ("tripod", TRIPOD, ANCHORS_TRIPOD, (0.0, 0.0, 0.5), 0.15),
+        ("turned", TURNED_TRIPOD, ANCHORS_TRIPOD, (0.0, 0.0, 0.5), 0.1),
     ],
 )
 def test_point_legs_are_the_distances(tmp_path, name, text, anchors, centre, spread):
@@ -100,11 +110,16 @@ def test_point_legs_are_the_distances(tmp_path, name, text, anchors, centre, spr
     assert isinstance(robot._kin.legs, mod.PointLegs)
     order = [int(n.split(".")[0][-1]) - 1 for n in robot.actuators]  # C2.length -> anchor 1
     points = _points(robot, anchors, 40, seed=2, centre=centre, spread=spread)
+    kin = robot._kin
     for p in points:
         q = robot.inverse(p)
         expected = np.linalg.norm(p - np.asarray(anchors, dtype=float)[order], axis=1)
         np.testing.assert_allclose([q[n] for n in robot.actuators], expected, atol=1e-9)
         assert np.linalg.norm(robot.forward(q)[:3, 3] - p) < 1e-9
+        T = kin.pose(robot._x)
+        T[:3, 3] = p
+        x = kin.legs.solve(T, robot._x)  # every variable, not only the lengths
+        assert kin.closure_error(x) < 1e-9 and np.linalg.norm(kin.pose(x)[:3, 3] - p) < 1e-9
     values, reached = robot.inverse_many(points)
     assert reached.all()
     for p, row in zip(points, values):
@@ -138,3 +153,30 @@ def test_only_point_robots_are_taken_for_point_legs():
     )
     a = pipeline.analyse(load("offset.mperl", offset), {"allow_underactuated": True})
     assert point_legs(a.runtime) is None and not isinstance(a.runtime.get("points"), dict)
+
+
+def test_a_pose_target_still_sets_the_turns_at_the_point(tmp_path):
+    """A 4x4 target on a point robot: the idle turns at the point take its orientation, as
+    the numeric solver gives them (the point legs only place the point)."""
+    a, mod = _compile(tmp_path, "cables3", CABLES3)
+    robot = mod.Robot()
+    kin = robot._kin
+    T = mod.pose_matrix((0.45, 0.3, 0.35), (0.0, 0.0, np.pi / 2))
+    x = robot._solve(T)
+    assert np.max(np.abs(kin.pose(x) - T)) < 1e-8 and kin.closure_error(x) < 1e-9
+    values, reached = robot.inverse_many([T])
+    assert reached[0] and np.allclose(values[0], x[kin.actuated], atol=1e-9)
+
+
+def test_what_is_not_taken_for_point_legs(tmp_path):
+    # Slides reaching backwards: their lengths are not distances (still solved numerically).
+    backwards = TRIPOD.replace("x in (0.3, 0.9)", "x in (-0.9, -0.3)")
+    a, mod = _compile(tmp_path, "backwards", backwards)
+    assert "points" not in a.runtime
+    robot = mod.Robot()
+    q = robot.inverse((0.05, 0.02, 0.55))
+    assert np.linalg.norm(robot.forward(q)[:3, 3] - (0.05, 0.02, 0.55)) < 1e-9
+    # Two cables to a ball: too few for the point, so the task is a pose (under-actuated).
+    two = "\n".join(line for line in CABLES3.splitlines() if "C3" not in line and "L3" not in line)
+    a = pipeline.analyse(load("two.mperl", two), {"allow_underactuated": True})
+    assert a.mobility.task == "pose" and "points" not in a.runtime

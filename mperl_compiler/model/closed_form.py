@@ -82,6 +82,8 @@ def distance_legs(runtime: dict) -> dict | None:
     used = [v for leg in legs for v in (*leg["base"], leg["length"], *leg["end"])]
     if len(used) != len(set(used)):
         return None
+    if any(runtime["variables"][leg["length"]]["lo"] < 0 for leg in legs):
+        return None  # a slide reaching backwards: its length is not the distance
     roles = [v["role"] for v in runtime["variables"]]
     actuated = [i for i, r in enumerate(roles) if r == "actuated"]
     lengths = [leg["length"] for leg in legs]
@@ -159,6 +161,8 @@ def point_legs(runtime: dict) -> dict | None:
         joined[group(ends[0]["length"])] = group(ends[1]["length"])
     if len({group(k) for k in legs}) != 1:
         return None
+    if any(runtime["variables"][k]["lo"] < 0 for k in legs):
+        return None  # a slide reaching backwards: its length is not the distance
     used = [v for leg in legs.values() for v in (*leg["base"], leg["length"])]
     roles = [v["role"] for v in runtime["variables"]]
     actuated = sorted(i for i, r in enumerate(roles) if r == "actuated")

@@ -606,7 +606,7 @@ class Kinematics:
             x = self.ur_arm.solve(target, x0)
             if x is not None:
                 return x, 0.0, True
-        if self.legs is not None:
+        if self.legs is not None and (self.legs.posed or target.shape == (3,)):
             x = self._solve_legs(x0, target, same_mode)
             if x is not None:
                 return x, 0.0, True
@@ -642,7 +642,13 @@ class Kinematics:
         for all targets at once; whatever that does not settle is solved one by one."""
         X = np.repeat(x0[None], len(targets), axis=0)
         ok = np.zeros(len(targets), dtype=bool)
-        if getattr(self.legs, "batched", False) and self.solver == "lm" and len(targets):
+        legs = self.legs
+        if (
+            getattr(legs, "batched", False)
+            and (legs.posed or targets.shape[1:] == (3,))
+            and self.solver == "lm"
+            and len(targets)
+        ):
             T = targets
             if targets.shape[1:] == (3,):  # a point keeps the current orientation
                 T = np.repeat(self.pose(x0)[None], len(targets), axis=0)

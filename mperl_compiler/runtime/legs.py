@@ -138,6 +138,7 @@ class DistanceLegs:
     """Every leg of a platform robot, solved in closed form from the platform pose."""
 
     exact = True  # no other solver would find what this one does not
+    posed = True  # a pose target fixes every leg variable
 
     def __init__(self, data: dict, kin):
         self.kin = kin
@@ -414,6 +415,7 @@ class CrankLegs:
     """
 
     exact = False  # where these fail (a configuration they do not cover), the numeric solver runs
+    posed = True
 
     def __init__(self, data: dict, kin):
         self.kin = kin
@@ -680,6 +682,9 @@ class PointLegs:
 
     exact = True  # the lengths are the distances: nothing else reaches the point
     batched = True
+    # Point targets only: a 4x4 target's orientation is for the idle turns at the point,
+    # which the numeric solver sets (these legs leave them as they are).
+    posed = False
 
     def __init__(self, data: dict, kin):
         self.kin = kin
