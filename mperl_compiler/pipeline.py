@@ -291,12 +291,27 @@ def summary_text(a: Analysis) -> str:
         f"{'s' if m.dof != 1 else ''} of freedom"
     )
     lines.append(f"  actuators: {m.actuators} ({m.status})")
+    lines.append(f"  inverse kinematics: {ik_method(a.runtime)}")
     lines.append("  chains after normalisation:")
     for s in a.segments:
         inner = " -> ".join(s.components)
         lines.append(f"    {_vertex(s.start)} -> {inner + ' -> ' if inner else ''}{_vertex(s.end)}")
     # (Synthesised values are printed by the Move actions that asked for them.)
     return "\n".join(lines)
+
+
+def ik_method(runtime: dict) -> str:
+    """How the controller will solve this robot's inverse kinematics, in a few words."""
+    if runtime.get("ur_arm"):
+        return "closed form (a UR-type six-joint arm)"
+    for key, shape in (
+        ("legs", "slide or cable legs to a platform"),
+        ("points", "slide or cable legs meeting in one point"),
+        ("cranks", "crank legs"),
+    ):
+        if runtime.get(key):
+            return f"closed form ({len(runtime[key]['legs'])} {shape})"
+    return "numeric (Levenberg–Marquardt on the chain and closure constraints)"
 
 
 def run_actions(analysis: Analysis) -> list[str]:

@@ -11,7 +11,7 @@ import pytest
 from mperl_compiler import pipeline
 from mperl_compiler.frontend import load
 from mperl_compiler.model.closed_form import point_legs
-from tests.robots import ROBOTS, analysis, import_controller
+from tests.robots import ROBOTS, analysis, controller_module, import_controller
 
 # A point hung from three winches on a ceiling (a cable cam), its ball joint shared by them.
 CABLES3 = """
@@ -180,3 +180,20 @@ def test_what_is_not_taken_for_point_legs(tmp_path):
     two = "\n".join(line for line in CABLES3.splitlines() if "C3" not in line and "L3" not in line)
     a = pipeline.analyse(load("two.mperl", two), {"allow_underactuated": True})
     assert a.mobility.task == "pose" and "points" not in a.runtime
+
+
+def test_check_says_how_inverse_kinematics_is_solved(tmp_path):
+    """The summary's "inverse kinematics" line names what the controller really uses."""
+    cases = [(stem, analysis(stem), None) for stem in ROBOTS]
+    cases.append(("cables3", *_compile(tmp_path, "cables3", CABLES3)))
+    for stem, a, mod in cases:
+        kin = (mod or controller_module(stem)).Robot()._kin
+        line = next(x for x in pipeline.summary_text(a).splitlines() if "inverse kinematics" in x)
+        kind = type(kin.legs).__name__ if kin.legs is not None else None
+        expected = {
+            "DistanceLegs": "to a platform",
+            "PointLegs": "meeting in one point",
+            "CrankLegs": "crank legs",
+            None: "a UR-type" if kin.ur_arm is not None else "numeric",
+        }[kind]
+        assert expected in line, (stem, line)
