@@ -354,3 +354,24 @@ def test_underactuated_arm_does_not_pretend(tmp_path):
     mod = import_controller(a, str(tmp_path), "underact")
     with pytest.raises(mod.Unreachable):
         mod.Robot().inverse((1.5, 0.5, 0.0))
+
+
+@pytest.mark.parametrize("stem", ["gough_stewart", "planar_3rpr"])
+def test_forward_pose_is_the_pose_follow_reaches(stem):
+    """``Robot.forward`` skips solving every leg angle where none can leave its limits: the
+    pose and the verdict must be ``follow``'s, reachable actuator values or not."""
+    robot = controller_module(stem).Robot()
+    kin, x0 = robot._kin, robot._x
+    assert kin.legs.free
+    rng = np.random.default_rng(8)
+    verdicts = set()
+    for _ in range(40):
+        target = x0.copy()
+        target[kin.actuated] = rng.uniform(kin.lo[kin.actuated], kin.hi[kin.actuated])
+        T, _, ok = kin.forward_pose(x0, target, rng)
+        y, _, ok_follow = kin.follow(x0, target, rng)
+        assert ok == ok_follow
+        if ok:
+            assert np.max(np.abs(T - kin.pose(y))) < 1e-12
+        verdicts.add(ok)
+    assert verdicts == {True, False}  # both kinds of values were tried

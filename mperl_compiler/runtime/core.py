@@ -593,6 +593,18 @@ class Kinematics:
         current, ok = continuation(x, x[act], target[act], span, step, max_steps)
         return current, (0.0 if ok else math.inf), ok
 
+    def forward_pose(self, x: np.ndarray, target: np.ndarray, rng):
+        """``follow``'s end-effector pose alone, ``(T, err, ok)``: where closed-form legs'
+        angles all turn freely (none can leave its limits), the platform pose followed is
+        the answer, without solving every angle of every leg."""
+        legs = self.legs
+        if legs is not None and legs.exact and legs.free and not self.redundant:
+            act = legs.actuators
+            T = self._follow_pose(self.pose(x), x[act], target[act])
+            return (T, 0.0, True) if T is not None else (self.pose(x), math.inf, False)
+        y, err, ok = self.follow(x, target, rng)
+        return self.pose(y), err, ok
+
     # ---- inverse kinematics
     def solve_target(
         self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30, same_mode: bool = True

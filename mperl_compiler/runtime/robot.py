@@ -222,8 +222,14 @@ class RobotBase:
         return t
 
     # ------------------------------------------------------------------ kinematics
-    def _assemble(self, values: Mapping[str, float]) -> np.ndarray:
-        x, err, ok = self._kin.follow(self._x, self._with_actuators(values), self._rng)
+    def _assemble(self, values: Mapping[str, float], pose_only: bool = False) -> np.ndarray:
+        """The configuration the motors reach with ``values`` (or, ``pose_only``, just the
+        end-effector pose); AssemblyError if the mechanism cannot take them."""
+        target = self._with_actuators(values)
+        if pose_only:
+            x, err, ok = self._kin.forward_pose(self._x, target, self._rng)
+        else:
+            x, err, ok = self._kin.follow(self._x, target, self._rng)
         if not ok:
             raise AssemblyError(
                 f"the mechanism cannot be assembled with these actuator values"
@@ -251,7 +257,7 @@ class RobotBase:
 
     def forward(self, values: Mapping[str, float]) -> np.ndarray:
         """End-effector pose (4x4) for these actuator values; the state does not change."""
-        return self._kin.pose(self._assemble(values))
+        return self._assemble(values, pose_only=True)
 
     def inverse(self, target) -> dict[str, float]:
         """Actuator values reaching ``target`` (a point, or a 4x4 pose), nearest the current
