@@ -356,7 +356,7 @@ def test_underactuated_arm_does_not_pretend(tmp_path):
         mod.Robot().inverse((1.5, 0.5, 0.0))
 
 
-@pytest.mark.parametrize("stem", ["gough_stewart", "planar_3rpr"])
+@pytest.mark.parametrize("stem", ["gough_stewart", "planar_3rpr", "cable_robot"])
 def test_forward_pose_is_the_pose_follow_reaches(stem):
     """``Robot.forward`` skips solving every leg angle where none can leave its limits: the
     pose and the verdict must be ``follow``'s, reachable actuator values or not."""
@@ -365,9 +365,13 @@ def test_forward_pose_is_the_pose_follow_reaches(stem):
     assert kin.legs.free
     rng = np.random.default_rng(8)
     verdicts = set()
-    for _ in range(40):
+    for k in range(40):
         target = x0.copy()
         target[kin.actuated] = rng.uniform(kin.lo[kin.actuated], kin.hi[kin.actuated])
+        if k % 2:  # the lengths of a pose near home (a redundant robot's random ones fit none)
+            near = kin.pose(x0)
+            near[:2, 3] += rng.uniform(-0.05, 0.05, 2)  # in the plane of a planar robot
+            target = kin.legs.solve(near, x0)
         T, _, ok = kin.forward_pose(x0, target, rng)
         y, _, ok_follow = kin.follow(x0, target, rng)
         assert ok == ok_follow

@@ -598,10 +598,14 @@ class Kinematics:
         angles all turn freely (none can leave its limits), the platform pose followed is
         the answer, without solving every angle of every leg."""
         legs = self.legs
-        if legs is not None and legs.exact and legs.free and not self.redundant:
+        if legs is not None and legs.exact and legs.free:
             act = legs.actuators
-            T = self._follow_pose(self.pose(x), x[act], target[act])
-            return (T, 0.0, True) if T is not None else (self.pose(x), math.inf, False)
+            if not self.redundant:
+                T = self._follow_pose(self.pose(x), x[act], target[act])
+                return (T, 0.0, True) if T is not None else (self.pose(x), math.inf, False)
+            T, err, ok = legs.forward(self.pose(x), target[act], self.tol)  # as ``follow``
+            if ok:
+                return T, err, True
         y, err, ok = self.follow(x, target, rng)
         return self.pose(y), err, ok
 
