@@ -197,3 +197,23 @@ def test_check_says_how_inverse_kinematics_is_solved(tmp_path):
             None: "a UR-type" if kin.ur_arm is not None else "numeric",
         }[kind]
         assert expected in line, (stem, line)
+
+
+def test_forward_is_follow_s_pose_on_point_legs(tmp_path):
+    """``Robot.forward`` reports the pose ``follow`` reaches, turn included (the end
+    effector turns with the legs' angles), and refuses a cable of length zero as it does."""
+    a, mod = _compile(tmp_path, "cables3", CABLES3)
+    robot = mod.Robot()
+    kin, x0 = robot._kin, robot._x
+    for p in _points(robot, ANCHORS3, 10, seed=7, centre=(0.5, 0.3, 0.3), spread=0.15):
+        q = robot.inverse(p)
+        target = robot._with_actuators(q)
+        y, _, ok = kin.follow(x0, target, robot._rng)
+        assert ok and np.max(np.abs(robot.forward(q) - kin.pose(y))) < 1e-12
+    a, mod = _compile(tmp_path, "slack", CABLES3.replace("(0.1, 2)", "(0, 2)"))
+    robot = mod.Robot()
+    names = robot.actuators
+    at_anchor = np.linalg.norm(np.asarray(ANCHORS3, dtype=float) - ANCHORS3[0], axis=1)
+    order = [int(n.split(".")[0][-1]) - 1 for n in names]
+    with pytest.raises(mod.AssemblyError):
+        robot.forward(dict(zip(names, at_anchor[order])))

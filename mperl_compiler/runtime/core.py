@@ -594,11 +594,13 @@ class Kinematics:
         return current, (0.0 if ok else math.inf), ok
 
     def forward_pose(self, x: np.ndarray, target: np.ndarray, rng):
-        """``follow``'s end-effector pose alone, ``(T, err, ok)``: where closed-form legs'
-        angles all turn freely (none can leave its limits), the platform pose followed is
-        the answer, without solving every angle of every leg."""
+        """``follow``'s end-effector pose alone, ``(T, err, ok)``: where closed-form legs
+        fix the whole pose and their angles all turn freely (none can leave its limits,
+        no slide can shrink to nothing), the platform pose followed is the answer, without
+        solving every angle of every leg.  (Point legs do not: the end effector's turn
+        comes from the angles.)"""
         legs = self.legs
-        if legs is not None and legs.exact and legs.free:
+        if legs is not None and legs.exact and legs.posed and legs.free:
             act = legs.actuators
             if not self.redundant:
                 T = self._follow_pose(self.pose(x), x[act], target[act])

@@ -160,7 +160,9 @@ class DistanceLegs:
         self.hinge0 = np.array([leg["base"][0] for leg in hinged], dtype=int)
         self.hinge1 = np.array([leg["end"][0] for leg in hinged], dtype=int)
         angles = [v for leg in self.legs for v in (*leg["base"], *leg["end"])]
-        self.free = bool(np.all(kin.periodic[angles]))  # no angle can leave its limits
+        # No angle can leave its limits, no slide can shrink to nothing (``solve_many``
+        # refuses a zero length): every pose the legs' Newton reaches is assembled.
+        self.free = bool(np.all(kin.periodic[angles]) and np.all(kin.lo[self.actuators] > 0))
 
     # ---- inverse: one platform pose -> every variable
     batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
@@ -418,7 +420,6 @@ class CrankLegs:
 
     exact = False  # where these fail (a configuration they do not cover), the numeric solver runs
     posed = True
-    free = False
 
     def __init__(self, data: dict, kin):
         self.kin = kin
@@ -696,7 +697,6 @@ class PointLegs:
         self.o0 = self.M0[:, :3, 3]
         self.actuators = np.array([leg["length"] for leg in legs], dtype=int)
         self.base2 = np.array([leg["base"][:2] for leg in legs], dtype=int)
-        self.free = bool(np.all(kin.periodic[self.base2]))  # no angle can leave its limits
 
     def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
         """All leg variables putting the point at ``T``'s position, angles nearest ``x0``'s;
