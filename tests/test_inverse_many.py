@@ -94,3 +94,37 @@ def test_nearest_and_pick_choose_alike():
         assert ok[0] == (picked is not None)
         if picked is not None:
             assert np.allclose(chosen[0], picked, atol=1e-12)
+
+
+@pytest.mark.parametrize("stem", ["gough_stewart", "cable_robot"])
+def test_inverse_of_lengths_alone_is_the_full_solve(stem):
+    """Where no leg angle can refuse a pose, ``inverse`` solves the lengths alone: where that
+    answers, the full solve (every variable) gives the same values; for a far target and
+    one in another assembly mode (the pose mirrored through the base plane) it does not
+    answer, and ``inverse`` raises as the full solve says."""
+    mod = controller_module(stem)
+    robot = mod.Robot()
+    kin, x0 = robot._kin, robot._x
+    assert kin.legs.lengths_suffice
+    targets = _targets(stem, 15)
+    far = targets.pop()
+    home = kin.pose(x0)
+    mirror = home.copy()
+    M = np.diag([1.0, 1.0, -1.0])
+    mirror[:3, :3], mirror[:3, 3] = M @ home[:3, :3] @ M, M @ home[:3, 3]
+    answered = 0
+    for t in targets + [T[:3, 3].copy() for T in targets[:5]]:
+        fast = kin.solve_actuators(x0, t)
+        if fast is None:
+            continue
+        answered += 1
+        x, _, ok = kin.solve_target(x0, t, robot._rng)
+        assert ok and np.max(np.abs(fast[kin.actuated] - x[kin.actuated])) < 1e-12
+        q = robot.inverse(t)
+        assert max(abs(q[n] - x[kin.index[n]]) for n in robot.actuators) < 1e-12
+    assert answered >= len(targets)  # every pose target, and most points
+    for t in (far, mirror) if stem == "gough_stewart" else (far,):
+        assert kin.solve_actuators(x0, t) is None
+        assert not kin.solve_target(x0, t, robot._rng)[2]
+        with pytest.raises(mod.Unreachable):
+            robot.inverse(t)

@@ -612,6 +612,32 @@ class Kinematics:
         return self.pose(y), err, ok
 
     # ---- inverse kinematics
+    def solve_actuators(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """``solve_target``'s actuator values alone (in ``x0``, the rest as it is), where the
+        closed-form legs give them without every angle (``lengths_suffice``) and the motors
+        take the platform there from ``x0``; None where the full solve must answer."""
+        legs = self.legs
+        if not getattr(legs, "lengths_suffice", False) or self.solver != "lm":
+            return None
+        T = target
+        if target.shape == (3,):  # a point keeps the current orientation
+            T = self.pose(x0)
+            T[:3, 3] = target
+        lengths = legs.lengths(T)
+        if lengths is None:
+            return None
+        act = legs.actuators
+        if self.redundant:  # as ``_same_assembly``
+            reached, _, ok = legs.forward(self.pose(x0), lengths, self.tol)
+        else:
+            reached = self._follow_pose(self.pose(x0), x0[act], lengths)
+            ok = reached is not None
+        if not (ok and self.same_task_pose(reached, T)):
+            return None
+        x = x0.copy()
+        x[act] = lengths
+        return x
+
     def solve_target(
         self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30, same_mode: bool = True
     ):

@@ -163,6 +163,7 @@ class DistanceLegs:
         # No angle can leave its limits, no slide can shrink to nothing (``solve_many``
         # refuses a zero length): every pose the legs' Newton reaches is assembled.
         self.free = bool(np.all(kin.periodic[angles]) and np.all(kin.lo[self.actuators] > 0))
+        self.lengths_suffice = self.free and self.planar.size == 0  # (planar legs check more)
 
     # ---- inverse: one platform pose -> every variable
     batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
@@ -176,15 +177,9 @@ class DistanceLegs:
     def solve_many(self, T: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``solve`` for platform poses ``T`` (B, 4, 4), every leg of every pose at once:
         the configurations (B, n) and a mask of the poses every leg reaches."""
-        kin = self.kin
-        W = T[:, None] @ self.G  # (B, L, 4, 4): where each leg's end-rotation frame must be
-        v = np.einsum("lji,blj->bli", self.M0[:, :3, :3], W[..., :3, 3] - self.o0)
-        d = np.sqrt((v * v).sum(2))
-        i = self.actuators
-        lo, hi = kin.lo[i], kin.hi[i]
-        ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
+        W, v, d, ok = self._lengths(T)
         X = np.repeat(x0[None], T.shape[0], axis=0)
-        X[:, i] = np.clip(d, lo, hi)
+        X[:, self.actuators] = d
         if self.spatial.size:
             ok &= self._spatial(W[:, self.spatial], v[:, self.spatial], x0, X)
         if self.planar.size:
@@ -272,6 +267,24 @@ class DistanceLegs:
         T[:3, :3], T[:3, 3], T[3] = R, p, (0.0, 0.0, 0.0, 1.0)
         err = max(map(abs, r.tolist()))
         return T, err, err < tol
+
+    def _lengths(self, T: np.ndarray):
+        """For poses ``T`` (B, 4, 4): where each leg's end-rotation frame must be (B, L, 4,
+        4), its vector from the base point in the base frame, its length (clipped into the
+        limits) and a mask of the poses whose every length is within them."""
+        W = T[:, None] @ self.G
+        v = np.einsum("lji,blj->bli", self.M0[:, :3, :3], W[..., :3, 3] - self.o0)
+        d = np.sqrt((v * v).sum(2))
+        lo, hi = self.kin.lo[self.actuators], self.kin.hi[self.actuators]
+        ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
+        return W, v, np.clip(d, lo, hi), ok
+
+    def lengths(self, T: np.ndarray) -> np.ndarray | None:
+        """The leg lengths ``solve`` gives platform pose ``T``, alone (in the order of
+        ``actuators``); None where one is out of its limits.  Where ``lengths_suffice``,
+        nothing else could make ``solve`` refuse the pose."""
+        _, _, d, ok = self._lengths(T[None])
+        return d[0] if ok[0] else None
 
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:

@@ -262,7 +262,9 @@ class RobotBase:
     def inverse(self, target) -> dict[str, float]:
         """Actuator values reaching ``target`` (a point, or a 4x4 pose), nearest the current
         configuration and inside every limit; the state does not change."""
-        x = self._solve(target)
+        x = self._kin.solve_actuators(self._x, self._target_array(target))
+        if x is None:  # every variable (and, where unreachable, the reason)
+            x = self._solve(target)
         return {n: float(x[self._kin.index[n]]) for n in self.actuators}
 
     def inverse_many(self, targets) -> tuple[np.ndarray, np.ndarray]:
