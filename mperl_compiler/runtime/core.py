@@ -602,12 +602,11 @@ class Kinematics:
         legs = self.legs
         if legs is not None and legs.exact and legs.posed and legs.free:
             act = legs.actuators
-            if not self.redundant:
-                T = self._follow_pose(self.pose(x), x[act], target[act])
-                return (T, 0.0, True) if T is not None else (self.pose(x), math.inf, False)
-            T, err, ok = legs.forward(self.pose(x), target[act], self.tol)  # as ``follow``
-            if ok:
-                return T, err, True
+            T = self._follow_pose(self.pose(x), x[act], target[act])
+            if T is not None:
+                return T, 0.0, True
+            if not self.redundant:  # (a redundant one's ``follow`` goes on to the closures)
+                return self.pose(x), math.inf, False
         y, err, ok = self.follow(x, target, rng)
         return self.pose(y), err, ok
 
@@ -619,20 +618,13 @@ class Kinematics:
         legs = self.legs
         if not getattr(legs, "lengths_suffice", False) or self.solver != "lm":
             return None
-        T = target
-        if target.shape == (3,):  # a point keeps the current orientation
-            T = self.pose(x0)
-            T[:3, 3] = target
+        T = self._target_pose(x0, target)
         lengths = legs.lengths(T)
         if lengths is None:
             return None
         act = legs.actuators
-        if self.redundant:  # as ``_same_assembly``
-            reached, _, ok = legs.forward(self.pose(x0), lengths, self.tol)
-        else:
-            reached = self._follow_pose(self.pose(x0), x0[act], lengths)
-            ok = reached is not None
-        if not (ok and self.same_task_pose(reached, T)):
+        reached = self._follow_pose(self.pose(x0), x0[act], lengths)  # as ``_same_assembly``
+        if reached is None or not self.same_task_pose(reached, T):
             return None
         x = x0.copy()
         x[act] = lengths
@@ -734,11 +726,8 @@ class Kinematics:
         return ok & same
 
     def _solve_legs(self, x0: np.ndarray, target: np.ndarray, same_mode: bool) -> np.ndarray | None:
-        """Closed form: a point target keeps the current orientation (the nearest pose)."""
-        T = target
-        if target.shape == (3,):
-            T = self.pose(x0)
-            T[:3, 3] = target
+        """Closed form for ``_target_pose``."""
+        T = self._target_pose(x0, target)
         x = self.legs.solve(T, x0)
         if x is not None and (not same_mode or self._same_assembly(x0, x, None)):
             return x
@@ -749,24 +738,32 @@ class Kinematics:
                     return x
         return None
 
+    def _target_pose(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The platform pose for ``target``: a point keeps the current orientation (the
+        nearest pose), a 4x4 is one."""
+        if target.shape != (3,):
+            return target
+        T = self.pose(x0)
+        T[:3, 3] = target
+        return T
+
     def _same_assembly(self, x0: np.ndarray, x: np.ndarray, rng) -> bool:
         if not self.closures or self.passive.size == 0:
             return True
-        if self.legs is not None and not self.redundant:
-            # Closed-form legs: follow the platform pose alone (no angles needed to compare).
-            T = self._follow_pose(self.pose(x0), x0[self.legs.actuators], x[self.legs.actuators])
-            if T is not None or self.legs.exact:
-                return T is not None and self.same_task_pose(T, self.pose(x))
         start = x0.copy()
         start[self.actuated] = x[self.actuated]
+        if self.legs is not None:
+            # Closed-form legs: follow the platform pose alone (no angles needed to compare).
+            act = self.legs.actuators
+            T = self._follow_pose(self.pose(x0), x0[act], x[act])
+            same = T is not None and self.same_task_pose(T, self.pose(x))
+            if not self.redundant:
+                if T is not None or self.legs.exact:
+                    return same
+            elif same or (T is not None and self._legs_at(T, start) is not None):
+                return same  # what ``follow`` gives, without solving every leg angle
         rng = rng if rng is not None else np.random.default_rng(0)
-        if self.legs is not None and self.redundant:
-            # Redundant (no path to follow): ``follow`` step by step, without solving every
-            # leg angle where the pose Newton reaches from the current one is this one.
-            T, _, ok = self.legs.forward(self.pose(x0), x[self.legs.actuators], self.tol)
-            same = ok and self.same_task_pose(T, self.pose(x))
-            if same or (ok and self._legs_at(T, start) is not None):
-                return same
+        if self.legs is not None and self.redundant:  # the rest of ``follow``
             assembled, _, ok = self.assemble(start, rng, restarts=0, closed_form=False)
         else:
             assembled, _, ok = self.follow(x0, start, rng)
@@ -783,7 +780,12 @@ class Kinematics:
 
     def _follow_pose(self, T: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray | None:
         """The platform pose reached by changing the leg lengths from ``a0`` to ``a1`` in small
-        steps (halved where Newton fails), from pose ``T``; None if it cannot get there."""
+        steps (halved where Newton fails), from pose ``T``; None if it cannot get there.  A
+        redundant robot has no path in between (the lengths between two poses fit none):
+        Newton from ``T`` at once."""
+        if self.redundant:
+            pose, _, ok = self.legs.forward(T, a1, self.tol)
+            return pose if ok else None
 
         def step(pose, lengths, last):
             trial, _, ok = self.legs.forward(pose, lengths, self.tol if last else FOLLOW_TOL)

@@ -270,14 +270,9 @@ class DistanceLegs:
 
     def _lengths(self, T: np.ndarray):
         """For poses ``T`` (B, 4, 4): where each leg's end-rotation frame must be (B, L, 4,
-        4), its vector from the base point in the base frame, its length (clipped into the
-        limits) and a mask of the poses whose every length is within them."""
+        4), and ``_reach_from_base`` of its origin."""
         W = T[:, None] @ self.G
-        v = np.einsum("lji,blj->bli", self.M0[:, :3, :3], W[..., :3, 3] - self.o0)
-        d = np.sqrt((v * v).sum(2))
-        lo, hi = self.kin.lo[self.actuators], self.kin.hi[self.actuators]
-        ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
-        return W, v, np.clip(d, lo, hi), ok
+        return (W, *_reach_from_base(self, W[..., :3, 3]))
 
     def lengths(self, T: np.ndarray) -> np.ndarray | None:
         """The leg lengths ``solve`` gives platform pose ``T``, alone (in the order of
@@ -719,14 +714,11 @@ class PointLegs:
 
     def solve_many(self, T: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``solve`` for poses ``T`` (B, 4, 4): configurations (B, n) and the reached mask."""
-        kin, batch, i = self.kin, len(T), self.actuators
-        v = np.einsum("lji,blj->bli", self.M0[:, :3, :3], T[:, None, :3, 3] - self.o0)
-        d = np.sqrt((v * v).sum(2))
-        lo, hi = kin.lo[i], kin.hi[i]
-        ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
+        batch = len(T)
+        v, d, ok = _reach_from_base(self, T[:, None, :3, 3])
         X = np.repeat(x0[None], batch, axis=0)
-        X[:, i] = np.clip(d, lo, hi)
-        base, fits = _choose(_aim(v.reshape(-1, 3)), x0, self.base2, kin, batch)
+        X[:, self.actuators] = d
+        base, fits = _choose(_aim(v.reshape(-1, 3)), x0, self.base2, self.kin, batch)
         X[:, self.base2] = base
         return X, ok & fits
 
@@ -744,6 +736,17 @@ class PointLegs:
         T = T0.copy()
         T[:, :3, 3] = p
         return T, err, err < tol
+
+
+def _reach_from_base(legs, points: np.ndarray):
+    """For the points (B, L, 3) each leg must reach: their vectors from the legs' base
+    points in the base frames (``legs.M0``, ``legs.o0``), the lengths (clipped into the
+    slides' limits) and a mask of the rows whose every length is within them."""
+    v = np.einsum("lji,blj->bli", legs.M0[:, :3, :3], points - legs.o0)
+    d = np.sqrt((v * v).sum(2))
+    lo, hi = legs.kin.lo[legs.actuators], legs.kin.hi[legs.actuators]
+    ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
+    return v, np.clip(d, lo, hi), ok
 
 
 def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, max_iter: int):
