@@ -19,7 +19,10 @@ import numpy as np
 ROT, TRANS = 0, 1
 
 
-def _leg(frame: dict) -> dict | None:
+def _slide_chain(frame: dict):
+    """``(ops, consts, kinds, s)`` of a frame that is joint motions with nothing between
+    them, one of them a slide along x (index ``s``), all with unit scale and no offset; None
+    otherwise."""
     ops, consts = frame["ops"], [np.asarray(c, dtype=float) for c in frame["consts"]]
     if not ops or any(not np.allclose(c, np.eye(4), atol=1e-12) for c in consts[1:-1]):
         return None
@@ -27,7 +30,14 @@ def _leg(frame: dict) -> dict | None:
     slides = [k for k, kind in enumerate(kinds) if kind == (TRANS, 0)]
     if len(slides) != 1 or any(op[3] != 1.0 or op[4] != 0.0 for op in ops):
         return None
-    s = slides[0]
+    return ops, consts, kinds, slides[0]
+
+
+def _leg(frame: dict) -> dict | None:
+    chain = _slide_chain(frame)
+    if chain is None:
+        return None
+    ops, consts, kinds, s = chain
     base, end = kinds[:s], kinds[s + 1 :]
     planar = base == [(ROT, 2)] and end == [(ROT, 2)]  # R-P-R: hinges about z at both ends
     spatial = base in ([(ROT, 2), (ROT, 1)], [(ROT, 2), (ROT, 1), (ROT, 0)]) and end == [
@@ -114,16 +124,12 @@ def distance_legs(runtime: dict) -> dict | None:
 
 
 def _point_leg(frame: dict) -> dict | None:
-    ops, consts = frame["ops"], [np.asarray(c, dtype=float) for c in frame["consts"]]
-    if not ops or any(not np.allclose(c, np.eye(4), atol=1e-12) for c in consts[1:-1]):
+    chain = _slide_chain(frame)
+    if chain is None:
         return None
+    ops, consts, kinds, s = chain
     if np.any(np.abs(consts[-1][:3, 3]) > 1e-12):
         return None  # the point is not where the slide ends
-    kinds = [(op[0], op[1]) for op in ops]
-    slides = [k for k, kind in enumerate(kinds) if kind == (TRANS, 0)]
-    if len(slides) != 1 or any(op[3] != 1.0 or op[4] != 0.0 for op in ops):
-        return None
-    s = slides[0]
     if kinds[:s] not in ([(ROT, 2), (ROT, 1)], [(ROT, 2), (ROT, 1), (ROT, 0)]):
         return None
     if any(kind[0] != ROT for kind in kinds[s + 1 :]):
