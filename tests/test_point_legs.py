@@ -13,42 +13,26 @@ from mperl_compiler.frontend import load
 from mperl_compiler.model.closed_form import point_legs
 from tests.robots import ROBOTS, analysis, controller_module, import_controller
 
-# A point hung from three winches on a ceiling (a cable cam), its ball joint shared by them.
-CABLES3 = """
-C1 = Cable(length in (0.1, 2), actuated)
-C2 = Cable(length in (0.1, 2), actuated)
-C3 = Cable(length in (0.1, 2), actuated)
-P = Spherical()
-L1 = C1 -> P
-L2 = C2 -> P
-L3 = C3 -> P
-Anchor(C1, (0, 0, 1))
-Anchor(C2, (1, 0, 1))
-Anchor(C3, (0.5, 0.8, 1))
-EndEffector(P)
-Home(P, (0.5, 0.3, 0.3))
-"""
+
+def _cable_cam(anchors, longest: float, home) -> str:
+    """A point hung by a cable from each anchor (a winch), its ball joint shared by them."""
+    lines = [
+        f"C{i} = Cable(length in (0.1, {longest:g}), actuated)" for i in range(1, len(anchors) + 1)
+    ]
+    lines.append("P = Spherical()")
+    lines += [f"L{i} = C{i} -> P" for i in range(1, len(anchors) + 1)]
+    lines += [f"Anchor(C{i}, {tuple(a)})" for i, a in enumerate(anchors, 1)]
+    lines += ["EndEffector(P)", f"Home(P, {tuple(home)})"]
+    return "\n".join(lines) + "\n"
+
+
+# Three winches on a ceiling (a cable cam).
 ANCHORS3 = [(0, 0, 1), (1, 0, 1), (0.5, 0.8, 1)]
+CABLES3 = _cable_cam(ANCHORS3, 2, (0.5, 0.3, 0.3))
 
 # Four winches on a 1 m x 1 m frame, 1.5 m up: one more cable than the point has freedoms.
-CABLES4 = """
-C1 = Cable(length in (0.1, 3), actuated)
-C2 = Cable(length in (0.1, 3), actuated)
-C3 = Cable(length in (0.1, 3), actuated)
-C4 = Cable(length in (0.1, 3), actuated)
-P = Spherical()
-L1 = C1 -> P
-L2 = C2 -> P
-L3 = C3 -> P
-L4 = C4 -> P
-Anchor(C1, (0, 0, 1.5))
-Anchor(C2, (1, 0, 1.5))
-Anchor(C3, (1, 1, 1.5))
-Anchor(C4, (0, 1, 1.5))
-EndEffector(P)
-Home(P, (0.5, 0.5, 0.5))
-"""
 ANCHORS4 = [(0, 0, 1.5), (1, 0, 1.5), (1, 1, 1.5), (0, 1, 1.5)]
+CABLES4 = _cable_cam(ANCHORS4, 3, (0.5, 0.5, 0.5))
 
 # A tripod: three universal joints on the floor, slides meeting in one ball joint above.
 TRIPOD = """
