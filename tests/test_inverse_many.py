@@ -96,12 +96,13 @@ def test_nearest_and_pick_choose_alike():
             assert np.allclose(chosen[0], picked, atol=1e-12)
 
 
-@pytest.mark.parametrize("stem", ["gough_stewart", "cable_robot"])
+@pytest.mark.parametrize("stem", ["gough_stewart", "cable_robot", "planar_3rpr"])
 def test_inverse_of_lengths_alone_is_the_full_solve(stem):
     """Where no leg angle can refuse a pose, ``inverse`` solves the lengths alone: where that
-    answers, the full solve (every variable) gives the same values; for a far target and
-    one in another assembly mode (the pose mirrored through the base plane) it does not
-    answer, and ``inverse`` raises as the full solve says."""
+    answers, the full solve (every variable) gives the same values; for a far target, one
+    in another assembly mode (the pose mirrored through the base plane) and, for planar
+    legs, poses off their plane, it does not answer, and ``inverse`` raises as the full
+    solve says."""
     mod = controller_module(stem)
     robot = mod.Robot()
     kin, x0 = robot._kin, robot._x
@@ -123,7 +124,13 @@ def test_inverse_of_lengths_alone_is_the_full_solve(stem):
         q = robot.inverse(t)
         assert max(abs(q[n] - x[kin.index[n]]) for n in robot.actuators) < 1e-12
     assert answered >= len(targets)  # every pose target, and most points
-    for t in (far, mirror) if stem == "gough_stewart" else (far,):
+    refused = [far, mirror] if stem == "gough_stewart" else [far]
+    if stem == "planar_3rpr":  # lifted off the plane; tilted out of it
+        lifted, tilted = home.copy(), home.copy()
+        lifted[2, 3] += 0.01
+        tilted[:3, :3] = mod.axis_angle_matrix(np.array([0.05, 0.0, 0.0])) @ home[:3, :3]
+        refused += [lifted, tilted]
+    for t in refused:
         assert kin.solve_actuators(x0, t) is None
         assert not kin.solve_target(x0, t, robot._rng)[2]
         with pytest.raises(mod.Unreachable):

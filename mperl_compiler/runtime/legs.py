@@ -163,7 +163,7 @@ class DistanceLegs:
         # No angle can leave its limits, no slide can shrink to nothing (``solve_many``
         # refuses a zero length): every pose the legs' Newton reaches is assembled.
         self.free = bool(np.all(kin.periodic[angles]) and np.all(kin.lo[self.actuators] > 0))
-        self.lengths_suffice = self.free and self.planar.size == 0  # (planar legs check more)
+        self.lengths_suffice = self.free  # (``lengths`` checks the planar legs' planes)
 
     # ---- inverse: one platform pose -> every variable
     batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
@@ -206,20 +206,27 @@ class DistanceLegs:
         """R-P-R legs: the base hinge points the slide along ``v`` (which must lie in the
         hinge's plane), the end hinge takes the rest (which must be a turn about z)."""
         kin, batch = self.kin, W.shape[0]
-        d = np.sqrt((v * v).sum(2))
-        ok = np.all(np.abs(v[..., 2]) <= 1e-9 * np.maximum(d, 1.0), axis=1)
+        ok = self._in_plane(W, v)
         W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
         h0, h1 = self.hinge0[:, None], self.hinge1[:, None]
         yaw = np.arctan2(v[:, 1], v[:, 0])
         base, ok_base = _choose(yaw[None, :, None], x0, h0, kin, batch)
         M0R = np.tile(self.M0[self.planar, :3, :3], (batch, 1, 1))
         R_end = np.swapaxes(M0R @ _rot(2, base.reshape(-1)), 1, 2) @ W[:, :3, :3]
-        ok &= np.all(np.abs(R_end[:, 2, 2] - 1.0).reshape(batch, -1) <= 1e-9, axis=1)
         turn = np.arctan2(R_end[:, 1, 0], R_end[:, 0, 0])
         end, ok_end = _choose(turn[None, :, None], x0, h1, kin, batch)
         X[:, self.hinge0] = base[..., 0]
         X[:, self.hinge1] = end[..., 0]
         return ok & ok_base & ok_end
+
+    def _in_plane(self, W: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Per pose, whether every R-P-R leg can reach it: its slide ``v`` (B, L, 3) lies in
+        its hinges' plane, and the frame ``W`` (B, L, 4, 4) it must reach is turned from the
+        base frame about z alone (the z axes agree; the hinges turn about them)."""
+        d = np.sqrt((v * v).sum(2))
+        flat = np.abs(v[..., 2]) <= 1e-9 * np.maximum(d, 1.0)
+        z_dot = (self.M0[self.planar, :3, 2] * W[..., :3, 2]).sum(-1)
+        return np.all(flat & (np.abs(z_dot - 1.0) <= 1e-9), axis=1)
 
     # ---- forward: actuator values -> platform pose, Newton from the current pose
     def _reach(self, R: np.ndarray, p: np.ndarray):
@@ -278,7 +285,9 @@ class DistanceLegs:
         """The leg lengths ``solve`` gives platform pose ``T``, alone (in the order of
         ``actuators``); None where one is out of its limits.  Where ``lengths_suffice``,
         nothing else could make ``solve`` refuse the pose."""
-        _, _, d, ok = self._lengths(T[None])
+        W, v, d, ok = self._lengths(T[None])
+        if self.planar.size:
+            ok &= self._in_plane(W[:, self.planar], v[:, self.planar])
         return d[0] if ok[0] else None
 
     @staticmethod
