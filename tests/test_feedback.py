@@ -5,7 +5,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from tests.robots import controller_module
+from mperl_compiler import pipeline
+from mperl_compiler.frontend import load
+from tests.robots import controller_module, import_controller
+
+# A five-bar pen plotter with an encoder on the left elbow (a passive joint).
+SENSED_FIVE_BAR = """
+Pr = Beam(length=0.15)
+Di = Beam(length=0.2)
+M = Revolute(yaw in (-pi/2, pi), actuated)
+E = Revolute(sensed)
+Pen = Revolute()
+Left = M -> Pr -> E -> Di -> Pen
+Right = Clone(Left, preserve=Pen)
+Plotter = Merge(Left, Right)
+Anchor(M, (0, 0, 0))
+Anchor(Right.head, (0.1, 0, 0), rpy=(0, 0, pi))
+EndEffector(Pen)
+Home(Pen, (0.05, 0.25, 0))
+"""
 
 
 def _distance(robot, target):
@@ -42,3 +60,24 @@ def test_five_bar_loop_is_stable():
     # Each cycle removes the same fraction of the error: monotone, no overshoot.
     assert all(b <= a + 1e-12 for a, b in zip(residuals, residuals[1:]))
     assert _distance(robot, target) < 1e-4
+
+
+def test_a_simulated_encoder_reads_its_joint(tmp_path):
+    """A virtual encoder on a passive joint turns with it: after ``move`` and ``actuate`` it
+    reads the joint's new angle, so ``step`` sees the pen on its target and leaves it."""
+    a = pipeline.analyse(load("sensed.mperl", SENSED_FIVE_BAR), {})
+    robot = import_controller(a, str(tmp_path), "sensed").Robot()
+    encoders = [n for n, d in robot.devices.items() if d.role == "sensed"]
+    assert "E.yaw" in encoders
+    home = {n: robot.devices[n].read() for n in encoders}
+    target = (0.02, 0.2, 0.0)
+    robot.move(target)
+    for name in encoders:
+        assert robot.devices[name].read() == robot.state[name]
+    assert abs(robot.state["E.yaw"] - home["E.yaw"]) > 0.1  # it did turn
+    pose = robot.pose.copy()
+    assert robot.step() < 1e-9
+    assert np.max(np.abs(robot.pose - pose)) < 1e-9
+    robot.actuate({n: v + 0.05 for n, v in robot.inverse((0.05, 0.22, 0.0)).items()})
+    for name in encoders:
+        assert robot.devices[name].read() == robot.state[name]

@@ -29,7 +29,8 @@ from .core import (
 
 
 class VirtualDevice:
-    """A simulated node: an actuator follows its target at once; a sensor reports ``value``."""
+    """A simulated node: an actuator follows its target at once; an encoder reports
+    ``value``, the simulated joint's angle (``Robot`` sets it as the mechanism moves)."""
 
     def __init__(self, name: str, role: str, value: float = 0.0):
         self.name = name
@@ -299,6 +300,9 @@ class RobotBase:
             self._send(targets)
         for name, value in targets.items():
             self.devices[name].set_target(value)
+        for name, device in self.devices.items():
+            if device.role == "sensed":  # the simulated encoder turns with its joint
+                device.value = float(x[self._kin.index[name]])
         self._x = x
 
     def _configuration(self, values: Mapping[str, float] | None) -> np.ndarray:
