@@ -18,6 +18,11 @@ from tests.robots import ROBOTS, analysis, controller_module, random_configurati
 ROUND_TRIP = ROBOTS
 TARGETS = 200
 
+# The cable robot's winches (examples/cable_robot.mperl); each cable ends on the platform
+# corner a quarter turn from its winch's.
+CABLE_CORNERS = [(1, 1, 2), (-1, 1, 2), (-1, -1, 2), (1, -1, 2), (1, 1, 0), (-1, 1, 0)]
+CABLE_CORNERS += [(-1, -1, 0), (1, -1, 0)]
+
 
 def _target(robot_module, kin, x, task):
     T = kin.pose(x)
@@ -85,13 +90,31 @@ def test_jacobian_matches_finite_differences(stem):
     assert checked == len(robot.actuators) or stem == "cable_robot"
 
 
-def test_cable_jacobian_consistent_motion():
-    """Redundant actuation: actuator rates consistent with a platform twist map back to it."""
+def test_cable_jacobian_is_the_least_squares_velocity_map():
+    """Redundant actuation (8 cables, 6 freedoms): ``jacobian`` is the least-squares map
+    from cable rates to the platform twist, ``pinv(A)``, where ``A``'s rows are the cable
+    directions ``u_i`` and moments ``(R·b_i) × u_i`` from the geometry written here; so the
+    rates of any twist map back to it, and rates that fit no motion to the best fit."""
     mod = controller_module("cable_robot")
     robot = mod.Robot()
-    J = robot.jacobian()
-    assert J.shape == (6, 8)
-    assert np.linalg.matrix_rank(J, tol=1e-8) == 6
+    rng = np.random.default_rng(8)
+    for _ in range(3):
+        p = np.array([0, 0, 1.0]) + rng.uniform(-0.3, 0.3, 3)
+        T = mod.pose_matrix(p, rng.uniform(-0.2, 0.2, 3))
+        q = robot.inverse(T)
+        A = []
+        for c in CABLE_CORNERS:
+            sx, sy, sz = np.sign(np.array(c, dtype=float) - np.array([0, 0, 1.0]))
+            arm = T[:3, :3] @ (0.1 * np.array([-sy, sx, sz]))
+            u = p + arm - np.array(c)
+            u /= np.linalg.norm(u)
+            A.append(np.concatenate([u, np.cross(arm, u)]))
+        A = np.array(A)
+        J = robot.jacobian(q)
+        assert J.shape == (6, 8)
+        np.testing.assert_allclose(J, np.linalg.pinv(A), atol=1e-8)
+        twist = rng.normal(size=6)
+        np.testing.assert_allclose(J @ (A @ twist), twist, atol=1e-8)
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -122,22 +145,12 @@ def test_gough_stewart_leg_lengths():
 def test_cable_lengths():
     mod = controller_module("cable_robot")
     robot = mod.Robot()
-    corners = [
-        (1, 1, 2),
-        (-1, 1, 2),
-        (-1, -1, 2),
-        (1, -1, 2),
-        (1, 1, 0),
-        (-1, 1, 0),
-        (-1, -1, 0),
-        (1, -1, 0),
-    ]
     rng = np.random.default_rng(4)
     for _ in range(20):
         p = np.array([0, 0, 1.0]) + rng.uniform(-0.4, 0.4, 3)
         T = mod.pose_matrix(p, rng.uniform(-0.2, 0.2, 3))
         q = robot.inverse(T)
-        for i, c in enumerate(corners):
+        for i, c in enumerate(CABLE_CORNERS):
             sx, sy, sz = np.sign(np.array(c, dtype=float) - np.array([0, 0, 1.0]))
             b = 0.1 * np.array([-sy, sx, sz])  # a quarter turn from the winch's corner
             expected = np.linalg.norm(p + T[:3, :3] @ b - np.array(c))

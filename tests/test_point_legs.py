@@ -104,6 +104,12 @@ def test_point_legs_are_the_distances(tmp_path, name, text, anchors, centre, spr
         T[:3, 3] = p
         x = kin.legs.solve(T, robot._x)  # every variable, not only the lengths
         assert kin.closure_error(x) < 1e-9 and np.linalg.norm(kin.pose(x)[:3, 3] - p) < 1e-9
+    for p in points[:5]:  # the velocity map: least squares on the leg directions, no turn
+        U = p - np.asarray(anchors, dtype=float)[order]
+        U /= np.linalg.norm(U, axis=1)[:, None]
+        J = robot.jacobian(robot.inverse(p))
+        np.testing.assert_allclose(J[:3], np.linalg.pinv(U), atol=1e-8)
+        np.testing.assert_allclose(J[3:], 0.0, atol=1e-10)
     values, reached = robot.inverse_many(points)
     assert reached.all()
     for p, row in zip(points, values):

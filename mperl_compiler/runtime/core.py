@@ -364,6 +364,15 @@ def solve_least_squares(
     return x, err, err < tol
 
 
+def _bases(A: np.ndarray, rcond: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal bases (columns) of ``A``'s range and of its null space, from its SVD; a
+    singular value counts where it exceeds ``rcond`` times the largest or 1, whichever is
+    more (so a matrix of rounding errors has no range)."""
+    U, s, Vt = np.linalg.svd(A)
+    rank = int(np.sum(s > rcond * max(float(s[0]), 1.0))) if s.size else 0
+    return U[:, :rank], Vt[rank:].T
+
+
 def continuation(state, a0: np.ndarray, a1: np.ndarray, span: np.ndarray, step, max_steps=12):
     """Move actuator values from ``a0`` to ``a1`` in steps of at most 15 % of their ``span``,
     ``step(state, values, last) -> (state, ok)`` carrying the mechanism along (``last``: the
@@ -888,11 +897,24 @@ class Kinematics:
         return E[:, self.actuated], E[:, self.passive], G[:, self.actuated], G[:, self.passive]
 
     def actuator_jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Actuator rates → EE twist, the passive rates eliminated through the constraints."""
+        """Actuator rates → EE twist, the passive rates eliminated through the constraints.
+
+        The mechanism's motions are the null space ``N`` of the constraint Jacobian (rates of
+        every variable, ``q̇ = N·z``).  The motion is the one whose actuator rates ``N_a·z``
+        come nearest those given (least squares: exact where the actuators fix the motion,
+        the best fit where more motors than freedoms are given rates that do not fit);
+        what the actuators leave free (a leg's idle spin, the turn of a point end effector)
+        is taken as the least twist, as ``forward`` keeps what it need not change."""
         Ea, Ep, Ga, Gp = self.split_jacobians(x)
         if Gp.shape[0] == 0 or Gp.shape[1] == 0:
             return Ea
-        return Ea - Ep @ (np.linalg.pinv(Gp, rcond=1e-10) @ Ga)
+        E = np.hstack([Ea, Ep])
+        N = _bases(np.hstack([Ga, Gp]))[1]
+        Na = N[: len(self.actuated)]
+        motion = E @ N  # twist per unit of z
+        J = motion @ np.linalg.pinv(Na, rcond=1e-10)
+        free = _bases(motion @ _bases(Na)[1])[0]  # twists the actuators do not see
+        return J - free @ (free.T @ J)
 
     def min_singular_value(self, x: np.ndarray) -> float:
         """Distance to a singularity (0 at one): the smaller of the task Jacobian's least
