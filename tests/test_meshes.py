@@ -375,3 +375,22 @@ def test_a_part_many_beds_long_is_a_source_error(tmp_path):
         pipeline.build(load("mm.mperl", text), {}, tmp_path / "out")
     assert time.perf_counter() - t0 < 30
     assert "A.Beam1 would print" in info.value.message and info.value.span.line == 2
+
+
+def test_a_long_cable_is_not_taken_for_a_long_part(tmp_path):
+    """A stadium cable cam: 25 m of line is bought, not printed; its winch prints at its own
+    size (while a beam of that length is still refused, as above)."""
+    from mperl_compiler import pipeline
+    from mperl_compiler.frontend import load
+
+    winches = [(0, 0, 8), (20, 0, 8), (20, 10, 8), (0, 10, 8)]
+    lines = [f"W{i} = Cable(length in (1, 25), actuated)" for i in range(1, 5)]
+    lines += ["Cam = Link()", "Rig = Merge(W1 -> Cam, W2 -> Cam, W3 -> Cam, W4 -> Cam)"]
+    lines += [f"Anchor(W{i}, {a})" for i, a in enumerate(winches, 1)]
+    lines += ["EndEffector(Cam)", "Home(Cam, (10, 5, 3))"]
+    out = tmp_path / "out"
+    pipeline.build(load("cam.mperl", "\n".join(lines) + "\n"), {}, out)
+    winch = trimesh.load(out / "meshes" / "W1.stl")
+    assert winch.is_watertight and max(winch.extents) < 250
+    bom = (out / "bom.csv").read_text()
+    assert "braided line" in bom

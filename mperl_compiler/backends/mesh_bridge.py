@@ -61,21 +61,24 @@ TOO_BIG_BEDS = 8
 
 
 def _check_sizes(analysis, parts, options: dict) -> None:
+    from .parts import UNPRINTED_SPAN
     from .parts import dimensions as dim
 
     scale = options.get("scale") or dim.DEFAULT_SCALE
     bed = max(options.get("bed") or dim.DEFAULT_BED)
     for part in parts:
         c = analysis.program.components[part.name]
-        T_in, T_out = np.array(part.world_in), np.array(part.world_out)
-        metres = [float(np.linalg.norm(T_out[:3, 3] - T_in[:3, 3]))]
+        metres = [0.0]
         metres += [
             abs(v)
             for p in c.params
             if p.unit == "m" and not p.dynamic
             for v in [analysis.statics[p.name]]
         ]
-        metres += [max(abs(p.lo), abs(p.hi)) for p in c.params if p.unit == "m" and p.dynamic]
+        if part.kind not in UNPRINTED_SPAN:  # the printed part spans its ends
+            T_in, T_out = np.array(part.world_in), np.array(part.world_out)
+            metres.append(float(np.linalg.norm(T_out[:3, 3] - T_in[:3, 3])))
+            metres += [max(abs(p.lo), abs(p.hi)) for p in c.params if p.unit == "m" and p.dynamic]
         size = max(metres) * 1000.0 * float(scale)
         if not np.isfinite(size) or size > TOO_BIG_BEDS * bed:
             raise SourceError(

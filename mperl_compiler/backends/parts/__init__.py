@@ -38,6 +38,10 @@ PARTS: dict[str, PartFunction] = {
     "FlexBeam": flexbeam_part,
 }
 
+# Kinds whose two ends are joined by something bought, not printed (a cable's line): how far
+# apart the ends are says nothing of the size of what is printed.
+UNPRINTED_SPAN = frozenset({"Cable"})
+
 
 def build_part(spec: PartSpec, ctx: PartContext) -> Part | None:
     """The default part of ``spec``'s kind (a generic strut for an unknown kind)."""
@@ -46,6 +50,7 @@ def build_part(spec: PartSpec, ctx: PartContext) -> Part | None:
 
 __all__ = [
     "PARTS",
+    "UNPRINTED_SPAN",
     "AnchorSpec",
     "Body",
     "Part",
