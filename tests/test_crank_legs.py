@@ -142,6 +142,27 @@ def test_an_unequal_five_bar_against_circle_intersections(tmp_path):
             assert min(abs(math.remainder(q[name] - s, 2 * math.pi)) for s in sols) < 1e-7
 
 
+def test_a_pose_target_fixes_the_orientation_too(tmp_path):
+    """A 4x4 target fixes both (CONTRACT §4): on a five-bar, whose pen turns with the arms,
+    the pose the pen has at a point is reached, a turned or tilted one is ``Unreachable``
+    (the crank legs solve the position; the orientation must not be dropped), one by one and
+    in ``inverse_many``."""
+    a, mod = _compile(tmp_path, "fivebar2", FIVE_BAR)
+    kin, configs = _targets(a, 3, seed=6, spread=0.3)
+    robot = mod.Robot()
+    for x in configs:
+        T = robot.forward(robot.inverse(kin.pose(x)[:3, 3]))  # (the tip's idle turn: home's)
+        q = robot.inverse(T)
+        assert np.max(np.abs(robot.forward(q) - T)) < 1e-8
+        for turn in ((0.0, 0.0, 0.3), (0.4, 0.0, 0.0)):
+            wrong = T.copy()
+            wrong[:3, :3] = mod.axis_angle_matrix(np.array(turn)) @ T[:3, :3]
+            with pytest.raises(mod.Unreachable):
+                robot.inverse(wrong)
+            _, reached = robot.inverse_many([wrong, T])
+            assert reached.tolist() == [False, True]
+
+
 def test_a_turning_platform_is_left_to_the_numeric_solver(tmp_path):
     """A 3-RRR's platform turns as it translates: Newton on its position alone would be
     wrong, so the compiler does not use crank legs there, and IK still round-trips."""

@@ -699,6 +699,8 @@ class Kinematics:
                 T = np.repeat(self.pose(x0)[None], len(targets), axis=0)
                 T[:, :3, 3] = targets
             X, ok = self.legs.solve_many(T, x0)
+            if not legs.exact and targets.shape[1:] == (4, 4):  # as ``_legs_reach``
+                ok[ok] = self.mismatch_many(X[ok], targets[ok]) < 1e-7
             ok[ok] = self._same_assembly_many(x0, X[ok])
         for b in np.flatnonzero(~ok):
             X[b], _, ok[b] = self.solve_target(x0, targets[b], rng)
@@ -738,14 +740,24 @@ class Kinematics:
         """Closed form for ``_target_pose``."""
         T = self._target_pose(x0, target)
         x = self.legs.solve(T, x0)
-        if x is not None and (not same_mode or self._same_assembly(x0, x, None)):
+        if self._legs_reach(x, target) and (not same_mode or self._same_assembly(x0, x, None)):
             return x
         if same_mode and hasattr(self.legs, "alternatives"):  # another working mode
             for flip in self.legs.alternatives():
                 x = self.legs.solve(T, x0, flip)
-                if x is not None and self._same_assembly(x0, x, None):
+                if self._legs_reach(x, target) and self._same_assembly(x0, x, None):
                     return x
         return None
+
+    def _legs_reach(self, x: np.ndarray | None, target: np.ndarray) -> bool:
+        """Whether the legs' solution ``x`` reaches ``target``: legs that are not exact
+        (crank legs) solve a point robot's position, so a 4x4 target's orientation is
+        checked here."""
+        if x is None:
+            return False
+        if self.legs.exact or target.shape == (3,):
+            return True
+        return self.mismatch(x, target) < 1e-7
 
     def _target_pose(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray:
         """The platform pose for ``target``: a point keeps the current orientation (the
