@@ -81,3 +81,35 @@ def test_a_simulated_encoder_reads_its_joint(tmp_path):
     robot.actuate({n: v + 0.05 for n, v in robot.inverse((0.05, 0.22, 0.0)).items()})
     for name in encoders:
         assert robot.devices[name].read() == robot.state[name]
+
+
+def test_step_holds_where_actuate_left_the_robot():
+    """After ``actuate`` the feedback target is the pose reached, not the last ``move``'s:
+    a step changes nothing and reports no error."""
+    mod = controller_module("dual_scara")
+    robot = mod.Robot()
+    robot.move((1.0, 1.2, 0.0))
+    robot.actuate(robot.inverse((1.1, 1.4, 0.0)))
+    pose = robot.pose.copy()
+    assert robot.step() < 1e-9
+    assert np.max(np.abs(robot.pose - pose)) < 1e-9
+
+
+def test_a_point_robot_holds_its_point_before_any_move(tmp_path):
+    """Before any ``move`` a point robot holds its position: an encoder on its tip's hinge
+    turning (which moves no point) is no reason to fail or to move."""
+    text = """
+R0 = Revolute(yaw in (-2, 2), actuated)
+R1 = Revolute(yaw in (-2, 2), actuated)
+R2 = Revolute(yaw in (-2, 2), sensed)
+Arm = R0 -> Beam(length=1) -> R1 -> Beam(length=1) -> R2 -> Beam(length=0.2)
+Anchor(R0, (0, 0, 0))
+EndEffector(R2)
+Home(R2, (1, 1, 0))
+"""
+    a = pipeline.analyse(load("tip.mperl", text), {})
+    robot = import_controller(a, str(tmp_path), "tip").Robot()
+    point = robot.pose[:3, 3].copy()
+    robot.devices["R2.yaw"].value = 0.5
+    assert robot.step() < 1e-9
+    assert np.linalg.norm(robot.pose[:3, 3] - point) < 1e-9

@@ -284,6 +284,7 @@ class RobotBase:
         """Drive the actuators to ``values``; returns the reached pose."""
         x = self._assemble(values)
         self._drive(x)
+        self._target = self._task_target(self.pose)  # what ``step`` now holds
         return self.pose
 
     def move(self, target) -> np.ndarray:
@@ -292,6 +293,10 @@ class RobotBase:
         self._drive(x)
         self._target = self._target_array(target)
         return self.pose
+
+    def _task_target(self, T: np.ndarray) -> np.ndarray:
+        """Pose ``T`` as a target of this robot's task: its position where that is the task."""
+        return T[:3, 3].copy() if self._kin.task_rows.size == 3 else T
 
     def _drive(self, x: np.ndarray) -> None:
         """Send every actuator its target, then adopt the configuration (all or nothing)."""
@@ -503,15 +508,16 @@ class RobotBase:
         """One feedback cycle: read every node (actuator positions, encoders, a FlexBeam's
         bend), update the model, re-solve the inverse kinematics for the target with what was
         read, and move the actuators part of the way there (a proportional controller: the
-        gain below one keeps closed chains stable).
+        gain below one keeps closed chains stable).  The target is the last ``move``'s, or the
+        pose the last ``actuate`` reached (its position, for a robot whose task is a point).
 
         Returns the end effector's distance from its target before the correction."""
         x = self._x.copy()
         for name in self.devices:
             x[self._kin.index[name]] = self._read(name)
-        target = self._target if self._target is not None else self._kin.pose(self._x)
-        if self._target is None:
-            self._target = target
+        if self._target is None:  # hold where the robot is
+            self._target = self._task_target(self._kin.pose(self._x))
+        target = self._target
         pose = self._kin.pose(x)
         if target.shape == (3,):
             residual = float(np.linalg.norm(pose[:3, 3] - target))
