@@ -171,6 +171,8 @@ def min_singular_values(kin: Kinematics, X: np.ndarray) -> np.ndarray:
     B = X.shape[0]
     if B == 0:
         return np.zeros(0)
+    if kin.redundant:  # the least-squares velocity map (``actuator_jacobian``): point by point
+        return np.array([kin.min_singular_value(x) for x in X])
     poses, jacs = kin.evaluate(X)
     E = jacs[kin.ee]
     if kin.closures:

@@ -230,7 +230,7 @@ def test_five_bar_msv_positive_elsewhere_and_jacobian_matches_geometry():
 STEMS = ["single_scara", "dual_scara", "delta", "gough_stewart", "arm6", "planar_3rpr"]
 
 
-@pytest.mark.parametrize("stem", STEMS)
+@pytest.mark.parametrize("stem", [*STEMS, "cable_robot"])
 def test_batched_msv_equals_pointwise(stem):
     kin, configs = random_configurations(stem, 6, seed=2)
     X = np.array(configs)
