@@ -24,6 +24,14 @@ each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
   robot keeps its home orientation) and its distance to a singularity is
   ``Kinematics.min_singular_value`` (computed here for the whole batch at once, by the same
   definition).  Points that cannot be solved are unreachable (``msv`` None).
+* **the controller's verdict** — a point counts as reachable exactly where ``Robot()``'s
+  ``inverse`` from home reaches it, and is measured at the configuration that gives: a
+  closed-form arm's solution nearest home; where the robot has closed-form legs, their
+  solution in home's assembly mode (the continuation
+  can cross a singular curve into another mode, which the controller refuses); a solution
+  found by continuation is kept only in home's assembly mode; a point neither reached gets
+  ``RESTARTS`` random starts in one batch (the controller's restarts reach branches that
+  continuation from home misses, such as an elbow flipped at a joint limit).
 * **threshold** — "near singular" is ``THRESHOLD_FRACTION`` (a tenth) of the median msv over
   the reachable grid points: the measure has units (m/rad for a SCARA, mixed for a pose
   task), so only a value relative to the robot's own typical conditioning means anything.
@@ -63,6 +71,9 @@ WAVE_ITERATIONS = 15
 # The sampled reach falls a little short of the true one; a margin puts the workspace's
 # edge inside the grid, where refinement can follow it.
 REACH_MARGIN = 1.1
+# Random starts per point that neither continuation nor closed-form legs reached (in one
+# batch): the controller's restarts find branches the continuation from home does not.
+RESTARTS = 4
 
 
 # --------------------------------------------------------------------------- batched solver
@@ -171,8 +182,6 @@ def min_singular_values(kin: Kinematics, X: np.ndarray) -> np.ndarray:
     B = X.shape[0]
     if B == 0:
         return np.zeros(0)
-    if kin.redundant:  # the least-squares velocity map (``actuator_jacobian``): point by point
-        return np.array([kin.min_singular_value(x) for x in X])
     poses, jacs = kin.evaluate(X)
     E = jacs[kin.ee]
     if kin.closures:
@@ -181,6 +190,8 @@ def min_singular_values(kin: Kinematics, X: np.ndarray) -> np.ndarray:
         G = np.zeros((B, 0, kin.n))
     act, pas = kin.actuated, kin.passive
     Ea, Ep, Ga, Gp = E[:, :, act], E[:, :, pas], G[:, :, act], G[:, :, pas]
+    if kin.redundant:  # the least-squares velocity map (``actuator_jacobian``): point by point
+        return np.array([kin.singular_distance(Ea[b], Ep[b], Ga[b], Gp[b]) for b in range(B)])
     closed = bool(Gp.shape[1] and Gp.shape[2])
     if closed:
         s = np.linalg.svd(Gp, compute_uv=False)
@@ -339,6 +350,50 @@ def _fill_holes(kin: Kinematics, grid: Grid, keys, X, ok, target_of, limit: int 
             X[i], ok[i] = x, True
 
 
+def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver, rng) -> None:
+    """Each point's verdict made the controller's (``Robot().inverse`` from home), in place:
+    where closed-form legs answer, their solution in home's assembly mode (exact legs that
+    do not answer: unreachable); a solution the continuation found elsewhere only where it
+    is in home's assembly mode (it may have crossed a singular curve); and, where a point
+    was reached by neither, a batched multi-start (the controller's restarts reach branches
+    the continuation from home does not: an elbow flipped at a joint limit)."""
+    legs = kin.legs
+    pose_task = solver.orientation is not None
+    settled = np.zeros(len(targets), bool)
+    if kin.ur_arm is not None:  # a closed-form arm: its solution nearest home, as ``inverse``
+        for i in np.flatnonzero(ok):
+            x = kin.ur_arm.solve(targets[i], home)
+            if x is not None:
+                X[i] = x
+    if getattr(legs, "batched", False) and (legs.posed or not pose_task):
+        Xl, okl = kin.solve_targets(home, targets, rng, one_by_one=False)
+        X[okl] = Xl[okl]
+        if legs.exact and (pose_task or not legs.posed):  # the legs' answer is the whole one
+            ok[:], settled[:] = okl, True
+        else:
+            ok[okl], settled = True, okl
+    closed = bool(kin.closures) and kin.passive.size > 0
+    if closed:
+        for i in np.flatnonzero(ok & ~settled):
+            x, err, found = kin.solve_target(home, targets[i], rng, restarts=0)
+            if found:  # the controller's own solution (its working mode: ``alternatives``)
+                X[i] = x
+            else:
+                ok[i] = err > 0.0 and kin._same_assembly(home, X[i], rng)  # 0: other mode
+                settled[i] = err == 0.0
+    left = np.flatnonzero(~ok & ~settled)
+    if left.size == 0:
+        return
+    starts = np.array([kin._random(rng, home) for _ in range(RESTARTS) for _ in left])
+    points = (targets[:, :3, 3] if pose_task else targets)[np.tile(left, RESTARTS)]
+    Xs, _, found = solver.solve(starts, points, max_iter=WAVE_ITERATIONS)
+    for r in range(RESTARTS):
+        for j, i in enumerate(left):
+            row = r * left.size + j
+            if found[row] and not ok[i] and (not closed or kin._same_assembly(home, Xs[row], rng)):
+                X[i], ok[i] = Xs[row], True
+
+
 def _refine(keys: np.ndarray, ok: np.ndarray, msv: np.ndarray, threshold: float):
     """Midpoints of lattice edges (two keys apart along one axis) with an endpoint below
     ``threshold``, or with one endpoint reached and the other not; each with the index of the
@@ -381,9 +436,14 @@ def singularity_map(analysis, levels: int = 1) -> dict:
         T[:3, :3], T[:3, 3] = orientation, p
         return T
 
+    def targets_of(points: np.ndarray) -> np.ndarray:
+        return np.array([target_of(p) for p in points])
+
+    rng = np.random.default_rng(0)
     keys = grid.initial_keys()
     X, ok = _solve_waves(solver, grid, keys, home)
     _fill_holes(kin, grid, keys, X, ok, target_of)
+    _as_the_controller(kin, home, targets_of(grid.points(keys)), X, ok, solver, rng)
     msv = np.full(keys.shape[0], np.nan)
     msv[ok] = min_singular_values(kin, X[ok])
     cells = keys.shape[0]
@@ -400,6 +460,7 @@ def singularity_map(analysis, levels: int = 1) -> dict:
             break
         starts = np.where(ok[parents, None], X[parents], home)
         Xm, _, okm = solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
+        _as_the_controller(kin, home, targets_of(grid.points(mids)), Xm, okm, solver, rng)
         msvm = np.full(mids.shape[0], np.nan)
         msvm[okm] = min_singular_values(kin, Xm[okm])
         keys = np.concatenate([keys, mids])

@@ -18,7 +18,7 @@ from mperl_compiler import pipeline, workspace
 from mperl_compiler.frontend import load
 from mperl_compiler.runtime.core import Kinematics
 
-from .robots import ROOT, analysis, random_configurations
+from .robots import ROOT, analysis, controller_module, random_configurations
 
 # --------------------------------------------------------------------------- UR5 by DH
 UR5_D = [0.089159, 0, 0, 0.10915, 0.09465, 0.0823]
@@ -270,6 +270,27 @@ def test_five_bar_map_reachability_against_geometry(maps):
         if outside > 1e-9:
             assert s is None
     assert sum(s is not None for s in smap["msv"]) > 20
+
+
+@pytest.mark.parametrize("stem", ["single_scara", "dual_scara"])
+def test_map_reachability_is_the_controllers(stem, maps):
+    """``msv`` is null exactly where ``Robot().inverse`` from home fails (CONTRACT §3), and
+    measured where it succeeds, at the configuration it gives: every reached point, and a
+    sample of the unreached ones (each costs the controller's restarts).  The serial arm
+    reaches some edge points only with its elbow flipped; the five-bar's continuation can
+    cross a singular curve into an assembly mode the controller refuses."""
+    smap = maps[stem] if stem in maps else workspace.singularity_map(analysis(stem))
+    mod = controller_module(stem)
+    robot = mod.Robot()
+    kin, rng = robot._kin, np.random.default_rng(0)
+    unreached = [p for p, s in zip(smap["points"], smap["msv"]) if s is None]
+    for p, s in zip(smap["points"], smap["msv"]):
+        if s is not None:
+            x, _, ok = kin.solve_target(robot._x, np.asarray(p), rng)
+            assert ok and kin.min_singular_value(x) == pytest.approx(s, rel=1e-4, abs=1e-9)
+    for k in np.random.default_rng(1).choice(len(unreached), 12, replace=False):
+        with pytest.raises(mod.Unreachable):
+            robot.inverse(unreached[k])
 
 
 def test_map_threshold_and_near_singular_points(maps):

@@ -680,11 +680,12 @@ class Kinematics:
             return other_mode, 0.0, False
         return best[0], best[1], False
 
-    def solve_targets(self, x0: np.ndarray, targets: np.ndarray, rng):
+    def solve_targets(self, x0: np.ndarray, targets: np.ndarray, rng, one_by_one: bool = True):
         """``solve_target`` from ``x0`` for every one of ``targets`` (B, 3) or (B, 4, 4): the
         configurations (B, n) and a mask of the reached ones.  A platform robot's
         closed-form legs, and the following of its motors that checks the assembly mode, run
-        for all targets at once; whatever that does not settle is solved one by one."""
+        for all targets at once; whatever that does not settle is solved one by one (unless
+        not ``one_by_one``: then it is left unreached)."""
         X = np.repeat(x0[None], len(targets), axis=0)
         ok = np.zeros(len(targets), dtype=bool)
         legs = self.legs
@@ -702,7 +703,7 @@ class Kinematics:
             if not legs.exact and targets.shape[1:] == (4, 4):  # as ``_legs_reach``
                 ok[ok] = self.mismatch_many(X[ok], targets[ok]) < 1e-7
             ok[ok] = self._same_assembly_many(x0, X[ok])
-        for b in np.flatnonzero(~ok):
+        for b in np.flatnonzero(~ok) if one_by_one else ():
             X[b], _, ok[b] = self.solve_target(x0, targets[b], rng)
         return X, ok
 
@@ -917,7 +918,10 @@ class Kinematics:
         the best fit where more motors than freedoms are given rates that do not fit);
         what the actuators leave free (a leg's idle spin, the turn of a point end effector)
         is taken as the least twist, as ``forward`` keeps what it need not change."""
-        Ea, Ep, Ga, Gp = self.split_jacobians(x)
+        return self.velocity_map(*self.split_jacobians(x))
+
+    def velocity_map(self, Ea, Ep, Ga, Gp) -> np.ndarray:
+        """``actuator_jacobian`` from ``split_jacobians``' four blocks."""
         if Gp.shape[0] == 0 or Gp.shape[1] == 0:
             return Ea
         E = np.hstack([Ea, Ep])
@@ -933,8 +937,11 @@ class Kinematics:
         singular value (the end effector loses a direction: boundary/inverse singularity)
         and the constraint Jacobian's least non-idle singular value over the passive
         parameters (the locked mechanism gains a motion: direct singularity)."""
-        Ea, Ep, Ga, Gp = self.split_jacobians(x)
-        J = self.actuator_jacobian(x)[self.task_rows]
+        return self.singular_distance(*self.split_jacobians(x))
+
+    def singular_distance(self, Ea, Ep, Ga, Gp) -> float:
+        """``min_singular_value`` from ``split_jacobians``' four blocks."""
+        J = self.velocity_map(Ea, Ep, Ga, Gp)[self.task_rows]
         sigma = float(np.linalg.svd(J, compute_uv=False).min()) if J.size else 0.0
         if Gp.size:
             s = np.linalg.svd(Gp, compute_uv=False)
