@@ -6,6 +6,7 @@ import json
 import math
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -206,6 +207,35 @@ def test_node_refuses_out_of_limit_targets_over_a_pty(node_host):
     finally:
         link.close()
         sim.close()
+
+
+@needs_gcc
+def test_a_node_over_a_pty_without_pyserial(node_host, monkeypatch):
+    """Where pyserial is not installed (a Raspberry Pi's stock Python), ``SerialBus`` talks
+    through the standard library's termios: the same exchanges with a simulated node."""
+    monkeypatch.setitem(sys.modules, "serial", None)  # import serial fails
+    sim = Simulator(node_host, 2)
+    link = bus.SerialBus(sim.path, timeout=0.2, names={2: "P1.x"})
+    try:
+        assert isinstance(link._serial, bus.PosixSerial)
+        info = link.ping(2)
+        assert (info.kind, info.lo, info.hi, info.home) == ("linear_stepper", 0.0, 0.2, 0.05)
+        with pytest.raises(bus.NodeError):
+            link.set_target(2, 0.3)
+        link.set_target(2, 0.052)
+        assert link.wait([2], timeout=5)[2].position == pytest.approx(0.052, abs=3e-6)
+    finally:
+        link.close()
+        sim.close()
+
+
+def test_a_missing_port_is_a_bus_error(monkeypatch):
+    """Opening a port that is not there: ``BusError`` naming it, with pyserial or without."""
+    for without in (False, True):
+        if without:
+            monkeypatch.setitem(sys.modules, "serial", None)
+        with pytest.raises(bus.BusError, match="/dev/no-such-port"):
+            bus.SerialBus("/dev/no-such-port")
 
 
 @needs_gcc

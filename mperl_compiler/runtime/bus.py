@@ -725,8 +725,98 @@ class VirtualBus(Bus):
             node.advance(dt)
 
 
+class PosixSerial:
+    """The few pyserial calls ``SerialBus`` makes, on a POSIX terminal device with the
+    standard library alone (``termios``: raw 8N1 at ``baud``), for machines without
+    pyserial (a Raspberry Pi's stock Python)."""
+
+    def __init__(self, port: str, baudrate: int, timeout: float) -> None:
+        import os
+        import termios
+
+        speed = getattr(termios, f"B{int(baudrate)}", None)
+        if speed is None:
+            raise ValueError(f"the terminal has no {baudrate} baud setting")
+        self._os, self._termios = os, termios
+        self.fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        try:
+            attrs = termios.tcgetattr(self.fd)
+            attrs[0] = 0  # iflag: no translation, no flow control
+            attrs[1] = 0  # oflag: raw output
+            attrs[2] = termios.CS8 | termios.CREAD | termios.CLOCAL  # 8N1, no modem lines
+            attrs[3] = 0  # lflag: no echo, no canonical lines, no signals
+            attrs[4] = attrs[5] = speed
+            attrs[6][termios.VMIN], attrs[6][termios.VTIME] = 0, 0
+            termios.tcsetattr(self.fd, termios.TCSANOW, attrs)
+        except termios.error:
+            pass  # a pseudo terminal (a simulator) may refuse some settings: it needs none
+        self.timeout = timeout
+
+    @property
+    def in_waiting(self) -> int:
+        import fcntl
+
+        return struct.unpack("i", fcntl.ioctl(self.fd, self._termios.FIONREAD, b"\0" * 4))[0]
+
+    def read(self, size: int) -> bytes:
+        """Up to ``size`` bytes, waiting at most ``timeout`` seconds for the first."""
+        import select
+
+        out = b""
+        deadline = time.monotonic() + (self.timeout or 0.0)
+        while len(out) < size:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 and out:
+                break
+            ready, _, _ = select.select([self.fd], [], [], max(remaining, 0.0))
+            if not ready:
+                break
+            chunk = self._os.read(self.fd, size - len(out))
+            if not chunk:
+                break
+            out += chunk
+        return out
+
+    def write(self, data: bytes) -> int:
+        import select
+
+        view = memoryview(data)
+        while view:
+            select.select([], [self.fd], [], 1.0)
+            try:
+                view = view[self._os.write(self.fd, view) :]
+            except BlockingIOError:
+                continue
+        return len(data)
+
+    def flush(self) -> None:
+        self._termios.tcdrain(self.fd)
+
+    def reset_input_buffer(self) -> None:
+        self._termios.tcflush(self.fd, self._termios.TCIFLUSH)
+
+    def close(self) -> None:
+        self._os.close(self.fd)
+
+
+def open_serial(port: str, baud: int, timeout: float):
+    """The serial port: through pyserial where it is installed, else ``PosixSerial``."""
+    try:
+        import serial  # pyserial: any platform
+    except ImportError:
+        try:
+            import termios  # noqa: F401  (POSIX)
+        except ImportError:
+            raise BusError(
+                f"cannot open {port}: this platform needs pyserial (pip install pyserial)"
+            ) from None
+        return PosixSerial(port, baud, timeout)
+    return serial.Serial(port, baudrate=baud, timeout=timeout, write_timeout=1.0)
+
+
 class SerialBus(Bus):
-    """Nodes on a serial line (RS-485 half duplex, or a UART), through pyserial.
+    """Nodes on a serial line (RS-485 half duplex, or a UART): through pyserial where it is
+    installed, else the standard library's ``termios`` (POSIX: Linux, macOS).
 
     Each request is sent up to ``1 + retries`` times, waiting ``timeout`` seconds for the
     reply; every command is idempotent, so a retry after a lost reply is harmless.
@@ -743,15 +833,16 @@ class SerialBus(Bus):
         names: Mapping[int, str] | None = None,
         echo: bool = False,
     ) -> None:
-        import serial  # pyserial: only needed to talk to real nodes
-
         super().__init__(names)
         self.port = port
         self.timeout = timeout
         self.retries = retries
         self.echo = echo
         self._lock = threading.Lock()
-        self._serial = serial.Serial(port, baudrate=baud, timeout=timeout, write_timeout=1.0)
+        try:
+            self._serial = open_serial(port, baud, timeout)
+        except (OSError, ValueError) as e:  # pyserial's SerialException is an OSError
+            raise BusError(f"cannot open serial port {port}: {e}") from e
 
     def close(self) -> None:
         self._serial.close()
