@@ -14,6 +14,8 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
+from .cables import CableStatics, cable_actuators, statics_at
+from .cables import summary_line as cable_summary
 from .diagnostics import SourceError, Span
 from .graph.ir import build_graph
 from .graph.passes import Segment, collapse_chains, path_cover, split_anchors
@@ -44,6 +46,7 @@ class Analysis:
     synthesis: dict[str, float] = field(default_factory=dict)
     synthesis_note: str = ""
     nodes: list[Node] = field(default_factory=list)
+    cables: CableStatics | None = None  # whether the cables hold a load at home
 
     def kinematics(self) -> Kinematics:
         return Kinematics(self.runtime)
@@ -141,6 +144,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     warning = _check_mobility(program, mobility, options)
     if warning is not None:
         warnings.append(warning)
+    cables = cable_actuators(model.variables, program.components)
     nodes = node_table(program, model, home)
     runtime["nodes"] = [
         {"name": n.name, "address": n.address, "kind": n.kind, "unit": n.unit} for n in nodes
@@ -159,6 +163,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         synthesis,
         note,
         nodes,
+        statics_at(kin, home, cables) if cables else None,
     )
 
 
@@ -291,6 +296,8 @@ def summary_text(a: Analysis) -> str:
         f"{'s' if m.dof != 1 else ''} of freedom"
     )
     lines.append(f"  actuators: {m.actuators} ({m.status})")
+    if a.cables is not None:
+        lines.append(cable_summary(a.cables))
     lines.append(f"  inverse kinematics: {ik_method(a.runtime)}")
     lines.append("  chains after normalisation:")
     for s in a.segments:

@@ -18,10 +18,17 @@ from tests.robots import ROBOTS, analysis, controller_module, random_configurati
 ROUND_TRIP = ROBOTS
 TARGETS = 200
 
-# The cable robot's winches (examples/cable_robot.mperl); each cable ends on the platform
-# corner a quarter turn from its winch's.
+# The cable robot's winches (examples/cable_robot.mperl).
 CABLE_CORNERS = [(1, 1, 2), (-1, 1, 2), (-1, -1, 2), (1, -1, 2), (1, 1, 0), (-1, 1, 0)]
 CABLE_CORNERS += [(-1, -1, 0), (1, -1, 0)]
+
+
+def cable_end(corner) -> np.ndarray:
+    """Where the cable from the winch at ``corner`` meets the 0.2 m platform, in platform
+    coordinates: an upper cable on the bottom face's corner beneath it, a lower one on the
+    top face's corner across in x."""
+    sx, sy, sz = np.sign(np.array(corner, dtype=float) - np.array([0, 0, 1.0]))
+    return 0.1 * (np.array([sx, sy, -sz]) if sz > 0 else np.array([-sx, sy, -sz]))
 
 
 def _target(robot_module, kin, x, task):
@@ -104,8 +111,7 @@ def test_cable_jacobian_is_the_least_squares_velocity_map():
         q = robot.inverse(T)
         A = []
         for c in CABLE_CORNERS:
-            sx, sy, sz = np.sign(np.array(c, dtype=float) - np.array([0, 0, 1.0]))
-            arm = T[:3, :3] @ (0.1 * np.array([-sy, sx, sz]))
+            arm = T[:3, :3] @ cable_end(c)
             u = p + arm - np.array(c)
             u /= np.linalg.norm(u)
             A.append(np.concatenate([u, np.cross(arm, u)]))
@@ -151,8 +157,7 @@ def test_cable_lengths():
         T = mod.pose_matrix(p, rng.uniform(-0.2, 0.2, 3))
         q = robot.inverse(T)
         for i, c in enumerate(CABLE_CORNERS):
-            sx, sy, sz = np.sign(np.array(c, dtype=float) - np.array([0, 0, 1.0]))
-            b = 0.1 * np.array([-sy, sx, sz])  # a quarter turn from the winch's corner
+            b = cable_end(c)
             expected = np.linalg.norm(p + T[:3, :3] @ b - np.array(c))
             assert q[f"C{i + 1}.length"] == pytest.approx(expected, abs=1e-8)
 

@@ -82,6 +82,16 @@ def report_dict(analysis) -> dict:
         ],
         "home": {"configuration": home, "pose": kin.pose(analysis.home).tolist()},
     }
+    if analysis.cables is not None:
+        c = analysis.cables
+        out["cables"] = {
+            "cables": c.cables,
+            "at_home": {
+                "holds_weight": c.holds_weight,
+                "peak_tension_per_weight": c.peak_tension,
+                "force_closure": c.force_closure,
+            },
+        }
     if analysis.synthesis:
         out["synthesis"] = {"values": analysis.synthesis, "note": analysis.synthesis_note}
     smap = getattr(analysis, "singularity_map", None)

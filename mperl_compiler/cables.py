@@ -1,0 +1,97 @@
+"""Whether a cable robot's cables can hold a load: the statics of one configuration.
+
+A cable only pulls.  With the velocity map ``J`` (actuator rates → end-effector twist, the
+controller's ``jacobian``; least squares where redundantly actuated), ``A = J⁺`` gives each
+actuator's rate per twist: for a cable its unit direction and moment, ``∂length/∂pose``.
+A tension ``t_i`` pulls the platform along ``-A_i``, so a wrench ``w`` applied to the end
+effector is held where ``Aᵀ t = w`` has a solution with every cable's ``t_i ≥ 0`` (the other
+actuators push or pull).  Two questions, each one linear program (scipy's ``linprog``):
+
+* **weight**: the end effector's own weight, ``w = (0, 0, -1)`` (a unit load at its origin,
+  no moment): held or not, and the largest tension per unit of weight among the cables
+  (the distribution that makes it least);
+* **force closure**: tensions of at least 1 (per unit of the largest) that cancel, ``Aᵀ t =
+  0``: then the cables can be pulled taut against any load, in any direction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .runtime.core import Kinematics
+
+
+@dataclass
+class CableStatics:
+    cables: list[str]  # the cable actuators
+    holds_weight: bool
+    peak_tension: float | None  # largest cable tension per unit of weight, where held
+    force_closure: bool
+
+
+def cable_actuators(variables, components) -> list[str]:
+    """The actuated parameters that are cable lengths (``variables``: the model's Params,
+    ``components``: the program's, by name)."""
+    out = []
+    for p in variables:
+        owner = p.name[: -len(p.local) - 1]
+        if p.role == "actuated" and getattr(components.get(owner), "kind", None) == "Cable":
+            out.append(p.name)
+    return out
+
+
+def statics_at(kin: Kinematics, x: np.ndarray, cables: list[str]) -> CableStatics:
+    """The statics of configuration ``x`` (see the module docstring)."""
+    from scipy.optimize import linprog
+
+    J = kin.actuator_jacobian(x)[kin.task_rows]
+    A = np.linalg.pinv(J, rcond=1e-10)  # actuators x task: rates per twist
+    m, n = A.shape
+    names = [kin.names[i] for i in kin.actuated]
+    pulls = np.array([name in cables for name in names])
+    weight = np.zeros(n)
+    weight[2] = -1.0
+    # Weight: minimise the largest cable tension tau, with A^T t = w, 0 <= t_i <= tau.
+    c = np.zeros(m + 1)
+    c[-1] = 1.0
+    rows = np.hstack([np.eye(m)[pulls], -np.ones((int(pulls.sum()), 1))])  # t_i - tau <= 0
+    bounds = [(0.0, None) if p else (None, None) for p in pulls] + [(0.0, None)]
+    held = linprog(
+        c,
+        A_ub=rows,
+        b_ub=np.zeros(len(rows)),
+        A_eq=np.hstack([A.T, np.zeros((n, 1))]),
+        b_eq=weight,
+        bounds=bounds,
+        method="highs",
+    )
+    closure = linprog(
+        np.zeros(m),
+        A_eq=A.T,
+        b_eq=np.zeros(n),
+        bounds=[(1.0, None) if p else (None, None) for p in pulls],
+        method="highs",
+    )
+    holds = bool(held.status == 0)
+    return CableStatics(
+        cables=list(cables),
+        holds_weight=holds,
+        peak_tension=float(held.x[-1]) if holds else None,
+        force_closure=bool(closure.status == 0) and bool(pulls.any()),
+    )
+
+
+def summary_line(s: CableStatics) -> str:
+    """One line for ``mperlc check``."""
+    if s.holds_weight:
+        weight = f"hold its weight at home (the most loaded cable pulls {s.peak_tension:.3g} x it)"
+    else:
+        weight = "cannot hold its weight at home (some cable would have to push)"
+    closure = (
+        "taut against any load (force closure)"
+        if s.force_closure
+        else "not taut against every load (no force closure)"
+    )
+    return f"  cables ({len(s.cables)}): {weight}; {closure}"
