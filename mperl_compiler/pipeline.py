@@ -18,7 +18,13 @@ from .cables import CableStatics, cable_actuators, statics_at
 from .cables import summary_line as cable_summary
 from .diagnostics import SourceError, Span
 from .graph.ir import build_graph
-from .graph.passes import Segment, collapse_chains, path_cover, split_anchors
+from .graph.passes import (
+    Segment,
+    beyond_end_effector,
+    collapse_chains,
+    path_cover,
+    split_anchors,
+)
 from .ir import Program
 from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
@@ -89,6 +95,25 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         for name in program.components
         if name not in robot_vertices
     ]
+    ee = model.end_effector_component
+    beyond = beyond_end_effector(g.subgraph(robot_vertices), ee)
+    for name, c in program.components.items():
+        if name in beyond and c.attrs.get("flag") == "actuated":
+            raise SourceError(
+                f"'{name}' comes after the end effector '{ee}' and cannot move it, so its motor"
+                f" drives nothing the task needs; put EndEffector(...) on the last component"
+                f" of the chain, or leave '{name}' without a motor",
+                c.span,
+            )
+        if name in beyond and c.attrs.get("flag") == "sensed":
+            warnings.append(
+                SourceError(
+                    f"'{name}' comes after the end effector '{ee}': its encoder reads nothing"
+                    " the end effector's pose depends on",
+                    c.span,
+                    severity="warning",
+                )
+            )
 
     synthesis: dict[str, float] = {}
     note = ""

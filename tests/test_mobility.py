@@ -60,3 +60,31 @@ def test_a_locked_mechanism_is_an_error():
     )
     with pytest.raises(SourceError):
         pipeline.analyse(load("locked.mperl", text), {})
+
+
+# A 3R arm whose end effector is its elbow: what comes after it cannot move it.
+ELBOW_EE = """
+R0 = Revolute(yaw in (-pi, pi), actuated)
+R1 = Revolute(yaw in (-2, 2), actuated)
+R2 = Revolute(yaw in (-2, 2), FLAG)
+Arm = R0 -> Beam(length=0.3) -> R1 -> Beam(length=0.3) -> R2 -> Beam(length=0.1)
+Anchor(R0, (0, 0, 0))
+EndEffector(R1)
+"""
+
+
+def test_a_motor_beyond_the_end_effector_is_an_error():
+    with pytest.raises(SourceError) as info:
+        pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace("FLAG", "actuated")), {})
+    assert "'R2' comes after the end effector 'R1' and cannot move it" in info.value.message
+    assert info.value.span.line == 4
+
+
+def test_an_encoder_beyond_the_end_effector_is_a_warning_and_links_are_fine():
+    a = pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace("FLAG", "sensed")), {})
+    assert [w.message for w in a.warnings if "after the end effector" in w.message] == [
+        "'R2' comes after the end effector 'R1': its encoder reads nothing the end"
+        " effector's pose depends on"
+    ]
+    passive = pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace(", FLAG", "")), {})
+    assert not [w for w in passive.warnings if "after the end effector" in w.message]
