@@ -394,3 +394,20 @@ def test_a_long_cable_is_not_taken_for_a_long_part(tmp_path):
     assert winch.is_watertight and max(winch.extents) < 250
     bom = (out / "bom.csv").read_text()
     assert "braided line" in bom
+
+
+def test_units_set_the_numbers_in_the_stl_files():
+    """``Settings(units=...)``: the same print, its STL numbers in mm (the default), cm or
+    m; the assembly too."""
+    parts = [spec("B", "Beam", {"length": 0.5})]
+    sizes = {}
+    for units in ("mm", "cm", "m"):
+        files = emit_meshes("m", parts, [], {"units": units})
+        part = trimesh.load(io.BytesIO(files["meshes/B.stl"]), file_type="stl")
+        whole = trimesh.load(io.BytesIO(files["m_assembly.stl"]), file_type="stl")
+        sizes[units] = (max(part.extents), max(whole.extents))
+    for units, per_mm in (("cm", 0.1), ("m", 0.001)):
+        assert np.allclose(sizes[units], np.array(sizes["mm"]) * per_mm, rtol=1e-6)
+    assert 50.0 <= sizes["mm"][0] < 120.0  # 0.5 m at scale 0.1 (50 mm), with its ends
+    with pytest.raises(SourceError, match="units is one of mm, cm, m"):
+        emit_meshes("m", parts, [], {"units": "inch"})

@@ -13,6 +13,8 @@
 Options (all optional):
 
 ``scale``       kinematic metres -> scale × 1000 mm of print; default 0.1 (1 m prints 100 mm)
+``units``       the unit of the numbers in the STL files (which carry none): ``"mm"`` (the
+                default, what slicers assume), ``"cm"`` or ``"m"``; the print is the same size
 ``motor``       stepper of actuated joints: ``"28byj48"`` (default) or ``"nema17"``
 ``motors``      per-component override, ``{"R0": "nema17"}``
 ``bed``         printer bed x, y, z in mm; default 220 × 220 × 250
@@ -53,6 +55,9 @@ from .parts import (
 )
 from .parts import dimensions as dim
 
+# The STL files' unit: how many of it a millimetre is.
+STL_UNITS = {"mm": 1.0, "cm": 0.1, "m": 0.001}
+
 __all__ = ["AnchorSpec", "MeshFiles", "PartSpec", "emit_meshes", "stl_bytes", "triangles"]
 
 
@@ -76,6 +81,10 @@ def emit_meshes(
     bed = tuple(float(b) for b in _given(options, "bed", dim.DEFAULT_BED))
     if len(bed) != 3 or min(bed) <= 0:
         raise SourceError(f"bed takes three positive sizes in mm, x y z (got {bed})")
+    units = str(_given(options, "units", "mm"))
+    if units not in STL_UNITS:
+        raise SourceError(f"units is one of {', '.join(STL_UNITS)} (got {units!r})")
+    per_mm = STL_UNITS[units]
     base_dir = options.get("source_dir")
     if base_dir is None and options.get("source"):
         base_dir = os.path.dirname(os.path.abspath(str(options["source"])))
@@ -100,7 +109,7 @@ def emit_meshes(
             _count(bom, dim.MICROCONTROLLER, nodes, spec.name)
         if part is None:
             continue
-        _emit_part(out, spec.name, spec.name, part, as_matrix(spec.world_in), ctx, bed, assembly)
+        _emit_part(out, spec.name, part, as_matrix(spec.world_in), ctx, bed, assembly, per_mm)
         for item, n in part.hardware.items():
             _count(bom, item, n, spec.name)
         out.warnings.extend(part.notes)
@@ -117,11 +126,14 @@ def emit_meshes(
         )
         plate = base_plate(footprint)
         name = f"{anchor.component}.base"
-        _emit_part(out, name, anchor.component, plate, as_matrix(anchor.world), ctx, bed, assembly)
+        _emit_part(
+            out, name, plate, as_matrix(anchor.world), ctx, bed, assembly, per_mm, anchor.component
+        )
         for item, n in plate.hardware.items():
             _count(bom, item, n, name)
 
-    out[f"{module}_assembly.stl"] = stl_bytes(*_concatenate(assembly), f"{module} assembly")
+    v, t = _concatenate(assembly)
+    out[f"{module}_assembly.stl"] = stl_bytes(v * per_mm, t, f"{module} assembly ({units})")
     out["bom.csv"] = _bom_csv(bom).encode()
 
     if out.oversize and options.get("oversize", "warn") == "error":
@@ -136,14 +148,17 @@ def emit_meshes(
 def _emit_part(
     out: MeshFiles,
     name: str,
-    component: str,
     part: Part,
     world: np.ndarray,
     ctx: PartContext,
     bed: tuple[float, ...],
     assembly: list,
+    per_mm: float,
+    component: str | None = None,
 ) -> None:
-    """Write ``part``'s printable STL and add its bodies, placed, to the assembly."""
+    """Write ``part``'s printable STL (in the STL unit of ``per_mm`` per mm) and add its
+    bodies, placed (in mm), to the assembly; ``component``: whose part it is (``name``)."""
+    component = component or name
     laid = layout([b.solid for b in part.bodies], bed[0])
     v, t = _concatenate([triangles(s) for s in laid])
     size = v.max(axis=0) - v.min(axis=0)
@@ -155,7 +170,7 @@ def _emit_part(
         )
         out.warnings.append(message)
         out.oversize.append(message)
-    out[f"meshes/{safe_name(name)}.stl"] = stl_bytes(v, t, name)
+    out[f"meshes/{safe_name(name)}.stl"] = stl_bytes(v * per_mm, t, name)
     world_mm = to_mm(world, ctx.mm)
     for body in part.bodies:
         pv, pt = triangles(body.solid)
