@@ -411,3 +411,13 @@ def test_units_set_the_numbers_in_the_stl_files():
     assert 50.0 <= sizes["mm"][0] < 120.0  # 0.5 m at scale 0.1 (50 mm), with its ends
     with pytest.raises(SourceError, match="units is one of mm, cm, m"):
         emit_meshes("m", parts, [], {"units": "inch"})
+
+
+def test_names_apart_only_in_case_get_files_apart():
+    """``j1`` and ``J1`` would be one file on a case-insensitive file system (macOS,
+    Windows): the second gets ``_2``."""
+    parts = [spec("j1", "Beam", {"length": 0.2}), spec("J1", "Beam", {"length": 0.3})]
+    files = emit_meshes("m", parts, [], {})
+    stls = sorted(p for p in files if p.startswith("meshes/"))
+    assert stls == ["meshes/J1_2.stl", "meshes/j1.stl"]
+    assert len({p.casefold() for p in files}) == len(files)

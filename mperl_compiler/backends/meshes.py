@@ -68,6 +68,18 @@ class MeshFiles(dict):
         super().__init__()
         self.warnings: list[str] = []
         self.oversize: list[str] = []  # the warnings about parts bigger than the bed
+        self._folded: set[str] = set()  # the part paths written, case-folded
+
+    def part_path(self, name: str) -> str:
+        """``meshes/<name>.stl``, made unique where only letter case tells it from one
+        already written (``j1`` and ``J1``: one file on macOS and Windows): ``J1_2.stl``."""
+        stem, n = safe_name(name), 1
+        path = f"meshes/{stem}.stl"
+        while path.casefold() in self._folded:
+            n += 1
+            path = f"meshes/{stem}_{n}.stl"
+        self._folded.add(path.casefold())
+        return path
 
 
 def emit_meshes(
@@ -170,7 +182,7 @@ def _emit_part(
         )
         out.warnings.append(message)
         out.oversize.append(message)
-    out[f"meshes/{safe_name(name)}.stl"] = stl_bytes(v * per_mm, t, name)
+    out[out.part_path(name)] = stl_bytes(v * per_mm, t, name)
     world_mm = to_mm(world, ctx.mm)
     for body in part.bodies:
         pv, pt = triangles(body.solid)
