@@ -53,6 +53,7 @@ class Analysis:
     synthesis_note: str = ""
     nodes: list[Node] = field(default_factory=list)
     cables: CableStatics | None = None  # whether the cables hold a load at home
+    cable_workspace: dict | None = None  # and across the mapped workspace (build only)
 
     def kinematics(self) -> Kinematics:
         return Kinematics(self.runtime)
@@ -170,6 +171,17 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     if warning is not None:
         warnings.append(warning)
     cables = cable_actuators(model.variables, program.components)
+    cable_statics = statics_at(kin, home, cables) if cables else None
+    if cable_statics is not None and not cable_statics.holds_weight:
+        first = program.components[cables[0].rsplit(".", 1)[0]]
+        warnings.append(
+            SourceError(
+                "the cables cannot hold the end effector's weight at home: some cable would"
+                " have to push",
+                first.span,
+                severity="warning",
+            )
+        )
     nodes = node_table(program, model, home)
     runtime["nodes"] = [
         {"name": n.name, "address": n.address, "kind": n.kind, "unit": n.unit} for n in nodes
@@ -188,7 +200,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         synthesis,
         note,
         nodes,
-        statics_at(kin, home, cables) if cables else None,
+        cable_statics,
     )
 
 

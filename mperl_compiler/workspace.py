@@ -419,9 +419,10 @@ def _refine(keys: np.ndarray, ok: np.ndarray, msv: np.ndarray, threshold: float)
     return np.array(list(new.keys()), dtype=int), np.array(list(new.values()), dtype=int)
 
 
-def singularity_map(analysis, levels: int = 1) -> dict:
+def singularity_map(analysis, levels: int = 1, configurations: list | None = None) -> dict:
     """The workspace grid of ``analysis`` solved and measured (see the module docstring):
-    ``{"points", "msv", "threshold", "cells", "refined"}`` plus the grid's geometry."""
+    ``{"points", "msv", "threshold", "cells", "refined"}`` plus the grid's geometry.  A list
+    given as ``configurations`` receives each point's configuration (None where unreached)."""
     kin = Kinematics(analysis.runtime)
     home = np.asarray(analysis.home, dtype=float)
     pose_task = analysis.mobility.task == "pose"
@@ -466,6 +467,8 @@ def singularity_map(analysis, levels: int = 1) -> dict:
         keys = np.concatenate([keys, mids])
         X, ok, msv = np.concatenate([X, Xm]), np.concatenate([ok, okm]), np.concatenate([msv, msvm])
     points = grid.points(keys)
+    if configurations is not None:
+        configurations.extend(x if reached else None for x, reached in zip(X, ok))
     return {
         "points": [[float(v) for v in p] for p in points],
         "msv": [float(s) if math.isfinite(s) else None for s in msv],
@@ -484,8 +487,11 @@ def attach(analysis, levels: int = 1) -> dict:
     """Compute the map and store it where the backends look: ``analysis.singularity_map``
     (the report) and, compactly, ``analysis.runtime`` (the controller's ``MODEL``, so that
     ``Robot.trajectory`` can look up singular regions)."""
-    smap = singularity_map(analysis, levels)
+    configurations: list = []
+    smap = singularity_map(analysis, levels, configurations)
     analysis.singularity_map = smap
+    if analysis.cables is not None:
+        analysis.cable_workspace = cable_workspace(analysis, configurations)
     analysis.runtime["singularity_threshold"] = smap["threshold"]
     analysis.runtime["singularity_map"] = {
         "points": [[round(v, 6) for v in p] for p in smap["points"]],
@@ -497,3 +503,25 @@ def attach(analysis, levels: int = 1) -> dict:
         "spacing": smap["spacing"],
     }
     return smap
+
+
+# Cable statics are two linear programs a point: a sample of the reached map points.
+CABLE_SAMPLE = 100
+
+
+def cable_workspace(analysis, configurations: list) -> dict:
+    """The share of the map's reached points (an even sample of at most ``CABLE_SAMPLE``)
+    where the cables hold the end effector's weight, and where they are force closed."""
+    from .cables import statics_at
+
+    reached = [x for x in configurations if x is not None]
+    if len(reached) > CABLE_SAMPLE:
+        reached = [reached[i] for i in np.linspace(0, len(reached) - 1, CABLE_SAMPLE, dtype=int)]
+    kin = Kinematics(analysis.runtime)
+    found = [statics_at(kin, x, analysis.cables.cables) for x in reached]
+    n = max(len(found), 1)
+    return {
+        "points": len(found),
+        "holds_weight": sum(s.holds_weight for s in found) / n,
+        "force_closure": sum(s.force_closure for s in found) / n,
+    }

@@ -12,6 +12,7 @@ import pytest
 from scipy.optimize import linprog
 
 from mperl_compiler import pipeline
+from mperl_compiler.cables import statics_at
 from mperl_compiler.frontend import load
 from tests.robots import analysis
 from tests.test_kinematics import CABLE_CORNERS, cable_end
@@ -44,6 +45,7 @@ def test_a_point_above_its_winches_is_not_held():
     a = pipeline.analyse(load("up.mperl", _cam(anchors, (0, 0, 1))), {})
     assert not a.cables.holds_weight and a.cables.peak_tension is None
     assert "cannot hold its weight" in pipeline.summary_text(a)
+    assert [w.span.line for w in a.warnings if "cannot hold" in w.message] == [1]
 
 
 def test_the_cable_robot_is_force_closed():
@@ -71,3 +73,31 @@ def test_the_cable_robot_is_force_closed():
 def test_robots_without_cables_say_nothing_of_them():
     a = analysis("gough_stewart")
     assert a.cables is None and "cables" not in pipeline.summary_text(a)
+
+
+def test_over_the_workspace_a_hung_point_is_held_inside_its_winches():
+    """Across the mapped workspace of a point hung from four winches at one height, its
+    weight is held exactly where the point is below them and inside their square (strictly:
+    positive tensions along cables that all slant up from it); the build's report gives the
+    share over a sample of the reached map points."""
+    from mperl_compiler import workspace
+
+    anchors = [(1, 0, 2), (0, 1, 2), (-1, 0, 2), (0, -1, 2)]
+    a = pipeline.analyse(load("cam4.mperl", _cam(anchors, (0, 0, 1))), {})
+    configurations: list = []
+    smap = workspace.singularity_map(a, 1, configurations)
+    kin = a.kinematics()
+    checked = 0
+    for p, x in zip(smap["points"], configurations):
+        if x is None:
+            continue
+        x_, y_, z_ = p
+        inside = abs(x_) + abs(y_) < 1 - 1e-6 and z_ < 2 - 1e-6  # the square |x|+|y| < 1
+        on_edge = abs(abs(x_) + abs(y_) - 1) < 1e-6
+        if on_edge:
+            continue
+        assert statics_at(kin, x, a.cables.cables).holds_weight == inside, p
+        checked += 1
+    assert checked > 50
+    share = workspace.cable_workspace(a, configurations)
+    assert 0 < share["holds_weight"] <= 1 and share["force_closure"] == 0
