@@ -8,6 +8,7 @@ appear atomically).
 from __future__ import annotations
 
 import math
+import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -320,6 +321,7 @@ def summary_text(a: Analysis) -> str:
         f"robot {a.program.module}: {len(a.model.components)} components,"
         f" {a.graph.subgraph(set(a.model.components)).number_of_edges()} connections,"
         f" {len(a.program.anchors)} anchor{'s' if len(a.program.anchors) != 1 else ''}",
+        *_graph_lines(a),
         f"  end effector: {a.model.end_effector_component} ({m.task} target)",
         f"  active parameters ({len(active)}): {', '.join(active) or '-'}",
         f"  passive parameters ({len(passive)}): {', '.join(passive) or '-'}",
@@ -342,6 +344,21 @@ def summary_text(a: Analysis) -> str:
         lines.append(f"    {_vertex(s.start)} -> {inner + ' -> ' if inner else ''}{_vertex(s.end)}")
     # (Synthesised values are printed by the Move actions that asked for them.)
     return "\n".join(lines)
+
+
+def _graph_lines(a: Analysis) -> list[str]:
+    """The graph's vertices (components; ``ground`` for the anchors) and edges, wrapped."""
+    robot = set(a.model.components)
+    edges = [
+        f"{_vertex(u)} -> {v}"
+        for u, v in a.graph.edges()
+        if v in robot and (u in robot or u.startswith("@anchor"))
+    ]
+    out = []
+    for label, items in (("vertices", [*a.model.components, "ground"]), ("edges", edges)):
+        text = f"  {label} ({len(items) - (label == 'vertices')}): {', '.join(items)}"
+        out += textwrap.wrap(text, 100, subsequent_indent="      ", break_on_hyphens=False)
+    return out
 
 
 def ik_method(runtime: dict) -> str:
