@@ -145,6 +145,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     runtime["task_rows"] = [0, 1, 2] if mobility.task == "position" else [0, 1, 2, 3, 4, 5]
     runtime["idle"] = mobility.msv_idle
     runtime["redundant_actuation"] = mobility.redundantly_actuated
+    runtime["underactuated"] = mobility.underactuated
     if points is not None and mobility.task != "position":
         del runtime["points"]  # the point's legs say nothing of a pose task's orientation
         points = None

@@ -370,7 +370,7 @@ def test_underactuated_arm_does_not_pretend(tmp_path):
     )
     a = pipeline.analyse(load("underact.mperl", text), {"allow_underactuated": True})
     mod = import_controller(a, str(tmp_path), "underact")
-    with pytest.raises(mod.Unreachable):
+    with pytest.raises(mod.Unreachable, match="the mechanism is underactuated"):
         mod.Robot().inverse((1.5, 0.5, 0.0))
 
 

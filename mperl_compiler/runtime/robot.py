@@ -244,6 +244,14 @@ class RobotBase:
         x, err, ok = self._kin.solve_target(self._x if start is None else start, t, self._rng)
         if not ok:
             what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
+            if self.MODEL.get("underactuated"):
+                miss = "" if err == 0.0 else f" (closest miss {err:.3g})"
+                raise Unreachable(
+                    f"the {what} cannot be reached by the motors alone{miss}: the mechanism is"
+                    " underactuated (compiled with --allow-underactuated), so its free joints"
+                    " go where the motors' moves and the loads push them, not to a target",
+                    err,
+                )
             if err == 0.0:
                 raise Unreachable(
                     f"the {what} is reachable only in another assembly mode of the mechanism,"
