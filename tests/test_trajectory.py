@@ -224,8 +224,9 @@ def test_leaving_the_workspace_is_unreachable():
     mod = mapped_controller("single_scara")
     robot = mod.Robot()
     # The slide stops at z = -0.2; the arm's conditioning does not change with z.
-    with pytest.raises(mod.Unreachable, match="leaves the workspace"):
+    with pytest.raises(mod.Unreachable, match="leaves the workspace") as e:
         robot.trajectory([(0.6, 0.3, -0.05), (0.6, 0.3, -0.4)], steps=20)
+    assert "near (0.6, 0.3, -0.2)" in str(e.value)  # the slide's stop, not the next sample
     five_bar = mapped_controller("dual_scara")
     # Beyond the arms' reach (y = √3 with both arms straight): refused either where the
     # arms stretch (a boundary singularity) or where the line leaves the reach.

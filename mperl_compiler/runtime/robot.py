@@ -424,9 +424,20 @@ class RobotBase:
 
         blocked: list[str] = []  # joints at a limit where the last local solve failed
 
-        def solve_near(x: np.ndarray, t: np.ndarray) -> np.ndarray | None:
-            """The solution continued from ``x``; None when ``t`` is reachable only from
-            elsewhere (another branch); ``Unreachable`` when it is not reachable at all."""
+        def edge(x: np.ndarray, ta: np.ndarray, tb: np.ndarray) -> np.ndarray:
+            """Where the line from ``ta`` (reached, at ``x``) to ``tb`` (not) leaves the
+            workspace, to 1/1024 of the step: continued solves, bisected."""
+            lo, hi = 0.0, 1.0
+            for _ in range(10):
+                mid = 0.5 * (lo + hi)
+                xm, _, ok = kin.solve_target(x, _interpolate(ta, tb, mid), self._rng, restarts=0)
+                lo, hi, x = (mid, hi, xm) if ok else (lo, mid, x)
+            return _interpolate(ta, tb, lo)
+
+        def solve_near(x: np.ndarray, t: np.ndarray, ta: np.ndarray) -> np.ndarray | None:
+            """The solution continued from ``x`` (at ``ta``); None when ``t`` is reachable only
+            from elsewhere (another branch); ``Unreachable`` when it is not reachable at all
+            (naming where the line from ``ta`` leaves the workspace)."""
             x1, _, ok = kin.solve_target(x, t, self._rng, restarts=0)
             if ok:
                 return x1
@@ -439,7 +450,9 @@ class RobotBase:
                 self._solve(t, start=x)
             except Unreachable as e:
                 raise Unreachable(
-                    f"the path leaves the workspace at {describe(t)}: {e}", e.residual
+                    f"the path leaves the workspace near {describe(edge(x, ta, t))}, before"
+                    f" {describe(t)}: {e}",
+                    e.residual,
                 ) from e
             return None
 
@@ -448,13 +461,13 @@ class RobotBase:
             (joint change per unit of travel).  Without a rate yet (a segment's first step)
             the step is tested against its own midpoint instead."""
             h = length(ta, tb)
-            x1 = solve_near(x, tb)
+            x1 = solve_near(x, tb, ta)
             if x1 is not None:
                 d = joint_step(x, x1)
                 if rate is not None:
                     smooth = d <= growth * rate * h + 1e-9
                 else:
-                    xm = solve_near(x, _interpolate(ta, tb, 0.5))
+                    xm = solve_near(x, _interpolate(ta, tb, 0.5), ta)
                     # On one branch each half is about half of the whole; across a jump
                     # one half carries all of it.
                     smooth = xm is not None and (
