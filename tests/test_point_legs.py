@@ -104,12 +104,23 @@ def test_point_legs_are_the_distances(tmp_path, name, text, anchors, centre, spr
         T[:3, 3] = p
         x = kin.legs.solve(T, robot._x)  # every variable, not only the lengths
         assert kin.closure_error(x) < 1e-9 and np.linalg.norm(kin.pose(x)[:3, 3] - p) < 1e-9
-    for p in points[:5]:  # the velocity map: least squares on the leg directions, no turn
+    for p in points[:5]:  # the velocity map: least squares on the leg directions
         U = p - np.asarray(anchors, dtype=float)[order]
         U /= np.linalg.norm(U, axis=1)[:, None]
-        J = robot.jacobian(robot.inverse(p))
+        q = robot.inverse(p)
+        J = robot.jacobian(q)
         np.testing.assert_allclose(J[:3], np.linalg.pinv(U), atol=1e-8)
-        np.testing.assert_allclose(J[3:], 0.0, atol=1e-10)
+        # The whole twist, turn included, is forward's along a motion the legs allow.
+        rates, h = U @ np.array([0.3, -0.2, 0.1]), 1e-6
+        poses = [
+            robot.forward({n: q[n] + sign * h * r for n, r in zip(robot.actuators, rates)})
+            for sign in (1, -1)
+        ]
+        dR = (poses[0][:3, :3] - poses[1][:3, :3]) / (2 * h) @ poses[0][:3, :3].T
+        twist = np.concatenate(
+            [(poses[0][:3, 3] - poses[1][:3, 3]) / (2 * h), [dR[2, 1], dR[0, 2], dR[1, 0]]]
+        )
+        np.testing.assert_allclose(J @ rates, twist, atol=1e-5)
     values, reached = robot.inverse_many(points)
     assert reached.all()
     for p, row in zip(points, values):

@@ -34,6 +34,10 @@ MAX_STEP = 2.0  # largest change of one variable in one solver step (rad or m)
 # have to stay on the mechanism's branch (the last step is solved to the model's tolerance).
 FOLLOW_TOL = 1e-6
 
+# Two end-effector poses are the same where no entry of their matrices differs by this much
+# (solutions of the same target, a followed pose against a solved one).
+SAME_POSE = 1e-7
+
 
 # --------------------------------------------------------------------------- errors
 class MperlError(Exception):
@@ -364,13 +368,12 @@ def solve_least_squares(
     return x, err, err < tol
 
 
-def _bases(A: np.ndarray, rcond: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
-    """Orthonormal bases (columns) of ``A``'s range and of its null space, from its SVD; a
-    singular value counts where it exceeds ``rcond`` times the largest or 1, whichever is
-    more (so a matrix of rounding errors has no range)."""
-    U, s, Vt = np.linalg.svd(A)
+def _null_space(A: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
+    """An orthonormal basis (columns) of ``A``'s null space, from its SVD; a singular value
+    counts where it exceeds ``rcond`` times the largest or 1, whichever is more."""
+    _, s, Vt = np.linalg.svd(A)
     rank = int(np.sum(s > rcond * max(float(s[0]), 1.0))) if s.size else 0
-    return U[:, :rank], Vt[rank:].T
+    return Vt[rank:].T
 
 
 def continuation(state, a0: np.ndarray, a1: np.ndarray, span: np.ndarray, step, max_steps=12):
@@ -701,7 +704,7 @@ class Kinematics:
                 T[:, :3, 3] = targets
             X, ok = self.legs.solve_many(T, x0)
             if not legs.exact and targets.shape[1:] == (4, 4):  # as ``_legs_reach``
-                ok[ok] = self.mismatch_many(X[ok], targets[ok]) < 1e-7
+                ok[ok] = self.mismatch_many(X[ok], targets[ok]) < SAME_POSE
             ok[ok] = self._same_assembly_many(x0, X[ok])
         for b in np.flatnonzero(~ok) if one_by_one else ():
             X[b], _, ok[b] = self.solve_target(x0, targets[b], rng)
@@ -732,9 +735,9 @@ class Kinematics:
                 tol = np.where(last, self.tol, FOLLOW_TOL)
                 T[idx], _, good = legs.forward_many(T[idx], lengths, tol)
                 ok[idx[~good]] = False
-        same = np.abs(T[:, :3, 3] - poses[:, :3, 3]).max(1) < 1e-7
+        same = np.abs(T[:, :3, 3] - poses[:, :3, 3]).max(1) < SAME_POSE
         if self.task_rows.size != 3:
-            same &= np.abs(T[:, :3, :3] - poses[:, :3, :3]).max((1, 2)) < 1e-7
+            same &= np.abs(T[:, :3, :3] - poses[:, :3, :3]).max((1, 2)) < SAME_POSE
         return ok & same
 
     def _solve_legs(self, x0: np.ndarray, target: np.ndarray, same_mode: bool) -> np.ndarray | None:
@@ -758,7 +761,7 @@ class Kinematics:
             return False
         if self.legs.exact or target.shape == (3,):
             return True
-        return self.mismatch(x, target) < 1e-7
+        return self.mismatch(x, target) < SAME_POSE
 
     def _target_pose(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray:
         """The platform pose for ``target``: a point keeps the current orientation (the
@@ -816,7 +819,7 @@ class Kinematics:
         T, ok = continuation(T, a0, a1, (self.hi - self.lo)[self.legs.actuators], step)
         return T if ok else None
 
-    def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = 1e-7) -> bool:
+    def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = SAME_POSE) -> bool:
         """Equal where the task looks: the position, and the orientation for pose tasks."""
         if np.max(np.abs(T0[:3, 3] - T1[:3, 3])) >= tol:
             return False
@@ -915,9 +918,9 @@ class Kinematics:
         The mechanism's motions are the null space ``N`` of the constraint Jacobian (rates of
         every variable, ``q̇ = N·z``).  The motion is the one whose actuator rates ``N_a·z``
         come nearest those given (least squares: exact where the actuators fix the motion,
-        the best fit where more motors than freedoms are given rates that do not fit);
-        what the actuators leave free (a leg's idle spin, the turn of a point end effector)
-        is taken as the least twist, as ``forward`` keeps what it need not change."""
+        the best fit where more motors than freedoms are given rates that do not fit), and
+        of those the least (what the actuators leave free, such as a leg's idle spin or a
+        passive tip joint, does not move: as ``forward`` keeps it)."""
         return self.velocity_map(*self.split_jacobians(x))
 
     def velocity_map(self, Ea, Ep, Ga, Gp) -> np.ndarray:
@@ -925,12 +928,9 @@ class Kinematics:
         if Gp.shape[0] == 0 or Gp.shape[1] == 0:
             return Ea
         E = np.hstack([Ea, Ep])
-        N = _bases(np.hstack([Ga, Gp]))[1]
+        N = _null_space(np.hstack([Ga, Gp]))
         Na = N[: len(self.actuated)]
-        motion = E @ N  # twist per unit of z
-        J = motion @ np.linalg.pinv(Na, rcond=1e-10)
-        free = _bases(motion @ _bases(Na)[1])[0]  # twists the actuators do not see
-        return J - free @ (free.T @ J)
+        return E @ N @ np.linalg.pinv(Na, rcond=1e-10)
 
     def min_singular_value(self, x: np.ndarray) -> float:
         """Distance to a singularity (0 at one): the smaller of the task Jacobian's least
