@@ -261,3 +261,27 @@ def test_header_to_firmware_to_ping(tmp_path):
 
 def bus_vectors() -> dict:
     return json.loads((ROOT / "tests" / "vectors" / "protocol_vectors.json").read_text())
+
+
+def test_the_stdlib_port_times_out_writing_to_nobody():
+    """``PosixSerial.write`` gives up after its write timeout when nothing reads the line
+    (an OSError, which ``SerialBus`` reports as a ``BusError``), as pyserial does."""
+    import os
+
+    leader, follower = os.openpty()
+    try:
+        port = bus.PosixSerial(os.ttyname(follower), 115200, 0.05)
+        port.write_timeout = 0.2
+        with pytest.raises(OSError, match="write timed out"):
+            port.write(b"x" * 1_000_000)
+        port.close()
+    finally:
+        os.close(leader)
+        os.close(follower)
+
+
+def test_the_stdlib_port_refuses_what_is_not_a_terminal(tmp_path):
+    plain = tmp_path / "not-a-port"
+    plain.write_bytes(b"")
+    with pytest.raises(ValueError, match="raw 8N1"):
+        bus.PosixSerial(str(plain), 115200, 0.05)

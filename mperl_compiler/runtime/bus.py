@@ -748,9 +748,11 @@ class PosixSerial:
             attrs[4] = attrs[5] = speed
             attrs[6][termios.VMIN], attrs[6][termios.VTIME] = 0, 0
             termios.tcsetattr(self.fd, termios.TCSANOW, attrs)
-        except termios.error:
-            pass  # a pseudo terminal (a simulator) may refuse some settings: it needs none
+        except termios.error as e:  # not a terminal, or one refusing 8N1 at this speed
+            os.close(self.fd)
+            raise ValueError(f"{port} cannot be set to raw 8N1 at {baudrate} baud: {e}") from e
         self.timeout = timeout
+        self.write_timeout = 1.0  # s, as pyserial's is set
 
     @property
     def in_waiting(self) -> int:
@@ -781,8 +783,12 @@ class PosixSerial:
         import select
 
         view = memoryview(data)
+        deadline = time.monotonic() + self.write_timeout
         while view:
-            select.select([], [self.fd], [], 1.0)
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:  # nobody is reading: as pyserial's SerialTimeoutException
+                raise TimeoutError(f"write timed out with {len(view)} bytes unsent")
+            select.select([], [self.fd], [], remaining)
             try:
                 view = view[self._os.write(self.fd, view) :]
             except BlockingIOError:
