@@ -31,15 +31,19 @@ class CableStatics:
     force_closure: bool
 
 
-def cable_actuators(variables, components) -> list[str]:
-    """The actuated parameters that are cable lengths (``variables``: the model's Params,
+def owner(p) -> str:
+    """The component a parameter belongs to (``C1`` of ``C1.length``)."""
+    return p.name[: -len(p.local) - 1]
+
+
+def cable_actuators(variables, components) -> list:
+    """The actuated parameters (Params) that are cable lengths (``variables``: the model's,
     ``components``: the program's, by name)."""
-    out = []
-    for p in variables:
-        owner = p.name[: -len(p.local) - 1]
-        if p.role == "actuated" and getattr(components.get(owner), "kind", None) == "Cable":
-            out.append(p.name)
-    return out
+    return [
+        p
+        for p in variables
+        if p.role == "actuated" and getattr(components.get(owner(p)), "kind", None) == "Cable"
+    ]
 
 
 def statics_at(kin: Kinematics, x: np.ndarray, cables: list[str]) -> CableStatics:
@@ -67,6 +71,8 @@ def statics_at(kin: Kinematics, x: np.ndarray, cables: list[str]) -> CableStatic
         bounds=bounds,
         method="highs",
     )
+    # Positive tensions that cancel, and cables that span every load (else some direction
+    # is not held at all: a singular pose, or too few cables).
     closure = linprog(
         np.zeros(m),
         A_eq=A.T,
@@ -79,7 +85,9 @@ def statics_at(kin: Kinematics, x: np.ndarray, cables: list[str]) -> CableStatic
         cables=list(cables),
         holds_weight=holds,
         peak_tension=float(held.x[-1]) if holds else None,
-        force_closure=bool(closure.status == 0) and bool(pulls.any()),
+        force_closure=bool(closure.status == 0)
+        and bool(pulls.any())
+        and int(np.linalg.matrix_rank(A, tol=1e-9)) == n,
     )
 
 

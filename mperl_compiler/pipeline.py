@@ -16,6 +16,7 @@ import networkx as nx
 import numpy as np
 
 from .cables import CableStatics, cable_actuators, statics_at
+from .cables import owner as cable_owner
 from .cables import summary_line as cable_summary
 from .diagnostics import SourceError, Span
 from .graph.ir import build_graph
@@ -173,9 +174,9 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     if warning is not None:
         warnings.append(warning)
     cables = cable_actuators(model.variables, program.components)
-    cable_statics = statics_at(kin, home, cables) if cables else None
+    cable_statics = statics_at(kin, home, [p.name for p in cables]) if cables else None
     if cable_statics is not None and not cable_statics.holds_weight:
-        first = program.components[cables[0].rsplit(".", 1)[0]]
+        first = program.components[cable_owner(cables[0])]
         warnings.append(
             SourceError(
                 "the cables cannot hold the end effector's weight at home: some cable would"
@@ -356,8 +357,10 @@ def _graph_lines(a: Analysis) -> list[str]:
         if v in robot and (u in robot or u.startswith("@anchor"))
     ]
     out = []
-    for label, items in (("vertices", [*a.model.components, "ground"]), ("edges", edges)):
-        text = f"  {label} ({len(items) - (label == 'vertices')}): {', '.join(items)}"
+    anchors = len({u for u, v in a.graph.edges() if u.startswith("@anchor") and v in robot})
+    vertices = [*a.model.components, *(["ground"] if anchors else [])]
+    for label, items in (("vertices", vertices), ("edges", edges)):
+        text = f"  {label} ({len(items)}): {', '.join(items)}"
         out += textwrap.wrap(text, 100, subsequent_indent="      ", break_on_hyphens=False)
     return out
 

@@ -511,7 +511,8 @@ CABLE_SAMPLE = 100
 
 def cable_workspace(analysis, configurations: list) -> dict:
     """The share of the map's reached points (an even sample of at most ``CABLE_SAMPLE``)
-    where the cables hold the end effector's weight, and where they are force closed."""
+    where the cables hold the end effector's weight, and where they are force closed (None
+    where no point was reached)."""
     from .cables import statics_at
 
     reached = [x for x in configurations if x is not None]
@@ -519,9 +520,9 @@ def cable_workspace(analysis, configurations: list) -> dict:
         reached = [reached[i] for i in np.linspace(0, len(reached) - 1, CABLE_SAMPLE, dtype=int)]
     kin = Kinematics(analysis.runtime)
     found = [statics_at(kin, x, analysis.cables.cables) for x in reached]
-    n = max(len(found), 1)
+    n = len(found)
     return {
-        "points": len(found),
-        "holds_weight": sum(s.holds_weight for s in found) / n,
-        "force_closure": sum(s.force_closure for s in found) / n,
+        "points": n,
+        "holds_weight": sum(s.holds_weight for s in found) / n if n else None,
+        "force_closure": sum(s.force_closure for s in found) / n if n else None,
     }

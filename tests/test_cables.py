@@ -101,3 +101,11 @@ def test_over_the_workspace_a_hung_point_is_held_inside_its_winches():
     assert checked > 50
     share = workspace.cable_workspace(a, configurations)
     assert 0 < share["holds_weight"] <= 1 and share["force_closure"] == 0
+
+
+def test_two_opposed_cables_are_not_force_closed():
+    """Two cables pulling against each other cancel with positive tensions, but hold the
+    point along their line only: it swings freely across it, so no force closure."""
+    anchors = [(1, 0, 1), (-1, 0, 1)]
+    a = pipeline.analyse(load("two.mperl", _cam(anchors, (0, 0, 1))), {"allow_underactuated": True})
+    assert not a.cables.force_closure and not a.cables.holds_weight

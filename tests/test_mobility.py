@@ -93,7 +93,7 @@ def test_an_encoder_beyond_the_end_effector_is_a_warning_and_links_are_fine():
 def test_the_summary_names_the_graph():
     """CONTRACT §3: the summary names the graph's vertices and edges."""
     text = pipeline.summary_text(analysis("dual_scara"))
-    assert "  vertices (9): B0, B1, R0, R1, R2, Arm2.R0, Arm2.B0, Arm2.R1, Arm2.B1, ground" in text
+    assert "  vertices (10): B0, B1, R0, R1, R2, Arm2.R0, Arm2.B0, Arm2.R1, Arm2.B1, ground" in text
     edges = text.split("  edges (10): ")[1].split("\n  end effector")[0].replace("\n      ", " ")
     assert set(edges.split(", ")) == {
         "ground -> R0", "R0 -> B0", "B0 -> R1", "R1 -> B1", "B1 -> R2", "ground -> Arm2.R0",
