@@ -100,23 +100,26 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     ]
     ee = model.end_effector_component
     beyond = beyond_end_effector(g.subgraph(robot_vertices), ee)
+    tools = []  # motors beyond the end effector: driven by ``actuate`` alone
     for name, c in program.components.items():
-        if name in beyond and c.attrs.get("flag") == "actuated":
-            raise SourceError(
-                f"'{name}' comes after the end effector '{ee}' and cannot move it, so its motor"
-                f" drives nothing the task needs; put EndEffector(...) on the last component"
-                f" of the chain, or leave '{name}' without a motor",
+        flag = c.attrs.get("flag")
+        if name not in beyond or flag not in ("actuated", "sensed"):
+            continue
+        if flag == "actuated":
+            tools += [p.name for p in c.params if p.role == "actuated"]
+        what = (
+            "its motor is a tool's (a gripper's): actuate() drives it, inverse kinematics"
+            " leaves it where it is"
+            if flag == "actuated"
+            else "its encoder reads nothing the end effector's pose depends on"
+        )
+        warnings.append(
+            SourceError(
+                f"'{name}' comes after the end effector '{ee}' and cannot move it: {what}",
                 c.span,
+                severity="warning",
             )
-        if name in beyond and c.attrs.get("flag") == "sensed":
-            warnings.append(
-                SourceError(
-                    f"'{name}' comes after the end effector '{ee}': its encoder reads nothing"
-                    " the end effector's pose depends on",
-                    c.span,
-                    severity="warning",
-                )
-            )
+        )
 
     synthesis: dict[str, float] = {}
     note = ""
@@ -131,6 +134,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
 
     model.plan = ik_plan(model)
     runtime = runtime_model(model, statics)
+    runtime["tools"] = tools
     legs = distance_legs(runtime)
     if legs is not None:
         runtime["legs"] = legs

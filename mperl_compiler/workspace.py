@@ -206,7 +206,7 @@ def min_singular_values(kin: Kinematics, X: np.ndarray) -> np.ndarray:
         J = Ea - Ep @ np.linalg.solve(H, GpT @ Ga)
     else:
         J = Ea
-    J = J[:, kin.task_rows]
+    J = J[:, kin.task_rows][:, :, kin.task_actuators]
     sigma = np.linalg.svd(J, compute_uv=False).min(1) if J[0].size else np.zeros(B)
     if closed:
         k = Gp.shape[2] - kin.idle

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from mperl_compiler import pipeline
@@ -62,29 +63,44 @@ def test_a_locked_mechanism_is_an_error():
         pipeline.analyse(load("locked.mperl", text), {})
 
 
-# A 3R arm whose end effector is its elbow: what comes after it cannot move it.
+# A two-link arm whose end effector is its forearm's tip, a wrist R2 after it (a gripper's
+# joint): what comes after the end effector cannot move it.
 ELBOW_EE = """
 R0 = Revolute(yaw in (-pi, pi), actuated)
 R1 = Revolute(yaw in (-2, 2), actuated)
 R2 = Revolute(yaw in (-2, 2), FLAG)
 Arm = R0 -> Beam(length=0.3) -> R1 -> Beam(length=0.3) -> R2 -> Beam(length=0.1)
 Anchor(R0, (0, 0, 0))
-EndEffector(R1)
+EndEffector(Arm.Beam2)
+Home(Arm.Beam2, (0.3, 0.3, 0))
 """
 
 
-def test_a_motor_beyond_the_end_effector_is_an_error():
-    with pytest.raises(SourceError) as info:
-        pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace("FLAG", "actuated")), {})
-    assert "'R2' comes after the end effector 'R1' and cannot move it" in info.value.message
-    assert info.value.span.line == 4
+def test_a_motor_beyond_the_end_effector_is_a_tool(tmp_path):
+    """A motor after the end effector (a gripper's) cannot move it: a warning at it; the
+    controller drives it with ``actuate`` alone, inverse kinematics leaves it where it is,
+    and the distance to a singularity is measured without it."""
+    from tests.robots import import_controller
+
+    a = pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace("FLAG", "actuated")), {})
+    (warning,) = [w for w in a.warnings if "after the end effector" in w.message]
+    assert warning.span.line == 4 and "'R2' comes after the end effector 'Arm.Beam2'" in warning.message
+    robot = import_controller(a, str(tmp_path), "elbow").Robot()
+    assert "R2.yaw" in robot.actuators
+    assert robot.min_singular_value() > 0.05  # the two-link arm at home, not the tool's 0
+    robot.actuate({**robot.configuration, "R2.yaw": 0.7})
+    for target in ((0.35, 0.3, 0.0), (0.1, 0.5, 0.0)):
+        robot.move(target)
+        assert np.linalg.norm(robot.pose[:3, 3] - target) < 1e-9
+        assert robot.configuration["R2.yaw"] == 0.7
+    robot.trajectory([(0.1, 0.5, 0.0), (0.3, 0.4, 0.0)], steps=10)
 
 
 def test_an_encoder_beyond_the_end_effector_is_a_warning_and_links_are_fine():
     a = pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace("FLAG", "sensed")), {})
     assert [w.message for w in a.warnings if "after the end effector" in w.message] == [
-        "'R2' comes after the end effector 'R1': its encoder reads nothing the end"
-        " effector's pose depends on"
+        "'R2' comes after the end effector 'Arm.Beam2' and cannot move it: its encoder reads"
+        " nothing the end effector's pose depends on"
     ]
     passive = pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace(", FLAG", "")), {})
     assert not [w for w in passive.warnings if "after the end effector" in w.message]

@@ -427,11 +427,20 @@ class Kinematics:
         # move them, or it would reach targets the motors cannot.
         tied = {v for c in self.closures for k in (c.a, c.b) for v in self.frames[k].variables}
         free = {int(i) for i in self.passive if int(i) not in tied}
+        # Nor the motors of a tool beyond the end effector (a gripper's): ``actuate`` alone
+        # drives them.
+        tools = set(model.get("tools", ()))
+        free |= {i for i, name in enumerate(self.names) if name in tools}
         self.steerable = np.array([i for i in self.solvable if int(i) not in free], dtype=int)
         self._steerable_set = {int(i) for i in self.steerable}
         self.ee = model["end_effector"]
         self.plan = model["plan"]
         self.task_rows = np.asarray(model["task_rows"], dtype=int)
+        # Actuators that move the end effector (not a tool's): the columns of
+        # ``actuator_jacobian`` that measure the distance to a singularity.
+        self.task_actuators = np.array(
+            [k for k, i in enumerate(self.actuated) if self.names[i] not in tools], dtype=int
+        )
         self.idle = int(model.get("idle", 0))
         self.tol = float(model.get("tolerance", 1e-10))
         self.solver = "lm"  # or "ccd": cyclic coordinate descent on the end-effector chain
@@ -941,7 +950,7 @@ class Kinematics:
 
     def singular_distance(self, Ea, Ep, Ga, Gp) -> float:
         """``min_singular_value`` from ``split_jacobians``' four blocks."""
-        J = self.velocity_map(Ea, Ep, Ga, Gp)[self.task_rows]
+        J = self.velocity_map(Ea, Ep, Ga, Gp)[np.ix_(self.task_rows, self.task_actuators)]
         sigma = float(np.linalg.svd(J, compute_uv=False).min()) if J.size else 0.0
         if Gp.size:
             s = np.linalg.svd(Gp, compute_uv=False)
