@@ -27,11 +27,11 @@ each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
 * **the controller's verdict** — a point counts as reachable exactly where ``Robot()``'s
   ``inverse`` from home reaches it, and is measured at the configuration that gives: a
   closed-form arm's solution nearest home; where the robot has closed-form legs, their
-  solution in home's assembly mode (the continuation
-  can cross a singular curve into another mode, which the controller refuses); a solution
-  found by continuation is kept only in home's assembly mode; a point neither reached gets
-  ``RESTARTS`` random starts in one batch (the controller's restarts reach branches that
-  continuation from home misses, such as an elbow flipped at a joint limit).
+  solution in home's assembly mode (the continuation can cross a singular curve into
+  another mode, which the controller refuses); a solution found by continuation is kept
+  only in home's assembly mode; a point neither reached gets ``RESTARTS`` random starts in
+  one batch (the controller's restarts reach branches that continuation from home misses,
+  such as an elbow flipped at a joint limit).
 * **threshold** — "near singular" is ``THRESHOLD_FRACTION`` (a tenth) of the median msv over
   the reachable grid points: the measure has units (m/rad for a SCARA, mixed for a pose
   task), so only a value relative to the robot's own typical conditioning means anything.
