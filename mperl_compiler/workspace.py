@@ -16,7 +16,8 @@ each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
   semi-axes are those reaches, and a home near one edge of the workspace does not waste
   half the cells outside it.  The reach is estimated by sampling: 160 actuator settings
   (half uniform over their ranges, half near home), each assembled from home's passive
-  joints by a batched least squares (what ``Robot.forward`` does); the largest distance of
+  joints by a batched least squares, or closed-form legs' Newton on the platform pose (what
+  ``Robot.forward`` does); the largest distance of
   their end effector from home each way along each axis is the reach.  A planar robot's
   motion plane is the plane of those samples (the world's xy/yz/zx plane when it is one of
   them, so the picture's axes are world axes).
@@ -259,6 +260,12 @@ def _sample_reach(kin: Kinematics, home: np.ndarray, rng: np.random.Generator) -
     X[half:, free] += rng.uniform(-0.25, 0.25, (SAMPLES - half, free.size)) * (hi - lo)[free]
     X = np.clip(X, lo, hi)
     ok = np.ones(SAMPLES, bool)
+    legs = kin.legs
+    if legs is not None and legs.exact and legs.posed and getattr(legs, "batched", False):
+        # Closed-form legs: ``forward``'s Newton on the platform pose, for all at once.
+        T0 = np.repeat(kin.pose(home)[None], SAMPLES, axis=0)
+        T, _, ok = legs.forward_many(T0, X[:, legs.actuators], np.full(SAMPLES, 1e-6))
+        return T[ok][:, :3, 3]
     if kin.closures and kin.passive.size:
         # The reach needs no more than millimetres: a loose tolerance, few iterations.
         solver = BatchSolver(kin, None, kin.passive)
