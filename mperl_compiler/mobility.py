@@ -141,7 +141,9 @@ def analyse_mobility(
         G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])[:, S]
     else:
         G = np.zeros((0, n))
-    act = np.array([list(S).index(i) for i in kin.actuated], dtype=int)
+    # The motors that move the mechanism (a tool's beyond the end effector moves nothing).
+    motors = kin.actuated[kin.task_actuators]
+    act = np.array([list(S).index(i) for i in motors], dtype=int)
     A = np.zeros((act.size, n))
     A[np.arange(act.size), act] = 1.0
 
@@ -182,7 +184,7 @@ def analyse_mobility(
         instantaneous=N.shape[1],
         idle=idle_space.shape[1],
         dof=_rank(Et @ N),
-        actuators=int(kin.actuated.size),
+        actuators=int(motors.size),
         independent_actuators=_rank(A @ N),
         task=task,
         free_motions=free_motions,

@@ -84,7 +84,11 @@ def test_a_motor_beyond_the_end_effector_is_a_tool(tmp_path):
 
     a = pipeline.analyse(load("elbow.mperl", ELBOW_EE.replace("FLAG", "actuated")), {})
     (warning,) = [w for w in a.warnings if "after the end effector" in w.message]
-    assert warning.span.line == 4 and "'R2' comes after the end effector 'Arm.Beam2'" in warning.message
+    assert (
+        warning.span.line == 4
+        and "'R2' comes after the end effector 'Arm.Beam2'" in warning.message
+    )
+    assert (a.mobility.actuators, a.mobility.status) == (2, "fully actuated")  # the arm's
     robot = import_controller(a, str(tmp_path), "elbow").Robot()
     assert "R2.yaw" in robot.actuators
     assert robot.min_singular_value() > 0.05  # the two-link arm at home, not the tool's 0
