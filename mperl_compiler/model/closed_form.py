@@ -40,12 +40,10 @@ def _leg(frame: dict) -> dict | None:
     ops, consts, kinds, s = chain
     base, end = kinds[:s], kinds[s + 1 :]
     planar = base == [(ROT, 2)] and end == [(ROT, 2)]  # R-P-R: hinges about z at both ends
-    spatial = base in ([(ROT, 2), (ROT, 1)], [(ROT, 2), (ROT, 1), (ROT, 0)]) and end == [
-        (ROT, 2),
-        (ROT, 1),
-        (ROT, 0),
-    ]
-    if not (planar or spatial):
+    zy, zyx = [(ROT, 2), (ROT, 1)], [(ROT, 2), (ROT, 1), (ROT, 0)]
+    spatial = base in (zy, zyx) and end == zyx  # U-P-S, S-P-S
+    ball_universal = base == zyx and end == zy  # S-P-U: the base's roll turns the universal
+    if not (planar or spatial or ball_universal):
         return None
     return {
         "M0": consts[0],

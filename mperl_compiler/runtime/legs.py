@@ -148,10 +148,19 @@ class DistanceLegs:
         self.g = self.G[:, :3, 3]  # platform-frame point each leg reaches
         self.o0 = self.M0[:, :3, 3]  # each leg's base point
         self.actuators = np.array([leg["length"] for leg in self.legs], dtype=int)
-        # Planar legs (R-P-R: one hinge at each end, about z) and spatial ones (U/S-P-S).
+        # Planar legs (R-P-R: one hinge at each end, about z), spatial ones (U/S-P-S) and
+        # S-P-U ones (a ball joint at the base, a universal joint at the end).
         planar = np.array([len(leg["base"]) == 1 for leg in self.legs])
-        self.planar, self.spatial = np.flatnonzero(planar), np.flatnonzero(~planar)
+        universal = np.array([len(leg["end"]) == 2 for leg in self.legs])
+        self.planar, self.spu = np.flatnonzero(planar), np.flatnonzero(universal)
+        self.spatial = np.flatnonzero(~planar & ~universal)
         spatial = [self.legs[j] for j in self.spatial]
+        spu = [self.legs[j] for j in self.spu]
+        self.spu_aim = np.array([leg["base"][:2] for leg in spu], dtype=int).reshape(-1, 2)
+        # The base's roll and the universal joint's two angles, solved together.
+        self.spu_rest = np.array([[leg["base"][2], *leg["end"]] for leg in spu], dtype=int).reshape(
+            -1, 3
+        )
         self.base2 = np.array([leg["base"][:2] for leg in spatial], dtype=int).reshape(-1, 2)
         self.has_roll = np.array([len(leg["base"]) == 3 for leg in spatial], dtype=bool)
         self.roll = np.array([leg["base"][-1] for leg in spatial], dtype=int)  # the idle spin
@@ -184,6 +193,8 @@ class DistanceLegs:
             ok &= self._spatial(W[:, self.spatial], v[:, self.spatial], x0, X)
         if self.planar.size:
             ok &= self._planar(W[:, self.planar], v[:, self.planar], x0, X)
+        if self.spu.size:
+            ok &= self._ball_universal(W[:, self.spu], v[:, self.spu], x0, X)
         return X, ok
 
     def _spatial(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
@@ -201,6 +212,33 @@ class DistanceLegs:
         X[:, self.base2] = base
         X[:, self.end] = end
         return ok_base & ok_end
+
+    def _ball_universal(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
+        """S-P-U legs: the ball joint's yaw and pitch point the slide along ``v``; what is left
+        of the rotation, ``Q``, must be ``Rx(roll)·Rz(a)·Ry(b)`` (the ball's roll about the
+        slide, then the universal joint), so ``Rx(roll)ᵀ·Q`` has no (2, 1) entry: two rolls,
+        π apart, each with its universal angles."""
+        kin, batch = self.kin, W.shape[0]
+        W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
+        M0R = np.tile(self.M0[self.spu, :3, :3], (batch, 1, 1))
+        aim, ok_aim = _choose(_aim(v), x0, self.spu_aim, kin, batch)
+        flat = aim.reshape(-1, 2)
+        R1 = _rot_zyx(flat[:, 0], flat[:, 1], np.zeros(len(flat)))
+        Q = np.swapaxes(M0R @ R1, 1, 2) @ W[:, :3, :3]
+        first = np.arctan2(Q[:, 2, 1], Q[:, 1, 1])
+        options = []
+        for roll in (first, first + np.pi):
+            R = np.swapaxes(_rot(0, roll), 1, 2) @ Q  # = Rz(a)·Ry(b)
+            a = np.arctan2(-R[:, 0, 1], R[:, 1, 1])
+            b = np.arctan2(-R[:, 2, 0], R[:, 2, 2])
+            options.append(np.stack([roll, a, b], 1))
+        rest, ok_rest = _choose(np.stack(options), x0, self.spu_rest, kin, batch)
+        flat = rest.reshape(-1, 3)
+        built = _rot(0, flat[:, 0]) @ _rot(2, flat[:, 1]) @ _rot(1, flat[:, 2])
+        fits = np.abs(built - Q).max((1, 2)).reshape(batch, -1).max(1) <= 1e-9
+        X[:, self.spu_aim] = aim
+        X[:, self.spu_rest] = rest
+        return ok_aim & ok_rest & fits
 
     def _planar(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
         """R-P-R legs: the base hinge points the slide along ``v`` (which must lie in the
