@@ -45,7 +45,9 @@ each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
 Everything is batched: one damped least-squares over a whole wave of points at once (stacks
 of ``np.linalg.solve``), the waves growing outward from home so every point starts from its
 nearest solved neighbour (continuation keeps the solutions on home's branch and assembly
-mode); a per-point solve only for a few interior holes the batch missed.
+mode); the controller's verdict then solves per point only where its answer may differ
+(closed-form legs in batches; a continued solution in a closed loop, checked for home's
+assembly mode; the random restarts for unreached points in one batch).
 """
 
 from __future__ import annotations
@@ -339,24 +341,6 @@ def _solve_waves(
     return X, ok
 
 
-def _fill_holes(kin: Kinematics, grid: Grid, keys, X, ok, target_of, limit: int = 10) -> None:
-    """Per point, with restarts: unreached points all of whose lattice neighbours were
-    reached (a solver miss, not the workspace's edge).  Only a few, so Python is fine."""
-    rng = np.random.default_rng(0)
-    index = {tuple(k): i for i, k in enumerate(keys)}
-    d = keys.shape[1]
-    steps = 2 * np.eye(d, dtype=int)
-    holes = []
-    for i in np.flatnonzero(~ok):
-        around = [index.get(tuple(keys[i] + s * sign)) for s in steps for sign in (1, -1)]
-        if all(j is not None and ok[j] for j in around):
-            holes.append((i, around[0]))
-    for i, j in holes[:limit]:
-        x, _, found = kin.solve_target(X[j], target_of(grid.points(keys[i : i + 1])[0]), rng, 3)
-        if found:
-            X[i], ok[i] = x, True
-
-
 def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver, rng) -> None:
     """Each point's verdict made the controller's (``Robot().inverse`` from home), in place:
     where closed-form legs answer, their solution in home's assembly mode (exact legs that
@@ -450,7 +434,6 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
     rng = np.random.default_rng(0)
     keys = grid.initial_keys()
     X, ok = _solve_waves(solver, grid, keys, home)
-    _fill_holes(kin, grid, keys, X, ok, target_of)
     _as_the_controller(kin, home, targets_of(grid.points(keys)), X, ok, solver, rng)
     msv = np.full(keys.shape[0], np.nan)
     msv[ok] = min_singular_values(kin, X[ok])
