@@ -200,31 +200,35 @@ class DistanceLegs:
     def _spatial(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
         """U/S-P-S legs: base angles point the slide along ``v``, the end's Z-Y-X angles
         take what is left of the rotation.  ``W``, ``v``: (B, L, ...)."""
-        kin, batch = self.kin, W.shape[0]
-        W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
-        M0R = np.tile(self.M0[self.spatial, :3, :3], (batch, 1, 1))
-        base, ok_base = _choose(_aim(v), x0, self.base2, kin, batch)
-        flat = base.reshape(-1, 2)
+        batch = W.shape[0]
         roll = np.tile(np.where(self.has_roll, x0[self.roll], 0.0), batch)
-        R1 = _rot_zyx(flat[:, 0], flat[:, 1], roll)
-        R_end = np.swapaxes(M0R @ R1, 1, 2) @ W[:, :3, :3]
-        end, ok_end = _choose(_euler_zyx(R_end), x0, self.end, kin, batch)
+        base, ok_base, R_end = self._aimed(self.spatial, self.base2, W, v, x0, roll)
+        end, ok_end = _choose(_euler_zyx(R_end), x0, self.end, self.kin, batch)
         X[:, self.base2] = base
         X[:, self.end] = end
         return ok_base & ok_end
+
+    def _aimed(self, group, rows, W: np.ndarray, v: np.ndarray, x0: np.ndarray, roll=None):
+        """For the legs ``group``: the base angles ``rows`` (L, 2) that point each slide along
+        ``v``, nearest ``x0``, with the base's roll (``roll``, per leg of every pose; none by
+        default) after them; and what is left of each leg's frame ``W`` for its end.  ``W``,
+        ``v``: (B, L, ...).  Returns the angles (B, L, 2), a mask of the poses where they fit
+        and the rest (B·L, 3, 3)."""
+        batch = W.shape[0]
+        W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
+        aim, ok = _choose(_aim(v), x0, rows, self.kin, batch)
+        flat = aim.reshape(-1, 2)
+        R1 = _rot_zyx(flat[:, 0], flat[:, 1], np.zeros(len(flat)) if roll is None else roll)
+        M0R = np.tile(self.M0[group, :3, :3], (batch, 1, 1))
+        return aim, ok, np.swapaxes(M0R @ R1, 1, 2) @ W[:, :3, :3]
 
     def _ball_universal(self, W: np.ndarray, v: np.ndarray, x0: np.ndarray, X: np.ndarray):
         """S-P-U legs: the ball joint's yaw and pitch point the slide along ``v``; what is left
         of the rotation, ``Q``, must be ``Rx(roll)·Rz(a)·Ry(b)`` (the ball's roll about the
         slide, then the universal joint), so ``Rx(roll)ᵀ·Q`` has no (2, 1) entry: two rolls,
         π apart, each with its universal angles."""
-        kin, batch = self.kin, W.shape[0]
-        W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
-        M0R = np.tile(self.M0[self.spu, :3, :3], (batch, 1, 1))
-        aim, ok_aim = _choose(_aim(v), x0, self.spu_aim, kin, batch)
-        flat = aim.reshape(-1, 2)
-        R1 = _rot_zyx(flat[:, 0], flat[:, 1], np.zeros(len(flat)))
-        Q = np.swapaxes(M0R @ R1, 1, 2) @ W[:, :3, :3]
+        batch = W.shape[0]
+        aim, ok_aim, Q = self._aimed(self.spu, self.spu_aim, W, v, x0)
         first = np.arctan2(Q[:, 2, 1], Q[:, 1, 1])
         options = []
         for roll in (first, first + np.pi):
@@ -232,7 +236,7 @@ class DistanceLegs:
             a = np.arctan2(-R[:, 0, 1], R[:, 1, 1])
             b = np.arctan2(-R[:, 2, 0], R[:, 2, 2])
             options.append(np.stack([roll, a, b], 1))
-        rest, ok_rest = _choose(np.stack(options), x0, self.spu_rest, kin, batch)
+        rest, ok_rest = _choose(np.stack(options), x0, self.spu_rest, self.kin, batch)
         flat = rest.reshape(-1, 3)
         built = _rot(0, flat[:, 0]) @ _rot(2, flat[:, 1]) @ _rot(1, flat[:, 2])
         fits = np.abs(built - Q).max((1, 2)).reshape(batch, -1).max(1) <= 1e-9
