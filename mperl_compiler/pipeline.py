@@ -60,6 +60,16 @@ class Analysis:
     def kinematics(self) -> Kinematics:
         return Kinematics(self.runtime)
 
+    def robot_edges(self) -> list[tuple[str, str]]:
+        """The graph's edges into the robot's components: between them, and from anchors
+        (``@anchor:k``)."""
+        robot = set(self.model.components)
+        return [
+            (u, v)
+            for u, v in self.graph.edges()
+            if v in robot and (u in robot or u.startswith("@anchor"))
+        ]
+
 
 def home_target(program: Program) -> np.ndarray | None:
     home = program.home
@@ -354,15 +364,11 @@ def summary_text(a: Analysis) -> str:
 
 def _graph_lines(a: Analysis) -> list[str]:
     """The graph's vertices (components; ``ground`` for the anchors) and edges, wrapped."""
-    robot = set(a.model.components)
-    edges = [
-        f"{_vertex(u)} -> {v}"
-        for u, v in a.graph.edges()
-        if v in robot and (u in robot or u.startswith("@anchor"))
-    ]
+    pairs = a.robot_edges()
+    edges = [f"{_vertex(u)} -> {v}" for u, v in pairs]
+    grounded = any(u.startswith("@anchor") for u, _ in pairs)
+    vertices = [*a.model.components, *(["ground"] if grounded else [])]
     out = []
-    anchors = len({u for u, v in a.graph.edges() if u.startswith("@anchor") and v in robot})
-    vertices = [*a.model.components, *(["ground"] if anchors else [])]
     for label, items in (("vertices", vertices), ("edges", edges)):
         text = f"  {label} ({len(items)}): {', '.join(items)}"
         out += textwrap.wrap(text, 100, subsequent_indent="      ", break_on_hyphens=False)

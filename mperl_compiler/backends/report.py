@@ -18,7 +18,6 @@ def report_dict(analysis) -> dict:
     program, model, m = analysis.program, analysis.model, analysis.mobility
     kin = analysis.kinematics()
     home = {n: float(v) for n, v in zip(kin.names, analysis.home)}
-    g = analysis.graph
     robot = set(model.components)
     vertices = [{"name": c, "kind": program.components[c].kind} for c in model.components] + [
         {
@@ -33,8 +32,7 @@ def report_dict(analysis) -> dict:
     ]
     edges = [
         [("anchor:" + a.split(":")[1]) if a.startswith("@anchor") else a, b]
-        for a, b in g.edges()
-        if b in robot and (a in robot or a.startswith("@anchor"))
+        for a, b in analysis.robot_edges()
     ]
     params = [p for c in model.components for p in program.components[c].params]
     out = {
