@@ -292,8 +292,9 @@ class RobotBase:
         """Drive the actuators to ``values``; returns the reached pose."""
         x = self._assemble(values)
         self._drive(x)
-        self._target = self._task_target(self.pose)  # what ``step`` now holds
-        return self.pose
+        pose = self.pose
+        self._target = self._task_target(pose)  # what ``step`` now holds
+        return pose
 
     def move(self, target) -> np.ndarray:
         """Move the end effector to ``target`` (inverse + actuate); returns the reached pose."""
@@ -303,8 +304,9 @@ class RobotBase:
         return self.pose
 
     def _task_target(self, T: np.ndarray) -> np.ndarray:
-        """Pose ``T`` as a target of this robot's task: its position where that is the task."""
-        return T[:3, 3].copy() if self._kin.task_rows.size == 3 else T
+        """Pose ``T`` as a target of this robot's task (a copy): its position where that is
+        the task."""
+        return T[:3, 3].copy() if self._kin.task_rows.size == 3 else T.copy()
 
     def _drive(self, x: np.ndarray) -> None:
         """Send every actuator its target, then adopt the configuration (all or nothing)."""
