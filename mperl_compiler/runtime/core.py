@@ -712,8 +712,7 @@ class Kinematics:
                 T = np.repeat(self.pose(x0)[None], len(targets), axis=0)
                 T[:, :3, 3] = targets
             X, ok = self.legs.solve_many(T, x0)
-            if not legs.exact and targets.shape[1:] == (4, 4):  # as ``_legs_reach``
-                ok[ok] = self.mismatch_many(X[ok], targets[ok]) < SAME_POSE
+            ok[ok] = self._legs_reach_many(X[ok], targets[ok])
             ok[ok] = self._same_assembly_many(x0, X[ok])
         for b in np.flatnonzero(~ok) if one_by_one else ():
             X[b], _, ok[b] = self.solve_target(x0, targets[b], rng)
@@ -763,14 +762,15 @@ class Kinematics:
         return None
 
     def _legs_reach(self, x: np.ndarray | None, target: np.ndarray) -> bool:
-        """Whether the legs' solution ``x`` reaches ``target``: legs that are not exact
-        (crank legs) solve a point robot's position, so a 4x4 target's orientation is
-        checked here."""
-        if x is None:
-            return False
-        if self.legs.exact or target.shape == (3,):
-            return True
-        return self.mismatch(x, target) < SAME_POSE
+        """Whether the legs' solution ``x`` (None: there is none) reaches ``target``."""
+        return x is not None and bool(self._legs_reach_many(x[None], target[None])[0])
+
+    def _legs_reach_many(self, X: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """``_legs_reach`` of solutions ``X`` (B, n): legs that are not exact (crank legs)
+        solve a point robot's position, so a 4x4 target's orientation is checked here."""
+        if self.legs.exact or targets.shape[1:] == (3,):
+            return np.ones(len(X), dtype=bool)
+        return self.mismatch_many(X, targets) < SAME_POSE
 
     def _target_pose(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray:
         """The platform pose for ``target``: a point keeps the current orientation (the
