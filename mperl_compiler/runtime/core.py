@@ -693,12 +693,21 @@ class Kinematics:
             return other_mode, 0.0, False
         return best[0], best[1], False
 
-    def solve_targets(self, x0: np.ndarray, targets: np.ndarray, rng, one_by_one: bool = True):
+    def solve_targets(
+        self,
+        x0: np.ndarray,
+        targets: np.ndarray,
+        rng,
+        one_by_one: bool = True,
+        actuators_only: bool = False,
+    ):
         """``solve_target`` from ``x0`` for every one of ``targets`` (B, 3) or (B, 4, 4): the
         configurations (B, n) and a mask of the reached ones.  A platform robot's
         closed-form legs, and the following of its motors that checks the assembly mode, run
         for all targets at once; whatever that does not settle is solved one by one (unless
-        not ``one_by_one``: then it is left unreached)."""
+        not ``one_by_one``: then it is left unreached).  With ``actuators_only``, where the
+        legs' lengths suffice (``solve_actuators``), the other variables of the reached
+        ones may be left as in ``x0``."""
         X = np.repeat(x0[None], len(targets), axis=0)
         ok = np.zeros(len(targets), dtype=bool)
         legs = self.legs
@@ -712,20 +721,26 @@ class Kinematics:
             if targets.shape[1:] == (3,):  # a point keeps the current orientation
                 T = np.repeat(self.pose(x0)[None], len(targets), axis=0)
                 T[:, :3, 3] = targets
-            X, ok = self.legs.solve_many(T, x0)
-            ok[ok] = self._legs_reach_many(X[ok], targets[ok])
-            ok[ok] = self._same_assembly_many(x0, X[ok])
+            if actuators_only and getattr(legs, "lengths_suffice", False):
+                X[:, legs.actuators], ok = legs.lengths_many(T)
+                ok[ok] = self._same_assembly_many(x0, X[ok], T[ok])
+            else:
+                X, ok = legs.solve_many(T, x0)
+                ok[ok] = self._legs_reach_many(X[ok], targets[ok])
+                ok[ok] = self._same_assembly_many(x0, X[ok])
         for b in np.flatnonzero(~ok) if one_by_one else ():
             X[b], _, ok[b] = self.solve_target(x0, targets[b], rng)
         return X, ok
 
-    def _same_assembly_many(self, x0: np.ndarray, X: np.ndarray) -> np.ndarray:
+    def _same_assembly_many(self, x0: np.ndarray, X: np.ndarray, poses=None) -> np.ndarray:
         """``_same_assembly`` of closed-form legs for many solutions ``X`` at once (a False
-        is only "not shown here": the caller then asks ``_same_assembly`` itself)."""
+        is only "not shown here": the caller then asks ``_same_assembly`` itself); ``poses``:
+        their end-effector poses, where known (else from ``X``)."""
         legs, act, B = self.legs, self.legs.actuators, len(X)
         if B == 0:
             return np.zeros(0, dtype=bool)
-        poses = self.frames[self.ee].evaluate(X, jacobian=False)[0]
+        if poses is None:
+            poses = self.frames[self.ee].evaluate(X, jacobian=False)[0]
         if self.redundant:  # no path to follow: the pose at once, as ``_same_assembly``
             T0 = np.repeat(self.pose(x0)[None], B, axis=0)
             T, _, ok = legs.forward_many(T0, X[:, act], np.full(B, self.tol), max_iter=15)

@@ -425,10 +425,16 @@ class DistanceLegs:
         """The leg lengths ``solve`` gives platform pose ``T``, alone (in the order of
         ``actuators``); None where one is out of its limits.  Where ``lengths_suffice``,
         nothing else could make ``solve`` refuse the pose."""
-        W, v, d, ok = self._lengths(T[None])
+        d, ok = self.lengths_many(T[None])
+        return d[0] if ok[0] else None
+
+    def lengths_many(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``lengths`` for poses ``T`` (B, 4, 4): the lengths (B, L) and a mask of the poses
+        every leg reaches."""
+        W, v, d, ok = self._lengths(T)
         if self.planar.size:
             ok &= self._in_plane(W[:, self.planar], v[:, self.planar])
-        return d[0] if ok[0] else None
+        return d, ok
 
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:

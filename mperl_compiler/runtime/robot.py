@@ -283,7 +283,7 @@ class RobotBase:
         order of ``actuators``; NaN where unreachable) and a mask of the reached targets.
         The state does not change."""
         t = self._targets_array(targets)
-        X, ok = self._kin.solve_targets(self._x, t, self._rng)
+        X, ok = self._kin.solve_targets(self._x, t, self._rng, actuators_only=True)
         values = X[:, self._kin.actuated]
         values[~ok] = np.nan
         return values, ok
