@@ -218,3 +218,45 @@ def test_forward_is_follow_s_pose_on_point_legs(tmp_path):
     order = [int(n.split(".")[0][-1]) - 1 for n in names]
     with pytest.raises(mod.AssemblyError):
         robot.forward(dict(zip(names, at_anchor[order])))
+
+
+def test_intersecting_two_or_three_distances():
+    """``_intersect`` (the closed form ``forward`` tries before Newton) against points placed
+    here: three distances fix a point up to its mirror image across the bases' plane; two
+    (a five-bar) in the plane through the bases and the start.  The start picks the side; a
+    start on the bases' plane, or spheres that miss, give no answer (Newton decides)."""
+    from mperl_compiler.runtime.legs import _intersect
+
+    rng = np.random.default_rng(5)
+    for count in (2, 3):
+        for _ in range(200):
+            base = rng.normal(size=(count, 3))
+            point = rng.normal(size=3)
+            if count == 2:  # a planar five-bar: everything in z = 0.3
+                base[:, 2] = point[2] = 0.3
+            rod = np.linalg.norm(point - base, axis=1)
+            if count == 3:
+                normal = np.cross(base[1] - base[0], base[2] - base[0])
+                normal /= np.linalg.norm(normal)
+                height = float((point - base[0]) @ normal)
+                mirror = point - 2 * height * normal
+            else:
+                line = (base[1] - base[0]) / np.linalg.norm(base[1] - base[0])
+                foot = base[0] + ((point - base[0]) @ line) * line
+                height = float(np.linalg.norm(point - foot))
+                mirror = 2 * foot - point
+            if abs(height) < 0.05:
+                continue  # nearly singular: the two answers nearly meet
+            nudge = rng.normal(size=3) * 0.2 * abs(height)
+            if count == 2:
+                nudge[2] = 0.0
+            found = _intersect((point + nudge).tolist(), base.tolist(), rod.tolist())
+            assert found is not None
+            np.testing.assert_allclose(found[0], point, atol=1e-9)
+            assert found[1] < 1e-12
+            found = _intersect((mirror - nudge).tolist(), base.tolist(), rod.tolist())
+            np.testing.assert_allclose(found[0], mirror, atol=1e-9)
+            # Halfway between the two answers it is not clear which is meant.
+            assert _intersect(((point + mirror) / 2).tolist(), base.tolist(), rod.tolist()) is None
+            # Spheres that do not meet.
+            assert _intersect(point.tolist(), base.tolist(), (rod * 0.1).tolist()) is None

@@ -908,7 +908,14 @@ def _reach_from_base(legs, points: np.ndarray):
 def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, max_iter: int):
     """Newton from ``p`` for the point that lies ``rod[i]`` from each ``base[i]``, halving
     steps that would not reduce the error; where fewer than three distances fix it (a
-    five-bar's point), the step is the least change.  Returns the point and the max error."""
+    five-bar's point), the step is the least change.  Returns the point and the max error.
+
+    Two or three distances are first intersected in closed form (``_intersect``): what
+    Newton converges to where the answer is clear, without its iterations."""
+    if len(rod) in (2, 3):
+        found = _intersect(p.tolist(), base.tolist(), rod.tolist())
+        if found is not None:
+            return np.array(found[0]), found[1]
     diff = p - base
     d = np.sqrt((diff * diff).sum(1))
     r = d - rod
@@ -932,6 +939,62 @@ def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, m
         else:
             break
     return p, max(map(abs, r.tolist()))
+
+
+def _intersect(p: list, base: list, rod: list):
+    """The point ``rod[i]`` from each of two or three ``base[i]`` on ``p``'s side: of the two
+    such points (mirror images across the bases' plane; for two bases, in the plane through
+    them and ``p``, across their line), the one nearer ``p``, if ``p`` is nearer to it than
+    half their separation (else the answer is not clear: None, as also where none exists or
+    the bases are degenerate).  Plain floats.  Returns ``(point, max distance error)``."""
+
+    def sub(a, b):
+        return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+
+    def dot(a, b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+    b0, b1 = base[0], base[1]
+    e = sub(b1, b0)
+    span = math.sqrt(dot(e, e))
+    if span < 1e-12:
+        return None
+    ex = [c / span for c in e]
+    far = sub(base[2], b0) if len(base) == 3 else sub(p, b0)  # fixes the second axis
+    along = dot(ex, far)
+    ey = [far[k] - along * ex[k] for k in range(3)]
+    width = math.sqrt(dot(ey, ey))
+    if width < 1e-12:
+        return None
+    ey = [c / width for c in ey]
+    r0 = rod[0]
+    x = (r0 * r0 - rod[1] * rod[1] + span * span) / (2.0 * span)
+    if len(base) == 3:
+        y = (r0 * r0 - rod[2] * rod[2] + along * along + width * width) / (2.0 * width)
+        y -= along * x / width
+        normal = [
+            ex[1] * ey[2] - ex[2] * ey[1],
+            ex[2] * ey[0] - ex[0] * ey[2],
+            ex[0] * ey[1] - ex[1] * ey[0],
+        ]
+        h2 = r0 * r0 - x * x - y * y
+    else:
+        y, normal = 0.0, ey
+        h2 = r0 * r0 - x * x
+    if h2 <= 0.0:
+        return None
+    h = math.sqrt(h2)
+    centre = [b0[k] + x * ex[k] + y * ey[k] for k in range(3)]
+    side = 1.0 if dot(sub(p, centre), normal) >= 0.0 else -1.0
+    point = [centre[k] + side * h * normal[k] for k in range(3)]
+    off = sub(p, point)
+    if dot(off, off) >= h2 * (1.0 - 1e-9):  # not clearly nearer to it than to its mirror
+        return None
+    err = 0.0
+    for b, r in zip(base, rod):
+        v = sub(point, b)
+        err = max(err, abs(math.sqrt(dot(v, v)) - r))
+    return point, err
 
 
 def _trilaterate_many(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol, max_iter: int):
