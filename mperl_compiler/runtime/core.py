@@ -646,8 +646,7 @@ class Kinematics:
         act = legs.actuators
         reached = self._follow_pose(self.pose(x0), x0[act], lengths)  # as ``_same_assembly``
         if reached is None or not self.same_task_pose(reached, T):
-            if not self._clear_path(x0, T):
-                return None
+            return None
         x = x0.copy()
         x[act] = lengths
         return x
@@ -743,7 +742,7 @@ class Kinematics:
             poses = self.frames[self.ee].evaluate(X, jacobian=False)[0]
         if self.redundant:  # no path to follow: the pose at once, as ``_same_assembly``
             T0 = np.repeat(self.pose(x0)[None], B, axis=0)
-            T, _, ok = legs.forward_many(T0, X[:, act], np.full(B, self.tol), max_iter=15)
+            T, _, ok = legs.forward_many(T0, X[:, act], np.full(B, self.tol))
         else:  # the steps of ``continuation``, taken by every solution together
             a0, a1 = x0[act], X[:, act]
             span = (self.hi - self.lo)[act]
@@ -762,10 +761,7 @@ class Kinematics:
         same = np.abs(T[:, :3, 3] - poses[:, :3, 3]).max(1) < SAME_POSE
         if self.task_rows.size != 3:
             same &= np.abs(T[:, :3, :3] - poses[:, :3, :3]).max((1, 2)) < SAME_POSE
-        same &= ok
-        if self.redundant and hasattr(legs, "clear_paths") and not same.all():
-            same[~same] = legs.clear_paths(self.pose(x0), poses[~same])  # as ``_clear_path``
-        return same
+        return ok & same
 
     def _solve_legs(self, x0: np.ndarray, target: np.ndarray, same_mode: bool) -> np.ndarray | None:
         """Closed form for ``_target_pose``."""
@@ -815,24 +811,12 @@ class Kinematics:
                     return same
             elif same or (T is not None and self._legs_at(T, start) is not None):
                 return same  # what ``follow`` gives, without solving every leg angle
-            elif self._clear_path(x0, self.pose(x)):
-                return True
         rng = rng if rng is not None else np.random.default_rng(0)
         if self.legs is not None and self.redundant:  # the rest of ``follow``
             assembled, _, ok = self.assemble(start, rng, restarts=0, closed_form=False)
         else:
             assembled, _, ok = self.follow(x0, start, rng)
         return ok and self.same_task_pose(self.pose(assembled), self.pose(x))
-
-    def _clear_path(self, x0: np.ndarray, T: np.ndarray) -> bool:
-        """Whether a redundant robot's legs carry the platform from ``x0``'s pose to pose
-        ``T`` along the straight path, never singular, every length within its limits
-        (``clear_paths``): then ``T`` is where its lengths take it from ``x0``, though Newton
-        from ``x0``'s pose at once may not find it (from far away it can stall where the
-        lengths fit only in the least-squares sense).  A robot with as many legs as freedoms
-        follows its motors' straight path instead (``_follow_pose``)."""
-        clear = getattr(self.legs, "clear_paths", None)
-        return self.redundant and clear is not None and bool(clear(self.pose(x0), T[None])[0])
 
     def _legs_at(self, T: np.ndarray, start: np.ndarray) -> np.ndarray | None:
         """The closed-form legs' configuration at platform pose ``T`` with ``start``'s

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 # inline: strip-begin
-from .core import axis_angle_matrix, rotvec
+from .core import axis_angle_matrix
 
 # inline: strip-end
 
@@ -270,104 +270,6 @@ class DistanceLegs:
         z_dot = (self.M0[self.planar, :3, 2] * W[..., :3, 2]).sum(-1)
         return np.all(flat & (np.abs(z_dot - 1.0) <= 1e-9), axis=1)
 
-    # ---- the straight pose path: can the legs carry the platform along it?
-    def clear_paths(self, T0: np.ndarray, T: np.ndarray, depth: int = 7) -> np.ndarray:
-        """For poses ``T`` (B, 4, 4): whether the straight path from pose ``T0`` (the origin
-        along a line, the orientation turning about one fixed axis) keeps every leg length
-        inside its limits and the six columns of the lengths' Jacobian independent -- proved
-        for the whole path, not only at samples.  Along such a path the legs' lengths carry
-        the platform without a singularity: at every instant, the pose is the only one near
-        it with those lengths.
-
-        Each piece of a path is shown clear from its midpoint: bounds on how far the lengths
-        and the Jacobian can move in half a piece (from their derivatives there, and bounds
-        on the second ones) keep them inside the limits and σ_min above zero.  Pieces that
-        the bounds cannot settle are halved, ``depth`` times at most; a False is only "not
-        shown".  Only for spatial legs with free angles (``free``)."""
-        clear = np.zeros(len(T), dtype=bool)
-        if not self.free or self.planar.size or len(self.legs) < 6 or not len(T):
-            return clear
-        R0, p0 = T0[:3, :3], T0[:3, 3]
-        w = rotvec(T[:, :3, :3] @ R0.T)  # the turn, in the world frame
-        dp = T[:, :3, 3] - p0
-        pieces = 8
-        path = np.repeat(np.arange(len(T)), pieces)  # the path of each piece
-        start = np.tile(np.arange(pieces) / pieces, len(T))  # and its times [start, end]
-        end = start + 1.0 / pieces
-        open_ = np.ones(len(T), dtype=bool)  # not shown unclear
-        for _ in range(depth):
-            shown, refuted = self._clear_pieces(R0, p0, w[path], dp[path], start, end)
-            open_[path[refuted]] = False
-            split = ~shown & open_[path]
-            path, start, end = path[split], start[split], end[split]
-            if path.size == 0:
-                break
-            middle = 0.5 * (start + end)
-            path = np.repeat(path, 2)
-            start, end = np.stack((start, middle), 1).ravel(), np.stack((middle, end), 1).ravel()
-        open_[path] = False
-        return open_
-
-    def _clear_pieces(self, R0, p0, w, dp, start, end):
-        """For pieces of paths (turn ``w``, shift ``dp``, times ``start``..``end``): whether
-        each is shown clear, and whether shown not to be (at the time it is looked at from, a
-        length out of its limits or σ_min zero).  A piece is looked at from its midpoint, or
-        from the path's end it touches (where the lengths are known to be within limits, if
-        perhaps at one)."""
-        at = np.where(start == 0.0, 0.0, np.where(end == 1.0, 1.0, 0.5 * (start + end)))
-        before, after = (at - start)[:, None], (end - at)[:, None]
-        R = _rotations(at[:, None] * w) @ R0
-        arm = R @ self.g.T  # (P, 3, L): R·g of every leg
-        diff = arm + (p0[:, None] - self.o0.T) + at[:, None, None] * dp[:, :, None]
-        d = np.sqrt((diff * diff).sum(1))  # (P, L)
-        u = diff / d[:, None]
-        turning = w[:, _I1, None] * arm[:, _I2] - w[:, _I2, None] * arm[:, _I1]  # ω × R·g
-        v = turning + dp[:, :, None]  # the rate of each leg's vector
-        rate = (u * v).sum(1)  # of each length
-        du = (v - u * rate[:, None]) / d[:, None]
-        Jt = np.concatenate((u, arm[:, _I1] * u[:, _I2] - arm[:, _I2] * u[:, _I1]), 1)
-        dJt = np.concatenate(
-            (
-                du,
-                turning[:, _I1] * u[:, _I2]
-                - turning[:, _I2] * u[:, _I1]
-                + arm[:, _I1] * du[:, _I2]
-                - arm[:, _I2] * du[:, _I1],
-            ),
-            1,
-        )
-        lam = np.linalg.eigvalsh(Jt @ np.swapaxes(Jt, 1, 2))[:, 0]  # σ_min² there
-        lo = self.kin.lo[self.actuators] - LIMIT_SLACK
-        hi = self.kin.hi[self.actuators] + LIMIT_SLACK
-        refuted = (d < lo).any(1) | (d > hi).any(1) | (lam <= 1e-14)
-        # Over the piece: |v| ≤ V, |v'| ≤ θ²|g|, and a length stays above ``d_low``.
-        theta = np.sqrt((w * w).sum(1))[:, None]
-        g = np.sqrt((self.g * self.g).sum(1))
-        V = np.sqrt((dp * dp).sum(1))[:, None] + theta * g  # (P, L)
-        r = np.maximum(before, after)
-        d_low = d - V * r
-        fine = np.all(d_low > 0, axis=1)
-        d_low = np.where(d_low > 0, d_low, 1.0)
-        # A length: |d''| ≤ V²/d + θ²|g|, so d(at + τ) lies within ``curve·τ²/2`` of
-        # ``d + d'·τ``; the extremes are at the piece's ends.
-        curve = V * V / d_low + theta * theta * g
-        top = np.maximum(
-            rate * after + 0.5 * curve * after**2, -rate * before + 0.5 * curve * before**2
-        )
-        low = np.minimum(
-            rate * after - 0.5 * curve * after**2, -rate * before - 0.5 * curve * before**2
-        )
-        inside = np.all((d + low >= lo) & (d + top <= hi), axis=1)
-        # A Jacobian row: |u''| ≤ 3V²/d² + θ²|g|/d, |(R·g × u)''| ≤ θ²|g| + 2θ|g|V/d +
-        # |g||u''|; with the derivative where it is looked at from, the row moves by at most
-        # ``|row'|·r + |row''|·r²/2``, and σ_min by at most the Frobenius norm of those.
-        u2 = 3.0 * V * V / (d_low * d_low) + theta * theta * g / d_low
-        row2 = u2 + theta * theta * g + 2.0 * theta * g * V / d_low + g * u2
-        row1 = np.sqrt((dJt * dJt).sum(1))  # (P, L)
-        move = row1 * r + 0.5 * row2 * r * r
-        rank = lam > (move * move).sum(1)
-        return fine & inside & rank & ~refuted, refuted
-
     # ---- forward: actuator values -> platform pose, Newton from the current pose
     def _reach(self, R: np.ndarray, p: np.ndarray):
         """Each leg's platform point relative to the platform origin (``R·g``), its vector
@@ -478,7 +380,7 @@ class DistanceLegs:
 
     def _reach_many(self, R: np.ndarray, p: np.ndarray):
         """``_reach`` for poses (B, 3, 3), (B, 3)."""
-        arm = self.g @ np.swapaxes(R, 1, 2)  # (B, L, 3): R·g of every leg
+        arm = np.einsum("bij,lj->bli", R, self.g)
         diff = arm + (p[:, None] - self.o0)
         return arm, diff, np.sqrt((diff * diff).sum(2))
 
@@ -525,8 +427,7 @@ def _pose_steps(arm: np.ndarray, diff: np.ndarray, d: np.ndarray, r: np.ndarray)
     (``J``: ∂lengths/∂pose), least squares for more than six legs, the least change for
     fewer; and a mask of the singular poses (their steps are zero)."""
     u = diff / d[..., None]
-    cross = arm[..., _I1] * u[..., _I2] - arm[..., _I2] * u[..., _I1]
-    J = np.concatenate([u, cross], axis=2)  # (B, L, 6): ∂d/∂p, ∂d/∂ω
+    J = np.concatenate([u, np.cross(arm, u)], axis=2)  # (B, L, 6): ∂d/∂p, ∂d/∂ω
     legs, rhs = J.shape[1], -r[..., None]
     Jt = np.swapaxes(J, 1, 2)
     try:
