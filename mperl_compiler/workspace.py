@@ -186,6 +186,7 @@ def min_singular_values(kin: Kinematics, X: np.ndarray) -> np.ndarray:
     if B == 0:
         return np.zeros(0)
     poses, jacs = kin.evaluate(X)
+    jacs = kin.angular_rates(jacs)
     E = jacs[kin.ee]
     if kin.closures:
         G = np.concatenate([c.residual(poses, jacs)[1] for c in kin.closures], 1)

@@ -376,6 +376,30 @@ def _null_space(A: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
     return Vt[rank:].T
 
 
+def _ball_joints(frames, passive: set) -> list[np.ndarray]:
+    """Passive ball joints: three turns of three passive variables about three different
+    axes, one after the other with nothing between them (so about one point), in a frame's
+    ops.  Their variables' indices, one array per joint."""
+    balls = set()
+    for frame in frames:
+        ops, k = frame.ops, 0
+        while k + 2 < len(ops):
+            trio = ops[k : k + 3]
+            if (
+                all(op[0] == ROT for op in trio)
+                and len({op[1] for op in trio}) == 3
+                and len({op[2] for op in trio}) == 3
+                and all(int(op[2]) in passive for op in trio)
+                and frame._identity[k + 1]
+                and frame._identity[k + 2]
+            ):
+                balls.add(tuple(int(op[2]) for op in trio))
+                k += 3
+            else:
+                k += 1
+    return [np.array(b, dtype=int) for b in sorted(balls)]
+
+
 def continuation(state, a0: np.ndarray, a1: np.ndarray, span: np.ndarray, step, max_steps=12):
     """Move actuator values from ``a0`` to ``a1`` in steps of at most 15 % of their ``span``,
     ``step(state, values, last) -> (state, ok)`` carrying the mechanism along (``last``: the
@@ -422,6 +446,7 @@ class Kinematics:
         for frame, fast in zip(self.frames, fast_frames):
             frame.fast = fast
         self.closures = [Closure(c) for c in model["closures"]]
+        self.balls = _ball_joints(self.frames, set(self.passive.tolist()))
         # Passive joints that no closure ties to the actuators (a free tip joint, the elbow of
         # an under-actuated arm) are not steered by anything: inverse kinematics must not
         # move them, or it would reach targets the motors cannot.
@@ -926,15 +951,70 @@ class Kinematics:
         return x
 
     # ---- velocities and singularities
-    def split_jacobians(self, x: np.ndarray):
-        """EE Jacobian columns (actuated, passive) and constraint Jacobian (actuated, passive)."""
+    def split_jacobians(self, x: np.ndarray, angular: bool = True):
+        """EE Jacobian columns (actuated, passive) and constraint Jacobian (actuated, passive);
+        a passive ball joint's columns are for its angular velocity (``angular_rates``), or
+        with ``angular`` False for its angles' rates."""
         poses, jacs = self.evaluate(x[None, :])
+        if angular:
+            jacs = self.angular_rates(jacs)
         E = jacs[self.ee][0]
         if self.closures:
             G = np.concatenate([c.residual(poses, jacs)[1][0] for c in self.closures])
         else:
             G = np.zeros((0, self.n))
         return E[:, self.actuated], E[:, self.passive], G[:, self.actuated], G[:, self.passive]
+
+    def angular_rates(self, jacs: dict) -> dict:
+        """The frames' Jacobians (B, 6, n) with the three columns of each passive ball joint
+        (three turns about one point: ``Spherical``, a cable's ends) for its angular velocity
+        about the world axes instead of its angles' rates.  The angles are a chart with a
+        fold: at pitch ±π/2 the first and last turn share an axis and the columns lose a
+        rank the joint does not lose.  Velocities, singular values and the distance to a
+        singularity are the mechanism's, not the chart's, in these columns.
+
+        A frame moved by the ball has columns ``[w_k × s; w_k]`` (axes ``w_k``, ``s`` from
+        the ball's centre to the frame): ``s`` is fitted to them (two axes are never
+        parallel), and the angular velocity's columns are ``[e_j × s; e_j]``."""
+        if not self.balls:
+            return jacs
+        out = {}
+        for k, J in jacs.items():
+            for ball in self.balls:
+                W = J[:, 3:, ball]  # (B, 3, 3): the axes, as columns
+                if not np.any(W):
+                    continue
+                if J is jacs[k]:
+                    J = J.copy()
+                top = J[:, :3, ball]
+                # Least squares for s: Σ_k [w_k]×ᵀ[w_k]× = tr(WᵀW)·I − W·Wᵀ, and
+                # Σ_k [w_k]×ᵀ·top_k = Σ_k top_k × w_k.
+                normal = (W * W).sum((1, 2))[:, None, None] * np.eye(3) - W @ W.transpose(0, 2, 1)
+                tx, ty, tz = top[:, 0], top[:, 1], top[:, 2]  # (B, 3): one entry per axis k
+                wx, wy, wz = W[:, 0], W[:, 1], W[:, 2]
+                rhs = np.stack(
+                    [
+                        (ty * wz - tz * wy).sum(1),
+                        (tz * wx - tx * wz).sum(1),
+                        (tx * wy - ty * wx).sum(1),
+                    ],
+                    1,
+                )
+                s = np.linalg.solve(normal, rhs[..., None])[..., 0]  # (B, 3)
+                sx, sy, sz = s[:, 0], s[:, 1], s[:, 2]
+                zero = np.zeros_like(sx)
+                # e_j × s for j = x, y, z, as columns: −[s]×
+                J[:, :3, ball] = -np.stack(
+                    [
+                        np.stack([zero, -sz, sy], 1),
+                        np.stack([sz, zero, -sx], 1),
+                        np.stack([-sy, sx, zero], 1),
+                    ],
+                    1,
+                )
+                J[:, 3:, ball] = np.eye(3)
+            out[k] = J
+        return out
 
     def actuator_jacobian(self, x: np.ndarray) -> np.ndarray:
         """Actuator rates → EE twist, the passive rates eliminated through the constraints.
@@ -944,8 +1024,17 @@ class Kinematics:
         come nearest those given (least squares: exact where the actuators fix the motion,
         the best fit where more motors than freedoms are given rates that do not fit), and
         of those the least (what the actuators leave free, such as a leg's idle spin or a
-        passive tip joint, does not move: as ``forward`` keeps it)."""
-        return self.velocity_map(*self.split_jacobians(x))
+        passive tip joint, does not move: as ``forward`` keeps it).
+
+        The task's rows come from the mechanism's motions with ball joints' angular velocity
+        (``angular_rates``: right where a ball's angles fold, too); rows outside the task (a
+        point robot's turn, which the actuators leave free) as ``forward`` turns it, whose
+        steps are least changes of the angles."""
+        V = self.velocity_map(*self.split_jacobians(x))
+        if self.balls and self.task_rows.size < 6:
+            free = np.setdiff1d(np.arange(6), self.task_rows)
+            V[free] = self.velocity_map(*self.split_jacobians(x, angular=False))[free]
+        return V
 
     def velocity_map(self, Ea, Ep, Ga, Gp) -> np.ndarray:
         """``actuator_jacobian`` from ``split_jacobians``' four blocks."""

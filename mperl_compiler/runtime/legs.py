@@ -344,6 +344,12 @@ class DistanceLegs:
         least-squares ``(JᵀJ)⁻¹Jᵀ`` for more (a cable robot), the least change
         ``Jᵀ(JJᵀ)⁻¹`` for fewer (a planar platform's three); None at a singular pose."""
         u = diff / d[:, None]
+        if not arm.any():  # the legs meet in one point: its position alone (least squares)
+            if np.linalg.matrix_rank(u, tol=1e-10) < 3:
+                return None
+            step = np.zeros((6, u.shape[0]))
+            step[:3] = np.linalg.pinv(u)
+            return step
         J = np.empty((u.shape[0], 6))
         J[:, :3] = u  # ∂d/∂p
         J[:, 3:] = arm[:, _I1] * u[:, _I2] - arm[:, _I2] * u[:, _I1]  # ∂d/∂ω = (R·g) × u
@@ -380,7 +386,7 @@ class DistanceLegs:
 
     def _reach_many(self, R: np.ndarray, p: np.ndarray):
         """``_reach`` for poses (B, 3, 3), (B, 3)."""
-        arm = np.einsum("bij,lj->bli", R, self.g)
+        arm = self.g @ np.swapaxes(R, 1, 2)  # (B, L, 3): R·g of every leg
         diff = arm + (p[:, None] - self.o0)
         return arm, diff, np.sqrt((diff * diff).sum(2))
 
@@ -427,7 +433,18 @@ def _pose_steps(arm: np.ndarray, diff: np.ndarray, d: np.ndarray, r: np.ndarray)
     (``J``: ∂lengths/∂pose), least squares for more than six legs, the least change for
     fewer; and a mask of the singular poses (their steps are zero)."""
     u = diff / d[..., None]
-    J = np.concatenate([u, np.cross(arm, u)], axis=2)  # (B, L, 6): ∂d/∂p, ∂d/∂ω
+    if not arm.any():  # the legs meet in one point: its position alone (``_inverse_jacobian``)
+        steps = np.zeros((len(r), 6))
+        singular = np.zeros(len(r), dtype=bool)
+        for b in range(len(r)):
+            m = DistanceLegs._inverse_jacobian(arm[b], diff[b], d[b])
+            if m is None:
+                singular[b] = True
+            else:
+                steps[b] = -(m @ r[b])
+        return steps, singular
+    cross = arm[..., _I1] * u[..., _I2] - arm[..., _I2] * u[..., _I1]
+    J = np.concatenate([u, cross], axis=2)  # (B, L, 6): ∂d/∂p, ∂d/∂ω
     legs, rhs = J.shape[1], -r[..., None]
     Jt = np.swapaxes(J, 1, 2)
     try:
