@@ -709,8 +709,10 @@ class Kinematics:
                 if not same_mode or self._same_assembly(x0, x, rng):
                     return x, err, True
                 other_mode = x
-            elif err < best[1]:
-                best = (x, err)
+            else:
+                miss = self.miss(x, target, err)
+                if miss < best[1]:
+                    best = (x, miss)
         if other_mode is not None:
             # Reachable only in another assembly mode: the actuators cannot take the mechanism
             # there from here without passing a singularity, so it is not reachable from here.
@@ -800,6 +802,19 @@ class Kinematics:
                 if self._legs_reach(x, target) and self._same_assembly(x0, x, None):
                     return x
         return None
+
+    def miss(self, x: np.ndarray, target: np.ndarray, err: float) -> float:
+        """How far configuration ``x`` (a solver's best, with the largest residual ``err``)
+        is from ``target``: the distance of the end effector's origin from the target point
+        (metres) and, for a pose, plus the angle between the orientations (radians); the
+        residual itself where ``x`` does not meet its closures (then no pose is reached)."""
+        if self.closures and self.closure_error(x) > 1e-6:
+            return err
+        T = self.pose(x)
+        if target.shape == (3,):
+            return float(np.linalg.norm(T[:3, 3] - target))
+        angle = float(np.linalg.norm(rotvec((T[:3, :3] @ target[:3, :3].T)[None])[0]))
+        return float(np.linalg.norm(T[:3, 3] - target[:3, 3])) + angle
 
     def _legs_reach(self, x: np.ndarray | None, target: np.ndarray) -> bool:
         """Whether the legs' solution ``x`` (None: there is none) reaches ``target``."""

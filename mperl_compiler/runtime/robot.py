@@ -244,8 +244,10 @@ class RobotBase:
         x, err, ok = self._kin.solve_target(self._x if start is None else start, t, self._rng)
         if not ok:
             what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
+            # ``miss``: metres from the point, plus radians of turn for a pose
+            unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
             if self.MODEL.get("underactuated"):
-                miss = "" if err == 0.0 else f" (closest miss {err:.3g})"
+                miss = "" if err == 0.0 else f" (closest miss {err:.3g}{unit})"
                 raise Unreachable(
                     f"the {what} cannot be reached by the motors alone{miss}: the mechanism is"
                     " underactuated (compiled with --allow-underactuated), so its free joints"
@@ -259,7 +261,8 @@ class RobotBase:
                     err,
                 )
             raise Unreachable(
-                f"the {what} cannot be reached within the joint limits (closest miss {err:.3g})",
+                f"the {what} cannot be reached within the joint limits (closest miss"
+                f" {err:.3g}{unit})",
                 err,
             )
         return x
