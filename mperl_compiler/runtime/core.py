@@ -38,6 +38,10 @@ FOLLOW_TOL = 1e-6
 # (solutions of the same target, a followed pose against a solved one).
 SAME_POSE = 1e-7
 
+# A serial arm's IK solution this far from the current configuration (joint-space norm,
+# radians and metres) makes ``solve_target`` look for a nearer one.
+NEAR = 0.5
+
 
 # --------------------------------------------------------------------------- errors
 class MperlError(Exception):
@@ -707,6 +711,8 @@ class Kinematics:
                 x, err, ok = self._solve_joint(x if err < math.inf else start, target)
             if ok:
                 if not same_mode or self._same_assembly(x0, x, rng):
+                    if not self.closures:
+                        x = self._nearer(x0, x, target, rng)
                     return x, err, True
                 other_mode = x
             else:
@@ -958,6 +964,30 @@ class Kinematics:
         return solve_least_squares(
             fun, x, self.steerable, self.lo, self.hi, self.periodic, self.tol, max_iter=150
         )
+
+    def _distance(self, x0: np.ndarray, x: np.ndarray) -> float:
+        """Joint-space distance over the steerable variables (periodic ones the short way)."""
+        d = (x - x0)[self.steerable]
+        span = (self.hi - self.lo)[self.steerable]
+        d = np.where(self.periodic[self.steerable], np.remainder(d + span / 2, span) - span / 2, d)
+        return float(np.linalg.norm(d))
+
+    def _nearer(self, x0: np.ndarray, x: np.ndarray, target: np.ndarray, rng) -> np.ndarray:
+        """A serial arm's solution ``x`` from ``x0``, or a nearer one: Newton's method from
+        ``x0`` reaches a solution, not always the nearest (a 2R arm started far from both of
+        its elbow solutions can take the farther).  Where ``x`` is more than ``NEAR`` away,
+        four more starts look for another: ``x0`` mirrored away from ``x`` (2·x0 − x, inside
+        the limits) and three random ones."""
+        gap = self._distance(x0, x)
+        if gap <= NEAR:
+            return x
+        best = (gap, x)
+        starts = [np.clip(2 * x0 - x, self.lo, self.hi)] + [self._random(rng, x0) for _ in range(2)]
+        for start in starts:
+            y, _, ok = self._solve_planned(start, target)
+            if ok and self._distance(x0, y) < best[0] - 1e-9:
+                best = (self._distance(x0, y), y)
+        return best[1]
 
     def _random(self, rng: np.random.Generator, around: np.ndarray | None = None) -> np.ndarray:
         x = rng.uniform(self.lo, self.hi) if around is None else around.copy()
