@@ -46,3 +46,40 @@ def test_the_closest_miss_is_the_distance_from_the_reach(arm, target):
         arm.Robot().inverse(target)
     assert caught.value.residual == pytest.approx(expected, abs=1e-6)
     assert f"closest miss {expected:.3g} m" in str(caught.value)
+
+
+RPR = """Top = Link()
+Leg1 = Revolute() -> Prismatic(x in (0.2, 1.0), actuated) -> Revolute() -> Link(x=-0.1, y=0.05) -> Top
+Leg2 = Revolute() -> Prismatic(x in (0.2, 1.0), actuated) -> Revolute() -> Link(x=-0.12, yaw=-2) -> Top
+Leg3 = Revolute() -> Prismatic(x in (0.2, 1.0), actuated) -> Revolute() -> Link(x=-0.08, yaw=2.2) -> Top
+Anchor(Leg1.head, (0, 0, 0))
+Anchor(Leg2.head, (0.8, 0.1, 0), rpy=(0, 0, 2.5))
+Anchor(Leg3.head, (0.3, 0.7, 0), rpy=(0, 0, -1.8))
+EndEffector(Top)
+Home(Top, (0.4, 0.3, 0), rpy=(0, 0, 0.2))
+"""
+
+
+def test_a_pose_the_motors_cannot_go_straight_to_says_how_to_get_there(tmp_path):
+    """A 3-RPR whose motors, moved straight from home to a pose's leg lengths, meet a fold
+    of the mechanism on the way: ``inverse`` says so and points to a trajectory, which does
+    reach the pose; ``forward`` of those lengths says the same instead of "cannot be
+    assembled"."""
+    a = pipeline.analyse(load("rpr.mperl", RPR), {})
+    mod = import_controller(a, str(tmp_path), "rpr_fold")
+    home = mod.Robot().pose
+    target = home.copy()
+    target[:2, 3] += (-0.2417, 0.1566)  # 24 cm left, 16 cm up, turned by 0.495 rad
+    c, s = math.cos(0.4953), math.sin(0.4953)
+    target[:3, :3] = target[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    robot = mod.Robot()
+    with pytest.raises(mod.Unreachable, match="trajectory"):
+        robot.inverse(target)
+    lengths = robot._kin.legs.lengths(target)
+    assert lengths is not None  # the legs do fit the pose
+    values = dict(zip(robot.actuators, lengths))
+    with pytest.raises(mod.AssemblyError, match="cannot follow"):
+        robot.forward(values)
+    for q in robot.trajectory([robot.pose, target], steps=40):
+        robot.actuate(q)
+    np.testing.assert_allclose(robot.pose, target, atol=1e-7)

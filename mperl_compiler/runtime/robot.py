@@ -232,6 +232,14 @@ class RobotBase:
         else:
             x, err, ok = self._kin.follow(self._x, target, self._rng)
         if not ok:
+            if math.isinf(err):  # the following stopped short: there is no path, not no fit
+                raise AssemblyError(
+                    "the motors cannot take the mechanism to these actuator values from its"
+                    " current configuration: moving them straight there, the passive joints"
+                    " cannot follow (a singularity on the way); moving in steps along another"
+                    " path (trajectory) may get there",
+                    err,
+                )
             raise AssemblyError(
                 f"the mechanism cannot be assembled with these actuator values"
                 f" (closure error {err:.3g})",
@@ -256,8 +264,10 @@ class RobotBase:
                 )
             if err == 0.0:
                 raise Unreachable(
-                    f"the {what} is reachable only in another assembly mode of the mechanism,"
-                    " not from its current configuration without passing a singularity",
+                    f"the {what} is not reached by moving the motors straight from the current"
+                    " configuration: on the way the mechanism meets a singularity or ends in"
+                    " another assembly mode; a trajectory of small steps may reach it, if it is"
+                    " in this assembly mode",
                     err,
                 )
             raise Unreachable(
