@@ -72,6 +72,12 @@ class SingularityError(MperlError):
     """A motion passes through or too near a singular configuration."""
 
 
+class ArgumentError(MperlError, TypeError, ValueError):
+    """An argument of the wrong kind or shape: a target that is not a point or a 4x4 pose,
+    actuator values that are not a mapping of names to numbers, a bad ``steps`` or
+    ``solver``.  (Also a ``TypeError`` and a ``ValueError``, as Python's own would be.)"""
+
+
 class ParameterError(MperlError, KeyError):
     """A parameter name that the robot does not have."""
 

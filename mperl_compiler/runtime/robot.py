@@ -15,6 +15,7 @@ from .bus import OUT_OF_LIMITS, NodeError
 
 # inline: strip-begin
 from .core import (
+    ArgumentError,
     AssemblyError,
     Kinematics,
     LimitError,
@@ -69,7 +70,7 @@ class RobotBase:
         ``solver``: ``"lm"`` (Levenberg–Marquardt, the default) or ``"ccd"`` (cyclic
         coordinate descent on the chain to the end effector, as the MPERL prototype)."""
         if solver not in ("lm", "ccd"):
-            raise ValueError(f"solver is 'lm' or 'ccd', not {solver!r}")
+            raise ArgumentError(f"solver is 'lm' or 'ccd', not {solver!r}")
         self._kin = Kinematics(self.MODEL, self.FRAME_FUNCTIONS)
         self._kin.solver = solver
         self._rng = np.random.default_rng(seed)
@@ -91,11 +92,27 @@ class RobotBase:
                     v["name"], v["role"], self._value(v["name"])
                 )
         self.nodes: dict[str, dict] = {n["name"]: n for n in self.MODEL.get("nodes", [])}
+        missing = [m for m in self.BUS_METHODS if not hasattr(bus, m)] if bus is not None else []
+        if missing:
+            raise ArgumentError(
+                f"bus is a SerialBus, a VirtualBus or a MixedBus (a {type(bus).__name__} has"
+                f" no {', '.join(missing)}), or None for simulated devices"
+            )
         self.bus = bus
         if bus is not None:
             self._connect()
 
     # ------------------------------------------------------------------ devices
+    BUS_METHODS = (
+        "ping",
+        "state",
+        "home",
+        "wait",
+        "set_target",
+        "read_state",
+        "read_sensor",
+        "stop_all",
+    )
     STEPPERS = ("rotary_stepper", "linear_stepper", "spool")
 
     def _connect(self) -> None:
@@ -161,6 +178,11 @@ class RobotBase:
 
     # ------------------------------------------------------------------ checks
     def _with_actuators(self, values: Mapping[str, float]) -> np.ndarray:
+        if not isinstance(values, Mapping):
+            raise ArgumentError(
+                "actuator values are a mapping of actuator names to numbers, such as"
+                f" {{{self.actuators[0]!r}: 0.0}}, not a {type(values).__name__}"
+            )
         x = self._x.copy()
         for name, value in values.items():
             if name not in self._kin.index or name not in self.actuators:
@@ -170,7 +192,7 @@ class RobotBase:
                     f"'{name}' is not an actuator of this robot{hint}"
                     f" (actuators: {', '.join(self.actuators)})"
                 )
-            value = float(value)
+            value = _number(value, f"the value of {name}")
             lo, hi = self.limits[name]
             if not (lo - 1e-12 <= value <= hi + 1e-12) or not math.isfinite(value):
                 raise LimitError(f"{name} = {value:.6g} is outside its limits [{lo:.6g}, {hi:.6g}]")
@@ -181,13 +203,15 @@ class RobotBase:
     def _target_array(target) -> np.ndarray:
         """A point ``(x, y, z)`` or a 4x4 pose, checked (finite; a proper rotation), in plain
         Python: this runs before every solve, and numpy's checks cost more than a solve."""
-        t = np.asarray(target, dtype=float)
+        t = _numbers(target, "a target is a point (x, y, z) or a 4x4 pose")
         if t.shape not in ((3,), (4, 4)):
-            raise ValueError("a target is a point (x, y, z) or a 4x4 pose")
+            raise ArgumentError(
+                f"a target is a point (x, y, z) or a 4x4 pose, not an array of shape {t.shape}"
+            )
         rows = t.tolist()
         flat = rows if t.shape == (3,) else [v for row in rows for v in row]
         if not math.isfinite(sum(flat)):
-            raise ValueError("a target must be finite")
+            raise ArgumentError("a target must be finite")
         if t.shape == (4, 4):
             (a, b, c, _), (d, e, f, _), (g, h, i, _), last = rows
             gram = (
@@ -200,26 +224,27 @@ class RobotBase:
             )
             det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
             if max(map(abs, gram)) > 1e-6 or det < 0:
-                raise ValueError("the rotation part of a 4x4 target must be a rotation matrix")
+                raise ArgumentError("the rotation part of a 4x4 target must be a rotation matrix")
             if last != [0.0, 0.0, 0.0, 1.0]:
-                raise ValueError("the last row of a 4x4 target must be (0, 0, 0, 1)")
+                raise ArgumentError("the last row of a 4x4 target must be (0, 0, 0, 1)")
         return t
 
     @staticmethod
     def _targets_array(targets) -> np.ndarray:
         """``_target_array`` for many targets at once: (B, 3) points or (B, 4, 4) poses."""
-        t = np.asarray(targets, dtype=float)
+        what = "targets are a sequence of points (x, y, z) or of 4x4 poses, all alike"
+        t = _numbers(targets, what)
         if t.ndim < 2 or t.shape[1:] not in ((3,), (4, 4)):
-            raise ValueError("targets are a sequence of points (x, y, z) or of 4x4 poses")
+            raise ArgumentError(f"{what}, not an array of shape {t.shape}")
         if not np.all(np.isfinite(t)):
-            raise ValueError("a target must be finite")
+            raise ArgumentError("a target must be finite")
         if t.shape[1:] == (4, 4):
             R = t[:, :3, :3]
             gram = np.swapaxes(R, 1, 2) @ R - np.eye(3)
             if np.any(np.abs(gram) > 1e-6) or np.any(np.linalg.det(R) < 0):
-                raise ValueError("the rotation part of a 4x4 target must be a rotation matrix")
+                raise ArgumentError("the rotation part of a 4x4 target must be a rotation matrix")
             if np.any(t[:, 3] != (0.0, 0.0, 0.0, 1.0)):
-                raise ValueError("the last row of a 4x4 target must be (0, 0, 0, 1)")
+                raise ArgumentError("the last row of a 4x4 target must be (0, 0, 0, 1)")
         return t
 
     # ------------------------------------------------------------------ kinematics
@@ -364,9 +389,11 @@ class RobotBase:
         """
         points = [self._target_array(w) for w in waypoints]
         if len(points) < 2:
-            raise ValueError("a trajectory needs at least two waypoints")
-        if steps < 2:
-            raise ValueError("steps must be at least 2 (both ends of each segment)")
+            raise ArgumentError("a trajectory needs at least two waypoints")
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
+            raise ArgumentError(
+                f"steps is a whole number, at least 2 (both ends of each segment), not {steps!r}"
+            )
         kin = self._kin
         act = kin.actuated
         period = np.where(kin.periodic[act], (kin.hi - kin.lo)[act], 0.0)
@@ -568,6 +595,30 @@ class RobotBase:
             raise AssemblyError("the feedback correction cannot be assembled", err)
         self._drive(corrected)
         return residual
+
+
+def _numbers(value, what: str) -> np.ndarray:
+    """``value`` as an array of floats; ``ArgumentError`` saying ``what`` it should be where
+    it is not numbers (text, ragged nesting, other objects)."""
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "biuf":
+            raise TypeError
+        return raw.astype(float)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{what}, not {_shown(value)}") from None
+
+
+def _number(value, what: str) -> float:
+    """``value`` as a float (``ArgumentError`` where it is not a real number)."""
+    if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float, np.number)):
+        raise ArgumentError(f"{what} is a number, not {_shown(value)}")
+    return float(value)
+
+
+def _shown(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _interpolate(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
