@@ -276,6 +276,14 @@ def _home_candidates(program: Program, kin: Kinematics) -> list[np.ndarray]:
                 program.end_effector_span,
             )
         return [x]
+    if target.shape == (3,) and kin.legs is not None and kin.legs.posed:
+        # A platform whose orientation the legs fix, given a position alone: level (the
+        # world's axes), where it can be -- not whatever orientation a search lands on.
+        level = np.eye(4)
+        level[:3, 3] = target
+        x, _, ok = kin.solve_target(x0, level, rng, restarts=0, same_mode=False)
+        if ok:
+            return [x]
     # Several starts find the assemblies (a closed-form robot reaching a full pose has one).
     attempts = 1 if kin.legs is not None and target.shape == (4, 4) else 8
     found = []
