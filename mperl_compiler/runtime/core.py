@@ -38,6 +38,11 @@ FOLLOW_TOL = 1e-6
 # (solutions of the same target, a followed pose against a solved one).
 SAME_POSE = 1e-7
 
+# Once a target is found reachable in another assembly mode only, this many more starts look
+# for a solution in the current one (each is checked by following the motors: slow where
+# the closures have no closed form), then ``Unreachable`` says so.
+OTHER_MODE_TRIES = 8
+
 # A serial arm's IK solution this far from the current configuration (joint-space norm,
 # radians and metres) makes ``solve_target`` look for a nearer one.
 NEAR = 0.5
@@ -709,9 +714,18 @@ class Kinematics:
                 if other is not None:
                     return other, 0.0, False
         best = (x0, math.inf)
-        other_mode = None
+        other_mode, seen = None, 0
         for attempt in range(restarts + 1):
-            start = x0 if attempt == 0 else self._random(rng, x0)
+            if other_mode is not None:
+                seen += 1
+                if seen > OTHER_MODE_TRIES:
+                    break
+            if attempt == 0:
+                start = x0
+            elif other_mode is not None:  # the current mode's solution lies nearer x0
+                start = self._random_near(rng, x0, 0.05 * seen)
+            else:
+                start = self._random(rng, x0)
             x, err, ok = self._solve_planned(start, target)
             if not ok:
                 x, err, ok = self._solve_joint(x if err < math.inf else start, target)
@@ -994,6 +1008,16 @@ class Kinematics:
             if ok and self._distance(x0, y) < best[0] - 1e-9:
                 best = (self._distance(x0, y), y)
         return best[1]
+
+    def _random_near(self, rng: np.random.Generator, x0: np.ndarray, spread: float) -> np.ndarray:
+        """``x0`` with every steerable variable moved by up to ``spread`` of its range."""
+        x = x0.copy()
+        i = self.steerable
+        span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 2.0)[i]
+        x[i] = np.clip(
+            x0[i] + rng.uniform(-1.0, 1.0, i.size) * spread * span, self.lo[i], self.hi[i]
+        )
+        return x
 
     def _random(self, rng: np.random.Generator, around: np.ndarray | None = None) -> np.ndarray:
         x = rng.uniform(self.lo, self.hi) if around is None else around.copy()
