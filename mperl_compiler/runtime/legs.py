@@ -344,7 +344,7 @@ class DistanceLegs:
         least-squares ``(JᵀJ)⁻¹Jᵀ`` for more (a cable robot), the least change
         ``Jᵀ(JJᵀ)⁻¹`` for fewer (a planar platform's three); None at a singular pose."""
         u = diff / d[:, None]
-        if not arm.any():  # the legs meet in one point: its position alone (least squares)
+        if arm[0, 0] == 0.0 and not arm.any():  # the legs meet in one point: its position alone
             if np.linalg.matrix_rank(u, tol=1e-10) < 3:
                 return None
             step = np.zeros((6, u.shape[0]))
