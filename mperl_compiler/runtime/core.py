@@ -1053,41 +1053,43 @@ class Kinematics:
         parallel), and the angular velocity's columns are ``[e_j × s; e_j]``."""
         if not self.balls:
             return jacs
+        balls = np.array(self.balls)  # (m, 3)
         out = {}
         for k, J in jacs.items():
-            for ball in self.balls:
-                W = J[:, 3:, ball]  # (B, 3, 3): the axes, as columns
-                if not np.any(W):
-                    continue
-                if J is jacs[k]:
-                    J = J.copy()
-                top = J[:, :3, ball]
-                # Least squares for s: Σ_k [w_k]×ᵀ[w_k]× = tr(WᵀW)·I − W·Wᵀ, and
-                # Σ_k [w_k]×ᵀ·top_k = Σ_k top_k × w_k.
-                normal = (W * W).sum((1, 2))[:, None, None] * np.eye(3) - W @ W.transpose(0, 2, 1)
-                tx, ty, tz = top[:, 0], top[:, 1], top[:, 2]  # (B, 3): one entry per axis k
-                wx, wy, wz = W[:, 0], W[:, 1], W[:, 2]
-                rhs = np.stack(
-                    [
-                        (ty * wz - tz * wy).sum(1),
-                        (tz * wx - tx * wz).sum(1),
-                        (tx * wy - ty * wx).sum(1),
-                    ],
-                    1,
-                )
-                s = np.linalg.solve(normal, rhs[..., None])[..., 0]  # (B, 3)
-                sx, sy, sz = s[:, 0], s[:, 1], s[:, 2]
-                zero = np.zeros_like(sx)
-                # e_j × s for j = x, y, z, as columns: −[s]×
-                J[:, :3, ball] = -np.stack(
-                    [
-                        np.stack([zero, -sz, sy], 1),
-                        np.stack([sz, zero, -sx], 1),
-                        np.stack([-sy, sx, zero], 1),
-                    ],
-                    1,
-                )
-                J[:, 3:, ball] = np.eye(3)
+            moved = np.flatnonzero(np.any(J[:, 3:, balls], axis=(0, 1, 3)))  # balls moving it
+            if moved.size == 0:
+                out[k] = J
+                continue
+            J, cols = J.copy(), balls[moved]
+            W = np.moveaxis(J[:, 3:, cols], 2, 1)  # (B, m, 3, 3): each ball's axes, as columns
+            top = np.moveaxis(J[:, :3, cols], 2, 1)
+            # Least squares for s: Σ_k [w_k]×ᵀ[w_k]× = tr(WᵀW)·I − W·Wᵀ, and
+            # Σ_k [w_k]×ᵀ·top_k = Σ_k top_k × w_k.
+            normal = (W * W).sum((2, 3))[..., None, None] * np.eye(3) - W @ np.swapaxes(W, 2, 3)
+            tx, ty, tz = top[:, :, 0], top[:, :, 1], top[:, :, 2]  # (B, m, 3): one per axis k
+            wx, wy, wz = W[:, :, 0], W[:, :, 1], W[:, :, 2]
+            rhs = np.stack(
+                [
+                    (ty * wz - tz * wy).sum(2),
+                    (tz * wx - tx * wz).sum(2),
+                    (tx * wy - ty * wx).sum(2),
+                ],
+                2,
+            )
+            s = np.linalg.solve(normal, rhs[..., None])[..., 0]  # (B, m, 3)
+            sx, sy, sz = s[..., 0], s[..., 1], s[..., 2]
+            zero = np.zeros_like(sx)
+            # e_j × s for j = x, y, z, as columns: −[s]×
+            skew = np.stack(
+                [
+                    np.stack([zero, -sz, sy], 2),
+                    np.stack([sz, zero, -sx], 2),
+                    np.stack([-sy, sx, zero], 2),
+                ],
+                2,
+            )  # (B, m, 3, 3)
+            J[:, :3, cols] = -np.moveaxis(skew, 1, 2)
+            J[:, 3:, cols] = np.eye(3)[None, :, None, :]
             out[k] = J
         return out
 
