@@ -13,7 +13,7 @@ import pytest
 
 from mperl_compiler import pipeline
 from mperl_compiler.frontend import load
-from tests.robots import import_controller
+from tests.robots import ROOT, import_controller
 
 # A 6-6 Stewart platform, its platform points given (a) in the platform's frame and (b) in a
 # frame pitched by π/2 at each ball joint: the same mechanism.
@@ -101,3 +101,24 @@ def test_a_cable_hanging_straight_up_is_no_singularity(tmp_path):
     np.testing.assert_allclose(lengths, np.linalg.norm(near - WINCHES, axis=1), atol=1e-9)
     path = robot.trajectory([(0.9, 0.61, 1.0), (1.1, 0.61, 1.0)], steps=21)
     np.testing.assert_allclose(robot.forward(path[-1])[:3, 3], (1.1, 0.61, 1.0), atol=1e-7)
+
+
+def test_three_turns_in_a_row_that_are_no_ball_joint_are_not_taken_for_one(tmp_path):
+    """A delta whose first parallelogram is followed by a passive roll hinge: the
+    parallelogram's last two turns and the hinge are three turns in a row about different
+    axes, but no ball joint (the compiler used to take them for one and fail on a singular
+    fit).  Its Jacobian is forward's, by central differences."""
+    text = (ROOT / "examples" / "delta.mperl").read_text()
+    text = text.replace(
+        "Parallelogram(length=0.6) -> Link(x=-0.05) -> Top",
+        "Parallelogram(length=0.6) -> Revolute(roll) -> Link(x=-0.05) -> Top",
+        1,
+    )
+    a = pipeline.analyse(load("deltaroll.mperl", text), {"allow_underactuated": True})
+    robot = import_controller(a, str(tmp_path), "charts_roll").Robot()
+    q = robot.configuration
+    J, h = robot.jacobian(q), 1e-5
+    for k, name in enumerate(robot.actuators):
+        plus = robot.forward({**q, name: q[name] + h})[:3, 3]
+        minus = robot.forward({**q, name: q[name] - h})[:3, 3]
+        np.testing.assert_allclose(J[:3, k], (plus - minus) / (2 * h), atol=1e-4)

@@ -40,3 +40,37 @@ def test_wrong_arguments_say_what_was_expected(mod, case):
     assert isinstance(e.value, mod.MperlError)
     assert isinstance(e.value, TypeError) and isinstance(e.value, ValueError)
     assert robot.state == before
+
+
+def test_numbers_of_any_real_type_are_numbers(mod):
+    """What was accepted before ``ArgumentError`` still is: numpy scalars and 0-d arrays,
+    fractions and decimals, integer types for ``steps``."""
+    from decimal import Decimal
+    from fractions import Fraction
+
+    import numpy as np
+
+    robot = mod.Robot()
+    q = robot.inverse((1.0, 1.2, 0.0))
+    same = robot.forward(q)
+    for convert in (np.array, np.float32, Fraction, Decimal):
+        values = {
+            n: convert(float(v)) if convert is not Fraction else Fraction(v) for n, v in q.items()
+        }
+        np.testing.assert_allclose(robot.forward(values), same, atol=1e-6)
+    target = [Fraction(1), Fraction(6, 5), Fraction(0)]
+    np.testing.assert_allclose(
+        robot.forward(robot.inverse(target))[:3, 3], (1.0, 1.2, 0.0), atol=1e-9
+    )
+    here = robot.pose[:3, 3]
+    path = robot.trajectory([here, here + (0.01, 0.0, 0.0)], steps=np.int64(5))
+    assert len(path) == 5
+
+
+def test_lengths_that_assemble_nowhere_are_said_to(tmp_path):
+    """A 3-RPR with every slide at 0.3 m cannot be assembled at all: not "the motors cannot
+    take it there" (that is for lengths that assemble, but not on the way from here)."""
+    mod = controller_module("planar_3rpr")
+    robot = mod.Robot()
+    with pytest.raises(mod.AssemblyError, match="cannot be assembled with these actuator values"):
+        robot.forward({n: 0.3 for n in robot.actuators})

@@ -62,6 +62,9 @@ class ComponentKind:
     flaggable: ClassVar[bool] = True  # whether `actuated`/`sensed` may be given
     flag_targets: ClassVar[tuple[str, ...] | None] = None  # None: the chosen axis / all dynamics
     transmits: ClassVar[str] = "generic"
+    # Ball joints inside the kind: three turns about one point, as local parameter names (the
+    # velocity analysis measures them by their angular velocity, not their angles' rates).
+    balls: ClassVar[tuple[tuple[str, str, str], ...]] = ()
     physical: ClassVar[bool] = True
     summary: ClassVar[str] = ""
 
@@ -199,7 +202,7 @@ class ComponentKind:
             transmits=self.transmits,
             geometry=geometry,
             span=span,
-            attrs={"flag": flag, "axis": chosen_axis},
+            attrs={"flag": flag, "axis": chosen_axis, "balls": self.balls},
         )
 
 

@@ -16,6 +16,7 @@ class Cable(ComponentKind):
     }
     flag_targets = ("length",)
     transmits = "generic"
+    balls = tuple(tuple(f"{a}{end}" for a in _ANGLES) for end in (0, 1))
     summary = "cable wound on a motorised spool"
 
     def ops(self, p):

@@ -7,6 +7,7 @@ class Spherical(ComponentKind):
     name = "Spherical"
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch", "roll")}
     transmits = "position"
+    balls = (("yaw", "pitch", "roll"),)
     summary = "ball joint"
 
     def ops(self, p):

@@ -55,6 +55,8 @@ class KinematicModel:
     # Every component's input frame along its primary path (for parts and the assembly).
     inputs: dict[str, FrameDef] = field(default_factory=dict)
     component_ops: dict[str, list[Op]] = field(default_factory=dict)
+    # Ball joints (three turns about one point), as the full names of their variables.
+    balls: list[list[str]] = field(default_factory=list)
 
     @property
     def actuators(self) -> list[str]:
@@ -134,6 +136,22 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     for meeting in meetings(sub):
         closures.extend(_closures(meeting, sub, output, add_frame, variables))
     inputs = {}
+    names = {p.name for p in variables}
+    balls = []
+    for v in order:
+        component = program.components[v]
+        for trio in component.attrs.get("balls", ()):
+            # the joint's own variables, and their copies where it is a generic meeting
+            prefixes = [""] + sorted(
+                {n[len(v) + 1 :].split(".")[0] + "." for n in names if n.startswith(f"{v}.meet")}
+            )
+            for prefix in prefixes:
+                full = [
+                    component.param(local).name if not prefix else f"{v}.{prefix}{local}"
+                    for local in trio
+                ]
+                if all(n in names for n in full):
+                    balls.append(full)
     for v in order:
         pred = in_edges_ordered(sub, v)[0][0] if in_edges_ordered(sub, v) else None
         if pred is not None:
@@ -148,6 +166,7 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
         components=order,
         inputs=inputs,
         component_ops={v: program.components[v].ops for v in order},
+        balls=balls,
     )
 
 
@@ -231,6 +250,7 @@ def runtime_frames(model: KinematicModel, statics: dict[str, float], frames=None
 
 def runtime_model(model: KinematicModel, statics: dict[str, float], **extra) -> dict:
     """The plain-data ``MODEL`` a controller (and the compiler's analysis) runs on."""
+    index = {p.name: i for i, p in enumerate(model.variables)}
     return {
         "variables": [
             {"name": p.name, "role": p.role, "lo": p.lo, "hi": p.hi, "unit": p.unit}
@@ -242,6 +262,9 @@ def runtime_model(model: KinematicModel, statics: dict[str, float], **extra) -> 
             for c in model.closures
         ],
         "end_effector": model.end_effector,
+        "balls": [
+            [index[n] for n in trio] for trio in model.balls if all(n in index for n in trio)
+        ],
         "plan": model.plan,
         "task_rows": extra.pop("task_rows", [0, 1, 2, 3, 4, 5]),
         "idle": extra.pop("idle", 0),

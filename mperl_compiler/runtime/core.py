@@ -391,30 +391,6 @@ def _null_space(A: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
     return Vt[rank:].T
 
 
-def _ball_joints(frames, passive: set) -> list[np.ndarray]:
-    """Passive ball joints: three turns of three passive variables about three different
-    axes, one after the other with nothing between them (so about one point), in a frame's
-    ops.  Their variables' indices, one array per joint."""
-    balls = set()
-    for frame in frames:
-        ops, k = frame.ops, 0
-        while k + 2 < len(ops):
-            trio = ops[k : k + 3]
-            if (
-                all(op[0] == ROT for op in trio)
-                and len({op[1] for op in trio}) == 3
-                and len({op[2] for op in trio}) == 3
-                and all(int(op[2]) in passive for op in trio)
-                and frame._identity[k + 1]
-                and frame._identity[k + 2]
-            ):
-                balls.add(tuple(int(op[2]) for op in trio))
-                k += 3
-            else:
-                k += 1
-    return [np.array(b, dtype=int) for b in sorted(balls)]
-
-
 def continuation(state, a0: np.ndarray, a1: np.ndarray, span: np.ndarray, step, max_steps=12):
     """Move actuator values from ``a0`` to ``a1`` in steps of at most 15 % of their ``span``,
     ``step(state, values, last) -> (state, ok)`` carrying the mechanism along (``last``: the
@@ -461,7 +437,11 @@ class Kinematics:
         for frame, fast in zip(self.frames, fast_frames):
             frame.fast = fast
         self.closures = [Closure(c) for c in model["closures"]]
-        self.balls = _ball_joints(self.frames, set(self.passive.tolist()))
+        # Passive ball joints (a ``Spherical``, a cable's ends): their variables' indices.
+        passive = set(self.passive.tolist())
+        self.balls = [
+            np.array(b, dtype=int) for b in model.get("balls", ()) if passive.issuperset(b)
+        ]
         # Passive joints that no closure ties to the actuators (a free tip joint, the elbow of
         # an under-actuated arm) are not steered by anything: inverse kinematics must not
         # move them, or it would reach targets the motors cannot.
@@ -996,8 +976,8 @@ class Kinematics:
         """A serial arm's solution ``x`` from ``x0``, or a nearer one: Newton's method from
         ``x0`` reaches a solution, not always the nearest (a 2R arm started far from both of
         its elbow solutions can take the farther).  Where ``x`` is more than ``NEAR`` away,
-        four more starts look for another: ``x0`` mirrored away from ``x`` (2·x0 − x, inside
-        the limits) and three random ones."""
+        three more starts look for another: ``x0`` mirrored away from ``x`` (2·x0 − x, inside
+        the limits) and two random ones."""
         gap = self._distance(x0, x)
         if gap <= NEAR:
             return x

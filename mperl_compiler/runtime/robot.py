@@ -6,7 +6,10 @@ are dropped there, since the names they import are already defined).
 
 from __future__ import annotations
 
+import decimal
 import math
+import numbers
+import operator
 from collections.abc import Iterable, Mapping
 
 import numpy as np
@@ -257,7 +260,14 @@ class RobotBase:
         else:
             x, err, ok = self._kin.follow(self._x, target, self._rng)
         if not ok:
-            if math.isinf(err):  # the following stopped short: there is no path, not no fit
+            if math.isinf(err):  # the following stopped short: is there no path, or no fit?
+                _, fit, exists = self._kin.assemble(target, self._rng, restarts=10)
+                if not exists:
+                    raise AssemblyError(
+                        f"the mechanism cannot be assembled with these actuator values"
+                        f" (closure error {fit:.3g})",
+                        fit,
+                    )
                 raise AssemblyError(
                     "the motors cannot take the mechanism to these actuator values from its"
                     " current configuration: moving them straight there, the passive joints"
@@ -277,8 +287,11 @@ class RobotBase:
         x, err, ok = self._kin.solve_target(self._x if start is None else start, t, self._rng)
         if not ok:
             what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
-            # ``miss``: metres from the point, plus radians of turn for a pose
+            # ``miss``: metres from the point, plus radians of turn for a pose -- where the
+            # nearest configuration found meets the closures (else it is their residual)
             unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
+            if self._kin.closures and self._kin.closure_error(x) > 1e-6:
+                unit = ", a closure residual: nothing near it assembles"
             if self.MODEL.get("underactuated"):
                 miss = "" if err == 0.0 else f" (closest miss {err:.3g}{unit})"
                 raise Unreachable(
@@ -390,10 +403,15 @@ class RobotBase:
         points = [self._target_array(w) for w in waypoints]
         if len(points) < 2:
             raise ArgumentError("a trajectory needs at least two waypoints")
-        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
+        try:
+            count = operator.index(steps)  # a whole number of any integer type
+        except TypeError:
+            count = None
+        if isinstance(steps, bool) or count is None or count < 2:
             raise ArgumentError(
                 f"steps is a whole number, at least 2 (both ends of each segment), not {steps!r}"
             )
+        steps = count
         kin = self._kin
         act = kin.actuated
         period = np.where(kin.periodic[act], (kin.hi - kin.lo)[act], 0.0)
@@ -599,21 +617,27 @@ class RobotBase:
 
 def _numbers(value, what: str) -> np.ndarray:
     """``value`` as an array of floats; ``ArgumentError`` saying ``what`` it should be where
-    it is not numbers (text, ragged nesting, other objects)."""
+    it is not numbers (text, ragged nesting, other objects).  Real numbers of any type
+    (``Fraction``, ``Decimal``, numpy scalars) are numbers."""
     try:
         raw = np.asarray(value)
-        if raw.dtype.kind not in "biuf":
+        if raw.dtype.kind in "biuf":
+            return raw.astype(float)
+        if raw.dtype.kind != "O" or any(v is None or isinstance(v, (str, bytes)) for v in raw.flat):
             raise TypeError
         return raw.astype(float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, ArithmeticError):
         raise ArgumentError(f"{what}, not {_shown(value)}") from None
 
 
 def _number(value, what: str) -> float:
-    """``value`` as a float (``ArgumentError`` where it is not a real number)."""
-    if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float, np.number)):
-        raise ArgumentError(f"{what} is a number, not {_shown(value)}")
-    return float(value)
+    """``value`` as a float: any real number, a numpy scalar or 0-d array of one
+    (``ArgumentError`` for anything else, text included)."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "biuf":
+        return float(value)
+    if isinstance(value, (numbers.Real, decimal.Decimal)):
+        return float(value)
+    raise ArgumentError(f"{what} is a number, not {_shown(value)}")
 
 
 def _shown(value) -> str:
