@@ -434,15 +434,7 @@ def _pose_steps(arm: np.ndarray, diff: np.ndarray, d: np.ndarray, r: np.ndarray)
     fewer; and a mask of the singular poses (their steps are zero)."""
     u = diff / d[..., None]
     if not arm.any():  # the legs meet in one point: its position alone (``_inverse_jacobian``)
-        steps = np.zeros((len(r), 6))
-        singular = np.zeros(len(r), dtype=bool)
-        for b in range(len(r)):
-            m = DistanceLegs._inverse_jacobian(arm[b], diff[b], d[b])
-            if m is None:
-                singular[b] = True
-            else:
-                steps[b] = -(m @ r[b])
-        return steps, singular
+        return _pose_steps_one_by_one(arm, diff, d, r)
     cross = arm[..., _I1] * u[..., _I2] - arm[..., _I2] * u[..., _I1]
     J = np.concatenate([u, cross], axis=2)  # (B, L, 6): ∂d/∂p, ∂d/∂ω
     legs, rhs = J.shape[1], -r[..., None]
@@ -456,15 +448,20 @@ def _pose_steps(arm: np.ndarray, diff: np.ndarray, d: np.ndarray, r: np.ndarray)
             step = Jt @ np.linalg.solve(J @ Jt, rhs)
         return step[..., 0], np.zeros(len(J), dtype=bool)
     except np.linalg.LinAlgError:  # some pose is singular: one by one
-        steps = np.zeros((len(J), 6))
-        singular = np.zeros(len(J), dtype=bool)
-        for b in range(len(J)):
-            m = DistanceLegs._inverse_jacobian(arm[b], diff[b], d[b])
-            if m is None:
-                singular[b] = True
-            else:
-                steps[b] = -(m @ r[b])
-        return steps, singular
+        return _pose_steps_one_by_one(arm, diff, d, r)
+
+
+def _pose_steps_one_by_one(arm: np.ndarray, diff: np.ndarray, d: np.ndarray, r: np.ndarray):
+    """``_pose_steps`` pose by pose, by ``DistanceLegs._inverse_jacobian``."""
+    steps = np.zeros((len(r), 6))
+    singular = np.zeros(len(r), dtype=bool)
+    for b in range(len(r)):
+        m = DistanceLegs._inverse_jacobian(arm[b], diff[b], d[b])
+        if m is None:
+            singular[b] = True
+        else:
+            steps[b] = -(m @ r[b])
+    return steps, singular
 
 
 def _rotations(w: np.ndarray) -> np.ndarray:
