@@ -83,3 +83,25 @@ def test_a_pose_the_motors_cannot_go_straight_to_says_how_to_get_there(tmp_path)
     for q in robot.trajectory([robot.pose, target], steps=40):
         robot.actuate(q)
     np.testing.assert_allclose(robot.pose, target, atol=1e-7)
+
+
+def test_a_point_out_of_a_platforms_reach_is_refused_at_once(tmp_path):
+    """A point target beyond the legs' reach, whatever the platform's orientation: each leg's
+    end lies |g| from the platform origin and 0.5–1.4 m from its base point, so the origin
+    must lie in a shell about each base point.  ``Unreachable`` gives the distance to the
+    farthest shell (worked out here) as a lower bound, without a search."""
+    from tests.test_ball_charts import _BASE, _PLATFORM, _stewart
+
+    a = pipeline.analyse(load("s66.mperl", _stewart(False)), {})
+    mod = import_controller(a, str(tmp_path), "reach66")
+    robot = mod.Robot()
+    g = np.linalg.norm(np.array(_PLATFORM), axis=1)
+    base = np.array([(x, y, 0.0) for x, y in _BASE])
+    for target in [(3.0, 0.0, 0.9), (0.0, 0.0, 2.5), (-2.0, 1.0, -1.0)]:
+        r = np.linalg.norm(np.array(target) - base, axis=1)
+        bound = float(np.max(np.maximum(0.0, np.maximum(r - (1.4 + g), (0.5 - g) - r))))
+        assert bound > 0.0
+        with pytest.raises(mod.Unreachable) as caught:
+            robot.inverse(target)
+        assert caught.value.residual == pytest.approx(bound, abs=1e-9)
+        assert "out of the legs' reach: at least" in str(caught.value)

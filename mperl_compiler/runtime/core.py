@@ -683,6 +683,11 @@ class Kinematics:
             x = self.ur_arm.solve(target, x0)
             if x is not None:
                 return x, 0.0, True
+        beyond = getattr(self.legs, "beyond", None)
+        if beyond is not None and target.shape == (3,) and self.solver == "lm":
+            gap = beyond(target)
+            if gap > 0.0:  # outside a leg's reach whatever the orientation: no search
+                return x0, gap, False
         if self.legs is not None and (self.legs.posed or target.shape == (3,)):
             x = self._solve_legs(x0, target, same_mode)
             if x is not None:

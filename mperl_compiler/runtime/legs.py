@@ -134,11 +134,24 @@ def _euler_zyx(R: np.ndarray) -> np.ndarray:
     return np.stack([first, second])
 
 
+def _beyond_reach(legs, p: np.ndarray) -> float:
+    """How far point ``p`` is, at least, from every place the end effector's origin can be:
+    a leg's end lies ``|g|`` from the origin (its platform point; 0 for legs meeting in the
+    point) and between its length limits from its base point, so the origin lies in a shell
+    about that base point whatever the orientation.  0 where ``p`` is in every shell (which
+    does not make it reachable)."""
+    g = np.sqrt((legs.g * legs.g).sum(1)) if hasattr(legs, "g") else 0.0
+    r = np.sqrt(((p - legs.o0) ** 2).sum(1))
+    lo, hi = legs.kin.lo[legs.actuators], legs.kin.hi[legs.actuators]
+    return float(np.max(np.maximum(0.0, np.maximum(r - (hi + g), (lo - g) - r))))
+
+
 class DistanceLegs:
     """Every leg of a platform robot, solved in closed form from the platform pose."""
 
     exact = True  # no other solver would find what this one does not
     posed = True  # a pose target fixes every leg variable
+    beyond = _beyond_reach  # (below) a point target's distance from the legs' reach
 
     def __init__(self, data: dict, kin):
         self.kin = kin
@@ -765,6 +778,7 @@ class PointLegs:
 
     exact = True  # the lengths are the distances: nothing else reaches the point
     batched = True
+    beyond = _beyond_reach
     # Point targets only: a 4x4 target's orientation is for the idle turns at the point,
     # which the numeric solver sets (these legs leave them as they are).
     posed = False

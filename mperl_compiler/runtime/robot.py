@@ -292,6 +292,13 @@ class RobotBase:
             unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
             if self._kin.closures and self._kin.closure_error(x) > 1e-6:
                 unit = ", a closure residual: nothing near it assembles"
+            beyond = getattr(self._kin.legs, "beyond", None)
+            if beyond is not None and t.shape == (3,) and beyond(t) > 0.0:
+                raise Unreachable(
+                    f"the {what} is out of the legs' reach: at least {err:.3g} m from where"
+                    " their lengths allow the end effector to be, whatever its orientation",
+                    err,
+                )
             if self.MODEL.get("underactuated"):
                 miss = "" if err == 0.0 else f" (closest miss {err:.3g}{unit})"
                 raise Unreachable(
