@@ -140,11 +140,11 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     balls = []
     for v in order:
         component = program.components[v]
-        for trio in component.attrs.get("balls", ()):
-            # the joint's own variables, and their copies where it is a generic meeting
-            prefixes = [""] + sorted(
-                {n[len(v) + 1 :].split(".")[0] + "." for n in names if n.startswith(f"{v}.meet")}
-            )
+        trios = component.attrs.get("balls", ())
+        # the joint's own variables, and their copies where it is a generic meeting
+        copies = {n[len(v) + 1 :].split(".")[0] for n in names if n.startswith(f"{v}.meet")}
+        prefixes = [""] + [f"{c}." for c in sorted(copies)]
+        for trio in trios:
             for prefix in prefixes:
                 full = [
                     component.param(local).name if not prefix else f"{v}.{prefix}{local}"

@@ -439,9 +439,9 @@ class Kinematics:
         self.closures = [Closure(c) for c in model["closures"]]
         # Passive ball joints (a ``Spherical``, a cable's ends): their variables' indices.
         passive = set(self.passive.tolist())
-        self.balls = [
-            np.array(b, dtype=int) for b in model.get("balls", ()) if passive.issuperset(b)
-        ]
+        self.balls = np.array(
+            [b for b in model.get("balls", ()) if passive.issuperset(b)], dtype=int
+        ).reshape(-1, 3)
         # Passive joints that no closure ties to the actuators (a free tip joint, the elbow of
         # an under-actuated arm) are not steered by anything: inverse kinematics must not
         # move them, or it would reach targets the motors cannot.
@@ -990,8 +990,9 @@ class Kinematics:
         starts = [np.clip(2 * x0 - x, self.lo, self.hi)] + [self._random(rng, x0) for _ in range(2)]
         for start in starts:
             y, _, ok = self._solve_planned(start, target)
-            if ok and self._distance(x0, y) < best[0] - 1e-9:
-                best = (self._distance(x0, y), y)
+            gap = self._distance(x0, y) if ok else math.inf
+            if gap < best[0] - 1e-9:
+                best = (gap, y)
         return best[1]
 
     def _random_near(self, rng: np.random.Generator, x0: np.ndarray, spread: float) -> np.ndarray:
@@ -1036,9 +1037,9 @@ class Kinematics:
         A frame moved by the ball has columns ``[w_k × s; w_k]`` (axes ``w_k``, ``s`` from
         the ball's centre to the frame): ``s`` is fitted to them (two axes are never
         parallel), and the angular velocity's columns are ``[e_j × s; e_j]``."""
-        if not self.balls:
+        balls = self.balls  # (m, 3)
+        if balls.size == 0:
             return jacs
-        balls = np.array(self.balls)  # (m, 3)
         out = {}
         for k, J in jacs.items():
             moved = np.flatnonzero(np.any(J[:, 3:, balls], axis=(0, 1, 3)))  # balls moving it
@@ -1093,7 +1094,7 @@ class Kinematics:
         point robot's turn, which the actuators leave free) as ``forward`` turns it, whose
         steps are least changes of the angles."""
         V = self.velocity_map(*self.split_jacobians(x))
-        if self.balls and self.task_rows.size < 6:
+        if self.balls.size and self.task_rows.size < 6:
             free = np.setdiff1d(np.arange(6), self.task_rows)
             V[free] = self.velocity_map(*self.split_jacobians(x, angular=False))[free]
         return V

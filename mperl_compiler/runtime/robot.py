@@ -261,20 +261,15 @@ class RobotBase:
             x, err, ok = self._kin.follow(self._x, target, self._rng)
         if not ok:
             if math.isinf(err):  # the following stopped short: is there no path, or no fit?
-                _, fit, exists = self._kin.assemble(target, self._rng, restarts=10)
-                if not exists:
+                _, err, exists = self._kin.assemble(target, self._rng, restarts=10)
+                if exists:
                     raise AssemblyError(
-                        f"the mechanism cannot be assembled with these actuator values"
-                        f" (closure error {fit:.3g})",
-                        fit,
+                        "the motors cannot take the mechanism to these actuator values from"
+                        " its current configuration: moving them straight there, the passive"
+                        " joints cannot follow (a singularity on the way); moving in steps"
+                        " along another path (trajectory) may get there",
+                        math.inf,
                     )
-                raise AssemblyError(
-                    "the motors cannot take the mechanism to these actuator values from its"
-                    " current configuration: moving them straight there, the passive joints"
-                    " cannot follow (a singularity on the way); moving in steps along another"
-                    " path (trajectory) may get there",
-                    err,
-                )
             raise AssemblyError(
                 f"the mechanism cannot be assembled with these actuator values"
                 f" (closure error {err:.3g})",
@@ -287,11 +282,6 @@ class RobotBase:
         x, err, ok = self._kin.solve_target(self._x if start is None else start, t, self._rng)
         if not ok:
             what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
-            # ``miss``: metres from the point, plus radians of turn for a pose -- where the
-            # nearest configuration found meets the closures (else it is their residual)
-            unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
-            if self._kin.closures and self._kin.closure_error(x) > 1e-6:
-                unit = ", a closure residual: nothing near it assembles"
             beyond = getattr(self._kin.legs, "beyond", None)
             if beyond is not None and t.shape == (3,) and beyond(t) > 0.0:
                 raise Unreachable(
@@ -299,6 +289,11 @@ class RobotBase:
                     " their lengths allow the end effector to be, whatever its orientation",
                     err,
                 )
+            # ``miss``: metres from the point, plus radians of turn for a pose -- where the
+            # nearest configuration found meets the closures (else it is their residual)
+            unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
+            if self._kin.closures and self._kin.closure_error(x) > 1e-6:
+                unit = ", a closure residual: nothing near it assembles"
             if self.MODEL.get("underactuated"):
                 miss = "" if err == 0.0 else f" (closest miss {err:.3g}{unit})"
                 raise Unreachable(
