@@ -99,10 +99,10 @@ def test_nearest_and_pick_choose_alike():
 @pytest.mark.parametrize("stem", ["gough_stewart", "cable_robot", "planar_3rpr"])
 def test_inverse_of_lengths_alone_is_the_full_solve(stem):
     """Where no leg angle can refuse a pose, ``inverse`` solves the lengths alone: where that
-    answers, the full solve (every variable) gives the same values; for a far target, one
-    in another assembly mode (the pose mirrored through the base plane) and, for planar
-    legs, poses off their plane, it does not answer, and ``inverse`` raises as the full
-    solve says."""
+    answers, the full solve of every variable (not following the motors there: neither
+    does ``inverse``) gives the same values; for a far target, one across a singularity
+    (the pose mirrored through the base plane) and, for planar legs, poses off their
+    plane, it does not answer, and ``inverse`` raises as the full solve says."""
     mod = controller_module(stem)
     robot = mod.Robot()
     kin, x0 = robot._kin, robot._x
@@ -119,7 +119,7 @@ def test_inverse_of_lengths_alone_is_the_full_solve(stem):
         if fast is None:
             continue
         answered += 1
-        x, _, ok = kin.solve_target(x0, t, robot._rng)
+        x, _, ok = kin.solve_target(x0, t, robot._rng, same_mode=False)
         assert ok and np.max(np.abs(fast[kin.actuated] - x[kin.actuated])) < 1e-12
         q = robot.inverse(t)
         assert max(abs(q[n] - x[kin.index[n]]) for n in robot.actuators) < 1e-12

@@ -62,9 +62,10 @@ Home(Top, (0.4, 0.3, 0), rpy=(0, 0, 0.2))
 
 def test_a_pose_the_motors_cannot_go_straight_to_says_how_to_get_there(tmp_path):
     """A 3-RPR whose motors, moved straight from home to a pose's leg lengths, meet a fold
-    of the mechanism on the way: ``inverse`` says so and points to a trajectory, which does
-    reach the pose; ``forward`` of those lengths says the same instead of "cannot be
-    assembled"."""
+    of the mechanism on the way: ``inverse`` gives the pose's own lengths (both lie on one
+    side of the legs' singularities), ``move`` refuses, says why and points to a
+    trajectory, which does reach the pose; ``forward`` of those lengths says the same
+    instead of "cannot be assembled"."""
     a = pipeline.analyse(load("rpr.mperl", RPR), {})
     mod = import_controller(a, str(tmp_path), "rpr_fold")
     home = mod.Robot().pose
@@ -73,11 +74,14 @@ def test_a_pose_the_motors_cannot_go_straight_to_says_how_to_get_there(tmp_path)
     c, s = math.cos(0.4953), math.sin(0.4953)
     target[:3, :3] = target[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     robot = mod.Robot()
+    before = robot.state
     with pytest.raises(mod.Unreachable, match="trajectory"):
-        robot.inverse(target)
+        robot.move(target)
+    assert robot.state == before
     lengths = robot._kin.legs.lengths(target)
     assert lengths is not None  # the legs do fit the pose
     values = dict(zip(robot.actuators, lengths))
+    assert robot.inverse(target) == pytest.approx(values, abs=1e-12)
     with pytest.raises(mod.AssemblyError, match="cannot follow"):
         robot.forward(values)
     for q in robot.trajectory([robot.pose, target], steps=40):

@@ -484,6 +484,7 @@ class Kinematics:
 
             # inline: strip-end
             self.legs = CrankLegs(model["cranks"], self)
+        self._side_of = None  # (a configuration's bytes, its legs' ``sides``): ``_across``
         self.ur_arm = None  # closed-form UR-type 6R arm (runtime/analytic6r.py)
         if model.get("ur_arm"):
             # inline: strip-begin
@@ -653,23 +654,43 @@ class Kinematics:
 
     # ---- inverse kinematics
     def solve_actuators(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray | None:
-        """``solve_target``'s actuator values alone (in ``x0``, the rest as it is), where the
-        closed-form legs give them without every angle (``lengths_suffice``) and the motors
-        take the platform there from ``x0``; None where the full solve must answer."""
+        """The closed-form legs' answer for ``target`` (in ``x0``: the actuator values, and
+        where the legs' lengths suffice (``lengths_suffice``) the other variables left as they
+        are), in the working mode nearest ``x0``.  It does not follow the motors there from
+        ``x0`` (``solve_target`` does, for ``move``): a pose fixes every leg, so there is no
+        other assembly of it to be in, only the question of the way there.  None where the
+        legs do not answer, or where ``target`` lies across a singularity from ``x0``
+        (``_across``): then ``solve_target`` decides, and explains."""
         legs = self.legs
-        if not getattr(legs, "lengths_suffice", False) or self.solver != "lm":
+        if legs is None or self.solver != "lm" or not (legs.posed or target.shape == (3,)):
             return None
         T = self._target_pose(x0, target)
-        lengths = legs.lengths(T)
-        if lengths is None:
-            return None
-        act = legs.actuators
-        reached = self._follow_pose(self.pose(x0), x0[act], lengths)  # as ``_same_assembly``
-        if reached is None or not self.same_task_pose(reached, T):
-            return None
-        x = x0.copy()
-        x[act] = lengths
-        return x
+        if getattr(legs, "lengths_suffice", False):
+            lengths, ok, sides = legs.lengths_many(T[None], sides=True)
+            if not ok[0]:
+                return None
+            x = x0.copy()
+            x[legs.actuators] = lengths[0]
+        else:
+            x = legs.solve(T, x0)
+            if not self._legs_reach(x, target):
+                return None
+            sides = legs.sides(T[None], x[None, legs.actuators])
+        return None if self._across(x0, sides).any() else x
+
+    def _across(self, x0: np.ndarray, sides: np.ndarray | None) -> np.ndarray:
+        """Per configuration of the closed-form legs with these ``sides`` (theirs, of B
+        configurations): whether it lies on another side of the legs' singularities than
+        ``x0`` (or on one), so that no motion of the motors reaches it from ``x0`` without
+        passing a singularity.  None (the legs cannot tell): False for all."""
+        if sides is None:
+            return np.array(False)
+        act = self.legs.actuators
+        key = x0.tobytes()
+        if self._side_of is None or self._side_of[0] != key:  # x0's, kept while it lasts
+            self._side_of = (key, self.legs.sides(self.pose(x0)[None], x0[None, act])[0])
+        here = self._side_of[1]
+        return (sides != here) | (sides == 0.0)
 
     def solve_target(
         self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30, same_mode: bool = True
@@ -737,14 +758,17 @@ class Kinematics:
         rng,
         one_by_one: bool = True,
         actuators_only: bool = False,
+        follow: bool = True,
     ):
         """``solve_target`` from ``x0`` for every one of ``targets`` (B, 3) or (B, 4, 4): the
         configurations (B, n) and a mask of the reached ones.  A platform robot's
         closed-form legs, and the following of its motors that checks the assembly mode, run
         for all targets at once; whatever that does not settle is solved one by one (unless
         not ``one_by_one``: then it is left unreached).  With ``actuators_only``, where the
-        legs' lengths suffice (``solve_actuators``), the other variables of the reached
-        ones may be left as in ``x0``."""
+        legs' lengths suffice, the other variables of the reached ones may be left as in
+        ``x0``.  Without ``follow``, the closed-form legs' answers are not followed from
+        ``x0`` (as ``solve_actuators``: only those across a singularity from it are
+        refused there, and left to ``solve_target``)."""
         X = np.repeat(x0[None], len(targets), axis=0)
         ok = np.zeros(len(targets), dtype=bool)
         legs = self.legs
@@ -758,13 +782,17 @@ class Kinematics:
             if targets.shape[1:] == (3,):  # a point keeps the current orientation
                 T = np.repeat(self.pose(x0)[None], len(targets), axis=0)
                 T[:, :3, 3] = targets
+            poses = None  # (the solutions' end-effector poses, where ``X`` lacks angles)
             if actuators_only and getattr(legs, "lengths_suffice", False):
                 X[:, legs.actuators], ok = legs.lengths_many(T)
-                ok[ok] = self._same_assembly_many(x0, X[ok], T[ok])
+                poses = T
             else:
                 X, ok = legs.solve_many(T, x0)
                 ok[ok] = self._legs_reach_many(X[ok], targets[ok])
-                ok[ok] = self._same_assembly_many(x0, X[ok])
+            if not follow and ok.any():
+                ok[ok] = ~self._across(x0, legs.sides(T[ok], X[ok][:, legs.actuators]))
+            elif ok.any():
+                ok[ok] = self._same_assembly_many(x0, X[ok], None if poses is None else poses[ok])
         for b in np.flatnonzero(~ok) if one_by_one else ():
             X[b], _, ok[b] = self.solve_target(x0, targets[b], rng)
         return X, ok

@@ -146,6 +146,27 @@ def _beyond_reach(legs, p: np.ndarray) -> float:
     return float(np.max(np.maximum(0.0, np.maximum(r - (hi + g), (lo - g) - r))))
 
 
+def _sides(J: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """The sign of ``det J`` for the legs' Jacobians ``J`` (B, k, k), their rows scaled by
+    ``scale`` (B,) in all (a positive product: unit rows' ``det`` is ``det J / scale``): the
+    side of the legs' singularity surface (``det J = 0``, where the platform can move with
+    every motor held) a configuration lies on; 0 within 1e-9 of it.  Any motion from one
+    side to the other passes a singularity, so the motors cannot take the robot across."""
+    det = np.linalg.det(J) / scale
+    return np.sign(det) * (np.abs(det) > 1e-9)
+
+
+def _plane_basis(normals: np.ndarray) -> np.ndarray | None:
+    """Two unit vectors (2, 3) spanning the plane square to ``normals`` (L, 3), if they are
+    all parallel (else None)."""
+    n = normals[0] / np.linalg.norm(normals[0])
+    if np.abs(np.cross(normals, n)).max() > 1e-9 * np.abs(normals).max():
+        return None
+    e1 = np.cross(n, np.eye(3)[int(np.argmin(np.abs(n)))])
+    e1 /= np.linalg.norm(e1)
+    return np.stack([e1, np.cross(n, e1)])
+
+
 class DistanceLegs:
     """Every leg of a platform robot, solved in closed form from the platform pose."""
 
@@ -181,11 +202,29 @@ class DistanceLegs:
         hinged = [self.legs[j] for j in self.planar]
         self.hinge0 = np.array([leg["base"][0] for leg in hinged], dtype=int)
         self.hinge1 = np.array([leg["end"][0] for leg in hinged], dtype=int)
+        self.plane_normals = self.M0[self.planar, :3, 2]  # the hinges' axes, world
+        self.plane_z = self.G[self.planar, :3, 2]  # their end frames' z, platform frame
         angles = [v for leg in self.legs for v in (*leg["base"], *leg["end"])]
         # No angle can leave its limits, no slide can shrink to nothing (``solve_many``
         # refuses a zero length): every pose the legs' Newton reaches is assembled.
         self.free = bool(np.all(kin.periodic[angles]) and np.all(kin.lo[self.actuators] > 0))
         self.lengths_suffice = self.free  # (``lengths`` checks the planar legs' planes)
+        # The platform motions on which the legs' Jacobian is square (``sides``): all six
+        # for six spatial legs; for three planar ones their plane's two slides and the turn
+        # about its normal.  None otherwise (more legs than freedoms: no sides to tell).
+        self.side_basis = None
+        if len(self.legs) == 6 and not self.planar.size and not kin.redundant:
+            self.side_basis = np.eye(6)
+        elif len(self.legs) == 3 and self.planar.size == 3:
+            normals = self.M0[:, :3, 2]
+            plane = _plane_basis(normals)
+            if plane is not None:
+                self.side_basis = np.zeros((6, 3))
+                self.side_basis[:3, :2] = plane.T
+                self.side_basis[3:, 2] = normals[0] / np.linalg.norm(normals[0])
+        self._o0_cross = np.zeros((len(self.legs), 3, 3))  # o0 × v = _o0_cross @ v
+        self._o0_cross[:, [2, 0, 1], [1, 2, 0]] = self.o0
+        self._o0_cross[:, [1, 2, 0], [2, 0, 1]] = -self.o0
 
     # ---- inverse: one platform pose -> every variable
     batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
@@ -261,7 +300,8 @@ class DistanceLegs:
         """R-P-R legs: the base hinge points the slide along ``v`` (which must lie in the
         hinge's plane), the end hinge takes the rest (which must be a turn about z)."""
         kin, batch = self.kin, W.shape[0]
-        ok = self._in_plane(W, v)
+        diff = W[..., :3, 3] - self.o0[self.planar]
+        ok = self._in_plane(W[..., :3, 2], diff, np.sqrt((v * v).sum(2)))
         W, v = W.reshape(-1, 4, 4), v.reshape(-1, 3)
         h0, h1 = self.hinge0[:, None], self.hinge1[:, None]
         yaw = np.arctan2(v[:, 1], v[:, 0])
@@ -274,14 +314,14 @@ class DistanceLegs:
         X[:, self.hinge1] = end[..., 0]
         return ok & ok_base & ok_end
 
-    def _in_plane(self, W: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Per pose, whether every R-P-R leg can reach it: its slide ``v`` (B, L, 3) lies in
-        its hinges' plane, and the frame ``W`` (B, L, 4, 4) it must reach is turned from the
-        base frame about z alone (the z axes agree; the hinges turn about them)."""
-        d = np.sqrt((v * v).sum(2))
-        flat = np.abs(v[..., 2]) <= 1e-9 * np.maximum(d, 1.0)
-        z_dot = (self.M0[self.planar, :3, 2] * W[..., :3, 2]).sum(-1)
-        return np.all(flat & (np.abs(z_dot - 1.0) <= 1e-9), axis=1)
+    def _in_plane(self, z: np.ndarray, diff: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Per pose, whether every R-P-R leg can reach it: its slide (world vector ``diff``
+        (B, L, 3), length ``d``) lies in its hinges' plane, and the frame it must reach is
+        turned from the base frame about z alone: its z axis ``z`` (B, L, 3, world) is the
+        base frame's (the hinges turn about them)."""
+        n = self.plane_normals
+        flat = np.abs((diff * n).sum(-1)) <= 1e-9 * np.maximum(d, 1.0)
+        return (flat & (np.abs((z * n).sum(-1) - 1.0) <= 1e-9)).all(1)
 
     # ---- forward: actuator values -> platform pose, Newton from the current pose
     def _reach(self, R: np.ndarray, p: np.ndarray):
@@ -343,13 +383,16 @@ class DistanceLegs:
         d, ok = self.lengths_many(T[None])
         return d[0] if ok[0] else None
 
-    def lengths_many(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def lengths_many(self, T: np.ndarray, sides: bool = False):
         """``lengths`` for poses ``T`` (B, 4, 4): the lengths (B, L) and a mask of the poses
-        every leg reaches."""
-        W, v, d, ok = self._lengths(T)
+        every leg reaches (with ``sides``, also the poses' ``sides``)."""
+        R = T[:, :3, :3]
+        _, diff, d = self._reach_many(R, T[:, :3, 3])  # (fewer steps than ``_lengths``)
+        lengths, ok = _stroke(self, d)
         if self.planar.size:
-            ok &= self._in_plane(W[:, self.planar], v[:, self.planar])
-        return d, ok
+            z = self.plane_z @ np.swapaxes(R, 1, 2)
+            ok &= self._in_plane(z, diff[:, self.planar], d[:, self.planar])
+        return (lengths, ok, self._sides(diff, d)) if sides else (lengths, ok)
 
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:
@@ -402,6 +445,23 @@ class DistanceLegs:
         arm = self.g @ np.swapaxes(R, 1, 2)  # (B, L, 3): R·g of every leg
         diff = arm + (p[:, None] - self.o0)
         return arm, diff, np.sqrt((diff * diff).sum(2))
+
+    def sides(self, T: np.ndarray, lengths: np.ndarray) -> np.ndarray | None:
+        """``_sides`` of platform poses ``T`` (B, 4, 4) (with their leg ``lengths``, which
+        the poses fix); None where the legs' Jacobian is not square (``side_basis``)."""
+        return self._sides(*self._reach_many(T[:, :3, :3], T[:, :3, 3])[1:])
+
+    def _sides(self, diff: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+        """``sides`` from the legs' vectors ``diff`` (B, L, 3) and lengths ``d`` (B, L)."""
+        if self.side_basis is None:
+            return None
+        # The Jacobian's rows [u, (R·g) × u] have the sign of the legs' lines in Plücker
+        # coordinates [u, o0 × u] (they differ by p × u, a sum of the first three columns,
+        # as R·g + p - o0 is along u), here each times its length (positive).
+        J = np.concatenate([diff, (self._o0_cross @ diff[..., None])[..., 0]], axis=2)
+        if self.planar.size:  # (six spatial legs: the identity)
+            J = J @ self.side_basis
+        return _sides(J, np.prod(d, axis=1))
 
 
 def _newton_many(state: list, evaluate, step_of, move, tol: np.ndarray, max_iter: int = 50):
@@ -538,6 +598,12 @@ class CrankLegs:
         self._lo, self._hi = kin.lo.tolist(), kin.hi.tolist()
         self._periodic = kin.periodic.tolist()
         self.groups = self._groups(self.shapes, self.oriented, kin)
+        # The platform position's motions on which the rods' Jacobian is square (``sides``):
+        # all three for three legs, the plane square to the crank axes for two parallel ones.
+        self.side_basis = np.eye(3) if len(legs) == 3 else None
+        if len(legs) == 2:
+            plane = _plane_basis(np.einsum("lij,lj->li", self.M0[:, :3, :3], a))
+            self.side_basis = None if plane is None else plane.T
 
     def _groups(self, shapes, oriented, kin) -> list[dict] | None:
         """The legs whose joints are solved alike, grouped (one shape, the same axes), with
@@ -747,6 +813,16 @@ class CrankLegs:
             ok &= fits
         return ok
 
+    def sides(self, T: np.ndarray, theta: np.ndarray) -> np.ndarray | None:
+        """``_sides`` of platform poses ``T`` (B, 4, 4) with crank angles ``theta`` (B, L):
+        which side of the plane (line) through the rods' elbow ends the platform point is
+        on; None where the rods' Jacobian is not square (``side_basis``)."""
+        if self.side_basis is None:
+            return None
+        ends = np.einsum("bij,lj->bli", T[:, :3, :3], self.g) + T[:, None, :3, 3]
+        rods = ends - self.elbows(theta)
+        return _sides(rods @ self.side_basis, np.prod(np.sqrt((rods * rods).sum(2)), axis=1))
+
     def forward(self, T0: np.ndarray, theta: np.ndarray, tol: float, max_iter: int = 50):
         """Platform pose with these crank angles, by Newton on its position from ``T0``'s
         (its orientation kept; ``_trilaterate``)."""
@@ -791,6 +867,14 @@ class PointLegs:
         self.actuators = np.array([leg["length"] for leg in legs], dtype=int)
         self.base2 = np.array([leg["base"][:2] for leg in legs], dtype=int)
 
+    def sides(self, T: np.ndarray, lengths: np.ndarray) -> np.ndarray | None:
+        """``_sides`` of three legs' point (poses ``T`` (B, 4, 4), with their ``lengths``):
+        which side of the plane through the base points it is on; None for other counts."""
+        if len(self.o0) != 3:
+            return None
+        v = T[:, None, :3, 3] - self.o0
+        return _sides(v, np.prod(np.sqrt((v * v).sum(2)), axis=1))
+
     def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
         """All leg variables putting the point at ``T``'s position, angles nearest ``x0``'s;
         None where a leg cannot (a length or an angle outside its limits)."""
@@ -828,10 +912,15 @@ def _reach_from_base(legs, points: np.ndarray):
     points in the base frames (``legs.M0``, ``legs.o0``), the lengths (clipped into the
     slides' limits) and a mask of the rows whose every length is within them."""
     v = np.einsum("lji,blj->bli", legs.M0[:, :3, :3], points - legs.o0)
-    d = np.sqrt((v * v).sum(2))
+    return (v, *_stroke(legs, np.sqrt((v * v).sum(2))))
+
+
+def _stroke(legs, d: np.ndarray):
+    """Leg lengths ``d`` (B, L) clipped into the slides' limits, and a mask of the rows whose
+    every length is within them (and not zero)."""
     lo, hi = legs.kin.lo[legs.actuators], legs.kin.hi[legs.actuators]
-    ok = np.all((d >= 1e-12) & (d >= lo - LIMIT_SLACK) & (d <= hi + LIMIT_SLACK), axis=1)
-    return v, np.clip(d, lo, hi), ok
+    ok = ((d >= np.maximum(lo - LIMIT_SLACK, 1e-12)) & (d <= hi + LIMIT_SLACK)).all(1)
+    return np.minimum(np.maximum(d, lo), hi), ok  # (np.clip costs more on small arrays)
 
 
 def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, max_iter: int):

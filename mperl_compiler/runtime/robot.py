@@ -323,7 +323,13 @@ class RobotBase:
 
     def inverse(self, target) -> dict[str, float]:
         """Actuator values reaching ``target`` (a point, or a 4x4 pose), nearest the current
-        configuration and inside every limit; the state does not change."""
+        configuration and inside every limit; the state does not change.
+
+        A parallel robot's closed-form legs give the target's own values, in the working
+        mode nearest the current one, without following the motors there from here (a
+        target across a singularity from here is refused): ``move`` also checks that the
+        motors, moved straight, take the robot to the target (a trajectory may reach what
+        they do not)."""
         x = self._kin.solve_actuators(self._x, self._target_array(target))
         if x is None:  # every variable (and, where unreachable, the reason)
             x = self._solve(target)
@@ -336,7 +342,7 @@ class RobotBase:
         order of ``actuators``; NaN where unreachable) and a mask of the reached targets.
         The state does not change."""
         t = self._targets_array(targets)
-        X, ok = self._kin.solve_targets(self._x, t, self._rng, actuators_only=True)
+        X, ok = self._kin.solve_targets(self._x, t, self._rng, actuators_only=True, follow=False)
         values = X[:, self._kin.actuated]
         values[~ok] = np.nan
         return values, ok
