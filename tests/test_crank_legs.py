@@ -188,3 +188,97 @@ def test_crank_and_numeric_forward_kinematics_agree(tmp_path, text):
         robot = mod.Robot()
         pose = robot.forward({n: x[kin.index[n]] for n in robot.actuators})
         assert np.max(np.abs(pose[:3, 3] - kin.pose(x)[:3, 3])) < 1e-8
+
+
+@pytest.mark.parametrize("name,text", [("delta_v", DELTA), ("fivebar_v", FIVE_BAR)])
+def test_crank_angles_alone_agree_with_the_full_solve(tmp_path, name, text):
+    """Where every leg joint turns freely and each elbow hinge is parallel to its crank,
+    ``inverse`` of a point computes the crank angles and checks what the joints need without
+    solving them (``actuator_values``): on 1500 random points (and, for the delta, platforms
+    tilted by 1e-6 or 0.1 rad; for the five-bar, points off its plane) it refuses exactly
+    where the full closed-form solve does, and otherwise gives its angles."""
+    a, mod = _compile(tmp_path, name, text)
+    legs = mod.Robot()._kin.legs
+    assert legs.values_suffice
+    x0 = a.home
+    home = mod.Robot().pose
+    rng = np.random.default_rng(5)
+    answered = 0
+    for k in range(1500):
+        T = home.copy()
+        T[:3, 3] += rng.normal(size=3) * 0.12
+        if name == "fivebar_v" and k % 3:
+            T[2, 3] = 0.0 if k % 3 == 1 else 1e-6
+        if name == "delta_v" and k % 3 == 0:
+            tilt = rng.normal(size=3) * (1e-6 if k % 2 else 0.1)
+            T[:3, :3] = mod.axis_angle_matrix(tilt) @ home[:3, :3]
+        full = legs.solve(T, x0)
+        alone, _ = legs.actuator_values(T, x0)
+        assert (full is None) == (alone is None)
+        if full is not None:
+            answered += 1
+            assert np.max(np.abs(full[legs.actuators] - alone)) < 1e-12
+    assert answered > 300
+
+
+def _finite_difference_sign(f, n: int, h: float = 1e-6) -> float:
+    """The sign of det of f's Jacobian (n x n) by central differences."""
+    J = np.array([(f(h * e) - f(-h * e)) / (2 * h) for e in np.eye(n)]).T
+    return float(np.sign(np.linalg.det(J)))
+
+
+def test_sides_are_the_sign_of_the_rods_jacobian(tmp_path):
+    """``sides`` (which side of the legs' singularities a configuration is on) against the
+    determinant of the rod lengths' derivative by the platform position, by finite
+    differences of |p + R·g − elbow| (the elbows from the crank geometry written here)."""
+    a, mod = _compile(tmp_path, "delta_s", DELTA)
+    robot = mod.Robot()
+    legs, kin = robot._kin.legs, robot._kin
+    home = robot.pose
+    phis = [0.0, 2 * math.pi / 3, -2 * math.pi / 3]
+    rng = np.random.default_rng(2)
+    seen = set()
+    for _ in range(60):
+        p = home[:3, 3] + rng.normal(size=3) * 0.15
+        theta = rng.uniform(-0.8, 1.5, 3)
+        elbows = []
+        for phi, t in zip(phis, theta):  # motor at 0.15 m, arm 0.25 m pitched by t
+            c, s = math.cos(phi), math.sin(phi)
+            reach = 0.15 + 0.25 * math.cos(t)
+            elbows.append((c * reach, s * reach, 0.1 - 0.25 * math.sin(t)))
+        grip = [(0.04 * math.cos(phi), 0.04 * math.sin(phi), 0.0) for phi in phis]  # rod ends
+        elbows, grip = np.array(elbows), np.array(grip)
+
+        def lengths(dp, p=p, elbows=elbows, grip=grip):
+            return np.linalg.norm(p + dp + grip - elbows, axis=1)
+
+        T = home.copy()
+        T[:3, 3] = p
+        side = legs.sides(T[None], theta[None])[0]
+        expected = _finite_difference_sign(lengths, 3)
+        assert side == expected
+        seen.add(side)
+    assert seen == {-1.0, 1.0}
+    assert kin.legs.sides(home[None], a.home[None, legs.actuators])[0] != 0.0
+
+
+def test_a_point_across_the_deltas_singularity_is_refused(tmp_path):
+    """The platform point mirrored through the plane of its rods' sphere centres has the
+    same crank angles as home (the same three distances), but the motors cannot move the
+    platform there: ``forward`` of those angles gives home back, so ``inverse`` refuses the
+    mirrored point rather than answer with them."""
+    a, mod = _compile(tmp_path, "delta_m", DELTA)
+    robot = mod.Robot()
+    legs = robot._kin.legs
+    home = robot.pose
+    theta = a.home[legs.actuators]
+    centres = legs.elbows(theta[None])[0] - legs.g @ home[:3, :3].T
+    normal = np.cross(centres[1] - centres[0], centres[2] - centres[0])
+    normal /= np.linalg.norm(normal)
+    p = home[:3, 3]
+    mirrored = p - 2 * np.dot(p - centres[0], normal) * normal
+    rods = np.linalg.norm(mirrored + legs.g @ home[:3, :3].T - legs.elbows(theta[None])[0], axis=1)
+    np.testing.assert_allclose(rods, legs.rod, atol=1e-9)  # the premise: the same angles fit
+    np.testing.assert_allclose(robot.forward(dict(zip(robot.actuators, theta))), home, atol=1e-9)
+    with pytest.raises(mod.Unreachable):
+        robot.inverse(mirrored)

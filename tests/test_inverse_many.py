@@ -106,7 +106,7 @@ def test_inverse_of_lengths_alone_is_the_full_solve(stem):
     mod = controller_module(stem)
     robot = mod.Robot()
     kin, x0 = robot._kin, robot._x
-    assert kin.legs.lengths_suffice
+    assert kin.legs.values_suffice
     targets = _targets(stem, 15)
     far = targets.pop()
     home = kin.pose(x0)
@@ -135,3 +135,35 @@ def test_inverse_of_lengths_alone_is_the_full_solve(stem):
         assert not kin.solve_target(x0, t, robot._rng)[2]
         with pytest.raises(mod.Unreachable):
             robot.inverse(t)
+
+
+@pytest.mark.parametrize("stem", ["gough_stewart", "planar_3rpr"])
+def test_sides_are_the_sign_of_the_leg_lengths_jacobian(stem):
+    """``sides`` against the determinant of the leg lengths' derivative by the platform's
+    motion (its slides and turns: all six, or the plane's three), by central differences of
+    |p + R·g − a| from each leg's platform point g and base point a."""
+    from tests.test_crank_legs import _finite_difference_sign
+
+    mod = controller_module(stem)
+    robot = mod.Robot()
+    legs = robot._kin.legs
+    home = robot.pose
+    rng = np.random.default_rng(4)
+    planar = stem == "planar_3rpr"
+    seen = set()
+    for _ in range(80):
+        T = home.copy()
+        turn = np.array([0.0, 0.0, rng.normal()]) if planar else rng.normal(size=3) * 0.5
+        T[:3, :3] = mod.axis_angle_matrix(turn) @ home[:3, :3]
+        T[:3, 3] += rng.normal(size=3) * 0.2 * (np.array([1, 1, 0]) if planar else 1)
+
+        def lengths(d, T=T):
+            slide = np.array([d[0], d[1], 0.0]) if planar else d[:3]
+            spin = np.array([0.0, 0.0, d[2]]) if planar else d[3:]
+            R = mod.axis_angle_matrix(spin) @ T[:3, :3]
+            return np.linalg.norm(legs.g @ R.T + T[:3, 3] + slide - legs.o0, axis=1)
+
+        side = legs.sides(T[None], None)[0]
+        assert side == _finite_difference_sign(lengths, 3 if planar else 6)
+        seen.add(side)
+    assert seen == {-1.0, 1.0}

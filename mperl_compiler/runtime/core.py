@@ -484,7 +484,7 @@ class Kinematics:
 
             # inline: strip-end
             self.legs = CrankLegs(model["cranks"], self)
-        self._side_of = None  # (a configuration's bytes, its legs' ``sides``): ``_across``
+        self._memo = None  # (a configuration's bytes, its pose, its legs' side): ``_here``
         self.ur_arm = None  # closed-form UR-type 6R arm (runtime/analytic6r.py)
         if model.get("ur_arm"):
             # inline: strip-begin
@@ -655,22 +655,22 @@ class Kinematics:
     # ---- inverse kinematics
     def solve_actuators(self, x0: np.ndarray, target: np.ndarray) -> np.ndarray | None:
         """The closed-form legs' answer for ``target`` (in ``x0``: the actuator values, and
-        where the legs' lengths suffice (``lengths_suffice``) the other variables left as they
-        are), in the working mode nearest ``x0``.  It does not follow the motors there from
-        ``x0`` (``solve_target`` does, for ``move``): a pose fixes every leg, so there is no
-        other assembly of it to be in, only the question of the way there.  None where the
-        legs do not answer, or where ``target`` lies across a singularity from ``x0``
+        where those suffice (``values_suffice``) the other variables left as they are), in
+        the working mode nearest ``x0``.  It does not follow the motors there from ``x0``
+        (``solve_target`` does, for ``move``): a target fixes every leg, so there is no other
+        assembly of it to be in, only the question of the way there.  None where the legs
+        do not answer, or where ``target`` lies across a singularity from ``x0``
         (``_across``): then ``solve_target`` decides, and explains."""
         legs = self.legs
         if legs is None or self.solver != "lm" or not (legs.posed or target.shape == (3,)):
             return None
         T = self._target_pose(x0, target)
-        if getattr(legs, "lengths_suffice", False):
-            lengths, ok, sides = legs.lengths_many(T[None], sides=True)
-            if not ok[0]:
+        if legs.values_suffice and (legs.exact or target.shape == (3,)):
+            values, sides = legs.actuator_values(T, x0)
+            if values is None:
                 return None
             x = x0.copy()
-            x[legs.actuators] = lengths[0]
+            x[legs.actuators] = values
         else:
             x = legs.solve(T, x0)
             if not self._legs_reach(x, target):
@@ -685,12 +685,21 @@ class Kinematics:
         passing a singularity.  None (the legs cannot tell): False for all."""
         if sides is None:
             return np.array(False)
-        act = self.legs.actuators
-        key = x0.tobytes()
-        if self._side_of is None or self._side_of[0] != key:  # x0's, kept while it lasts
-            self._side_of = (key, self.legs.sides(self.pose(x0)[None], x0[None, act])[0])
-        here = self._side_of[1]
+        here = self._here(x0)[1]
         return (sides != here) | (sides == 0.0)
+
+    def _here(self, x0: np.ndarray):
+        """``x0``'s end-effector pose and (with closed-form legs) their ``sides`` there, kept
+        while ``x0`` is the configuration asked about (a robot's current state); copies."""
+        key = x0.tobytes()
+        if self._memo is None or self._memo[0] != key:
+            T = self.pose(x0)
+            side = None
+            if self.legs is not None and hasattr(self.legs, "sides"):
+                sides = self.legs.sides(T[None], x0[None, self.legs.actuators])
+                side = None if sides is None else float(sides[0])
+            self._memo = (key, T, side)
+        return self._memo[1].copy(), self._memo[2]
 
     def solve_target(
         self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30, same_mode: bool = True
@@ -783,7 +792,7 @@ class Kinematics:
                 T = np.repeat(self.pose(x0)[None], len(targets), axis=0)
                 T[:, :3, 3] = targets
             poses = None  # (the solutions' end-effector poses, where ``X`` lacks angles)
-            if actuators_only and getattr(legs, "lengths_suffice", False):
+            if actuators_only and legs.values_suffice and hasattr(legs, "lengths_many"):
                 X[:, legs.actuators], ok = legs.lengths_many(T)
                 poses = T
             else:
@@ -871,7 +880,7 @@ class Kinematics:
         nearest pose), a 4x4 is one."""
         if target.shape != (3,):
             return target
-        T = self.pose(x0)
+        T = self._here(x0)[0]
         T[:3, 3] = target
         return T
 

@@ -152,8 +152,13 @@ def _sides(J: np.ndarray, scale: np.ndarray) -> np.ndarray:
     side of the legs' singularity surface (``det J = 0``, where the platform can move with
     every motor held) a configuration lies on; 0 within 1e-9 of it.  Any motion from one
     side to the other passes a singularity, so the motors cannot take the robot across."""
-    det = np.linalg.det(J) / scale
-    return np.sign(det) * (np.abs(det) > 1e-9)
+    det = np.linalg.det(J)
+    return np.sign(det) * (np.abs(det) > 1e-9 * scale)
+
+
+def _dot(a, b) -> float:
+    """The dot product of two 3-vectors as plain floats."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def _plane_basis(normals: np.ndarray) -> np.ndarray | None:
@@ -208,7 +213,9 @@ class DistanceLegs:
         # No angle can leave its limits, no slide can shrink to nothing (``solve_many``
         # refuses a zero length): every pose the legs' Newton reaches is assembled.
         self.free = bool(np.all(kin.periodic[angles]) and np.all(kin.lo[self.actuators] > 0))
-        self.lengths_suffice = self.free  # (``lengths`` checks the planar legs' planes)
+        # The lengths alone answer a pose (``actuator_values``; ``lengths`` checks the planar
+        # legs' planes).
+        self.values_suffice = self.free
         # The platform motions on which the legs' Jacobian is square (``sides``): all six
         # for six spatial legs; for three planar ones their plane's two slides and the turn
         # about its normal.  None otherwise (more legs than freedoms: no sides to tell).
@@ -378,7 +385,7 @@ class DistanceLegs:
 
     def lengths(self, T: np.ndarray) -> np.ndarray | None:
         """The leg lengths ``solve`` gives platform pose ``T``, alone (in the order of
-        ``actuators``); None where one is out of its limits.  Where ``lengths_suffice``,
+        ``actuators``); None where one is out of its limits.  Where ``values_suffice``,
         nothing else could make ``solve`` refuse the pose."""
         d, ok = self.lengths_many(T[None])
         return d[0] if ok[0] else None
@@ -393,6 +400,12 @@ class DistanceLegs:
             z = self.plane_z @ np.swapaxes(R, 1, 2)
             ok &= self._in_plane(z, diff[:, self.planar], d[:, self.planar])
         return (lengths, ok, self._sides(diff, d)) if sides else (lengths, ok)
+
+    def actuator_values(self, T: np.ndarray, x0: np.ndarray):
+        """Where ``values_suffice``: the lengths ``solve`` gives platform pose ``T`` (None
+        where it refuses the pose) and the pose's ``sides``."""
+        lengths, ok, sides = self.lengths_many(T[None], sides=True)
+        return (lengths[0] if ok[0] else None), sides
 
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:
@@ -598,12 +611,59 @@ class CrankLegs:
         self._lo, self._hi = kin.lo.tolist(), kin.hi.tolist()
         self._periodic = kin.periodic.tolist()
         self.groups = self._groups(self.shapes, self.oriented, kin)
+        # Where the crank angles alone answer a point target (``actuator_values``): every
+        # leg's joints have a closed form here and turn freely, its elbow hinge is parallel
+        # to its crank, and no end hinge's angle must fit the platform's orientation.  Then
+        # what ``_joints`` checks does not depend on the crank angle: that the platform is
+        # turned as a parallelogram allows (R·``_frame_axis`` along ``_turn``) and that a hinge
+        # leg's rod end lies in its elbow's plane (``_turn``·(end − base) = ``_plane``).
+        e_b = np.eye(3)[[shape["elbow"]["axis"] if shape else 0 for shape in self.shapes]]
+        along = np.einsum("lij,lj,li->l", self.C1[:, :3, :3], e_b, a)  # ±1 where parallel
+        free = self.groups is not None and bool(
+            np.all(kin.periodic[np.concatenate([g["rows"].ravel() for g in self.groups])])
+        )
+        self.values_suffice = bool(
+            free
+            and np.all(np.abs(np.abs(along) - 1.0) < 1e-12)
+            and all(
+                shape["kind"] == "parallelogram" or shape["end"] is None or not known
+                for shape, known in zip(self.shapes, self.oriented)
+            )
+        )
+        if self.values_suffice:  # the numbers ``actuator_values`` checks with, as floats
+            turn = (along[:, None] * np.einsum("lij,lj->li", self.M0[:, :3, :3], a)).tolist()
+            frame_axis = np.einsum("lij,lj->li", self.leg_frame, e_b).tolist()
+            plane = (along * (a * c1).sum(1) + (self.rod_vector * e_b).sum(1)).tolist()
+            kinds = [shape["kind"] for shape in self.shapes]
+            self._hinge_floats = [
+                (k, turn[k], plane[k], 1e-9 * max(1.0, float(self.rod[k])))
+                for k in range(len(legs))
+                if kinds[k] != "parallelogram"
+            ]
+            self._parallelogram_floats = [
+                (turn[k], frame_axis[k]) for k in range(len(legs)) if kinds[k] == "parallelogram"
+            ]
         # The platform position's motions on which the rods' Jacobian is square (``sides``):
         # all three for three legs, the plane square to the crank axes for two parallel ones.
         self.side_basis = np.eye(3) if len(legs) == 3 else None
         if len(legs) == 2:
             plane = _plane_basis(np.einsum("lij,lj->li", self.M0[:, :3, :3], a))
             self.side_basis = None if plane is None else plane.T
+        self._basis_floats = [] if self.side_basis is None else self.side_basis.T.tolist()
+        # Per leg, for ``_cranks``: g, o, M0's rotation, the crank's circle, rod², variable.
+        self._floats = list(
+            zip(
+                self.g.tolist(),
+                self.M0[:, :3, 3].tolist(),
+                self.M0[:, :3, :3].tolist(),
+                self.c_par.tolist(),
+                self.c_perp.tolist(),
+                self.c_side.tolist(),
+                self.c1_sq.tolist(),
+                (self.rod**2).tolist(),
+                self.actuators.tolist(),
+            )
+        )
 
     def _groups(self, shapes, oriented, kin) -> list[dict] | None:
         """The legs whose joints are solved alike, grouped (one shape, the same axes), with
@@ -643,7 +703,7 @@ class CrankLegs:
         """World positions of the elbows at crank angles ``theta`` (..., L): (..., L, 3)."""
         local = self.c_par + np.cos(theta)[..., None] * self.c_perp
         local = local + np.sin(theta)[..., None] * self.c_side
-        return np.einsum("lij,...lj->...li", self.M0[:, :3, :3], local) + self.M0[:, :3, 3]
+        return (self.M0[:, :3, :3] @ local[..., None])[..., 0] + self.M0[:, :3, 3]
 
     batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
 
@@ -661,20 +721,76 @@ class CrankLegs:
         solve's latency); ``solve_many`` is the same for arrays of poses
         (``tests/test_inverse_many.py`` holds them to one answer)."""
         kin = self.kin
-        ends = self.g @ T[:3, :3].T + T[:3, 3]
-        u = np.einsum("lji,lj->li", self.M0[:, :3, :3], ends - self.M0[:, :3, 3])
-        A = (u * self.c_perp).sum(1)
-        B = (u * self.c_side).sum(1)
-        C = 0.5 * ((u * u).sum(1) + self.c1_sq - self.rod**2) - (u * self.c_par).sum(1)
-        rho = np.hypot(A, B)
-        if np.any(np.abs(C) > rho * (1.0 + 1e-12) + 1e-15):
-            return None  # the sphere about the rod's end misses the elbow's circle
-        base = np.arctan2(B, A).tolist()
-        half = np.arccos(np.clip(C / np.where(rho > 0, rho, 1.0), -1.0, 1.0)).tolist()
+        found = self._cranks(T, x0, flip)
+        if found is None:
+            return None
+        theta, ends = found
+        i = self.actuators
         x = x0.copy()
-        theta = []
-        for k, var in enumerate(self.actuators.tolist()):
-            options = [(base[k] + half[k],), (base[k] - half[k],)]
+        x[i] = theta
+        target = T[:3, 3].copy() if self.point_task else T
+        if self._joints(T, theta, ends, x0, x) and kin.mismatch(x, target) < 10 * kin.tol:
+            return x
+        x, _, ok = kin._solve_planned(x, target, fixed=i)  # shapes without a closed form
+        return x if ok else None
+
+    def actuator_values(self, T: np.ndarray, x0: np.ndarray):
+        """Where ``values_suffice``: the crank angles ``solve`` gives a point target's
+        platform pose ``T`` (None where it refuses the pose), and the pose's ``sides``; the
+        joints' angles are not solved (``tests/test_crank_legs.py`` holds the two to one
+        answer).  Plain floats."""
+        found = self._cranks(T, x0)
+        if found is None:
+            return None, None
+        theta, ends = found
+        for k, turn, plane, tol in self._hinge_floats:  # each rod's end in its hinge's plane
+            o = self._floats[k][1]
+            height = _dot([ends[k][0] - o[0], ends[k][1] - o[1], ends[k][2] - o[2]], turn)
+            if abs(height - plane) > tol:
+                return None, None
+        R = T[:3, :3].tolist()
+        for turn, f in self._parallelogram_floats:  # the platform turned as they let it
+            w = [R[i][0] * f[0] + R[i][1] * f[1] + R[i][2] * f[2] for i in range(3)]
+            off = [turn[1] * w[2] - turn[2] * w[1], turn[2] * w[0] - turn[0] * w[2]]
+            off.append(turn[0] * w[1] - turn[1] * w[0])  # the sine between: at most 1e-9
+            if max(map(abs, off)) > 1e-9 or _dot(turn, w) <= 0.0:
+                return None, None
+        if self.side_basis is None:
+            return np.array(theta), None
+        rows, scale = [], 1.0
+        for k, th in enumerate(theta):
+            _, o, M, c_par, c_perp, c_side = self._floats[k][:6]
+            c, s = math.cos(th), math.sin(th)
+            local = [c_par[i] + c * c_perp[i] + s * c_side[i] for i in range(3)]
+            rod = [ends[k][i] - o[i] - _dot(M[i], local) for i in range(3)]  # end − elbow
+            rows.append([_dot(rod, e) for e in self._basis_floats])
+            scale *= math.sqrt(_dot(rod, rod))
+        if len(rows) == 2:
+            det = rows[0][0] * rows[1][1] - rows[0][1] * rows[1][0]
+        else:
+            (a, b, c) = rows
+            det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            det += a[2] * (b[0] * c[1] - b[1] * c[0])
+        side = (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0  # as ``_sides``
+        return np.array(theta), np.array([side])
+
+    def _cranks(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()):
+        """``solve``'s crank angles for platform pose ``T`` and the rods' ends (lists, in the
+        order of ``actuators``), or None where a crank cannot reach.  Plain floats."""
+        R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
+        theta, ends = [], []
+        for k, (g, o, M, c_par, c_perp, c_side, c1_sq, rod_sq, var) in enumerate(self._floats):
+            end = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] for i in range(3)]
+            d = [end[0] - o[0], end[1] - o[1], end[2] - o[2]]
+            u = [M[0][i] * d[0] + M[1][i] * d[1] + M[2][i] * d[2] for i in range(3)]  # M0ᵀ·d
+            A, B = _dot(u, c_perp), _dot(u, c_side)
+            C = 0.5 * (_dot(u, u) + c1_sq - rod_sq) - _dot(u, c_par)
+            rho = math.hypot(A, B)
+            if abs(C) > rho * (1.0 + 1e-12) + 1e-15:
+                return None  # the sphere about the rod's end misses the elbow's circle
+            base = math.atan2(B, A)
+            half = math.acos(min(1.0, max(-1.0, C / rho if rho > 0 else C)))
+            options = [(base + half,), (base - half,)]
             chosen = self._pick(options, x0, [var])
             if chosen is not None and k in flip:  # the other crank angle, if it fits
                 near_first = abs(math.remainder(chosen[0] - options[0][0], 2 * math.pi)) < 1e-8
@@ -683,13 +799,8 @@ class CrankLegs:
             if chosen is None:
                 return None  # the crank angle(s) outside the motor's limits
             theta += chosen
-        i = self.actuators
-        x[i] = theta
-        target = T[:3, 3].copy() if self.point_task else T
-        if self._joints(T, theta, ends, x0, x) and kin.mismatch(x, target) < 10 * kin.tol:
-            return x
-        x, _, ok = kin._solve_planned(x, target, fixed=i)  # shapes without a closed form
-        return x if ok else None
+            ends.append(end)
+        return theta, ends
 
     def _joints(self, T, theta, ends, x0, x) -> bool:
         """Each leg's passive angles in closed form, into ``x``, nearest ``x0`` inside their
@@ -819,7 +930,14 @@ class CrankLegs:
         on; None where the rods' Jacobian is not square (``side_basis``)."""
         if self.side_basis is None:
             return None
-        ends = np.einsum("bij,lj->bli", T[:, :3, :3], self.g) + T[:, None, :3, 3]
+        return self._sides(
+            np.einsum("bij,lj->bli", T[:, :3, :3], self.g) + T[:, None, :3, 3], theta
+        )
+
+    def _sides(self, ends: np.ndarray, theta: np.ndarray) -> np.ndarray | None:
+        """``sides`` from the rods' ends (B, L, 3) and the crank angles."""
+        if self.side_basis is None:
+            return None
         rods = ends - self.elbows(theta)
         return _sides(rods @ self.side_basis, np.prod(np.sqrt((rods * rods).sum(2)), axis=1))
 
@@ -853,6 +971,7 @@ class PointLegs:
     """
 
     exact = True  # the lengths are the distances: nothing else reaches the point
+    values_suffice = False  # (``solve`` also points the base angles: theirs may refuse)
     batched = True
     beyond = _beyond_reach
     # Point targets only: a 4x4 target's orientation is for the idle turns at the point,
