@@ -84,7 +84,7 @@ def bench(stem: str, count: int):
     kin, configs = random_configurations(stem, count, seed=11)
     robot = mod.Robot()
     home = robot._x.copy()
-    ik_times, fk_times, ok = [], [], 0
+    ik_times, fk_times, move_times, ok = [], [], [], 0
     for x in configs:
         T = kin.pose(x)
         target = T[:3, 3].copy() if a.mobility.task == "position" else T
@@ -103,6 +103,13 @@ def bench(stem: str, count: int):
         if a.mobility.task == "pose":
             err = max(err, np.max(np.abs(pose[:3, :3] - T[:3, :3])))
         ok += err < 1e-6
+        robot._x = home.copy()
+        t0 = time.perf_counter()
+        try:  # inverse, the check that the motors moved straight get there, and the drive
+            robot.move(target)
+        except mod.Unreachable:
+            pass
+        move_times.append(time.perf_counter() - t0)
     track = tracking(mod, a.mobility.task)
     batch_us, batch_ok, batch_n = batched(mod, kin, configs, a.mobility.task)
     return {
@@ -115,6 +122,7 @@ def bench(stem: str, count: int):
         "ik_p90_us": percentile(ik_times, 90) * 1e6,
         "fk_median_us": statistics.median(fk_times) * 1e6 if fk_times else float("nan"),
         "fk_p90_us": percentile(fk_times, 90) * 1e6 if fk_times else float("nan"),
+        "move_median_us": statistics.median(move_times) * 1e6,
         "success": ok / len(configs),
         "n": len(configs),
     }
@@ -128,16 +136,17 @@ def main() -> None:
     rows = [bench(stem, args.count) for stem in (args.only or EXAMPLES)]
     print(
         "| robot | IK median µs | IK p90 µs | FK median µs | FK p90 µs | success |"
-        " IK tracking, median µs | IK batched, µs per target (success) |"
+        " move median µs | IK tracking, median µs | IK batched, µs per target (success) |"
         " paper IK LS ms | paper IK CCD ms | paper FK ms |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         p = paper_row(r["robot"])
         print(
             f"| {r['robot']} | {r['ik_median_us']:.0f} | {r['ik_p90_us']:.0f} | "
             f"{r['fk_median_us']:.0f} | {r['fk_p90_us']:.0f} | {100 * r['success']:.1f} % "
-            f"(n={r['n']}) | {r['track_ik_median_us']:.0f} | {r['batch_us']:.0f}"
+            f"(n={r['n']}) | {r['move_median_us']:.0f} | {r['track_ik_median_us']:.0f} |"
+            f" {r['batch_us']:.0f}"
             f" ({100 * r['batch_success']:.1f} %, n={r['batch_n']}) |"
             f" {p.get('ik_least_squares_ms', '-')} | {p.get('ik_ccd_ms', '-')} | "
             f"{p.get('fk_dreal_ms', '-')} |"
