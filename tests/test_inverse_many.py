@@ -167,3 +167,31 @@ def test_sides_are_the_sign_of_the_leg_lengths_jacobian(stem):
         assert side == _finite_difference_sign(lengths, 3 if planar else 6)
         seen.add(side)
     assert seen == {-1.0, 1.0}
+
+
+@pytest.mark.parametrize("stem", ["gough_stewart", "planar_3rpr", "cable_robot"])
+def test_one_pose_in_plain_floats_is_the_batched_lengths(stem):
+    """``actuator_values`` (one pose, plain floats) gives ``lengths_many``'s lengths, refusals
+    and sides on 600 random poses: near home, far out of the legs' strokes, and for the
+    planar legs lifted off or tilted out of their plane."""
+    mod = controller_module(stem)
+    robot = mod.Robot()
+    legs, home = robot._kin.legs, robot.pose
+    rng = np.random.default_rng(8)
+    refused = 0
+    for k in range(600):
+        T = home.copy()
+        T[:3, :3] = mod.axis_angle_matrix(rng.normal(size=3) * 0.4) @ home[:3, :3]
+        T[:3, 3] += rng.normal(size=3) * (0.1 if k % 4 else 1.0)
+        if stem == "planar_3rpr" and k % 3:  # in the plane, or just off it
+            T[:3, :3] = mod.axis_angle_matrix(np.array([0.0, 0.0, rng.normal()])) @ home[:3, :3]
+            T[2, 3] = home[2, 3] + (0.0 if k % 3 == 1 else 1e-6)
+        one, side = legs.actuator_values(T, robot._x)
+        lengths, ok, sides = legs.lengths_many(T[None], sides=True)
+        assert (one is not None) == bool(ok[0])
+        if one is None:
+            refused += 1
+            continue
+        assert np.max(np.abs(one - lengths[0])) < 1e-12
+        assert (side is None) == (sides is None) and (side is None or side[0] == sides[0])
+    assert 20 < refused < 580

@@ -229,6 +229,16 @@ class DistanceLegs:
                 self.side_basis = np.zeros((6, 3))
                 self.side_basis[:3, :2] = plane.T
                 self.side_basis[3:, 2] = normals[0] / np.linalg.norm(normals[0])
+        # Per leg, for ``actuator_values``: g, the base point, the length's limits with the
+        # slack ``_stroke`` allows and without, and a planar leg's hinge axis and end z.
+        lo, hi = kin.lo[self.actuators].tolist(), kin.hi[self.actuators].tolist()
+        normal = dict(zip(self.planar.tolist(), self.plane_normals.tolist()))
+        end_z = dict(zip(self.planar.tolist(), self.plane_z.tolist()))
+        self._floats = [
+            (g, o, max(lo[k] - LIMIT_SLACK, 1e-12), hi[k] + LIMIT_SLACK, lo[k], hi[k])
+            + (normal.get(k), end_z.get(k))
+            for k, (g, o) in enumerate(zip(self.g.tolist(), self.o0.tolist()))
+        ]
         self._o0_cross = np.zeros((len(self.legs), 3, 3))  # o0 × v = _o0_cross @ v
         self._o0_cross[:, [2, 0, 1], [1, 2, 0]] = self.o0
         self._o0_cross[:, [1, 2, 0], [2, 0, 1]] = -self.o0
@@ -403,9 +413,35 @@ class DistanceLegs:
 
     def actuator_values(self, T: np.ndarray, x0: np.ndarray):
         """Where ``values_suffice``: the lengths ``solve`` gives platform pose ``T`` (None
-        where it refuses the pose) and the pose's ``sides``."""
-        lengths, ok, sides = self.lengths_many(T[None], sides=True)
-        return (lengths[0] if ok[0] else None), sides
+        where it refuses the pose) and the pose's ``sides`` -- ``lengths_many`` for one pose,
+        in plain floats (numpy's per-call cost is most of it on a few legs;
+        ``tests/test_inverse_many.py`` holds the two to one answer)."""
+        R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
+        lengths, rows, scale = [], [], 1.0
+        for g, o, low, high, lo, hi, n, z in self._floats:
+            d = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] - o[i] for i in range(3)]
+            length = math.sqrt(_dot(d, d))
+            if not low <= length <= high:
+                return None, None
+            if n is not None:  # a planar leg: its slide in the hinges' plane, z axes agreeing
+                if abs(_dot(d, n)) > 1e-9 * max(length, 1.0):
+                    return None, None
+                if abs(sum(_dot(R[i], z) * n[i] for i in range(3)) - 1.0) > 1e-9:
+                    return None, None
+            lengths.append(min(max(length, lo), hi))
+            moment = [
+                o[1] * d[2] - o[2] * d[1],
+                o[2] * d[0] - o[0] * d[2],
+                o[0] * d[1] - o[1] * d[0],
+            ]
+            rows.append(d + moment)  # as ``_sides``
+            scale *= length
+        if self.side_basis is None:
+            return np.array(lengths), None
+        J = np.array(rows) @ self.side_basis if self.planar.size else np.array(rows)
+        det = float(np.linalg.det(J))
+        side = (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0  # as ``_sides``
+        return np.array(lengths), np.array([side])
 
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:
