@@ -3,8 +3,11 @@ draw reachable targets without using the IK under test."""
 
 from __future__ import annotations
 
+import atexit
 import importlib.util
+import shutil
 import sys
+import tempfile
 from functools import cache
 from pathlib import Path
 
@@ -36,9 +39,18 @@ def analysis(stem: str):
 
 
 @cache
-def controller_module(stem: str, tmp: str = "/tmp/mperl-test-controllers"):
+def _controllers() -> str:
+    """This process's folder for generated controllers (its own: runs side by side, or one
+    after a change, never read each other's), removed at exit."""
+    folder = tempfile.mkdtemp(prefix="mperl-test-controllers-")
+    atexit.register(shutil.rmtree, folder, True)
+    return folder
+
+
+@cache
+def controller_module(stem: str, tmp: str | None = None):
     """Generate ``<stem>.py`` and import it the way a user would."""
-    return import_controller(analysis(stem), tmp, "gen")
+    return import_controller(analysis(stem), tmp or _controllers(), "gen")
 
 
 def import_controller(a, tmp: str, prefix: str):

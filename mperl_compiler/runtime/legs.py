@@ -686,6 +686,9 @@ class CrankLegs:
             plane = _plane_basis(np.einsum("lij,lj->li", self.M0[:, :3, :3], a))
             self.side_basis = None if plane is None else plane.T
         self._basis_floats = [] if self.side_basis is None else self.side_basis.T.tolist()
+        self._crank_limits = [  # ``_pick``'s lo, hi, periodic for each crank
+            ([self._lo[i]], [self._hi[i]], [self._periodic[i]]) for i in self.actuators.tolist()
+        ]
         # Per leg, for ``_cranks``: g, o, M0's rotation, the crank's circle, rod², variable.
         self._floats = list(
             zip(
@@ -797,10 +800,12 @@ class CrankLegs:
         for k, th in enumerate(theta):
             _, o, M, c_par, c_perp, c_side = self._floats[k][:6]
             c, s = math.cos(th), math.sin(th)
-            local = [c_par[i] + c * c_perp[i] + s * c_side[i] for i in range(3)]
-            rod = [ends[k][i] - o[i] - _dot(M[i], local) for i in range(3)]  # end − elbow
-            rows.append([_dot(rod, e) for e in self._basis_floats])
-            scale *= math.sqrt(_dot(rod, rod))
+            l0, l1, l2 = (c_par[i] + c * c_perp[i] + s * c_side[i] for i in range(3))
+            rod = [
+                ends[k][i] - o[i] - (M[i][0] * l0 + M[i][1] * l1 + M[i][2] * l2) for i in range(3)
+            ]
+            scale *= math.sqrt(rod[0] * rod[0] + rod[1] * rod[1] + rod[2] * rod[2])
+            rows.append(rod if len(theta) == 3 else [_dot(rod, e) for e in self._basis_floats])
         if len(rows) == 2:
             det = rows[0][0] * rows[1][1] - rows[0][1] * rows[1][0]
         else:
@@ -818,20 +823,23 @@ class CrankLegs:
         for k, (g, o, M, c_par, c_perp, c_side, c1_sq, rod_sq, var) in enumerate(self._floats):
             end = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] for i in range(3)]
             d = [end[0] - o[0], end[1] - o[1], end[2] - o[2]]
-            u = [M[0][i] * d[0] + M[1][i] * d[1] + M[2][i] * d[2] for i in range(3)]  # M0ᵀ·d
-            A, B = _dot(u, c_perp), _dot(u, c_side)
-            C = 0.5 * (_dot(u, u) + c1_sq - rod_sq) - _dot(u, c_par)
+            u0, u1, u2 = (M[0][i] * d[0] + M[1][i] * d[1] + M[2][i] * d[2] for i in range(3))
+            A = u0 * c_perp[0] + u1 * c_perp[1] + u2 * c_perp[2]  # (M0ᵀ·d written out)
+            B = u0 * c_side[0] + u1 * c_side[1] + u2 * c_side[2]
+            C = 0.5 * (u0 * u0 + u1 * u1 + u2 * u2 + c1_sq - rod_sq)
+            C -= u0 * c_par[0] + u1 * c_par[1] + u2 * c_par[2]
             rho = math.hypot(A, B)
             if abs(C) > rho * (1.0 + 1e-12) + 1e-15:
                 return None  # the sphere about the rod's end misses the elbow's circle
             base = math.atan2(B, A)
             half = math.acos(min(1.0, max(-1.0, C / rho if rho > 0 else C)))
             options = [(base + half,), (base - half,)]
-            chosen = self._pick(options, x0, [var])
+            near, limits = [float(x0[var])], self._crank_limits[k]
+            chosen = _pick(options, near, *limits)
             if chosen is not None and k in flip:  # the other crank angle, if it fits
                 near_first = abs(math.remainder(chosen[0] - options[0][0], 2 * math.pi)) < 1e-8
                 other = options[1] if near_first else options[0]
-                chosen = self._pick([other], x0, [var])
+                chosen = _pick([other], near, *limits)
             if chosen is None:
                 return None  # the crank angle(s) outside the motor's limits
             theta += chosen
