@@ -257,6 +257,7 @@ def test_sides_are_the_sign_of_the_rods_jacobian(tmp_path):
         side = legs.sides(T[None], theta[None])[0]
         expected = _finite_difference_sign(lengths, 3)
         assert side == expected
+        assert legs.side(T, theta) == side  # one configuration, plain floats
         seen.add(side)
     assert seen == {-1.0, 1.0}
     assert kin.legs.sides(home[None], a.home[None, legs.actuators])[0] != 0.0
@@ -282,3 +283,36 @@ def test_a_point_across_the_deltas_singularity_is_refused(tmp_path):
     np.testing.assert_allclose(robot.forward(dict(zip(robot.actuators, theta))), home, atol=1e-9)
     with pytest.raises(mod.Unreachable):
         robot.inverse(mirrored)
+
+
+def test_a_five_bars_sides_are_the_sign_of_its_rods_jacobian(tmp_path):
+    """The five-bar's two rods meet in the pen point, in the plane square to the cranks:
+    ``sides`` against the determinant of the rod lengths' derivative along that plane's
+    two directions (``side_basis``), by finite differences of |p − elbow| with the elbows
+    worked out here from the source's numbers."""
+    a, mod = _compile(tmp_path, "fivebar_s", FIVE_BAR)
+    robot = mod.Robot()
+    legs = robot._kin.legs
+    e1, e2 = legs.side_basis.T
+    rng = np.random.default_rng(6)
+    seen = set()
+    for _ in range(60):
+        p = np.array([rng.uniform(0.0, 1.5), rng.uniform(-1.0, 1.5), 0.0])
+        theta = rng.uniform(-math.pi, math.pi, 2)
+        elbows = np.array(
+            [
+                (0.8 * math.cos(theta[0]), 0.8 * math.sin(theta[0]), 0.0),
+                (1.5 - 0.9 * math.cos(theta[1]), -0.9 * math.sin(theta[1]), 0.0),
+            ]
+        )
+
+        def lengths(d, p=p, elbows=elbows):
+            return np.linalg.norm(p + d[0] * e1 + d[1] * e2 - elbows, axis=1)
+
+        T = robot.pose.copy()
+        T[:3, 3] = p
+        side = legs.sides(T[None], theta[None])[0]
+        assert side == _finite_difference_sign(lengths, 2)
+        assert legs.side(T, theta) == side
+        seen.add(side)
+    assert seen == {-1.0, 1.0}

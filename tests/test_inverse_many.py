@@ -165,6 +165,7 @@ def test_sides_are_the_sign_of_the_leg_lengths_jacobian(stem):
 
         side = legs.sides(T[None], None)[0]
         assert side == _finite_difference_sign(lengths, 3 if planar else 6)
+        assert legs.side(T, None) == side  # one pose, plain floats
         seen.add(side)
     assert seen == {-1.0, 1.0}
 

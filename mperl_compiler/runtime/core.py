@@ -694,10 +694,7 @@ class Kinematics:
         key = x0.tobytes()
         if self._memo is None or self._memo[0] != key:
             T = self.pose(x0)
-            side = None
-            if self.legs is not None and hasattr(self.legs, "sides"):
-                sides = self.legs.sides(T[None], x0[None, self.legs.actuators])
-                side = None if sides is None else float(sides[0])
+            side = None if self.legs is None else self.legs.side(T, x0[self.legs.actuators])
             self._memo = (key, T, side)
         return self._memo[1].copy(), self._memo[2]
 

@@ -443,6 +443,13 @@ class DistanceLegs:
         side = (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0  # as ``_sides``
         return np.array(lengths), np.array([side])
 
+    def side(self, T: np.ndarray, lengths: np.ndarray) -> float | None:
+        """``sides`` of one platform pose ``T`` (plain floats where its legs reach it)."""
+        if self.side_basis is None:
+            return None
+        side = self.actuator_values(T, None)[1]
+        return float((self.sides(T[None], None) if side is None else side)[0])
+
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:
         """The map from length errors to the pose step: ``J⁻¹`` for six legs, the
@@ -794,8 +801,20 @@ class CrankLegs:
             off.append(turn[0] * w[1] - turn[1] * w[0])  # the sine between: at most 1e-9
             if max(map(abs, off)) > 1e-9 or _dot(turn, w) <= 0.0:
                 return None, None
+        side = self._float_side(theta, ends)
+        return np.array(theta), (None if side is None else np.array([side]))
+
+    def side(self, T: np.ndarray, theta: np.ndarray) -> float | None:
+        """``sides`` of one configuration (platform pose ``T``, crank angles ``theta``),
+        plain floats."""
+        R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
+        ends = [[_dot(R[i], g) + p[i] for i in range(3)] for g in self.g.tolist()]
+        return self._float_side(theta.tolist(), ends)
+
+    def _float_side(self, theta: list, ends: list) -> float | None:
+        """``_sides`` of one configuration from its crank angles and rod ends (lists)."""
         if self.side_basis is None:
-            return np.array(theta), None
+            return None
         rows, scale = [], 1.0
         for k, th in enumerate(theta):
             _, o, M, c_par, c_perp, c_side = self._floats[k][:6]
@@ -812,8 +831,7 @@ class CrankLegs:
             (a, b, c) = rows
             det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
             det += a[2] * (b[0] * c[1] - b[1] * c[0])
-        side = (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0  # as ``_sides``
-        return np.array(theta), np.array([side])
+        return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0  # as ``_sides``
 
     def _cranks(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()):
         """``solve``'s crank angles for platform pose ``T`` and the rods' ends (lists, in the
@@ -1037,6 +1055,11 @@ class PointLegs:
             return None
         v = T[:, None, :3, 3] - self.o0
         return _sides(v, np.prod(np.sqrt((v * v).sum(2)), axis=1))
+
+    def side(self, T: np.ndarray, lengths: np.ndarray) -> float | None:
+        """``sides`` of one configuration."""
+        sides = self.sides(T[None], None)
+        return None if sides is None else float(sides[0])
 
     def solve(self, T: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
         """All leg variables putting the point at ``T``'s position, angles nearest ``x0``'s;
