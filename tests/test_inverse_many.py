@@ -194,5 +194,5 @@ def test_one_pose_in_plain_floats_is_the_batched_lengths(stem):
             refused += 1
             continue
         assert np.max(np.abs(one - lengths[0])) < 1e-12
-        assert (side is None) == (sides is None) and (side is None or side[0] == sides[0])
+        assert (side is None) == (sides is None) and (side is None or side == sides[0])
     assert 20 < refused < 580

@@ -666,7 +666,7 @@ class Kinematics:
             return None
         T = self._target_pose(x0, target)
         if legs.values_suffice and (legs.exact or target.shape == (3,)):
-            values, sides = legs.actuator_values(T, x0)
+            values, side = legs.actuator_values(T, x0)
             if values is None:
                 return None
             x = x0.copy()
@@ -675,8 +675,10 @@ class Kinematics:
             x = legs.solve(T, x0)
             if not self._legs_reach(x, target):
                 return None
-            sides = legs.sides(T[None], x[None, legs.actuators])
-        return None if self._across(x0, sides).any() else x
+            side = legs.side(T, x[legs.actuators])
+        here = self._here(x0)[1]
+        across = side is not None and (side != here or side == 0.0)  # as ``_across``
+        return None if across else x
 
     def _across(self, x0: np.ndarray, sides: np.ndarray | None) -> np.ndarray:
         """Per configuration of the closed-form legs with these ``sides`` (theirs, of B

@@ -413,7 +413,8 @@ class DistanceLegs:
 
     def actuator_values(self, T: np.ndarray, x0: np.ndarray):
         """Where ``values_suffice``: the lengths ``solve`` gives platform pose ``T`` (None
-        where it refuses the pose) and the pose's ``sides`` -- ``lengths_many`` for one pose,
+        where it refuses the pose) and the pose's side (``sides``; a float, or None where
+        the legs cannot tell) -- ``lengths_many`` for one pose,
         in plain floats (numpy's per-call cost is most of it on a few legs;
         ``tests/test_inverse_many.py`` holds the two to one answer)."""
         R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
@@ -441,14 +442,14 @@ class DistanceLegs:
         J = np.array(rows) @ self.side_basis if self.planar.size else np.array(rows)
         det = float(np.linalg.det(J))
         side = (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0  # as ``_sides``
-        return np.array(lengths), np.array([side])
+        return np.array(lengths), side
 
     def side(self, T: np.ndarray, lengths: np.ndarray) -> float | None:
         """``sides`` of one platform pose ``T`` (plain floats where its legs reach it)."""
         if self.side_basis is None:
             return None
         side = self.actuator_values(T, None)[1]
-        return float((self.sides(T[None], None) if side is None else side)[0])
+        return float(self.sides(T[None], None)[0]) if side is None else side
 
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:
@@ -782,7 +783,8 @@ class CrankLegs:
 
     def actuator_values(self, T: np.ndarray, x0: np.ndarray):
         """Where ``values_suffice``: the crank angles ``solve`` gives a point target's
-        platform pose ``T`` (None where it refuses the pose), and the pose's ``sides``; the
+        platform pose ``T`` (None where it refuses the pose), and the pose's side (``sides``:
+        a float, or None); the
         joints' angles are not solved (``tests/test_crank_legs.py`` holds the two to one
         answer).  Plain floats."""
         found = self._cranks(T, x0)
@@ -801,8 +803,7 @@ class CrankLegs:
             off.append(turn[0] * w[1] - turn[1] * w[0])  # the sine between: at most 1e-9
             if max(map(abs, off)) > 1e-9 or _dot(turn, w) <= 0.0:
                 return None, None
-        side = self._float_side(theta, ends)
-        return np.array(theta), (None if side is None else np.array([side]))
+        return np.array(theta), self._float_side(theta, ends)
 
     def side(self, T: np.ndarray, theta: np.ndarray) -> float | None:
         """``sides`` of one configuration (platform pose ``T``, crank angles ``theta``),
