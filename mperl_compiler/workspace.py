@@ -26,7 +26,7 @@ each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
   ``Kinematics.min_singular_value`` (computed here for the whole batch at once, by the same
   definition).  Points that cannot be solved are unreachable (``msv`` None).
 * **the controller's verdict** — a point counts as reachable exactly where ``Robot()``'s
-  ``inverse`` from home reaches it, and is measured at the configuration that gives: a
+  ``move`` from home reaches it, and is measured at the configuration that gives: a
   closed-form arm's solution nearest home; where the robot has closed-form legs, their
   solution in home's assembly mode (the continuation can cross a singular curve into
   another mode, which the controller refuses); a solution found by continuation is kept
@@ -343,7 +343,7 @@ def _solve_waves(
 
 
 def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver, rng) -> None:
-    """Each point's verdict made the controller's (``Robot().inverse`` from home), in place:
+    """Each point's verdict made the controller's (``Robot().move`` from home), in place:
     where closed-form legs answer, their solution in home's assembly mode (exact legs that
     do not answer: unreachable); a solution the continuation found elsewhere only where it
     is in home's assembly mode (it may have crossed a singular curve); and, where a point

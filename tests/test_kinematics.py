@@ -265,8 +265,8 @@ def test_stewart_mirror_pose_is_another_assembly_mode():
         ]
     )
     assert np.allclose(mirrored, robot._x[act], atol=1e-12)
-    with pytest.raises(mod.Unreachable, match="another assembly mode"):
-        robot.inverse(mirror)
+    with pytest.raises(mod.Unreachable, match="across a singularity"):
+        robot.inverse(mirror)  # (its legs' Jacobian has the other sign)
     np.testing.assert_allclose(robot.forward(robot.inverse(T)), T, atol=1e-9)
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from mperl_compiler import pipeline
 from mperl_compiler.frontend import load
-from tests.robots import import_controller
+from tests.robots import controller_module, import_controller
 
 ARM = """R0 = Revolute(yaw in (-2, 2), actuated)
 R1 = Revolute(yaw in (-2.5, 2.5), actuated)
@@ -109,3 +109,27 @@ def test_a_point_out_of_a_platforms_reach_is_refused_at_once(tmp_path):
             robot.inverse(target)
         assert caught.value.residual == pytest.approx(bound, abs=1e-9)
         assert "out of the legs' reach: at least" in str(caught.value)
+
+
+def test_a_step_across_the_legs_singularity_is_not_taken():
+    """On the example 3-RPR, a pose on the other side of its legs' singularity from home
+    (the determinant of the legs' Jacobian has the other sign) whose lengths the 15 %
+    steps of the motors used to jump to: ``inverse`` and ``move`` refuse it, saying why,
+    and ``forward`` of its lengths from home does not land on it either."""
+    mod = controller_module("planar_3rpr")
+    robot = mod.Robot()
+    c, s = 0.826071845746, 0.563564819401
+    target = np.array(
+        [[c, -s, 0, 0.294074424361], [s, c, 0, 0.348952506295], [0, 0, 1, 0], [0, 0, 0, 1]]
+    )
+    legs = robot._kin.legs
+    assert legs.side(robot.pose, None) == -legs.side(target, None) != 0.0  # the premise
+    for method in (robot.inverse, robot.move):
+        with pytest.raises(mod.Unreachable, match="across a singularity"):
+            method(target)
+    values = dict(zip(robot.actuators, legs.lengths(target)))
+    try:
+        reached = robot.forward(values)
+    except mod.AssemblyError:
+        return
+    assert np.max(np.abs(reached - target)) > 1e-3

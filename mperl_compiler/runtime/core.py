@@ -661,24 +661,34 @@ class Kinematics:
         assembly of it to be in, only the question of the way there.  None where the legs
         do not answer, or where ``target`` lies across a singularity from ``x0``
         (``_across``): then ``solve_target`` decides, and explains."""
+        x, across = self._closed_form(x0, target)
+        return None if across else x
+
+    def lies_across(self, x0: np.ndarray, target: np.ndarray) -> bool:
+        """Whether the closed-form legs reach ``target`` only on the other side of their
+        singularities from ``x0`` (``solve_actuators`` refuses it for that)."""
+        x, across = self._closed_form(x0, target)
+        return x is not None and across
+
+    def _closed_form(self, x0: np.ndarray, target: np.ndarray):
+        """``solve_actuators``' answer before the side check, and whether it lies across."""
         legs = self.legs
         if legs is None or self.solver != "lm" or not (legs.posed or target.shape == (3,)):
-            return None
+            return None, False
         T = self._target_pose(x0, target)
         if legs.values_suffice and (legs.exact or target.shape == (3,)):
             values, side = legs.actuator_values(T, x0)
             if values is None:
-                return None
+                return None, False
             x = x0.copy()
             x[legs.actuators] = values
         else:
             x = legs.solve(T, x0)
             if not self._legs_reach(x, target):
-                return None
+                return None, False
             side = legs.side(T, x[legs.actuators])
         here = self._here(x0)[1]
-        across = side is not None and (side != here or side == 0.0)  # as ``_across``
-        return None if across else x
+        return x, side is not None and (side != here or side == 0.0)  # as ``_across``
 
     def _across(self, x0: np.ndarray, sides: np.ndarray | None) -> np.ndarray:
         """Per configuration of the closed-form legs with these ``sides`` (theirs, of B
@@ -693,12 +703,12 @@ class Kinematics:
     def _here(self, x0: np.ndarray):
         """``x0``'s end-effector pose and (with closed-form legs) their ``sides`` there, kept
         while ``x0`` is the configuration asked about (a robot's current state); copies."""
-        key = x0.tobytes()
-        if self._memo is None or self._memo[0] != key:
+        key, memo = x0.tobytes(), self._memo  # (read once: another thread may replace it)
+        if memo is None or memo[0] != key:
             T = self.pose(x0)
             side = None if self.legs is None else self.legs.side(T, x0[self.legs.actuators])
-            self._memo = (key, T, side)
-        return self._memo[1].copy(), self._memo[2]
+            memo = self._memo = (key, T, side)
+        return memo[1].copy(), memo[2]
 
     def solve_target(
         self, x0: np.ndarray, target: np.ndarray, rng, restarts: int = 30, same_mode: bool = True
@@ -824,6 +834,7 @@ class Kinematics:
             n = np.clip(n, 1, 12).astype(int)
             T = np.repeat(self.pose(x0)[None], B, axis=0)
             ok = np.ones(B, dtype=bool)
+            side = legs.side(T[0], a0)  # each step must stay on it (as ``_follow_pose``)
             for k in range(1, int(n.max()) + 1):
                 idx = np.flatnonzero(ok & (k <= n))
                 last = k == n[idx]
@@ -831,6 +842,8 @@ class Kinematics:
                 lengths = a0 + (a1[idx] - a0) * frac
                 tol = np.where(last, self.tol, FOLLOW_TOL)
                 T[idx], _, good = legs.forward_many(T[idx], lengths, tol)
+                if side:
+                    good &= legs.sides(T[idx], lengths) == side
                 ok[idx[~good]] = False
         same = np.abs(T[:, :3, 3] - poses[:, :3, 3]).max(1) < SAME_POSE
         if self.task_rows.size != 3:
@@ -916,18 +929,26 @@ class Kinematics:
 
     def _follow_pose(self, T: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray | None:
         """The platform pose reached by changing the leg lengths from ``a0`` to ``a1`` in small
-        steps (halved where Newton fails), from pose ``T``; None if it cannot get there.  A
+        steps (halved where Newton fails or a step crosses the legs' singularities), from
+        pose ``T``; None if it cannot get there.  A
         redundant robot has no path in between (the lengths between two poses fit none):
         Newton from ``T`` at once."""
         if self.redundant:
             pose, _, ok = self.legs.forward(T, a1, self.tol)
             return pose if ok else None
 
-        def step(pose, lengths, last):
-            trial, _, ok = self.legs.forward(pose, lengths, self.tol if last else FOLLOW_TOL)
-            return trial, ok
+        legs = self.legs
 
-        T, ok = continuation(T, a0, a1, (self.hi - self.lo)[self.legs.actuators], step)
+        def step(state, lengths, last):
+            # A step that ends on the other side of the legs' singularities (``sides``) has
+            # jumped across one: refused, so it is halved (and fails where one is on the way).
+            pose, side = state
+            trial, _, ok = legs.forward(pose, lengths, self.tol if last else FOLLOW_TOL)
+            after = legs.side(trial, lengths) if ok and side else None
+            return (trial, after), ok and (not side or after == side)
+
+        span = (self.hi - self.lo)[legs.actuators]
+        (T, _), ok = continuation((T, legs.side(T, a0)), a0, a1, span, step)
         return T if ok else None
 
     def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = SAME_POSE) -> bool:

@@ -33,6 +33,9 @@ from .core import axis_angle_matrix
 # there): a target computed at a limit carries the closures' tolerance (1e-10 m), which the
 # closed forms can amplify several-fold.
 LIMIT_SLACK = 1e-9
+# A leg shorter than this has no direction (its angles are undefined): a slide or cable of
+# length zero, within what Newton's tolerance leaves of it.
+SHORTEST = 1e-9
 
 
 def _nearest(options: np.ndarray, near: np.ndarray, lo: np.ndarray, hi: np.ndarray, periodic):
@@ -235,13 +238,19 @@ class DistanceLegs:
         normal = dict(zip(self.planar.tolist(), self.plane_normals.tolist()))
         end_z = dict(zip(self.planar.tolist(), self.plane_z.tolist()))
         self._floats = [
-            (g, o, max(lo[k] - LIMIT_SLACK, 1e-12), hi[k] + LIMIT_SLACK, lo[k], hi[k])
+            (g, o, max(lo[k] - LIMIT_SLACK, SHORTEST), hi[k] + LIMIT_SLACK, lo[k], hi[k])
             + (normal.get(k), end_z.get(k))
             for k, (g, o) in enumerate(zip(self.g.tolist(), self.o0.tolist()))
         ]
-        self._o0_cross = np.zeros((len(self.legs), 3, 3))  # o0 × v = _o0_cross @ v
-        self._o0_cross[:, [2, 0, 1], [1, 2, 0]] = self.o0
-        self._o0_cross[:, [1, 2, 0], [2, 0, 1]] = -self.o0
+        # The legs' moments (``_sides``) in units of the base's size, so that the threshold
+        # of a singularity does not depend on the robot's scale.
+        size = float(np.max(np.sqrt(((self.o0 - self.o0.mean(0)) ** 2).sum(1))))
+        self._moment_scale = 1.0 / max(size, 1e-3)
+        o_scaled = self.o0 * self._moment_scale
+        self._o_scaled = o_scaled.tolist()
+        self._o0_cross = np.zeros((len(self.legs), 3, 3))  # o0 × v / size = _o0_cross @ v
+        self._o0_cross[:, [2, 0, 1], [1, 2, 0]] = o_scaled
+        self._o0_cross[:, [1, 2, 0], [2, 0, 1]] = -o_scaled
 
     # ---- inverse: one platform pose -> every variable
     batched = True  # ``solve_many`` / ``forward_many`` take many platform poses at once
@@ -419,7 +428,7 @@ class DistanceLegs:
         ``tests/test_inverse_many.py`` holds the two to one answer)."""
         R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
         lengths, rows, scale = [], [], 1.0
-        for g, o, low, high, lo, hi, n, z in self._floats:
+        for (g, o, low, high, lo, hi, n, z), m in zip(self._floats, self._o_scaled):
             d = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] - o[i] for i in range(3)]
             length = math.sqrt(_dot(d, d))
             if not low <= length <= high:
@@ -431,11 +440,11 @@ class DistanceLegs:
                     return None, None
             lengths.append(min(max(length, lo), hi))
             moment = [
-                o[1] * d[2] - o[2] * d[1],
-                o[2] * d[0] - o[0] * d[2],
-                o[0] * d[1] - o[1] * d[0],
+                m[1] * d[2] - m[2] * d[1],
+                m[2] * d[0] - m[0] * d[2],
+                m[0] * d[1] - m[1] * d[0],
             ]
-            rows.append(d + moment)  # as ``_sides``
+            rows.append(d + moment)  # as ``_sides`` (o0 × d in units of the base's size)
             scale *= length
         if self.side_basis is None:
             return np.array(lengths), None
@@ -514,7 +523,8 @@ class DistanceLegs:
             return None
         # The Jacobian's rows [u, (R·g) × u] have the sign of the legs' lines in Plücker
         # coordinates [u, o0 × u] (they differ by p × u, a sum of the first three columns,
-        # as R·g + p - o0 is along u), here each times its length (positive).
+        # as R·g + p - o0 is along u), here each times its length (positive), the moments
+        # divided by the base's size (``_moment_scale``: a positive factor on columns).
         J = np.concatenate([diff, (self._o0_cross @ diff[..., None])[..., 0]], axis=2)
         if self.planar.size:  # (six spatial legs: the identity)
             J = J @ self.side_basis
@@ -1106,7 +1116,7 @@ def _stroke(legs, d: np.ndarray):
     """Leg lengths ``d`` (B, L) clipped into the slides' limits, and a mask of the rows whose
     every length is within them (and not zero)."""
     lo, hi = legs.kin.lo[legs.actuators], legs.kin.hi[legs.actuators]
-    ok = ((d >= np.maximum(lo - LIMIT_SLACK, 1e-12)) & (d <= hi + LIMIT_SLACK)).all(1)
+    ok = ((d >= np.maximum(lo - LIMIT_SLACK, SHORTEST)) & (d <= hi + LIMIT_SLACK)).all(1)
     return np.minimum(np.maximum(d, lo), hi), ok  # (np.clip costs more on small arrays)
 
 

@@ -302,6 +302,13 @@ class RobotBase:
                     " go where the motors' moves and the loads push them, not to a target",
                     err,
                 )
+            if err == 0.0 and self._kin.lies_across(self._x if start is None else start, t):
+                raise Unreachable(
+                    f"the {what} lies across a singularity from the current configuration (the"
+                    " legs' Jacobian changes sign between them): no motion of the motors takes"
+                    " the mechanism there without passing one",
+                    err,
+                )
             if err == 0.0:
                 raise Unreachable(
                     f"the {what} is not reached by moving the motors straight from the current"
@@ -327,9 +334,9 @@ class RobotBase:
 
         A parallel robot's closed-form legs give the target's own values, in the working
         mode nearest the current one, without following the motors there from here (a
-        target across a singularity from here is refused): ``move`` also checks that the
-        motors, moved straight, take the robot to the target (a trajectory may reach what
-        they do not)."""
+        target across the legs' singularities from here is refused): ``move`` also checks
+        that the motors, moved straight, take the robot to the target (a trajectory may
+        reach what they do not)."""
         x = self._kin.solve_actuators(self._x, self._target_array(target))
         if x is None:  # every variable (and, where unreachable, the reason)
             x = self._solve(target)
