@@ -615,7 +615,7 @@ class Kinematics:
             return self.assemble(target, rng, restarts=0, platform=platform)
         if self.legs is not None:  # closed-form legs: follow the platform pose, then solve once
             act = self.legs.actuators
-            T = self._follow_pose(self.pose(x), x[act], target[act])
+            T = self._follow_pose(*self._here(x), x[act], target[act])
             start = x.copy()
             start[act] = target[act]
             solved = self._legs_at(T, start) if T is not None else None
@@ -644,7 +644,7 @@ class Kinematics:
         legs = self.legs
         if legs is not None and legs.exact and legs.posed and legs.free:
             act = legs.actuators
-            T = self._follow_pose(self.pose(x), x[act], target[act])
+            T = self._follow_pose(*self._here(x), x[act], target[act])
             if T is not None:
                 return T, 0.0, True
             if not self.redundant:  # (a redundant one's ``follow`` goes on to the closures)
@@ -904,7 +904,7 @@ class Kinematics:
         if self.legs is not None:
             # Closed-form legs: follow the platform pose alone (no angles needed to compare).
             act = self.legs.actuators
-            T = self._follow_pose(self.pose(x0), x0[act], x[act])
+            T = self._follow_pose(*self._here(x0), x0[act], x[act])
             same = T is not None and self.same_task_pose(T, self.pose(x))
             if not self.redundant:
                 if T is not None or self.legs.exact:
@@ -927,12 +927,12 @@ class Kinematics:
             return None
         return x
 
-    def _follow_pose(self, T: np.ndarray, a0: np.ndarray, a1: np.ndarray) -> np.ndarray | None:
+    def _follow_pose(self, T: np.ndarray, side, a0: np.ndarray, a1: np.ndarray):
         """The platform pose reached by changing the leg lengths from ``a0`` to ``a1`` in small
-        steps (halved where Newton fails or a step crosses the legs' singularities), from
-        pose ``T``; None if it cannot get there.  A
-        redundant robot has no path in between (the lengths between two poses fit none):
-        Newton from ``T`` at once."""
+        steps (halved where Newton fails or a step leaves ``side``, the legs' ``sides`` at
+        pose ``T``), from pose ``T``; None if it cannot get there.  A redundant robot has no
+        path in between (the lengths between two poses fit none): Newton from ``T`` at
+        once."""
         if self.redundant:
             pose, _, ok = self.legs.forward(T, a1, self.tol)
             return pose if ok else None
@@ -948,7 +948,7 @@ class Kinematics:
             return (trial, after), ok and (not side or after == side)
 
         span = (self.hi - self.lo)[legs.actuators]
-        (T, _), ok = continuation((T, legs.side(T, a0)), a0, a1, span, step)
+        (T, _), ok = continuation((T, side), a0, a1, span, step)
         return T if ok else None
 
     def same_task_pose(self, T0: np.ndarray, T1: np.ndarray, tol: float = SAME_POSE) -> bool:

@@ -448,17 +448,24 @@ class DistanceLegs:
             scale *= length
         if self.side_basis is None:
             return np.array(lengths), None
-        J = np.array(rows) @ self.side_basis if self.planar.size else np.array(rows)
-        det = float(np.linalg.det(J))
-        side = (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0  # as ``_sides``
-        return np.array(lengths), side
+        return np.array(lengths), self._float_side(rows, scale)
 
     def side(self, T: np.ndarray, lengths: np.ndarray) -> float | None:
-        """``sides`` of one platform pose ``T`` (plain floats where its legs reach it)."""
+        """``sides`` of one platform pose ``T`` (followed in every step of ``forward``'s
+        continuation: written for one pose; ``tests/test_inverse_many.py`` holds it to
+        ``sides``)."""
         if self.side_basis is None:
             return None
-        side = self.actuator_values(T, None)[1]
-        return float(self.sides(T[None], None)[0]) if side is None else side
+        diff = self.g @ T[:3, :3].T + (T[:3, 3] - self.o0)
+        rows = np.concatenate([diff, (self._o0_cross @ diff[..., None])[..., 0]], 1)
+        return self._float_side(rows, math.prod(np.sqrt((diff * diff).sum(1)).tolist()))
+
+    def _float_side(self, rows, scale: float) -> float:
+        """``_sides`` of one pose from its legs' rows (``[d, o0 × d / size]``) and the
+        product of their lengths."""
+        J = np.asarray(rows) @ self.side_basis if self.planar.size else np.asarray(rows)
+        det = float(np.linalg.det(J))
+        return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0
 
     @staticmethod
     def _inverse_jacobian(arm, diff, d) -> np.ndarray | None:
