@@ -188,7 +188,8 @@ def test_one_pose_in_plain_floats_is_the_batched_lengths(stem):
             T[:3, :3] = mod.axis_angle_matrix(np.array([0.0, 0.0, rng.normal()])) @ home[:3, :3]
             T[2, 3] = home[2, 3] + (0.0 if k % 3 == 1 else 1e-6)
         one, side = legs.actuator_values(T, robot._x)
-        lengths, ok, sides = legs.lengths_many(T[None], sides=True)
+        lengths, ok = legs.lengths_many(T[None])
+        sides = legs.sides(T[None], None)
         assert (one is not None) == bool(ok[0])
         if one is None:
             refused += 1

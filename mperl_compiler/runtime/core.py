@@ -687,14 +687,13 @@ class Kinematics:
             if not self._legs_reach(x, target):
                 return None, False
             side = legs.side(T, x[legs.actuators])
-        here = self._here(x0)[1]
-        return x, side is not None and (side != here or side == 0.0)  # as ``_across``
+        return x, bool(self._across(x0, side))
 
-    def _across(self, x0: np.ndarray, sides: np.ndarray | None) -> np.ndarray:
+    def _across(self, x0: np.ndarray, sides):
         """Per configuration of the closed-form legs with these ``sides`` (theirs, of B
-        configurations): whether it lies on another side of the legs' singularities than
-        ``x0`` (or on one), so that no motion of the motors reaches it from ``x0`` without
-        passing a singularity.  None (the legs cannot tell): False for all."""
+        configurations, or one's ``side``): whether it lies on another side of the legs'
+        singularities than ``x0`` (or on one), so that no motion of the motors reaches it
+        from ``x0`` without passing a singularity.  None (the legs cannot tell): False."""
         if sides is None:
             return np.array(False)
         here = self._here(x0)[1]
@@ -832,9 +831,9 @@ class Kinematics:
             span = (self.hi - self.lo)[act]
             n = np.ceil(np.max(np.abs(a1 - a0) / (0.15 * span), axis=1))
             n = np.clip(n, 1, 12).astype(int)
-            T = np.repeat(self.pose(x0)[None], B, axis=0)
+            start, side = self._here(x0)  # each step must stay on that side (``_follow_pose``)
+            T = np.repeat(start[None], B, axis=0)
             ok = np.ones(B, dtype=bool)
-            side = legs.side(T[0], a0)  # each step must stay on it (as ``_follow_pose``)
             for k in range(1, int(n.max()) + 1):
                 idx = np.flatnonzero(ok & (k <= n))
                 last = k == n[idx]

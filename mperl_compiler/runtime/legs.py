@@ -247,7 +247,6 @@ class DistanceLegs:
         size = float(np.max(np.sqrt(((self.o0 - self.o0.mean(0)) ** 2).sum(1))))
         self._moment_scale = 1.0 / max(size, 1e-3)
         o_scaled = self.o0 * self._moment_scale
-        self._o_scaled = o_scaled.tolist()
         self._o0_cross = np.zeros((len(self.legs), 3, 3))  # o0 × v / size = _o0_cross @ v
         self._o0_cross[:, [2, 0, 1], [1, 2, 0]] = o_scaled
         self._o0_cross[:, [1, 2, 0], [2, 0, 1]] = -o_scaled
@@ -409,26 +408,25 @@ class DistanceLegs:
         d, ok = self.lengths_many(T[None])
         return d[0] if ok[0] else None
 
-    def lengths_many(self, T: np.ndarray, sides: bool = False):
+    def lengths_many(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``lengths`` for poses ``T`` (B, 4, 4): the lengths (B, L) and a mask of the poses
-        every leg reaches (with ``sides``, also the poses' ``sides``)."""
+        every leg reaches."""
         R = T[:, :3, :3]
         _, diff, d = self._reach_many(R, T[:, :3, 3])  # (fewer steps than ``_lengths``)
         lengths, ok = _stroke(self, d)
         if self.planar.size:
             z = self.plane_z @ np.swapaxes(R, 1, 2)
             ok &= self._in_plane(z, diff[:, self.planar], d[:, self.planar])
-        return (lengths, ok, self._sides(diff, d)) if sides else (lengths, ok)
+        return lengths, ok
 
     def actuator_values(self, T: np.ndarray, x0: np.ndarray):
         """Where ``values_suffice``: the lengths ``solve`` gives platform pose ``T`` (None
-        where it refuses the pose) and the pose's side (``sides``; a float, or None where
-        the legs cannot tell) -- ``lengths_many`` for one pose,
-        in plain floats (numpy's per-call cost is most of it on a few legs;
+        where it refuses the pose) and the pose's side (``side``) -- ``lengths_many`` for one
+        pose, in plain floats (numpy's per-call cost is most of it on a few legs;
         ``tests/test_inverse_many.py`` holds the two to one answer)."""
         R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
-        lengths, rows, scale = [], [], 1.0
-        for (g, o, low, high, lo, hi, n, z), m in zip(self._floats, self._o_scaled):
+        lengths = []
+        for g, o, low, high, lo, hi, n, z in self._floats:
             d = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] - o[i] for i in range(3)]
             length = math.sqrt(_dot(d, d))
             if not low <= length <= high:
@@ -439,16 +437,7 @@ class DistanceLegs:
                 if abs(sum(_dot(R[i], z) * n[i] for i in range(3)) - 1.0) > 1e-9:
                     return None, None
             lengths.append(min(max(length, lo), hi))
-            moment = [
-                m[1] * d[2] - m[2] * d[1],
-                m[2] * d[0] - m[0] * d[2],
-                m[0] * d[1] - m[1] * d[0],
-            ]
-            rows.append(d + moment)  # as ``_sides`` (o0 × d in units of the base's size)
-            scale *= length
-        if self.side_basis is None:
-            return np.array(lengths), None
-        return np.array(lengths), self._float_side(rows, scale)
+        return np.array(lengths), self.side(T, None)
 
     def side(self, T: np.ndarray, lengths: np.ndarray) -> float | None:
         """``sides`` of one platform pose ``T`` (followed in every step of ``forward``'s
@@ -457,14 +446,10 @@ class DistanceLegs:
         if self.side_basis is None:
             return None
         diff = self.g @ T[:3, :3].T + (T[:3, 3] - self.o0)
-        rows = np.concatenate([diff, (self._o0_cross @ diff[..., None])[..., 0]], 1)
-        return self._float_side(rows, math.prod(np.sqrt((diff * diff).sum(1)).tolist()))
-
-    def _float_side(self, rows, scale: float) -> float:
-        """``_sides`` of one pose from its legs' rows (``[d, o0 × d / size]``) and the
-        product of their lengths."""
-        J = np.asarray(rows) @ self.side_basis if self.planar.size else np.asarray(rows)
-        det = float(np.linalg.det(J))
+        J = np.concatenate([diff, (self._o0_cross @ diff[..., None])[..., 0]], 1)  # as ``_sides``
+        if self.planar.size:
+            J = J @ self.side_basis
+        det, scale = float(np.linalg.det(J)), math.prod(np.sqrt((diff * diff).sum(1)).tolist())
         return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 * scale else 0.0
 
     @staticmethod
