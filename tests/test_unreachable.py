@@ -133,3 +133,17 @@ def test_a_step_across_the_legs_singularity_is_not_taken():
     except mod.AssemblyError:
         return
     assert np.max(np.abs(reached - target)) > 1e-3
+
+
+def test_a_five_bar_point_across_its_singularity_is_refused():
+    """Crank legs too: on the dual SCARA, a point whose closed-form crank angles lie on the
+    other side of the rods' singularity from home (found by a review: the numeric following
+    used to jump there; 100 or 1000 equal motor steps end elsewhere) is refused by
+    ``inverse`` and ``move``."""
+    mod = controller_module("dual_scara")
+    robot = mod.Robot()
+    point = np.array([1.77, -0.61, 0.0])
+    assert robot._kin.lies_across(robot._x, point)  # the premise
+    for method in (robot.inverse, robot.move):
+        with pytest.raises(mod.Unreachable, match="across a singularity"):
+            method(point)

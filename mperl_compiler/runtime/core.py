@@ -626,10 +626,15 @@ class Kinematics:
         act = self.actuated
         span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 1.0)[act]
 
+        legs = self.legs
+
         def step(current, values, last):
             start = current.copy()
             start[act] = values
             trial, _, ok = self.assemble(start, rng, 0, self.tol if last else FOLLOW_TOL)
+            if ok and legs is not None:  # not across the legs' singularities (``_follow_pose``)
+                before = legs.side(self.pose(current), current[legs.actuators])
+                ok = not before or legs.side(self.pose(trial), trial[legs.actuators]) == before
             return trial, ok
 
         current, ok = continuation(x, x[act], target[act], span, step, max_steps)
