@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .diagnostics import CompileError, SourceError, SourceErrors, render
+from .resources import VERSION
 
 PROG = "mperlc"
 # Written into every build folder, so a later build knows it may replace the folder.
@@ -53,25 +54,8 @@ class OutputError(Exception):
 
 
 def version() -> str:
-    """The compiler's version, from the installed package or the checkout's pyproject."""
-    try:
-        from importlib.metadata import PackageNotFoundError
-        from importlib.metadata import version as dist_version
-
-        try:
-            return dist_version("mperl-compiler")
-        except PackageNotFoundError:
-            pass
-    except ImportError:  # pragma: no cover
-        pass
-    pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
-    try:
-        for line in pyproject.read_text("utf-8").splitlines():
-            if line.startswith("version"):
-                return line.split("=", 1)[1].strip().strip('"')
-    except OSError:
-        pass
-    return "unknown"
+    """The compiler's version."""
+    return VERSION
 
 
 class _Parser(argparse.ArgumentParser):

@@ -34,9 +34,8 @@ from .model.build import KinematicModel, build_model, runtime_model
 from .model.closed_form import crank_legs, distance_legs, point_legs
 from .model.plan import ik_plan
 from .nodes import Node, node_table
+from .resources import VERSION
 from .runtime.core import Kinematics, pose_matrix
-
-VERSION = "0.1.0"
 
 
 @dataclass

@@ -1,20 +1,10 @@
-"""The jinja2 environment over ``templates/`` (package data, or the checkout's folder)."""
+"""The jinja2 environment over ``templates/`` (see :mod:`.resources` for where it is)."""
 
 from __future__ import annotations
 
 from functools import cache
-from importlib import resources
-from pathlib import Path
 
-
-def template_dir() -> Path:
-    try:
-        path = Path(str(resources.files("mperl_compiler.templates")))
-        if (path / "controller.py.j2").exists():
-            return path
-    except (ModuleNotFoundError, TypeError):
-        pass
-    return Path(__file__).resolve().parent.parent / "templates"
+from .resources import data_folder
 
 
 @cache
@@ -22,7 +12,7 @@ def environment():
     import jinja2
 
     return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(template_dir())),
+        loader=jinja2.FileSystemLoader(str(data_folder("templates"))),
         keep_trailing_newline=True,
         undefined=jinja2.StrictUndefined,
         trim_blocks=False,

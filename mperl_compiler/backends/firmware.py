@@ -11,11 +11,10 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from importlib import metadata, resources
-from pathlib import Path
 
 import jinja2
 
+from ..resources import VERSION, data_text
 from ..runtime.bus import KIND_UNITS  # the node kinds, as the bus protocol defines them
 
 MICRO = 1_000_000  # node units per SI unit: 1e-6 rad, 1e-6 m
@@ -177,10 +176,7 @@ def _entry(node: NodeSpec) -> dict[str, object]:
 
 
 def _template() -> jinja2.Template:
-    try:
-        text = resources.files("mperl_compiler.templates").joinpath("nodes.h.j2").read_text()
-    except (ModuleNotFoundError, FileNotFoundError):  # running from a checkout, not installed
-        text = (Path(__file__).resolve().parents[2] / "templates" / "nodes.h.j2").read_text()
+    text = data_text("templates", "nodes.h.j2")
     env = jinja2.Environment(
         keep_trailing_newline=True, undefined=jinja2.StrictUndefined, autoescape=False
     )
@@ -188,10 +184,7 @@ def _template() -> jinja2.Template:
 
 
 def _compiler_name() -> str:
-    try:
-        return f"mperlc {metadata.version('mperl-compiler')}"
-    except metadata.PackageNotFoundError:  # not installed: a checkout
-        return "mperlc"
+    return f"mperlc {VERSION}"
 
 
 def emit_firmware(module: str, nodes: list[NodeSpec], source: str) -> dict[str, str]:

@@ -12,13 +12,13 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from functools import lru_cache
-from pathlib import Path
 
 from lark import Lark, Token, Transformer_NonRecursive, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.lark import PostLex
 
 from ..diagnostics import SourceError, SourceErrors, Span
+from ..resources import data_text
 from . import ast
 
 OPEN = {"(": ")", "[": "]", "{": "}"}
@@ -28,14 +28,8 @@ _CLOSE_TYPES = {"RPAR", "RSQB", "RBRACE"}
 
 
 def grammar_text() -> str:
-    """The grammar, from the installed package data or, in a checkout, from ``grammar/``."""
-    try:
-        from importlib.resources import files
-
-        return files("mperl_compiler.grammar").joinpath("mperl.lark").read_text("utf-8")
-    except (ModuleNotFoundError, FileNotFoundError, OSError, TypeError):
-        path = Path(__file__).resolve().parents[2] / "grammar" / "mperl.lark"
-        return path.read_text("utf-8")
+    """The grammar, ``grammar/mperl.lark`` of the running code's tree."""
+    return data_text("grammar", "mperl.lark")
 
 
 class _Brackets(PostLex):
