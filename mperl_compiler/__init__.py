@@ -1,12 +1,13 @@
 """mperl: compile a robot's kinematic structure into its controller, parts and firmware.
 
-The command line is ``mperlc``; the same two jobs from Python::
+The command line is ``mperlc``; the same two jobs from Python (:mod:`.api`)::
 
     import mperl_compiler
-    mperl_compiler.check("robot.mperl")            # the summary, or CompileFailed
-    mperl_compiler.compile("robot.mperl", "build") # writes the build folder
+    result = mperl_compiler.check("robot.mperl")        # result.summary, or CompileFailed
+    mperl_compiler.compile("robot.mperl", "build/")     # writes the build folder
 """
 
+from .api import BuildResult, CheckResult, CompileFailed, check, compile
 from .resources import VERSION as __version__
 
-__all__ = ["__version__"]
+__all__ = ["BuildResult", "CheckResult", "CompileFailed", "__version__", "check", "compile"]
