@@ -86,16 +86,24 @@ def _failed(error: CompileError, source: _Source) -> CompileFailed:
     )
 
 
-def _options(source: _Source, program, scale: float | None, allow_underactuated: bool) -> dict:
+def build_options(
+    program, source: Path, scale: float | None, allow_underactuated: bool
+) -> dict[str, object]:
+    """The pipeline's options: the source's ``Settings``, where it lives, and the overrides
+    of the command line (which win over ``Settings``)."""
     options: dict[str, object] = dict(program.options)
-    where = source.path if source.path is not None else Path(source.filename)
-    options["source"] = str(where)
-    options["source_dir"] = str(Path(os.path.abspath(where)).parent)
+    options["source"] = str(source)
+    options["source_dir"] = str(Path(os.path.abspath(source)).parent)
     if scale is not None:
         options["scale"] = scale
     if allow_underactuated:
         options["allow_underactuated"] = True
     return options
+
+
+def _options(source: _Source, program, scale: float | None, allow_underactuated: bool) -> dict:
+    where = source.path if source.path is not None else Path(source.filename)
+    return build_options(program, where, scale, allow_underactuated)
 
 
 def check(

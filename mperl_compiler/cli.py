@@ -235,6 +235,7 @@ def run(argv: list[str]) -> int:
         files = args.args[1:] if args.args[0] == "check" else args.args
         raise UsageError(f"expected one file, got {len(files)}: {' '.join(files)}")
 
+    from .api import build_options
     from .frontend import load, read_source
 
     path = Path(filename)
@@ -254,13 +255,7 @@ def run(argv: list[str]) -> int:
         return 1
     try:
         program = load(filename, text)
-        options: dict[str, object] = dict(program.options)
-        options["source"] = str(path)
-        options["source_dir"] = str(Path(os.path.abspath(path)).parent)
-        if args.scale is not None:  # the command line wins over Settings(...)
-            options["scale"] = args.scale
-        if args.allow_underactuated:
-            options["allow_underactuated"] = True
+        options = build_options(program, path, args.scale, args.allow_underactuated)
         pipeline = _pipeline()
         if checking:
             analysis = pipeline.analyse(program, options)
