@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .diagnostics import CompileError, SourceError, SourceErrors, render
+from .escape import terminal
 
 PROG = "mperlc"
 # Written into every build folder, so a later build knows it may replace the folder.
@@ -211,7 +212,7 @@ def report(error: CompileError, source: str, filename: str) -> None:
     shown = 0
     for item in errors:
         if not isinstance(item, SourceError):
-            print(f"{PROG}: error: {item}", file=sys.stderr)
+            print(f"{PROG}: error: {terminal(str(item))}", file=sys.stderr)
             continue
         if shown == MAX_ERRORS:
             print(f"{PROG}: ... and {len(errors) - shown} more errors", file=sys.stderr)
@@ -266,7 +267,9 @@ def run(argv: list[str]) -> int:
         report(error, path.read_bytes().decode("utf-8", "replace"), filename)
         return 1
     except OSError as error:
-        print(f"{PROG}: error: cannot read '{filename}': {error.strerror}", file=sys.stderr)
+        print(
+            f"{PROG}: error: cannot read '{terminal(filename)}': {error.strerror}", file=sys.stderr
+        )
         return 1
     try:
         program = load(filename, text)
@@ -297,7 +300,7 @@ def run(argv: list[str]) -> int:
             print(render(message, text, filename), file=sys.stderr)
         else:
             print(message)
-    print(f"{PROG}: wrote {args.output}", file=sys.stderr)
+    print(f"{PROG}: wrote {terminal(args.output)}", file=sys.stderr)
     return 0
 
 
@@ -311,10 +314,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return run(argv)
     except UsageError as error:
         print(f"usage: {USAGE}", file=sys.stderr)
-        print(f"{PROG}: error: {error}", file=sys.stderr)
+        print(f"{PROG}: error: {terminal(str(error))}", file=sys.stderr)
         return 2
     except OutputError as error:
-        print(f"{PROG}: error: {error}", file=sys.stderr)
+        print(f"{PROG}: error: {terminal(str(error))}", file=sys.stderr)
         return 1
     except SystemExit as exit_:  # --help and --version
         return exit_.code if isinstance(exit_.code, int) else 0

@@ -10,6 +10,8 @@ from __future__ import annotations
 import difflib
 from dataclasses import dataclass, field
 
+from .escape import terminal
+
 
 @dataclass(frozen=True)
 class Span:
@@ -64,7 +66,10 @@ def render(error: SourceError, source: str, filename: str) -> str:
     # Lines as the parser counts them: only "\n" ends one (splitlines would also split at
     # form feeds and U+2028, and the caret would land on the wrong line).
     lines = [line.removesuffix("\r") for line in source.split("\n")]
-    out = [f"{filename}:{span.line}:{span.column}: {error.severity}: {error.message}"]
+    # The file's name and the message may hold the user's strings (a geometry= path): shown,
+    # never acted on by the terminal.
+    head = f"{terminal(filename)}:{span.line}:{span.column}: {error.severity}:"
+    out = [f"{head} {terminal(error.message)}"]
     if 1 <= span.line <= len(lines):
         # One column per character: tabs become one space, invisible characters a visible mark.
         text = "".join(
@@ -82,5 +87,5 @@ def render(error: SourceError, source: str, filename: str) -> str:
             width = max(1, min(width, len(text) - column))
         out.append(f"    {text}")
         out.append("    " + " " * column + "^" + "~" * (width - 1))
-    out.extend(f"note: {note}" for note in error.notes)
+    out.extend(f"note: {terminal(note)}" for note in error.notes)
     return "\n".join(out)

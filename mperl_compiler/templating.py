@@ -6,6 +6,8 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 
+from .escape import py_string_body
+
 
 def template_dir() -> Path:
     try:
@@ -21,13 +23,17 @@ def template_dir() -> Path:
 def environment():
     import jinja2
 
-    return jinja2.Environment(
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(template_dir())),
         keep_trailing_newline=True,
         undefined=jinja2.StrictUndefined,
         trim_blocks=False,
         lstrip_blocks=False,
     )
+    # `{{ text|pydoc }}`: the user's text inside a docstring, which it can neither end nor
+    # break with an escape (see ``escape``).
+    env.filters["pydoc"] = py_string_body
+    return env
 
 
 def render(name: str, **context) -> str:

@@ -79,7 +79,7 @@ def test_header_contents():
     assert list(files) == ["firmware/dual_scara_nodes.h"]
     text = files["firmware/dual_scara_nodes.h"]
     assert "#ifndef MPERL_DUAL_SCARA_NODES_H" in text
-    assert "from examples/dual-scara.mperl" in text and "mperlc" in text
+    assert "from dual-scara.mperl" in text and "mperlc" in text  # its name, not its path
     assert "#define MPERL_NODE_COUNT 2" in text
     assert "#define MPERL_ADDR_R0_YAW 1" in text
     assert ".lo = -1570796," in text and ".home = 50000," in text

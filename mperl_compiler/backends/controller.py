@@ -10,6 +10,7 @@ import ast
 import math
 from pathlib import Path
 
+from ..escape import py_string_body
 from ..model.describe import describe_closure, describe_frame
 from ..model.symbolic import frame_functions
 from ..templating import render
@@ -65,8 +66,9 @@ def emit(analysis, version: str) -> dict[str, str]:
     runtime = "\n\n".join(body for _, body in parts)
     imports = _sorted_imports([i for imp, _ in parts for i in imp])
     statics = analysis.statics
-    equations = [_wrap(describe_frame(f, statics)) for f in model.frames]
-    closures = [_wrap(describe_closure(c, model.frames)) for c in model.closures]
+    # Escaped for the docstring first (names are the user's), then wrapped.
+    equations = [_wrap(py_string_body(describe_frame(f, statics))) for f in model.frames]
+    closures = [_wrap(py_string_body(describe_closure(c, model.frames))) for c in model.closures]
     kin = analysis.kinematics()
     home_pose = kin.pose(analysis.home)
     target = ", ".join(f"{v:.3g}" for v in home_pose[:3, 3])
@@ -112,7 +114,9 @@ def _wrap(line: str, width: int = 92) -> str:
     """An equation broken after its ``·`` so that the docstring stays within 100 columns."""
     import textwrap
 
-    return "\n        ".join(textwrap.wrap(line, width, break_on_hyphens=False))
+    return "\n        ".join(
+        textwrap.wrap(line, width, break_on_hyphens=False, break_long_words=False)
+    )
 
 
 def _name_tuple(names: list[str], indent: int, used: int) -> str:

@@ -12,10 +12,11 @@ import math
 import re
 from dataclasses import dataclass
 from importlib import metadata, resources
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import jinja2
 
+from ..escape import c_comment, c_string_body
 from ..runtime.bus import KIND_UNITS  # the node kinds, as the bus protocol defines them
 
 MICRO = 1_000_000  # node units per SI unit: 1e-6 rad, 1e-6 m
@@ -114,10 +115,6 @@ def _c_float(x: float) -> str:
     return text + "f"
 
 
-def _c_comment(text: str) -> str:
-    return text.replace("*/", "* /").replace("\n", " ")
-
-
 def _steps_per_second(value: float | None, default: float, spu: float, most: int) -> int:
     si = default if value is None else value
     if not (math.isfinite(si) and si > 0):
@@ -148,7 +145,8 @@ def _entry(node: NodeSpec) -> dict[str, object]:
     stepper = node.kind in STEPPERS
     spu = node.steps_per_unit
     return {
-        "name": _c_comment(node.name).replace("\\", "\\\\").replace('"', '\\"'),
+        "name": c_string_body(node.name),
+        "comment": c_comment(node.name),
         "macro": c_identifier(node.name),
         "address": node.address,
         "kind": node.kind,
@@ -197,7 +195,7 @@ def _compiler_name() -> str:
 def emit_firmware(module: str, nodes: list[NodeSpec], source: str) -> dict[str, str]:
     """Render the node header of ``module``; returns ``{"firmware/<module>_nodes.h": text}``.
 
-    ``source`` names the .mperl file in the header's comment.  Raises ValueError for a node
+    ``source`` is the .mperl file; the header's comment names it (its name, not its path).  Raises ValueError for a node
     that the firmware could not hold (bad kind, unit, address, limits, or duplicate address).
     """
     entries = [_entry(n) for n in nodes]
@@ -217,8 +215,8 @@ def emit_firmware(module: str, nodes: list[NodeSpec], source: str) -> dict[str, 
     text = _template().render(
         module=ident,
         guard=f"MPERL_{ident.upper()}_NODES_H",
-        compiler=_c_comment(_compiler_name()),
-        source=_c_comment(source),
+        compiler=c_comment(_compiler_name()),
+        source=c_comment(PurePath(source).name),  # its name only: no folder of the machine
         nodes=entries,
     )
     return {f"firmware/{ident}_nodes.h": text}

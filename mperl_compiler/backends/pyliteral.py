@@ -3,6 +3,8 @@ otherwise one element per line with a trailing comma."""
 
 from __future__ import annotations
 
+from ..escape import py_string
+
 WIDTH = 100
 
 
@@ -26,7 +28,7 @@ def literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> str:
 
 def _flat(value) -> str:
     if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return py_string(value)
     if isinstance(value, dict):
         return "{" + ", ".join(f"{_flat(k)}: {_flat(v)}" for k, v in value.items()) + "}"
     if isinstance(value, list):

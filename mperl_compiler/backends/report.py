@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import PurePath
 
 from ..ir import Param
 
@@ -37,7 +38,7 @@ def report_dict(analysis) -> dict:
     params = [p for c in model.components for p in program.components[c].params]
     out = {
         "module": program.module,
-        "source": program.path,
+        "source": PurePath(program.path).name,  # its name: no folder of the machine
         "graph": {"vertices": vertices, "edges": edges},
         "end_effector": model.end_effector_component,
         "parameters": {
