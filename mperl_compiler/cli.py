@@ -14,7 +14,6 @@ The heavy stages (``pipeline``: sympy, scipy, meshes) are imported only when nee
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import shutil
 import sys
@@ -85,8 +84,11 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"the scale must be a positive number, not '{text}'")
+    from .limits import scale_problem  # the range Settings(scale=...) has too
+
+    problem = scale_problem(value)
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
     return value
 
 
@@ -222,8 +224,11 @@ def report(error: CompileError, source: str, filename: str) -> None:
 
 
 def _warnings(analysis, source: str, filename: str) -> None:
-    for warning in getattr(analysis, "warnings", None) or ():
+    warnings = list(getattr(analysis, "warnings", None) or ())
+    for warning in warnings[:MAX_ERRORS]:
         print(render(warning, source, filename), file=sys.stderr)
+    if len(warnings) > MAX_ERRORS:
+        print(f"{PROG}: ... and {len(warnings) - MAX_ERRORS} more warnings", file=sys.stderr)
 
 
 # ---------------------------------------------------------------- main
@@ -253,6 +258,7 @@ def run(argv: list[str]) -> int:
         raise UsageError(f"expected one file, got {len(files)}: {' '.join(files)}")
 
     from .frontend import load, read_source
+    from .limits import MAX_SOURCE_BYTES
 
     path = Path(filename)
     if not path.is_file():
@@ -263,8 +269,10 @@ def run(argv: list[str]) -> int:
         check_output(Path(args.output), path)
     try:
         text = read_source(path)
-    except SourceError as error:  # not UTF-8: show the line as best we can
-        report(error, path.read_bytes().decode("utf-8", "replace"), filename)
+    except SourceError as error:  # not UTF-8, or too long: show the line as best we can
+        with open(path, "rb") as file:  # no more of it than the limit
+            head = file.read(MAX_SOURCE_BYTES)
+        report(error, head.decode("utf-8", "replace"), filename)
         return 1
     except OSError as error:
         print(
@@ -283,6 +291,7 @@ def run(argv: list[str]) -> int:
         pipeline = _pipeline()
         if checking:
             analysis = pipeline.analyse(program, options)
+            pipeline.preflight(analysis, options)  # what the backends would refuse
             actions = pipeline.run_actions(analysis)  # Move/Actuate/...: errors count here too
             _warnings(analysis, text, filename)
             print(pipeline.summary_text(analysis))
@@ -295,11 +304,16 @@ def run(argv: list[str]) -> int:
     except CompileError as error:
         report(error, text, filename)
         return 1
+    shown = 0
     for message in messages or ():
         if isinstance(message, SourceError):  # a warning, with its place in the source
-            print(render(message, text, filename), file=sys.stderr)
+            shown += 1
+            if shown <= MAX_ERRORS:
+                print(render(message, text, filename), file=sys.stderr)
         else:
             print(message)
+    if shown > MAX_ERRORS:
+        print(f"{PROG}: ... and {shown - MAX_ERRORS} more warnings", file=sys.stderr)
     print(f"{PROG}: wrote {terminal(args.output)}", file=sys.stderr)
     return 0
 

@@ -6,10 +6,13 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
+from .components import KINDS
 from .diagnostics import SourceError, Span
 from .ir import Program
+from .limits import MAX_COMPONENTS, MAX_LINES, MAX_NODES, MAX_SOURCE_BYTES
 from .semantics import resolve
 from .syntax.parse import parse
 
@@ -34,8 +37,13 @@ def decode_source(raw: bytes) -> str:
 
 
 def read_source(path: str | Path) -> str:
-    """Read a source file as UTF-8 (OSError propagates: the caller says what went wrong)."""
-    return decode_source(Path(path).read_bytes())
+    """Read a source file as UTF-8 (OSError propagates: the caller says what went wrong).
+    A file past the size limit is refused having read no more than the limit."""
+    with open(path, "rb") as file:
+        raw = file.read(MAX_SOURCE_BYTES + 1)
+    if len(raw) > MAX_SOURCE_BYTES:
+        raise _too_long(raw)
+    return decode_source(raw)
 
 
 def load(path: str, text: str | None = None) -> Program:
@@ -45,4 +53,75 @@ def load(path: str, text: str | None = None) -> Program:
     """
     if text is None:
         text = read_source(path)
+    check_size(text)
+    check_counts(text)
     return resolve(parse(text), str(path), text)
+
+
+def check_size(text: str) -> None:
+    """Refuse, at once, a source past the size limits (``limits``): before any parsing, so
+    that a generated file gone wrong gets its answer in milliseconds."""
+    if len(text) > MAX_SOURCE_BYTES:  # (a cheap test first: characters are 1 to 4 bytes)
+        raw = text.encode("utf-8", "surrogatepass")
+        if len(raw) > MAX_SOURCE_BYTES:
+            raise _too_long(raw)
+    lines = text.count("\n") + (0 if text.endswith("\n") or not text else 1)
+    if lines > MAX_LINES:
+        raise SourceError(
+            f"this file has more than {MAX_LINES:,} lines, the most a source may have",
+            Span(MAX_LINES + 1, 1),
+        )
+
+
+def check_counts(text: str) -> None:
+    """Before parsing: refuse a file whose component calls (``Beam(``, ...) or motor and sensor
+    flags alone pass ``MAX_COMPONENTS`` or ``MAX_NODES``, at the call or flag past it.  Each
+    such call outside a ``component`` definition makes at least one component, each flag at
+    least one node, so these counts never exceed the real ones; the checker counts exactly
+    later.  (Parsing 10,000 components first would take seconds.)"""
+    components = nodes = 0
+    for m in _COUNTABLE.finditer(text):
+        kind, flag = m.group("kind"), m.group("flag")
+        if kind is not None and kind in KINDS:
+            components += 1
+            if components > MAX_COMPONENTS:
+                raise _at(
+                    text,
+                    m.start("kind"),
+                    f"this is component {components:,}; a robot has at most {MAX_COMPONENTS:,}",
+                )
+        elif flag is not None:
+            nodes += 1
+            if nodes > MAX_NODES:
+                raise _at(
+                    text,
+                    m.start("flag"),
+                    f"this is motor or sensor number {nodes}, but"
+                    f" the bus addresses only {MAX_NODES} nodes (1 to {MAX_NODES}; 0 is"
+                    " broadcast, 127 the host)",
+                )
+
+
+# Comments, strings and component definitions are skipped (matched, not counted).
+_COUNTABLE = re.compile(
+    r'#[^\n]*|"[^"\n]*"|^component\b[^\n]*'
+    r"|(?<![\w.])(?P<kind>[A-Z][A-Za-z]*)[ \t]*\(|(?<![\w.])(?P<flag>actuated|sensed)(?!\w)",
+    re.MULTILINE,
+)
+
+
+def _at(text: str, at: int, message: str) -> SourceError:
+    line = text.count("\n", 0, at) + 1
+    column = at - (text.rfind("\n", 0, at) + 1) + 1
+    return SourceError(message, Span(line, column))
+
+
+def _too_long(raw: bytes) -> SourceError:
+    head = raw[:MAX_SOURCE_BYTES].decode("utf-8", "ignore")
+    line = head.count("\n") + 1
+    column = len(head) - (head.rfind("\n") + 1) + 1
+    return SourceError(
+        f"this file is longer than {MAX_SOURCE_BYTES:,} bytes, the most a source may be"
+        " (a robot is a page of text); it goes on past here",
+        Span(line, column),
+    )

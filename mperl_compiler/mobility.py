@@ -131,8 +131,14 @@ def grubler_kutzbach(
 
 
 def analyse_mobility(
-    model: KinematicModel, g: nx.MultiDiGraph, kin: Kinematics, x: np.ndarray
+    model: KinematicModel,
+    g: nx.MultiDiGraph,
+    kin: Kinematics,
+    x: np.ndarray,
+    counts: dict | None = None,
 ) -> Mobility:
+    """The mobility at ``x``.  ``counts`` memoises the Grübler–Kutzbach count, which depends on
+    the graph alone (and whether the robot is planar), across calls at several configurations."""
     S = kin.solvable
     n = S.size
     poses, jacs = kin.evaluate(x[None, :])
@@ -175,7 +181,10 @@ def analyse_mobility(
     else:
         msv_idle = 0
     planar = _planar(kin, x)
-    gk, freedoms, loops = grubler_kutzbach(model, g, planar)
+    counts = {} if counts is None else counts
+    if planar not in counts:
+        counts[planar] = grubler_kutzbach(model, g, planar)
+    gk, freedoms, loops = counts[planar]
     return Mobility(
         gk=gk,
         planar=planar,

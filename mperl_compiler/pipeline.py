@@ -28,6 +28,7 @@ from .graph.passes import (
     split_anchors,
 )
 from .ir import Program
+from .limits import MAX_WARNINGS
 from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model
@@ -99,15 +100,25 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         g.subgraph(robot_vertices), keep={model.end_effector_component}
     )
     cover = path_cover(g.subgraph(robot_vertices))
+    unused = [name for name in program.components if name not in robot_vertices]
     warnings = [
         SourceError(
             f"'{name}' is not connected to the end effector and takes no part in the robot",
             program.components[name].span,
             severity="warning",
         )
-        for name in program.components
-        if name not in robot_vertices
+        for name in unused[:MAX_WARNINGS]
     ]
+    if len(unused) > MAX_WARNINGS:  # one line for the rest, not thousands
+        rest = unused[MAX_WARNINGS:]
+        warnings.append(
+            SourceError(
+                f"and {len(rest):,} more components from here on ('{rest[0]}', ...) are not"
+                " connected to the end effector either",
+                program.components[rest[0]].span,
+                severity="warning",
+            )
+        )
     ee = model.end_effector_component
     beyond = beyond_end_effector(g.subgraph(robot_vertices), ee)
     tools = []  # motors beyond the end effector: driven by ``actuate`` alone
@@ -255,10 +266,18 @@ def _generic_mobility(model: KinematicModel, g, kin: Kinematics, home: np.ndarra
     """Mobility at a generic configuration: home may sit on a singularity (a UR5 at zero
     has its wrist axes aligned), which would under-count freedoms; a few assembled
     configurations near it are measured too and the most mobile one is kept."""
-    candidates = _assembled_near(kin, home, count=3, spread=0.05, seed=1)
+    counts: dict = {}  # the Grübler–Kutzbach count, once
+
+    def rank(m: Mobility) -> tuple:
+        return (m.dof, m.independent_actuators, -len(m.free_motions))
+
+    # Singular configurations are rare (measure zero): a large robot is measured at one
+    # more, a small one at three (each measure is linear in the robot's size, but not cheap).
+    count = 3 if kin.lo.size <= 100 else 1
+    candidates = _assembled_near(kin, home, count=count, spread=0.05, seed=1)
     candidates.append(home)  # last: among equals, a generic configuration wins
-    results = [analyse_mobility(model, g, kin, x) for x in candidates]
-    return max(results, key=lambda m: (m.dof, m.independent_actuators, -len(m.free_motions)))
+    results = [analyse_mobility(model, g, kin, x, counts) for x in candidates]
+    return max(results, key=rank)
 
 
 def _home_candidates(program: Program, kin: Kinematics) -> list[np.ndarray]:
@@ -397,6 +416,15 @@ def ik_method(runtime: dict) -> str:
     return "numeric (Levenberg–Marquardt on the chain and closure constraints)"
 
 
+def preflight(analysis: Analysis, options: dict) -> None:
+    """Every check of the backends that writes nothing (the parts' sizes against the print
+    bed at the scale, the ``geometry=`` files), so that ``mperlc check`` refuses what the
+    compile would: ``check`` runs it after ``analyse``, ``build`` before its slow stages."""
+    from .backends import mesh_bridge
+
+    mesh_bridge.preflight(analysis, options)
+
+
 def run_actions(analysis: Analysis) -> list[str]:
     """The source's compile-time properties and actions, simulated (see ``simulate``)."""
     from .simulate import run_actions as simulate
@@ -415,6 +443,7 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
     from .backends import controller, report
 
     analysis = analyse(program, options)
+    preflight(analysis, options)
     _singularity_map(analysis)
     out_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, bytes | str] = {}

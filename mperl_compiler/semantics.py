@@ -50,6 +50,15 @@ from pathlib import PurePath
 from .components import KINDS, Arg
 from .diagnostics import SourceError, SourceErrors, Span, did_you_mean
 from .ir import Action, Anchor, Chain, Component, Home, Param, Program
+from .limits import (
+    ANGLE,
+    LENGTH,
+    MAX_COMPONENTS,
+    MAX_JOINT_VARIABLES,
+    MAX_NODES,
+    SCALE_RANGE,
+    scale_problem,
+)
 from .syntax import ast
 from .syntax.evaluate import CONSTANTS, FUNCTIONS, describe, evaluate
 
@@ -63,7 +72,10 @@ RESERVED = frozenset(
 
 # Settings(...) keywords: name -> (check, description).  The command line overrides them.
 SETTINGS: dict[str, tuple[Callable[[object], bool], str]] = {
-    "scale": (lambda v: isinstance(v, float) and v > 0, "a positive number"),
+    "scale": (
+        lambda v: isinstance(v, float) and scale_problem(v) is None,
+        f"a number from {SCALE_RANGE[0]:g} to {SCALE_RANGE[1]:g} (the printed size of one metre)",
+    ),
     "units": (lambda v: v in ("m", "cm", "mm"), 'one of "m", "cm", "mm"'),
 }
 
@@ -135,6 +147,14 @@ class UserComponent:
 
 UNKNOWN = object()  # the value of `?`
 POISON = object()  # a name whose definition failed: using it reports nothing more
+
+
+class _TooLarge(Exception):
+    """Past a size limit: checking stops at once, with this one error."""
+
+    def __init__(self, error: SourceError):
+        super().__init__(error.message)
+        self.error = error
 
 
 class _Poisoned(Exception):
@@ -256,6 +276,8 @@ class Checker:
         self.option_spans: dict[str, Span] = {}
         self.expanding: list[str] = []  # user components being built (to refuse recursion)
         self.errors: list[SourceError] = []
+        self.joint_count = 0  # joint variables and bus nodes so far (see count_sizes)
+        self.node_count = 0
 
     # ------------------------------------------------------------ driver
     def run(self) -> Program:
@@ -265,6 +287,8 @@ class Checker:
         for statement in self.module.statements:
             try:
                 self.statement(statement)
+            except _TooLarge as stop:
+                raise SourceErrors([*self.errors, stop.error]) from None
             except SourceError as error:
                 self.errors.append(error)
                 self.poison(statement)
@@ -551,13 +575,22 @@ class Checker:
     def point(self, node: ast.Expr, scope: _Scope, what: str) -> tuple[float, float, float]:
         if isinstance(node, ast.Tuple):
             values = tuple(self.number(item, scope) for item in node.items)
+            spans = [item.span for item in node.items]
         elif isinstance(node, ast.Name) and isinstance(self.env.get(node.id), tuple):
             values = self.env[node.id]  # type: ignore[assignment]
+            spans = [node.span] * len(values)
         else:
             raise SourceError(f"expected {what} (x, y, z), found {describe(node)}", node.span)
         if len(values) != 3:
             axes = "(roll, pitch, yaw) angles" if what == "rpy" else "coordinates (x, y, z)"
             raise SourceError(f"{what} has three {axes}, not {len(values)}", node.span)
+        quantity = ANGLE if what == "rpy" else LENGTH
+        for value, where in zip(values, spans):
+            if not isinstance(value, float):
+                raise SourceError(f"{what} holds numbers, not {_describe_value(value)}", where)
+            problem = quantity.problem(value)
+            if problem is not None:
+                raise SourceError(f"{what}: {problem}", where)
         return values  # type: ignore[return-value]
 
     def parameter(self, key: ast.Expr, structure: Structure, scope: _Scope) -> Param:
@@ -741,6 +774,30 @@ class Checker:
             )
         self.components[component.name] = component
         self.recipes[component.name] = (kind, args)
+        self.count_sizes(component)
+
+    def count_sizes(self, component: Component) -> None:
+        """Stop at the component that takes the program past a size limit (``limits``):
+        raised as a fatal error, so that a file of 10,000 components is answered at once."""
+        self.joint_count += sum(p.dynamic for p in component.params)
+        self.node_count += sum(
+            p.role in ("actuated", "sensed", "measured") for p in component.params
+        )
+        problem = None
+        if len(self.components) > MAX_COMPONENTS:
+            problem = f"this is component {len(self.components):,}; a robot has at most {MAX_COMPONENTS:,}"
+        elif self.joint_count > MAX_JOINT_VARIABLES:
+            problem = (
+                f"this takes the robot to {self.joint_count:,} joint variables; the solvers take"
+                f" at most {MAX_JOINT_VARIABLES:,}"
+            )
+        elif self.node_count > MAX_NODES:
+            problem = (
+                f"this is the robot's motor or sensor number {self.node_count}, but the bus"
+                f" addresses only {MAX_NODES} nodes (1 to {MAX_NODES}; 0 is broadcast, 127 the host)"
+            )
+        if problem is not None:
+            raise _TooLarge(SourceError(problem, component.span))
 
     def argument(self, arg: ast.Argument, kind: str, scope: _Scope) -> Arg:
         """One argument of a component as written, for the kind's ``configure`` to check."""
@@ -768,7 +825,8 @@ class Checker:
                     f" '{arg.name} in (lo, hi)'",
                     node.span,
                 )
-            return Arg("value", arg.name, value=self.number(node, scope), span=arg.span)
+            value = self.number(node, scope)
+            return Arg("value", arg.name, value=value, span=arg.span, value_span=node.span)
         assert isinstance(arg, ast.Bound)
         value = (
             self.value(arg.value, scope) if isinstance(arg.value, (ast.Tuple, ast.Name)) else None
@@ -779,7 +837,13 @@ class Checker:
             and all(isinstance(v, float) for v in value)
         ):
             raise SourceError(f"bounds are two numbers: '{arg.name} in (lo, hi)'", arg.value.span)
-        return Arg("bound", arg.name, value[0], value[1], span=arg.span)
+        if isinstance(arg.value, ast.Tuple):
+            lo_span, hi_span = arg.value.items[0].span, arg.value.items[1].span
+        else:  # a named pair: point at the name
+            lo_span = hi_span = arg.value.span
+        return Arg(
+            "bound", arg.name, value[0], value[1], span=arg.span, lo_span=lo_span, hi_span=hi_span
+        )
 
     # ------------------------------------------------------------ chains and systems
     def edge(self, a: str, b: str, span: Span | None) -> None:

@@ -41,6 +41,9 @@ class FakePipeline:
         self.calls.append(("analyse", dict(options)))
         return SimpleNamespace(program=program, warnings=[])
 
+    def preflight(self, analysis, options):
+        self.calls.append(("preflight", dict(options)))
+
     def summary_text(self, analysis):
         return f"robot {analysis.program.module}: {len(analysis.program.components)} components"
 
@@ -146,7 +149,10 @@ def test_an_internal_error_is_one_line_and_exit_3(fake, robot, capsys, monkeypat
         (["a.mperl", "b.mperl", "-o", "x"], "expected one file, got 2"),
         (["check", "x.mperl", "-o", "out"], "'check' writes nothing"),
         (["check", "nope.mperl"], "cannot read 'nope.mperl': no such file"),
-        (["check", "x.mperl", "--scale", "-1"], "the scale must be a positive number"),
+        (
+            ["check", "x.mperl", "--scale", "-1"],
+            "the scale (the printed size of one metre) must be from",
+        ),
         (["check", "x.mperl", "--frobnicate"], "unrecognized arguments: --frobnicate"),
     ],
 )

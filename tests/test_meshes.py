@@ -369,7 +369,7 @@ def test_a_part_many_beds_long_is_a_source_error(tmp_path):
     from mperl_compiler.diagnostics import SourceError
     from mperl_compiler.frontend import load
 
-    text = "R0 = Revolute(actuated)\nA = R0 -> Beam(length=5000)\nAnchor(R0, (0, 0, 0))\nEndEffector(A.tail)\n"
+    text = "R0 = Revolute(actuated)\nA = R0 -> Beam(length=500)\nAnchor(R0, (0, 0, 0))\nEndEffector(A.tail)\n"
     t0 = time.perf_counter()
     with pytest.raises(SourceError) as info:
         pipeline.build(load("mm.mperl", text), {}, tmp_path / "out")

@@ -82,11 +82,31 @@ def _check_sizes(analysis, parts, options: dict) -> None:
         size = max(metres) * 1000.0 * float(scale)
         if not np.isfinite(size) or size > TOO_BIG_BEDS * bed:
             raise SourceError(
-                f"{part.name} would print {size:.3g} mm long at scale {float(scale):g}, more than"
+                f"{part.name} would print {size:.0f} mm long at scale {float(scale):g}, more than"
                 f" {TOO_BIG_BEDS} print beds ({bed:g} mm); lengths are in metres — check the"
                 " numbers, or lower the scale with Settings(scale=...) or --scale",
                 c.span,
             )
+
+
+def preflight(analysis, options: dict) -> None:
+    """The mesh backend's checks that write nothing, for ``mperlc check`` (and ``build``,
+    before the slow stages): every part's size against the print bed, every ``geometry=``
+    file found, readable and a printable solid.  Raises SourceError at the component."""
+    from .parts import load_geometry
+
+    parts, _ = part_specs(analysis)
+    _check_sizes(analysis, parts, options)
+    source_dir = str(Path(analysis.program.path).resolve().parent)
+    for part in parts:
+        if part.geometry:
+            try:  # as written in the source, for the message
+                load_geometry(
+                    analysis.program.components[part.name].geometry, source_dir, part.name
+                )
+            except SourceError as e:
+                e.span = e.span or analysis.program.components[part.name].span
+                raise
 
 
 def emit(analysis, options: dict) -> dict[str, bytes]:

@@ -14,6 +14,7 @@ from typing import ClassVar, Literal
 
 from ..diagnostics import SourceError, Span, did_you_mean
 from ..ir import Component, Op, Param
+from ..limits import QUANTITIES, bounds_problem
 
 FLAGS = ("actuated", "sensed")
 UNKNOWN_LENGTH_BOUNDS = (0.01, 10.0)  # where `length=?` gives no bounds of its own
@@ -30,6 +31,10 @@ class Arg:
     hi: float | None = None
     value: float | str | None = None
     span: Span | None = None
+    # Where each number is written (the whole argument where unknown): errors point there.
+    lo_span: Span | None = None
+    hi_span: Span | None = None
+    value_span: Span | None = None
 
 
 @dataclass(frozen=True)
@@ -71,6 +76,11 @@ class ComponentKind:
     def ops(self, p: dict[str, str]) -> list[Op]:
         """The component's state as ops; ``p`` maps a local parameter name to its full name."""
         raise NotImplementedError
+
+    def _unit(self, local: str) -> str:
+        """The unit of the parameter ``local`` ("m" or "rad")."""
+        decl = self.statics.get(local) or self.dynamics.get(local) or self.axis_choice[local]
+        return decl.unit
 
     # ---------------------------------------------------------------- argument checking
     def configure(self, name: str, args: list[Arg], span: Span | None) -> Component:
@@ -125,14 +135,24 @@ class ComponentKind:
                 chosen_axis = arg.name
             if arg.form == "bound":
                 lo, hi = float(arg.lo), float(arg.hi)  # type: ignore[arg-type]
-                if not (math.isfinite(lo) and math.isfinite(hi)):
-                    raise SourceError(f"the bounds of {arg.name} must be finite", arg.span)
+                quantity = QUANTITIES[self._unit(arg.name)]
+                for v, where, which in ((lo, arg.lo_span, "lower"), (hi, arg.hi_span, "upper")):
+                    problem = quantity.problem(v)
+                    if problem is not None:
+                        raise SourceError(
+                            f"the {which} bound of {name}.{arg.name}: {problem}",
+                            where or arg.span,
+                        )
                 if not lo < hi:
                     raise SourceError(
                         f"the lower bound of {arg.name} ({lo:g}) must be below its upper bound"
                         f" ({hi:g})",
                         arg.span,
                     )
+                if arg.name not in self.statics:  # a joint's limits: a node holds them
+                    problem = bounds_problem(lo, hi)
+                    if problem is not None:
+                        raise SourceError(f"{name}.{arg.name}: {problem}", arg.span)
                 bounds[arg.name] = (lo, hi, arg.span)
             elif arg.form == "unknown":
                 if arg.name not in self.statics:
@@ -150,12 +170,16 @@ class ComponentKind:
                         arg.span,
                     )
                 v = float(arg.value)  # type: ignore[arg-type]
+                decl = self.statics[arg.name]
                 if not math.isfinite(v):
                     raise SourceError(f"{self.name}.{arg.name} must be a finite number", arg.span)
-                if self.statics[arg.name].positive and v <= 0:
+                if decl.positive and v <= 0:
                     raise SourceError(
                         f"{self.name}.{arg.name} must be positive (got {v:g})", arg.span
                     )
+                problem = QUANTITIES[decl.unit].problem(v, positive=decl.positive)
+                if problem is not None:
+                    raise SourceError(f"{name}.{arg.name}: {problem}", arg.value_span or arg.span)
                 values[arg.name] = (v, arg.span)
 
         if self.axis_choice and chosen_axis is None:

@@ -41,7 +41,22 @@ def is_anchor(g: nx.MultiDiGraph, v: str) -> bool:
 
 def in_edges_ordered(g: nx.MultiDiGraph, v: str) -> list[tuple[str, str, dict]]:
     """Incoming edges of ``v`` in source order: the first one defines v's frame."""
-    return sorted(g.in_edges(v, data=True), key=lambda e: e[2].get("order", -1))
+    # Straight from the predecessor adjacency: ``g.in_edges(v)`` on a subgraph view costs
+    # time in the size of the whole graph.
+    edges = [(u, v, data) for u, keyed in g.pred[v].items() for data in keyed.values()]
+    return sorted(edges, key=lambda e: e[2].get("order", -1))
+
+
+def all_in_edges_ordered(g: nx.MultiDiGraph) -> dict[str, list[tuple[str, str, dict]]]:
+    """``in_edges_ordered`` of every vertex at once, in one pass over the edges (a lookup per
+    vertex on a networkx view costs a hundred microseconds: seconds for a long chain)."""
+    out: dict[str, list[tuple[str, str, dict]]] = {v: [] for v in g.nodes}
+    for u, v, data in g.edges(data=True):
+        out[v].append((u, v, data))
+    for edges in out.values():
+        if len(edges) > 1:
+            edges.sort(key=lambda e: e[2].get("order", -1))
+    return out
 
 
 def primary_predecessor(g: nx.MultiDiGraph, v: str) -> str | None:

@@ -16,7 +16,7 @@ import networkx as nx
 import numpy as np
 
 from ..diagnostics import SourceError, Span
-from ..graph.ir import in_edges_ordered, is_anchor
+from ..graph.ir import all_in_edges_ordered, is_anchor
 from ..graph.passes import Meeting, meetings
 from ..ir import Component, Op, Param, Program
 from ..runtime.core import pose_matrix
@@ -88,6 +88,7 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     robot = nx.node_connected_component(g.to_undirected(as_view=True), ee)
     sub = g.subgraph(robot)
     order = [c for c in program.components if c in robot]
+    incoming = all_in_edges_ordered(sub)  # once: a lookup per vertex on the view is slow
 
     outputs: dict[str, tuple[np.ndarray, list[Op], list[str]]] = {}
 
@@ -103,7 +104,7 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
                 outputs[v] = (_anchor_pose(sub.nodes[v]["anchor"]), [], [])
                 stack.pop()
                 continue
-            edges = in_edges_ordered(sub, v)
+            edges = incoming[v]
             component: Component = sub.nodes[v]["component"]
             if not edges:
                 raise SourceError(
@@ -137,12 +138,21 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
         closures.extend(_closures(meeting, sub, output, add_frame, variables))
     inputs = {}
     names = {p.name for p in variables}
+    # The copies of each joint's variables where it is a generic meeting (``V.meetK.param``),
+    # by joint: looked up, not searched for among all names per joint (that was quadratic).
+    meet_copies: dict[str, set[str]] = {}
+    for n in names:
+        head, sep, rest = n.rpartition(".meet")
+        if sep and head in program.components:
+            meet_copies.setdefault(head, set()).add("meet" + rest.split(".")[0])
     balls = []
     for v in order:
         component = program.components[v]
         trios = component.attrs.get("balls", ())
+        if not trios:
+            continue
         # the joint's own variables, and their copies where it is a generic meeting
-        copies = {n[len(v) + 1 :].split(".")[0] for n in names if n.startswith(f"{v}.meet")}
+        copies = meet_copies.get(v, set())
         prefixes = [""] + [f"{c}." for c in sorted(copies)]
         for trio in trios:
             for prefix in prefixes:
@@ -153,7 +163,7 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
                 if all(n in names for n in full):
                     balls.append(full)
     for v in order:
-        pred = in_edges_ordered(sub, v)[0][0] if in_edges_ordered(sub, v) else None
+        pred = incoming[v][0][0] if incoming[v] else None
         if pred is not None:
             inputs[v] = FrameDef(f"{v}.input", *output(pred))
     return KinematicModel(
@@ -273,18 +283,31 @@ def runtime_model(model: KinematicModel, statics: dict[str, float], **extra) -> 
 
 
 def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndarray):
-    """World poses ``{component: (input 4x4, output 4x4)}`` at the configuration ``x``."""
-    from ..runtime.core import KinematicFrame
+    """World poses ``{component: (input 4x4, output 4x4)}`` at the configuration ``x``.
 
-    names = list(model.inputs)
-    outs = [
-        FrameDef(f"{v}.output", d.base, d.ops + _component_ops(model, v), d.path)
-        for v, d in model.inputs.items()
-    ]
-    data = runtime_frames(model, statics, [model.inputs[v] for v in names] + outs)
-    n = len(model.variables)
-    poses = [KinematicFrame(d, n).evaluate(x[None, :], jacobian=False)[0][0] for d in data]
-    return {v: (poses[i], poses[len(names) + i]) for i, v in enumerate(names)}
+    Linear in the robot's size: a component's input is its primary predecessor's output (the
+    last component of its path; an anchor's pose where the path is empty), so each pose is
+    one product of the component's own motions with one already known.  (Evaluating every
+    input frame from its anchor was quadratic: 4 s for a 200-joint chain.)"""
+    index = {p.name: i for i, p in enumerate(model.variables)}
+
+    def motions(v: str, T: np.ndarray) -> np.ndarray:
+        for op in model.component_ops[v]:
+            if op.param is None:
+                value = op.const
+            else:
+                q = statics[op.param] if op.param in statics else x[index[op.param]]
+                value = op.const + op.coeff * float(q)
+            if value != 0.0:
+                T = T @ _op_matrix(op, value)
+        return T
+
+    poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    # A predecessor's path is one shorter than its successor's: shorter paths first.
+    for v, d in sorted(model.inputs.items(), key=lambda item: len(item[1].path)):
+        T_in = poses[d.path[-1]][1] if d.path else np.array(d.base, dtype=float)
+        poses[v] = (T_in, motions(v, T_in))
+    return {v: poses[v] for v in model.inputs}
 
 
 def _component_ops(model: KinematicModel, v: str) -> list[Op]:

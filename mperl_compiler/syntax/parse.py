@@ -19,7 +19,9 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from lark.lark import PostLex
 
 from ..diagnostics import SourceError, SourceErrors, Span
+from ..limits import MAX_STATEMENT_TOKENS, MAX_TOKENS
 from . import ast
+from .fastparse import GiveUp, parse_statement
 
 OPEN = {"(": ")", "[": "]", "{": "}"}
 CLOSE = set(OPEN.values())
@@ -430,6 +432,16 @@ def _unclosed(text: str, piece: Piece, expected: str) -> SourceError:
 # ---------------------------------------------------------------- entry point
 def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
     chunk = text[piece.start : piece.end]
+    if chunk.isspace():  # a blank line (a tenth of the time of the tokenizer)
+        return []
+    try:  # the fast parser for what it accepts; lark for the rest, and for every error
+        return parse_statement(chunk, piece.line, piece.start)
+    except GiveUp:
+        pass
+    return _parse_piece_lark(chunk, text, piece)
+
+
+def _parse_piece_lark(chunk: str, text: str, piece: Piece) -> list[ast.Statement]:
     try:
         tree = parser().parse(chunk + "\n")
         module = _Builder(piece.line - 1, piece.start).transform(tree)
@@ -441,11 +453,45 @@ def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
     return module.statements
 
 
+# The language's tokens, roughly (a stray character counts as one): to count them before
+# parsing.
+_COUNTED = re.compile(
+    r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[A-Za-z_][A-Za-z0-9_]*|\"[^\"\n]*\"|#[^\n]*|->|\*\*|\S"
+)
+
+
+def check_tokens(text: str, pieces: list[Piece]) -> None:
+    """Refuse a file with more tokens than ``MAX_TOKENS`` or a statement with more than
+    ``MAX_STATEMENT_TOKENS``, at the token past the limit, before parsing any of it."""
+    total = 0
+    for piece in pieces:
+        count = 0
+        for m in _COUNTED.finditer(text, piece.start, piece.end):
+            if text[m.start()] == "#":
+                continue
+            count += 1
+            total += 1
+            if count > MAX_STATEMENT_TOKENS or total > MAX_TOKENS:
+                at = m.start()
+                line = text.count("\n", 0, at) + 1
+                column = at - (text.rfind("\n", 0, at) + 1) + 1
+                what = (
+                    f"this statement has more than {MAX_STATEMENT_TOKENS:,} tokens, the most one"
+                    " may have; split it (a Merge of Merges, named sums)"
+                    if count > MAX_STATEMENT_TOKENS
+                    else f"this file has more than {MAX_TOKENS:,} tokens, the most a source may"
+                    " have"
+                )
+                raise SourceError(what, Span(line, column))
+
+
 def parse(text: str) -> ast.Module:
     """Parse a whole file.  Raises :class:`SourceErrors` listing every broken statement."""
     statements: list[ast.Statement] = []
     errors: list[SourceError] = []
-    for piece in split_statements(text):
+    pieces = split_statements(text)
+    check_tokens(text, pieces)
+    for piece in pieces:
         try:
             statements.extend(_parse_piece(text, piece))
         except SourceError as first:

@@ -12,21 +12,33 @@ import networkx as nx
 
 def path_cover(g: nx.MultiDiGraph) -> list[list[str]]:
     remaining = {(u, v, k): d.get("order", 0) for u, v, k, d in g.edges(keys=True, data=True)}
+    # Each vertex's leaving edges, the earliest written last (popped first); and how many
+    # remaining edges arrive at each vertex.  (Searching all remaining edges at every step
+    # was quadratic: 0.6 s for a 1,000-joint chain.)
+    leaving: dict[str, list[tuple[int, int, tuple]]] = {}
+    in_deg: dict[str, int] = {}
+    for i, (e, order) in enumerate(remaining.items()):
+        leaving.setdefault(e[0], []).append((order, i, e))
+        in_deg[e[1]] = in_deg.get(e[1], 0) + 1
+    for edges in leaving.values():
+        edges.sort(reverse=True)
+
+    def next_edge(u: str):
+        edges = leaving.get(u, [])
+        while edges and edges[-1][2] not in remaining:
+            edges.pop()
+        return edges[-1][2] if edges else None
+
     paths: list[list[str]] = []
     while remaining:
         # Start where more edges leave than arrive among the remaining ones (or anywhere).
-        out_deg: dict[str, int] = {}
-        in_deg: dict[str, int] = {}
-        for u, v, _ in remaining:
-            out_deg[u] = out_deg.get(u, 0) + 1
-            in_deg[v] = in_deg.get(v, 0) + 1
         first = min(remaining, key=lambda e: (in_deg.get(e[0], 0) > 0, remaining[e]))
         path = [first[0]]
         edge = first
         while edge is not None:
             del remaining[edge]
+            in_deg[edge[1]] -= 1
             path.append(edge[1])
-            options = [e for e in remaining if e[0] == edge[1]]
-            edge = min(options, key=lambda e: remaining[e]) if options else None
+            edge = next_edge(edge[1])
         paths.append(path)
     return paths

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import networkx as nx
 
-from ..ir import in_edges_ordered
+from ..ir import all_in_edges_ordered
 
 
 @dataclass(frozen=True)
@@ -24,10 +24,11 @@ class Meeting:
 
 def meetings(g: nx.MultiDiGraph) -> list[Meeting]:
     out = []
-    for v in g.nodes:
-        if "component" not in g.nodes[v]:
+    incoming = all_in_edges_ordered(g)
+    for v, attrs in g.nodes(data=True):
+        if "component" not in attrs:
             continue
-        preds = [e[0] for e in in_edges_ordered(g, v)]
+        preds = [e[0] for e in incoming[v]]
         if len(preds) > 1:
             component = g.nodes[v]["component"]
             # An anchor fixes the input frame itself (CONTRACT §2): the whole pose must agree.
