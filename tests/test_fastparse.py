@@ -41,7 +41,9 @@ def same_as_lark(text: str, strict: bool = True) -> int:
                     lark_parse._parse_piece_lark(chunk, text, piece)
                 except SourceError:
                     continue
-                raise AssertionError(f"lark accepts what the fast parser gave up: {chunk!r}")
+                raise AssertionError(
+                    f"lark accepts what the fast parser gave up: {chunk!r}"
+                ) from None
             continue
         accepted += 1
         reference = lark_parse._parse_piece_lark(chunk, text, piece)  # raises if lark refuses
