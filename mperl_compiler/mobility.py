@@ -101,9 +101,9 @@ def _planar(kin: Kinematics, x: np.ndarray) -> bool:
     if not axes:
         return False
     n = axes[0]
-    return all(np.linalg.norm(np.cross(a, n)) < 1e-9 for a in axes) and all(
-        abs(s @ n) < 1e-9 for s in slides
-    )
+    # All at once (one np.cross per axis was most of the time of a long chain).
+    parallel = np.all(np.linalg.norm(np.cross(np.array(axes), n), axis=1) < 1e-9)
+    return bool(parallel and (not slides or np.all(np.abs(np.array(slides) @ n) < 1e-9)))
 
 
 def grubler_kutzbach(

@@ -96,10 +96,11 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         raise SourceError("the robot has no Anchor(...): nothing fixes it to the world", Span(1, 1))
     model = build_model(program, g)
     robot_vertices = set(model.components) | {v for v in g if "anchor" in g.nodes[v]}
-    collapsed, segments = collapse_chains(
-        g.subgraph(robot_vertices), keep={model.end_effector_component}
-    )
-    cover = path_cover(g.subgraph(robot_vertices))
+    # One copy, not a networkx view: every lookup on a view filters, which cost seconds on a
+    # 1,000-joint chain.
+    robot_graph = g.subgraph(robot_vertices).copy()
+    collapsed, segments = collapse_chains(robot_graph, keep={model.end_effector_component})
+    cover = path_cover(robot_graph)
     unused = [name for name in program.components if name not in robot_vertices]
     warnings = [
         SourceError(
@@ -120,7 +121,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
             )
         )
     ee = model.end_effector_component
-    beyond = beyond_end_effector(g.subgraph(robot_vertices), ee)
+    beyond = beyond_end_effector(robot_graph, ee)
     tools = []  # motors beyond the end effector: driven by ``actuate`` alone
     for name, c in program.components.items():
         flag = c.attrs.get("flag")

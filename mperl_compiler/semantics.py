@@ -49,6 +49,7 @@ from pathlib import PurePath
 
 from .components import KINDS, Arg
 from .diagnostics import SourceError, SourceErrors, Span, did_you_mean
+from .habits import negative_axis, urdf_habit
 from .ir import Action, Anchor, Chain, Component, Home, Param, Program
 from .limits import (
     ANGLE,
@@ -761,6 +762,14 @@ class Checker:
 
     def make_component(self, node: ast.Call, scope: _Scope, direct: str | None) -> Structure:
         kind = KINDS[node.func]
+        habit = urdf_habit(node, lambda expr: self.number(expr, scope))
+        if habit is not None:  # axis=, xyz=, rpy=, limit=: say what MPERL writes instead
+            raise habit
+        for arg in node.args:  # Revolute(-pitch): a negative axis, as URDF writes it
+            if isinstance(arg, ast.Positional):
+                negated = negative_axis(arg.value, node.func, node)
+                if negated is not None:
+                    raise negated
         args = [self.argument(arg, node.func, scope) for arg in node.args]
         name = direct or scope.fresh(node.func, node.span)
         self.add_component(kind.configure(name, args, node.span), node.func, args)

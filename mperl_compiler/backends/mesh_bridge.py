@@ -93,19 +93,31 @@ def preflight(analysis, options: dict) -> None:
     """The mesh backend's checks that write nothing, for ``mperlc check`` (and ``build``,
     before the slow stages): every part's size against the print bed, every ``geometry=``
     file found, readable and a printable solid.  Raises SourceError at the component."""
+    from types import SimpleNamespace
+
     from .parts import load_geometry
 
-    parts, _ = part_specs(analysis)
+    program, model = analysis.program, analysis.model
+    poses = component_poses(model, analysis.statics, analysis.home)
+    # What the size check reads of a part, without building the parts' specifications.
+    parts = [
+        SimpleNamespace(
+            name=name,
+            kind=program.components[name].kind,
+            world_in=poses[name][0],
+            world_out=poses[name][1],
+            geometry=program.components[name].geometry,  # as written, for the message
+        )
+        for name in model.components
+    ]
     _check_sizes(analysis, parts, options)
-    source_dir = str(Path(analysis.program.path).resolve().parent)
+    source_dir = str(Path(program.path).resolve().parent)
     for part in parts:
         if part.geometry:
-            try:  # as written in the source, for the message
-                load_geometry(
-                    analysis.program.components[part.name].geometry, source_dir, part.name
-                )
+            try:
+                load_geometry(part.geometry, source_dir, part.name)
             except SourceError as e:
-                e.span = e.span or analysis.program.components[part.name].span
+                e.span = e.span or program.components[part.name].span
                 raise
 
 

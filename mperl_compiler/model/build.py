@@ -86,7 +86,7 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     ee = _end_effector(program, g)
     # The robot is what is connected to the end effector; the rest is not part of it.
     robot = nx.node_connected_component(g.to_undirected(as_view=True), ee)
-    sub = g.subgraph(robot)
+    sub = g.subgraph(robot).copy()  # a copy: lookups on a view are slow
     order = [c for c in program.components if c in robot]
     incoming = all_in_edges_ordered(sub)  # once: a lookup per vertex on the view is slow
 

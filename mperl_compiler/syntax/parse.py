@@ -363,6 +363,34 @@ def describe_char(ch: str) -> str:
     return f"U+{ord(ch):04X}"
 
 
+_NEGATED_AXIS = re.compile(
+    r"\b(Revolute|Prismatic)\s*\((?:[^()]|\([^()]*\))*?-\s*(yaw|pitch|roll|x|y|z)\s*$"
+)
+_PAIR = re.compile(r"\s*\(([^(),]+),([^(),]+)\)")
+
+
+def _negated_axis(text: str, piece: Piece, negated: re.Match, token: Token) -> SourceError:
+    """``Revolute(-pitch in (lo, hi))``: say what to write, with the bounds as written."""
+    from ..habits import negative_axis_error
+
+    after = text[piece.start + token.end_pos : piece.end]
+    pair = _PAIR.match(after)
+    bounds = (pair.group(1).strip(), pair.group(2).strip()) if pair else None
+    start = piece.start + negated.start(2)
+    line = text.count("\n", 0, start) + 1
+    column = start - (text.rfind("\n", 0, start) + 1) + 1
+    # The '-' before the name: the place to point at.
+    minus = text.rfind("-", piece.start, start)
+    if minus >= 0:
+        column -= start - minus
+    span = Span(
+        line, column, line, column + (start - minus if minus >= 0 else 0) + len(negated.group(2))
+    )
+    flag = re.search(r"\b(actuated|sensed)\b", text[piece.start : piece.end])
+    flag_text = f", {flag.group(1)}" if flag else ""
+    return negative_axis_error(negated.group(1), negated.group(2), bounds, span, flag_text)
+
+
 def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
     """Turn lark's exception into a SourceError with a plain message, in file positions."""
     dl = piece.line - 1
@@ -402,6 +430,9 @@ def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
                 f"'{reserved.group(1)}' is a reserved word; choose another name",
                 Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1),
             )
+        negated = _NEGATED_AXIS.search(before)
+        if token.type == "IN" and negated:  # URDF's negative axis: Revolute(-pitch in (...))
+            return _negated_axis(text, piece, negated, token)
         message = f"unexpected {_describe(token)}"
         return SourceError(message + (f"; expected {expected}" if expected else ""), span)
     if isinstance(err, UnexpectedEOF):

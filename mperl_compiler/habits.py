@@ -1,0 +1,217 @@
+"""Habits from URDF, answered with what to write in MPERL instead (issue 14, item 5).
+
+A URDF joint has an ``axis`` vector, an ``origin`` with ``xyz``/``rpy`` and a ``limit``; a
+URDF-minded user writes ``Revolute(axis=(0, 0, 1))``, ``Link(xyz=(...), rpy=(...))`` or a
+negative axis.  MPERL names the axis by the joint's variable (``yaw`` turns about the frame's
+own z, ``pitch`` about y, ``roll`` about x; a slide moves along ``x``, ``y`` or ``z``) and puts
+offsets in a ``Link`` before the joint.  ``urdf_habit`` looks at a component call as written
+and, where it sees such a habit, returns the error that says exactly what to write, with the
+file's own numbers filled in.
+
+(The URDF ``rpy`` is the same rotation as a Link's: ``Rz(yaw)·Ry(pitch)·Rx(roll)``.)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from .diagnostics import SourceError
+from .syntax import ast
+
+ANGLE_OF_AXIS = {0: "roll", 1: "pitch", 2: "yaw"}
+SLIDE_OF_AXIS = {0: "x", 1: "y", 2: "z"}
+# A half turn that reverses the axis: about x for y and z, about z for x.
+FLIP = {0: "yaw=pi", 1: "roll=pi", 2: "roll=pi"}
+UNFLIP = {0: "yaw=-pi", 1: "roll=-pi", 2: "roll=-pi"}
+JOINTS = ("Revolute", "Prismatic")
+
+Number = Callable[[ast.Expr], float]
+
+
+def _g(value: float) -> str:
+    text = f"{value:.6g}"
+    return "0" if text == "-0" else text
+
+
+def _numbers(node: ast.Expr, number: Number) -> list[float] | None:
+    """The numbers of a tuple as written, or None when it is no tuple of numbers."""
+    if not isinstance(node, ast.Tuple):
+        return None
+    try:
+        return [float(number(item)) for item in node.items]
+    except SourceError:
+        return None
+
+
+def _bounds_text(call: ast.Call, number: Number, default: str) -> str:
+    """``(lo, hi)`` as the call's ``limit=``/``lower=``/``upper=`` give them, else ``default``."""
+    keywords = {a.name: a.value for a in call.args if isinstance(a, ast.Keyword)}
+    if "limit" in keywords:
+        pair = _numbers(keywords["limit"], number)
+        if pair and len(pair) == 2:
+            return f"({_g(pair[0])}, {_g(pair[1])})"
+    if "lower" in keywords and "upper" in keywords:
+        try:
+            return f"({_g(number(keywords['lower']))}, {_g(number(keywords['upper']))})"
+        except SourceError:
+            pass
+    return default
+
+
+def _flag_text(call: ast.Call) -> str:
+    for a in call.args:
+        if isinstance(a, ast.Positional) and isinstance(a.value, ast.Name):
+            if a.value.id in ("actuated", "sensed"):
+                return f", {a.value.id}"
+    return ""
+
+
+def _negated(bounds: str) -> str:
+    """``(lo, hi)`` -> ``(-hi, -lo)`` for bounds written as numbers; else the pattern."""
+    inner = bounds.strip()[1:-1].split(",")
+    if len(inner) == 2:
+        try:
+            lo, hi = (float(v) for v in inner)
+        except ValueError:
+            return "(-hi, -lo)"
+        return f"({_g(-hi)}, {_g(-lo)})"
+    return "(-hi, -lo)"
+
+
+def _joint_for_axis(kind: str, axis: list[float], bounds: str, flag: str) -> str:
+    """What to write for a joint of ``kind`` about (along) the vector ``axis``."""
+    norm = math.sqrt(sum(a * a for a in axis))
+    if kind == "Prismatic":
+        name_of = SLIDE_OF_AXIS
+    else:
+        name_of = ANGLE_OF_AXIS
+    unit = [a / norm for a in axis]
+    for i in range(3):
+        if abs(abs(unit[i]) - 1.0) < 1e-12:
+            joint = f"{kind}({name_of[i]} in {bounds}{flag})"
+            if unit[i] > 0:
+                return joint
+            if kind == "Prismatic":
+                return (
+                    f"Link({FLIP[i]}) -> {joint} -> Link({UNFLIP[i]}) (a half turn that reverses"
+                    f" the axis, and back), or {kind}({name_of[i]} in {_negated(bounds)}{flag})"
+                    " with the slide's value the negative of yours"
+                )
+            return (
+                f"Link({FLIP[i]}) -> {joint} -> Link({UNFLIP[i]}) (a half turn that reverses the"
+                f" axis, and back), or {kind}({name_of[i]} in {_negated(bounds)}{flag}) with the"
+                " joint's value the negative of yours"
+            )
+    # Any other direction: turn the frame so that its z is the axis, move, turn back.
+    pitch = math.acos(max(-1.0, min(1.0, unit[2])))
+    yaw = math.atan2(unit[1], unit[0])
+    z = "z" if kind == "Prismatic" else "yaw"
+    return (
+        f"Link(pitch={_g(pitch)}, yaw={_g(yaw)}) -> {kind}({z} in {bounds}{flag})"
+        f" -> Link(pitch={_g(-pitch)}) -> Link(yaw={_g(-yaw)}) (the first Link turns the"
+        " frame's z onto your axis, the last two turn it back)"
+    )
+
+
+def urdf_habit(call: ast.Call, number: Number) -> SourceError | None:
+    """The error for a URDF habit in the component call ``call``, or None."""
+    kind = call.func
+    keywords = {a.name: a for a in call.args if isinstance(a, ast.Keyword)}
+    if kind in JOINTS and "axis" in keywords:
+        arg = keywords["axis"]
+        axis = _numbers(arg.value, number)
+        default = "(-pi, pi)" if kind == "Revolute" else "(0, 1)"
+        bounds = _bounds_text(call, number, default)
+        names = "yaw, pitch or roll" if kind == "Revolute" else "x, y or z"
+        if axis is None or len(axis) != 3 or not any(axis):
+            return SourceError(
+                f"{kind} has no axis=: it names its axis by its variable ({names}:"
+                f" {kind}({'yaw' if kind == 'Revolute' else 'x'} in {bounds}))",
+                arg.span,
+            )
+        what = _joint_for_axis(kind, axis, bounds, _flag_text(call))
+        return SourceError(
+            f"{kind} has no axis=; it {'turns about' if kind == 'Revolute' else 'moves along'}"
+            f" an axis of its own frame named by its variable ({names}); for"
+            f" axis=({', '.join(_g(a) for a in axis)}) write {what}",
+            arg.span,
+        )
+    if kind in JOINTS and ("limit" in keywords or ("lower" in keywords or "upper" in keywords)):
+        arg = keywords.get("limit") or keywords.get("lower") or keywords["upper"]
+        variable = "yaw" if kind == "Revolute" else "x"
+        bounds = _bounds_text(call, number, "(lo, hi)")
+        return SourceError(
+            f"{kind} has no limit=, lower= or upper=: its bounds come with its variable, as in"
+            f" {kind}({variable} in {bounds}{_flag_text(call)})",
+            arg.span,
+        )
+    offsets = [keywords[k] for k in ("xyz", "rpy", "origin") if k in keywords]
+    if offsets:
+        parts: list[str] = []
+        for arg in offsets:
+            values = _numbers(arg.value, number)
+            names = ("roll", "pitch", "yaw") if arg.name == "rpy" else ("x", "y", "z")
+            if values is None or len(values) != 3:
+                parts += [f"{n}=..." for n in names]
+            else:
+                parts += [f"{n}={_g(v)}" for n, v in zip(names, values) if v != 0]
+        link = f"Link({', '.join(parts)})"
+        if kind == "Link":
+            message = (
+                f"Link takes x=, y=, z=, roll=, pitch=, yaw= (the same rotation as a URDF rpy):"
+                f" write {link}"
+            )
+        else:
+            message = (
+                f"{kind} has no {offsets[0].name}=: an offset is a Link of its own before it,"
+                f" as in {link} -> {kind}(...)"
+            )
+        return SourceError(message, offsets[0].span)
+    return None
+
+
+def negative_axis(node: ast.Expr, kind: str, call: ast.Call | None = None) -> SourceError | None:
+    """The error for ``Revolute(-pitch)`` (a negative axis written as a positional), or None."""
+    if not (
+        kind in JOINTS
+        and isinstance(node, ast.UnaryOp)
+        and node.op == "-"
+        and isinstance(node.operand, ast.Name)
+    ):
+        return None
+    names = ANGLE_OF_AXIS if kind == "Revolute" else SLIDE_OF_AXIS
+    by_name = {v: k for k, v in names.items()}
+    if node.operand.id not in by_name:
+        return None
+    flag = _flag_text(call) if call is not None else ""
+    return negative_axis_error(kind, node.operand.id, None, node.span, flag)
+
+
+def negative_axis_error(
+    kind: str, name: str, bounds: tuple[str, str] | None, span, flag: str = ""
+) -> SourceError:
+    """``-pitch``: what to write for a joint about (along) the negative axis ``name``."""
+    names = ANGLE_OF_AXIS if kind == "Revolute" else SLIDE_OF_AXIS
+    i = {v: k for k, v in names.items()}[name]
+    lo, hi = bounds or ("lo", "hi")
+    neg = (
+        f"({_neg(hi)}, {_neg(lo)})" if bounds else "(-hi, -lo)"
+    )  # the same range, seen the other way
+    about = "about" if kind == "Revolute" else "along"
+    return SourceError(
+        f"an axis cannot be negated; for a {kind} {about} -{name} write"
+        f" Link({FLIP[i]}) -> {kind}({name} in ({lo}, {hi}){flag}) -> Link({UNFLIP[i]}) (a half"
+        f" turn that reverses the axis, and back), or {kind}({name} in {neg}{flag}) with the"
+        " joint's value the negative of yours",
+        span,
+    )
+
+
+def _neg(text: str) -> str:
+    text = text.strip()
+    if text in ("0", "0.0"):
+        return text
+    if text.startswith("-"):
+        return text[1:].strip()
+    return f"-{text}" if all(c.isalnum() or c in "._" for c in text) else f"-({text})"
