@@ -173,6 +173,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     runtime["idle"] = mobility.msv_idle
     runtime["redundant_actuation"] = mobility.redundantly_actuated
     runtime["underactuated"] = mobility.underactuated
+    runtime["dof"] = mobility.dof  # a full pose asks 6: fewer make most poses unreachable
     if points is not None and mobility.task != "position":
         del runtime["points"]  # the point's legs say nothing of a pose task's orientation
         points = None

@@ -60,6 +60,9 @@ class VirtualFlexSensor(VirtualDevice):
         return self.compliance * self.load
 
 
+DEFICIENT_RESTARTS = 5  # random restarts for a full pose asked of an arm with < 6 freedoms
+
+
 class RobotBase:
     """Forward and inverse kinematics, devices and feedback for one robot (see ``MODEL``)."""
 
@@ -279,7 +282,22 @@ class RobotBase:
 
     def _solve(self, target, start: np.ndarray | None = None) -> np.ndarray:
         t = self._target_array(target)
-        x, err, ok = self._kin.solve_target(self._x if start is None else start, t, self._rng)
+        # An arm of fewer than 6 freedoms takes only a thin set of full poses: searching 30
+        # random restarts for one it cannot take cost seconds; a few settle it.
+        deficient = t.shape == (4, 4) and self.MODEL.get("dof", 6) < 6
+        restarts = {"restarts": DEFICIENT_RESTARTS} if deficient else {}
+        x, err, ok = self._kin.solve_target(
+            self._x if start is None else start, t, self._rng, **restarts
+        )
+        if not ok and deficient and err > 0.0 and not self.MODEL.get("underactuated"):
+            dof = self.MODEL["dof"]
+            raise Unreachable(
+                f"the pose cannot be reached (closest miss {err:.3g}, metres off plus radians"
+                f" turned): the robot has {dof} degree{'s' if dof != 1 else ''} of freedom and a"
+                f" full pose asks for 6, so it takes only the poses of a {dof}-dimensional set;"
+                " give a point (x, y, z), or a pose it can take (forward of a configuration)",
+                err,
+            )
         if not ok:
             what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
             beyond = getattr(self._kin.legs, "beyond", None)
