@@ -107,11 +107,27 @@ def _joint_for_axis(kind: str, axis: list[float], bounds: str, flag: str) -> str
     pitch = math.acos(max(-1.0, min(1.0, unit[2])))
     yaw = math.atan2(unit[1], unit[0])
     z = "z" if kind == "Prismatic" else "yaw"
+    p, y = _angle(pitch), _angle(yaw)
     return (
-        f"Link(pitch={_g(pitch)}, yaw={_g(yaw)}) -> {kind}({z} in {bounds}{flag})"
-        f" -> Link(pitch={_g(-pitch)}) -> Link(yaw={_g(-yaw)}) (the first Link turns the"
+        f"Link(pitch={p}, yaw={y}) -> {kind}({z} in {bounds}{flag})"
+        f" -> Link(pitch={_negate(p)}) -> Link(yaw={_negate(y)}) (the first Link turns the"
         " frame's z onto your axis, the last two turn it back)"
     )
+
+
+def _angle(value: float) -> str:
+    """An angle as a multiple of pi where it is one (pi/4, -pi/2), else to 10 digits."""
+    for den in (1, 2, 3, 4, 6, 8, 12):
+        num = value * den / math.pi
+        if abs(num - round(num)) < 1e-12 and round(num) != 0:
+            n = round(num)
+            top = "pi" if abs(n) == 1 else f"{abs(n)}*pi"
+            return ("-" if n < 0 else "") + (top if den == 1 else f"{top}/{den}")
+    return f"{value:.10g}"
+
+
+def _negate(text: str) -> str:
+    return text[1:] if text.startswith("-") else ("0" if text == "0" else f"-{text}")
 
 
 def urdf_habit(call: ast.Call, number: Number) -> SourceError | None:

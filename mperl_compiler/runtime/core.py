@@ -456,6 +456,8 @@ class Kinematics:
         self.ee = model["end_effector"]
         self.plan = model["plan"]
         self.task_rows = np.asarray(model["task_rows"], dtype=int)
+        # The end effector's freedoms (None: as many as the task Jacobian can have).
+        self.dof = model.get("dof")
         # Actuators that move the end effector (not a tool's): the columns of
         # ``actuator_jacobian`` that measure the distance to a singularity.
         self.task_actuators = np.array(
@@ -1179,7 +1181,12 @@ class Kinematics:
     def singular_distance(self, Ea, Ep, Ga, Gp) -> float:
         """``min_singular_value`` from ``split_jacobians``' four blocks."""
         J = self.velocity_map(Ea, Ep, Ga, Gp)[np.ix_(self.task_rows, self.task_actuators)]
-        sigma = float(np.linalg.svd(J, compute_uv=False).min()) if J.size else 0.0
+        s = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
+        # The end effector moves in ``dof`` directions: the dof-th singular value is its
+        # distance to a singularity; the rest are 0 by construction (a planar platform's
+        # rows out of its plane, the fourth of four cables pulling three freedoms).
+        k = s.size if self.dof is None else min(int(self.dof), s.size)
+        sigma = float(s[k - 1]) if k > 0 else 0.0
         if Gp.size:
             s = np.linalg.svd(Gp, compute_uv=False)
             k = Gp.shape[1] - self.idle  # singular values that are not idle motions
