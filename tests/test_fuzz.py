@@ -25,6 +25,17 @@ EXAMPLES = {p.name: p.read_text("utf-8") for p in sorted((ROOT / "examples").glo
 TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+\.?\d*(?:[eE][+-]?\d+)?|->|\*\*|\S")
 ODD = list("()[]{},.=?:-+*/\"#\\$@!<>'\t\n ") + ["\u00a0", "\x00", "é", "\r", "->", "**", "1e999"]
 NUMBERS = ["0", "-1", "1e308", "1e-320", "10**400", "1/0", "pi", "?", "(1, 2)", "-0.0"]
+# Issue 14's classes: numbers at the edges of every range and past them, URDF habits, hostile
+# strings (a geometry= path that would end a comment or start an escape).
+NUMBERS += ["1e300", "-1.7976931348623157e308", "5e-324", "1e-7", "1000.001", "2147.49", "3000"]
+ODD += [
+    "axis=(0, 0, 1), ",
+    "xyz=(0.1, 0, 0), rpy=(0, 0, 1), ",
+    "-pitch in (-1, 1), ",
+    "limit=(-1, 1), ",
+    'geometry="*/\\N{x}\\u"""", ',
+    'geometry="a\x01\u00e9.stl", ',
+]
 
 pytestmark = pytest.mark.skipif(not EXAMPLES, reason="no examples yet")
 
@@ -105,7 +116,7 @@ def test_front_end_gives_only_source_errors(text):
 @given(mutated())
 def test_check_never_reaches_an_internal_error(text):
     with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "fuzz.mperl"
+        path = Path(folder) / 'fuzz"""\\N{x}\n*\u00e9.mperl'  # a hostile name too
         path.write_text(text, encoding="utf-8")
         with _captured() as output:
             code = cli.main(["check", str(path)])
