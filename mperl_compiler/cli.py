@@ -19,6 +19,7 @@ import shutil
 import sys
 import tempfile
 import traceback
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -325,7 +326,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        return run(argv)
+        with warnings.catch_warnings():
+            # The last line of defence: the front end keeps every number in its range so that
+            # numpy has nothing to warn of (tests/test_limits.py runs the analysis with its
+            # warnings as errors); should one still arise, it is no message for a user.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return run(argv)
     except UsageError as error:
         print(f"usage: {USAGE}", file=sys.stderr)
         print(f"{PROG}: error: {terminal(str(error))}", file=sys.stderr)

@@ -12,7 +12,13 @@ from pathlib import Path
 from .components import KINDS
 from .diagnostics import SourceError, Span
 from .ir import Program
-from .limits import MAX_COMPONENTS, MAX_LINES, MAX_NODES, MAX_SOURCE_BYTES
+from .limits import (
+    MAX_COMPONENTS,
+    MAX_JOINT_VARIABLES,
+    MAX_LINES,
+    MAX_NODES,
+    MAX_SOURCE_BYTES,
+)
 from .semantics import resolve
 from .syntax.parse import parse
 
@@ -79,11 +85,19 @@ def check_counts(text: str) -> None:
     such call outside a ``component`` definition makes at least one component, each flag at
     least one node, so these counts never exceed the real ones; the checker counts exactly
     later.  (Parsing 10,000 components first would take seconds.)"""
-    components = nodes = 0
+    components = nodes = joints = 0
     for m in _COUNTABLE.finditer(text):
         kind, flag = m.group("kind"), m.group("flag")
         if kind is not None and kind in KINDS:
             components += 1
+            joints += _JOINT_VARIABLES[kind]
+            if joints > MAX_JOINT_VARIABLES:
+                raise _at(
+                    text,
+                    m.start("kind"),
+                    f"this takes the robot to {joints:,} joint variables or more; the solvers"
+                    f" take at most {MAX_JOINT_VARIABLES:,}",
+                )
             if components > MAX_COMPONENTS:
                 raise _at(
                     text,
@@ -102,6 +116,10 @@ def check_counts(text: str) -> None:
                 )
 
 
+# Each kind's joint variables (its axis, if it chooses one, and its other dynamics).
+_JOINT_VARIABLES = {
+    name: len(kind.dynamics) + (1 if kind.axis_choice else 0) for name, kind in KINDS.items()
+}
 # Comments, strings and component definitions are skipped (matched, not counted).
 _COUNTABLE = re.compile(
     r'#[^\n]*|"[^"\n]*"|^component\b[^\n]*'

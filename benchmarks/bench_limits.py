@@ -1,0 +1,109 @@
+"""Inputs up to the documented size limits (``mperl_compiler/limits.py``) and past them: how
+long ``mperlc check`` takes to answer, as a whole process (Python's start and the imports
+included), wall clock and CPU.  Run: ``python benchmarks/bench_limits.py``.
+
+The targets (issue 14): a 1,000-joint chain checks in 2 s, any input up to the limits answers
+in 5 s, and one past a limit gets its error in well under a second.  On a shared machine the
+wall clock follows the load; the CPU column is the process's own time.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from mperl_compiler import limits  # noqa: E402
+
+
+def chain(joints: int, actuated: int, extra: str = "") -> str:
+    """A serial chain of yaw joints with a short beam after each; the first ``actuated``
+    have motors."""
+    lines = []
+    for i in range(joints):
+        flag = ", actuated" if i < actuated else ""
+        lines += [f"R{i} = Revolute(yaw in (-1, 1){flag})", f"B{i} = Beam(length=0.01)"]
+    path = " -> ".join(f"R{i} -> B{i}" for i in range(joints))
+    lines += [f"Arm = {path}", "Anchor(R0, (0, 0, 0))", f"EndEffector(B{joints - 1})"]
+    return "\n".join(lines) + "\n" + extra
+
+
+def loop(joints: int) -> str:
+    """Two chains of ``joints // 2`` hinges meeting at one: a closed loop (a long five-bar)."""
+    half = joints // 2
+    lines = []
+    for side in "LR":
+        for i in range(half):
+            flag = ", actuated" if i == 0 else ""
+            lines += [
+                f"{side}{i} = Revolute(yaw in (-3, 3){flag})",
+                f"{side}B{i} = Beam(length=0.02)",
+            ]
+    lines.append("Tip = Revolute(yaw in (-3, 3))")
+    for side, x in (("L", 0), ("R", 0.02)):
+        path = " -> ".join(f"{side}{i} -> {side}B{i}" for i in range(half))
+        lines += [f"{side}Arm = {path} -> Tip", f"Anchor({side}0, ({x}, 0, 0))"]
+    lines.append("EndEffector(Tip)")
+    return "\n".join(lines) + "\n"
+
+
+def cases() -> list[tuple[str, str, list[str]]]:
+    unused = "".join(f"U{i} = Beam(length=0.1)\n" for i in range(limits.MAX_COMPONENTS - 4))
+    long_sum = "X = " + "+".join(["0.001"] * (limits.MAX_STATEMENT_TOKENS // 2 - 10)) + "\n"
+    flag = ["--allow-underactuated"]
+    return [
+        ("1,000-joint chain (100 motors)", chain(1000, 100), flag),
+        ("500-joint chain (100 motors)", chain(500, 100), flag),
+        ("250-joint chain (100 motors)", chain(250, 100), flag),
+        ("126 motors (the bus's nodes)", chain(126, 126), []),
+        ("closed loop of 200 hinges", loop(200), flag),
+        (f"{limits.MAX_COMPONENTS - 4:,} unused components", chain(2, 2, unused), []),
+        ("a sum of 25,000 terms", chain(2, 2, long_sum), []),
+        (f"{limits.MAX_LINES - 10:,} lines", chain(2, 2, "\n" * (limits.MAX_LINES - 10)), []),
+        ("past: 127 motors", chain(130, 130), []),
+        ("past: 10,000 actuated joints", chain(10_000, 10_000)[: limits.MAX_SOURCE_BYTES - 1], []),
+        ("past: 10,000 unused components", chain(2, 2, unused * 4), []),
+        ("past: 1,001 joints", chain(1001, 100), flag),
+        ("past: 100,000 blank lines", chain(2, 2, "\n" * 100_000), []),
+        ("past: 100,000 keyword arguments", "X = Beam(" + ", ".join(f"a{i}=1" for i in range(100_000)) + ")\n", []),
+        ("past: 1e300 m beam", chain(2, 2).replace("length=0.01", "length=1e300", 1), []),
+    ]  # fmt: skip
+
+
+def run(text: str, extra: list[str]) -> tuple[float, float, int, str]:
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "robot.mperl"
+        path.write_text(text, encoding="utf-8")
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        done = subprocess.run(
+            [sys.executable, "-m", "mperl_compiler.cli", "check", str(path), *extra],
+            capture_output=True,
+            text=True,
+            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+            check=False,
+        )
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    said = next((line for line in done.stderr.splitlines() if ": error: " in line), "")
+    return wall, cpu, done.returncode, said.split(": error: ", 1)[-1][:70]
+
+
+def main() -> None:
+    print("| input | exit | wall s | CPU s | answer |")
+    print("|---|---:|---:|---:|---|")
+    for name, text, extra in cases():
+        wall, cpu, code, said = run(text, extra)
+        print(f"| {name} | {code} | {wall:.2f} | {cpu:.2f} | {said or 'checked'} |")
+
+
+if __name__ == "__main__":
+    main()
