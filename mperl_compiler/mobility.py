@@ -149,7 +149,9 @@ def analyse_mobility(
         G = np.zeros((0, n))
     # The motors that move the mechanism (a tool's beyond the end effector moves nothing).
     motors = kin.actuated[kin.task_actuators]
-    act = np.array([list(S).index(i) for i in motors], dtype=int)
+    column = {int(i): k for k, i in enumerate(S)}  # variable -> its column (a list's index()
+    # per variable was quadratic)
+    act = np.array([column[int(i)] for i in motors], dtype=int)
     A = np.zeros((act.size, n))
     A[np.arange(act.size), act] = 1.0
 
@@ -174,7 +176,7 @@ def analyse_mobility(
             free_motions.append(_describe(full))
     idle_space = _null(np.vstack([G, A, Et]), n)
     # Idle motions of the passive parameters alone (actuators fixed), for the MSV measure.
-    P = np.array([list(S).index(i) for i in kin.passive], dtype=int)
+    P = np.array([column[int(i)] for i in kin.passive], dtype=int)
     if P.size:
         Gp = G[:, P]
         msv_idle = _null(np.vstack([Gp, Et[:, P]]), P.size).shape[1]

@@ -877,10 +877,11 @@ class Checker:
                 )
             parts.append(part)
         components = list(parts[0].chains[0].components)
+        seen = set(components)  # (a list's membership per part was quadratic in a long chain)
         edges = list(parts[0].edges)
         for arrow, part in zip(node.arrows, parts[1:]):
             a, b = components[-1], part.head
-            again = next((c for c in part.chains[0].components if c in components), None)
+            again = next((c for c in part.chains[0].components if c in seen), None)
             if again is not None:
                 raise SourceError(
                     f"this chain passes through '{again}' twice, which makes a cycle", arrow
@@ -888,6 +889,7 @@ class Checker:
             self.edge(a, b, arrow)
             edges += [*part.edges, (a, b)]
             components += part.chains[0].components
+            seen.update(part.chains[0].components)
         label = direct or self.text(node)
         return Structure(components, edges, [_ChainRec(components, node.span)], label)
 

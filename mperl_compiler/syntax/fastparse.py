@@ -64,10 +64,8 @@ def _tokens(chunk: str, line: int, pos: int) -> list[_Tok]:
     line_start = 0  # offset in chunk of the current line's first character
     depth = 0
     i, n = 0, len(chunk)
-    match = _TOKEN.match
-    while i < n:
-        m = match(chunk, i)
-        if m is None:
+    for m in _TOKEN.finditer(chunk):
+        if m.start() != i:
             raise GiveUp  # a character the language has no token for
         kind = m.lastgroup
         j = m.end()
@@ -90,12 +88,15 @@ def _tokens(chunk: str, line: int, pos: int) -> list[_Tok]:
             column = i - line_start + 1
             out.append(_Tok(kind, text, pos + i, pos + j, line, column, line, column + (j - i)))
         i = j
+    if i != n:
+        raise GiveUp  # after the last token, something that is none
     return out
 
 
 class _Parser:
     def __init__(self, tokens: list[_Tok]):
         self.toks = tokens
+        self.types = [t.type for t in tokens] + [None, None]  # two past the end: no checks
         self.i = 0
         self.depth = 0
         # Parenthesised expressions: id(node) -> the extent of "(" ... ")" around it.
@@ -103,15 +104,14 @@ class _Parser:
 
     # tokens -----------------------------------------------------------------
     def peek(self, k: int = 0) -> str | None:
-        j = self.i + k
-        return self.toks[j].type if j < len(self.toks) else None
+        return self.types[self.i + k]
 
     def take(self, kind: str) -> _Tok:
-        if self.peek() != kind:
+        i = self.i
+        if self.types[i] != kind:
             raise GiveUp
-        tok = self.toks[self.i]
-        self.i += 1
-        return tok
+        self.i = i + 1
+        return self.toks[i]
 
     @staticmethod
     def _tok_span(tok: _Tok) -> Span:
