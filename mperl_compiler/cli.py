@@ -14,16 +14,17 @@ The heavy stages (``pipeline``: sympy, scipy, meshes) are imported only when nee
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import shutil
 import sys
 import tempfile
 import traceback
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 from .diagnostics import CompileError, SourceError, SourceErrors, render
+from .escape import terminal
 from .resources import VERSION
 
 PROG = "mperlc"
@@ -68,8 +69,11 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"the scale must be a positive number, not '{text}'")
+    from .limits import scale_problem  # the range Settings(scale=...) has too
+
+    problem = scale_problem(value)
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
     return value
 
 
@@ -195,7 +199,7 @@ def report(error: CompileError, source: str, filename: str) -> None:
     shown = 0
     for item in errors:
         if not isinstance(item, SourceError):
-            print(f"{PROG}: error: {item}", file=sys.stderr)
+            print(f"{PROG}: error: {terminal(str(item))}", file=sys.stderr)
             continue
         if shown == MAX_ERRORS:
             print(f"{PROG}: ... and {len(errors) - shown} more errors", file=sys.stderr)
@@ -205,8 +209,11 @@ def report(error: CompileError, source: str, filename: str) -> None:
 
 
 def _warnings(analysis, source: str, filename: str) -> None:
-    for warning in getattr(analysis, "warnings", None) or ():
+    warnings = list(getattr(analysis, "warnings", None) or ())
+    for warning in warnings[:MAX_ERRORS]:
         print(render(warning, source, filename), file=sys.stderr)
+    if len(warnings) > MAX_ERRORS:
+        print(f"{PROG}: ... and {len(warnings) - MAX_ERRORS} more warnings", file=sys.stderr)
 
 
 # ---------------------------------------------------------------- main
@@ -237,6 +244,7 @@ def run(argv: list[str]) -> int:
 
     from .api import build_options
     from .frontend import load, read_source
+    from .limits import MAX_SOURCE_BYTES
 
     path = Path(filename)
     if not path.is_file():
@@ -247,11 +255,15 @@ def run(argv: list[str]) -> int:
         check_output(Path(args.output), path)
     try:
         text = read_source(path)
-    except SourceError as error:  # not UTF-8: show the line as best we can
-        report(error, path.read_bytes().decode("utf-8", "replace"), filename)
+    except SourceError as error:  # not UTF-8, or too long: show the line as best we can
+        with open(path, "rb") as file:  # no more of it than the limit
+            head = file.read(MAX_SOURCE_BYTES)
+        report(error, head.decode("utf-8", "replace"), filename)
         return 1
     except OSError as error:
-        print(f"{PROG}: error: cannot read '{filename}': {error.strerror}", file=sys.stderr)
+        print(
+            f"{PROG}: error: cannot read '{terminal(filename)}': {error.strerror}", file=sys.stderr
+        )
         return 1
     try:
         program = load(filename, text)
@@ -259,6 +271,7 @@ def run(argv: list[str]) -> int:
         pipeline = _pipeline()
         if checking:
             analysis = pipeline.analyse(program, options)
+            pipeline.preflight(analysis, options)  # what the backends would refuse
             actions = pipeline.run_actions(analysis)  # Move/Actuate/...: errors count here too
             _warnings(analysis, text, filename)
             print(pipeline.summary_text(analysis))
@@ -271,12 +284,17 @@ def run(argv: list[str]) -> int:
     except CompileError as error:
         report(error, text, filename)
         return 1
+    shown = 0
     for message in messages or ():
         if isinstance(message, SourceError):  # a warning, with its place in the source
-            print(render(message, text, filename), file=sys.stderr)
+            shown += 1
+            if shown <= MAX_ERRORS:
+                print(render(message, text, filename), file=sys.stderr)
         else:
             print(message)
-    print(f"{PROG}: wrote {args.output}", file=sys.stderr)
+    if shown > MAX_ERRORS:
+        print(f"{PROG}: ... and {shown - MAX_ERRORS} more warnings", file=sys.stderr)
+    print(f"{PROG}: wrote {terminal(args.output)}", file=sys.stderr)
     return 0
 
 
@@ -287,13 +305,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        return run(argv)
+        with warnings.catch_warnings():
+            # The last line of defence: the front end keeps every number in its range so that
+            # numpy has nothing to warn of (tests/test_limits.py runs the analysis with its
+            # warnings as errors); should one still arise, it is no message for a user.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return run(argv)
     except UsageError as error:
         print(f"usage: {USAGE}", file=sys.stderr)
-        print(f"{PROG}: error: {error}", file=sys.stderr)
+        print(f"{PROG}: error: {terminal(str(error))}", file=sys.stderr)
         return 2
     except OutputError as error:
-        print(f"{PROG}: error: {error}", file=sys.stderr)
+        print(f"{PROG}: error: {terminal(str(error))}", file=sys.stderr)
         return 1
     except SystemExit as exit_:  # --help and --version
         return exit_.code if isinstance(exit_.code, int) else 0

@@ -101,9 +101,9 @@ def _planar(kin: Kinematics, x: np.ndarray) -> bool:
     if not axes:
         return False
     n = axes[0]
-    return all(np.linalg.norm(np.cross(a, n)) < 1e-9 for a in axes) and all(
-        abs(s @ n) < 1e-9 for s in slides
-    )
+    # All at once (one np.cross per axis was most of the time of a long chain).
+    parallel = np.all(np.linalg.norm(np.cross(np.array(axes), n), axis=1) < 1e-9)
+    return bool(parallel and (not slides or np.all(np.abs(np.array(slides) @ n) < 1e-9)))
 
 
 def grubler_kutzbach(
@@ -131,8 +131,14 @@ def grubler_kutzbach(
 
 
 def analyse_mobility(
-    model: KinematicModel, g: nx.MultiDiGraph, kin: Kinematics, x: np.ndarray
+    model: KinematicModel,
+    g: nx.MultiDiGraph,
+    kin: Kinematics,
+    x: np.ndarray,
+    counts: dict | None = None,
 ) -> Mobility:
+    """The mobility at ``x``.  ``counts`` memoises the Grübler–Kutzbach count, which depends on
+    the graph alone (and whether the robot is planar), across calls at several configurations."""
     S = kin.solvable
     n = S.size
     poses, jacs = kin.evaluate(x[None, :])
@@ -143,7 +149,9 @@ def analyse_mobility(
         G = np.zeros((0, n))
     # The motors that move the mechanism (a tool's beyond the end effector moves nothing).
     motors = kin.actuated[kin.task_actuators]
-    act = np.array([list(S).index(i) for i in motors], dtype=int)
+    column = {int(i): k for k, i in enumerate(S)}  # variable -> its column (a list's index()
+    # per variable was quadratic)
+    act = np.array([column[int(i)] for i in motors], dtype=int)
     A = np.zeros((act.size, n))
     A[np.arange(act.size), act] = 1.0
 
@@ -168,14 +176,17 @@ def analyse_mobility(
             free_motions.append(_describe(full))
     idle_space = _null(np.vstack([G, A, Et]), n)
     # Idle motions of the passive parameters alone (actuators fixed), for the MSV measure.
-    P = np.array([list(S).index(i) for i in kin.passive], dtype=int)
+    P = np.array([column[int(i)] for i in kin.passive], dtype=int)
     if P.size:
         Gp = G[:, P]
         msv_idle = _null(np.vstack([Gp, Et[:, P]]), P.size).shape[1]
     else:
         msv_idle = 0
     planar = _planar(kin, x)
-    gk, freedoms, loops = grubler_kutzbach(model, g, planar)
+    counts = {} if counts is None else counts
+    if planar not in counts:
+        counts[planar] = grubler_kutzbach(model, g, planar)
+    gk, freedoms, loops = counts[planar]
     return Mobility(
         gk=gk,
         planar=planar,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import cache
 
+from .escape import py_string_body
 from .resources import data_folder
 
 
@@ -11,13 +12,17 @@ from .resources import data_folder
 def environment():
     import jinja2
 
-    return jinja2.Environment(
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(data_folder("templates"))),
         keep_trailing_newline=True,
         undefined=jinja2.StrictUndefined,
         trim_blocks=False,
         lstrip_blocks=False,
     )
+    # `{{ text|pydoc }}`: the user's text inside a docstring, which it can neither end nor
+    # break with an escape (see ``escape``).
+    env.filters["pydoc"] = py_string_body
+    return env
 
 
 def render(name: str, **context) -> str:

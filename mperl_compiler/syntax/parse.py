@@ -18,8 +18,10 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from lark.lark import PostLex
 
 from ..diagnostics import SourceError, SourceErrors, Span
+from ..limits import MAX_STATEMENT_TOKENS, MAX_TOKENS
 from ..resources import data_text
 from . import ast
+from .fastparse import GiveUp, parse_statement
 
 OPEN = {"(": ")", "[": "]", "{": "}"}
 CLOSE = set(OPEN.values())
@@ -355,6 +357,34 @@ def describe_char(ch: str) -> str:
     return f"U+{ord(ch):04X}"
 
 
+_NEGATED_AXIS = re.compile(
+    r"\b(Revolute|Prismatic)\s*\((?:[^()]|\([^()]*\))*?-\s*(yaw|pitch|roll|x|y|z)\s*$"
+)
+_PAIR = re.compile(r"\s*\(([^(),]+),([^(),]+)\)")
+
+
+def _negated_axis(text: str, piece: Piece, negated: re.Match, token: Token) -> SourceError:
+    """``Revolute(-pitch in (lo, hi))``: say what to write, with the bounds as written."""
+    from ..habits import negative_axis_error
+
+    after = text[piece.start + token.end_pos : piece.end]
+    pair = _PAIR.match(after)
+    bounds = (pair.group(1).strip(), pair.group(2).strip()) if pair else None
+    start = piece.start + negated.start(2)
+    line = text.count("\n", 0, start) + 1
+    column = start - (text.rfind("\n", 0, start) + 1) + 1
+    # The '-' before the name: the place to point at.
+    minus = text.rfind("-", piece.start, start)
+    if minus >= 0:
+        column -= start - minus
+    span = Span(
+        line, column, line, column + (start - minus if minus >= 0 else 0) + len(negated.group(2))
+    )
+    flag = re.search(r"\b(actuated|sensed)\b", text[piece.start : piece.end])
+    flag_text = f", {flag.group(1)}" if flag else ""
+    return negative_axis_error(negated.group(1), negated.group(2), bounds, span, flag_text)
+
+
 def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
     """Turn lark's exception into a SourceError with a plain message, in file positions."""
     dl = piece.line - 1
@@ -394,6 +424,9 @@ def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
                 f"'{reserved.group(1)}' is a reserved word; choose another name",
                 Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1),
             )
+        negated = _NEGATED_AXIS.search(before)
+        if token.type == "IN" and negated:  # URDF's negative axis: Revolute(-pitch in (...))
+            return _negated_axis(text, piece, negated, token)
         message = f"unexpected {_describe(token)}"
         return SourceError(message + (f"; expected {expected}" if expected else ""), span)
     if isinstance(err, UnexpectedEOF):
@@ -424,6 +457,16 @@ def _unclosed(text: str, piece: Piece, expected: str) -> SourceError:
 # ---------------------------------------------------------------- entry point
 def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
     chunk = text[piece.start : piece.end]
+    if chunk.isspace():  # a blank line (a tenth of the time of the tokenizer)
+        return []
+    try:  # the fast parser for what it accepts; lark for the rest, and for every error
+        return parse_statement(chunk, piece.line, piece.start)
+    except GiveUp:
+        pass
+    return _parse_piece_lark(chunk, text, piece)
+
+
+def _parse_piece_lark(chunk: str, text: str, piece: Piece) -> list[ast.Statement]:
     try:
         tree = parser().parse(chunk + "\n")
         module = _Builder(piece.line - 1, piece.start).transform(tree)
@@ -435,11 +478,45 @@ def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
     return module.statements
 
 
+# The language's tokens, roughly (a stray character counts as one): to count them before
+# parsing.
+_COUNTED = re.compile(
+    r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[A-Za-z_][A-Za-z0-9_]*|\"[^\"\n]*\"|#[^\n]*|->|\*\*|\S"
+)
+
+
+def check_tokens(text: str, pieces: list[Piece]) -> None:
+    """Refuse a file with more tokens than ``MAX_TOKENS`` or a statement with more than
+    ``MAX_STATEMENT_TOKENS``, at the token past the limit, before parsing any of it."""
+    total = 0
+    for piece in pieces:
+        count = 0
+        for m in _COUNTED.finditer(text, piece.start, piece.end):
+            if text[m.start()] == "#":
+                continue
+            count += 1
+            total += 1
+            if count > MAX_STATEMENT_TOKENS or total > MAX_TOKENS:
+                at = m.start()
+                line = text.count("\n", 0, at) + 1
+                column = at - (text.rfind("\n", 0, at) + 1) + 1
+                what = (
+                    f"this statement has more than {MAX_STATEMENT_TOKENS:,} tokens, the most one"
+                    " may have; split it (a Merge of Merges, named sums)"
+                    if count > MAX_STATEMENT_TOKENS
+                    else f"this file has more than {MAX_TOKENS:,} tokens, the most a source may"
+                    " have"
+                )
+                raise SourceError(what, Span(line, column))
+
+
 def parse(text: str) -> ast.Module:
     """Parse a whole file.  Raises :class:`SourceErrors` listing every broken statement."""
     statements: list[ast.Statement] = []
     errors: list[SourceError] = []
-    for piece in split_statements(text):
+    pieces = split_statements(text)
+    check_tokens(text, pieces)
+    for piece in pieces:
         try:
             statements.extend(_parse_piece(text, piece))
         except SourceError as first:
