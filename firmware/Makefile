@@ -19,6 +19,9 @@ ROBOT_HEADER ?= test/test_robot_nodes.h
 
 WARN := -std=c99 -Wall -Wextra -Werror -pedantic
 CFLAGS_HOST := $(WARN) -O2 -g -Isrc
+# The unit tests run under AddressSanitizer and UndefinedBehaviorSanitizer: any finding
+# (an overflow, a bad memcpy, an out-of-bounds access) fails `make test`.
+SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 CFLAGS_AVR := $(WARN) -Os -mmcu=atmega328p -DF_CPU=16000000UL -Isrc \
               -ffunction-sections -fdata-sections -Wl,--gc-sections
 
@@ -43,7 +46,7 @@ test: host
 
 $(BUILD)/test_firmware: $(CORE) src/hal_host.c test/test_main.c test/json.c test/json.h $(HEADERS) $(TEST_HEADER)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_HOST) -Itest -o $@ $(CORE) src/hal_host.c test/test_main.c test/json.c -lm
+	$(CC) $(CFLAGS_HOST) $(SANITIZE) -Itest -o $@ $(CORE) src/hal_host.c test/test_main.c test/json.c -lm
 
 $(BUILD)/node_host: $(CORE) src/hal_host.c src/main_host.c $(HEADERS) $(TEST_HEADER)
 	@mkdir -p $(dir $@)

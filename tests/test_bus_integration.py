@@ -212,7 +212,7 @@ def test_killed_node_times_out_and_the_others_stop(robot):
     message = str(err.value)
     assert "'S0.bend_pitch' (address 3)" in message and "READ_SENSOR" in message
     assert "STOP" in message
-    assert elapsed < 2.0  # 4 attempts of 100 ms, and the STOPs
+    assert elapsed < 3.0  # 4 attempts of 0.1, 0.2, 0.4, 0.8 s, and one quick STOP each
     assert link.state(2).stopped
     time.sleep(0.3)
     after = link.state(2)

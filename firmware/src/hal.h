@@ -28,6 +28,9 @@ int32_t hal_sensor_raw(uint8_t kind, uint8_t *ok);
 void hal_watchdog_start(void);
 void hal_watchdog_kick(void);
 uint8_t hal_reset_was_watchdog(void);
+/* A number that changes at every start of the node (a counter kept in EEPROM on the AVR):
+ * the host compares it between READ_STATEs to see that a node restarted. */
+uint16_t hal_boot_count(void);
 
 /* Mask the step interrupt while the main loop touches motion state. */
 uint8_t hal_irq_save(void);

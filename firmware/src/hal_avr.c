@@ -5,6 +5,7 @@
  * PB0 HX711 DOUT, PB1 HX711 SCK, PC0/ADC0 potentiometer wiper.
  * Timer1 interrupts at STEPPER_TICK_HZ for step generation and the millisecond clock.
  */
+#include <avr/eeprom.h>
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/wdt.h>
@@ -23,6 +24,8 @@ static volatile uint32_t millis;
 static uint8_t tick_div;
 static uint8_t reset_flags __attribute__((section(".noinit")));
 static int32_t hx711_last;
+static uint16_t boot_count;
+static uint16_t EEMEM boot_count_ee;
 
 /* Runs before main: keep the reset cause and stop a watchdog left running by a reset. */
 void hal_early_init(void) __attribute__((naked, used, section(".init3")));
@@ -35,6 +38,9 @@ void hal_early_init(void)
 
 void hal_init(void)
 {
+    /* Count this start in EEPROM (a few writes a day: far inside its 100,000 cycles). */
+    boot_count = (uint16_t)(eeprom_read_word(&boot_count_ee) + 1u);
+    eeprom_update_word(&boot_count_ee, boot_count);
     /* UART: double speed, UBRR = 16 gives 115200 baud within 2.1 %. */
     UCSR0A = (uint8_t)_BV(U2X0);
     UBRR0H = 0;
@@ -199,6 +205,11 @@ void hal_watchdog_kick(void)
 uint8_t hal_reset_was_watchdog(void)
 {
     return (reset_flags & _BV(WDRF)) != 0;
+}
+
+uint16_t hal_boot_count(void)
+{
+    return boot_count;
 }
 
 uint8_t hal_irq_save(void)

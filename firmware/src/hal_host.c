@@ -116,6 +116,11 @@ uint8_t hal_reset_was_watchdog(void)
     return hal_host.reset_was_watchdog;
 }
 
+uint16_t hal_boot_count(void)
+{
+    return hal_host.boot_count;
+}
+
 uint8_t hal_irq_save(void)
 {
     return 0;

@@ -17,6 +17,7 @@ typedef struct {
     uint8_t sensor_ready;   /* 0: the sensor does not answer */
     uint32_t watchdog_kicks;
     uint8_t reset_was_watchdog;
+    uint16_t boot_count;    /* what hal_boot_count reports */
     int tx_fd;              /* >= 0: replies go to this file descriptor */
     uint8_t tx[HAL_HOST_TX_SIZE]; /* else they are kept here */
     uint16_t tx_len;

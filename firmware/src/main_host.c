@@ -1,14 +1,17 @@
 /* node_host: one simulated node speaking the bus protocol on a pseudo terminal.
  *
  *   node_host --node ADDR (--pty | --device PATH) [--sensor-raw N] [--motor-offset STEPS]
- *             [--control-stdin]
+ *             [--boot N] [--control-stdin]
  *
  * --pty opens a new pseudo terminal and prints its path on the first line of stdout;
  * --device uses an existing one (e.g. the far end of os.openpty()).  The node's
  * configuration is entry ADDR of the robot header it was built with (ROBOT_HEADER).
  * Time runs with the wall clock, stepped a millisecond at a time, so the simulated stepper
  * moves at its real speed.  With --control-stdin the process reads commands from stdin
- * ("raw N" sets the sensor reading, "quit") and exits when stdin closes.
+ * ("raw N" sets the sensor reading, "quit") and exits when stdin closes.  With --device the
+ * process exits when the far end of the terminal closes (a hang-up, or a read error).
+ * --boot sets the boot count READ_STATE reports (default: from the process id, so that a
+ * restarted node_host reads as a restarted node).
  */
 #define _DEFAULT_SOURCE
 #define _XOPEN_SOURCE 600
@@ -60,7 +63,7 @@ static int usage(const char *argv0)
 {
     fprintf(stderr,
             "usage: %s --node ADDR (--pty | --device PATH) [--sensor-raw N]\n"
-            "          [--motor-offset STEPS] [--control-stdin]\n"
+            "          [--motor-offset STEPS] [--boot N] [--control-stdin]\n"
             "  ADDR is 1..%d, the nodes of %s\n",
             argv0, MPERL_NODE_COUNT, MPERL_MODULE);
     return 2;
@@ -81,7 +84,7 @@ int main(int argc, char **argv)
     static node_t node;
     int address = 0, use_pty = 0, control = 0, fd = -1, hold = -1, i;
     const char *device = NULL;
-    long sensor_raw = 0, motor_offset = 0;
+    long sensor_raw = 0, motor_offset = 0, boot = -1;
     char line[128];
     size_t line_len = 0;
     uint64_t start;
@@ -97,6 +100,8 @@ int main(int argc, char **argv)
             sensor_raw = strtol(argv[++i], NULL, 0);
         } else if (strcmp(argv[i], "--motor-offset") == 0 && i + 1 < argc) {
             motor_offset = strtol(argv[++i], NULL, 0);
+        } else if (strcmp(argv[i], "--boot") == 0 && i + 1 < argc) {
+            boot = strtol(argv[++i], NULL, 0);
         } else if (strcmp(argv[i], "--control-stdin") == 0) {
             control = 1;
         } else {
@@ -135,6 +140,7 @@ int main(int argc, char **argv)
     hal_host_reset();
     hal_host.tx_fd = fd;
     hal_host.sensor_raw = (int32_t)sensor_raw;
+    hal_host.boot_count = (uint16_t)(boot >= 0 ? boot : (long)getpid());
     node_init(&node, &nodes[address - 1], 0, 0);
     hal_host.motor_pos = node.stepper.pos + (int32_t)motor_offset;
     hal_host.has_endstop = nodes[address - 1].has_endstop;
@@ -167,10 +173,16 @@ int main(int argc, char **argv)
             }
             node_service(&node);
         }
-        if (n > 0 && (p[0].revents & POLLIN)) {
+        if (n > 0 && (p[0].revents & (POLLIN | POLLHUP | POLLERR | POLLNVAL))) {
             ssize_t got = read(fd, buf, sizeof buf);
             if (got > 0) {
                 hal_host_rx_push(buf, (uint16_t)got);
+            } else if (got == 0 || (errno != EINTR && errno != EAGAIN)) {
+                /* The far end closed (EIO on a pty): nobody will talk to this node again,
+                 * and poll would report the hang-up at once, forever. */
+                fprintf(stderr, "node_host: node %d: %s closed, exiting\n", address,
+                        use_pty ? ptsname(fd) : device);
+                break;
             }
         }
         if (n > 0 && control && (p[1].revents & (POLLIN | POLLHUP))) {

@@ -39,6 +39,13 @@ static void update_step_limits(node_t *n)
     }
 }
 
+/* Saturating int32 arithmetic: a sensor's counts (hostile or broken hardware) and a
+ * coarse calibration (one count per unit) must never overflow. */
+static int32_t sat_i32(int64_t x)
+{
+    return x > INT32_MAX ? INT32_MAX : x < INT32_MIN ? INT32_MIN : (int32_t)x;
+}
+
 static uint8_t is_stepper(const node_t *n)
 {
     return MPERL_IS_STEPPER(n->cfg->kind);
@@ -105,7 +112,10 @@ void node_init(node_t *n, const mperl_node_config_t *cfg, uint8_t watchdog_reset
     n->steps_per_micro = spu / MPERL_MICRO_PER_UNIT;
     n->micro_per_step = MPERL_MICRO_PER_UNIT / spu;
     update_step_limits(n);
+    n->switch_steps = n->lo_steps; /* the compiled limits, before any SET_LIMITS */
+    n->range_steps = n->hi_steps - n->lo_steps;
     n->home_steps = micro_to_steps(n, cfg->home);
+    n->boot = hal_boot_count();
     n->latched = watchdog_reset ? FLAG_WATCHDOG_RESET : 0u;
     /* Without an endstop the node trusts that it was powered up at its home pose. */
     n->homed = is_stepper(n) ? (uint8_t)!cfg->has_endstop : 1u;
@@ -144,7 +154,8 @@ void node_timer_tick(void)
 
 static int32_t sensor_value(const node_t *n)
 {
-    return n->cfg->home + round_to_i32((float)(n->sensor_raw - n->sensor_zero) * n->micro_per_step);
+    int32_t counts = sat_i32((int64_t)n->sensor_raw - n->sensor_zero);
+    return sat_i32((int64_t)n->cfg->home + round_to_i32((float)counts * n->micro_per_step));
 }
 
 int32_t node_position(node_t *n)
@@ -283,10 +294,11 @@ static uint8_t cmd_home(node_t *n, proto_frame_t *rep)
     n->homed = 0;
     n->homing = 1;
     motion_speed_limit(n, n->cfg->max_speed / NODE_HOMING_SPEED_DIV);
-    /* Seek down; travelling the whole range plus a quarter without the switch is a fault. */
+    /* Seek down; travelling the whole compiled range plus a quarter without the switch is a
+     * fault (the compiled range: the counter may be off by anything up to it). */
     {
-        int32_t range = n->hi_steps - n->lo_steps;
-        motion_target(n, motion(n).pos - range - range / 4 - 1);
+        int32_t range = n->range_steps;
+        motion_target(n, sat_i32((int64_t)motion(n).pos - range - range / 4 - 1));
     }
     return reply_status(rep, ST_OK);
 }
@@ -331,12 +343,13 @@ uint8_t node_handle(node_t *n, const proto_frame_t *req, proto_frame_t *rep, uin
         if (req->len != 0u) {
             return reply_status(rep, ST_BAD_LENGTH);
         }
-        rep->len = 12;
+        rep->len = 14;
         rep->payload[0] = ST_OK;
         proto_put_i32(rep->payload + 1, node_position(n));
         proto_put_i32(rep->payload + 5, node_velocity(n));
         proto_put_u16(rep->payload + 9, node_flags(n));
         rep->payload[11] = n->rx_errors;
+        proto_put_u16(rep->payload + 12, n->boot);
         return 1;
     case CMD_READ_SENSOR:
         if (req->len != 0u) {
@@ -392,8 +405,9 @@ static void poll_stepper(node_t *n, uint32_t now)
     n->endstop = n->cfg->has_endstop ? hal_endstop() : 0u;
     if (n->homing == 1) {
         if (n->endstop) {
-            /* The switch marks the lower limit: zero the counter there, then go home. */
-            motion_halt_at(n, n->lo_steps);
+            /* The switch sits at the compiled lower limit (not at a narrowed one): set the
+             * counter there, then go home. */
+            motion_halt_at(n, n->switch_steps);
             motion_speed_limit(n, n->cfg->max_speed);
             motion_target(n, n->home_steps);
             n->homed = 1;
@@ -408,10 +422,10 @@ static void poll_stepper(node_t *n, uint32_t now)
             n->homing = 0;
         }
     } else if (n->endstop && m.speed < 0 &&
-               m.pos > n->lo_steps + 4 + (n->hi_steps - n->lo_steps) / 64) {
-        /* The switch closed well above the lower limit: the counter had slipped (lost
+               m.pos > n->switch_steps + 4 + n->range_steps / 64) {
+        /* The switch closed well above where it sits: the counter had slipped (lost
          * steps).  Stop at once; the node must be homed again. */
-        motion_halt_at(n, n->lo_steps);
+        motion_halt_at(n, n->switch_steps);
         n->latched |= FLAG_FAULT | FLAG_STOPPED;
         n->homed = 0;
     }
@@ -443,7 +457,7 @@ static void poll_sensor(node_t *n, uint32_t now)
     }
     if ((uint32_t)(now - n->velocity_ms) >= 100u) {
         int32_t v = sensor_value(n);
-        n->sensor_velocity = (v - n->velocity_ref) * 10;
+        n->sensor_velocity = sat_i32(((int64_t)v - n->velocity_ref) * 10);
         n->velocity_ref = v;
         n->velocity_ms = now;
     }

@@ -22,6 +22,10 @@ typedef struct {
     stepper_t stepper;        /* owned by the step interrupt; see node.c */
     int32_t lo, hi;           /* active limits, micro-units (SET_LIMITS may narrow them) */
     int32_t lo_steps, hi_steps, home_steps;
+    int32_t switch_steps;     /* where the endstop closes: the compiled lower limit, whatever
+                               * SET_LIMITS has narrowed since */
+    int32_t range_steps;      /* the compiled range, for the homing run's length */
+    uint16_t boot;            /* hal_boot_count() at init, reported by READ_STATE */
     float steps_per_micro;    /* steps (counts) per micro-unit */
     float micro_per_step;
     uint16_t latched;         /* STOPPED, COMM_LOST, FAULT, WATCHDOG_RESET */

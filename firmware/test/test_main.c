@@ -194,7 +194,9 @@ static int ask(node_t *n, uint8_t cmd, const uint8_t *payload, uint8_t len, prot
     req.src = PROTO_ADDR_HOST;
     req.cmd = cmd;
     req.len = len;
-    memcpy(req.payload, payload, len);
+    if (len) {
+        memcpy(req.payload, payload, len); /* memcpy(x, NULL, 0) is undefined */
+    }
     rl = proto_encode(&req, raw);
     hal_host.tx_len = 0;
     for (i = 0; i < rl; i++) {
@@ -398,6 +400,46 @@ static void test_profiles(void)
     }
 }
 
+static int32_t micro_to_steps_test(const node_t *n, int32_t micro)
+{
+    return (int32_t)lroundf((float)micro * n->steps_per_micro);
+}
+
+/* READ_STATE carries the boot count (hal_boot_count at init), little-endian after rx_errors. */
+static void test_boot_count(void)
+{
+    static node_t n;
+    proto_frame_t rep;
+    start_node(&n, 2);
+    hal_host.boot_count = 0x0102;
+    node_init(&n, &nodes[1], 0, hal_host.now_ms);
+    CHECK(ask(&n, CMD_READ_STATE, 0, 0, &rep) && rep.len == 14 && rep.payload[12] == 0x02 &&
+              rep.payload[13] == 0x01,
+          "READ_STATE reports the boot count (len %d)", rep.len);
+}
+
+/* A coarse load cell (one count per rad): far readings saturate, never overflow. */
+static void test_coarse_sensor(void)
+{
+    static node_t n;
+    static const mperl_node_config_t coarse = {
+        .address = 9, .kind = MPERL_KIND_LOAD_CELL, .unit = MPERL_UNIT_RAD, .has_endstop = 0,
+        .lo = -500000, .hi = 500000, .home = 400000, .steps_per_unit = 1.0f,
+        .max_speed = 0, .max_accel = 0};
+    hal_host_reset();
+    hal_host.sensor_raw = INT32_MIN;
+    node_init(&n, &coarse, 0, 0);
+    run_ms(&n, 1); /* zeroed at INT32_MIN */
+    hal_host.sensor_raw = INT32_MAX;
+    run_ms(&n, 100);
+    CHECK(node_position(&n) == INT32_MAX && node_velocity(&n) == INT32_MAX,
+          "saturated: %ld, %ld", (long)node_position(&n), (long)node_velocity(&n));
+    hal_host.sensor_raw = INT32_MIN;
+    run_ms(&n, 100);
+    CHECK(node_position(&n) == 400000 && node_velocity(&n) < 0, "back at zero: %ld",
+          (long)node_position(&n));
+}
+
 static void test_homing(void)
 {
     static node_t n;
@@ -413,6 +455,27 @@ static void test_homing(void)
               (proto_get_i32(rep.payload + 1) == 0) &&
               (rep.payload[9] & FLAG_HOMED),
           "READ_STATE after homing");
+    /* Narrowed limits do not move the switch: homing after SET_LIMITS raised the lower limit
+     * still references the switch's real place (the compiled lower limit). */
+    start_node(&n, 1);
+    home_node(&n);
+    {
+        uint8_t p[8];
+        proto_put_i32(p, -500000);
+        proto_put_i32(p + 4, 1570796);
+        CHECK(ask(&n, CMD_SET_LIMITS, p, 8, &rep) && rep.payload[0] == ST_OK, "narrow lo");
+    }
+    CHECK(set_target(&n, -400000) == ST_OK, "move near the narrowed limit");
+    run_polled(&n, 3000);
+    home_node(&n);
+    CHECK(hal_host.motor_pos - n.stepper.pos >= -2 && hal_host.motor_pos - n.stepper.pos <= 2,
+          "homing after SET_LIMITS: motor %ld, counter %ld", (long)hal_host.motor_pos,
+          (long)n.stepper.pos);
+    CHECK(set_target(&n, 1000000) == ST_OK, "a move after re-homing");
+    run_polled(&n, 3000);
+    CHECK(hal_host.motor_pos - micro_to_steps_test(&n, 1000000) >= -2 &&
+              hal_host.motor_pos - micro_to_steps_test(&n, 1000000) <= 2,
+          "the move ends where it was sent: motor %ld", (long)hal_host.motor_pos);
     /* No switch closes: homing fails, the node refuses targets until it is homed. */
     start_node(&n, 1);
     hal_host.has_endstop = 0;
@@ -510,6 +573,8 @@ int main(int argc, char **argv)
     test_limits();
     test_profiles();
     test_homing();
+    test_boot_count();
+    test_coarse_sensor();
     test_watchdogs();
     test_sensor();
     printf("%d checks, %d failed\n", checks, failures);

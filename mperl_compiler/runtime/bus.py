@@ -122,7 +122,8 @@ class NodeTimeout(BusError):
 
 
 class NodeError(BusError):
-    """A node answered, and refused the command (``status`` says why)."""
+    """A node answered, and refused the command (``status`` says why); or the host found
+    the node in a state it did not put it in (``NodeRestarted``)."""
 
     def __init__(
         self, message: str, address: int, name: str | None, command: int, status: int
@@ -132,6 +133,13 @@ class NodeError(BusError):
         self.name = name
         self.command = command
         self.status = status
+
+
+class NodeRestarted(NodeError):
+    """A node restarted (its boot count changed, or it reports a watchdog reset) or lost its
+    reference (homed before, unhomed now, no HOME sent): its position is no longer the one
+    the host knows.  Every node has been sent STOP.  ``status`` is -1: the node refused
+    nothing; the host found it so."""
 
 
 # ----------------------------------------------------------------------------- framing
@@ -263,12 +271,14 @@ class NodeInfo:
 
 @dataclass(frozen=True)
 class NodeState:
-    """READ_STATE: position (SI), velocity (SI/s), flags and dropped-frame count."""
+    """READ_STATE: position (SI), velocity (SI/s), flags, dropped-frame count and the node's
+    boot count (None from firmware older than the field)."""
 
     position: float
     velocity: float
     flags: int
     rx_errors: int
+    boot: int | None = None
 
     @property
     def homed(self) -> bool:
@@ -329,6 +339,7 @@ class VirtualNode:
         instant: bool = True,
         endstop: bool = False,
         name: str | None = None,
+        boot: int = 0,
     ) -> None:
         if kind not in KINDS:
             raise ValueError(f"unknown node kind {kind!r} (kinds: {', '.join(KINDS)})")
@@ -351,6 +362,11 @@ class VirtualNode:
         self.instant = instant
         self.has_endstop = self.stepper and endstop
         self.alive = True  # False: the node no longer answers (a pulled cable)
+        self.boot = boot & 0xFFFF  # READ_STATE's boot count (the firmware's hal_boot_count)
+        self._power_up()
+
+    def _power_up(self) -> None:
+        """The state at power-up: compiled limits, at home, unhomed if it has an endstop."""
         self.lo, self.hi = self.cfg_lo, self.cfg_hi
         self._update_step_limits()
         self.home_steps = self._to_steps(self.cfg_home)
@@ -363,6 +379,14 @@ class VirtualNode:
         self.sensor_zero = 0
         self.rx_errors = 0
         self._parser = FrameParser()
+
+    def restart(self) -> None:
+        """A power cycle or reset: the node comes up at its home counter (wherever the motor
+        really is), unhomed if it has an endstop, with the next boot count."""
+        raw = self.sensor_raw  # the hardware still reads what it reads; the node re-zeroes
+        self.boot = (self.boot + 1) & 0xFFFF
+        self._power_up()
+        self.sensor_raw = self.sensor_zero = raw
 
     # -- conversions, in single precision like the firmware
     def _to_steps(self, micro: int) -> int:
@@ -388,8 +412,9 @@ class VirtualNode:
     def _position_micro(self) -> int:
         if self.stepper:
             return self._to_micro(round(self.pos))
-        delta = _F32(self.sensor_raw - self.sensor_zero) * self._micro_per_step
-        return self.cfg_home + _round_f32(delta)
+        counts = min(max(self.sensor_raw - self.sensor_zero, -(2**31)), 2**31 - 1)
+        delta = _F32(counts) * self._micro_per_step
+        return min(max(self.cfg_home + _round_f32(delta), -(2**31)), 2**31 - 1)  # saturates
 
     def set_sensor(self, value_si: float) -> None:
         """Make the sensor read ``value_si`` (sets the raw counts accordingly)."""
@@ -507,6 +532,7 @@ class VirtualNode:
                 + _i32(vel)
                 + flags
                 + bytes((self.rx_errors,))
+                + struct.pack("<H", self.boot)
             )
         if cmd == READ_SENSOR:
             if n:
@@ -558,6 +584,11 @@ class Bus:
     def __init__(self, names: Mapping[int, str] | None = None) -> None:
         self.names: dict[int, str] = dict(names or {})
         self._seen: set[int] = set()  # nodes that have answered
+        # What READ_STATE last said of each node, to see a restart: its boot count, whether
+        # it reported a watchdog reset, whether it was homed (and not sent HOME since).
+        self._boots: dict[int, int] = {}
+        self._watchdog: dict[int, bool] = {}
+        self._homed: dict[int, bool] = {}
 
     # -- transport, for subclasses
     def _exchange(self, address: int, cmd: int, payload: bytes) -> Frame:
@@ -599,6 +630,17 @@ class Bus:
             )
         return reply.payload[1:]
 
+    def _reply(self, address: int, cmd: int, payload: bytes, size: int) -> bytes:
+        """``request``, checking that the reply carries at least ``size`` bytes after its
+        status (a short reply is a FrameError, never a struct.error)."""
+        p = self.request(address, cmd, payload)
+        if len(p) < size:
+            raise FrameError(
+                f"{self.describe(address)} answered {COMMAND_NAMES.get(cmd, hex(cmd))} with"
+                f" {len(p)} bytes, {size} expected"
+            )
+        return p
+
     def _timeout(self, address: int, cmd: int, attempts: int) -> NodeTimeout:
         return NodeTimeout(
             f"{self.describe(address)} did not answer {COMMAND_NAMES.get(cmd, hex(cmd))}"
@@ -624,7 +666,7 @@ class Bus:
     # -- the operations
     def ping(self, address: int) -> NodeInfo:
         """The node's kind, unit and compiled limits."""
-        p = self.request(address, PING)
+        p = self._reply(address, PING, b"", 15)
         version, kind, unit = p[0], p[1], p[2]
         lo, hi, home = struct.unpack("<iii", p[3:15])
         return NodeInfo(
@@ -642,10 +684,46 @@ class Bus:
         self.request(address, SET_TARGET, _i32(to_micro(value_si)))
 
     def state(self, address: int) -> NodeState:
-        """Position, velocity and flags of a node."""
-        p = self.request(address, READ_STATE)
+        """Position, velocity and flags of a node.
+
+        Raises ``NodeRestarted`` (after sending STOP to every node) when the node has
+        restarted since the last READ_STATE -- its boot count changed, it newly reports a
+        watchdog reset -- or lost its reference: homed then, unhomed now, without a HOME
+        sent since.  Once: the next READ_STATE takes the node as it now is."""
+        p = self._reply(address, READ_STATE, b"", 11)
         pos, vel, flags, errors = struct.unpack("<iiHB", p[:11])
-        return NodeState(from_micro(pos), from_micro(vel), flags, errors)
+        boot = struct.unpack("<H", p[11:13])[0] if len(p) >= 13 else None
+        state = NodeState(from_micro(pos), from_micro(vel), flags, errors, boot)
+        why = self._restarted(address, state)
+        if why:
+            self.stop_all()
+            raise NodeRestarted(
+                f"{self.describe(address)} {why}: its position is no longer known (STOP was"
+                " sent to every node; home the robot again)",
+                address,
+                self.names.get(address),
+                READ_STATE,
+                -1,
+            )
+        return state
+
+    def _restarted(self, address: int, state: NodeState) -> str:
+        """Why ``state`` shows a node restarted since its last READ_STATE ("" if it did not);
+        records ``state`` as the last seen."""
+        boot, watchdog = state.boot, bool(state.flags & FLAG_WATCHDOG_RESET)
+        homing = bool(state.flags & FLAG_HOMING)
+        why = ""
+        if address in self._boots and boot is not None and boot != self._boots[address]:
+            why = f"restarted (boot count {self._boots[address]} -> {boot})"
+        elif watchdog and self._watchdog.get(address) is False:
+            why = "was reset by its watchdog"
+        elif self._homed.get(address) and not state.homed and not homing:
+            why = "lost its reference (it is no longer homed)"
+        if boot is not None:
+            self._boots[address] = boot
+        self._watchdog[address] = watchdog
+        self._homed[address] = state.homed
+        return why
 
     def read_state(self, address: int) -> float:
         """The node's position (a sensor node's reading) in SI units."""
@@ -653,7 +731,7 @@ class Bus:
 
     def read_sensor(self, address: int) -> SensorReading:
         """The raw and calibrated reading of a node's sensor (a stepper: its step counter)."""
-        raw, value = struct.unpack("<ii", self.request(address, READ_SENSOR)[:8])
+        raw, value = struct.unpack("<ii", self._reply(address, READ_SENSOR, b"", 8)[:8])
         return SensorReading(raw, from_micro(value))
 
     def set_limits(self, address: int, lo: float, hi: float) -> None:
@@ -663,6 +741,7 @@ class Bus:
     def home(self, address: int) -> None:
         """Start homing (steppers with an endstop), or declare the present pose home."""
         self.request(address, HOME)
+        self._homed[address] = False  # unhomed while it seeks its switch: not a restart
 
     def wait(
         self, addresses: Iterable[int], timeout: float = 10.0, poll: float = 0.02
@@ -824,27 +903,44 @@ class SerialBus(Bus):
     """Nodes on a serial line (RS-485 half duplex, or a UART): through pyserial where it is
     installed, else the standard library's ``termios`` (POSIX: Linux, macOS).
 
-    Each request is sent up to ``1 + retries`` times, waiting ``timeout`` seconds for the
-    reply; every command is idempotent, so a retry after a lost reply is harmless.
-    ``echo=True`` discards the bytes an RS-485 adapter echoes back of its own transmission.
+    Each request is sent up to ``1 + retries`` times.  The first try waits ``timeout``
+    seconds for the reply, each retry ``backoff`` times longer than the one before (at most
+    ``max_timeout``), after a short pause that grows the same way (a garbled line settles).
+    With the defaults a silent node is given up after 0.25 + 0.5 + 1 + 2 = 3.75 s.  Why so
+    long: a reply needs 2 ms on the wire at 115200 baud and the node answers within a
+    millisecond, but the host's own scheduling is the slow part -- a loaded Raspberry Pi (or
+    a busy CI machine running node simulators on ptys) has delivered replies 0.4-1.6 s late.
+    A shorter ``timeout`` only makes the first try cheaper; the back-off keeps it working.
+
+    Every command of the protocol is idempotent -- a repeated SET_TARGET, HOME, STOP or
+    SET_LIMITS does what one does, and the queries PING, READ_STATE, READ_SENSOR change
+    nothing -- so every command is retried and a late reply to an earlier try is as good as
+    the awaited one.  The STOPs sent after a silent node get one try each, so that an
+    emergency stop is quick.  ``echo=True`` discards the bytes an RS-485 adapter echoes back
+    of its own transmission.
     """
 
     def __init__(
         self,
         port: str,
         baud: int = 115200,
-        timeout: float = 0.05,
+        timeout: float = 0.25,
         retries: int = 3,
         *,
         names: Mapping[int, str] | None = None,
         echo: bool = False,
+        backoff: float = 2.0,
+        max_timeout: float = 2.0,
     ) -> None:
         super().__init__(names)
         self.port = port
         self.timeout = timeout
         self.retries = retries
+        self.backoff = backoff
+        self.max_timeout = max_timeout
         self.echo = echo
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()
+        self._hurry = False  # during an emergency stop: one quick try per node
         try:
             self._serial = open_serial(port, baud, timeout)
         except (OSError, ValueError) as e:  # pyserial's SerialException is an OSError
@@ -861,13 +957,17 @@ class SerialBus(Bus):
 
     def _exchange(self, address: int, cmd: int, payload: bytes) -> Frame:
         request = encode_frame(Frame(address, HOST, cmd, payload))
-        attempts = 1 + max(0, self.retries)
+        attempts = 1 if self._hurry else 1 + max(0, self.retries)
+        wait = self.timeout
         with self._lock:
-            for _ in range(attempts):
+            for attempt in range(attempts):
+                if attempt:
+                    time.sleep(min(wait, 0.01 * self.backoff**attempt))
+                    wait = min(max(wait, wait * self.backoff), max(self.max_timeout, self.timeout))
                 try:
-                    self._serial.reset_input_buffer()  # a late reply to an earlier try
+                    self._serial.reset_input_buffer()  # bytes of an earlier, garbled try
                     self._send(request)
-                    reply = self._await_reply(address, cmd | REPLY)
+                    reply = self._await_reply(address, cmd | REPLY, wait)
                 except OSError as e:  # pyserial's SerialException is an OSError
                     raise BusError(
                         f"serial port {self.port} failed talking to {self.describe(address)}: {e}"
@@ -876,9 +976,17 @@ class SerialBus(Bus):
                     return reply
         raise self._timeout(address, cmd, attempts)
 
-    def _await_reply(self, address: int, cmd: int) -> Frame | None:
+    def _emergency_stop(self, silent: int) -> None:
+        with self._lock:
+            self._hurry = True
+            try:
+                super()._emergency_stop(silent)
+            finally:
+                self._hurry = False
+
+    def _await_reply(self, address: int, cmd: int, wait: float | None = None) -> Frame | None:
         parser = FrameParser()
-        deadline = time.monotonic() + self.timeout
+        deadline = time.monotonic() + (self.timeout if wait is None else wait)
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:

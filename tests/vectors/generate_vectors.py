@@ -71,15 +71,18 @@ FRAMES = [
             + i32(-123456)
             + i32(2500)
             + struct.pack("<H", bus.FLAG_HOMED | bus.FLAG_MOVING)
-            + bytes((4,)),
+            + bytes((4,))
+            + struct.pack("<H", 0x0102),
         ),
-        "node 3: OK, at -0.123456, moving at 0.0025/s, homed and moving, 4 frames dropped",
+        "node 3: OK, at -0.123456, moving at 0.0025/s, homed and moving, 4 frames dropped,"
+        " boot count 258",
         command="READ_STATE",
         status="OK",
         position_micro=-123456,
         velocity_micro=2500,
         flags=bus.FLAG_HOMED | bus.FLAG_MOVING,
         rx_errors=4,
+        boot=258,
     ),
     vector(
         "sensor reply",
