@@ -34,7 +34,7 @@ CORE := src/protocol.c src/stepper.c src/node.c
 HEADERS := $(wildcard src/*.h)
 VECTORS := ../tests/vectors/protocol_vectors.json
 
-.PHONY: all test host sim avr simavr-test clean
+.PHONY: all test host sim avr simavr-test fuzz clean
 
 all: test
 
@@ -51,6 +51,22 @@ $(BUILD)/test_firmware: $(CORE) src/hal_host.c test/test_main.c test/json.c test
 $(BUILD)/node_host: $(CORE) src/hal_host.c src/main_host.c $(HEADERS) $(TEST_HEADER)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_HOST) -DROBOT_HEADER_STR='"$(TEST_HEADER)"' -o $@ $(CORE) src/hal_host.c src/main_host.c
+
+# libFuzzer on the frame parser and node_handle (test/fuzz_node.c), with ASan and UBSan:
+#   make fuzz [FUZZ_SECONDS=25]   needs clang (Debian: clang, libclang-rt-14-dev)
+FUZZ_CC ?= clang
+FUZZ_SECONDS ?= 25
+FUZZ_CORPUS := $(BUILD)/fuzz_corpus
+
+$(BUILD)/fuzz_node: $(CORE) src/hal_host.c test/fuzz_node.c $(HEADERS) $(TEST_HEADER)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) -std=c99 -g -O1 -Isrc -Itest -fsanitize=fuzzer,address,undefined \
+	    -fno-sanitize-recover=all -o $@ $(CORE) src/hal_host.c test/fuzz_node.c
+
+fuzz: $(BUILD)/fuzz_node
+	@mkdir -p $(FUZZ_CORPUS)
+	$(BUILD)/fuzz_node -max_total_time=$(FUZZ_SECONDS) -max_len=512 -print_final_stats=1 \
+	    -error_exitcode=1 $(FUZZ_CORPUS)
 
 sim: $(BUILD)/sim/$(HEADER_NAME)/node_host
 

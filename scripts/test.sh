@@ -8,10 +8,14 @@ cd "$(dirname "$0")/.."
 need=()
 for tool in gcc make avr-gcc simavr; do command -v "$tool" >/dev/null || need+=("$tool"); done
 [ -f /usr/include/simavr/sim_avr.h ] || need+=(libsimavr-dev)
+# clang with its runtime for -fsanitize=fuzzer (the firmware's libFuzzer harness).
+command -v clang >/dev/null || need+=(clang)
+compgen -G "/usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.fuzzer-*.a" >/dev/null || need+=(fuzzer)
 if [ ${#need[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq gcc make gcc-avr avr-libc binutils-avr simavr libsimavr-dev >/dev/null
+  $SUDO apt-get install -y -qq gcc make gcc-avr avr-libc binutils-avr simavr libsimavr-dev \
+    clang libclang-rt-14-dev >/dev/null
 fi
 
 VENV="${VENV:-.venv}"
@@ -20,7 +24,9 @@ python3 -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q ".[test]"
 
 export OPENBLAS_NUM_THREADS=1  # small matrices; immune to a busy second core
-make -C firmware test
+make -C firmware test  # unit tests under ASan/UBSan, and the AVR build's PING on simavr
+# libFuzzer (ASan/UBSan) on the frame parser and node_handle, for a bounded time.
+make -s -C firmware fuzz FUZZ_SECONDS="${FUZZ_SECONDS:-20}" 2>&1 | grep -E "^(Done|stat::)|ERROR|SUMMARY"
 # The node firmware for a real robot: compile an example and build node 1 for the ATmega328P.
 out="$(mktemp -d)"
 "$VENV/bin/mperlc" examples/dual_scara.mperl -o "$out/build" >/dev/null
