@@ -14,11 +14,15 @@ The heavy stages (``pipeline``: sympy, scipy, meshes) are imported only when nee
 from __future__ import annotations
 
 import argparse
+import glob
 import math
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import threading
+import time
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -159,6 +163,36 @@ def _umask() -> int:
     return mask
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived during a build: unwound like Ctrl-C, so the temporary folder goes."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated
+
+
+def _sweep_stale(parent: Path, name: str) -> None:
+    """Remove ``.<name>.new-<pid>-*`` folders of builds whose process is gone (killed hard,
+    or a crash); one without a pid (older mperlc) once it is an hour old."""
+    for path in parent.glob(f".{glob.escape(name)}.new-*"):
+        pid = path.name[len(name) + 6 :].split("-")[0]
+        try:
+            if pid.isdigit():
+                try:
+                    os.kill(int(pid), 0)
+                    continue  # still running: another build's folder
+                except ProcessLookupError:
+                    pass
+                except PermissionError:
+                    continue
+            elif time.time() - path.lstat().st_mtime < 3600:
+                continue
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+        except OSError:
+            pass
+
+
 def write_atomically(out: Path, write) -> object:
     """Build into a fresh folder next to ``out``, then swap it into place.
 
@@ -173,10 +207,14 @@ def write_atomically(out: Path, write) -> object:
         raise OutputError(f"cannot write to '{out}': '{existing}' is a file, not a folder")
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        fresh = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-", dir=parent))
+        _sweep_stale(parent, target.name)
+        fresh = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-{os.getpid()}-", dir=parent))
         fresh.chmod(0o777 & ~_umask())  # mkdtemp makes it private; a build folder is not
     except OSError as error:
         raise OutputError(f"cannot write to '{out}': {error.strerror or error}") from None
+    # SIGTERM (a killed job, a closed terminal's kill) unwinds like Ctrl-C: the folder goes.
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         result = write(fresh)
         (fresh / MARKER).write_text(f"built by {PROG} {version()}\n", encoding="utf-8")
@@ -201,6 +239,9 @@ def write_atomically(out: Path, write) -> object:
     except BaseException:
         shutil.rmtree(fresh, ignore_errors=True)
         raise
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
     return result
 
 
@@ -321,6 +362,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"{PROG}: terminated", file=sys.stderr)
+        return 143
     except BrokenPipeError:  # `mperlc check x | head`: the reader left; not our error
         sys.stderr.close()
         return 0

@@ -62,10 +62,10 @@ Home(Top, (0.4, 0.3, 0), rpy=(0, 0, 0.2))
 
 def test_a_pose_the_motors_cannot_go_straight_to_says_how_to_get_there(tmp_path):
     """A 3-RPR whose motors, moved straight from home to a pose's leg lengths, meet a fold
-    of the mechanism on the way: ``inverse`` gives the pose's own lengths (both lie on one
-    side of the legs' singularities), ``move`` refuses, says why and points to a
-    trajectory, which does reach the pose; ``forward`` of those lengths says the same
-    instead of "cannot be assembled"."""
+    of the mechanism on the way: ``move`` refuses, says why and points to a trajectory,
+    which does reach the pose; ``inverse`` refuses the same way (issue #20: every answer of
+    ``inverse`` must satisfy ``forward(answer) == target``, and ``forward`` of the pose's own
+    lengths says the motors cannot follow, not "cannot be assembled")."""
     a = pipeline.analyse(load("rpr.mperl", RPR), {})
     mod = import_controller(a, str(tmp_path), "rpr_fold")
     home = mod.Robot().pose
@@ -81,7 +81,8 @@ def test_a_pose_the_motors_cannot_go_straight_to_says_how_to_get_there(tmp_path)
     lengths = robot._kin.legs.lengths(target)
     assert lengths is not None  # the legs do fit the pose
     values = dict(zip(robot.actuators, lengths))
-    assert robot.inverse(target) == pytest.approx(values, abs=1e-12)
+    with pytest.raises(mod.Unreachable, match="trajectory"):
+        robot.inverse(target)
     with pytest.raises(mod.AssemblyError, match="cannot follow"):
         robot.forward(values)
     for q in robot.trajectory([robot.pose, target], steps=40):

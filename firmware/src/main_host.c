@@ -8,7 +8,8 @@
  * configuration is entry ADDR of the robot header it was built with (ROBOT_HEADER).
  * Time runs with the wall clock, stepped a millisecond at a time, so the simulated stepper
  * moves at its real speed.  With --control-stdin the process reads commands from stdin
- * ("raw N" sets the sensor reading, "quit") and exits when stdin closes.  With --device the
+ * ("raw N" sets the sensor reading, "where" prints the motor's real place and the node's
+ * step counter, "quit") and exits when stdin closes.  With --device the
  * process exits when the far end of the terminal closes (a hang-up, or a read error).
  * --boot sets the boot count READ_STATE reports (default: from the process id, so that a
  * restarted node_host reads as a restarted node).
@@ -34,6 +35,7 @@
 static const mperl_node_config_t nodes[MPERL_NODE_COUNT] = MPERL_NODE_TABLE;
 static const char *const names[MPERL_NODE_COUNT] = MPERL_NODE_NAMES;
 static volatile sig_atomic_t running = 1;
+static node_t *active; /* the node, for the "where" control command */
 
 static void on_signal(int sig)
 {
@@ -74,6 +76,11 @@ static void control_line(char *line)
     long v;
     if (sscanf(line, "raw %ld", &v) == 1) {
         hal_host.sensor_raw = (int32_t)v;
+    } else if (strncmp(line, "where", 5) == 0) {
+        /* The simulated motor's real place and the node's counter, for the tests. */
+        printf("motor %ld counter %ld\n", (long)hal_host.motor_pos,
+               (long)(active ? active->stepper.pos : 0));
+        fflush(stdout);
     } else if (strncmp(line, "quit", 4) == 0) {
         running = 0;
     }
@@ -146,6 +153,7 @@ int main(int argc, char **argv)
     hal_host.has_endstop = nodes[address - 1].has_endstop;
     hal_host.endstop_at = node.lo_steps;
     node_attach(&node);
+    active = &node;
     fprintf(stderr, "node_host: %s node %d (%s) on %s\n", MPERL_MODULE, address,
             names[address - 1], use_pty ? ptsname(fd) : device);
 

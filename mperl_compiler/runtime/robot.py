@@ -7,14 +7,25 @@ are dropped there, since the names they import are already defined).
 from __future__ import annotations
 
 import decimal
+import functools
 import math
 import numbers
 import operator
+import threading
 from collections.abc import Iterable, Mapping
 
 import numpy as np
 
-from .bus import OUT_OF_LIMITS, NodeError
+from .bus import (
+    FLAG_COMM_LOST,
+    FLAG_FAULT,
+    FLAG_STOPPED,
+    OUT_OF_LIMITS,
+    SET_TARGET,
+    BusError,
+    NodeError,
+    NodeRestarted,
+)
 
 # inline: strip-begin
 from .core import (
@@ -22,6 +33,7 @@ from .core import (
     AssemblyError,
     Kinematics,
     LimitError,
+    MperlError,
     ParameterError,
     SingularityError,
     Unreachable,
@@ -30,6 +42,24 @@ from .core import (
 )
 
 # inline: strip-end
+
+
+class StateUnknown(MperlError):
+    """The controller does not know where the robot is: a bus error after which the nodes
+    could not all be read back, or a node that restarted or lost its reference.  Moves and
+    the state (``configuration``, ``pose``, ``state``) are refused until ``home()`` (or
+    ``sync()``, where every node answers and is homed) succeeds."""
+
+
+def _locked(method):
+    """Run ``method`` holding the robot's lock (see ``RobotBase``: thread safety)."""
+
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+
+    return locked
 
 
 class VirtualDevice:
@@ -61,19 +91,49 @@ class VirtualFlexSensor(VirtualDevice):
 
 
 class RobotBase:
-    """Forward and inverse kinematics, devices and feedback for one robot (see ``MODEL``)."""
+    """Forward and inverse kinematics, devices and feedback for one robot (see ``MODEL``).
+
+    Thread safety: a ``Robot`` may be shared by threads.  Every public method and property
+    holds the robot's lock (one re-entrant lock) for the whole call, so calls run one at a
+    time, each sees the state whole (never half a move), and each returns what it computed
+    itself: ``move`` and ``actuate`` return the pose they reached, not whatever the state
+    is when they return.  A long call (``trajectory``, a move on the bus) makes the others
+    wait.
+
+    Faults on the bus: after any ``BusError`` during a move, ``step`` or ``home`` (every
+    motor has then been sent STOP) the controller reads every node back and adopts what they
+    report; where one does not answer, is unhomed or restarted, the state becomes unknown
+    (``StateUnknown`` from moves and from the state) until ``home()`` or ``sync()``.  The
+    controller never reports a position the nodes do not have."""
 
     MODEL: dict = {}
     FRAME_FUNCTIONS: tuple = ()  # generated straight-line code, one per frame
     FEEDBACK_GAIN = 0.8
     MOVE_TIMEOUT = 60.0  # s: a geared hobby stepper homing across its range is slow
+    # ``inverse`` and ``move`` check their answer: ``forward`` of it must land within this
+    # of the target (metres; plus radians of turn for a 4x4 target).
+    VERIFY_TOLERANCE = 1e-6
+    # ``trajectory``: at most this many configurations per segment, and in all (a cap, not
+    # a stream: the path is checked whole before anything is returned).  About 3 ms each.
+    MAX_STEPS = 2000
+    MAX_PATH = 20000
 
-    def __init__(self, bus=None, seed: int = 0, solver: str = "lm"):
+    def __init__(self, bus=None, seed: int | None = 0, solver: str = "lm"):
         """``bus``: a bus of real nodes (``SerialBus``), None for simulated ones;
+        ``seed``: a whole number (or None) for the solvers' random restarts;
         ``solver``: ``"lm"`` (Levenberg–Marquardt, the default) or ``"ccd"`` (cyclic
         coordinate descent on the chain to the end effector, as the MPERL prototype)."""
-        if solver not in ("lm", "ccd"):
-            raise ArgumentError(f"solver is 'lm' or 'ccd', not {solver!r}")
+        if not isinstance(solver, str) or solver not in ("lm", "ccd"):
+            raise ArgumentError(f"solver is 'lm' or 'ccd', not {_shown(solver)}")
+        try:
+            if seed is not None and (isinstance(seed, bool) or operator.index(seed) < 0):
+                raise TypeError
+        except TypeError:
+            raise ArgumentError(
+                f"seed is a whole number, at least 0 (or None), not {_shown(seed)}"
+            ) from None
+        self._lock = threading.RLock()
+        self._unknown: str | None = None  # why the state is unknown (None: it is known)
         self._kin = Kinematics(self.MODEL, self.FRAME_FUNCTIONS)
         self._kin.solver = solver
         self._rng = np.random.default_rng(seed)
@@ -103,7 +163,7 @@ class RobotBase:
             )
         self.bus = bus
         if bus is not None:
-            self._connect()
+            self.home()
 
     # ------------------------------------------------------------------ devices
     BUS_METHODS = (
@@ -118,10 +178,29 @@ class RobotBase:
     )
     STEPPERS = ("rotary_stepper", "linear_stepper", "spool")
 
-    def _connect(self) -> None:
-        """Ping every node on the bus, home the steppers that need it, then go home.
+    @_locked
+    def home(self) -> None:
+        """(Re)connect to the nodes and go home: ping every node, home the steppers that
+        need it (an endstop's), drive every actuator to its home value.  After it the state
+        is known again.  (A stepper without an endstop cannot be re-referenced: it takes
+        its power-up position for home, so put it there before restarting it.)"""
+        if self.bus is None:
+            self._unknown = None
+            self._drive(np.array(self.MODEL["home"], dtype=float))
+            return
+        self._unknown = "homing did not finish"
+        try:
+            self._connect_nodes()
+        except BusError as e:
+            self.bus.stop_all()
+            raise StateUnknown(f"homing failed, the robot's state is unknown: {e}") from e
+        self._x = np.array(self.MODEL["home"], dtype=float)
+        self._unknown = None
+        self._target = None
+        self._drive(self._x.copy())
 
-        A node that does not answer raises ``NodeTimeout`` (and every node is stopped)."""
+    def _connect_nodes(self) -> None:
+        """Ping every node and home the steppers that are not homed (waiting for them)."""
         for node in self.nodes.values():
             self.bus.ping(node["address"])
         steppers = [n["address"] for n in self.nodes.values() if n["kind"] in self.STEPPERS]
@@ -130,26 +209,130 @@ class RobotBase:
                 self.bus.home(address)
         if steppers:
             self.bus.wait(steppers, timeout=self.MOVE_TIMEOUT)
-        self._send({n: self._value(n) for n in self.actuators})
+        for address in steppers:
+            if not self.bus.state(address).homed:
+                raise NodeError(
+                    f"{self.bus.describe(address)} did not home (no switch found?)",
+                    address,
+                    self.bus.names.get(address),
+                    SET_TARGET,
+                    -1,
+                )
+
+    @_locked
+    def sync(self) -> dict[str, float]:
+        """Read every node back and adopt what they report (the passive joints solved from
+        there); the new configuration.  ``StateUnknown`` where a node does not answer, is
+        unhomed, or the readings do not assemble -- then ``home()`` is the way back."""
+        if self.bus is None:
+            self._unknown = None
+            return self.configuration
+        try:
+            x = self._read_back()
+        except MperlError as e:
+            self._unknown = str(e)
+            raise StateUnknown(f"the robot's state is unknown: {e}") from e
+        self._adopt(x)
+        self._unknown = None
+        return self.configuration
+
+    def _read_back(self) -> np.ndarray:
+        """The configuration the nodes report (passive joints solved, nearest the last known
+        state); BusError, or MperlError where it is not one the robot can have."""
+        x = self._x.copy()
+        for name in self.actuators:
+            node = self.nodes.get(name)
+            if node is None:
+                continue  # a virtual device: it holds the value the controller gave it
+            state = self.bus.state(node["address"])
+            if node["kind"] in self.STEPPERS and not state.homed:
+                raise StateUnknown(f"{self.bus.describe(node['address'])} is not homed")
+            lo, hi = self.limits[name]
+            value = state.position
+            if not lo - 1e-5 <= value <= hi + 1e-5:  # the wire's rounding, no more
+                raise StateUnknown(
+                    f"{self.bus.describe(node['address'])} reports {name} = {value:.6g},"
+                    f" outside [{lo:.6g}, {hi:.6g}]"
+                )
+            x[self._kin.index[name]] = min(max(value, lo), hi)
+        if self._kin.closures:
+            solved, err, ok = self._kin.follow(self._x, x, self._rng)
+            if not ok:
+                solved, err, ok = self._kin.assemble(x, self._rng)
+            if not ok:
+                raise StateUnknown(
+                    f"the positions the nodes report do not assemble (closure error {err:.3g})"
+                )
+            x = solved
+        return x
+
+    def _adopt(self, x: np.ndarray) -> None:
+        for name in self.actuators:
+            self.devices[name].set_target(float(x[self._kin.index[name]]))
+        self._x = x
+
+    def _after_bus_error(self, error: BusError) -> None:
+        """Every motor has been stopped: read the nodes back, else mark the state unknown."""
+        try:
+            self.bus.stop_all()
+        except (BusError, OSError):
+            pass
+        if isinstance(error, NodeRestarted):
+            self._unknown = str(error)
+            return
+        try:
+            self._adopt(self._read_back())
+        except MperlError as e:
+            self._unknown = f"{error}; reading the nodes back: {e}"
+
+    def _check_known(self) -> None:
+        if self._unknown is not None:
+            raise StateUnknown(
+                f"the robot's state is unknown ({self._unknown}); home() or sync() first"
+            )
 
     def _send(self, targets: Mapping[str, float]) -> None:
-        """Send every actuator on the bus its target and wait until all have arrived."""
-        addresses = []
+        """Send every actuator on the bus its target and wait until all have arrived there
+        (each within a motor step, none stopped by a fault or its link watchdog)."""
+        sent: dict[int, tuple[str, float]] = {}
         try:
             for name, value in targets.items():
                 node = self.nodes.get(name)
                 if node is not None:
                     self.bus.set_target(node["address"], value)
-                    addresses.append(node["address"])
-            if addresses:
-                self.bus.wait(addresses, timeout=self.MOVE_TIMEOUT)
+                    sent[node["address"]] = (name, value)
+            if sent:
+                states = self.bus.wait(list(sent), timeout=self.MOVE_TIMEOUT)
+                for address, (name, value) in sent.items():
+                    self._check_arrival(address, name, value, states[address])
         except NodeError as e:
-            self.bus.stop_all()
             if e.status == OUT_OF_LIMITS:
+                self.bus.stop_all()  # nothing moved that the state does not know of
+                self._after_bus_error(e)
                 raise LimitError(
                     f"the node of {e.name or e.address} refused its target: {e}"
                 ) from e
+            self._after_bus_error(e)
             raise
+        except BusError as e:
+            self._after_bus_error(e)
+            raise
+
+    def _check_arrival(self, address: int, name: str, value: float, state) -> None:
+        """NodeError unless the node stands at ``value`` (a step) and was not stopped."""
+        spu = float(self.nodes[name].get("steps_per_unit") or 1e6)
+        tol = 1.0 / spu + 2e-6  # a step of the motor, and the wire's micro-units
+        stopped = state.flags & (FLAG_STOPPED | FLAG_COMM_LOST | FLAG_FAULT)
+        if stopped or abs(state.position - value) > tol:
+            why = "was stopped" if stopped else "did not get there"
+            raise NodeError(
+                f"{self.bus.describe(address)} {why}: at {state.position:.6g},"
+                f" its target {value:.6g}; STOP was sent to every node",
+                address,
+                self.bus.names.get(address),
+                SET_TARGET,
+                -1,
+            )
 
     def _read(self, name: str) -> float:
         """A sensed or measured parameter: from its node on the bus, or its virtual device."""
@@ -165,18 +348,24 @@ class RobotBase:
         return float(self._x[self._kin.index[name]])
 
     @property
+    @_locked
     def state(self) -> dict[str, float]:
         """Every joint variable of the current configuration (actuated and passive)."""
+        self._check_known()
         return {n: float(v) for n, v in zip(self._kin.names, self._x)}
 
     @property
+    @_locked
     def configuration(self) -> dict[str, float]:
         """The actuator values of the current configuration."""
+        self._check_known()
         return {n: self._value(n) for n in self.actuators}
 
     @property
+    @_locked
     def pose(self) -> np.ndarray:
         """The end effector's current pose (4x4, world frame)."""
+        self._check_known()
         return self._kin.pose(self._x)
 
     # ------------------------------------------------------------------ checks
@@ -324,50 +513,90 @@ class RobotBase:
             )
         return x
 
+    @_locked
     def forward(self, values: Mapping[str, float]) -> np.ndarray:
         """End-effector pose (4x4) for these actuator values; the state does not change."""
         return self._assemble(values, pose_only=True)
 
+    @_locked
     def inverse(self, target) -> dict[str, float]:
         """Actuator values reaching ``target`` (a point, or a 4x4 pose), nearest the current
         configuration and inside every limit; the state does not change.
 
         A parallel robot's closed-form legs give the target's own values, in the working
-        mode nearest the current one, without following the motors there from here (a
-        target across the legs' singularities from here is refused): ``move`` also checks
-        that the motors, moved straight, take the robot to the target (a trajectory may
-        reach what they do not)."""
-        x = self._kin.solve_actuators(self._x, self._target_array(target))
-        if x is None:  # every variable (and, where unreachable, the reason)
-            x = self._solve(target)
-        return {n: float(x[self._kin.index[n]]) for n in self.actuators}
+        mode nearest the current one (a target across the legs' singularities from here is
+        refused).  Every answer is checked before it is returned: ``forward`` of it -- the
+        motors moved straight there from the current state -- lands within
+        ``VERIFY_TOLERANCE`` of the target; else the full solver is tried, and if its answer
+        does not either, ``Unreachable`` (a trajectory may reach what the straight move
+        does not).  The check costs a ``forward`` (about 0.4 ms on the five-bar)."""
+        t = self._target_array(target)
+        x = self._kin.solve_actuators(self._x, t)
+        if x is not None:
+            values = {n: float(x[self._kin.index[n]]) for n in self.actuators}
+            if self._miss(values, t) <= self.VERIFY_TOLERANCE:
+                return values
+        x = self._solve(t)  # every variable (and, where unreachable, the reason)
+        values = {n: float(x[self._kin.index[n]]) for n in self.actuators}
+        miss = self._miss(values, t)
+        if miss > self.VERIFY_TOLERANCE:
+            raise Unreachable(
+                f"the {_what(t)} is not reached: the best solution found, given to forward,"
+                f" lands {_how_far(miss, t)} from it (more than {self.VERIFY_TOLERANCE:g})",
+                miss,
+            )
+        return values
 
+    def _miss(self, values: Mapping[str, float], t: np.ndarray) -> float:
+        """How far ``forward(values)`` lands from target ``t`` (inf: it does not assemble)."""
+        try:
+            pose = self._assemble(values, pose_only=True)
+        except MperlError:
+            return math.inf
+        return _task_miss(pose, t)
+
+    @_locked
     def inverse_many(self, targets) -> tuple[np.ndarray, np.ndarray]:
         """``inverse`` of every one of ``targets`` (points, or 4x4 poses), each from the
         current configuration, as separate calls would give, but solved together where the
         robot has closed-form legs.  Returns the actuator values (B x len(actuators), in the
         order of ``actuators``; NaN where unreachable) and a mask of the reached targets.
-        The state does not change."""
+        The state does not change.  (Unlike ``inverse``, these answers are not checked one
+        by one with ``forward``.)"""
         t = self._targets_array(targets)
         X, ok = self._kin.solve_targets(self._x, t, self._rng, actuators_only=True, follow=False)
         values = X[:, self._kin.actuated]
         values[~ok] = np.nan
         return values, ok
 
+    @_locked
     def actuate(self, values: Mapping[str, float]) -> np.ndarray:
         """Drive the actuators to ``values``; returns the reached pose."""
+        self._check_known()
         x = self._assemble(values)
         self._drive(x)
-        pose = self.pose
+        pose = self._kin.pose(x)
         self._target = self._task_target(pose)  # what ``step`` now holds
         return pose
 
+    @_locked
     def move(self, target) -> np.ndarray:
-        """Move the end effector to ``target`` (inverse + actuate); returns the reached pose."""
-        x = self._solve(target)
+        """Move the end effector to ``target`` (inverse + actuate); returns the reached pose
+        (checked: within ``VERIFY_TOLERANCE`` of the target, before anything moves)."""
+        self._check_known()
+        t = self._target_array(target)
+        x = self._solve(t)
+        pose = self._kin.pose(x)
+        miss = _task_miss(pose, t)
+        if miss > self.VERIFY_TOLERANCE or self._kin.closure_error(x) > self.VERIFY_TOLERANCE:
+            raise Unreachable(
+                f"the {_what(t)} is not reached: the solution found lands {_how_far(miss, t)}"
+                f" from it (more than {self.VERIFY_TOLERANCE:g}); nothing was moved",
+                miss,
+            )
         self._drive(x)
-        self._target = self._target_array(target)
-        return self.pose
+        self._target = t
+        return pose
 
     def _task_target(self, T: np.ndarray) -> np.ndarray:
         """Pose ``T`` as a target of this robot's task (a copy): its position where that is
@@ -387,18 +616,24 @@ class RobotBase:
         self._x = x
 
     def _configuration(self, values: Mapping[str, float] | None) -> np.ndarray:
-        return self._x if values is None else self._assemble(values)
+        if values is None:
+            self._check_known()
+            return self._x
+        return self._assemble(values)
 
+    @_locked
     def jacobian(self, values: Mapping[str, float] | None = None) -> np.ndarray:
         """6 x len(actuators): actuator rates to the end effector's twist (vx vy vz wx wy wz
         of its origin, world frame); passive rates follow from the closures."""
         return self._kin.actuator_jacobian(self._configuration(values))
 
+    @_locked
     def min_singular_value(self, values: Mapping[str, float] | None = None) -> float:
         """Distance to a singularity: 0 at any singularity, serial or parallel."""
         return self._kin.min_singular_value(self._configuration(values))
 
     # ------------------------------------------------------------------ motion
+    @_locked
     def trajectory(self, waypoints: Iterable, steps: int = 50) -> list[dict[str, float]]:
         """Actuator values along straight lines between the waypoints (points, or 4x4 poses
         whose rotation follows the geodesic): ``steps`` configurations per segment, both ends
@@ -414,10 +649,24 @@ class RobotBase:
         ``Unreachable`` where the line leaves the workspace.
 
         Periodic joints are reported wrapped into their range, as ``inverse`` reports them.
+
+        A cap, not a stream: at most ``MAX_STEPS`` per segment and ``MAX_PATH``
+        configurations in all (``ArgumentError`` beyond), since the whole path is checked
+        before any of it is returned.
         """
-        points = [self._target_array(w) for w in waypoints]
+        if isinstance(waypoints, (str, bytes)) or not isinstance(waypoints, Iterable):
+            raise ArgumentError(f"waypoints are a sequence of targets, not {_shown(waypoints)}")
+        points = []
+        for w in waypoints:
+            points.append(self._target_array(w))
+            if len(points) > self.MAX_PATH:
+                raise ArgumentError(f"a trajectory has at most {self.MAX_PATH} waypoints")
         if len(points) < 2:
             raise ArgumentError("a trajectory needs at least two waypoints")
+        if len({p.shape for p in points}) > 1:
+            raise ArgumentError(
+                "the waypoints of a trajectory are all points (x, y, z) or all 4x4 poses, not a mix"
+            )
         try:
             count = operator.index(steps)  # a whole number of any integer type
         except TypeError:
@@ -425,6 +674,12 @@ class RobotBase:
         if isinstance(steps, bool) or count is None or count < 2:
             raise ArgumentError(
                 f"steps is a whole number, at least 2 (both ends of each segment), not {steps!r}"
+            )
+        if count > self.MAX_STEPS or (count - 1) * (len(points) - 1) + 1 > self.MAX_PATH:
+            raise ArgumentError(
+                f"steps={count} over {len(points) - 1} segments is too long a path: at most"
+                f" {self.MAX_STEPS} steps per segment and {self.MAX_PATH} configurations in"
+                " all (split the motion into several trajectories)"
             )
         steps = count
         kin = self._kin
@@ -581,6 +836,7 @@ class RobotBase:
             xm, rate = advance(x, ta, mid, rate, depth + 1)
             return advance(xm, mid, tb, rate, depth + 1)
 
+        self._check_known()
         x = self._solve(points[0])  # the start is reached from wherever the robot is
         live_check(x, points[0])
         path: list[dict[str, float]] = []
@@ -600,6 +856,7 @@ class RobotBase:
                 path.append({n: float(x[kin.index[n]]) for n in self.actuators})
         return path
 
+    @_locked
     def step(self) -> float:
         """One feedback cycle: read every node (actuator positions, encoders, a FlexBeam's
         bend), update the model, re-solve the inverse kinematics for the target with what was
@@ -608,9 +865,14 @@ class RobotBase:
         pose the last ``actuate`` reached (its position, for a robot whose task is a point).
 
         Returns the end effector's distance from its target before the correction."""
+        self._check_known()
         x = self._x.copy()
-        for name in self.devices:
-            x[self._kin.index[name]] = self._read(name)
+        try:
+            for name in self.devices:
+                x[self._kin.index[name]] = self._read(name)
+        except BusError as e:
+            self._after_bus_error(e)
+            raise
         if self._target is None:  # hold where the robot is
             self._target = self._task_target(self._kin.pose(self._x))
         target = self._target
@@ -651,8 +913,31 @@ def _number(value, what: str) -> float:
     if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "biuf":
         return float(value)
     if isinstance(value, (numbers.Real, decimal.Decimal)):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # 10**400, Fraction(10**400, 3): beyond every limit
+            return math.inf if value > 0 else -math.inf
+        except (ValueError, ArithmeticError):  # Decimal('sNaN')
+            pass
     raise ArgumentError(f"{what} is a number, not {_shown(value)}")
+
+
+def _task_miss(pose: np.ndarray, t: np.ndarray) -> float:
+    """Metres from ``pose`` to target ``t`` (a point); plus radians of turn (a 4x4 pose)."""
+    miss = float(np.linalg.norm(pose[:3, 3] - (t if t.shape == (3,) else t[:3, 3])))
+    if t.shape == (4, 4):
+        miss += float(np.linalg.norm(rotvec((t[:3, :3] @ pose[:3, :3].T)[None])[0]))
+    return miss if math.isfinite(miss) else math.inf
+
+
+def _what(t: np.ndarray) -> str:
+    return "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
+
+
+def _how_far(miss: float, t: np.ndarray) -> str:
+    if math.isinf(miss):
+        return "nowhere (it does not assemble)"
+    return f"{miss:.3g} m" if t.shape == (3,) else f"{miss:.3g} (metres off plus radians turned)"
 
 
 def _shown(value) -> str:
