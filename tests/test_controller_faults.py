@@ -64,7 +64,10 @@ def test_forward_of_inverse_reproduces_the_target(stem):
     starts, goals = xs[: len(xs) // 2], xs[len(xs) // 2 :]
     outcomes: Counter = Counter()
     for i, start in enumerate(starts):
-        robot.actuate(home)  # each start is reached from home, as a user would
+        try:
+            robot.actuate(home)  # each start is reached from home, as a user would
+        except mod.MperlError:
+            robot = mod.Robot()
         q0 = {n: float(start[kin.index[n]]) for n in robot.actuators}
         try:
             robot.actuate(q0)

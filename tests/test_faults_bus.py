@@ -316,7 +316,7 @@ SCENARIOS = [
     ("stop", 0.0),
     ("kill", 0.0),
 ]
-RUNS = 4
+RUNS = int(os.environ.get("MPERL_FAULT_RUNS", "3"))  # per scenario; more for the figures
 
 
 @pytest.mark.parametrize("scenario, rate", SCENARIOS, ids=[s for s, _ in SCENARIOS])

@@ -707,6 +707,13 @@ class Bus:
             )
         return state
 
+    def forget(self, addresses: Iterable[int] | None = None) -> None:
+        """Take these nodes (all: None) as they will next report themselves: after a
+        deliberate restart, before homing again, no ``NodeRestarted``."""
+        for table in (self._boots, self._watchdog, self._homed):
+            for address in list(table) if addresses is None else list(addresses):
+                table.pop(address, None)
+
     def _restarted(self, address: int, state: NodeState) -> str:
         """Why ``state`` shows a node restarted since its last READ_STATE ("" if it did not);
         records ``state`` as the last seen."""

@@ -189,6 +189,9 @@ class RobotBase:
             self._drive(np.array(self.MODEL["home"], dtype=float))
             return
         self._unknown = "homing did not finish"
+        forget = getattr(self.bus, "forget", None)
+        if forget is not None:  # a node that restarted is what homing is for
+            forget()
         try:
             self._connect_nodes()
         except BusError as e:
