@@ -51,6 +51,7 @@ def _at_a_limit(mod, robot, q: dict, rng) -> dict | None:
     return moved
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stem", STEMS)
 def test_forward_of_inverse_reproduces_the_target(stem):
     mod = controller_module(stem)
@@ -69,6 +70,8 @@ def test_forward_of_inverse_reproduces_the_target(stem):
         except mod.MperlError:
             robot = mod.Robot()
         q0 = {n: float(start[kin.index[n]]) for n in robot.actuators}
+        if i % 2 == 1:  # a start at a joint limit
+            q0 = _at_a_limit(mod, robot, q0, rng) or q0
         try:
             robot.actuate(q0)
         except mod.MperlError:

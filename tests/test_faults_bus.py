@@ -32,7 +32,7 @@ from tests.test_bus_integration import FIRMWARE, NODE_HOST, Node, PtyHub, built 
 
 serial = pytest.importorskip("serial")
 
-FIGURES: dict[str, Counter] = {}
+FIGURES: dict[tuple[str, str], Counter] = {}  # (robot, scenario): outcomes
 
 
 # ---------------------------------------------------------------- the firmware over ptys
@@ -209,6 +209,7 @@ class Rig:
     """A robot's nodes as node_host processes on a FaultyHub, and a SerialBus to them."""
 
     def __init__(self, stem: str, tmp: Path) -> None:
+        self.stem = stem
         header = fast_header(stem, tmp)
         build = subprocess.run(
             ["make", "-s", "-C", str(FIRMWARE), "sim", f"ROBOT_HEADER={header}"],
@@ -236,25 +237,27 @@ class Rig:
         self.hub.close()
 
 
-@pytest.fixture(scope="module")
-def rig(built, tmp_path_factory):  # noqa: F811
-    r = Rig("dual_scara", tmp_path_factory.mktemp("faults"))
+ROBOTS = os.environ.get("MPERL_FAULT_ROBOTS", "dual_scara").split(",")
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def rig(built, tmp_path_factory, request):  # noqa: F811
+    r = Rig(request.param, tmp_path_factory.mktemp("faults"))
     try:
         yield r
     finally:
         r.close()
-        if FIGURES:
-            print("\nfault injection on the dual SCARA (runs per outcome):")
-            for scenario, counts in FIGURES.items():
-                print(
-                    f"  {scenario:<12} " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
-                )
+        mine = {k[1]: v for k, v in FIGURES.items() if k[0] == r.stem}
+        if mine:
+            print(f"\nfault injection on {r.stem} (runs per outcome):")
+            for scenario, counts in mine.items():
+                outcomes = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+                print(f"  {scenario:<12} {outcomes}")
 
 
-def targets(robot, count: int, seed: int) -> list[tuple[float, float, float]]:
+def targets(rig: Rig, count: int, seed: int) -> list[tuple[float, float, float]]:
     """Reachable points: the end effector at random assembled configurations near home."""
-    _, xs = random_configurations("dual_scara", count, seed=seed, spread=0.6)
-    kin = robot._kin
+    kin, xs = random_configurations(rig.stem, count, seed=seed, spread=0.6)
     return [tuple(float(v) for v in kin.pose(x)[:3, 3]) for x in xs]
 
 
@@ -319,12 +322,13 @@ SCENARIOS = [
 RUNS = int(os.environ.get("MPERL_FAULT_RUNS", "3"))  # per scenario; more for the figures
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario, rate", SCENARIOS, ids=[s for s, _ in SCENARIOS])
 def test_a_move_under_faults_completes_or_fails_cleanly(rig, scenario, rate):
     robot = rig.mod.Robot(bus=rig.link)
     rng = random.Random(f"{scenario}-{rate}")
-    counts = FIGURES.setdefault(scenario, Counter())
-    for target in targets(robot, RUNS, seed=len(scenario)):
+    counts = FIGURES.setdefault((rig.stem, scenario), Counter())
+    for target in targets(rig, RUNS, seed=len(scenario)):
         timer = None
         if scenario in ("stop", "kill"):
             victim = rig.nodes[rng.choice(rig.addresses)]
@@ -351,9 +355,11 @@ def test_a_move_under_faults_completes_or_fails_cleanly(rig, scenario, rate):
 
 
 def test_a_node_restarted_mid_move_is_caught_at_once(rig):
+    if rig.stem != "dual_scara":
+        pytest.skip("the long move below is the dual SCARA's")
     mod = rig.mod
     robot = mod.Robot(bus=rig.link)
-    robot.move(targets(robot, 1, seed=7)[0])
+    robot.move(targets(rig, 1, seed=7)[0])
     name = robot.actuators[0]
     address = robot.nodes[name]["address"]
     far = {**robot.configuration, name: robot.limits[name][1] - 0.05}
@@ -365,7 +371,7 @@ def test_a_node_restarted_mid_move_is_caught_at_once(rig):
     with pytest.raises(mod.StateUnknown):
         _ = robot.configuration
     with pytest.raises(mod.StateUnknown):
-        robot.move(targets(robot, 1, seed=7)[0])
+        robot.move(targets(rig, 1, seed=7)[0])
     time.sleep(0.3)
     for a in rig.addresses:
         assert not rig.link.state(a).moving

@@ -116,7 +116,7 @@ class RobotBase:
     # ``trajectory``: at most this many configurations per segment, and in all (a cap, not
     # a stream: the path is checked whole before anything is returned).  About 3 ms each.
     MAX_STEPS = 2000
-    MAX_PATH = 20000
+    MAX_PATH = 10000
 
     def __init__(self, bus=None, seed: int | None = 0, solver: str = "lm"):
         """``bus``: a bus of real nodes (``SerialBus``), None for simulated ones;
