@@ -553,7 +553,10 @@ class RobotBase:
     def _miss(self, values: Mapping[str, float], t: np.ndarray) -> float:
         """How far ``forward(values)`` lands from target ``t`` (inf: it does not assemble)."""
         try:
-            pose = self._assemble(values, pose_only=True)
+            if self._kin.closures:
+                pose = self._assemble(values, pose_only=True)
+            else:  # a serial robot's forward is its pose there (no joint to follow)
+                pose = self._kin.pose(self._with_actuators(values))
         except MperlError:
             return math.inf
         return _task_miss(pose, t)
@@ -927,9 +930,13 @@ def _number(value, what: str) -> float:
 
 def _task_miss(pose: np.ndarray, t: np.ndarray) -> float:
     """Metres from ``pose`` to target ``t`` (a point); plus radians of turn (a 4x4 pose)."""
-    miss = float(np.linalg.norm(pose[:3, 3] - (t if t.shape == (3,) else t[:3, 3])))
+    p = pose[:3, 3].tolist()
+    q = (t if t.shape == (3,) else t[:3, 3]).tolist()
+    miss = math.dist(p, q)
     if t.shape == (4, 4):
-        miss += float(np.linalg.norm(rotvec((t[:3, :3] @ pose[:3, :3].T)[None])[0]))
+        # The angle of the turn between them, as atan2(sin, cos): exact near zero too.
+        (a, b, c), (d, e, f), (g, h, i) = (t[:3, :3] @ pose[:3, :3].T).tolist()
+        miss += math.atan2(0.5 * math.hypot(h - f, c - g, d - b), 0.5 * (a + e + i - 1))
     return miss if math.isfinite(miss) else math.inf
 
 
