@@ -130,6 +130,13 @@ def test_the_issues_five_bar_cases_are_right_or_refused():
 def test_two_threads_each_get_their_own_pose():
     mod = controller_module("dual_scara")
     robot = mod.Robot()
+    drive = robot._drive
+
+    def slow_drive(x):  # as on a bus: the move takes a while after the state is set
+        drive(x)
+        time.sleep(0.001)
+
+    robot._drive = slow_drive  # (without the lock, about 6 % of the moves came back wrong)
     kin, xs = random_configurations("dual_scara", 8, seed=3, spread=0.4)
     points = [kin.pose(x)[:3, 3].copy() for x in xs]
     wrong: list[tuple] = []
@@ -138,7 +145,7 @@ def test_two_threads_each_get_their_own_pose():
 
     def worker(k: int) -> None:
         mine = points[k::2]
-        for i in range(60):
+        for i in range(100):
             target = mine[i % len(mine)]
             try:
                 pose = robot.move(target)
@@ -158,7 +165,7 @@ def test_two_threads_each_get_their_own_pose():
         t.join()
     assert not errors, errors
     assert not wrong, wrong[:3]
-    assert min(done.values()) > 20, done
+    assert min(done.values()) > 40, done
     # The state is whole: the pose is the forward kinematics of the configuration.
     np.testing.assert_allclose(robot.pose, robot.forward(robot.configuration), atol=1e-9)
 

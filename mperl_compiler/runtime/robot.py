@@ -343,6 +343,9 @@ class RobotBase:
         if node is None:
             return self.devices[name].read()
         if node["kind"] == "load_cell":
+            # READ_STATE first: a load cell that restarted has zeroed itself at today's
+            # load, and only READ_STATE's boot count tells (NodeRestarted).
+            self.bus.state(node["address"])
             return self.bus.read_sensor(node["address"]).value
         return self.bus.read_state(node["address"])
 
