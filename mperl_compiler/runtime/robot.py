@@ -20,6 +20,7 @@ from .bus import (
     FLAG_COMM_LOST,
     FLAG_FAULT,
     FLAG_STOPPED,
+    HOME,
     OUT_OF_LIMITS,
     SET_TARGET,
     BusError,
@@ -194,9 +195,9 @@ class RobotBase:
             forget()
         try:
             self._connect_nodes()
-        except BusError as e:
+        except BusError:  # (NodeTimeout, NodeError: naming the node) the state stays unknown
             self.bus.stop_all()
-            raise StateUnknown(f"homing failed, the robot's state is unknown: {e}") from e
+            raise
         self._x = np.array(self.MODEL["home"], dtype=float)
         self._unknown = None
         self._target = None
@@ -218,7 +219,7 @@ class RobotBase:
                     f"{self.bus.describe(address)} did not home (no switch found?)",
                     address,
                     self.bus.names.get(address),
-                    SET_TARGET,
+                    HOME,
                     -1,
                 )
 
