@@ -96,6 +96,17 @@ def test_nearest_and_pick_choose_alike():
             assert np.allclose(chosen[0], picked, atol=1e-12)
 
 
+def _forward_reaches(mod, robot, values, t) -> bool:
+    """Whether ``forward(values)`` lands within 1e-6 of target ``t``."""
+    try:
+        pose = robot.forward(values)
+    except mod.MperlError:
+        return False
+    if t.shape == (3,):
+        return float(np.linalg.norm(pose[:3, 3] - t)) <= 1e-6
+    return float(np.max(np.abs(pose - t))) <= 1e-6
+
+
 @pytest.mark.parametrize("stem", ["gough_stewart", "cable_robot", "planar_3rpr"])
 def test_inverse_of_lengths_alone_is_the_full_solve(stem):
     """Where no leg angle can refuse a pose, ``inverse`` solves the lengths alone: where that
@@ -122,7 +133,11 @@ def test_inverse_of_lengths_alone_is_the_full_solve(stem):
         x, _, ok = kin.solve_target(x0, t, robot._rng, same_mode=False)
         assert ok and np.max(np.abs(fast[kin.actuated] - x[kin.actuated])) < 1e-12
         q = robot.inverse(t)
-        assert max(abs(q[n] - x[kin.index[n]]) for n in robot.actuators) < 1e-12
+        if _forward_reaches(mod, robot, {n: fast[kin.index[n]] for n in robot.actuators}, t):
+            assert max(abs(q[n] - x[kin.index[n]]) for n in robot.actuators) < 1e-12
+        else:  # forward refuses the legs' own values (a point: some orientation of it): the
+            # full solver's answer, which forward does reproduce (issue #20)
+            assert _forward_reaches(mod, robot, q, t)
     assert answered >= len(targets)  # every pose target, and most points
     refused = [far, mirror] if stem == "gough_stewart" else [far]
     if stem == "planar_3rpr":  # lifted off the plane; tilted out of it

@@ -598,7 +598,7 @@ class RobotBase:
         x = self._solve(t)
         pose = self._kin.pose(x)
         miss = _task_miss(pose, t)
-        if miss > self.VERIFY_TOLERANCE or self._kin.closure_error(x) > self.VERIFY_TOLERANCE:
+        if miss > self.VERIFY_TOLERANCE:  # (the closures: the solver's own test, ``ok``)
             raise Unreachable(
                 f"the {_what(t)} is not reached: the solution found lands {_how_far(miss, t)}"
                 f" from it (more than {self.VERIFY_TOLERANCE:g}); nothing was moved",
