@@ -200,7 +200,14 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         )
     nodes = node_table(program, model, home)
     runtime["nodes"] = [
-        {"name": n.name, "address": n.address, "kind": n.kind, "unit": n.unit} for n in nodes
+        {
+            "name": n.name,
+            "address": n.address,
+            "kind": n.kind,
+            "unit": n.unit,
+            "steps_per_unit": n.steps_per_unit,
+        }
+        for n in nodes
     ]
     return Analysis(
         program,

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 import jinja2
 
 from ..resources import VERSION, data_text
-from ..runtime.bus import KIND_UNITS  # the node kinds, as the bus protocol defines them
+from ..runtime import hardware
+from ..runtime.hardware import KIND_UNITS, MICRO  # the node kinds and units: the one table
+from ..runtime.hardware import MAX_NODE as MAX_ADDRESS
 
-MICRO = 1_000_000  # node units per SI unit: 1e-6 rad, 1e-6 m
 INT32_MAX = 2**31 - 1
-MAX_ADDRESS = 126  # 0 is broadcast, 127 the host
 STEPPER_MAX_SPEED = 5000  # steps/s: firmware/src/stepper.h, STEPPER_TICK_HZ / 2
 STEPPER_MAX_ACCEL = 200_000  # steps/s^2: keeps the planner's integer arithmetic in range
 
@@ -31,19 +31,7 @@ KIND_ENUMS = {
     "linear_encoder": "MPERL_KIND_LINEAR_ENCODER",
     "load_cell": "MPERL_KIND_LOAD_CELL",
 }
-STEPPERS = ("rotary_stepper", "linear_stepper", "spool")
-
-# Motors: (micro)steps per output revolution.
-MOTOR_STEPS_PER_REV = {
-    "28byj48": 4096.0,  # 28BYJ-48 geared, half-stepping
-    "nema17": 200.0 * 16,  # 1.8 degree, 16 microsteps
-}
-LEAD_SCREW_PITCH = 0.008  # m per revolution (T8 lead screw)
-SPOOL_RADIUS = 0.015  # m
-POT_COUNTS = 1024.0  # 10-bit ADC
-POT_TRAVEL_RAD = 1.5 * math.pi  # a 270 degree potentiometer
-POT_TRAVEL_M = 0.1  # a 100 mm slide potentiometer
-LOAD_CELL_COUNTS_PER_RAD = 1.0e6  # HX711 counts per radian of bend: a placeholder to calibrate
+STEPPERS = hardware.STEPPER_KINDS
 
 # Default motion limits in SI units (per second, per second squared).
 DEFAULT_SPEED = {"rotary_stepper": 1.0, "linear_stepper": 0.01, "spool": 0.05}
@@ -75,22 +63,7 @@ def default_steps_per_unit(kind: str, motor: str = "nema17") -> float:
     for a cable.  Encoders are potentiometers on a 10-bit ADC (270 degrees, or 100 mm);
     a load cell's scale is a placeholder to calibrate.
     """
-    if kind not in KIND_UNITS:
-        raise ValueError(f"unknown node kind {kind!r} (kinds: {', '.join(KIND_UNITS)})")
-    if kind in STEPPERS:
-        if motor not in MOTOR_STEPS_PER_REV:
-            raise ValueError(f"unknown motor {motor!r} (motors: {', '.join(MOTOR_STEPS_PER_REV)})")
-        per_rev = MOTOR_STEPS_PER_REV[motor]
-        if kind == "rotary_stepper":
-            return per_rev / (2 * math.pi)
-        if kind == "linear_stepper":
-            return per_rev / LEAD_SCREW_PITCH
-        return per_rev / (2 * math.pi * SPOOL_RADIUS)
-    if kind == "rotary_encoder":
-        return POT_COUNTS / POT_TRAVEL_RAD
-    if kind == "linear_encoder":
-        return POT_COUNTS / POT_TRAVEL_M
-    return LOAD_CELL_COUNTS_PER_RAD
+    return hardware.steps_per_unit(kind, motor if kind in STEPPERS else None)
 
 
 def c_identifier(name: str) -> str:

@@ -20,16 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .hardware import BROADCAST, HOST, KIND_UNITS, MAX_NODE, MICRO, STEPPER_KINDS
+
 # ----------------------------------------------------------------------------- protocol
 PROTO_VERSION = 1
 SOF = 0xA5
-BROADCAST = 0x00
-HOST = 0x7F
-MAX_NODE = 0x7E
 MAX_PAYLOAD = 32
 REPLY = 0x80
 BYTE_TIMEOUT = 0.005  # s: a longer gap inside a frame drops it (node and host alike)
-MICRO = 1_000_000  # wire units per SI unit
 
 PING, SET_TARGET, READ_STATE, READ_SENSOR, SET_LIMITS, STOP, HOME = range(1, 8)
 COMMAND_NAMES = {
@@ -83,15 +81,6 @@ KINDS = {
     "load_cell": 6,
 }
 KIND_NAMES = {v: k for k, v in KINDS.items()}
-STEPPER_KINDS = ("rotary_stepper", "linear_stepper", "spool")
-KIND_UNITS = {
-    "rotary_stepper": "rad",
-    "linear_stepper": "m",
-    "spool": "m",
-    "rotary_encoder": "rad",
-    "linear_encoder": "m",
-    "load_cell": "rad",
-}
 UNITS = {"rad": 0, "m": 1}
 UNIT_NAMES = {v: k for k, v in UNITS.items()}
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ...runtime import hardware
+
 # ------------------------------------------------------------------ printing
 DEFAULT_SCALE = 0.1  # kinematic metres -> printed size: 1 m of beam prints as 100 mm
 DEFAULT_BED = (220.0, 220.0, 250.0)  # x, y, z of a common FDM bed (Ender-3 class)
@@ -79,7 +81,7 @@ class Motor:
 
 
 BYJ48 = Motor(
-    "28BYJ-48 stepper (5 V)",
+    hardware.BYJ48.name,
     round=True,
     body=28.0,
     length=19.0,
@@ -93,7 +95,7 @@ BYJ48 = Motor(
     tab=15.0,
 )
 NEMA17 = Motor(
-    "NEMA 17 stepper (42x40)",
+    hardware.NEMA17.name,
     round=False,
     body=42.3,
     length=40.0,
