@@ -30,20 +30,25 @@ class Node:
     steps_per_unit: float
 
 
-def node_kind(component_kind: str, role: str, unit: str) -> tuple[str, float]:
-    """A parameter's node kind and its steps (counts) per SI unit, from the hardware table."""
+def node_kind(
+    component_kind: str, role: str, unit: str, motor: str | None = None
+) -> tuple[str, float]:
+    """A parameter's node kind and its steps (counts) per SI unit, from the hardware table
+    (``motor``: the stepper of every motor, else the table's per kind)."""
     kind = hardware.node_kind(component_kind, role, unit)
-    return kind, hardware.steps_per_unit(kind)
+    return kind, hardware.steps_per_unit(kind, motor if kind in hardware.STEPPER_KINDS else None)
 
 
-def node_table(program: Program, model: KinematicModel, home: np.ndarray) -> list[Node]:
+def node_table(
+    program: Program, model: KinematicModel, home: np.ndarray, motor: str | None = None
+) -> list[Node]:
     index = {p.name: i for i, p in enumerate(model.variables)}
     nodes: list[Node] = []
     for p in model.variables:
         if p.role not in ("actuated", "sensed", "measured"):
             continue
         component = program.components[p.name.rsplit(".", 1)[0]]
-        kind, per_unit = node_kind(component.kind, p.role, p.unit)
+        kind, per_unit = node_kind(component.kind, p.role, p.unit, motor)
         nodes.append(
             Node(
                 p.name,

@@ -15,6 +15,7 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
+from . import statics as motor_statics
 from .cables import CableStatics, cable_actuators, statics_at
 from .cables import owner as cable_owner
 from .cables import summary_line as cable_summary
@@ -55,6 +56,7 @@ class Analysis:
     nodes: list[Node] = field(default_factory=list)
     cables: CableStatics | None = None  # whether the cables hold a load at home
     cable_workspace: dict | None = None  # and across the mapped workspace (build only)
+    motor_loads: dict | None = None  # statics.attach: at home, and over the map (build)
 
     def kinematics(self) -> Kinematics:
         return Kinematics(self.runtime)
@@ -198,7 +200,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
                 severity="warning",
             )
         )
-    nodes = node_table(program, model, home)
+    nodes = node_table(program, model, home, options.get("motor"))
     runtime["nodes"] = [
         {
             "name": n.name,
@@ -209,7 +211,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         }
         for n in nodes
     ]
-    return Analysis(
+    analysis = Analysis(
         program,
         g,
         segments,
@@ -225,6 +227,8 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
         nodes,
         cable_statics,
     )
+    motor_statics.attach(analysis, options)  # the motors' loads at home (part masses: the meshes)
+    return analysis
 
 
 def _platform_keeps_orientation(kin: Kinematics, home: np.ndarray, cranks: dict) -> bool:
@@ -367,6 +371,8 @@ def summary_text(a: Analysis) -> str:
     lines.append(f"  actuators: {m.actuators} ({m.status})")
     if a.cables is not None:
         lines.append(cable_summary(a.cables))
+    if a.motor_loads is not None:
+        lines.append(motor_statics.summary_line(a))
     lines.append(f"  inverse kinematics: {ik_method(a.runtime)}")
     lines.append("  chains after normalisation:")
     for s in a.segments:

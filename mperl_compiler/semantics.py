@@ -29,7 +29,8 @@ Meaning, where the contract leaves it open:
   ``Home(X, ...)`` names the end effector (a chain: its tail; a system: the end effector it
   contains) and must agree with ``EndEffector``.
 * ``L = 0.5`` and ``P1 = (1, 2, 0)`` bind a named number and a named point.
-* ``Settings(scale=0.1, units="mm")`` fills ``Program.options`` (see ``SETTINGS``); the
+* ``Settings(scale=0.1, units="mm", clearance=0.3, infill=0.2, payload=0.0,
+  gravity=(0, 0, -9.81), motor="nema17")`` fills ``Program.options`` (see ``SETTINGS``); the
   command line's ``--scale`` overrides it.
 * ``Actuate`` values must lie within the parameter's limits; its keys are joint variables of
   the system it names.
@@ -65,6 +66,25 @@ RESERVED = frozenset(
 SETTINGS: dict[str, tuple[Callable[[object], bool], str]] = {
     "scale": (lambda v: isinstance(v, float) and v > 0, "a positive number"),
     "units": (lambda v: v in ("m", "cm", "mm"), 'one of "m", "cm", "mm"'),
+    # The printed parts and the statics (issue 17): millimetres of print between moving
+    # parts; the slicer's infill share; kilograms at the end effector; m/s² in the world.
+    "clearance": (
+        lambda v: isinstance(v, float) and 0.0 <= v <= 2.0,
+        "a gap in millimetres from 0 to 2",
+    ),
+    "infill": (lambda v: isinstance(v, float) and 0.0 <= v <= 1.0, "a share from 0 to 1"),
+    "payload": (
+        lambda v: isinstance(v, float) and 0.0 <= v <= 100.0,
+        "a mass in kilograms from 0 to 100",
+    ),
+    "motor": (
+        lambda v: v in ("28byj48", "nema17"),
+        'a stepper of the hardware table, "28byj48" or "nema17"',
+    ),
+    "gravity": (
+        lambda v: isinstance(v, tuple) and len(v) == 3 and sum(g * g for g in v) <= 100.0**2,
+        "three accelerations (x, y, z) in m/s², at most 100 in all",
+    ),
 }
 
 
@@ -523,11 +543,13 @@ class Checker:
                     f"'{arg.name}' is already set at line {self.option_spans[arg.name].line}",
                     arg.span,
                 )
-            value: object = (
-                arg.value.value
-                if isinstance(arg.value, ast.String)
-                else self.number(arg.value, scope)
-            )
+            value: object
+            if isinstance(arg.value, ast.String):
+                value = arg.value.value
+            elif isinstance(arg.value, ast.Tuple):  # gravity=(0, 0, -9.81)
+                value = tuple(self.number(item, scope) for item in arg.value.items)
+            else:
+                value = self.number(arg.value, scope)
             check, wanted = SETTINGS[arg.name]
             if not check(value):
                 raise SourceError(f"{arg.name} must be {wanted}", arg.value.span)

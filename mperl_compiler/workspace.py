@@ -483,6 +483,9 @@ def attach(analysis, levels: int = 1) -> dict:
     analysis.singularity_map = smap
     if analysis.cables is not None:
         analysis.cable_workspace = cable_workspace(analysis, configurations)
+    from .statics import workspace_loads
+
+    workspace_loads(analysis, smap["points"], configurations)
     analysis.runtime["singularity_threshold"] = smap["threshold"]
     analysis.runtime["singularity_map"] = {
         "points": [[round(v, 6) for v in p] for p in smap["points"]],

@@ -322,8 +322,12 @@ def test_bill_of_materials() -> None:
         spec("F0", "FlexBeam"),
         spec("C0", "Cable", {}, {"length": 0.5}, "actuated"),
     ]
-    bom = _bom(emit_meshes("m", parts, [], {"motors": {"P0": "NEMA 17"}}))
-    assert bom[dim.BYJ48.name] == 2 and bom[dim.NEMA17.name] == 1
+    bom = _bom(emit_meshes("m", parts, [], {"motors": {"R0": "NEMA 17"}}))
+    # The hardware table's drives: a NEMA 17 on the slide's screw and on the cable's spool;
+    # R0's 28BYJ-48 replaced by a NEMA 17 too.
+    assert dim.BYJ48.name not in bom and bom[dim.NEMA17.name] == 3
+    bom = _bom(emit_meshes("m", parts, [], {"motor": "28byj48"}))  # one motor for all
+    assert bom[dim.BYJ48.name] == 3 and dim.NEMA17.name not in bom
     assert bom[dim.MICROCONTROLLER] == 1 + 1 + 1 + 2 + 1  # FlexBeam: two bends read
     assert bom[dim.LOAD_CELL_NAME] == 2 and bom[dim.ENCODER] == 1
     assert bom[dim.B608.name] == 2 + 1 + 1  # beam ends, sensed pin, lead screw end

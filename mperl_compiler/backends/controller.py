@@ -16,7 +16,15 @@ from ..templating import render
 from .pyliteral import literal
 
 RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
-RUNTIME_MODULES = ("core.py", "legs.py", "analytic6r.py", "hardware.py", "bus.py", "robot.py")
+RUNTIME_MODULES = (
+    "core.py",
+    "legs.py",
+    "analytic6r.py",
+    "statics.py",
+    "hardware.py",
+    "bus.py",
+    "robot.py",
+)
 
 
 def inline_source(path: Path) -> tuple[list[str], str]:

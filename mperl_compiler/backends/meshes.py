@@ -15,7 +15,8 @@ Options (all optional):
 ``scale``       kinematic metres -> scale × 1000 mm of print; default 0.1 (1 m prints 100 mm)
 ``units``       the unit of the numbers in the STL files (which carry none): ``"mm"`` (the
                 default, what slicers assume), ``"cm"`` or ``"m"``; the print is the same size
-``motor``       stepper of actuated joints: ``"28byj48"`` (default) or ``"nema17"``
+``motor``       stepper of every actuated joint, ``"28byj48"`` or ``"nema17"``; default: the
+                hardware table's per kind (NEMA 17 on slides and cables, 28BYJ-48 on joints)
 ``motors``      per-component override, ``{"R0": "nema17"}``
 ``bed``         printer bed x, y, z in mm; default 220 × 220 × 250
 ``oversize``    ``"warn"`` (default): report a part that does not fit the bed and still write
@@ -41,6 +42,7 @@ from manifold3d import Manifold
 
 from ..components import KINDS
 from ..diagnostics import SourceError
+from ..runtime import hardware
 from .parts import (
     AnchorSpec,
     Part,
@@ -100,7 +102,9 @@ def emit_meshes(
     base_dir = options.get("source_dir")
     if base_dir is None and options.get("source"):
         base_dir = os.path.dirname(os.path.abspath(str(options["source"])))
-    default_motor = _motor(str(_given(options, "motor", dim.DEFAULT_MOTOR)))
+    # One motor for every joint where ``motor`` is given, else the hardware table's per kind.
+    given_motor = options.get("motor")
+    default_motor = _motor(str(given_motor or dim.DEFAULT_MOTOR))
     per_component = dict(options.get("motors") or {})
 
     out = MeshFiles()
@@ -110,6 +114,8 @@ def emit_meshes(
 
     for spec in parts:
         motor = _motor(str(per_component[spec.name])) if spec.name in per_component else None
+        if motor is None and given_motor is None:
+            motor = _motor(hardware.default_motor(spec.kind))
         ctx = PartContext(scale=scale, motor=motor or default_motor)
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware

@@ -92,6 +92,8 @@ def report_dict(analysis) -> dict:
         }
         if analysis.cable_workspace is not None:  # shares of the mapped reachable points
             out["cables"]["workspace"] = analysis.cable_workspace
+    if analysis.motor_loads is not None:  # per motor at home and at every mapped point
+        out["motor_loads"] = analysis.motor_loads
     if analysis.synthesis:
         out["synthesis"] = {"values": analysis.synthesis, "note": analysis.synthesis_note}
     smap = getattr(analysis, "singularity_map", None)

@@ -86,6 +86,12 @@ class DriveTrain:
         return "N·m" if KIND_UNITS[self.kind] == "rad" else "N"
 
 
+def default_motor(component_kind: str) -> str:
+    """The motor a component kind's joints get by default: a NEMA 17 on a slide's lead screw
+    or a cable's spool, a 28BYJ-48 on a turning joint."""
+    return "nema17" if component_kind in ("Prismatic", "Cable") else "28byj48"
+
+
 def drive_train(kind: str, motor: str | None = None) -> DriveTrain:
     """The stock drive of a stepper node ``kind``: a 28BYJ-48 straight on a rotary joint, a
     NEMA 17 on a T8 lead screw for a slide, a NEMA 17 on a 15 mm spool for a cable;

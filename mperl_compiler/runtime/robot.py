@@ -28,6 +28,7 @@ from .core import (
     axis_angle_matrix,
     rotvec,
 )
+from .statics import MotorLoads
 
 # inline: strip-end
 
@@ -86,6 +87,7 @@ class RobotBase:
         }
         self._x = np.array(self.MODEL["home"], dtype=float)
         self._target: np.ndarray | None = None
+        self._loads = None  # MotorLoads, made on the first motor_loads()
         self.devices: dict[str, VirtualDevice] = {}
         for v in self.MODEL["variables"]:
             if v["role"] == "measured":
@@ -397,6 +399,22 @@ class RobotBase:
     def min_singular_value(self, values: Mapping[str, float] | None = None) -> float:
         """Distance to a singularity: 0 at any singularity, serial or parallel."""
         return self._kin.min_singular_value(self._configuration(values))
+
+    def motor_loads(
+        self, q: Mapping[str, float] | None = None, payload: float = 0.0
+    ) -> dict[str, dict]:
+        """The static torque (N·m) or force (N) each motor must deliver to hold the printed
+        robot against gravity at actuator values ``q`` (the current configuration by
+        default; passive joints solved as ``forward`` does) with ``payload`` kg at the end
+        effector: ``{actuator: {"load", "rated", "unit", "share"}}``, ``rated`` the drive's
+        holding value and ``share`` the load's share of it (above 1: it cannot hold)."""
+        if not (isinstance(payload, (int, float)) and math.isfinite(payload) and payload >= 0):
+            raise ArgumentError(f"payload is a mass in kg, 0 or more, not {payload!r}")
+        if "loads" not in self.MODEL:
+            raise ArgumentError("this controller was compiled without the parts' masses")
+        if self._loads is None:
+            self._loads = MotorLoads(self._kin, self.MODEL["loads"])
+        return self._loads.report(self._configuration(q), float(payload))
 
     # ------------------------------------------------------------------ motion
     def trajectory(self, waypoints: Iterable, steps: int = 50) -> list[dict[str, float]]:

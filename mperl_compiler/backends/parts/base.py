@@ -61,10 +61,14 @@ class PartContext:
 @dataclass
 class Body:
     """One printed piece: ``solid`` in its print frame, ``placement`` in the component's
-    input frame (mm)."""
+    input frame at home (mm), and the frame it moves with: ``"in"`` (the component's input
+    frame), ``"out"`` (its output frame: a carriage, a ball, a cable's far end) or
+    ``"span"`` (a rod between the two, a parallelogram's: half its weight at each end).  The
+    statics and a collision model place a body in that frame."""
 
     solid: Manifold
     placement: Matrix = field(default_factory=lambda: np.eye(4))
+    frame: str = "in"
 
 
 @dataclass

@@ -1,0 +1,251 @@
+"""Motor loads at compile time: part masses from the meshes, the drives from the hardware
+table, and the loads at home (``mperlc check``) and over the workspace map (the build).
+
+``attach(analysis, options)`` puts ``MODEL["loads"]`` into the controller's data (the
+frames the parts move with, their masses and centres of mass, gravity, payload, the drives)
+and the loads at home into ``analysis.motor_loads``; a motor that cannot hold the robot at
+home is a warning at its component.  ``workspace_loads`` adds the figures at every reachable
+point of the map.  The mechanics are ``runtime/statics.py`` (shared with the controller's
+``motor_loads``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .diagnostics import SourceError
+from .model.build import FrameDef, runtime_frames
+from .runtime import hardware
+from .runtime.statics import MotorLoads
+
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
+
+def mass_properties(solid) -> tuple[float, np.ndarray, float]:
+    """Volume (mm³), centre of mass (mm) and surface area (mm²) of a closed manifold, from
+    its triangles (the divergence theorem: signed tetrahedra from the origin)."""
+    mesh = solid.to_mesh()
+    v = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+    t = np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3)
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    vol = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    volume = float(vol.sum())
+    centre = (vol[:, None] * (a + b + c) / 4.0).sum(0) / volume if volume > 0 else np.zeros(3)
+    area = float(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
+    return volume, centre, area
+
+
+def printed_mass(volume_mm3: float, area_mm2: float, infill: float) -> float:
+    """kg of PLA: solid perimeters over the surface (area × wall, at most the whole part),
+    the rest at the infill share."""
+    volume = volume_mm3 * 1e-9
+    shell = min(volume, area_mm2 * 1e-6 * hardware.PERIMETER)
+    return hardware.PLA_DENSITY * (shell + infill * (volume - shell))
+
+
+def _frames_and_masses(analysis, options: dict):
+    """The component frames (runtime form) and ``[frame, x, y, z, kg]`` rows: every printed
+    body at its centre of mass in the frame it moves with, the bought parts of a component
+    at its first body's centre (its housing or bar)."""
+    from .backends.mesh_bridge import _check_sizes, part_specs
+    from .backends.parts import PartContext, as_matrix, build_part, load_geometry, local_out
+    from .backends.parts import dimensions as dim
+
+    model = analysis.model
+    parts, _ = part_specs(analysis)
+    _check_sizes(analysis, parts, options)  # before modelling a part a mistake made huge
+    scale = float(options.get("scale") or dim.DEFAULT_SCALE)
+    infill = float(options.get("infill", hardware.DEFAULT_INFILL))
+    mm = scale * 1000.0
+    frame_defs: list[FrameDef] = []
+    index: dict[tuple[str, str], int] = {}
+
+    def frame_of(name: str, end: str) -> int:
+        if (name, end) not in index:
+            d = model.inputs[name]
+            ops = d.ops + (model.component_ops[name] if end == "out" else [])
+            index[(name, end)] = len(frame_defs)
+            frame_defs.append(FrameDef(f"{name}.{end}", d.base, ops, d.path))
+        return index[(name, end)]
+
+    rows: list[list[float]] = []
+    for spec in parts:
+        part = build_part(spec, PartContext(scale=scale, motor=_motor(spec, options)))
+        if spec.geometry:
+            body = load_geometry(spec.geometry, None, spec.name)
+            part = type(part)([body], dict(part.hardware) if part else {}, [])
+        if part is None:
+            continue
+        out_mm = as_matrix(local_out(spec)).copy()
+        out_mm[:3, 3] *= mm
+        to_out = np.linalg.inv(out_mm)
+        bought = sum(hardware.item_mass(item) * n for item, n in part.hardware.items())
+        for k, body in enumerate(part.bodies):
+            volume, centre, area = mass_properties(body.solid)
+            kg = printed_mass(volume, area, infill) + (bought if k == 0 else 0.0)
+            at = body.placement @ np.append(centre, 1.0)  # mm, in the input frame at home
+            if body.frame == "out":
+                ends = [("out", to_out @ at, kg)]
+            elif body.frame == "span":  # a two-force rod: half its weight at either end
+                origin = np.array([0.0, 0.0, 0.0, 1.0])
+                ends = [("in", origin, kg / 2), ("out", origin, kg / 2)]
+            else:
+                ends = [("in", at, kg)]
+            for end, point, share in ends:
+                rows.append([frame_of(spec.name, end), *(point[:3] / mm), share])
+    return runtime_frames(model, analysis.statics, frame_defs), rows
+
+
+def _motor(spec, options: dict):
+    """The motor a component's part is built around: ``motors`` per component, ``motor``
+    for all, else the hardware table's default for its kind."""
+    from .backends.parts import dimensions as dim
+
+    name = (options.get("motors") or {}).get(spec.name) or options.get("motor")
+    if name is None:
+        name = hardware.default_motor(spec.kind)
+    return dim.motor_named(str(name)) or dim.BYJ48
+
+
+def drives(analysis, options: dict) -> list[dict]:
+    """Per actuator, in the order of the actuators: its node kind, motor and rated value."""
+    out = []
+    by_name = {n.name: n for n in analysis.nodes}
+    for name in analysis.model.actuators:
+        node = by_name[name]
+        component = analysis.program.components[name.rsplit(".", 1)[0]]
+        motor = (options.get("motors") or {}).get(component.name) or options.get("motor")
+        motor = None if motor is None else _motor_key(str(motor))
+        train = hardware.drive_train(node.kind, motor)
+        out.append(
+            {
+                "name": name,
+                "kind": node.kind,
+                "motor": train.motor.name,
+                "rated": train.rated,
+                "unit": train.unit,
+            }
+        )
+    return out
+
+
+def _motor_key(name: str) -> str:
+    return name.lower().replace("-", "").replace(" ", "").replace("_", "")
+
+
+def attach(analysis, options: dict) -> None:
+    """``MODEL["loads"]``, ``analysis.motor_loads`` (at home) and a warning per motor that
+    cannot hold the robot at home."""
+    frames, masses = _frames_and_masses(analysis, options)
+    gravity = [float(g) for g in options.get("gravity", DEFAULT_GRAVITY)]
+    payload = float(options.get("payload", 0.0))
+    analysis.runtime["loads"] = {
+        "frames": frames,
+        "masses": masses,
+        "gravity": gravity,
+        "payload": payload,
+        "scale": float(options.get("scale") or 0.1),
+        "drives": drives(analysis, options),
+    }
+    statics = MotorLoads(analysis.kinematics(), analysis.runtime["loads"])
+    home = statics.report(analysis.home)
+    analysis.motor_loads = {
+        "payload": payload,
+        "gravity": gravity,
+        "mass": float(sum(m[4] for m in masses)),
+        "drives": analysis.runtime["loads"]["drives"],
+        "home": home,
+    }
+    for name, load in home.items():
+        if load["share"] > 1.0:
+            component = analysis.program.components[name.rsplit(".", 1)[0]]
+            analysis.warnings.append(
+                SourceError(
+                    f"the motor of {name} cannot hold the robot at home: it must deliver"
+                    f" {_value(load)}, {load['share']:.1f} times its rated {_rated(load)}"
+                    f" ({_drive(analysis, name)}); see docs/hardware.md (motor loads)",
+                    component.span,
+                    severity="warning",
+                )
+            )
+
+
+def workspace_loads(analysis, points: list, configurations: list) -> None:
+    """The loads at every reachable point of the map (``None`` where unreached), the share of
+    those points where each motor is overloaded and the worst; a warning per motor that is
+    overloaded somewhere."""
+    if analysis.motor_loads is None:
+        return
+    statics = MotorLoads(analysis.kinematics(), analysis.runtime["loads"])
+    names = list(analysis.model.actuators)
+    rated = np.array([d["rated"] for d in analysis.motor_loads["drives"]])
+    per_point: list = []
+    for x in configurations:
+        per_point.append(None if x is None else [float(v) for v in statics.loads(x)])
+    reached = np.array([p for p in per_point if p is not None]).reshape(-1, len(names))
+    summary = {}
+    for k, name in enumerate(names):
+        if not reached.size:
+            break
+        shares = np.abs(reached[:, k]) / rated[k]
+        worst = int(np.argmax(shares))
+        summary[name] = {
+            "overloaded_share": float(np.mean(shares > 1.0)),
+            "worst_load": float(reached[worst, k]),
+            "worst_share": float(shares[worst]),
+        }
+    analysis.motor_loads["workspace"] = {
+        "points": [[float(v) for v in p] for p in points],
+        "loads": per_point,
+        "actuators": names,
+        "summary": summary,
+    }
+    for name, s in summary.items():
+        if s["overloaded_share"] > 0 and analysis.motor_loads["home"][name]["share"] <= 1.0:
+            component = analysis.program.components[name.rsplit(".", 1)[0]]
+            unit = analysis.motor_loads["home"][name]["unit"]
+            analysis.warnings.append(
+                SourceError(
+                    f"the motor of {name} cannot hold the robot at"
+                    f" {100 * s['overloaded_share']:.0f} % of the mapped reachable points (worst"
+                    f" {abs(s['worst_load']):.3g} {unit}, {s['worst_share']:.1f} times its rated"
+                    f" {analysis.motor_loads['home'][name]['rated']:.3g} {unit})",
+                    component.span,
+                    severity="warning",
+                )
+            )
+
+
+def summary_line(analysis) -> str:
+    """``mperlc check``'s line on the motors: each one's load at home against its rating."""
+    loads = analysis.motor_loads
+    if loads is None:
+        return ""
+    home = loads["home"]
+    weak = [n for n, v in home.items() if v["share"] > 1.0]
+    each = ", ".join(
+        f"{n} {abs(v['load']):.3g}/{v['rated']:.3g} {v['unit']}" for n, v in home.items()
+    )
+    verdict = (
+        "the motors hold it"
+        if not weak
+        else "overloaded: " + ", ".join(f"{n} ×{home[n]['share']:.1f}" for n in weak)
+    )
+    g = ", ".join(f"{v:g}" for v in loads["gravity"])
+    return (
+        f"  motor loads at home (parts {loads['mass']:.3g} kg, payload {loads['payload']:g} kg,"
+        f" gravity ({g})): {each or '-'}; {verdict}"
+    )
+
+
+def _value(load: dict) -> str:
+    return f"{abs(load['load']):.3g} {load['unit']}"
+
+
+def _rated(load: dict) -> str:
+    return f"{load['rated']:.3g} {load['unit']}"
+
+
+def _drive(analysis, name: str) -> str:
+    drive = next(d for d in analysis.motor_loads["drives"] if d["name"] == name)
+    return f"{drive['motor']}, {drive['kind'].replace('_', ' ')}"
