@@ -80,6 +80,8 @@ def _frames_and_masses(analysis, options: dict):
         out_mm[:3, 3] *= mm
         to_out = np.linalg.inv(out_mm)
         bought = sum(hardware.item_mass(item) * n for item, n in part.hardware.items())
+        if not part.bodies:  # a bare hinge: its bolt at the joint
+            rows.append([frame_of(spec.name, "in"), 0.0, 0.0, 0.0, bought])
         for k, body in enumerate(part.bodies):
             volume, centre, area = mass_properties(body.solid)
             kg = printed_mass(volume, area, infill) + (bought if k == 0 else 0.0)

@@ -22,6 +22,11 @@ def part_specs(analysis):
     kin = analysis.kinematics()
     poses = component_poses(model, analysis.statics, analysis.home)
     source_dir = Path(program.path).resolve().parent
+    before: dict[str, list[str]] = {}
+    for u, v in analysis.robot_edges():
+        if not u.startswith("@anchor"):
+            before.setdefault(v, []).append(u)
+    anchored = {a.component for a in program.anchors}
     parts = []
     for name in model.components:
         c = program.components[name]
@@ -45,6 +50,8 @@ def part_specs(analysis):
                 world_in=_flat(T_in),
                 world_out=_flat(T_out),
                 bounds={p.local: (float(p.lo), float(p.hi)) for p in c.params if p.dynamic},
+                before=tuple(before.get(name, ())),
+                anchored=name in anchored,
             )
         )
     anchors = [

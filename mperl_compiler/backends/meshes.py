@@ -23,6 +23,9 @@ Options (all optional):
                 it; ``"error"``: raise :class:`~..diagnostics.SourceError` instead
 ``source_dir``  (or ``source``, the source file's path) resolves relative ``geometry=`` paths
 ``warnings``    a list; every warning is appended to it as a string
+``clearance``   mm between parts that move against each other; default 0.3
+``interference`` check every pair of parts at home and warn where two interpenetrate
+                (default True)
 
 Warnings (a part bigger than the bed, a load cell that does not fit) are also on the result's
 ``.warnings``; they name the component and its size, so the command line can print them.
@@ -38,13 +41,14 @@ import re
 import struct
 
 import numpy as np
-from manifold3d import Manifold
+from manifold3d import Manifold, OpType
 
 from ..components import KINDS
 from ..diagnostics import SourceError
 from ..runtime import hardware
 from .parts import (
     AnchorSpec,
+    Body,
     Part,
     PartContext,
     PartSpec,
@@ -56,6 +60,9 @@ from .parts import (
     to_mm,
 )
 from .parts import dimensions as dim
+from .parts.stack import PIN_BOLT, fuse_platforms, pin_lengths, shifted, stack
+
+DEFAULT_CLEARANCE = 0.3  # mm between parts that move against each other (Settings)
 
 # The STL files' unit: how many of it a millimetre is.
 STL_UNITS = {"mm": 1.0, "cm": 0.1, "m": 0.001}
@@ -70,6 +77,8 @@ class MeshFiles(dict):
         super().__init__()
         self.warnings: list[str] = []
         self.oversize: list[str] = []  # the warnings about parts bigger than the bed
+        # (part name, body index, the body placed at home in mm): what the assembly holds.
+        self.placed: list[tuple[str, int, Manifold]] = []
         self._folded: set[str] = set()  # the part paths written, case-folded
 
     def part_path(self, name: str) -> str:
@@ -112,44 +121,67 @@ def emit_meshes(
     bom: dict[str, tuple[int, list[str]]] = {}
     built: dict[str, Part | None] = {}
 
+    contexts: dict[str, PartContext] = {}
     for spec in parts:
         motor = _motor(str(per_component[spec.name])) if spec.name in per_component else None
         if motor is None and given_motor is None:
             motor = _motor(hardware.default_motor(spec.kind))
-        ctx = PartContext(scale=scale, motor=motor or default_motor)
+        ctx = contexts[spec.name] = PartContext(scale=scale, motor=motor or default_motor)
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
             body = load_geometry(spec.geometry, base_dir, spec.name)
             part = Part([body], dict(part.hardware) if part else {}, [])
         built[spec.name] = part
+    # Links meeting at a hinge in layers along its axis, a printing clearance apart.
+    clearance = float(_given(options, "clearance", DEFAULT_CLEARANCE))
+    fuse_platforms(parts, built, scale * 1000.0)
+    shifts = stack(parts, built, scale * 1000.0, clearance)
+    pins = pin_lengths(parts, built, shifts, scale * 1000.0)
+    for spec in parts:
+        world = as_matrix(spec.world_in)
+        part = built[spec.name]
         nodes = node_count(spec)
         if nodes:
             _count(bom, dim.MICROCONTROLLER, nodes, spec.name)
         if part is None:
             continue
-        _emit_part(out, spec.name, part, as_matrix(spec.world_in), ctx, bed, assembly, per_mm)
+        part = built[spec.name] = shifted(part, world, shifts[spec.name])
+        if part.bodies:
+            _emit_part(out, spec.name, part, world, contexts[spec.name], bed, assembly, per_mm)
         for item, n in part.hardware.items():
+            if item == PIN_BOLT and spec.name in pins:
+                item = f"M8x{pins[spec.name]} bolt + nyloc nut"
             _count(bom, item, n, spec.name)
         out.warnings.extend(part.notes)
 
     ctx = PartContext(scale=scale, motor=default_motor)
+    plates = []
     for anchor in anchors:
         anchored = built.get(anchor.component)
         # Only the first body is fixed to the input frame (a cable's far eyelet, a rail's
         # carriage move away from it), so only it stands on the plate.
         footprint = (
             footprint_of([(b.solid, b.placement) for b in anchored.bodies[:1]])
-            if anchored
+            if anchored and anchored.bodies
             else None
         )
-        plate = base_plate(footprint)
-        name = f"{anchor.component}.base"
+        plates.append((anchor, base_plate(footprint)))
+    for anchor, plate, name in _merge_plates(plates, ctx.mm):
         _emit_part(
             out, name, plate, as_matrix(anchor.world), ctx, bed, assembly, per_mm, anchor.component
         )
         for item, n in plate.hardware.items():
             _count(bom, item, n, name)
 
+    # Parts that would not go together: one warning per pair, at the first's component.
+    if options.get("interference", True):
+        for a, b, volume in interpenetrations(out.placed):
+            who = a[: -len(".base")] if a.endswith(".base") else a
+            out.warnings.append(
+                f"{who}: parts '{a}' and '{b}' interpenetrate at home ({volume:.0f} mm³ in"
+                " common): the printed robot would not go together; raise the scale"
+                " (Settings(scale=...)) or move the anchors apart (docs/hardware.md)"
+            )
     v, t = _concatenate(assembly)
     out[f"{module}_assembly.stl"] = stl_bytes(v * per_mm, t, f"{module} assembly ({units})")
     out["bom.csv"] = _bom_csv(bom).encode()
@@ -190,10 +222,73 @@ def _emit_part(
         out.oversize.append(message)
     out[out.part_path(name)] = stl_bytes(v * per_mm, t, name)
     world_mm = to_mm(world, ctx.mm)
-    for body in part.bodies:
+    for k, body in enumerate(part.bodies):
         pv, pt = triangles(body.solid)
         pose = world_mm @ body.placement
         assembly.append((pv @ pose[:3, :3].T + pose[:3, 3], pt))
+        out.placed.append((name, k, body.solid.transform(pose[:3, :])))
+
+
+def _merge_plates(plates: list, mm: float) -> list:
+    """Base plates that overlap where they lie are one plate on the ground: printed as one
+    piece, named after (and modelled in the frame of) the first; (anchor, plate, name)."""
+    placed = []
+    for anchor, plate in plates:
+        world = to_mm(as_matrix(anchor.world), mm)
+        placed.append([(world @ b.placement, b.solid) for b in plate.bodies])
+    parent = list(range(len(plates)))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    solids = [s.transform(pose[:3, :]) for bodies in placed for pose, s in bodies[:1]]
+    for i in range(len(plates)):
+        for j in range(i + 1, len(plates)):
+            if (solids[i] ^ solids[j]).volume() > 0.0:
+                parent[find(j)] = find(i)
+    out = []
+    for i, (anchor, plate) in enumerate(plates):
+        if find(i) != i:
+            continue
+        members = [j for j in range(len(plates)) if find(j) == i]
+        if len(members) > 1:
+            inv = np.linalg.inv(to_mm(as_matrix(anchor.world), mm))
+            pieces = []
+            hardware: dict[str, int] = {}
+            for j in members:
+                for pose, solid in placed[j]:
+                    pieces.append(solid.transform((inv @ pose)[:3, :]))
+                for item, n in plates[j][1].hardware.items():
+                    hardware[item] = hardware.get(item, 0) + n
+            plate = Part([Body(Manifold.batch_boolean(pieces, OpType.Add))], hardware)
+        out.append((anchor, plate, f"{anchor.component}.base"))
+    return out
+
+
+def interpenetrations(
+    placed: list[tuple[str, int, Manifold]], tolerance: float = 1.0
+) -> list[tuple[str, str, float]]:
+    """Pairs of placed bodies of different parts whose intersection is more than
+    ``tolerance`` mm³: (part, part, volume), largest first.  Bodies of one part are one
+    piece or a pair made to touch (a rail and its carriage ride on bought rods)."""
+    boxes = np.array([s.bounding_box() for _, _, s in placed]).reshape(-1, 6)
+    found: dict[tuple[str, str], float] = {}
+    for i in range(len(placed)):
+        for j in range(i + 1, len(placed)):
+            a, b = placed[i], placed[j]
+            if a[0] == b[0]:
+                continue
+            lo = np.maximum(boxes[i, :3], boxes[j, :3])
+            hi = np.minimum(boxes[i, 3:], boxes[j, 3:])
+            if np.any(hi - lo <= 0) or np.prod(hi - lo) <= tolerance:
+                continue  # boxes apart (or sharing too little to matter): no boolean
+            volume = (a[2] ^ b[2]).volume()
+            key = (a[0], b[0])
+            if volume > tolerance and volume > found.get(key, 0.0):
+                found[key] = volume
+    return sorted(((a, b, v) for (a, b), v in found.items()), key=lambda t: -t[2])
 
 
 def layout(solids: list[Manifold], bed_x: float) -> list[Manifold]:

@@ -159,7 +159,8 @@ ITEM_MASSES = (
     ("microcontroller node", 0.010),
     ("608 bearing", 0.012),
     ("LM8UU linear bearing", 0.013),
-    ("M8x40 bolt", 0.024),
+    ("M8x", 0.024),  # M8 bolts and their nuts, whatever their length
+    ("M8 bolt", 0.024),
     ("T8 brass lead nut", 0.020),
     ("5-to-8 mm shaft coupler", 0.010),
     ("10k rotary potentiometer", 0.006),

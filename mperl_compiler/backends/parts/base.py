@@ -35,6 +35,10 @@ class PartSpec:
     # Optional: bounds of the dynamic parameters (a rail's travel, a cable's reach); the
     # kind's default bounds are used where missing.
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    # The components whose output frame its input frame sits on (source order: the first is
+    # the one it is fixed to), and whether an Anchor fixes it: how the parts stack.
+    before: tuple[str, ...] = ()
+    anchored: bool = False
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""Revolute: a stepper housing when actuated, a 608 pin joint when passive or sensed.
+"""Revolute: a stepper housing when actuated, a 608 pin joint when anchored or sensed, and
+between two links nothing but the bolt through their bearings (the links stack on it).
 
 The housing's axis is the joint axis (local z, y or x for yaw, pitch, roll); it sits on the
 input side of the joint plane so the beam riding on the output turns clear of it.
@@ -14,6 +15,12 @@ from .shapes import ANGLE_AXES, z_to
 
 def revolute_part(spec: PartSpec, ctx: PartContext) -> Part:
     axis = ANGLE_AXES.get(spec.axis or "yaw", "z")
+    if spec.flag is None and not spec.anchored and spec.before:
+        # A plain hinge between links: the links' own 608s on one bolt through their stack
+        # (``stack.py`` sizes the bolt); a bearing block here would sit in their way.
+        part = Part([])
+        part.add("M8 bolt + nyloc nut")
+        return part
     if spec.flag == "actuated":
         # Printed as modelled, flange down: the top plate bridges the motor cavity, which
         # prints cleaner than the wide flange overhanging if it were turned over.
