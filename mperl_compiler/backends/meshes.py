@@ -79,6 +79,8 @@ class MeshFiles(dict):
         self.oversize: list[str] = []  # the warnings about parts bigger than the bed
         # (part name, body index, the body placed at home in mm): what the assembly holds.
         self.placed: list[tuple[str, int, Manifold]] = []
+        # Each component's layer: how far (mm, world, at home) the stacking moved its bodies.
+        self.shifts: dict[str, np.ndarray] = {}
         self._folded: set[str] = set()  # the part paths written, case-folded
 
     def part_path(self, name: str) -> str:
@@ -137,6 +139,7 @@ def emit_meshes(
     fuse_platforms(parts, built, scale * 1000.0)
     shifts = stack(parts, built, scale * 1000.0, clearance)
     pins = pin_lengths(parts, built, shifts, scale * 1000.0)
+    out.shifts = shifts
     for spec in parts:
         world = as_matrix(spec.world_in)
         part = built[spec.name]

@@ -112,6 +112,22 @@ def stack(specs: list[PartSpec], built: dict[str, Part | None], mm: float, clear
         _, top = _extent(placed_bodies([h.name]), a, o)
         if np.isfinite(lo) and top > lo - clearance:
             shift[h.name] = shift[h.name] - (top - lo + clearance) * a
+    # A slide along the hinges' axis (a SCARA's quill) hangs below the rest of its group
+    # too, so its carriage rides clear of the link that carries it.
+    for p in specs:
+        part = built.get(p.name)
+        if p.kind != "Prismatic" or part is None or not part.bodies:
+            continue
+        slide = as_matrix(p.world_in)[:3, _AXES[p.axis or "x"]]
+        axes = [axis_of[h.name] for h in hinges if abs(float(axis_of[h.name] @ slide)) > 1 - 1e-9]
+        rest = [n for n in members[group[p.name]] if n != p.name]
+        if not axes or not rest:
+            continue
+        a, o = axes[0], world_mm[p.name][:3, 3]
+        lo, _ = _extent(placed_bodies(rest, housings=False), a, o)
+        _, top = _extent(placed_bodies([p.name]), a, o)
+        if np.isfinite(lo) and top > lo - clearance:
+            shift[p.name] = shift[p.name] - (top - lo + clearance) * a
     # 2. Who meets at each hinge: the group it is fixed to, then the groups after it.
     meeting: dict[str, list[str]] = {}
     for h in hinges:
@@ -241,15 +257,28 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
         w[:3, 3] *= mm
         return w
 
+    def take_out_bodies(name: str, inv: np.ndarray, pieces: list) -> bool:
+        """Move ``name``'s bodies that ride on its output frame into ``pieces``."""
+        fed = built.get(name)
+        if fed is None or name not in by_name:
+            return False
+        keep = [b for b in fed.bodies if b.frame != "out"]
+        if len(keep) == len(fed.bodies):
+            return False
+        rel = inv @ world(by_name[name])
+        pieces += [
+            b.solid.transform((rel @ b.placement)[:3, :]) for b in fed.bodies if b.frame == "out"
+        ]
+        built[name] = Part(keep, dict(fed.hardware), list(fed.notes))
+        return True
+
     for s in specs:
         if s.kind not in RIGID or len(s.before) < 2:
             continue
-        rigid = [
-            b
-            for b in s.before
-            if b in by_name and by_name[b].kind in RIGID and built.get(b) is not None
-        ]
-        if len(rigid) < 2:
+        ends = [b for b in s.before if b in by_name and built.get(b) is not None]
+        rigid = [b for b in ends if by_name[b].kind in RIGID and built[b].bodies]
+        riding = [b for b in ends if any(x.frame == "out" for x in built[b].bodies)]
+        if len(rigid) + len(riding) < 2:
             continue
         own = built.get(s.name)
         inv = np.linalg.inv(world(s))
@@ -262,19 +291,9 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
             # What the bracket is bolted to at its input (a cable's end tab, a ball's stem)
             # is rigid with it too.
             for feeder in by_name[name].before[:1]:
-                fed = built.get(feeder)
-                if fed is None or feeder not in by_name:
-                    continue
-                keep = [b for b in fed.bodies if b.frame != "out"]
-                if len(keep) == len(fed.bodies):
-                    continue
-                rel = inv @ world(by_name[feeder])
-                pieces += [
-                    b.solid.transform((rel @ b.placement)[:3, :])
-                    for b in fed.bodies
-                    if b.frame == "out"
-                ]
-                built[feeder] = Part(keep, dict(fed.hardware), list(fed.notes))
+                take_out_bodies(feeder, inv, pieces)
+        for name in riding:  # a cable's end tab fixed straight to the platform
+            take_out_bodies(name, inv, pieces)
         if pieces:
             hardware = dict(own.hardware) if own else {}
             built[s.name] = Part([Body(union(pieces))], hardware, list(own.notes) if own else [])

@@ -1,0 +1,208 @@
+"""The printed parts as a mechanism: at home no two parts interpenetrate (every pair
+intersected with manifold3d, the bodies placed exactly as the assembly STL places them),
+the layers are offsets along hinge axes, and the clearance setting is the gap."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mperl_compiler import pipeline
+from mperl_compiler.backends.mesh_bridge import part_specs
+from mperl_compiler.backends.meshes import emit_meshes, interpenetrations, triangles
+from mperl_compiler.backends.parts.stack import hinge_axis
+from mperl_compiler.frontend import load
+
+from .robots import ROOT
+
+# Robots outside the examples: planar and spatial, serial and parallel, cables.
+OWN = {
+    "five_bar_long": """
+        B0 = Beam(length=0.8)
+        B1 = Beam(length=1.3)
+        R0 = Revolute(yaw in (-pi/2, 3*pi/4), actuated)
+        R1 = Revolute()
+        R2 = Revolute()
+        Arm1 = R0 -> B0 -> R1 -> B1 -> R2
+        Arm2 = Clone(Arm1, preserve=R2)
+        Bar = Merge(Arm1, Arm2)
+        Anchor(R0, (0, 0, 0))
+        Anchor(Arm2.head, (1.5, 0, 0), rpy=(0, 0, pi))
+        EndEffector(R2)
+        Home(R2, (0.75, 1.2, 0))
+    """,
+    "scara_slide": """
+        R0 = Revolute(yaw in (-2, 2), actuated)
+        B0 = Beam(length=0.9)
+        R1 = Revolute(yaw in (-2.5, 2.5), actuated)
+        B1 = Beam(length=0.7)
+        Q = Prismatic(z in (-0.3, 0.2), actuated)
+        Arm = R0 -> B0 -> R1 -> B1 -> Q
+        Anchor(R0, (0, 0, 0))
+        EndEffector(Q)
+        Home(Q, (0.9, 0.6, -0.1))
+    """,
+    "cable_cam": """
+        W1 = Cable(length in (0.3, 4), actuated)
+        W2 = Cable(length in (0.3, 4), actuated)
+        W3 = Cable(length in (0.3, 4), actuated)
+        W4 = Cable(length in (0.3, 4), actuated)
+        Cam = Link()
+        Rig = Merge(W1 -> Cam, W2 -> Cam, W3 -> Cam, W4 -> Cam)
+        Anchor(W1, (0, 0, 2))
+        Anchor(W2, (2.5, 0, 2))
+        Anchor(W3, (2.5, 2, 2))
+        Anchor(W4, (0, 2, 2))
+        EndEffector(Cam)
+        Home(Cam, (1.2, 1, 0.8))
+    """,
+    "rpr_wide": """
+        Top = Link()
+        Leg1 = Revolute() -> Prismatic(x in (0.4, 2), actuated) -> Revolute() -> Link(x=-0.25) -> Top
+        Leg2 = Revolute() -> Prismatic(x in (0.4, 2), actuated) -> Revolute() -> Link(x=-0.25, yaw=-2*pi/3) -> Top
+        Leg3 = Revolute() -> Prismatic(x in (0.4, 2), actuated) -> Revolute() -> Link(x=-0.25, yaw=2*pi/3) -> Top
+        Anchor(Leg1.head, (0, 0, 0))
+        Anchor(Leg2.head, (1.8, 0, 0), rpy=(0, 0, 2*pi/3))
+        Anchor(Leg3.head, (0.9, 1.5, 0), rpy=(0, 0, -2*pi/3))
+        EndEffector(Top)
+        Home(Top, (0.9, 0.6, 0), rpy=(0, 0, 0))
+    """,
+    "two_link_wall": """
+        R0 = Revolute(pitch in (-pi, pi), actuated)
+        B0 = Beam(length=1)
+        R1 = Revolute(pitch in (-pi, pi), actuated)
+        B1 = Beam(length=0.8)
+        R2 = Revolute(pitch in (-pi, pi), actuated)
+        B2 = Beam(length=0.5)
+        Arm = R0 -> B0 -> R1 -> B1 -> R2 -> B2
+        Anchor(R0, (0, 0, 0))
+        EndEffector(B2)
+        Home(B2, (1.2, 0, -0.9))
+    """,
+    "delta_wide": """
+        Top = Link()
+        M1 = Revolute(pitch in (-1, 1.2), actuated)
+        M2 = Revolute(pitch in (-1, 1.2), actuated)
+        M3 = Revolute(pitch in (-1, 1.2), actuated)
+        Leg1 = M1 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5, pitch=0) -> Top
+        Leg2 = M2 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5) -> Top
+        Leg3 = M3 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5) -> Top
+        Anchor(M1, (1.2, 0, 0))
+        Anchor(M2, (1.2*cos(2*pi/3), 1.2*sin(2*pi/3), 0), rpy=(0, 0, 2*pi/3))
+        Anchor(M3, (1.2*cos(4*pi/3), 1.2*sin(4*pi/3), 0), rpy=(0, 0, 4*pi/3))
+        EndEffector(Top)
+        Home(Top, (0, 0, -1.6))
+    """,
+    "stewart_wide": "\n".join(
+        ["Top = Link()"]
+        + [
+            f"Leg{i} = Universal() -> Prismatic(x in (1.2, 2.6), actuated) -> Spherical()"
+            f" -> Link(y={-0.8 * np.sin(a):.6f}, z={0.8 * np.cos(a):.6f}, pitch=pi/2) -> Top"
+            for i, a in enumerate(np.radians([-20, 20, 100, 140, 220, 260]), 1)
+        ]
+        + [
+            f"Anchor(Leg{i}.head, ({1.5 * np.cos(a):.6f}, {1.5 * np.sin(a):.6f}, 0),"
+            " rpy=(0, -pi/2, 0))"
+            for i, a in enumerate(np.radians([-10, 10, 110, 130, 230, 250]), 1)
+        ]
+        + ["EndEffector(Top)", "Home(Top, (0, 0, 1.8), rpy=(0, 0, 0))"]
+    ),
+    "arm6_spread": """
+        J1 = Revolute(yaw in (-pi, pi), actuated)
+        J2 = Revolute(yaw in (-pi, pi), actuated)
+        J3 = Revolute(yaw in (-pi, pi), actuated)
+        J4 = Revolute(yaw in (-pi, pi), actuated)
+        J5 = Revolute(yaw in (-pi, pi), actuated)
+        J6 = Revolute(yaw in (-pi, pi), actuated)
+        Arm = J1 -> Link(z=0.4, roll=pi/2) -> J2 -> Link(x=-1.2) -> J3 -> Link(x=-1.0) -> J4 -> Link(z=0.4, roll=pi/2) -> J5 -> Link(z=0.4, roll=-pi/2) -> J6 -> Link(z=0.3)
+        Anchor(J1, (0, 0, 0))
+        EndEffector(Arm.tail)
+    """,
+}
+EXAMPLES = ["dual_scara", "synthesis", "single_scara", "cable_robot", "planar_3rpr"]
+# Still interpenetrating at home (issue 17, item 1 remains open for them): spatial robots
+# whose hinges are not parallel get no layers yet, and the Stewart platforms' rails and
+# the delta's rod cups crowd each other near their platforms.
+NOT_YET = ["arm6", "delta", "gough_stewart", "delta_wide", "stewart_wide", "arm6_spread"]
+
+
+def _meshes(stem: str, text: str | None = None, extra: str = ""):
+    if text is None:
+        text = (ROOT / "examples" / f"{stem}.mperl").read_text()
+    program = load(f"{stem}.mperl", text + extra)
+    options = dict(program.options)
+    a = pipeline.analyse(program, options)
+    parts, anchors = part_specs(a)
+    return a, parts, emit_meshes(program.module, parts, anchors, options)
+
+
+def _check(stem: str, text: str | None = None) -> None:
+    _, _, files = _meshes(stem, text)
+    assert len(files.placed) > 1
+    bad = interpenetrations(files.placed, tolerance=1.0)
+    assert not bad, f"{stem}: " + "; ".join(f"{a} / {b}: {v:.0f} mm³" for a, b, v in bad)
+
+
+@pytest.mark.parametrize("stem", EXAMPLES)
+def test_examples_assemble_at_home(stem):
+    _check(stem)
+
+
+@pytest.mark.parametrize("name", [n for n in OWN if n not in NOT_YET])
+def test_own_robots_assemble_at_home(name):
+    _check(name, OWN[name])
+
+
+@pytest.mark.parametrize(
+    "name",
+    [n for n in NOT_YET if n not in OWN] + [n for n in NOT_YET if n in OWN],
+)
+@pytest.mark.xfail(strict=True, reason="spatial robots still interpenetrate (issue 17 item 1)")
+def test_not_yet(name):
+    _check(name, OWN.get(name))
+
+
+def test_the_placed_bodies_are_the_assembly():
+    """The test's placement is the assembly STL's: its triangle count is the bodies'."""
+    import struct
+
+    _, _, files = _meshes("dual_scara")
+    data = files["dual_scara_assembly.stl"]
+    (count,) = struct.unpack("<I", data[80:84])
+    assert count == sum(len(triangles(s)[1]) for _, _, s in files.placed)
+
+
+def test_layers_are_offsets_along_hinge_axes():
+    """Every body moved by the stacking moved along the axis of a hinge of the robot (so no
+    joint axis moves off its line, and the kinematic model is the same)."""
+    for stem in ("dual_scara", "single_scara", "planar_3rpr"):
+        a, parts, files = _meshes(stem)
+        axes = [hinge_axis(s) for s in parts if s.kind == "Revolute"]
+        moved = {n: v for n, v in files.shifts.items() if np.linalg.norm(v) > 1e-9}
+        assert moved, stem
+        for name, v in moved.items():
+            u = v / np.linalg.norm(v)
+            assert max(abs(float(u @ a)) for a in axes) > 1 - 1e-9, (stem, name, v)
+
+
+def test_clearance_setting_is_the_gap_between_layers():
+    """The five-bar's two beams at the elbow: one beam height plus the clearance apart."""
+    from mperl_compiler.backends.parts import dimensions as dim
+
+    for clearance in (0.3, 1.0):
+        _, _, files = _meshes("dual_scara", extra=f"Settings(clearance={clearance})\n")
+        gap = files.shifts["B1"][2] - files.shifts["B0"][2]
+        assert gap == pytest.approx(dim.BEAM_HEIGHT + clearance, abs=1e-6)
+
+
+def test_bare_hinge_bolt_spans_its_stack():
+    """A passive hinge between two beams is a bolt as long as their stack (plus the nut)."""
+    import csv
+    import io
+
+    _, _, files = _meshes("dual_scara")
+    rows = list(csv.DictReader(io.StringIO(files["bom.csv"].decode())))
+    bolts = {r["item"]: r["used_by"] for r in rows if r["item"].startswith("M8x")}
+    elbow = next(item for item, users in bolts.items() if "R1" in users.split())
+    length = int(elbow.split("x")[1].split()[0])
+    assert 20 <= length <= 40  # two 10 mm beams with a gap, and a nut
