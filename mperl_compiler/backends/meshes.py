@@ -233,39 +233,24 @@ def _emit_part(
 
 
 def _merge_plates(plates: list, mm: float) -> list:
-    """Base plates that overlap where they lie are one plate on the ground: printed as one
-    piece, named after (and modelled in the frame of) the first; (anchor, plate, name)."""
-    placed = []
+    """Base plates that would overlap where they lie: each later one cut back where an
+    earlier one already is (both stay on the ground, each still fits the bed); returns
+    (anchor, plate, name)."""
+    out = []
+    placed: list[Manifold] = []
     for anchor, plate in plates:
         world = to_mm(as_matrix(anchor.world), mm)
-        placed.append([(world @ b.placement, b.solid) for b in plate.bodies])
-    parent = list(range(len(plates)))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
-    solids = [s.transform(pose[:3, :]) for bodies in placed for pose, s in bodies[:1]]
-    for i in range(len(plates)):
-        for j in range(i + 1, len(plates)):
-            if (solids[i] ^ solids[j]).volume() > 0.0:
-                parent[find(j)] = find(i)
-    out = []
-    for i, (anchor, plate) in enumerate(plates):
-        if find(i) != i:
-            continue
-        members = [j for j in range(len(plates)) if find(j) == i]
-        if len(members) > 1:
-            inv = np.linalg.inv(to_mm(as_matrix(anchor.world), mm))
-            pieces = []
-            hardware: dict[str, int] = {}
-            for j in members:
-                for pose, solid in placed[j]:
-                    pieces.append(solid.transform((inv @ pose)[:3, :]))
-                for item, n in plates[j][1].hardware.items():
-                    hardware[item] = hardware.get(item, 0) + n
-            plate = Part([Body(Manifold.batch_boolean(pieces, OpType.Add))], hardware)
+        body = plate.bodies[0]
+        solid = body.solid.transform((world @ body.placement)[:3, :])
+        overlapping = [p for p in placed if (solid ^ p).volume() > 0.0]
+        if overlapping:
+            inv = np.linalg.inv(world @ body.placement)
+            cut = Manifold.batch_boolean(
+                [body.solid, *(p.transform(inv[:3, :]) for p in overlapping)], OpType.Subtract
+            )
+            plate = Part([Body(cut, body.placement), *plate.bodies[1:]], dict(plate.hardware))
+            solid = cut.transform((world @ body.placement)[:3, :])
+        placed.append(solid)
         out.append((anchor, plate, f"{anchor.component}.base"))
     return out
 
