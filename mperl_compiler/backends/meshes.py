@@ -15,13 +15,17 @@ Options (all optional):
 ``scale``       kinematic metres -> scale × 1000 mm of print; default 0.1 (1 m prints 100 mm)
 ``units``       the unit of the numbers in the STL files (which carry none): ``"mm"`` (the
                 default, what slicers assume), ``"cm"`` or ``"m"``; the print is the same size
-``motor``       stepper of actuated joints: ``"28byj48"`` (default) or ``"nema17"``
+``motor``       stepper of every actuated joint, ``"28byj48"`` or ``"nema17"``; default: the
+                hardware table's per kind (NEMA 17 on slides and cables, 28BYJ-48 on joints)
 ``motors``      per-component override, ``{"R0": "nema17"}``
 ``bed``         printer bed x, y, z in mm; default 220 × 220 × 250
 ``oversize``    ``"warn"`` (default): report a part that does not fit the bed and still write
                 it; ``"error"``: raise :class:`~..diagnostics.SourceError` instead
 ``source_dir``  (or ``source``, the source file's path) resolves relative ``geometry=`` paths
 ``warnings``    a list; every warning is appended to it as a string
+``clearance``   mm between parts that move against each other; default 0.3
+``interference`` check every pair of parts at home and warn where two interpenetrate
+                (default True)
 
 Warnings (a part bigger than the bed, a load cell that does not fit) are also on the result's
 ``.warnings``; they name the component and its size, so the command line can print them.
@@ -37,12 +41,14 @@ import re
 import struct
 
 import numpy as np
-from manifold3d import Manifold
+from manifold3d import Manifold, OpType
 
 from ..components import KINDS
 from ..diagnostics import SourceError
+from ..runtime import hardware
 from .parts import (
     AnchorSpec,
+    Body,
     Part,
     PartContext,
     PartSpec,
@@ -54,6 +60,9 @@ from .parts import (
     to_mm,
 )
 from .parts import dimensions as dim
+from .parts.stack import PIN_BOLT, fuse_platforms, pin_lengths, shifted, stack
+
+DEFAULT_CLEARANCE = 0.3  # mm between parts that move against each other (Settings)
 
 # The STL files' unit: how many of it a millimetre is.
 STL_UNITS = {"mm": 1.0, "cm": 0.1, "m": 0.001}
@@ -68,6 +77,10 @@ class MeshFiles(dict):
         super().__init__()
         self.warnings: list[str] = []
         self.oversize: list[str] = []  # the warnings about parts bigger than the bed
+        # (part name, body index, the body placed at home in mm): what the assembly holds.
+        self.placed: list[tuple[str, int, Manifold]] = []
+        # Each component's layer: how far (mm, world, at home) the stacking moved its bodies.
+        self.shifts: dict[str, np.ndarray] = {}
         self._folded: set[str] = set()  # the part paths written, case-folded
 
     def part_path(self, name: str) -> str:
@@ -100,7 +113,9 @@ def emit_meshes(
     base_dir = options.get("source_dir")
     if base_dir is None and options.get("source"):
         base_dir = os.path.dirname(os.path.abspath(str(options["source"])))
-    default_motor = _motor(str(_given(options, "motor", dim.DEFAULT_MOTOR)))
+    # One motor for every joint where ``motor`` is given, else the hardware table's per kind.
+    given_motor = options.get("motor")
+    default_motor = _motor(str(given_motor or dim.DEFAULT_MOTOR))
     per_component = dict(options.get("motors") or {})
 
     out = MeshFiles()
@@ -108,42 +123,68 @@ def emit_meshes(
     bom: dict[str, tuple[int, list[str]]] = {}
     built: dict[str, Part | None] = {}
 
+    contexts: dict[str, PartContext] = {}
     for spec in parts:
         motor = _motor(str(per_component[spec.name])) if spec.name in per_component else None
-        ctx = PartContext(scale=scale, motor=motor or default_motor)
+        if motor is None and given_motor is None:
+            motor = _motor(hardware.default_motor(spec.kind))
+        ctx = contexts[spec.name] = PartContext(scale=scale, motor=motor or default_motor)
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
             body = load_geometry(spec.geometry, base_dir, spec.name)
             part = Part([body], dict(part.hardware) if part else {}, [])
         built[spec.name] = part
+    # Links meeting at a hinge in layers along its axis, a printing clearance apart.
+    clearance = float(_given(options, "clearance", DEFAULT_CLEARANCE))
+    fuse_platforms(parts, built, scale * 1000.0)
+    shifts = stack(parts, built, scale * 1000.0, clearance)
+    pins = pin_lengths(parts, built, shifts, scale * 1000.0)
+    out.shifts = shifts
+    for spec in parts:
+        world = as_matrix(spec.world_in)
+        part = built[spec.name]
         nodes = node_count(spec)
         if nodes:
             _count(bom, dim.MICROCONTROLLER, nodes, spec.name)
         if part is None:
             continue
-        _emit_part(out, spec.name, part, as_matrix(spec.world_in), ctx, bed, assembly, per_mm)
+        part = built[spec.name] = shifted(part, world, shifts[spec.name])
+        if part.bodies:
+            _emit_part(out, spec.name, part, world, contexts[spec.name], bed, assembly, per_mm)
         for item, n in part.hardware.items():
+            if item == PIN_BOLT and spec.name in pins:
+                item = f"M8x{pins[spec.name]} bolt + nyloc nut"
             _count(bom, item, n, spec.name)
         out.warnings.extend(part.notes)
 
     ctx = PartContext(scale=scale, motor=default_motor)
+    plates = []
     for anchor in anchors:
         anchored = built.get(anchor.component)
         # Only the first body is fixed to the input frame (a cable's far eyelet, a rail's
         # carriage move away from it), so only it stands on the plate.
         footprint = (
             footprint_of([(b.solid, b.placement) for b in anchored.bodies[:1]])
-            if anchored
+            if anchored and anchored.bodies
             else None
         )
-        plate = base_plate(footprint)
-        name = f"{anchor.component}.base"
+        plates.append((anchor, base_plate(footprint)))
+    for anchor, plate, name in _merge_plates(plates, ctx.mm):
         _emit_part(
             out, name, plate, as_matrix(anchor.world), ctx, bed, assembly, per_mm, anchor.component
         )
         for item, n in plate.hardware.items():
             _count(bom, item, n, name)
 
+    # Parts that would not go together: one warning per pair, at the first's component.
+    if options.get("interference", True):
+        for a, b, volume in interpenetrations(out.placed):
+            who = a[: -len(".base")] if a.endswith(".base") else a
+            out.warnings.append(
+                f"{who}: parts '{a}' and '{b}' interpenetrate at home ({volume:.0f} mm³ in"
+                " common): the printed robot would not go together; raise the scale"
+                " (Settings(scale=...)) or move the anchors apart (docs/hardware.md)"
+            )
     v, t = _concatenate(assembly)
     out[f"{module}_assembly.stl"] = stl_bytes(v * per_mm, t, f"{module} assembly ({units})")
     out["bom.csv"] = _bom_csv(bom).encode()
@@ -184,10 +225,58 @@ def _emit_part(
         out.oversize.append(message)
     out[out.part_path(name)] = stl_bytes(v * per_mm, t, name)
     world_mm = to_mm(world, ctx.mm)
-    for body in part.bodies:
+    for k, body in enumerate(part.bodies):
         pv, pt = triangles(body.solid)
         pose = world_mm @ body.placement
         assembly.append((pv @ pose[:3, :3].T + pose[:3, 3], pt))
+        out.placed.append((name, k, body.solid.transform(pose[:3, :])))
+
+
+def _merge_plates(plates: list, mm: float) -> list:
+    """Base plates that would overlap where they lie: each later one cut back where an
+    earlier one already is (both stay on the ground, each still fits the bed); returns
+    (anchor, plate, name)."""
+    out = []
+    placed: list[Manifold] = []
+    for anchor, plate in plates:
+        world = to_mm(as_matrix(anchor.world), mm)
+        body = plate.bodies[0]
+        solid = body.solid.transform((world @ body.placement)[:3, :])
+        overlapping = [p for p in placed if (solid ^ p).volume() > 0.0]
+        if overlapping:
+            inv = np.linalg.inv(world @ body.placement)
+            cut = Manifold.batch_boolean(
+                [body.solid, *(p.transform(inv[:3, :]) for p in overlapping)], OpType.Subtract
+            )
+            plate = Part([Body(cut, body.placement), *plate.bodies[1:]], dict(plate.hardware))
+            solid = cut.transform((world @ body.placement)[:3, :])
+        placed.append(solid)
+        out.append((anchor, plate, f"{anchor.component}.base"))
+    return out
+
+
+def interpenetrations(
+    placed: list[tuple[str, int, Manifold]], tolerance: float = 1.0
+) -> list[tuple[str, str, float]]:
+    """Pairs of placed bodies of different parts whose intersection is more than
+    ``tolerance`` mm³: (part, part, volume), largest first.  Bodies of one part are one
+    piece or a pair made to touch (a rail and its carriage ride on bought rods)."""
+    boxes = np.array([s.bounding_box() for _, _, s in placed]).reshape(-1, 6)
+    found: dict[tuple[str, str], float] = {}
+    for i in range(len(placed)):
+        for j in range(i + 1, len(placed)):
+            a, b = placed[i], placed[j]
+            if a[0] == b[0]:
+                continue
+            lo = np.maximum(boxes[i, :3], boxes[j, :3])
+            hi = np.minimum(boxes[i, 3:], boxes[j, 3:])
+            if np.any(hi - lo <= 0) or np.prod(hi - lo) <= tolerance:
+                continue  # boxes apart (or sharing too little to matter): no boolean
+            volume = (a[2] ^ b[2]).volume()
+            key = (a[0], b[0])
+            if volume > tolerance and volume > found.get(key, 0.0):
+                found[key] = volume
+    return sorted(((a, b, v) for (a, b), v in found.items()), key=lambda t: -t[2])
 
 
 def layout(solids: list[Manifold], bed_x: float) -> list[Manifold]:

@@ -35,6 +35,10 @@ class PartSpec:
     # Optional: bounds of the dynamic parameters (a rail's travel, a cable's reach); the
     # kind's default bounds are used where missing.
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    # The components whose output frame its input frame sits on (source order: the first is
+    # the one it is fixed to), and whether an Anchor fixes it: how the parts stack.
+    before: tuple[str, ...] = ()
+    anchored: bool = False
 
 
 @dataclass(frozen=True)
@@ -61,10 +65,14 @@ class PartContext:
 @dataclass
 class Body:
     """One printed piece: ``solid`` in its print frame, ``placement`` in the component's
-    input frame (mm)."""
+    input frame at home (mm), and the frame it moves with: ``"in"`` (the component's input
+    frame), ``"out"`` (its output frame: a carriage, a ball, a cable's far end) or
+    ``"span"`` (a rod between the two, a parallelogram's: half its weight at each end).  The
+    statics and a collision model place a body in that frame."""
 
     solid: Manifold
     placement: Matrix = field(default_factory=lambda: np.eye(4))
+    frame: str = "in"
 
 
 @dataclass
