@@ -2,6 +2,7 @@
 
     mperlc FILE -o DIR          compile into DIR (controller, meshes, firmware, report)
     mperlc check FILE           parse and analyse only; print the summary
+    mperlc import URDF -o FILE  a URDF's chain as .mperl source (``importers/urdf.py``)
 
 Exit status: 0 success, 1 an error in the source (or the output folder cannot be written),
 2 a usage error, 3 an internal error of the compiler (a bug: please report it).  No Python
@@ -32,7 +33,8 @@ MAX_ERRORS = 30  # beyond this many errors in one run, only their count is print
 
 USAGE = """\
 mperlc FILE -o DIR [--scale S] [--allow-underactuated]
-       mperlc check FILE [--scale S] [--allow-underactuated]"""
+       mperlc check FILE [--scale S] [--allow-underactuated]
+       mperlc import robot.urdf -o robot.mperl [--tip LINK]"""
 
 DESCRIPTION = """\
 Compile a kinematic description of a robot arm (a .mperl file) into a Python controller,
@@ -40,6 +42,8 @@ printable STL parts, firmware headers and an analysis report.
 
   mperlc robot.mperl -o build/   compile into build/ (replaced as a whole, atomically)
   mperlc check robot.mperl       parse and analyse only; print the summary
+  mperlc import robot.urdf -o robot.mperl [--tip LINK]
+                                 a URDF's chain from its root link to LINK as a .mperl source
 
 exit status: 0 ok, 1 error in the source or output folder, 2 usage error, 3 internal error"""
 
@@ -115,6 +119,11 @@ def make_parser() -> argparse.ArgumentParser:
         "--allow-underactuated",
         action="store_true",
         help="compile a mechanism with fewer actuators than freedoms",
+    )
+    parser.add_argument(
+        "--tip",
+        metavar="LINK",
+        help="import: the URDF link that is the end effector (default: the only leaf)",
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {version()}")
     return parser
@@ -236,6 +245,12 @@ def run(argv: list[str]) -> int:
         )
         return 2
     args = parser.parse_args(argv)
+    if args.args and args.args[0] == "import":
+        return import_command(args)
+    if args.tip is not None:
+        raise UsageError(
+            "--tip is for 'import': mperlc import robot.urdf -o robot.mperl --tip LINK"
+        )
     checking = bool(args.args) and args.args[0] == "check" and len(args.args) == 2
     if checking:
         filename = args.args[1]
@@ -298,6 +313,56 @@ def run(argv: list[str]) -> int:
         else:
             print(message)
     print(f"{PROG}: wrote {args.output}", file=sys.stderr)
+    return 0
+
+
+def import_command(args: argparse.Namespace) -> int:
+    """``mperlc import robot.urdf -o robot.mperl [--tip LINK]``: the source written
+    atomically (a temporary file renamed into place), nothing written on an error."""
+    if len(args.args) != 2:
+        raise UsageError(f"give one URDF file: {PROG} import robot.urdf -o robot.mperl")
+    if args.output is None:
+        raise UsageError(f"say where to write the source: {PROG} import {args.args[1]} -o FILE")
+    if args.scale is not None or args.allow_underactuated:
+        raise UsageError("'import' takes only -o and --tip")
+    from .importers.urdf import import_urdf
+
+    filename, out = args.args[1], Path(args.output)
+    path = Path(filename)
+    if not path.is_file():
+        raise UsageError(
+            f"cannot read '{filename}': " + ("it is a folder" if path.is_dir() else "no such file")
+        )
+    if out.is_dir():
+        raise UsageError(f"'{args.output}' is a folder: give the .mperl file to write")
+    try:
+        text = path.read_bytes().decode("utf-8", "replace")
+    except OSError as error:
+        print(f"{PROG}: error: cannot read '{filename}': {error.strerror}", file=sys.stderr)
+        return 1
+    try:
+        imported = import_urdf(text, filename, args.tip)
+    except CompileError as error:
+        report(error, text, filename)
+        return 1
+    temp = None
+    try:
+        fd, temp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            stream.write(imported.source)
+        os.chmod(temp, 0o666 & ~_umask())
+        os.replace(temp, out)
+    except OSError as error:
+        if temp is not None and os.path.exists(temp):
+            os.unlink(temp)
+        print(f"{PROG}: error: cannot write '{out}': {error.strerror or error}", file=sys.stderr)
+        return 1
+    joints = len(imported.parameters)
+    plural = "" if joints == 1 else "s"
+    print(
+        f"{PROG}: wrote {out} ({joints} joint{plural}, '{imported.root}' to '{imported.tip}')",
+        file=sys.stderr,
+    )
     return 0
 
 

@@ -1,0 +1,244 @@
+"""``mperlc import``: URDF → ``.mperl``, checked against pinocchio's forward kinematics of the
+URDF itself (an independent implementation) on real arms from ``example-robot-data`` and on
+generated URDFs with negative, oblique and prismatic axes; and the errors of bad URDFs."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mperl_compiler import pipeline
+from mperl_compiler.diagnostics import SourceError
+from mperl_compiler.frontend import load
+from mperl_compiler.importers.urdf import import_urdf
+
+from .robots import import_controller
+
+pin = pytest.importorskip("pinocchio")
+
+
+def _robots_dir() -> Path | None:
+    """example-robot-data's ``robots`` folder (installed by pip under cmeel.prefix)."""
+    for entry in map(Path, sys.path):
+        candidate = entry / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if candidate.is_dir():
+            return candidate
+    return None
+
+
+ERD = _robots_dir()
+# Real arms shipped by example-robot-data: (URDF under robots/, the end-effector link).
+ARMS = {
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
+    "panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
+    "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", None),
+    "z1": ("z1_description/urdf/z1.urdf", None),
+    "so101": ("so_arm_description/urdf/so101.urdf", "gripper_frame_link"),
+    "romeo_arm": ("romeo_description/urdf/romeo_small.urdf", "l_wrist"),
+}
+
+
+def pinocchio_pose(model, data, imported, values: dict[str, float]) -> np.ndarray:
+    """The tip's world pose by pinocchio at the URDF joint values ``values`` (a continuous
+    joint's configuration is (cos, sin) there)."""
+    q = pin.neutral(model)
+    for joint_name, value in values.items():
+        joint = model.joints[model.getJointId(joint_name)]
+        if joint.nq == 2:
+            q[joint.idx_q : joint.idx_q + 2] = math.cos(value), math.sin(value)
+        else:
+            q[joint.idx_q] = value
+    pin.framesForwardKinematics(model, data, q)
+    return data.oMf[model.getFrameId(imported.tip)].homogeneous
+
+
+def compile_imported(path: Path, tip, tmp_path: Path):
+    imported = import_urdf(path.read_text(), str(path), tip)
+    source = tmp_path / f"{path.stem}.mperl"
+    source.write_text(imported.source)
+    module = import_controller(pipeline.analyse(load(str(source)), {}), str(tmp_path), "urdf")
+    return imported, module
+
+
+def check_forward(path: Path, tip, tmp_path: Path, count: int = 200, seed: int = 0):
+    """``forward()`` of the imported source against pinocchio's FK of the URDF."""
+    imported, module = compile_imported(path, tip, tmp_path)
+    robot = module.Robot()
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    rng = np.random.default_rng(seed)
+    assert set(robot.actuators) == set(imported.parameters.values())
+    worst = 0.0
+    for _ in range(count):
+        urdf_values, ours = {}, {}
+        for joint_name, parameter in imported.parameters.items():
+            lo, hi = robot.limits[parameter]
+            urdf_values[joint_name] = ours[parameter] = float(rng.uniform(lo, hi))
+        T = pinocchio_pose(model, data, imported, urdf_values)
+        worst = max(worst, float(np.abs(robot.forward(ours) - T).max()))
+    assert worst < 1e-9, worst
+    return imported, module
+
+
+@pytest.mark.skipif(ERD is None, reason="example-robot-data is not installed")
+@pytest.mark.parametrize("arm", sorted(ARMS))
+def test_real_arm_forward_matches_pinocchio(arm, tmp_path):
+    relative, tip = ARMS[arm]
+    imported, _ = check_forward(ERD / relative, tip, tmp_path)
+    assert f"imported from {Path(relative).name}" in imported.source
+
+
+# ---------------------------------------------------------------- generated URDFs
+def random_urdf(seed: int, joints: int = 6) -> str:
+    """A chain with random origins and random joint axes: unit axes of either sign, oblique
+    ones, some prismatic, continuous and fixed joints."""
+    rng = np.random.default_rng(seed)
+    parts = [f'<robot name="random{seed}">', '  <link name="l0"/>']
+    for k in range(joints):
+        choice = rng.integers(4)
+        if choice == 0:
+            axis = np.eye(3)[rng.integers(3)] * rng.choice([-1.0, 1.0])
+        elif choice == 1:
+            axis = rng.normal(size=3)
+        elif choice == 2:  # in a coordinate plane: one zero entry
+            axis = rng.normal(size=3)
+            axis[rng.integers(3)] = 0.0
+        else:
+            axis = np.array([0.0, 0.0, -1.0])
+        kind = rng.choice(["revolute", "revolute", "continuous", "prismatic", "fixed"])
+        xyz = " ".join(f"{v:.6f}" for v in rng.uniform(-0.3, 0.3, 3))
+        rpy = " ".join(f"{v:.6f}" for v in rng.uniform(-math.pi, math.pi, 3))
+        limit = (
+            '<limit lower="-0.2" upper="0.4" effort="1" velocity="1"/>'
+            if kind == "prismatic"
+            else '<limit lower="-2.5" upper="2.0" effort="1" velocity="1"/>'
+        )
+        parts += [
+            f'  <link name="l{k + 1}"/>',
+            f'  <joint name="j{k + 1}" type="{kind}">',
+            f'    <parent link="l{k}"/><child link="l{k + 1}"/>',
+            f'    <origin xyz="{xyz}" rpy="{rpy}"/>',
+            f'    <axis xyz="{" ".join(repr(float(v)) for v in axis)}"/>',
+            f"    {limit}",
+            "  </joint>",
+        ]
+    parts.append("</robot>")
+    return "\n".join(parts) + "\n"
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_axes_forward_matches_pinocchio(seed, tmp_path):
+    path = tmp_path / f"random{seed}.urdf"
+    text = random_urdf(seed, joints=7)
+    if text.count('type="fixed"') == 7:  # nothing to move: drawn again
+        text = random_urdf(seed + 100, joints=7)
+    path.write_text(text)
+    check_forward(path, None, tmp_path, count=50, seed=seed)
+
+
+def test_negative_and_oblique_axes_are_written_with_links():
+    source = import_urdf(
+        """<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
+        <joint name="neg" type="revolute"><parent link="a"/><child link="b"/>
+          <axis xyz="0 -1 0"/><limit lower="-1" upper="1"/></joint>
+        <joint name="odd" type="prismatic"><parent link="b"/><child link="c"/>
+          <axis xyz="1 1 0"/><limit lower="0" upper="0.5"/></joint></robot>""",
+        "r.urdf",
+    ).source
+    assert "neg = Revolute(pitch in (-1, 1), actuated)" in source
+    assert "Link(roll=pi)  # neg's axis (0 -1 0)" in source
+    assert "odd = Prismatic(z in (0, 0.5), actuated)" in source
+    assert "# odd's axis (0.707107 0.707107 0)" in source
+
+
+# ---------------------------------------------------------------- errors
+BAD = {
+    "missing parent": (
+        '<robot name="x">\n  <link name="a"/>\n  <link name="b"/>\n'
+        '  <joint name="j" type="revolute">\n    <parent link="c"/><child link="b"/>\n'
+        '    <limit lower="0" upper="1"/>\n  </joint>\n</robot>\n',
+        4,
+        "its parent link 'c' is not declared",
+    ),
+    "two parents": (
+        '<robot name="x">\n  <link name="a"/>\n  <link name="b"/>\n  <link name="c"/>\n'
+        '  <joint name="j" type="fixed"><parent link="a"/><child link="c"/></joint>\n'
+        '  <joint name="k" type="fixed"><parent link="b"/><child link="c"/></joint>\n</robot>\n',
+        6,
+        "link 'c' has two parents",
+    ),
+    "cycle": (
+        '<robot name="x">\n  <link name="a"/>\n  <link name="b"/>\n'
+        '  <joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>\n'
+        '  <joint name="k" type="fixed"><parent link="b"/><child link="a"/></joint>\n</robot>\n',
+        5,
+        "closes a cycle",
+    ),
+    "bad number": (
+        '<robot name="x">\n  <link name="a"/>\n  <link name="b"/>\n'
+        '  <joint name="j" type="revolute"><parent link="a"/><child link="b"/>\n'
+        '    <origin xyz="0 0 0.1" rpy="0 nan 0"/>\n'
+        '    <limit lower="0" upper="1"/></joint>\n</robot>\n',
+        5,
+        "'nan' is not a number",
+    ),
+    "mimic": (
+        '<robot name="x">\n  <link name="a"/>\n  <link name="b"/>\n  <link name="c"/>\n'
+        '  <joint name="j" type="revolute"><parent link="a"/><child link="b"/>\n'
+        '    <limit lower="0" upper="1"/></joint>\n'
+        '  <joint name="k" type="revolute"><parent link="b"/><child link="c"/>\n'
+        '    <limit lower="0" upper="1"/>\n    <mimic joint="j" multiplier="2"/></joint>\n'
+        "</robot>\n",
+        9,
+        "mimics joint 'j'",
+    ),
+    "not xml": ('<robot name="x">\n  <link name="a"\n</robot>\n', 3, "not a URDF"),
+    "limits": (
+        '<robot name="x">\n  <link name="a"/>\n  <link name="b"/>\n'
+        '  <joint name="j" type="revolute"><parent link="a"/><child link="b"/>\n'
+        '    <limit lower="1" upper="-1"/></joint>\n</robot>\n',
+        5,
+        "lower limit 1 is not below its upper -1",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_urdf_is_reported_with_its_element(case):
+    text, line, message = BAD[case]
+    with pytest.raises(SourceError) as caught:
+        import_urdf(text, "bad.urdf")
+    assert message in caught.value.message
+    assert caught.value.span.line == line
+
+
+def test_command_line(tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(BAD["missing parent"][0])
+    out = tmp_path / "out.mperl"
+    run = [sys.executable, "-m", "mperl_compiler.cli", "import"]
+    result = subprocess.run(run + [str(bad), "-o", str(out)], capture_output=True, text=True)
+    assert result.returncode == 1
+    assert f"{bad}:4:3: error: joint 'j': its parent link 'c' is not declared" in result.stderr
+    assert "Traceback" not in result.stderr and not out.exists()
+    good = tmp_path / "good.urdf"
+    good.write_text(
+        '<robot name="g"><link name="a"/><link name="b"/>'
+        '<joint name="j" type="continuous"><parent link="a"/><child link="b"/>'
+        '<origin xyz="0 0 0.5"/><axis xyz="0 0 1"/></joint></robot>'
+    )
+    result = subprocess.run(run + [str(good), "-o", str(out)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "j = Revolute(yaw in (-pi, pi), actuated)" in out.read_text()
+    result = subprocess.run(
+        run + [str(good), "-o", str(out), "--tip", "c"], capture_output=True, text=True
+    )
+    assert result.returncode == 1 and "no link 'c'" in result.stderr
+    result = subprocess.run(run + [str(good)], capture_output=True, text=True)
+    assert result.returncode == 2
