@@ -16,7 +16,7 @@ from ..templating import render
 from .pyliteral import literal
 
 RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
-RUNTIME_MODULES = ("core.py", "legs.py", "analytic6r.py", "bus.py", "robot.py")
+RUNTIME_MODULES = ("core.py", "legs.py", "analytic6r.py", "serial.py", "bus.py", "robot.py")
 
 
 def inline_source(path: Path) -> tuple[list[str], str]:

@@ -492,6 +492,20 @@ class Kinematics:
 
             # inline: strip-end
             self.ur_arm = URArm(model["ur_arm"], self)
+        # A serial arm whose end effector only steerable joints move: the fast numeric solver
+        # (runtime/serial.py) instead of the general block solver.
+        self.serial = None
+        if (
+            not self.closures
+            and self.legs is None
+            and self.frames[self.ee].variables
+            and self._steerable_set.issuperset(self.frames[self.ee].variables)
+        ):
+            # inline: strip-begin
+            from .serial import SerialArm
+
+            # inline: strip-end
+            self.serial = SerialArm(self)
 
     # ---- evaluation
     def evaluate(self, q: np.ndarray, frames=None, jacobian: bool = True):
@@ -726,6 +740,8 @@ class Kinematics:
             x = self.ur_arm.solve(target, x0)
             if x is not None:
                 return x, 0.0, True
+        if self.serial is not None and self.solver == "lm":
+            return self.serial.solve(x0, target, restarts)
         beyond = getattr(self.legs, "beyond", None)
         if beyond is not None and target.shape == (3,) and self.solver == "lm":
             gap = beyond(target)

@@ -1,0 +1,455 @@
+"""Numeric inverse kinematics of serial arms at the cost of straight-line code.
+
+Inlined into generated controllers after ``analytic6r.py``.  A serial arm (no closures, no
+closed-form legs) whose end-effector frame is moved only by joints inverse kinematics may
+steer is solved here instead of by the general block solver (``solve_least_squares``), whose
+every iteration builds batched arrays.  One iteration here is:
+
+* the frame's pose and geometric Jacobian from the generated straight-line function (plain
+  floats; ``_chain`` is the same product of motions in plain floats where the compiler has
+  not generated one);
+* the error in plain floats: the position, and for a pose the rotation vector of
+  ``R_target·Rᵀ`` (world frame, so the geometric Jacobian's ``ω`` rows are its derivative
+  at the solution);
+* one damped step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` -- a 6x6 (or, for a point, 3x3) solve however
+  many joints there are, by numpy's own solver kernel without ``np.linalg.solve``'s
+  wrapper, which costs ten times the solve at this size.
+
+Damping follows the error (``λ = μ·|e|² + λ₀``, Sugihara's choice, so the step is
+Gauss–Newton near the solution and converges quadratically); a step that does not lower the
+error is undone and ``μ`` grows tenfold.  Joints with limits are held inside them (the step
+ends at a limit); full-turn joints (range ≥ 2π) turn freely and are wrapped at the end to
+the representative inside their limits nearest the start.
+
+Starts: the current configuration, then well-spread seeds (a Halton sequence over the
+joint ranges, the same every call).  Nearest (contract §4): where the solution found is
+more than ``NEAR`` from the start, more starts look for a nearer one -- the start mirrored
+away from it and seeds inside the ball around the start that the solution bounds -- and a
+redundant arm's solution slides along its self-motion towards the start (steps in the
+null space of the Jacobian, each polished back onto the target).  So ``inverse`` returns
+the nearest solution of those found, never one farther than the first found; it is the
+nearest of all where the arm's solutions are separated enough for the starts to find each
+basin (tested against the pose's own configuration on random arms, ``tests/test_nearest``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+# numpy's gufunc behind ``np.linalg.solve`` (which spends ~90 % of a 6x6 solve in its
+# argument checks and error-state context); the public function where it is missing.
+_SOLVE = getattr(getattr(np.linalg, "_umath_linalg", None), "solve1", None) or np.linalg.solve
+SERIAL_MAX_STEP = 1.0  # largest change of one joint in one step (rad, or m per unit reach)
+SERIAL_ITERATIONS = 40  # iterations of one start before it is given up
+NEAR_STARTS = 3  # extra starts looking for a nearer solution
+NEAR_SLIDES = 4  # steps of a redundant arm's slide towards the start
+TABLE_SIZE = 4096  # sample configurations whose poses give starts near a target
+TABLE_STARTS = 12  # of them, the starts tried for one target (nearest pose first)
+
+
+def _halton(count: int, dims: int) -> np.ndarray:
+    """The first ``count`` points of the Halton sequence in ``[0, 1)^dims`` (skipping the
+    first, which is 0): well spread for any count, and the same every time."""
+    primes = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71]
+    out = np.zeros((count, dims))
+    index = np.arange(1, count + 1)
+    for d in range(dims):
+        base = primes[d % len(primes)]
+        k, f = index.copy(), 1.0
+        while k.any():
+            f /= base
+            out[:, d] += f * (k % base)
+            k //= base
+    return out
+
+
+class SerialArm:
+    """Fast numeric inverse kinematics of one serial arm (see the module docstring)."""
+
+    def __init__(self, kin):
+        self.kin = kin
+        frame = kin.frames[kin.ee]
+        self.joints = list(frame.variables)  # every variable moving the end effector
+        self.n = len(self.joints)
+        lo, hi = kin.lo[self.joints], kin.hi[self.joints]
+        self.lo, self.hi = lo.tolist(), hi.tolist()
+        self.turns = kin.periodic[self.joints].tolist()  # full-turn joints: no limit inside
+        # Only a range of exactly one turn may be crossed "the short way" (the joint's two
+        # ends are one angle); a longer range is travelled as it is (3π is not π).
+        self.short = [t and h - lo_ <= TWO_PI + 1e-9 for t, lo_, h in zip(self.turns, lo, hi)]
+        # The limits a step must end at (none for full-turn joints).
+        self._lo = np.where(kin.periodic[self.joints], -np.inf, lo)
+        self._hi = np.where(kin.periodic[self.joints], np.inf, hi)
+        self._bounded = [None if t else (a, b) for t, a, b in zip(self.turns, self.lo, self.hi)]
+        self._eye = {3: np.eye(3), 6: np.eye(6)}
+        self.fast = frame.fast or self._chain
+        self._consts = [np.asarray(m, dtype=float)[:3].tolist() for m in frame.consts]
+        self._ops = frame.ops
+        # A length scale (the arm's reach) for damping and steps of prismatic joints.
+        reach = sum(float(np.linalg.norm(np.asarray(m)[:3, 3])) for m in frame.consts)
+        reach += sum(
+            float(hi[k] - lo[k])
+            for k, j in enumerate(self.joints)
+            if any(op[0] == 1 and op[2] == j for op in frame.ops) and math.isfinite(hi[k] - lo[k])
+        )
+        self.reach = max(reach, 1e-3)
+        self.floor = 1e-12 * self.reach**2  # λ₀: keeps J Jᵀ + λ I invertible at singularities
+        span = np.where(kin.periodic[self.joints], TWO_PI, hi - lo)
+        base = np.where(kin.periodic[self.joints], -math.pi, lo)
+        self.seeds = (base + _halton(64, self.n) * span).tolist()
+        self._samples = None  # (joint values, positions, rotations) of ``_table``
+
+    # ---- the frame in plain floats (where no straight-line code was generated)
+    def _chain(self, q):
+        """``(p, R, columns)`` as the generated frame functions return them: the product of
+        constant matrices and joint motions, one motion at a time, in plain floats."""
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = self._consts[0]
+        records = []
+        for k, (kind, axis, var, coeff, offset) in enumerate(self._ops):
+            cols = [[r00, r10, r20], [r01, r11, r21], [r02, r12, r22]]
+            w = cols[axis]
+            value = coeff * q[var] + offset
+            if kind == 0:
+                records.append((var, coeff, w, px, py, pz))
+                c, s = math.cos(value), math.sin(value)
+                a, b = cols[(axis + 1) % 3], cols[(axis + 2) % 3]
+                na = [c * a[i] + s * b[i] for i in range(3)]
+                nb = [c * b[i] - s * a[i] for i in range(3)]
+                cols[(axis + 1) % 3], cols[(axis + 2) % 3] = na, nb
+            else:
+                records.append((var, coeff, w, None, None, None))
+                px, py, pz = px + value * w[0], py + value * w[1], pz + value * w[2]
+            (r00, r10, r20), (r01, r11, r21), (r02, r12, r22) = cols
+            (m00, m01, m02, mx), (m10, m11, m12, my), (m20, m21, m22, mz) = self._consts[k + 1]
+            px, py, pz = (
+                px + r00 * mx + r01 * my + r02 * mz,
+                py + r10 * mx + r11 * my + r12 * mz,
+                pz + r20 * mx + r21 * my + r22 * mz,
+            )
+            r00, r01, r02 = (
+                r00 * m00 + r01 * m10 + r02 * m20,
+                r00 * m01 + r01 * m11 + r02 * m21,
+                r00 * m02 + r01 * m12 + r02 * m22,
+            )
+            r10, r11, r12 = (
+                r10 * m00 + r11 * m10 + r12 * m20,
+                r10 * m01 + r11 * m11 + r12 * m21,
+                r10 * m02 + r11 * m12 + r12 * m22,
+            )
+            r20, r21, r22 = (
+                r20 * m00 + r21 * m10 + r22 * m20,
+                r20 * m01 + r21 * m11 + r22 * m21,
+                r20 * m02 + r21 * m12 + r22 * m22,
+            )
+        columns: dict[int, list[float]] = {}
+        for var, coeff, w, ox, oy, oz in records:
+            col = columns.setdefault(var, [0.0] * 6)
+            if ox is None:
+                col[0] += coeff * w[0]
+                col[1] += coeff * w[1]
+                col[2] += coeff * w[2]
+            else:
+                dx, dy, dz = px - ox, py - oy, pz - oz
+                col[0] += coeff * (w[1] * dz - w[2] * dy)
+                col[1] += coeff * (w[2] * dx - w[0] * dz)
+                col[2] += coeff * (w[0] * dy - w[1] * dx)
+                col[3] += coeff * w[0]
+                col[4] += coeff * w[1]
+                col[5] += coeff * w[2]
+        return (
+            (px, py, pz),
+            (r00, r01, r02, r10, r11, r12, r20, r21, r22),
+            tuple((var, *columns[var]) for var in sorted(columns)),
+        )
+
+    # ---- the error
+    @staticmethod
+    def _error(p, R, target) -> list[float]:
+        """Target minus pose: the position (3) and, for a pose, the rotation vector of
+        ``R_target·Rᵀ`` (3), in plain floats."""
+        tx, ty, tz, T = target
+        e = [tx - p[0], ty - p[1], tz - p[2]]
+        if T is None:
+            return e
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = T
+        b00, b01, b02, b10, b11, b12, b20, b21, b22 = R
+        # M = R_target · Rᵀ
+        m00 = a00 * b00 + a01 * b01 + a02 * b02
+        m11 = a10 * b10 + a11 * b11 + a12 * b12
+        m22 = a20 * b20 + a21 * b21 + a22 * b22
+        m01 = a00 * b10 + a01 * b11 + a02 * b12
+        m10 = a10 * b00 + a11 * b01 + a12 * b02
+        m02 = a00 * b20 + a01 * b21 + a02 * b22
+        m20 = a20 * b00 + a21 * b01 + a22 * b02
+        m12 = a10 * b20 + a11 * b21 + a12 * b22
+        m21 = a20 * b10 + a21 * b11 + a22 * b12
+        sx, sy, sz = m21 - m12, m02 - m20, m10 - m01
+        sin = 0.5 * math.sqrt(sx * sx + sy * sy + sz * sz)
+        cos = 0.5 * (m00 + m11 + m22 - 1.0)
+        if sin < 1e-7 and cos < 0.0:  # half a turn: the axis from M + I = 2·u·uᵀ
+            S = np.array(((m00, m01, m02), (m10, m11, m12), (m20, m21, m22))) + np.eye(3)
+            i = int(np.argmax(np.diagonal(S)))
+            u = S[:, i] / math.sqrt(S[i, i] * 2.0)
+            angle = math.atan2(sin, cos)
+            return e + (u * angle).tolist()
+        angle = math.atan2(sin, cos)
+        scale = 0.5 + angle * angle / 12.0 if sin < 1e-7 else angle / (2.0 * sin)
+        return e + [sx * scale, sy * scale, sz * scale]
+
+    @staticmethod
+    def target(target: np.ndarray):
+        """``(x, y, z, rotation row major or None)`` of a point or a 4x4 target."""
+        if target.shape == (3,):
+            return (*target.tolist(), None)
+        rows = target[:3].tolist()
+        return (rows[0][3], rows[1][3], rows[2][3], tuple(rows[0][:3] + rows[1][:3] + rows[2][:3]))
+
+    # ---- one start
+    def descend(
+        self,
+        q: list[float],
+        target,
+        tol: float,
+        iterations: int = SERIAL_ITERATIONS,
+        patient: bool = False,
+    ):
+        """Damped Gauss–Newton from ``q`` (all variables, a list; not changed):
+        ``(q, largest error, converged, |error|²)``.  Plain floats wherever numpy's per-call cost
+        would exceed the arithmetic (everything but the matrix products and the solve).
+        A start that stalls is given up early unless ``patient`` (which goes on to the
+        least-squares minimum: the closest miss of a target out of reach)."""
+        joints, bounded = self.joints, self._bounded
+        rows = 3 if target[3] is None else 6
+        eye = self._eye[rows]
+        fast, error, solve, array = self.fast, self._error, _SOLVE, np.array
+        q = list(q)
+        p, R, cols = fast(q)
+        e = error(p, R, target)
+        cost = sum([v * v for v in e])
+        err = max(map(abs, e))
+        mu, floor = 1.0, self.floor
+        longest = SERIAL_MAX_STEP * self.reach
+        checkpoint = err
+        for it in range(iterations):
+            if err < tol:
+                return q, err, True, cost
+            if it and not it % 8 and not patient:  # stalled (a minimum, no solution): give up
+                if err > 0.1 * checkpoint:
+                    break
+                checkpoint = err
+            JT = array(cols)[:, 1 : rows + 1]
+            lam = mu * cost + floor
+            step = (JT @ solve(JT.T @ JT + lam * eye, array(e))).tolist()
+            biggest = max(map(abs, step))
+            if not biggest <= longest:  # a trust region: the linearisation holds no further
+                if not math.isfinite(biggest):
+                    break
+                f = longest / biggest
+                step = [v * f for v in step]
+            trial = list(q)
+            out = False
+            for j, d, b in zip(joints, step, bounded):
+                v = q[j] + d
+                if b is not None and not b[0] <= v <= b[1]:
+                    out = True
+                trial[j] = v
+            if out:  # the step ends at a limit; the rest re-solved
+                qj = array([q[j] for j in joints])
+                new = self._at_limits(JT, array(e), qj, qj + array(step), lam, rows)
+                for j, v in zip(joints, new.tolist()):
+                    trial[j] = v
+            p, R, cols_new = fast(trial)
+            e_new = error(p, R, target)
+            cost_new = sum([v * v for v in e_new])
+            if cost_new < cost:
+                q, cols, e, cost = trial, cols_new, e_new, cost_new
+                err = max(map(abs, e))
+                mu = max(mu * 0.3, 1e-3)
+            else:
+                mu *= 10.0
+                if mu > 1e8:  # no step lowers the error: a local minimum or a limit
+                    break
+        return q, err, err < tol, cost
+
+    def _at_limits(self, JT, e, qj, new, lam, rows) -> np.ndarray:
+        """A step to ``new`` that would take joints past their limits: those go to the
+        limit, and the others are solved again for what is left of the error (so a joint at
+        its limit does not stall the rest), until no more joints leave their range."""
+        lo, hi = self._lo, self._hi
+        inside = np.minimum(np.maximum(new, lo), hi)
+        held = inside != new
+        eye = self._eye[rows]
+        for _ in range(self.n):
+            fixed = np.where(held, inside - qj, 0.0)
+            J = JT * (~held)[:, None]
+            step = J @ _SOLVE(J.T @ J + lam * eye, e - JT.T @ fixed) + fixed
+            if not np.isfinite(step).all():
+                return inside
+            new = qj + step
+            clipped = np.minimum(np.maximum(new, lo), hi)
+            more = (clipped != new) & ~held
+            if not more.any():
+                return clipped
+            held |= more
+            inside = np.where(more, clipped, inside)
+        return np.minimum(np.maximum(qj + step, lo), hi)
+
+    # ---- distances and wrapping
+    def wrap(self, q: list[float], near: list[float]) -> list[float]:
+        """``q`` with every full-turn joint moved by whole turns to its value inside the
+        limits nearest ``near`` (the solution's other joints unchanged)."""
+        q = list(q)
+        for k, j in enumerate(self.joints):
+            if self.turns[k]:
+                v = near[j] + math.remainder(q[j] - near[j], TWO_PI)
+                if v > self.hi[k]:
+                    v -= TWO_PI
+                elif v < self.lo[k]:
+                    v += TWO_PI
+                q[j] = min(max(v, self.lo[k]), self.hi[k])
+        return q
+
+    def distance(self, a: list[float], b: list[float]) -> float:
+        """Joint-space distance from ``a`` to ``b`` (travel; the short way only across the
+        ends of a range of exactly one turn)."""
+        total = 0.0
+        for k, j in enumerate(self.joints):
+            d = b[j] - a[j]
+            if self.short[k]:
+                d = math.remainder(d, TWO_PI)
+            total += d * d
+        return math.sqrt(total)
+
+    # ---- the solution nearest the start
+    def _table(self):
+        """Sample configurations (Halton, over the joint ranges) and their end-effector
+        poses, made on first use: starts whose pose is already near a target."""
+        if self._samples is None:
+            kin = self.kin
+            X = np.repeat(((kin.lo + kin.hi) * 0.5)[None], TABLE_SIZE, axis=0)
+            X[:, ~np.isfinite(X[0])] = 0.0
+            span = np.where(
+                kin.periodic[self.joints], TWO_PI, kin.hi[self.joints] - kin.lo[self.joints]
+            )
+            base = np.where(kin.periodic[self.joints], -math.pi, kin.lo[self.joints])
+            X[:, self.joints] = base + _halton(TABLE_SIZE, self.n) * span
+            T = kin.frames[kin.ee].evaluate(X, jacobian=False)[0]
+            self._samples = (
+                X[:, self.joints],
+                T[:, :3, 3].copy(),
+                T[:, :3, :3].reshape(-1, 9).copy(),
+            )
+        return self._samples
+
+    def _starts(self, target: np.ndarray, count: int) -> np.ndarray:
+        """The ``count`` samples whose poses are nearest ``target`` (position, plus the
+        turn between the orientations weighed by the reach squared), nearest first."""
+        Q, P, R = self._table()
+        if target.shape == (3,):
+            score = ((P - target) ** 2).sum(1)
+        else:
+            score = ((P - target[:3, 3]) ** 2).sum(1)
+            # 3 - trace(Rtᵀ R): 4 sin²(θ/2) ≈ θ² for the angle θ between them
+            score += (3.0 - R @ target[:3, :3].ravel()) * self.reach**2
+        best = np.argpartition(score, count)[:count]
+        return Q[best[np.argsort(score[best])]]
+
+    def solve(self, x0: np.ndarray, target: np.ndarray, restarts: int = 30):
+        """``(x, err, ok)``: the solution nearest ``x0`` found (see the module docstring);
+        on failure the start that came closest, with its largest error."""
+        kin = self.kin
+        tol = kin.tol
+        t = self.target(target)
+        start = x0.tolist()
+        best_miss = (math.inf, start)
+        found = None
+        table = self._starts(target, TABLE_STARTS) if restarts > 0 else ()
+        for attempt in range(restarts + 1):
+            q0 = list(start)
+            if attempt:
+                k = attempt - 1
+                seed = table[k] if k < len(table) else self.seeds[(k - len(table)) % 64]
+                for i, j in enumerate(self.joints):
+                    q0[j] = float(seed[i])
+            q, err, ok, cost = self.descend(q0, t, tol)
+            if ok:
+                found = self.wrap(q, start)
+                break
+            if cost < best_miss[0]:
+                best_miss = (cost, q)
+        if found is None:  # the best start, taken on to its least-squares minimum
+            q, err, _, _ = self.descend(best_miss[1], t, tol, iterations=200, patient=True)
+            x = np.array(self.wrap(q, start))
+            return x, kin.miss(x, target, err), False
+        if restarts > 0:
+            found = self.nearer(start, found, t, tol, table)
+        p, R, _ = self.fast(found)
+        err = max(abs(v) for v in self._error(p, R, t))
+        return np.array(found), err, err < tol * 10
+
+    def nearer(self, start, q, t, tol, table):
+        """``q`` or a nearer solution (module docstring): from the start mirrored away from
+        ``q`` and from the table's starts nearest the target that lie nearer the start than
+        ``q``; then, for a redundant arm, along its self-motion."""
+        gap = self.distance(start, q)
+        if gap <= 0.5:  # (``NEAR``) small moves, the everyday case, pay nothing
+            return q
+        starts = [[2.0 * s - v for s, v in zip(start, q)]]
+        x0 = np.array([start[j] for j in self.joints])
+        for seed in table:
+            if len(starts) > NEAR_STARTS:
+                break
+            if float(np.linalg.norm(seed - x0)) < gap:
+                s = list(start)
+                for i, j in enumerate(self.joints):
+                    s[j] = float(seed[i])
+                starts.append(s)
+        for s in starts:
+            for i, j in enumerate(self.joints):
+                if not self.turns[i]:
+                    s[j] = min(max(s[j], self.lo[i]), self.hi[i])
+            y, _, ok, _ = self.descend(s, t, tol)
+            if ok:
+                y = self.wrap(y, start)
+                d = self.distance(start, y)
+                if d < gap - 1e-9:
+                    q, gap = y, d
+        rows = 3 if t[3] is None else 6
+        if self.n > rows:
+            q, gap = self._slide(start, q, gap, t, tol, rows)
+        return q
+
+    def _slide(self, start, q, gap, t, tol, rows):
+        """A redundant arm's solution moved along its self-motion towards ``start``: the
+        difference projected on the Jacobian's null space, polished back onto the target,
+        kept while it comes nearer."""
+        for _ in range(NEAR_SLIDES):
+            _, _, cols = self.fast(q)
+            JT = np.array(cols)[:, 1 : rows + 1]
+            z = np.array([start[j] - q[j] for j in self.joints])
+            for k in range(self.n):
+                if self.short[k]:
+                    z[k] = math.remainder(z[k], TWO_PI)
+            A = JT.T @ JT
+            A.flat[:: rows + 1] += self.floor
+            dz = z - JT @ _SOLVE(A, JT.T @ z)
+            trial = list(q)
+            for k, j in enumerate(self.joints):
+                v = q[j] + float(dz[k])
+                if not self.turns[k]:
+                    v = min(max(v, self.lo[k]), self.hi[k])
+                trial[j] = v
+            y, _, ok, _ = self.descend(trial, t, tol, iterations=10)
+            if not ok:
+                break
+            y = self.wrap(y, start)
+            d = self.distance(start, y)
+            if d > gap - 1e-6:
+                if d < gap:
+                    q, gap = y, d
+                break
+            q, gap = y, d
+        return q, gap
