@@ -333,7 +333,6 @@ def solve_least_squares(
     x = x0.copy()
     idx = np.asarray(unknowns, dtype=int)
     lo_u, hi_u, per_u = lo[idx], hi[idx], periodic[idx]
-    span_u = hi_u - lo_u
     r, J = fun(x)
     J = J[:, idx]
     cost = float(r @ r)
@@ -364,7 +363,8 @@ def solve_least_squares(
             new = xu.copy()
             new[free] += step
             # The step ends at the bounds: the iterate never leaves the box.
-            new = np.where(per_u, lo_u + np.mod(new - lo_u, span_u), np.clip(new, lo_u, hi_u))
+            # (a full turn, not the whole range: a range of two turns has a period of one)
+            new = np.where(per_u, lo_u + np.mod(new - lo_u, 2 * math.pi), np.clip(new, lo_u, hi_u))
             trial = x.copy()
             trial[idx] = new
             r_new, J_new = fun(trial)
@@ -1048,10 +1048,13 @@ class Kinematics:
         )
 
     def _distance(self, x0: np.ndarray, x: np.ndarray) -> float:
-        """Joint-space distance over the steerable variables (periodic ones the short way)."""
+        """Joint-space distance over the steerable variables: the travel, the short way
+        only across the ends of a range of exactly one turn (where both ends are one angle;
+        a joint spanning two turns travels 3π as 3π, not as π)."""
         d = (x - x0)[self.steerable]
         span = (self.hi - self.lo)[self.steerable]
-        d = np.where(self.periodic[self.steerable], np.remainder(d + span / 2, span) - span / 2, d)
+        short = self.periodic[self.steerable] & (span <= 2 * math.pi + 1e-9)
+        d = np.where(short, np.remainder(d + math.pi, 2 * math.pi) - math.pi, d)
         return float(np.linalg.norm(d))
 
     def _nearer(self, x0: np.ndarray, x: np.ndarray, target: np.ndarray, rng) -> np.ndarray:

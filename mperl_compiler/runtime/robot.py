@@ -429,7 +429,9 @@ class RobotBase:
         steps = count
         kin = self._kin
         act = kin.actuated
-        period = np.where(kin.periodic[act], (kin.hi - kin.lo)[act], 0.0)
+        # The short way only across the ends of a range of one turn (3π is not π).
+        span = (kin.hi - kin.lo)[act]
+        period = np.where(kin.periodic[act] & (span <= 2 * math.pi + 1e-9), 2 * math.pi, 0.0)
         threshold = float(self.MODEL.get("singularity_threshold", 1e-3))
         max_depth = 6  # bisections of one step: 64 times finer before a jump is refused
         growth = 4.0  # how much the joint rate may grow from one step to the next

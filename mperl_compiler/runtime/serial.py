@@ -44,7 +44,11 @@ TWO_PI = 2.0 * math.pi
 _SOLVE = getattr(getattr(np.linalg, "_umath_linalg", None), "solve1", None) or np.linalg.solve
 SERIAL_MAX_STEP = 1.0  # largest change of one joint in one step (rad, or m per unit reach)
 SERIAL_ITERATIONS = 40  # iterations of one start before it is given up
-NEAR_STARTS = 3  # extra starts looking for a nearer solution
+SERIAL_MU = 0.1  # the damping per squared error at the start of a descent
+STALL = 0.3  # a start whose error does not fall below this share in 10 iterations stops
+NEAR_STARTS = 8  # starts of one round looking for a nearer solution
+AVOID = 0.5  # table starts this near a known solution (joint space) are in its basin
+NEAR_ROUNDS = 3  # rounds of them (each in the ball the best solution so far bounds)
 NEAR_SLIDES = 4  # steps of a redundant arm's slide towards the start
 TABLE_SIZE = 4096  # sample configurations whose poses give starts near a target
 TABLE_STARTS = 12  # of them, the starts tried for one target (nearest pose first)
@@ -85,6 +89,7 @@ class SerialArm:
         self._hi = np.where(kin.periodic[self.joints], np.inf, hi)
         self._bounded = [None if t else (a, b) for t, a, b in zip(self.turns, self.lo, self.hi)]
         self._eye = {3: np.eye(3), 6: np.eye(6)}
+        self._turns = np.asarray(self.turns, dtype=bool)
         self.fast = frame.fast or self._chain
         self._consts = [np.asarray(m, dtype=float)[:3].tolist() for m in frame.consts]
         self._ops = frame.ops
@@ -230,14 +235,14 @@ class SerialArm:
         e = error(p, R, target)
         cost = sum([v * v for v in e])
         err = max(map(abs, e))
-        mu, floor = 1.0, self.floor
+        mu, floor = SERIAL_MU, self.floor
         longest = SERIAL_MAX_STEP * self.reach
         checkpoint = err
         for it in range(iterations):
             if err < tol:
                 return q, err, True, cost
-            if it and not it % 8 and not patient:  # stalled (a minimum, no solution): give up
-                if err > 0.1 * checkpoint:
+            if it and not it % 10 and not patient:  # stalled (a minimum, no solution): give up
+                if err > STALL * checkpoint:
                     break
                 checkpoint = err
             JT = array(cols)[:, 1 : rows + 1]
@@ -344,9 +349,11 @@ class SerialArm:
             )
         return self._samples
 
-    def _starts(self, target: np.ndarray, count: int) -> np.ndarray:
+    def _starts(self, target: np.ndarray, count: int, near=None, radius: float = 0.0, avoid=()):
         """The ``count`` samples whose poses are nearest ``target`` (position, plus the
-        turn between the orientations weighed by the reach squared), nearest first."""
+        turn between the orientations weighed by the reach squared), nearest first; with
+        ``near`` (joint values), only samples less than ``radius`` from it, and none within
+        ``AVOID`` of the solutions in ``avoid`` (their basins are known)."""
         Q, P, R = self._table()
         if target.shape == (3,):
             score = ((P - target) ** 2).sum(1)
@@ -354,8 +361,15 @@ class SerialArm:
             score = ((P - target[:3, 3]) ** 2).sum(1)
             # 3 - trace(Rtᵀ R): 4 sin²(θ/2) ≈ θ² for the angle θ between them
             score += (3.0 - R @ target[:3, :3].ravel()) * self.reach**2
+        if near is not None:  # full-turn joints: each sample's value nearest ``near``
+            Q = np.where(self._turns, near + np.remainder(Q - near + math.pi, TWO_PI) - math.pi, Q)
+            score[((Q - near) ** 2).sum(1) >= radius * radius] = np.inf
+            for a in avoid:
+                score[((Q - a) ** 2).sum(1) < AVOID * AVOID] = np.inf
+        count = min(count, len(score) - 1)
         best = np.argpartition(score, count)[:count]
-        return Q[best[np.argsort(score[best])]]
+        best = best[np.argsort(score[best])]
+        return Q[best[np.isfinite(score[best])]]
 
     def solve(self, x0: np.ndarray, target: np.ndarray, restarts: int = 30):
         """``(x, err, ok)``: the solution nearest ``x0`` found (see the module docstring);
@@ -385,38 +399,50 @@ class SerialArm:
             x = np.array(self.wrap(q, start))
             return x, kin.miss(x, target, err), False
         if restarts > 0:
-            found = self.nearer(start, found, t, tol, table)
+            found = self.nearer(start, found, target, t, tol)
         p, R, _ = self.fast(found)
         err = max(abs(v) for v in self._error(p, R, t))
         return np.array(found), err, err < tol * 10
 
-    def nearer(self, start, q, t, tol, table):
+    def nearer(self, start, q, target, t, tol):
         """``q`` or a nearer solution (module docstring): from the start mirrored away from
-        ``q`` and from the table's starts nearest the target that lie nearer the start than
-        ``q``; then, for a redundant arm, along its self-motion."""
+        ``q``, and in rounds from the table's samples inside the ball about the start that
+        the best solution so far bounds, nearest the target's pose first (each nearer
+        solution shrinks the ball); then, for a redundant arm, along its self-motion."""
         gap = self.distance(start, q)
         if gap <= 0.5:  # (``NEAR``) small moves, the everyday case, pay nothing
             return q
-        starts = [[2.0 * s - v for s, v in zip(start, q)]]
         x0 = np.array([start[j] for j in self.joints])
-        for seed in table:
-            if len(starts) > NEAR_STARTS:
+        known = [np.array([q[j] for j in self.joints])]
+        tried: set[bytes] = set()
+        starts = [np.array([2.0 * start[j] - q[j] for j in self.joints])]
+        for _round in range(NEAR_ROUNDS):
+            # A nearer solution lies in the ball of radius ``gap`` about the start: the
+            # samples in it whose poses are nearest the target start in its basins.
+            for seed in self._starts(target, NEAR_STARTS + len(tried), x0, gap, known):
+                if len(starts) >= NEAR_STARTS + (not tried):
+                    break
+                if seed.tobytes() not in tried:
+                    tried.add(seed.tobytes())
+                    starts.append(seed)
+            if not starts:
                 break
-            if float(np.linalg.norm(seed - x0)) < gap:
+            improved = False
+            for seed in starts:
                 s = list(start)
                 for i, j in enumerate(self.joints):
-                    s[j] = float(seed[i])
-                starts.append(s)
-        for s in starts:
-            for i, j in enumerate(self.joints):
-                if not self.turns[i]:
-                    s[j] = min(max(s[j], self.lo[i]), self.hi[i])
-            y, _, ok, _ = self.descend(s, t, tol)
-            if ok:
-                y = self.wrap(y, start)
-                d = self.distance(start, y)
-                if d < gap - 1e-9:
-                    q, gap = y, d
+                    v = float(seed[i])
+                    s[j] = v if self.turns[i] else min(max(v, self.lo[i]), self.hi[i])
+                y, _, ok, _ = self.descend(s, t, tol)
+                if ok:
+                    y = self.wrap(y, start)
+                    d = self.distance(start, y)
+                    known.append(np.array([y[j] for j in self.joints]))
+                    if d < gap - 1e-9:
+                        q, gap, improved = y, d, True
+            starts = []
+            if not improved and _round:
+                break
         rows = 3 if t[3] is None else 6
         if self.n > rows:
             q, gap = self._slide(start, q, gap, t, tol, rows)
