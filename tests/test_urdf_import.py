@@ -242,3 +242,31 @@ def test_command_line(tmp_path):
     assert result.returncode == 1 and "no link 'c'" in result.stderr
     result = subprocess.run(run + [str(good)], capture_output=True, text=True)
     assert result.returncode == 2
+
+
+@pytest.mark.skipif(ERD is None, reason="example-robot-data is not installed")
+@pytest.mark.parametrize("arm", ["panda", "kinova", "xarm7", "z1", "romeo_arm"])
+def test_real_arm_inverse_of_random_reachable_poses(arm, tmp_path):
+    """``inverse()`` of 100 poses made by forward kinematics of random configurations inside
+    the limits (so each is reachable), from a fresh ``Robot()``: every answer inside the
+    limits, its pose (by pinocchio, not by our own FK) within 1e-9 of the target."""
+    relative, tip = ARMS[arm]
+    path = ERD / relative
+    imported, module = compile_imported(path, tip, tmp_path)
+    robot = module.Robot()
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    by_parameter = {v: k for k, v in imported.parameters.items()}
+    rng = np.random.default_rng(5)
+    solved = 0
+    for _ in range(100):
+        values = {p: float(rng.uniform(*robot.limits[p])) for p in robot.actuators}
+        target = robot.forward(values)
+        try:
+            q = robot.inverse(target)
+        except module.Unreachable:
+            continue
+        assert all(robot.limits[p][0] <= v <= robot.limits[p][1] for p, v in q.items())
+        T = pinocchio_pose(model, data, imported, {by_parameter[p]: v for p, v in q.items()})
+        solved += float(np.abs(T - target).max()) <= 1e-9
+    assert solved >= 99, solved

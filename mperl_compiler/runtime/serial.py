@@ -45,13 +45,14 @@ _SOLVE = getattr(getattr(np.linalg, "_umath_linalg", None), "solve1", None) or n
 SERIAL_MAX_STEP = 1.0  # largest change of one joint in one step (rad, or m per unit reach)
 SERIAL_ITERATIONS = 40  # iterations of one start before it is given up
 SERIAL_MU = 0.1  # the damping per squared error at the start of a descent
-STALL = 0.3  # a start whose error does not fall below this share in 10 iterations stops
-NEAR_STARTS = 8  # starts of one round looking for a nearer solution
+STALL = 0.1  # a start whose error does not fall below this share in 10 iterations stops
+NEAR_STARTS = 4  # starts of one round looking for a nearer solution
+SPREAD = 8  # the starts are spread out among this many times as many nearest samples
 AVOID = 0.5  # table starts this near a known solution (joint space) are in its basin
-NEAR_ROUNDS = 3  # rounds of them (each in the ball the best solution so far bounds)
+NEAR_ROUNDS = 2  # rounds of them (each in the ball the best solution so far bounds)
 NEAR_SLIDES = 4  # steps of a redundant arm's slide towards the start
 TABLE_SIZE = 4096  # sample configurations whose poses give starts near a target
-TABLE_STARTS = 12  # of them, the starts tried for one target (nearest pose first)
+TABLE_STARTS = 16  # of them, the starts tried for one target (nearest pose first)
 
 
 def _halton(count: int, dims: int) -> np.ndarray:
@@ -366,10 +367,18 @@ class SerialArm:
             score[((Q - near) ** 2).sum(1) >= radius * radius] = np.inf
             for a in avoid:
                 score[((Q - a) ** 2).sum(1) < AVOID * AVOID] = np.inf
-        count = min(count, len(score) - 1)
-        best = np.argpartition(score, count)[:count]
+        pool = min(SPREAD * count, len(score) - 1)
+        best = np.argpartition(score, pool)[:pool]
         best = best[np.argsort(score[best])]
-        return Q[best[np.isfinite(score[best])]]
+        best = best[np.isfinite(score[best])]
+        # Spread out: a sample within ``AVOID`` of one taken is most likely in its basin.
+        taken: list[np.ndarray] = []
+        for k in best:
+            if all(float(((Q[k] - a) ** 2).sum()) >= AVOID * AVOID for a in taken):
+                taken.append(Q[k])
+                if len(taken) == count:
+                    break
+        return np.array(taken).reshape(-1, self.n)
 
     def solve(self, x0: np.ndarray, target: np.ndarray, restarts: int = 30):
         """``(x, err, ok)``: the solution nearest ``x0`` found (see the module docstring);
@@ -381,7 +390,8 @@ class SerialArm:
         best_miss = (math.inf, start)
         found = None
         table = self._starts(target, TABLE_STARTS) if restarts > 0 else ()
-        for attempt in range(restarts + 1):
+        # (at least the table and the seeds: an arm's basins are many, and cheap to try)
+        for attempt in range(max(restarts, len(table) + len(self.seeds)) + 1 if restarts else 1):
             q0 = list(start)
             if attempt:
                 k = attempt - 1
@@ -450,8 +460,9 @@ class SerialArm:
 
     def _slide(self, start, q, gap, t, tol, rows):
         """A redundant arm's solution moved along its self-motion towards ``start``: the
-        difference projected on the Jacobian's null space, polished back onto the target,
-        kept while it comes nearer."""
+        difference projected on the Jacobian's null space (the whole of it, else a half or
+        a quarter: the self-motion is curved), polished back onto the target, kept while
+        it comes nearer."""
         for _ in range(NEAR_SLIDES):
             _, _, cols = self.fast(q)
             JT = np.array(cols)[:, 1 : rows + 1]
@@ -461,21 +472,21 @@ class SerialArm:
                     z[k] = math.remainder(z[k], TWO_PI)
             A = JT.T @ JT
             A.flat[:: rows + 1] += self.floor
-            dz = z - JT @ _SOLVE(A, JT.T @ z)
-            trial = list(q)
-            for k, j in enumerate(self.joints):
-                v = q[j] + float(dz[k])
-                if not self.turns[k]:
-                    v = min(max(v, self.lo[k]), self.hi[k])
-                trial[j] = v
-            y, _, ok, _ = self.descend(trial, t, tol, iterations=10)
-            if not ok:
-                break
-            y = self.wrap(y, start)
-            d = self.distance(start, y)
-            if d > gap - 1e-6:
-                if d < gap:
-                    q, gap = y, d
-                break
-            q, gap = y, d
+            dz = (z - JT @ _SOLVE(A, JT.T @ z)).tolist()
+            for share in (1.0, 0.5, 0.25):
+                trial = list(q)
+                for k, j in enumerate(self.joints):
+                    v = q[j] + share * dz[k]
+                    if not self.turns[k]:
+                        v = min(max(v, self.lo[k]), self.hi[k])
+                    trial[j] = v
+                y, _, ok, _ = self.descend(trial, t, tol, iterations=10)
+                if ok:
+                    y = self.wrap(y, start)
+                    d = self.distance(start, y)
+                    if d < gap - 1e-6:
+                        q, gap = y, d
+                        break
+            else:
+                break  # no share of the slide comes nearer: a nearest point of the motion
         return q, gap
