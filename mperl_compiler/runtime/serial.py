@@ -372,13 +372,15 @@ class SerialArm:
         best = best[np.argsort(score[best])]
         best = best[np.isfinite(score[best])]
         # Spread out: a sample within ``AVOID`` of one taken is most likely in its basin.
-        taken: list[np.ndarray] = []
-        for k in best:
-            if all(float(((Q[k] - a) ** 2).sum()) >= AVOID * AVOID for a in taken):
-                taken.append(Q[k])
+        C = Q[best]
+        close = (((C[:, None, :] - C[None, :, :]) ** 2).sum(2) < AVOID * AVOID).tolist()
+        taken: list[int] = []
+        for k in range(len(best)):
+            if not any(close[k][i] for i in taken):
+                taken.append(k)
                 if len(taken) == count:
                     break
-        return np.array(taken).reshape(-1, self.n)
+        return C[taken]
 
     def solve(self, x0: np.ndarray, target: np.ndarray, restarts: int = 30):
         """``(x, err, ok)``: the solution nearest ``x0`` found (see the module docstring);
@@ -451,7 +453,7 @@ class SerialArm:
                     if d < gap - 1e-9:
                         q, gap, improved = y, d, True
             starts = []
-            if not improved and _round:
+            if not improved and _round:  # a third round only where the second came nearer
                 break
         rows = 3 if t[3] is None else 6
         if self.n > rows:
