@@ -21,6 +21,7 @@ RUNTIME_MODULES = (
     "core.py",
     "legs.py",
     "analytic6r.py",
+    "serial.py",
     "statics.py",
     "hardware.py",
     "bus.py",
