@@ -178,7 +178,7 @@ def fast_header(stem: str, tmp: Path) -> Path:
 
     header = re.sub(r"(\.max_speed = )(\d+)", faster, header)
     header = re.sub(r"(\.max_accel = )(\d+)", faster, header)
-    path = tmp / f"{stem}_nodes.h"
+    path = tmp / f"{stem}_fast_nodes.h"  # its own build folder, not the normal header's
     path.write_text(header)
     return path
 
