@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from .graph.ir import is_anchor
+from .graph.ir import induced, is_anchor
 from .graph.passes import meetings
 from .ir import Op
 from .model.build import KinematicModel, _op_matrix
@@ -120,7 +120,7 @@ def grubler_kutzbach(
             u.add_edge(a2, b)
     loops = u.number_of_edges() - u.number_of_nodes() + nx.number_connected_components(u)
     freedoms = sum(1 for p in model.variables if p.role != "measured" and ".meet" not in p.name)
-    for m in meetings(g.subgraph(robot | {a for a in g if is_anchor(g, a)})):
+    for m in meetings(induced(g, robot | {a for a in g if is_anchor(g, a)})):
         per = AGREEMENT_FREEDOMS.get(m.agreement)
         if per is None:  # generic: the joint's own freedoms between the arrivals
             component = g.nodes[m.vertex]["component"]

@@ -19,7 +19,7 @@ from .cables import CableStatics, cable_actuators, statics_at
 from .cables import owner as cable_owner
 from .cables import summary_line as cable_summary
 from .diagnostics import SourceError, Span
-from .graph.ir import build_graph
+from .graph.ir import build_graph, induced
 from .graph.passes import (
     Segment,
     beyond_end_effector,
@@ -98,7 +98,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     robot_vertices = set(model.components) | {v for v in g if "anchor" in g.nodes[v]}
     # One copy, not a networkx view: every lookup on a view filters, which cost seconds on a
     # 1,000-joint chain.
-    robot_graph = g.subgraph(robot_vertices).copy()
+    robot_graph = induced(g, robot_vertices)
     collapsed, segments = collapse_chains(robot_graph, keep={model.end_effector_component})
     cover = path_cover(robot_graph)
     unused = [name for name in program.components if name not in robot_vertices]
@@ -195,7 +195,8 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
             tuple(np.round(a, 6)),
         )
 
-    home = max(candidates, key=preference)
+    # (One candidate needs no ranking: its distance to a singularity costs a frame evaluation.)
+    home = candidates[0] if len(candidates) == 1 else max(candidates, key=preference)
     runtime["home"] = home.tolist()
     warning = _check_mobility(program, mobility, options)
     if warning is not None:

@@ -35,6 +35,19 @@ def build_graph(program: Program) -> nx.MultiDiGraph:
     return g
 
 
+def induced(g: nx.MultiDiGraph, nodes) -> nx.MultiDiGraph:
+    """The subgraph of ``g`` on ``nodes`` as a graph of its own (attributes shared, as a view
+    shares them), built from ``g``'s own adjacency: copying ``g.subgraph(nodes)`` filters
+    every lookup and cost a second for a 1,000-joint chain."""
+    keep = set(nodes)
+    out = nx.MultiDiGraph()
+    out.add_nodes_from((v, g.nodes[v]) for v in g.nodes if v in keep)
+    out.add_edges_from(
+        (u, v, k, d) for u, v, k, d in g.edges(keys=True, data=True) if u in keep and v in keep
+    )
+    return out
+
+
 def is_anchor(g: nx.MultiDiGraph, v: str) -> bool:
     return "anchor" in g.nodes[v]
 

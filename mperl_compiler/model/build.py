@@ -16,7 +16,7 @@ import networkx as nx
 import numpy as np
 
 from ..diagnostics import SourceError, Span
-from ..graph.ir import all_in_edges_ordered, is_anchor
+from ..graph.ir import all_in_edges_ordered, induced, is_anchor
 from ..graph.passes import Meeting, meetings
 from ..ir import Component, Op, Param, Program
 from ..runtime.core import pose_matrix
@@ -86,7 +86,7 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     ee = _end_effector(program, g)
     # The robot is what is connected to the end effector; the rest is not part of it.
     robot = nx.node_connected_component(g.to_undirected(as_view=True), ee)
-    sub = g.subgraph(robot).copy()  # a copy: lookups on a view are slow
+    sub = induced(g, robot)  # a graph of its own: lookups on a view are slow
     order = [c for c in program.components if c in robot]
     incoming = all_in_edges_ordered(sub)  # once: a lookup per vertex on the view is slow
 
