@@ -21,7 +21,6 @@ from ..diagnostics import SourceError, SourceErrors, Span
 from ..limits import MAX_STATEMENT_TOKENS, MAX_TOKENS
 from ..resources import data_text
 from . import ast
-from .fastparse import GiveUp, parse_statement
 
 OPEN = {"(": ")", "[": "]", "{": "}"}
 CLOSE = set(OPEN.values())
@@ -53,7 +52,9 @@ class _Brackets(PostLex):
 
 @lru_cache(maxsize=1)
 def parser() -> Lark:
-    """The LALR parser for the grammar (built once per process)."""
+    """The LALR parser for the grammar, built once per process; lark keeps the built tables
+    in a cache file (keyed by the grammar's hash) so a new process loads them in ~20 ms
+    instead of building them in ~250 ms."""
     return Lark(
         grammar_text(),
         parser="lalr",
@@ -61,6 +62,7 @@ def parser() -> Lark:
         postlex=_Brackets(),
         propagate_positions=True,
         maybe_placeholders=True,
+        cache=True,
     )
 
 
@@ -459,14 +461,6 @@ def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
     chunk = text[piece.start : piece.end]
     if chunk.isspace():  # a blank line (a tenth of the time of the tokenizer)
         return []
-    try:  # the fast parser for what it accepts; lark for the rest, and for every error
-        return parse_statement(chunk, piece.line, piece.start)
-    except GiveUp:
-        pass
-    return _parse_piece_lark(chunk, text, piece)
-
-
-def _parse_piece_lark(chunk: str, text: str, piece: Piece) -> list[ast.Statement]:
     try:
         tree = parser().parse(chunk + "\n")
         module = _Builder(piece.line - 1, piece.start).transform(tree)
