@@ -206,3 +206,18 @@ def test_bare_hinge_bolt_spans_its_stack():
     elbow = next(item for item, users in bolts.items() if "R1" in users.split())
     length = int(elbow.split("x")[1].split()[0])
     assert 20 <= length <= 40  # two 10 mm beams with a gap, and a nut
+
+
+def test_the_build_warns_interpenetrating_parts():
+    """Where parts still interpenetrate, the build says which (the largest by name, the
+    rest counted), at the first part's component."""
+    from mperl_compiler.backends.meshes import MAX_PAIRS_WARNED
+
+    _, _, files = _meshes("arm6")
+    pairs = interpenetrations(files.placed)
+    assert len(pairs) > MAX_PAIRS_WARNED
+    said = [w for w in files.warnings if "interpenetrate at home" in w]
+    assert len(said) == MAX_PAIRS_WARNED + 1
+    a, b, _ = pairs[0]
+    assert said[0].startswith(f"{a}: parts '{a}' and '{b}'")
+    assert f"and {len(pairs) - MAX_PAIRS_WARNED} more pairs" in said[-1]

@@ -63,6 +63,7 @@ from .parts import dimensions as dim
 from .parts.stack import PIN_BOLT, fuse_platforms, pin_lengths, shifted, stack
 
 DEFAULT_CLEARANCE = 0.3  # mm between parts that move against each other (Settings)
+MAX_PAIRS_WARNED = 5  # interpenetrating pairs warned one by one; the rest in one line
 
 # The STL files' unit: how many of it a millimetre is.
 STL_UNITS = {"mm": 1.0, "cm": 0.1, "m": 0.001}
@@ -178,12 +179,18 @@ def emit_meshes(
 
     # Parts that would not go together: one warning per pair, at the first's component.
     if options.get("interference", True):
-        for a, b, volume in interpenetrations(out.placed):
+        pairs = interpenetrations(out.placed)
+        for a, b, volume in pairs[:MAX_PAIRS_WARNED]:  # the largest; the rest counted
             who = a[: -len(".base")] if a.endswith(".base") else a
             out.warnings.append(
                 f"{who}: parts '{a}' and '{b}' interpenetrate at home ({volume:.0f} mm³ in"
                 " common): the printed robot would not go together; raise the scale"
                 " (Settings(scale=...)) or move the anchors apart (docs/hardware.md)"
+            )
+        if len(pairs) > MAX_PAIRS_WARNED:
+            out.warnings.append(
+                f"{pairs[MAX_PAIRS_WARNED][0]}: and {len(pairs) - MAX_PAIRS_WARNED} more pairs"
+                f" of parts interpenetrate at home ({len(pairs)} in all)"
             )
     v, t = _concatenate(assembly)
     out[f"{module}_assembly.stl"] = stl_bytes(v * per_mm, t, f"{module} assembly ({units})")
