@@ -48,7 +48,7 @@ def _frames_and_masses(analysis, options: dict):
     body at its centre of mass in the frame it moves with, the bought parts of a component
     at its first body's centre (its housing or bar)."""
     from .backends.mesh_bridge import _check_sizes, part_specs
-    from .backends.parts import PartContext, as_matrix, build_part, load_geometry, local_out
+    from .backends.parts import PartContext
     from .backends.parts import dimensions as dim
 
     model = analysis.model
@@ -69,33 +69,65 @@ def _frames_and_masses(analysis, options: dict):
         return index[(name, end)]
 
     rows: list[list[float]] = []
+    # Legs of a parallel robot are the same part many times: their solids (not their
+    # placements, which follow the home pose) are weighed once.  Building a part is cheap
+    # (manifold3d is lazy); turning it into triangles is what costs.
+    weighed: dict[tuple, tuple[float, np.ndarray, float]] = {}
     for spec in parts:
-        part = build_part(spec, PartContext(scale=scale, motor=_motor(spec, options)))
-        if spec.geometry:
-            body = load_geometry(spec.geometry, None, spec.name)
-            part = type(part)([body], dict(part.hardware) if part else {}, [])
-        if part is None:
-            continue
-        out_mm = as_matrix(local_out(spec)).copy()
-        out_mm[:3, 3] *= mm
-        to_out = np.linalg.inv(out_mm)
-        bought = sum(hardware.item_mass(item) * n for item, n in part.hardware.items())
-        if not part.bodies:  # a bare hinge: its bolt at the joint
-            rows.append([frame_of(spec.name, "in"), 0.0, 0.0, 0.0, bought])
-        for k, body in enumerate(part.bodies):
-            volume, centre, area = mass_properties(body.solid)
-            kg = printed_mass(volume, area, infill) + (bought if k == 0 else 0.0)
-            at = body.placement @ np.append(centre, 1.0)  # mm, in the input frame at home
-            if body.frame == "out":
-                ends = [("out", to_out @ at, kg)]
-            elif body.frame == "span":  # a two-force rod: half its weight at either end
-                origin = np.array([0.0, 0.0, 0.0, 1.0])
-                ends = [("in", origin, kg / 2), ("out", origin, kg / 2)]
-            else:
-                ends = [("in", at, kg)]
-            for end, point, share in ends:
-                rows.append([frame_of(spec.name, end), *(point[:3] / mm), share])
+        motor = _motor(spec, options)
+        key = (
+            spec.kind,
+            tuple(sorted(spec.statics.items())),
+            tuple(sorted(spec.bounds.items())),
+            # a slide's rail spans its travel and home: its solid depends on home
+            tuple(sorted(spec.dynamics.items())) if spec.kind == "Prismatic" else (),
+            spec.flag,
+            spec.axis,
+            spec.geometry,
+            spec.anchored,
+            bool(spec.before),
+            motor.name,
+        )
+        for end, point, kg in _weigh(
+            spec, PartContext(scale=scale, motor=motor), infill, weighed, key
+        ):
+            rows.append([frame_of(spec.name, end), *(point[:3] / mm), kg])
     return runtime_frames(model, analysis.statics, frame_defs), rows
+
+
+def _weigh(spec, ctx, infill: float, weighed: dict, key: tuple) -> list:
+    """A component's masses: (frame end, centre in that frame in mm, kg) per body, its
+    bought parts with its first body (at the joint where it has none); ``weighed`` holds
+    the mass properties of solids already weighed, by ``key`` and body."""
+    from .backends.parts import as_matrix, build_part, load_geometry, local_out
+
+    part = build_part(spec, ctx)
+    if spec.geometry:
+        body = load_geometry(spec.geometry, None, spec.name)
+        part = type(part)([body], dict(part.hardware) if part else {}, [])
+    if part is None:
+        return []
+    out_mm = as_matrix(local_out(spec)).copy()
+    out_mm[:3, 3] *= ctx.mm
+    to_out = np.linalg.inv(out_mm)
+    bought = sum(hardware.item_mass(item) * n for item, n in part.hardware.items())
+    origin = np.array([0.0, 0.0, 0.0, 1.0])
+    found: list[tuple[str, np.ndarray, float]] = []
+    if not part.bodies:  # a bare hinge: its bolt at the joint
+        found.append(("in", origin, bought))
+    for k, body in enumerate(part.bodies):
+        if (key, k) not in weighed:
+            weighed[(key, k)] = mass_properties(body.solid)
+        volume, centre, area = weighed[(key, k)]
+        kg = printed_mass(volume, area, infill) + (bought if k == 0 else 0.0)
+        at = body.placement @ np.append(centre, 1.0)  # mm, in the input frame at home
+        if body.frame == "out":
+            found.append(("out", to_out @ at, kg))
+        elif body.frame == "span":  # a two-force rod: half its weight at either end
+            found += [("in", origin, kg / 2), ("out", origin, kg / 2)]
+        else:
+            found.append(("in", at, kg))
+    return found
 
 
 def _motor(spec, options: dict):
