@@ -32,6 +32,7 @@ from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model
 from .model.closed_form import crank_legs, distance_legs, point_legs
+from .model.frames import component_frames
 from .model.plan import ik_plan
 from .nodes import Node, node_table
 from .runtime.core import Kinematics, pose_matrix
@@ -145,6 +146,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     model.plan = ik_plan(model)
     runtime = runtime_model(model, statics)
     runtime["tools"] = tools
+    runtime["component_frames"] = component_frames(model, statics)  # for robot.frames()
     legs = distance_legs(runtime)
     if legs is not None:
         runtime["legs"] = legs
@@ -419,8 +421,8 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
     out_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, bytes | str] = {}
     files.update(controller.emit(analysis, VERSION))
-    files.update(report.emit(analysis, options))
     files.update(_optional_backends(analysis, options))
+    files.update(report.emit(analysis, options))  # after the meshes: it lists their placements
     files.update(_picture(analysis))
     for rel, content in files.items():
         path = out_dir / rel

@@ -89,6 +89,36 @@ def _check_sizes(analysis, parts, options: dict) -> None:
             )
 
 
+def home_frames(analysis) -> dict[str, np.ndarray]:
+    """Every component frame's world pose at home (``model/frames.py`` names them)."""
+    from ..runtime.core import KinematicFrame
+
+    n, X = len(analysis.home), np.asarray(analysis.home, dtype=float)[None, :]
+    return {
+        f["name"]: KinematicFrame(f, n).evaluate(X, jacobian=False)[0][0]
+        for f in analysis.runtime["component_frames"]
+    }
+
+
+def placements(analysis, written, options: dict) -> list[dict]:
+    """``<module>.json``'s ``"parts"``: per STL its frame and the 4x4 from STL units to that
+    frame in model metres (the inverse of the print scale included)."""
+    from .parts import dimensions as dim
+
+    scale = options.get("scale") or dim.DEFAULT_SCALE
+    to_metres = np.diag([1.0 / (1000.0 * float(scale))] * 3 + [1.0])
+    frames = home_frames(analysis)
+    out = []
+    for p in written:
+        frame = p.component + {"": "", "out": ":out"}.get(p.moves_with, f":{p.moves_with}")
+        if frame not in frames:  # a piece of a kind without that stage: its output frame
+            frame = f"{p.component}:out"
+        M = np.linalg.inv(frames[frame]) @ to_metres @ p.stl_to_world
+        M[3] = (0.0, 0.0, 0.0, 1.0)
+        out.append({"stl": p.stl, "frame": frame, "mesh_to_frame": np.round(M, 12).tolist()})
+    return out
+
+
 def emit(analysis, options: dict) -> dict[str, bytes]:
     from .meshes import emit_meshes
 
@@ -103,6 +133,7 @@ def emit(analysis, options: dict) -> dict[str, bytes]:
                     e.span = analysis.program.components[part.name].span
                     break
         raise
+    analysis.parts = placements(analysis, files.placements, options)
     # Warnings name their component first ("Arm2.B0: part ... is bigger than the bed"): point
     # them at the component's line.
     for text in files.warnings:

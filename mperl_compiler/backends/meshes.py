@@ -35,6 +35,7 @@ import math
 import os
 import re
 import struct
+from dataclasses import dataclass
 
 import numpy as np
 from manifold3d import Manifold
@@ -69,6 +70,9 @@ class MeshFiles(dict):
         self.warnings: list[str] = []
         self.oversize: list[str] = []  # the warnings about parts bigger than the bed
         self._folded: set[str] = set()  # the part paths written, case-folded
+        # Where each STL goes (see ``Placement``): one per single-body part, one per piece of
+        # a part of several pieces (``meshes/pieces/``), one per base plate.
+        self.placements: list[Placement] = []
 
     def part_path(self, name: str) -> str:
         """``meshes/<name>.stl``, made unique where only letter case tells it from one
@@ -80,6 +84,18 @@ class MeshFiles(dict):
             path = f"meshes/{stem}_{n}.stl"
         self._folded.add(path.casefold())
         return path
+
+
+@dataclass(frozen=True)
+class Placement:
+    """An STL file written and where it goes: ``stl_to_world`` maps its coordinates (STL
+    units) to world millimetres at home; the piece moves with ``component``'s frame
+    ``moves_with`` (see :class:`~.parts.Body`)."""
+
+    stl: str
+    component: str
+    moves_with: str
+    stl_to_world: np.ndarray
 
 
 def emit_meshes(
@@ -182,12 +198,22 @@ def _emit_part(
         )
         out.warnings.append(message)
         out.oversize.append(message)
-    out[out.part_path(name)] = stl_bytes(v * per_mm, t, name)
+    path = out.part_path(name)
+    out[path] = stl_bytes(v * per_mm, t, name)
     world_mm = to_mm(world, ctx.mm)
-    for body in part.bodies:
+    unit = np.diag([1 / per_mm, 1 / per_mm, 1 / per_mm, 1.0])  # STL units -> mm
+    for k, (body, shown) in enumerate(zip(part.bodies, laid)):
         pv, pt = triangles(body.solid)
         pose = world_mm @ body.placement
         assembly.append((pv @ pose[:3, :3].T + pose[:3, 3], pt))
+        if len(part.bodies) == 1:  # the printable file itself, laid out on the bed
+            shift = np.eye(4)
+            shift[:3, 3] = np.subtract(body.solid.bounding_box()[:3], shown.bounding_box()[:3])
+            out.placements.append(Placement(path, component, body.moves_with, pose @ shift @ unit))
+        else:  # pieces that move apart: each its own file, as it prints
+            piece = f"meshes/pieces/{path[len('meshes/') : -len('.stl')]}.{k}.stl"
+            out[piece] = stl_bytes(pv * per_mm, pt, f"{name} piece {k}")
+            out.placements.append(Placement(piece, component, body.moves_with, pose @ unit))
 
 
 def layout(solids: list[Manifold], bed_x: float) -> list[Manifold]:

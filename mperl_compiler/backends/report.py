@@ -94,6 +94,9 @@ def report_dict(analysis) -> dict:
             out["cables"]["workspace"] = analysis.cable_workspace
     if analysis.synthesis:
         out["synthesis"] = {"values": analysis.synthesis, "note": analysis.synthesis_note}
+    parts = getattr(analysis, "parts", None)  # set by the mesh backend (build only)
+    if parts is not None:
+        out["parts"] = parts
     smap = getattr(analysis, "singularity_map", None)
     if smap is not None:
         out["singularity_map"] = smap

@@ -20,6 +20,7 @@ from .bus import OUT_OF_LIMITS, NodeError
 from .core import (
     ArgumentError,
     AssemblyError,
+    KinematicFrame,
     Kinematics,
     LimitError,
     ParameterError,
@@ -397,6 +398,21 @@ class RobotBase:
     def min_singular_value(self, values: Mapping[str, float] | None = None) -> float:
         """Distance to a singularity: 0 at any singularity, serial or parallel."""
         return self._kin.min_singular_value(self._configuration(values))
+
+    def frames(self, q: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+        """``{frame name: 4x4 world pose}`` of every component's frames at actuator values
+        ``q`` (the current configuration by default; passive joints solved as ``forward``
+        does): ``C`` its input frame, ``C:out`` its output frame, and ``C:<param>`` where a
+        piece turns with some of its joints (a Universal's cross: ``C:yaw``). The printed
+        parts of ``<module>.json``'s ``"parts"`` are placed in these frames."""
+        x = self._configuration(q)
+        frames = getattr(self, "_component_frames", None)
+        if frames is None:  # built on first use: most scripts never ask
+            n = self._kin.n
+            frames = [KinematicFrame(f, n) for f in self.MODEL.get("component_frames", ())]
+            self._component_frames = frames
+        X = x[None, :]
+        return {f.name: f.evaluate(X, jacobian=False)[0][0] for f in frames}
 
     # ------------------------------------------------------------------ motion
     def trajectory(self, waypoints: Iterable, steps: int = 50) -> list[dict[str, float]]:

@@ -61,10 +61,14 @@ class PartContext:
 @dataclass
 class Body:
     """One printed piece: ``solid`` in its print frame, ``placement`` in the component's
-    input frame (mm)."""
+    input frame (mm) at home; ``moves_with``: the frame it is fixed to when the joints move
+    -- ``""`` the input frame, ``"out"`` the output frame, or a dynamic parameter's local
+    name (the input frame turned by the component's ops up to that one; see
+    ``model/frames.py``)."""
 
     solid: Manifold
     placement: Matrix = field(default_factory=lambda: np.eye(4))
+    moves_with: str = ""
 
 
 @dataclass

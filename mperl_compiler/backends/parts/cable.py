@@ -71,7 +71,7 @@ def cable_part(spec: PartSpec, ctx: PartContext) -> Part:
         union([eyelet(tab_bottom), box(-10, 3, -8, 8, tab_bottom, tab_bottom + 3)]),
         screw_holes(dim.M3, [(-6, 0)], tab_bottom, tab_bottom + 3),
     )
-    bodies.append(Body(tab, to_mm(local_out(spec), ctx.mm)))
+    bodies.append(Body(tab, to_mm(local_out(spec), ctx.mm), "out"))
 
     part = Part(bodies)
     _, hi = spec.bounds.get(

@@ -36,7 +36,7 @@ def parallelogram_part(spec: PartSpec, ctx: PartContext) -> Part:
         length = float(np.linalg.norm(local_out(spec)[:3, 3]))
     yaw, pitch = spec.dynamics.get("yaw", 0.0), spec.dynamics.get("pitch", 0.0)
     placement = rotation("z", yaw) @ rotation("y", pitch)
-    part = Part([Body(rods_solid(length * ctx.mm), placement)])
+    part = Part([Body(rods_solid(length * ctx.mm), placement, "pitch")])
     part.add(dim.ROD_END_BALL_STUD, 4)
     part.add(dim.PARALLEL_SPRING, 2)
     drive_hardware(part, ctx.motor, spec.flag, count=2)

@@ -110,7 +110,9 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
         ]
     if spec.flag == "sensed":  # the slide pot's knob rides in a slot under the carriage
         cut.append(box(-2, 2, -3, 3, z_axis - cz / 2 - 1, z_axis - cz / 2 + 6))
-    carriage_body = Body(subtract(carriage, cut), x_to(axis) @ translation(home * ctx.mm, 0, 0))
+    carriage_body = Body(
+        subtract(carriage, cut), x_to(axis) @ translation(home * ctx.mm, 0, 0), "out"
+    )
 
     part = Part([rail_body, carriage_body])
     rail_mm = round(x1 - x0)

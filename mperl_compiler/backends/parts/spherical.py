@@ -66,7 +66,7 @@ def spherical_part(spec: PartSpec, ctx: PartContext) -> Part:
     part = Part(
         [
             Body(socket_solid(), z_to("x")),
-            Body(ball_solid().rotate((180, 0, 0)), out @ z_to("x") @ flip),
+            Body(ball_solid().rotate((180, 0, 0)), out @ z_to("x") @ flip, "out"),
         ]
     )
     part.add(f"{dim.M3.name}x10 screw + nut", 6)

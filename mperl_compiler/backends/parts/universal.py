@@ -64,8 +64,8 @@ def universal_part(spec: PartSpec, ctx: PartContext) -> Part:
     part = Part(
         [
             Body(yoke_solid(), IN_YOKE),
-            Body(cross_solid(), rotation("z", yaw) @ CROSS),
-            Body(yoke_solid(), out @ OUT_YOKE),
+            Body(cross_solid(), rotation("z", yaw) @ CROSS, "yaw"),
+            Body(yoke_solid(), out @ OUT_YOKE, "out"),
         ]
     )
     part.add(f"{dim.M3.name}x20 screw + nut", 2)

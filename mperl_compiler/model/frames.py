@@ -1,0 +1,49 @@
+"""Every component's frames, as the controller's ``robot.frames()`` and the placements of the
+printed parts name them.
+
+A component ``C`` has
+
+- ``C``: its input frame (where its fixed piece sits: a Revolute's housing, a rail, a socket);
+- ``C:<param>``: its input frame moved by its own ops up to the first one of ``<param>``
+  (a Universal's cross turns with ``C:yaw``; a Parallelogram's rods with ``C:pitch``), one
+  for each dynamic parameter of a component with several moving stages;
+- ``C:out``: its output frame (a slide's carriage, a cable's far eyelet, a ball's stem).
+
+Measured parameters (a FlexBeam's bend) are not stages: they move nothing that is printed
+separately.
+"""
+
+from __future__ import annotations
+
+from .build import FrameDef, KinematicModel, runtime_frames
+
+
+def stage_names(model: KinematicModel, component: str) -> list[tuple[str, int]]:
+    """``[(frame name, number of the component's ops it includes)]``, input first."""
+    ops = model.component_ops[component]
+    roles = {p.name: p.role for p in model.variables}
+    out = [(component, 0)]
+    seen: set[str] = set()
+    moving = [k for k, op in enumerate(ops) if op.param in roles and roles[op.param] != "measured"]
+    for k in moving[:-1] if len(moving) > 1 else []:
+        param = ops[k].param
+        if param in seen:
+            continue
+        seen.add(param)
+        out.append((f"{component}:{param.rsplit('.', 1)[1]}", k + 1))
+    out.append((f"{component}:out", len(ops)))
+    return out
+
+
+def component_frames(model: KinematicModel, statics: dict[str, float]) -> list[dict]:
+    """The runtime frames (``runtime_frames`` form) of every component's stages, named as in
+    the module docstring; source order."""
+    defs = []
+    for v in model.components:
+        base = model.inputs.get(v)
+        if base is None:
+            continue
+        ops = model.component_ops[v]
+        for name, count in stage_names(model, v):
+            defs.append(FrameDef(name, base.base, base.ops + ops[:count], base.path + [v]))
+    return runtime_frames(model, statics, defs)

@@ -1,0 +1,71 @@
+"""Shared helper for the tests of the build's outputs: compile a source with ``mperlc`` into
+a folder of this process (once per source) and import the controller it wrote."""
+
+from __future__ import annotations
+
+import atexit
+import importlib.util
+import json
+import shutil
+import sys
+import tempfile
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from mperl_compiler import cli
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = sorted(p.stem for p in (ROOT / "examples").glob("*.mperl"))
+
+
+@cache
+def _folder() -> Path:
+    folder = Path(tempfile.mkdtemp(prefix="mperl-test-builds-"))
+    atexit.register(shutil.rmtree, folder, True)
+    return folder
+
+
+@cache
+def build(source: str) -> Path:
+    """The build folder of ``source`` (an example's stem, or a path to a ``.mperl`` file)."""
+    path = ROOT / "examples" / f"{source}.mperl" if "/" not in source else Path(source)
+    out = _folder() / path.stem
+    code = cli.main([str(path), "-o", str(out)])
+    assert code == 0, f"mperlc {path} failed ({code})"
+    return out
+
+
+def report(source: str) -> dict:
+    folder = build(source)
+    (path,) = [p for p in folder.glob("*.json")]
+    return json.loads(path.read_text())
+
+
+@cache
+def controller(source: str):
+    """The build's ``<module>.py``, imported as ``built_<module>``."""
+    folder = build(source)
+    module = report(source)["module"]
+    spec = importlib.util.spec_from_file_location(f"built_{module}", folder / f"{module}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_RECORD = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
+
+
+def stl_triangles(path: Path) -> np.ndarray:
+    """A binary STL's triangles, ``(m, 3, 3)`` float64 (read here, not by the code under test)."""
+    raw = path.read_bytes()
+    (count,) = np.frombuffer(raw[80:84], dtype="<u4")
+    records = np.frombuffer(raw[84:], dtype=_RECORD, count=int(count))
+    return records["vertices"].astype(np.float64)
+
+
+def volume(tris: np.ndarray) -> float:
+    """The enclosed volume of closed shells (sum of signed tetrahedra)."""
+    return float(np.sum(np.einsum("ij,ij->i", tris[:, 0], np.cross(tris[:, 1], tris[:, 2]))) / 6)
