@@ -457,6 +457,9 @@ def _optional_backends(analysis: Analysis, options: dict) -> dict[str, bytes | s
 
     files.update(firmware_bridge.emit(analysis))
     files.update(mesh_bridge.emit(analysis, options))
+    from .backends import mjcf  # after the meshes: their placements and volumes
+
+    files.update(mjcf.emit(analysis, files, options))
     return files
 
 

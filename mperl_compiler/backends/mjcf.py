@@ -1,0 +1,165 @@
+"""MJCF backend: ``<module>.xml``, the robot for MuJoCo, closed loops included.
+
+The bodies are ``tree.body_tree``'s (named as ``robot.frames()`` names the frames). What a
+script can rely on: a site ``end_effector`` at the end-effector frame, a joint and a position
+actuator per actuated parameter named as in ``robot.actuators`` (``R0.yaw``), the keyframe
+``home`` (every joint, active and passive, at the home configuration, and the actuators'
+targets there: started elsewhere, MuJoCo may close a loop in another assembly mode).
+
+Choices (see the README):
+
+- a loop's closure is an equality constraint between sites at the two arrivals' frames:
+  ``connect`` where a ball joint meets (position), ``weld`` where a rigid part meets (pose);
+  where a revolute joint meets (position and axis), the other arrival gets a closing hinge
+  about the shared axis (``<frame>~turn``, unlimited) and is welded: exactly the six
+  equations, none repeated (two connects along the axis would repeat one);
+- a joint variable used twice (a Parallelogram's ``-pitch``, ``-yaw``) is a second hinge
+  ``C.pitch~2`` held equal to the first by a ``<joint>`` equality: its kinematic equivalent;
+- a Cable is a slide leg between two ball joints (three hinges each), as the controller's
+  kinematics has it: its length is a joint that pushes as well as pulls, so the settled pose
+  is the one the lengths fix (a tendon only limits a length from above and would need the
+  platform's weight to hold it taut);
+- the printed parts are visual mesh geoms (``density="0"``, no contacts); each body's mass
+  and inertia are its parts' (printed volume × PLA, spread over the mesh at model scale),
+  1 g for a body with a joint and nothing printed;
+- position actuators: ``kp`` 20 N·m/rad (hinges) or 2000 N/m (slides), ``kv`` a tenth of
+  that, over joints with armature 0.01 and damping 0.05 and a 0.5 ms implicit step: the light
+  printed links settle (every joint still to 1e-10 rad/s) in a few simulated seconds;
+- equality constraints as stiff as MuJoCo allows at that step (``solref`` 1 ms, twice the
+  step; ``solimp`` 0.9999): MuJoCo's constraints are soft, so under gravity the loops of a
+  platform robot give by about 1e-7 m (without gravity they hold to 1e-14; the tests).
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from .tree import BodyTree, add_masses, body_tree, number, numbers, quaternion, split_scale
+
+STL_UNITS = {"mm": 1.0, "cm": 0.1, "m": 0.001}
+KP = {"hinge": 20.0, "slide": 2000.0}
+KV_RATIO = 0.1
+TIMESTEP = 0.0005
+ARMATURE = 0.01
+DAMPING = 0.05  # every joint: a cable leg's spin about itself would never stop
+
+
+def _pose(element: ET.Element, M: np.ndarray) -> None:
+    """``pos``/``quat`` of a rigid 4x4 (left out where they are the identity's)."""
+    if np.any(np.abs(M[:3, 3]) > 0):
+        element.set("pos", numbers(M[:3, 3]))
+    if not np.allclose(M[:3, :3], np.eye(3), atol=0, rtol=0):
+        element.set("quat", numbers(quaternion(M[:3, :3])))
+
+
+def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
+    """The MJCF text of ``tree`` (masses and meshes already on its bodies)."""
+    module = analysis.program.module
+    root = ET.Element("mujoco", model=module)
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true", inertiafromgeom="false")
+    ET.SubElement(root, "option", timestep=number(TIMESTEP), integrator="implicitfast")
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "joint", armature=number(ARMATURE), damping=number(DAMPING))
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", density="0", group="2")
+    ET.SubElement(default, "equality", solref="0.001 1", solimp="0.9999 0.9999 0.001 0.5 2")
+    ET.SubElement(default, "site", size="0.01", group="3")
+    asset = ET.SubElement(root, "asset")
+    meshes: dict[str, str] = {}
+    for body in tree.bodies:
+        for part in body.meshes:
+            if part["stl"] in meshes:
+                continue
+            scale, _ = split_scale(np.asarray(part["mesh_to_frame"], dtype=float))
+            name = part["stl"].removeprefix("meshes/").removesuffix(".stl")
+            meshes[part["stl"]] = name
+            ET.SubElement(
+                asset, "mesh", name=name, file=part["stl"], scale=numbers([scale] * 3, 12)
+            )
+    world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "light", pos="0 0 5", dir="0 0 -1", directional="true")
+    elements: dict[str | None, ET.Element] = {None: world}
+    for body in tree.bodies:
+        el = ET.SubElement(elements[body.parent], "body", name=body.name)
+        elements[body.name] = el
+        _pose(el, body.offset)
+        if body.mass > 0:
+            inertial = ET.SubElement(
+                el, "inertial", pos=numbers(body.com, 9), mass=number(body.mass, 9)
+            )
+            I = body.inertia
+            inertial.set(
+                "fullinertia", numbers([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]], 9)
+            )
+        j = body.joint
+        if j is not None:
+            joint = ET.SubElement(el, "joint", name=j.name, type=j.kind, axis=numbers(j.axis))
+            if j.lo is not None and j.hi is not None and np.isfinite([j.lo, j.hi]).all():
+                joint.set("range", numbers([j.lo, j.hi]))
+        for part in body.meshes:
+            _, rigid = split_scale(np.asarray(part["mesh_to_frame"], dtype=float))
+            geom = ET.SubElement(el, "geom", type="mesh", mesh=meshes[part["stl"]])
+            geom.set("pos", numbers(rigid[:3, 3], 12))
+            geom.set("quat", numbers(quaternion(rigid[:3, :3]), 12))
+    ET.SubElement(elements[tree.end_effector], "site", name="end_effector")
+    sited = set()
+    for c in tree.closures:
+        for name, body, origin in ((c.name_a, c.body_a, c.origin_a), (c.name_b, c.body_b, c.origin_b)):  # fmt: skip
+            if name not in sited:
+                sited.add(name)
+                _pose(ET.SubElement(elements[body], "site", name=name), origin)
+    equality = ET.SubElement(root, "equality")
+    for c in tree.closures:
+        ET.SubElement(
+            equality, "connect" if c.kind == "position" else "weld", site1=c.name_a, site2=c.name_b
+        )
+    for j in tree.joints():
+        if j.coupled_to is not None:
+            ET.SubElement(
+                equality, "joint", joint1=j.name, joint2=j.coupled_to, polycoef="0 1 0 0 0"
+            )
+    if not len(equality):
+        root.remove(equality)
+    actuator = ET.SubElement(root, "actuator")
+    for j in tree.actuators:
+        kp = KP[j.kind]
+        ET.SubElement(
+            actuator,
+            "position",
+            name=j.name,
+            joint=j.name,
+            kp=number(kp),
+            kv=number(kp * KV_RATIO),
+            ctrlrange=numbers([j.lo, j.hi]),
+        )
+    keyframe = ET.SubElement(root, "keyframe")
+    order = [el.get("name") for el in root.iter("joint") if el.get("type")]
+    home = {j.name: j.home for j in tree.joints()}
+    ET.SubElement(
+        keyframe,
+        "key",
+        name="home",
+        qpos=numbers([home[n] for n in order]),
+        ctrl=numbers([j.home for j in tree.actuators]),
+    )
+    source = Path(analysis.program.path).name.replace("--", "- -")  # "--" ends a comment
+    root.insert(
+        0,
+        ET.Comment(
+            f" {module}: generated by mperlc from {source}; load it with"
+            " mujoco.MjModel.from_xml_path and start from the keyframe 'home' "
+        ),
+    )
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def emit(analysis, files: dict, options: dict) -> dict[str, str]:
+    """``{"<module>.xml": MJCF}``; ``files`` holds the meshes already built (their volumes
+    give the masses)."""
+    per_mm = STL_UNITS.get(str(options.get("units") or "mm"), 1.0)
+    tree = body_tree(analysis)
+    add_masses(tree, getattr(analysis, "parts", None) or [], files, per_mm)
+    return {f"{analysis.program.module}.xml": mjcf(analysis, tree, per_mm)}
