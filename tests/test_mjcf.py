@@ -72,7 +72,7 @@ def _site_pose(model, data, name: str) -> np.ndarray:
 def _settle(model, data, max_seconds: float = 40.0) -> float:
     """Step until nothing moves (|qvel| < 1e-10); returns the simulated time taken."""
     steps = int(max_seconds / model.opt.timestep)
-    for k in range(0, steps, 200):
+    for _ in range(0, steps, 200):
         mujoco.mj_step(model, data, nstep=200)
         if np.max(np.abs(data.qvel)) < 1e-10:
             return data.time

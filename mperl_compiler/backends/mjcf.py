@@ -89,9 +89,9 @@ def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
             inertial = ET.SubElement(
                 el, "inertial", pos=numbers(body.com, 9), mass=number(body.mass, 9)
             )
-            I = body.inertia
+            J = body.inertia
             inertial.set(
-                "fullinertia", numbers([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]], 9)
+                "fullinertia", numbers([J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]], 9)
             )
         j = body.joint
         if j is not None:

@@ -175,7 +175,7 @@ def body_tree(analysis) -> BodyTree:
     def at_home(frame_name: str) -> np.ndarray:
         return KinematicFrame(kin_frames[frame_name], n).evaluate(X, jacobian=False)[0][0]
 
-    for k, c in enumerate(model.closures, start=1):
+    for c in model.closures:
         ends = []
         for frame in (model.frames[c.a], model.frames[c.b]):
             if not frame.path:  # a fixed world pose (an anchor)
@@ -254,9 +254,9 @@ def _combine(body: Body, mass: float, com: np.ndarray, inertia: np.ndarray) -> N
     total = body.mass + mass
     c = (body.mass * body.com + mass * com) / total
 
-    def shifted(I: np.ndarray, m: float, p: np.ndarray) -> np.ndarray:
+    def shifted(inertia: np.ndarray, m: float, p: np.ndarray) -> np.ndarray:
         d = p - c
-        return I + m * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+        return inertia + m * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
 
     body.inertia = shifted(body.inertia, body.mass, body.com) + shifted(inertia, mass, com)
     body.mass, body.com = total, c
