@@ -364,6 +364,13 @@ def summary_text(a: Analysis) -> str:
     if a.cables is not None:
         lines.append(cable_summary(a.cables))
     lines.append(f"  inverse kinematics: {ik_method(a.runtime)}")
+    module = a.program.module
+    lines.append(
+        f"  simulators: {module}.xml (MJCF, loops as equality constraints); no URDF (it cannot"
+        " express a closed loop)"
+        if a.model.closures
+        else f"  simulators: {module}.xml (MJCF), {module}.urdf"
+    )
     lines.append("  chains after normalisation:")
     for s in a.segments:
         inner = " -> ".join(s.components)
@@ -457,9 +464,10 @@ def _optional_backends(analysis: Analysis, options: dict) -> dict[str, bytes | s
 
     files.update(firmware_bridge.emit(analysis))
     files.update(mesh_bridge.emit(analysis, options))
-    from .backends import mjcf  # after the meshes: their placements and volumes
+    from .backends import mjcf, urdf  # after the meshes: their placements and volumes
 
     files.update(mjcf.emit(analysis, files, options))
+    files.update(urdf.emit(analysis, files, options))  # nothing for a robot with loops
     return files
 
 

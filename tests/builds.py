@@ -18,6 +18,8 @@ from mperl_compiler import cli
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted(p.stem for p in (ROOT / "examples").glob("*.mperl"))
+# Robots outside the examples (a 3-RRR, a linear delta, another 8-cable robot), as paths.
+OTHERS = sorted(str(p) for p in (ROOT / "tests" / "other_robots").glob("*.mperl"))
 
 
 @cache
@@ -30,11 +32,15 @@ def _folder() -> Path:
 @cache
 def build(source: str) -> Path:
     """The build folder of ``source`` (an example's stem, or a path to a ``.mperl`` file)."""
-    path = ROOT / "examples" / f"{source}.mperl" if "/" not in source else Path(source)
+    path = source_path(source)
     out = _folder() / path.stem
     code = cli.main([str(path), "-o", str(out)])
     assert code == 0, f"mperlc {path} failed ({code})"
     return out
+
+
+def source_path(source: str) -> Path:
+    return ROOT / "examples" / f"{source}.mperl" if "/" not in source else Path(source)
 
 
 def report(source: str) -> dict:

@@ -9,12 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from .builds import EXAMPLES, build, controller, report
+from .builds import EXAMPLES, OTHERS, build, controller, report
 
 mujoco = pytest.importorskip("mujoco")
-
-HERE = Path(__file__).resolve().parent
-OTHERS = sorted(str(p) for p in (HERE / "robots_mjcf").glob("*.mperl"))
 
 
 def _model(source: str):

@@ -8,16 +8,25 @@ import pytest
 
 from mperl_compiler.frontend import load
 
-from .builds import EXAMPLES, ROOT, build, controller, report, stl_triangles, volume
+from .builds import (
+    EXAMPLES,
+    OTHERS,
+    build,
+    controller,
+    report,
+    source_path,
+    stl_triangles,
+    volume,
+)
 
 
 def _print_mm(stem: str) -> float:
     """Millimetres of the assembly STL per model metre (the source's print scale)."""
-    program = load(str(ROOT / "examples" / f"{stem}.mperl"))
+    program = load(str(source_path(stem)))
     return 1000.0 * float(program.options.get("scale") or 0.1)
 
 
-@pytest.mark.parametrize("stem", EXAMPLES)
+@pytest.mark.parametrize("stem", EXAMPLES + OTHERS)
 def test_parts_placed_by_frames_rebuild_the_assembly(stem):
     folder, data = build(stem), report(stem)
     robot = controller(stem).Robot()
