@@ -66,6 +66,20 @@ def _site_pose(model, data, name: str) -> np.ndarray:
     return T
 
 
+def _drive(model, data, targets: dict, seconds: float = 2.0) -> None:
+    """Move the actuators' targets from home straight to ``targets`` over ``seconds`` (as
+    ``forward`` follows the motors; a jump would let the dynamics pick another way round a
+    singularity, into another assembly mode), then hold them there."""
+    start = data.ctrl.copy()
+    end = start.copy()
+    for name, value in targets.items():
+        end[model.actuator(name).id] = value
+    steps = int(seconds / model.opt.timestep)
+    for k in range(1, steps + 1):
+        data.ctrl[:] = start + (end - start) * (k / steps)
+        mujoco.mj_step(model, data)
+
+
 def _settle(model, data, max_seconds: float = 40.0) -> float:
     """Step until nothing moves (|qvel| < 1e-10); returns the simulated time taken."""
     steps = int(max_seconds / model.opt.timestep)
@@ -78,9 +92,10 @@ def _settle(model, data, max_seconds: float = 40.0) -> float:
     )
 
 
-def _targets(robot, rng, count: int, spread: float = 0.25):
+def _targets(robot, rng, count: int, spread: float = 0.25, min_msv: float = 1e-2):
     """Random motor targets inside the limits, each one the robot can take from home (for a
-    redundantly actuated robot: the motors of a random reachable pose near home)."""
+    redundantly actuated robot: the motors of a random reachable pose near home), at least
+    ``min_msv`` from a singularity."""
     out = []
     home = robot.configuration
     for _ in range(200 * count):
@@ -100,7 +115,7 @@ def _targets(robot, rng, count: int, spread: float = 0.25):
                 q[name] = float(np.clip(home[name] + rng.uniform(-1, 1) * spread * width, lo, hi))
         try:
             robot.forward(q)
-            if robot.min_singular_value(q) < 1e-2:
+            if robot.min_singular_value(q) < min_msv:
                 continue
         except Exception:
             continue
@@ -138,10 +153,11 @@ def check_robot(source: str, count: int = 3, seed: int = 1, gravity: bool = Fals
         assert np.allclose(data.xmat[b].reshape(3, 3), T[:3, :3], atol=1e-9), name
 
     rng = np.random.default_rng(seed)
-    for q in _targets(robot, rng, count):
+    # Under gravity the position servos give a little (mm): near a singularity that can tip
+    # a platform across it, into another assembly (seen on the Stewart platform at 0.013).
+    for q in _targets(robot, rng, count, min_msv=0.03 if gravity else 1e-2):
         mujoco.mj_resetDataKeyframe(model, data, key)
-        for name, value in q.items():
-            data.ctrl[model.actuator(name).id] = value
+        _drive(model, data, q)
         _settle(model, data)
         settled = {
             n: float(data.qpos[model.jnt_qposadr[model.joint(n).id]]) for n in robot.actuators
@@ -195,3 +211,26 @@ def test_names_are_escaped_and_the_file_is_xml():
     sites = {s.get("name") for s in root.iter("site")}
     assert {"end_effector", "R2<-B1"} <= sites
     assert root.find("keyframe/key").get("name") == "home"
+
+
+def test_the_readme_viewer_session_runs(monkeypatch):
+    """The README's MuJoCo session, on the dual SCARA's build, with the viewer replaced by
+    stepping headless: the motor it sends gets there."""
+    import mujoco.viewer
+
+    from .builds import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    start = text.index("```python\nimport mujoco\n")
+    session = text[start + len("```python\n") : text.index("```", start + 3)]
+    folder = build("dual_scara")
+    session = session.replace("build/dual_scara/dual_scara.xml", str(folder / "dual_scara.xml"))
+    seen = {}
+
+    def launch(model, data):  # the viewer: here, two simulated seconds
+        mujoco.mj_step(model, data, nstep=4000)
+        seen["R0.yaw"] = float(data.qpos[model.jnt_qposadr[model.joint("R0.yaw").id]])
+
+    monkeypatch.setattr(mujoco.viewer, "launch", launch)
+    exec(compile(session, "README.md", "exec"), {})
+    assert abs(seen["R0.yaw"] - 1.2) < 0.01

@@ -15,6 +15,8 @@ Choices (see the README):
   equations, none repeated (two connects along the axis would repeat one);
 - a joint variable used twice (a Parallelogram's ``-pitch``, ``-yaw``) is a second hinge
   ``C.pitch~2`` held equal to the first by a ``<joint>`` equality: its kinematic equivalent;
+- a passive joint that turns all the way round has no range (a hard stop at ±π would jam a
+  loop there);
 - a Cable is a slide leg between two ball joints (three hinges each), as the controller's
   kinematics has it: its length is a joint that pushes as well as pulls, so the settled pose
   is the one the lengths fix (a tendon only limits a length from above and would need the
@@ -22,9 +24,10 @@ Choices (see the README):
 - the printed parts are visual mesh geoms (``density="0"``, no contacts); each body's mass
   and inertia are its parts' (printed volume × PLA, spread over the mesh at model scale),
   1 g for a body with a joint and nothing printed;
-- position actuators: ``kp`` 20 N·m/rad (hinges) or 2000 N/m (slides), ``kv`` a tenth of
+- position actuators: ``kp`` 200 N·m/rad (hinges) or 2000 N/m (slides), ``kv`` a tenth of
   that, over joints with armature 0.01 and damping 0.05 and a 0.5 ms implicit step: the light
-  printed links settle (every joint still to 1e-10 rad/s) in a few simulated seconds;
+  printed links settle (every joint still to 1e-10 rad/s) within 13 simulated seconds (stiffer
+  slides, 20000 N/m, make a cable's 1 g moving bodies blow up at this step);
 - equality constraints as stiff as MuJoCo allows at that step (``solref`` 1 ms, twice the
   step; ``solimp`` 0.9999): MuJoCo's constraints are soft, so under gravity the loops of a
   platform robot give by about 1e-7 m (without gravity they hold to 1e-14; the tests).
@@ -40,7 +43,7 @@ import numpy as np
 from .tree import BodyTree, add_masses, body_tree, number, numbers, quaternion, split_scale
 
 STL_UNITS = {"mm": 1.0, "cm": 0.1, "m": 0.001}
-KP = {"hinge": 20.0, "slide": 2000.0}
+KP = {"hinge": 200.0, "slide": 2000.0}
 KV_RATIO = 0.1
 TIMESTEP = 0.0005
 ARMATURE = 0.01
@@ -53,6 +56,16 @@ def _pose(element: ET.Element, M: np.ndarray) -> None:
         element.set("pos", numbers(M[:3, 3]))
     if not np.allclose(M[:3, :3], np.eye(3), atol=0, rtol=0):
         element.set("quat", numbers(quaternion(M[:3, :3])))
+
+
+def _limited(j) -> bool:
+    """Whether a joint gets a range: not a loop's closing hinge, nor a passive joint that
+    turns all the way round (the controller wraps its angle; a range of exactly 2π would be
+    a hard stop at ±π in MuJoCo, jamming a loop there)."""
+    if j.lo is None or j.hi is None or not np.isfinite([j.lo, j.hi]).all():
+        return False
+    full_turn = j.kind == "hinge" and j.hi - j.lo >= 2 * np.pi - 1e-9
+    return not (full_turn and j.role != "actuated")
 
 
 def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
@@ -96,7 +109,7 @@ def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
         j = body.joint
         if j is not None:
             joint = ET.SubElement(el, "joint", name=j.name, type=j.kind, axis=numbers(j.axis))
-            if j.lo is not None and j.hi is not None and np.isfinite([j.lo, j.hi]).all():
+            if _limited(j):
                 joint.set("range", numbers([j.lo, j.hi]))
         for part in body.meshes:
             _, rigid = split_scale(np.asarray(part["mesh_to_frame"], dtype=float))
