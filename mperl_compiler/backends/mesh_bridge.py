@@ -92,12 +92,11 @@ def _check_sizes(analysis, parts, options: dict) -> None:
 def home_frames(analysis) -> dict[str, np.ndarray]:
     """Every component frame's world pose at home (``model/frames.py`` names them)."""
     from ..runtime.core import KinematicFrame
+    from ..runtime.robot import component_poses
 
-    n, X = len(analysis.home), np.asarray(analysis.home, dtype=float)[None, :]
-    return {
-        f["name"]: KinematicFrame(f, n).evaluate(X, jacobian=False)[0][0]
-        for f in analysis.runtime["component_frames"]
-    }
+    data = analysis.runtime["component_frames"]
+    frames = [KinematicFrame(f, len(analysis.home)) for f in data]
+    return component_poses(frames, data, np.asarray(analysis.home, dtype=float))
 
 
 def placements(analysis, written, options: dict) -> list[dict]:

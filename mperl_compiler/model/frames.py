@@ -15,6 +15,8 @@ separately.
 
 from __future__ import annotations
 
+import numpy as np
+
 from .build import FrameDef, KinematicModel, runtime_frames
 
 
@@ -36,14 +38,25 @@ def stage_names(model: KinematicModel, component: str) -> list[tuple[str, int]]:
 
 
 def component_frames(model: KinematicModel, statics: dict[str, float]) -> list[dict]:
-    """The runtime frames (``runtime_frames`` form) of every component's stages, named as in
-    the module docstring; source order."""
-    defs = []
-    for v in model.components:
-        base = model.inputs.get(v)
-        if base is None:
-            continue
+    """Every component's stages, named as in the module docstring, parents first: each a
+    runtime frame (``runtime_frames`` form) *relative to* its ``"parent"`` (an index into
+    this list; -1: the world), so that a long chain costs one product per frame, not one per
+    frame and joint before it."""
+    placed = [v for v in model.components if v in model.inputs]
+    order = sorted(placed, key=lambda v: len(model.inputs[v].path))  # parents first
+    defs, parents, index = [], [], {}
+    for v in order:
+        frame = model.inputs[v]
         ops = model.component_ops[v]
+        parent = index[f"{frame.path[-1]}:out"] if frame.path else -1
+        base = np.eye(4) if frame.path else frame.base
+        done = 0
         for name, count in stage_names(model, v):
-            defs.append(FrameDef(name, base.base, base.ops + ops[:count], base.path + [v]))
-    return runtime_frames(model, statics, defs)
+            defs.append(FrameDef(name, base, ops[done:count], [v]))
+            parents.append(parent)
+            index[name] = parent = len(defs) - 1
+            base, done = np.eye(4), count
+    out = runtime_frames(model, statics, defs)
+    for data, parent in zip(out, parents):
+        data["parent"] = parent
+    return out

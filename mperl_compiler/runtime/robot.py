@@ -408,11 +408,9 @@ class RobotBase:
         x = self._configuration(q)
         frames = getattr(self, "_component_frames", None)
         if frames is None:  # built on first use: most scripts never ask
-            n = self._kin.n
-            frames = [KinematicFrame(f, n) for f in self.MODEL.get("component_frames", ())]
+            frames = [KinematicFrame(f, self._kin.n) for f in self.MODEL["component_frames"]]
             self._component_frames = frames
-        X = x[None, :]
-        return {f.name: f.evaluate(X, jacobian=False)[0][0] for f in frames}
+        return component_poses(frames, self.MODEL["component_frames"], x)
 
     # ------------------------------------------------------------------ motion
     def trajectory(self, waypoints: Iterable, steps: int = 50) -> list[dict[str, float]]:
@@ -644,6 +642,17 @@ class RobotBase:
             raise AssemblyError("the feedback correction cannot be assembled", err)
         self._drive(corrected)
         return residual
+
+
+def component_poses(frames: list, data: list[dict], x: np.ndarray) -> dict[str, np.ndarray]:
+    """World poses of the component frames (``KinematicFrame``s of ``data``, each relative to
+    its ``"parent"``, parents first) at configuration ``x``."""
+    X = x[None, :]
+    poses: list[np.ndarray] = []
+    for frame, d in zip(frames, data):
+        T = frame.evaluate(X, jacobian=False)[0][0]
+        poses.append(T if d["parent"] < 0 else poses[d["parent"]] @ T)
+    return {f.name: T for f, T in zip(frames, poses)}
 
 
 def _numbers(value, what: str) -> np.ndarray:
