@@ -234,3 +234,55 @@ def test_the_readme_viewer_session_runs(monkeypatch):
     monkeypatch.setattr(mujoco.viewer, "launch", launch)
     exec(compile(session, "README.md", "exec"), {})
     assert abs(seen["R0.yaw"] - 1.2) < 0.01
+
+
+@pytest.mark.parametrize("stem", EXAMPLES + OTHERS)
+def test_motors_are_boxes_in_their_housings(stem):
+    """One box per motor (a Revolute's, a slide's or a winch's), within or against the
+    printed parts of its body, and its mass in the model: the printed parts weigh their
+    volume of PLA, the motors theirs."""
+    import xml.etree.ElementTree as ET
+
+    from mperl_compiler.backends.parts import dimensions as dim
+
+    from .builds import stl_triangles, volume
+
+    folder, data = build(stem), report(stem)
+    root = ET.parse(folder / f"{data['module']}.xml").getroot()
+    motors = 0
+    for body in root.iter("body"):
+        placed = [
+            (lambda M, t: t @ M[:3, :3].T + M[:3, 3])(
+                np.asarray(p["mesh_to_frame"]), stl_triangles(folder / p["stl"])
+            )
+            for p in data["parts"]
+            if p["frame"] == body.get("name")
+        ]
+        for geom in body.findall("geom[@type='box']"):
+            motors += 1
+            centre = np.array(geom.get("pos").split(), dtype=float)
+            half = np.array(geom.get("size").split(), dtype=float)
+            w, x, y, z = np.array(geom.get("quat").split(), dtype=float)
+            R = np.array(
+                [
+                    [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                    [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                    [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+                ]
+            )
+            reach = np.abs(R) @ half  # the box's half extents along the frame's axes
+            points = np.concatenate(placed).reshape(-1, 3)
+            # in its housing, or (a slide's) bolted on outside its end block: touching it
+            lo, hi = points.min(axis=0), points.max(axis=0)
+            assert np.all(centre + reach >= lo - 1e-9) and np.all(centre - reach <= hi + 1e-9)
+            assert np.all(centre >= lo - 2 * reach) and np.all(centre <= hi + 2 * reach)
+    assert motors == len(controller(stem).Robot().actuators)
+    model = mujoco.MjModel.from_xml_path(str(folder / f"{data['module']}.xml"))
+    printed = sum(abs(volume(stl_triangles(folder / p["stl"]))) for p in data["parts"]) * 1.24e-6
+    joints_only = sum(
+        1
+        for b in root.iter("body")
+        if b.find("joint") is not None and not b.findall("geom") and b.find("inertial") is not None
+    )
+    expected = printed + motors * dim.BYJ48.mass
+    assert model.body_subtreemass[0] == pytest.approx(expected + 1e-3 * joints_only, rel=1e-3)

@@ -118,6 +118,26 @@ def placements(analysis, written, options: dict) -> list[dict]:
     return out
 
 
+def bought_placements(analysis, bought, options: dict) -> list[dict]:
+    """The motors as boxes: ``{"item", "mass" (kg), "size" (model metres), "frame", "pose"
+    (4x4 of the box's centre in that frame, model metres)}``."""
+    from .parts import dimensions as dim
+
+    mm = 1000.0 * float(options.get("scale") or dim.DEFAULT_SCALE)
+    frames = home_frames(analysis)
+    out = []
+    for item, component, world_mm in bought:
+        frame = component + {"": "", "out": ":out"}.get(item.moves_with, f":{item.moves_with}")
+        world = np.array(world_mm, dtype=float)
+        world[:3, 3] /= mm
+        pose = np.linalg.inv(frames[frame]) @ world
+        size = [float(s) / mm for s in item.size]
+        out.append(
+            {"item": item.item, "mass": item.mass, "size": size, "frame": frame, "pose": pose}
+        )
+    return out
+
+
 def emit(analysis, options: dict) -> dict[str, bytes]:
     from .meshes import emit_meshes
 
@@ -133,6 +153,7 @@ def emit(analysis, options: dict) -> dict[str, bytes]:
                     break
         raise
     analysis.parts = placements(analysis, files.placements, options)
+    analysis.bought = bought_placements(analysis, files.bought, options)
     # Warnings name their component first ("Arm2.B0: part ... is bigger than the bed"): point
     # them at the component's line.
     for text in files.warnings:

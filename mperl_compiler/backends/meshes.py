@@ -73,6 +73,8 @@ class MeshFiles(dict):
         # Where each STL goes (see ``Placement``): one per single-body part, one per piece of
         # a part of several pieces (``meshes/pieces/``), one per base plate.
         self.placements: list[Placement] = []
+        # Bought parts (motors) and their world poses at home (mm): (Bought, component, 4x4).
+        self.bought: list[tuple] = []
 
     def part_path(self, name: str) -> str:
         """``meshes/<name>.stl``, made unique where only letter case tells it from one
@@ -138,6 +140,8 @@ def emit_meshes(
         if part is None:
             continue
         _emit_part(out, spec.name, part, as_matrix(spec.world_in), ctx, bed, assembly, per_mm)
+        world_mm = to_mm(as_matrix(spec.world_in), ctx.mm)
+        out.bought += [(b, spec.name, world_mm @ b.placement) for b in part.bought]
         for item, n in part.hardware.items():
             _count(bom, item, n, spec.name)
         out.warnings.extend(part.notes)

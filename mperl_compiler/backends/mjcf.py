@@ -23,7 +23,8 @@ Choices (see the README):
   platform's weight to hold it taut);
 - the printed parts are visual mesh geoms (``density="0"``, no contacts); each body's mass
   and inertia are its parts' (printed volume × PLA, spread over the mesh at model scale),
-  1 g for a body with a joint and nothing printed;
+  1 g for a body with a joint and nothing printed; each motor is a box of its size and mass
+  where its housing holds it (``parts`` modules: ``Bought``);
 - position actuators: ``kp`` 200 N·m/rad (hinges) or 2000 N/m (slides), ``kv`` a tenth of
   that, over joints with armature 0.01 and damping 0.05 and a 0.5 ms implicit step: the light
   printed links settle (every joint still to 1e-10 rad/s) within 13 simulated seconds (stiffer
@@ -116,6 +117,14 @@ def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
             geom = ET.SubElement(el, "geom", type="mesh", mesh=meshes[part["stl"]])
             geom.set("pos", numbers(rigid[:3, 3], 12))
             geom.set("quat", numbers(quaternion(rigid[:3, :3]), 12))
+        for box in body.boxes:  # a bought motor (its mass is in the inertial above)
+            pose = np.asarray(box["pose"], dtype=float)
+            geom = ET.SubElement(
+                el, "geom", type="box", size=numbers(np.array(box["size"]) / 2, 12)
+            )
+            geom.set("pos", numbers(pose[:3, 3], 12))
+            geom.set("quat", numbers(quaternion(pose[:3, :3]), 12))
+            geom.set("rgba", "0.2 0.2 0.2 1")
     ET.SubElement(elements[tree.end_effector], "site", name="end_effector")
     sited = set()
     for c in tree.closures:
@@ -174,5 +183,6 @@ def emit(analysis, files: dict, options: dict) -> dict[str, str]:
     give the masses)."""
     per_mm = STL_UNITS.get(str(options.get("units") or "mm"), 1.0)
     tree = body_tree(analysis)
-    add_masses(tree, getattr(analysis, "parts", None) or [], files, per_mm)
+    parts, bought = getattr(analysis, "parts", None), getattr(analysis, "bought", None)
+    add_masses(tree, parts or [], files, per_mm, bought or [])
     return {f"{analysis.program.module}.xml": mjcf(analysis, tree, per_mm)}

@@ -56,6 +56,7 @@ class Body:
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))  # about com
     meshes: list[dict] = field(default_factory=list)  # {"stl", "mesh_to_frame"}
+    boxes: list[dict] = field(default_factory=list)  # bought motors: {"item", "size", "pose"}
 
 
 @dataclass
@@ -222,9 +223,12 @@ def stl_corners(data: bytes) -> np.ndarray:
     return np.frombuffer(data[84:], dtype=_RECORD, count=int(count))["vertices"].astype(float)
 
 
-def add_masses(tree: BodyTree, parts: list[dict], files: dict, per_mm: float) -> None:
+def add_masses(
+    tree: BodyTree, parts: list[dict], files: dict, per_mm: float, bought: list[dict] = ()
+) -> None:
     """Each part's mesh on the body of its frame, and its mass (printed volume × PLA) and
-    inertia (the mesh's, in the body frame, metres) added to the body's."""
+    inertia (the mesh's, in the body frame, metres) added to the body's; each bought motor a
+    solid box of its mass there too."""
     import trimesh.triangles  # only the simulator backends need it
 
     by_name = {b.name: b for b in tree.bodies}
@@ -244,6 +248,14 @@ def add_masses(tree: BodyTree, parts: list[dict], files: dict, per_mm: float) ->
         com = np.asarray(props.center_mass, dtype=float)
         inertia = np.asarray(props.inertia, dtype=float) * (mass / props.volume)
         _combine(body, mass, com, inertia)
+    for box in bought:
+        body = by_name.get(box["frame"])
+        if body is None:
+            continue
+        body.boxes.append(box)
+        R, (a, b, c) = np.asarray(box["pose"])[:3, :3], box["size"]
+        own = box["mass"] / 12 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+        _combine(body, box["mass"], np.asarray(box["pose"])[:3, 3], R @ own @ R.T)
     for body in tree.bodies:
         if body.joint is not None and body.mass < MIN_MASS:
             _combine(body, MIN_MASS, np.zeros(3), np.eye(3) * MIN_INERTIA)

@@ -117,5 +117,6 @@ def emit(analysis, files: dict, options: dict) -> dict[str, str]:
         return {}
     per_mm = STL_UNITS.get(str(options.get("units") or "mm"), 1.0)
     tree = body_tree(analysis)
-    add_masses(tree, getattr(analysis, "parts", None) or [], files, per_mm)
+    parts, bought = getattr(analysis, "parts", None), getattr(analysis, "bought", None)
+    add_masses(tree, parts or [], files, per_mm, bought or [])
     return {f"{analysis.program.module}.urdf": urdf(analysis, tree)}

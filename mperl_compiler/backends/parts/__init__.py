@@ -11,7 +11,17 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from .anchor import base_plate, footprint_of
-from .base import AnchorSpec, Body, Part, PartContext, PartSpec, as_matrix, local_out, to_mm
+from .base import (
+    AnchorSpec,
+    Body,
+    Bought,
+    Part,
+    PartContext,
+    PartSpec,
+    as_matrix,
+    local_out,
+    to_mm,
+)
 from .beam import beam_part
 from .cable import cable_part
 from .custom import load_geometry
@@ -53,6 +63,7 @@ __all__ = [
     "UNPRINTED_SPAN",
     "AnchorSpec",
     "Body",
+    "Bought",
     "Part",
     "PartContext",
     "PartFunction",

@@ -72,6 +72,27 @@ class Body:
 
 
 @dataclass
+class Bought:
+    """A bought part the printed ones carry (a motor): a box of ``size`` (mm) centred at
+    ``placement`` (4x4 mm, the component's input frame at home), ``mass`` kg, moving with
+    ``moves_with`` (see :class:`Body`).  Only the simulator backends use it."""
+
+    item: str
+    mass: float
+    size: tuple[float, float, float]
+    placement: Matrix
+    moves_with: str = ""
+
+
+def motor_box(motor: dim.Motor, z_top: float) -> tuple[tuple[float, float, float], Matrix]:
+    """The size and centre (in a housing's frame, ``housings.motor_housing``) of the motor
+    body that sits in a housing whose top face is at ``z_top``."""
+    centre = np.eye(4)
+    centre[:3, 3] = (0.0, -motor.shaft_offset, z_top - dim.PLATE - motor.length / 2)
+    return (motor.body, motor.body, motor.length), centre
+
+
+@dataclass
 class Part:
     """A component's printed bodies, the bought hardware they take (item -> count) and any
     notes for the user (reported as warnings).  ``bodies[0]`` is the piece fixed to the
@@ -80,6 +101,7 @@ class Part:
     bodies: list[Body]
     hardware: dict[str, int] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    bought: list[Bought] = field(default_factory=list)
 
     def add(self, item: str, count: int = 1) -> None:
         self.hardware[item] = self.hardware.get(item, 0) + count

@@ -11,7 +11,7 @@ from manifold3d import Manifold
 
 from ...components import KINDS
 from . import dimensions as dim
-from .base import Body, Part, PartContext, PartSpec, local_out, to_mm
+from .base import Body, Bought, Part, PartContext, PartSpec, local_out, motor_box, to_mm
 from .housings import drive_hardware, motor_housing, pin_housing
 from .shapes import box, screw_holes, subtract, translation, union, xcyl, zcyl
 
@@ -50,6 +50,11 @@ def cable_part(spec: PartSpec, ctx: PartContext) -> Part:
         else:
             housing = pin_housing(z_housing, sensed=True)
         housing = housing.translate((SPOOL_X, 0, 0))
+        if spec.flag == "actuated":
+            size, centre = motor_box(ctx.motor, z_housing)
+            bought = Bought(
+                ctx.motor.name, ctx.motor.mass, size, translation(SPOOL_X, 0, 0) @ centre
+            )
         z_bottom = housing.bounding_box()[2]
         anchor = union(
             [
@@ -73,7 +78,7 @@ def cable_part(spec: PartSpec, ctx: PartContext) -> Part:
     )
     bodies.append(Body(tab, to_mm(local_out(spec), ctx.mm), "out"))
 
-    part = Part(bodies)
+    part = Part(bodies, bought=[bought] if spec.flag == "actuated" else [])
     _, hi = spec.bounds.get(
         "length", (KINDS["Cable"].dynamics["length"].lo, KINDS["Cable"].dynamics["length"].hi)
     )

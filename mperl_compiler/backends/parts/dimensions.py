@@ -76,6 +76,7 @@ class Motor:
     boss_height: float
     driver: str
     tab: float = 0.0  # 28BYJ-48: the wire box sticking out on the -y side (width)
+    mass: float = 0.0  # kg (the simulator backends hang it in its housing)
 
 
 BYJ48 = Motor(
@@ -91,6 +92,7 @@ BYJ48 = Motor(
     boss_height=1.5,
     driver="ULN2003 driver board",
     tab=15.0,
+    mass=0.030,
 )
 NEMA17 = Motor(
     "NEMA 17 stepper (42x40)",
@@ -104,6 +106,7 @@ NEMA17 = Motor(
     boss=22.0,
     boss_height=2.0,
     driver="A4988 stepper driver",
+    mass=0.28,  # a 42 x 40 mm body
 )
 # Keyed as the firmware backend spells them; look up through motor_named().
 MOTORS = {"28byj48": BYJ48, "nema17": NEMA17}

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ...components import KINDS
 from . import dimensions as dim
-from .base import Body, Part, PartContext, PartSpec
+from .base import Body, Bought, Part, PartContext, PartSpec
 from .housings import drive_hardware, joint_top
 from .shapes import (
     box,
@@ -115,6 +115,12 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
     )
 
     part = Part([rail_body, carriage_body])
+    if actuated:  # the motor outside the input end block, shaft along x into the screw
+        centre = translation(
+            x0 - motor.length / 2, 0, z_axis + (motor.shaft_offset if motor.round else 0)
+        )
+        size = (motor.length, motor.body, motor.body)
+        part.bought.append(Bought(motor.name, motor.mass, size, rail_body.placement @ centre))
     rail_mm = round(x1 - x0)
     part.add(f"{dim.ROD:g} mm smooth rod, {rail_mm} mm", 2)
     part.add(dim.LM8UU.name, 2)

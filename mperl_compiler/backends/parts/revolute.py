@@ -7,7 +7,7 @@ input side of the joint plane so the beam riding on the output turns clear of it
 from __future__ import annotations
 
 from . import dimensions as dim
-from .base import Body, Part, PartContext, PartSpec
+from .base import Body, Bought, Part, PartContext, PartSpec, motor_box
 from .housings import drive_hardware, joint_top, motor_housing, pin_housing
 from .shapes import ANGLE_AXES, z_to
 
@@ -21,6 +21,9 @@ def revolute_part(spec: PartSpec, ctx: PartContext) -> Part:
     else:
         body = Body(pin_housing(joint_top(), sensed=spec.flag == "sensed"), z_to(axis))
     part = Part([body])
+    if spec.flag == "actuated":
+        size, centre = motor_box(ctx.motor, joint_top())
+        part.bought.append(Bought(ctx.motor.name, ctx.motor.mass, size, body.placement @ centre))
     part.add(f"{dim.M3.name}x12 screw + nut", 4)  # flange
     if spec.flag != "actuated":
         part.add(dim.B608.name)
