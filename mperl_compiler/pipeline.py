@@ -34,6 +34,7 @@ from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model
 from .model.closed_form import crank_legs, distance_legs, point_legs
+from .model.frames import component_frames
 from .model.plan import ik_plan
 from .nodes import Node, node_table
 from .resources import VERSION
@@ -158,6 +159,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     model.plan = ik_plan(model)
     runtime = runtime_model(model, statics)
     runtime["tools"] = tools
+    runtime["component_frames"] = component_frames(model, statics)  # for robot.frames()
     legs = distance_legs(runtime)
     if legs is not None:
         runtime["legs"] = legs
@@ -396,6 +398,13 @@ def summary_text(a: Analysis) -> str:
     if a.motor_loads is not None:
         lines.append(motor_statics.summary_line(a))
     lines.append(f"  inverse kinematics: {ik_method(a.runtime)}")
+    module = a.program.module
+    lines.append(
+        f"  simulators: {module}.xml (MJCF, loops as equality constraints); no URDF (it cannot"
+        " express a closed loop)"
+        if a.model.closures
+        else f"  simulators: {module}.xml (MJCF), {module}.urdf"
+    )
     lines.append("  chains after normalisation:")
     for s in a.segments:
         inner = " -> ".join(s.components)
@@ -463,8 +472,8 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
     out_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, bytes | str] = {}
     files.update(controller.emit(analysis, VERSION))
-    files.update(report.emit(analysis, options))
     files.update(_optional_backends(analysis, options))
+    files.update(report.emit(analysis, options))  # after the meshes: it lists their placements
     files.update(_picture(analysis))
     for rel, content in files.items():
         path = out_dir / rel
@@ -499,6 +508,10 @@ def _optional_backends(analysis: Analysis, options: dict) -> dict[str, bytes | s
 
     files.update(firmware_bridge.emit(analysis))
     files.update(mesh_bridge.emit(analysis, options))
+    from .backends import mjcf, urdf  # after the meshes: their placements and volumes
+
+    files.update(mjcf.emit(analysis, files, options))
+    files.update(urdf.emit(analysis, files, options))  # nothing for a robot with loops
     return files
 
 

@@ -121,9 +121,10 @@ def _weigh(spec, ctx, infill: float, weighed: dict, key: tuple) -> list:
         volume, centre, area = weighed[(key, k)]
         kg = printed_mass(volume, area, infill) + (bought if k == 0 else 0.0)
         at = body.placement @ np.append(centre, 1.0)  # mm, in the input frame at home
-        if body.frame == "out":
+        if body.moves_with == "out":
             found.append(("out", to_out @ at, kg))
-        elif body.frame == "span":  # a two-force rod: half its weight at either end
+        elif body.moves_with:  # turned by the component's own joints (a parallelogram's
+            # rods, a universal's cross): a two-force piece, half its weight at either end
             found += [("in", origin, kg / 2), ("out", origin, kg / 2)]
         else:
             found.append(("in", at, kg))

@@ -128,6 +128,55 @@ def preflight(analysis, options: dict) -> None:
                 raise
 
 
+def home_frames(analysis) -> dict[str, np.ndarray]:
+    """Every component frame's world pose at home (``model/frames.py`` names them)."""
+    from ..runtime.core import KinematicFrame
+    from ..runtime.robot import component_poses
+
+    data = analysis.runtime["component_frames"]
+    frames = [KinematicFrame(f, len(analysis.home)) for f in data]
+    return component_poses(frames, data, np.asarray(analysis.home, dtype=float))
+
+
+def placements(analysis, written, options: dict) -> list[dict]:
+    """``<module>.json``'s ``"parts"``: per STL its frame and the 4x4 from STL units to that
+    frame in model metres (the inverse of the print scale included)."""
+    from .parts import dimensions as dim
+
+    scale = options.get("scale") or dim.DEFAULT_SCALE
+    to_metres = np.diag([1.0 / (1000.0 * float(scale))] * 3 + [1.0])
+    frames = home_frames(analysis)
+    out = []
+    for p in written:
+        frame = p.component + {"": "", "out": ":out"}.get(p.moves_with, f":{p.moves_with}")
+        if frame not in frames:  # a piece of a kind without that stage: its output frame
+            frame = f"{p.component}:out"
+        M = np.linalg.inv(frames[frame]) @ to_metres @ p.stl_to_world
+        M[3] = (0.0, 0.0, 0.0, 1.0)
+        out.append({"stl": p.stl, "frame": frame, "mesh_to_frame": np.round(M, 12).tolist()})
+    return out
+
+
+def bought_placements(analysis, bought, options: dict) -> list[dict]:
+    """The motors as boxes: ``{"item", "mass" (kg), "size" (model metres), "frame", "pose"
+    (4x4 of the box's centre in that frame, model metres)}``."""
+    from .parts import dimensions as dim
+
+    mm = 1000.0 * float(options.get("scale") or dim.DEFAULT_SCALE)
+    frames = home_frames(analysis)
+    out = []
+    for item, component, world_mm in bought:
+        frame = component + {"": "", "out": ":out"}.get(item.moves_with, f":{item.moves_with}")
+        world = np.array(world_mm, dtype=float)
+        world[:3, 3] /= mm
+        pose = np.linalg.inv(frames[frame]) @ world
+        size = [float(s) / mm for s in item.size]
+        out.append(
+            {"item": item.item, "mass": item.mass, "size": size, "frame": frame, "pose": pose}
+        )
+    return out
+
+
 def emit(analysis, options: dict) -> dict[str, bytes]:
     from .meshes import emit_meshes
 
@@ -142,6 +191,8 @@ def emit(analysis, options: dict) -> dict[str, bytes]:
                     e.span = analysis.program.components[part.name].span
                     break
         raise
+    analysis.parts = placements(analysis, files.placements, options)
+    analysis.bought = bought_placements(analysis, files.bought, options)
     # Warnings name their component first ("Arm2.B0: part ... is bigger than the bed"): point
     # them at the component's line.
     for text in files.warnings:

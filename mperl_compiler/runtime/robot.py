@@ -32,6 +32,7 @@ from .bus import (
 from .core import (
     ArgumentError,
     AssemblyError,
+    KinematicFrame,
     Kinematics,
     LimitError,
     MperlError,
@@ -662,6 +663,7 @@ class RobotBase:
         """Distance to a singularity: 0 at any singularity, serial or parallel."""
         return self._kin.min_singular_value(self._configuration(values))
 
+    @_locked
     def motor_loads(
         self, q: Mapping[str, float] | None = None, payload: float = 0.0
     ) -> dict[str, dict]:
@@ -677,6 +679,20 @@ class RobotBase:
         if self._loads is None:
             self._loads = MotorLoads(self._kin, self.MODEL["loads"])
         return self._loads.report(self._configuration(q), float(payload))
+
+    @_locked
+    def frames(self, q: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+        """``{frame name: 4x4 world pose}`` of every component's frames at actuator values
+        ``q`` (the current configuration by default; passive joints solved as ``forward``
+        does): ``C`` its input frame, ``C:out`` its output frame, and ``C:<param>`` where a
+        piece turns with some of its joints (a Universal's cross: ``C:yaw``). The printed
+        parts of ``<module>.json``'s ``"parts"`` are placed in these frames."""
+        x = self._configuration(q)
+        frames = getattr(self, "_component_frames", None)
+        if frames is None:  # built on first use: most scripts never ask
+            frames = [KinematicFrame(f, self._kin.n) for f in self.MODEL["component_frames"]]
+            self._component_frames = frames
+        return component_poses(frames, self.MODEL["component_frames"], x)
 
     # ------------------------------------------------------------------ motion
     @_locked
@@ -938,6 +954,17 @@ class RobotBase:
             raise AssemblyError("the feedback correction cannot be assembled", err)
         self._drive(corrected)
         return residual
+
+
+def component_poses(frames: list, data: list[dict], x: np.ndarray) -> dict[str, np.ndarray]:
+    """World poses of the component frames (``KinematicFrame``s of ``data``, each relative to
+    its ``"parent"``, parents first) at configuration ``x``."""
+    X = x[None, :]
+    poses: list[np.ndarray] = []
+    for frame, d in zip(frames, data):
+        T = frame.evaluate(X, jacobian=False)[0][0]
+        poses.append(T if d["parent"] < 0 else poses[d["parent"]] @ T)
+    return {f.name: T for f, T in zip(frames, poses)}
 
 
 def _numbers(value, what: str) -> np.ndarray:

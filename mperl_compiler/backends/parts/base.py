@@ -65,14 +65,35 @@ class PartContext:
 @dataclass
 class Body:
     """One printed piece: ``solid`` in its print frame, ``placement`` in the component's
-    input frame at home (mm), and the frame it moves with: ``"in"`` (the component's input
-    frame), ``"out"`` (its output frame: a carriage, a ball, a cable's far end) or
-    ``"span"`` (a rod between the two, a parallelogram's: half its weight at each end).  The
-    statics and a collision model place a body in that frame."""
+    input frame (mm) at home; ``moves_with``: the frame it is fixed to when the joints move
+    -- ``""`` the input frame, ``"out"`` the output frame, or a dynamic parameter's local
+    name (the input frame turned by the component's ops up to that one; see
+    ``model/frames.py``)."""
 
     solid: Manifold
     placement: Matrix = field(default_factory=lambda: np.eye(4))
-    frame: str = "in"
+    moves_with: str = ""
+
+
+@dataclass
+class Bought:
+    """A bought part the printed ones carry (a motor): a box of ``size`` (mm) centred at
+    ``placement`` (4x4 mm, the component's input frame at home), ``mass`` kg, moving with
+    ``moves_with`` (see :class:`Body`).  Only the simulator backends use it."""
+
+    item: str
+    mass: float
+    size: tuple[float, float, float]
+    placement: Matrix
+    moves_with: str = ""
+
+
+def motor_box(motor: dim.Motor, z_top: float) -> tuple[tuple[float, float, float], Matrix]:
+    """The size and centre (in a housing's frame, ``housings.motor_housing``) of the motor
+    body that sits in a housing whose top face is at ``z_top``."""
+    centre = np.eye(4)
+    centre[:3, 3] = (0.0, -motor.shaft_offset, z_top - dim.PLATE - motor.length / 2)
+    return (motor.body, motor.body, motor.length), centre
 
 
 @dataclass
@@ -84,6 +105,7 @@ class Part:
     bodies: list[Body]
     hardware: dict[str, int] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    bought: list[Bought] = field(default_factory=list)
 
     def add(self, item: str, count: int = 1) -> None:
         self.hardware[item] = self.hardware.get(item, 0) + count

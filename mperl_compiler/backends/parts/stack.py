@@ -18,6 +18,8 @@ its own group at that hinge, so nothing turning about it sweeps through it.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from .base import Body, Part, PartSpec, as_matrix
@@ -240,8 +242,9 @@ def shifted(part: Part, world_in: np.ndarray, offset_mm: np.ndarray) -> Part:
     local = np.linalg.inv(world_in[:3, :3]) @ offset_mm
     move = np.eye(4)
     move[:3, 3] = local
-    bodies = [Body(b.solid, move @ b.placement, b.frame) for b in part.bodies]
-    return Part(bodies, dict(part.hardware), list(part.notes))
+    bodies = [Body(b.solid, move @ b.placement, b.moves_with) for b in part.bodies]
+    bought = [replace(b, placement=move @ b.placement) for b in part.bought]
+    return Part(bodies, dict(part.hardware), list(part.notes), bought)
 
 
 def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: float) -> None:
@@ -262,12 +265,14 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
         fed = built.get(name)
         if fed is None or name not in by_name:
             return False
-        keep = [b for b in fed.bodies if b.frame != "out"]
+        keep = [b for b in fed.bodies if b.moves_with != "out"]
         if len(keep) == len(fed.bodies):
             return False
         rel = inv @ world(by_name[name])
         pieces += [
-            b.solid.transform((rel @ b.placement)[:3, :]) for b in fed.bodies if b.frame == "out"
+            b.solid.transform((rel @ b.placement)[:3, :])
+            for b in fed.bodies
+            if b.moves_with == "out"
         ]
         built[name] = Part(keep, dict(fed.hardware), list(fed.notes))
         return True
@@ -277,7 +282,7 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
             continue
         ends = [b for b in s.before if b in by_name and built.get(b) is not None]
         rigid = [b for b in ends if by_name[b].kind in RIGID and built[b].bodies]
-        riding = [b for b in ends if any(x.frame == "out" for x in built[b].bodies)]
+        riding = [b for b in ends if any(x.moves_with == "out" for x in built[b].bodies)]
         if len(rigid) + len(riding) < 2:
             continue
         own = built.get(s.name)

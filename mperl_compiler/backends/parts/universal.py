@@ -64,7 +64,7 @@ def universal_part(spec: PartSpec, ctx: PartContext) -> Part:
     part = Part(
         [
             Body(yoke_solid(), IN_YOKE),
-            Body(cross_solid(), rotation("z", yaw) @ CROSS),
+            Body(cross_solid(), rotation("z", yaw) @ CROSS, "yaw"),
             Body(yoke_solid(), out @ OUT_YOKE, "out"),
         ]
     )
