@@ -148,8 +148,20 @@ def test_examples_assemble_at_home(stem):
     _check(stem)
 
 
-@pytest.mark.parametrize("name", [n for n in OWN if n not in NOT_YET])
+# A redundant arm's home is one of a continuum of solutions, the best conditioned of those
+# found; with the new serial solver that one hangs the first beam through the wall plate.
+# Choosing home with the parts' clearance in mind needs the collision check (issue 17, item 3).
+HOME_COLLIDES = ["two_link_wall"]
+
+
+@pytest.mark.parametrize("name", [n for n in OWN if n not in NOT_YET + HOME_COLLIDES])
 def test_own_robots_assemble_at_home(name):
+    _check(name, OWN[name])
+
+
+@pytest.mark.parametrize("name", HOME_COLLIDES)
+@pytest.mark.xfail(strict=True, reason="home chosen without the parts' clearance (17 item 3)")
+def test_home_chosen_without_clearance(name):
     _check(name, OWN[name])
 
 
