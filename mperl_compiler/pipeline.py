@@ -395,7 +395,7 @@ def summary_text(a: Analysis) -> str:
     lines.append(f"  actuators: {m.actuators} ({m.status})")
     if a.cables is not None:
         lines.append(cable_summary(a.cables))
-    if a.motor_loads is not None:
+    if motor_statics.summary_line(a):
         lines.append(motor_statics.summary_line(a))
     lines.append(f"  inverse kinematics: {ik_method(a.runtime)}")
     module = a.program.module

@@ -168,9 +168,17 @@ def _motor_key(name: str) -> str:
     return name.lower().replace("-", "").replace(" ", "").replace("_", "")
 
 
+#: Motor loads are worked out for robots of at most this many components: each part's frame
+#: is evaluated from the base (quadratic in the chain's length), and no printable robot has
+#: more; past it the summary says the loads were not computed.
+MAX_WEIGHED_COMPONENTS = 200
+
+
 def attach(analysis, options: dict) -> None:
     """``MODEL["loads"]``, ``analysis.motor_loads`` (at home) and a warning per motor that
     cannot hold the robot at home."""
+    if len(analysis.model.components) > MAX_WEIGHED_COMPONENTS:
+        return
     frames, masses = _frames_and_masses(analysis, options)
     gravity = [float(g) for g in options.get("gravity", DEFAULT_GRAVITY)]
     payload = float(options.get("payload", 0.0))
@@ -255,6 +263,11 @@ def summary_line(analysis) -> str:
     """``mperlc check``'s line on the motors: each one's load at home against its rating."""
     loads = analysis.motor_loads
     if loads is None:
+        if len(analysis.model.components) > MAX_WEIGHED_COMPONENTS:
+            return (
+                f"  motors: loads not worked out (more than {MAX_WEIGHED_COMPONENTS}"
+                " components)"
+            )
         return ""
     home = loads["home"]
     weak = [n for n, v in home.items() if v["share"] > 1.0]
