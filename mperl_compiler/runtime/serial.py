@@ -428,7 +428,11 @@ class SerialArm:
         known = [np.array([q[j] for j in self.joints])]
         tried: set[bytes] = set()
         starts = [np.array([2.0 * start[j] - q[j] for j in self.joints])]
-        for _round in range(NEAR_ROUNDS):
+        rows = 3 if t[3] is None else 6
+        # Far more joints than the task needs (a point for six joints): the minimum-norm
+        # steps from the start already end near it, and the self-motion slide does the rest.
+        rounds = NEAR_ROUNDS if self.n <= rows + 1 else 0
+        for _round in range(rounds):
             # A nearer solution lies in the ball of radius ``gap`` about the start: the
             # samples in it whose poses are nearest the target start in its basins.
             for seed in self._starts(target, NEAR_STARTS + len(tried), x0, gap, known):
@@ -455,10 +459,24 @@ class SerialArm:
             starts = []
             if not improved and _round:  # a third round only where the second came nearer
                 break
-        rows = 3 if t[3] is None else 6
+        for seed in starts if not rounds else ():  # (the mirrored start alone)
+            y, _, ok, _ = self.descend(self._full(start, seed), t, tol)
+            if ok:
+                y = self.wrap(y, start)
+                d = self.distance(start, y)
+                if d < gap - 1e-9:
+                    q, gap = y, d
         if self.n > rows:
             q, gap = self._slide(start, q, gap, t, tol, rows)
         return q
+
+    def _full(self, start: list[float], values) -> list[float]:
+        """``start`` with the joints set to ``values`` (those with limits kept inside)."""
+        s = list(start)
+        for i, j in enumerate(self.joints):
+            v = float(values[i])
+            s[j] = v if self.turns[i] else min(max(v, self.lo[i]), self.hi[i])
+        return s
 
     def _slide(self, start, q, gap, t, tol, rows):
         """A redundant arm's solution moved along its self-motion towards ``start``: the
