@@ -21,15 +21,23 @@ error is undone and ``μ`` grows tenfold.  Joints with limits are held inside th
 ends at a limit); full-turn joints (range ≥ 2π) turn freely and are wrapped at the end to
 the representative inside their limits nearest the start.
 
-Starts: the current configuration, then well-spread seeds (a Halton sequence over the
-joint ranges, the same every call).  Nearest (contract §4): where the solution found is
-more than ``NEAR`` from the start, more starts look for a nearer one -- the start mirrored
-away from it and seeds inside the ball around the start that the solution bounds -- and a
-redundant arm's solution slides along its self-motion towards the start (steps in the
-null space of the Jacobian, each polished back onto the target).  So ``inverse`` returns
-the nearest solution of those found, never one farther than the first found; it is the
-nearest of all where the arm's solutions are separated enough for the starts to find each
-basin (tested against the pose's own configuration on random arms, ``tests/test_nearest``).
+Starts: the current configuration; then the samples of a table (Halton points of the joint
+ranges with their poses, made on first use) whose poses are nearest the target, spread out;
+then Halton seeds.  A target none of them reaches is missed by the best start taken on to
+its least-squares minimum (``Unreachable`` says by how much).
+
+Nearest (contract §4): where the solution found is more than 0.5 (joint-space norm) from
+the start, more starts look for a nearer one -- the start mirrored away from it, and in two
+rounds the table's samples inside the ball about the start that the best solution so far
+bounds (any nearer solution lies there), nearest the target's pose first and away from the
+solutions known -- and a redundant arm's solution slides along its self-motion towards the
+start (steps in the null space of the Jacobian, each polished back onto the target).  So
+``inverse`` returns the nearest of the solutions found: never farther than the first one,
+for a redundant arm a local minimum of the distance along its self-motion, and the nearest
+of all wherever the starts fall into every nearer solution's basin -- not a guarantee: on
+random arms 0-3 of 40 answers were farther than the target's own configuration
+(``tests/test_nearest_serial.py``).  Distances are the joints' travel, the short way only
+across the ends of a range of exactly one turn.
 """
 
 from __future__ import annotations
