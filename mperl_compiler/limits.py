@@ -93,8 +93,8 @@ def scale_problem(value: float) -> str | None:
 # answer in seconds.  docs/design.md ("Limits") says why each is where it is.
 MAX_SOURCE_BYTES = 500_000  # a robot is a page; half a megabyte is a generated file gone wrong
 MAX_LINES = 50_000
-MAX_TOKENS = 100_000  # the whole file: about 2 s of parsing
-MAX_STATEMENT_TOKENS = 50_000  # one statement (a long Merge(...), a sum of 25,000 terms)
+MAX_TOKENS = 50_000  # the whole file: lark parses about 15,000 tokens a second here
+MAX_STATEMENT_TOKENS = 20_000  # one statement (a long Merge(...), a sum of 10,000 terms)
 MAX_COMPONENTS = 2_500  # a 1,000-joint chain with a beam between joints is 2,000
 MAX_JOINT_VARIABLES = 1_000  # every joint variable: the solvers' unknowns
 MAX_NODES = 126  # actuated, sensed or measured parameters: bus addresses 1..126, 0 is

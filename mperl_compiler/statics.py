@@ -264,10 +264,7 @@ def summary_line(analysis) -> str:
     loads = analysis.motor_loads
     if loads is None:
         if len(analysis.model.components) > MAX_WEIGHED_COMPONENTS:
-            return (
-                f"  motors: loads not worked out (more than {MAX_WEIGHED_COMPONENTS}"
-                " components)"
-            )
+            return f"  motors: loads not worked out (more than {MAX_WEIGHED_COMPONENTS} components)"
         return ""
     home = loads["home"]
     weak = [n for n, v in home.items() if v["share"] > 1.0]

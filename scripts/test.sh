@@ -24,6 +24,8 @@ python3 -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q ".[test]"
 
 export OPENBLAS_NUM_THREADS=1  # small matrices; immune to a busy second core
+# The venv's tools (ruff, mperlc) on PATH: the generated code's format test must not skip.
+export PATH="$(cd "$VENV/bin" && pwd):$PATH"
 make -C firmware test  # unit tests under ASan/UBSan, and the AVR build's PING on simavr
 # libFuzzer (ASan/UBSan) on the frame parser and node_handle, for a bounded time.
 make -s -C firmware fuzz FUZZ_SECONDS="${FUZZ_SECONDS:-20}" 2>&1 | grep -E "^(Done|stat::)|ERROR|SUMMARY"
@@ -34,4 +36,5 @@ make -s -C firmware avr ROBOT_HEADER="$out/build/firmware/dual_scara_nodes.h" NO
 rm -rf "$out"
 # Run from outside the checkout's package dir so the installed package (with its package
 # data) is what the tests import.
-"$VENV/bin/python" -m pytest -q "$@"
+# Two workers: the suite is CPU-bound and this machine has two cores.
+"$VENV/bin/python" -m pytest -q -n 2 "$@"

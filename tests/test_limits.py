@@ -114,7 +114,8 @@ def test_each_quantity_has_its_range_at_the_number(line, message):
 def test_every_bound_fits_the_nodes_micro_units():
     assert max(limits.LENGTH.largest, limits.ANGLE.largest) * limits.MICRO < 2**31 - 1
     text = "R = Revolute(yaw in (-1000, 1000), actuated)\nB = Beam(length=1000)\nA = R -> B\nAnchor(R, (0, 0, 0))\nEndEffector(B)\nSettings(scale=0.001)\n"
-    analysis = pipeline.analyse(load("edge.mperl", text), {})
+    program = load("edge.mperl", text)
+    analysis = pipeline.analyse(program, dict(program.options))  # as mperlc passes them
     from mperl_compiler.backends import firmware_bridge
 
     (header,) = firmware_bridge.emit(analysis).values()
@@ -187,8 +188,9 @@ def test_past_the_component_joint_and_size_limits(monkeypatch):
     assert f"the solvers take at most {limits.MAX_JOINT_VARIABLES:,}" in error.message
     error = first_error("B = Beam(length=1)\n" + "\n" * limits.MAX_LINES)
     assert error.span.line == limits.MAX_LINES + 1 and "lines" in error.message
-    error = first_error("B = Beam(length=" + "+".join(["1"] * 30_000) + ")\n")
-    assert "more than 50,000 tokens" in error.message
+    many = limits.MAX_STATEMENT_TOKENS // 2 + 10
+    error = first_error("B = Beam(length=" + "+".join(["1"] * many) + ")\n")
+    assert f"more than {limits.MAX_STATEMENT_TOKENS:,} tokens" in error.message
     error = first_error("# " + "x" * limits.MAX_SOURCE_BYTES + "\n")
     assert "longer than 500,000 bytes" in error.message
 

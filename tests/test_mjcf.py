@@ -243,8 +243,6 @@ def test_motors_are_boxes_in_their_housings(stem):
     volume of PLA, the motors theirs."""
     import xml.etree.ElementTree as ET
 
-    from mperl_compiler.backends.parts import dimensions as dim
-
     from .builds import stl_triangles, volume
 
     folder, data = build(stem), report(stem)
@@ -284,5 +282,13 @@ def test_motors_are_boxes_in_their_housings(stem):
         for b in root.iter("body")
         if b.find("joint") is not None and not b.findall("geom") and b.find("inertial") is not None
     )
-    expected = printed + motors * dim.BYJ48.mass
+    # Each motor the drive train its node has (a 28BYJ-48 on a hinge, a NEMA 17 on a slide or
+    # a winch: the hardware table's stock drives).
+    from mperl_compiler.runtime.hardware import drive_train
+
+    nodes = controller(stem).Robot.MODEL["nodes"]
+    bought = sum(
+        drive_train(n["kind"]).motor.mass for n in nodes if n["kind"].endswith(("stepper", "spool"))
+    )
+    expected = printed + bought
     assert model.body_subtreemass[0] == pytest.approx(expected + 1e-3 * joints_only, rel=1e-3)

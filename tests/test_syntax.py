@@ -164,7 +164,7 @@ def test_arithmetic_errors_point_at_the_cause(text, message, column):
 
 
 def test_long_and_deep_expressions_do_not_overflow_the_stack():
-    assert value("+".join(["1"] * 20000)) == 20000
+    assert value("+".join(["1"] * 9990)) == 9990  # within MAX_STATEMENT_TOKENS (20,000)
     assert value("(" * 3000 + "1" + ")" * 3000) == 1
     assert value("-" * 10001 + "1") == -1
 

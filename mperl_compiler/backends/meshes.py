@@ -151,7 +151,9 @@ def emit_meshes(
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
             body = load_geometry(spec.geometry, base_dir, spec.name)
-            part = Part([body], dict(part.hardware) if part else {}, [])
+            part = Part(
+                [body], dict(part.hardware) if part else {}, [], list(part.bought) if part else []
+            )
         built[spec.name] = part
     # Links meeting at a hinge in layers along its axis, a printing clearance apart.
     clearance = float(_given(options, "clearance", DEFAULT_CLEARANCE))
@@ -285,7 +287,8 @@ def _merge_plates(plates: list, mm: float) -> list:
             cut = Manifold.batch_boolean(
                 [body.solid, *(p.transform(inv[:3, :]) for p in overlapping)], OpType.Subtract
             )
-            plate = Part([Body(cut, body.placement), *plate.bodies[1:]], dict(plate.hardware))
+            bodies = [Body(cut, body.placement), *plate.bodies[1:]]
+            plate = Part(bodies, dict(plate.hardware), list(plate.notes), list(plate.bought))
             solid = cut.transform((world @ body.placement)[:3, :])
         placed.append(solid)
         out.append((anchor, plate, f"{anchor.component}.base"))

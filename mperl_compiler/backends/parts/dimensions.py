@@ -78,7 +78,7 @@ class Motor:
     boss_height: float
     driver: str
     tab: float = 0.0  # 28BYJ-48: the wire box sticking out on the -y side (width)
-    mass: float = 0.0  # kg (the simulator backends hang it in its housing)
+    mass: float = 0.0  # kg, from the hardware table (the simulator backends hang it there)
 
 
 BYJ48 = Motor(
@@ -94,7 +94,7 @@ BYJ48 = Motor(
     boss_height=1.5,
     driver="ULN2003 driver board",
     tab=15.0,
-    mass=0.030,
+    mass=hardware.BYJ48.mass,  # one table of masses: the hardware table's
 )
 NEMA17 = Motor(
     hardware.NEMA17.name,
@@ -108,7 +108,7 @@ NEMA17 = Motor(
     boss=22.0,
     boss_height=2.0,
     driver="A4988 stepper driver",
-    mass=0.28,  # a 42 x 40 mm body
+    mass=hardware.NEMA17.mass,
 )
 # Keyed as the firmware backend spells them; look up through motor_named().
 MOTORS = {"28byj48": BYJ48, "nema17": NEMA17}

@@ -274,7 +274,7 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
             for b in fed.bodies
             if b.moves_with == "out"
         ]
-        built[name] = Part(keep, dict(fed.hardware), list(fed.notes))
+        built[name] = Part(keep, dict(fed.hardware), list(fed.notes), list(fed.bought))
         return True
 
     for s in specs:
@@ -292,7 +292,7 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
             rel = inv @ world(by_name[name])
             part = built[name]
             pieces += [b.solid.transform((rel @ b.placement)[:3, :]) for b in part.bodies]
-            built[name] = Part([], dict(part.hardware), list(part.notes))
+            built[name] = Part([], dict(part.hardware), list(part.notes), list(part.bought))
             # What the bracket is bolted to at its input (a cable's end tab, a ball's stem)
             # is rigid with it too.
             for feeder in by_name[name].before[:1]:
@@ -301,7 +301,12 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
             take_out_bodies(name, inv, pieces)
         if pieces:
             hardware = dict(own.hardware) if own else {}
-            built[s.name] = Part([Body(union(pieces))], hardware, list(own.notes) if own else [])
+            built[s.name] = Part(
+                [Body(union(pieces))],
+                hardware,
+                list(own.notes) if own else [],
+                list(own.bought) if own else [],
+            )
 
 
 RIGID = frozenset({"Link", "Beam"})

@@ -1,0 +1,38 @@
+"""Shared test configuration: which tests are *long*.
+
+The default run (``bash scripts/test.sh``, what CI runs) leaves out the long tests so the suite
+stays within about ten minutes on a 2-core machine; ``bash scripts/test.sh -m long`` runs only
+them and ``bash scripts/test.sh -m ""`` runs everything.  A long test is a repetition on a
+bigger robot of a check that the default run already makes on a smaller one (the Stewart
+platform's and the cable robot's round trips, MuJoCo settling robots outside the examples,
+rebuilding their assemblies from the placements), or a minutes-long sweep.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+# Node ids (or, for parametrised tests, their start up to the parameter) of the long tests.
+LONG = (
+    "tests/test_kinematics.py::test_round_trip[gough_stewart]",
+    "tests/test_kinematics.py::test_round_trip[cable_robot]",
+    "tests/test_kinematics.py::test_ccd_solver_round_trip[arm6]",
+    "tests/test_parts_placement.py::test_parts_placed_by_frames_rebuild_the_assembly[/",
+    "tests/test_parts_placement.py::test_parts_placed_by_frames_rebuild_the_assembly[cable_robot]",
+    "tests/test_parts_placement.py::test_parts_placed_by_frames_rebuild_the_assembly[gough_stewart]",
+    "tests/test_mjcf.py::test_other_robot_settles_where_forward_says[linear_delta]",
+    "tests/test_mjcf.py::test_other_robot_settles_where_forward_says[cable8_wide]",
+    "tests/test_mjcf.py::test_example_settles_where_forward_says[cable_robot]",
+    "tests/test_mjcf.py::test_example_settles_where_forward_says[gough_stewart]",
+    "tests/test_inverse_many.py::test_inverse_many_is_inverse_of_each[gough_stewart]",
+    "tests/test_inverse_many.py::test_inverse_of_lengths_alone_is_the_full_solve[gough_stewart]",
+    "tests/test_limits.py::test_check_and_compile_agree",
+    "tests/test_faults_bus.py::test_a_move_under_faults_completes_or_fails_cleanly[dual_scara-kill]",
+    "tests/test_faults_bus.py::test_a_move_under_faults_completes_or_fails_cleanly[dual_scara-stop]",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.nodeid.startswith(LONG):
+            item.add_marker(pytest.mark.long)
