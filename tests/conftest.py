@@ -27,8 +27,6 @@ LONG = (
     "tests/test_inverse_many.py::test_inverse_many_is_inverse_of_each[gough_stewart]",
     "tests/test_inverse_many.py::test_inverse_of_lengths_alone_is_the_full_solve[gough_stewart]",
     "tests/test_limits.py::test_check_and_compile_agree",
-    "tests/test_faults_bus.py::test_a_move_under_faults_completes_or_fails_cleanly[dual_scara-kill]",
-    "tests/test_faults_bus.py::test_a_move_under_faults_completes_or_fails_cleanly[dual_scara-stop]",
 )
 
 
