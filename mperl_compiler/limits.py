@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-MICRO = 1_000_000  # node units per SI unit: 1e-6 rad, 1e-6 m (firmware/src/node_config.h)
+from .runtime.hardware import FIRST_NODE, MAX_NODE, MICRO  # the one hardware table
+
 NODE_RANGE = (2**31 - 1) / MICRO  # the largest magnitude a node's int32 micro-units hold
 
 
@@ -97,8 +98,8 @@ MAX_TOKENS = 50_000  # the whole file: lark parses about 15,000 tokens a second 
 MAX_STATEMENT_TOKENS = 20_000  # one statement (a long Merge(...), a sum of 10,000 terms)
 MAX_COMPONENTS = 2_500  # a 1,000-joint chain with a beam between joints is 2,000
 MAX_JOINT_VARIABLES = 1_000  # every joint variable: the solvers' unknowns
-MAX_NODES = 126  # actuated, sensed or measured parameters: bus addresses 1..126, 0 is
-# broadcast and 127 the host (docs/protocol.md)
+MAX_NODES = MAX_NODE - FIRST_NODE + 1  # actuated, sensed or measured parameters: bus
+# addresses 1..126, 0 is broadcast and 127 the host (docs/protocol.md)
 MAX_WARNINGS = 10  # of one kind: the rest are counted in one more
 
 
