@@ -138,17 +138,18 @@ def home_frames(analysis) -> dict[str, np.ndarray]:
     return component_poses(frames, data, np.asarray(analysis.home, dtype=float))
 
 
-def placements(analysis, written, options: dict) -> list[dict]:
-    """``<module>.json``'s ``"parts"``: per STL its frame and the 4x4 from STL units to that
-    frame in model metres (the inverse of the print scale included)."""
-    from .parts import dimensions as dim
+def frame_name(component: str, moves_with: str) -> str:
+    """The name ``robot.frames()`` gives the frame a piece of ``component`` moves with."""
+    return component + {"": "", "out": ":out"}.get(moves_with, f":{moves_with}")
 
-    scale = options.get("scale") or dim.DEFAULT_SCALE
-    to_metres = np.diag([1.0 / (1000.0 * float(scale))] * 3 + [1.0])
-    frames = home_frames(analysis)
+
+def placements(frames: dict[str, np.ndarray], written, mm: float) -> list[dict]:
+    """``<module>.json``'s ``"parts"``: per STL its frame and the 4x4 from STL units to that
+    frame in model metres (the inverse of the print scale, ``mm`` per metre, included)."""
+    to_metres = np.diag([1.0 / mm] * 3 + [1.0])
     out = []
     for p in written:
-        frame = p.component + {"": "", "out": ":out"}.get(p.moves_with, f":{p.moves_with}")
+        frame = frame_name(p.component, p.moves_with)
         if frame not in frames:  # a piece of a kind without that stage: its output frame
             frame = f"{p.component}:out"
         M = np.linalg.inv(frames[frame]) @ to_metres @ p.stl_to_world
@@ -157,16 +158,12 @@ def placements(analysis, written, options: dict) -> list[dict]:
     return out
 
 
-def bought_placements(analysis, bought, options: dict) -> list[dict]:
+def bought_placements(frames: dict[str, np.ndarray], bought, mm: float) -> list[dict]:
     """The motors as boxes: ``{"item", "mass" (kg), "size" (model metres), "frame", "pose"
     (4x4 of the box's centre in that frame, model metres)}``."""
-    from .parts import dimensions as dim
-
-    mm = 1000.0 * float(options.get("scale") or dim.DEFAULT_SCALE)
-    frames = home_frames(analysis)
     out = []
     for item, component, world_mm in bought:
-        frame = component + {"": "", "out": ":out"}.get(item.moves_with, f":{item.moves_with}")
+        frame = frame_name(component, item.moves_with)
         world = np.array(world_mm, dtype=float)
         world[:3, 3] /= mm
         pose = np.linalg.inv(frames[frame]) @ world
@@ -191,8 +188,12 @@ def emit(analysis, options: dict) -> dict[str, bytes]:
                     e.span = analysis.program.components[part.name].span
                     break
         raise
-    analysis.parts = placements(analysis, files.placements, options)
-    analysis.bought = bought_placements(analysis, files.bought, options)
+    from .parts import dimensions as dim
+
+    frames = home_frames(analysis)  # every component frame at home, evaluated once
+    mm = 1000.0 * float(options.get("scale") or dim.DEFAULT_SCALE)
+    analysis.parts = placements(frames, files.placements, mm)
+    analysis.bought = bought_placements(frames, files.bought, mm)
     # Warnings name their component first ("Arm2.B0: part ... is bigger than the bed"): point
     # them at the component's line.
     for text in files.warnings:
