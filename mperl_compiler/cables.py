@@ -39,11 +39,15 @@ def owner(p) -> str:
 def cable_actuators(variables, components) -> list:
     """The actuated parameters (Params) that are cable lengths (``variables``: the model's,
     ``components``: the program's, by name)."""
-    return [
-        p
-        for p in variables
-        if p.role == "actuated" and getattr(components.get(owner(p)), "kind", None) == "Cable"
-    ]
+    return [p for p in variables if p.role == "actuated" and _pulls_only(components.get(owner(p)))]
+
+
+def _pulls_only(component) -> bool:
+    """Whether ``component``'s actuator can only pull (its kind's ``pulls_only``: a cable)."""
+    from .kinds import kind_of
+
+    kind = kind_of(getattr(component, "kind", ""))
+    return kind is not None and kind.pulls_only
 
 
 def statics_at(kin: Kinematics, x: np.ndarray, cables: list[str]) -> CableStatics:

@@ -7,7 +7,8 @@ later stage (mobility, synthesis, reachability) can still point at the line resp
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 from .diagnostics import Span
@@ -19,9 +20,13 @@ OpKind = Literal["rot", "trans"]
 @dataclass(frozen=True)
 class Op:
     """One elementary motion of a component's state: a rotation or translation along a local
-    axis (0 = x, 1 = y, 2 = z) by ``coeff * param + const`` (``const`` alone when no param).
+    axis (0 = x, 1 = y, 2 = z) by ``coeff * [scale] * param + const`` (``const`` alone when
+    no param).
 
-    A component's state ``S(P)`` is the product of its ops, left to right.
+    ``scale`` names a static parameter whose value multiplies the coefficient (a helical
+    joint's slide is ``lead/2π`` times its angle: ``coeff = 1/2π``, ``scale = "H.lead"``);
+    :meth:`coefficient` folds it in once the statics are known.  A component's state
+    ``S(P)`` is the product of its ops, left to right.
     """
 
     kind: OpKind
@@ -29,6 +34,28 @@ class Op:
     param: str | None = None
     coeff: float = 1.0
     const: float = 0.0
+    scale: str | None = None
+
+    def coefficient(self, statics: Mapping[str, float | None]) -> float:
+        """``coeff`` times the value of ``scale`` (``coeff`` where there is none)."""
+        if self.scale is None:
+            return self.coeff
+        value = statics.get(self.scale)
+        if value is None:
+            raise KeyError(f"{self.scale} has no value")
+        return self.coeff * float(value)
+
+    def value(self, q: float, statics: Mapping[str, float | None]) -> float:
+        """The motion's amount (rad or m) where its parameter is ``q``."""
+        return self.const + self.coefficient(statics) * q
+
+    def renamed(self, rename: Mapping[str, str]) -> Op:
+        """The same motion with its parameter (and scale) renamed by ``rename``."""
+        return replace(
+            self,
+            param=rename.get(self.param, self.param) if self.param else None,
+            scale=rename.get(self.scale, self.scale) if self.scale else None,
+        )
 
 
 @dataclass

@@ -1,8 +1,9 @@
 """The devices of a robot: one bus node per actuated, sensed or measured parameter.
 
-Bus addresses follow source order from ``hardware.FIRST_NODE`` (1).  Each node's kind and its
-integer resolution come from the component, the parameter's role and the hardware table
-(``runtime/hardware.py``; docs/hardware.md lists the default parts).
+Bus addresses follow source order from ``hardware.FIRST_NODE`` (1).  Each node's kind comes
+from the component kind's drive train (``ComponentKind.node_kind``: the parameter's role and
+unit), its integer resolution from the hardware table (``runtime/hardware.py``;
+docs/hardware.md lists the default parts).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .ir import Program
+from .kinds import KINDS
 from .model.build import KinematicModel
 from .runtime import hardware
 
@@ -20,9 +22,7 @@ from .runtime import hardware
 class Node:
     name: str  # the parameter, e.g. "R0.yaw"
     address: int
-    kind: (
-        str  # rotary_stepper | linear_stepper | spool | rotary_encoder | linear_encoder | load_cell
-    )
+    kind: str  # a node kind of the hardware table (hardware.KIND_CODES)
     unit: str
     lo: float
     hi: float
@@ -33,15 +33,18 @@ class Node:
 def node_kind(
     component_kind: str, role: str, unit: str, motor: str | None = None
 ) -> tuple[str, float]:
-    """A parameter's node kind and its steps (counts) per SI unit, from the hardware table
-    (``motor``: the stepper of every motor, else the table's per kind)."""
-    kind = hardware.node_kind(component_kind, role, unit)
+    """A parameter's node kind (its component kind's drive train) and its steps (counts) per
+    SI unit, from the hardware table (``motor``: the stepper of every motor, else the
+    table's stock one per node kind)."""
+    kind = KINDS[component_kind].node_kind(role, unit)
     return kind, hardware.steps_per_unit(kind, motor if kind in hardware.STEPPER_KINDS else None)
 
 
 def node_table(
     program: Program, model: KinematicModel, home: np.ndarray, motor: str | None = None
 ) -> list[Node]:
+    """One node per actuated, sensed or measured variable of ``model``, in its order, with
+    its limits and its value at ``home``."""
     index = {p.name: i for i, p in enumerate(model.variables)}
     nodes: list[Node] = []
     for p in model.variables:

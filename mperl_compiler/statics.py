@@ -80,7 +80,7 @@ def _frames_and_masses(analysis, options: dict):
             tuple(sorted(spec.statics.items())),
             tuple(sorted(spec.bounds.items())),
             # a slide's rail spans its travel and home: its solid depends on home
-            tuple(sorted(spec.dynamics.items())) if spec.kind == "Prismatic" else (),
+            tuple(sorted(spec.dynamics.items())) if _home_shaped(spec.kind) else (),
             spec.flag,
             spec.axis,
             spec.geometry,
@@ -93,6 +93,14 @@ def _frames_and_masses(analysis, options: dict):
         ):
             rows.append([frame_of(spec.name, end), *(point[:3] / mm), kg])
     return runtime_frames(model, analysis.statics, frame_defs), rows
+
+
+def _home_shaped(kind_name: str) -> bool:
+    """Whether a part of this kind has a solid that depends on the home configuration."""
+    from .kinds import kind_of
+
+    kind = kind_of(kind_name)
+    return kind is not None and kind.part_depends_on_home
 
 
 def _weigh(spec, ctx, infill: float, weighed: dict, key: tuple) -> list:
@@ -138,7 +146,9 @@ def _motor(spec, options: dict):
 
     name = (options.get("motors") or {}).get(spec.name) or options.get("motor")
     if name is None:
-        name = hardware.default_motor(spec.kind)
+        from .backends.meshes import kind_motor
+
+        name = kind_motor(spec.kind)
     return dim.motor_named(str(name)) or dim.BYJ48
 
 

@@ -23,10 +23,10 @@ from mperl_compiler.backends.meshes import (
     stl_bytes,
     triangles,
 )
-from mperl_compiler.backends.parts import PARTS, PartContext, build_part
+from mperl_compiler.backends.parts import PartContext, build_part
 from mperl_compiler.backends.parts import dimensions as dim
-from mperl_compiler.components import KINDS
 from mperl_compiler.diagnostics import SourceError
+from mperl_compiler.kinds import KINDS
 
 IDENTITY = np.eye(4)
 
@@ -46,7 +46,7 @@ def state(kind: str, statics: dict, dynamics: dict, axis: str | None) -> np.ndar
     values = {**{n: d.default for n, d in k.statics.items()}, **statics, **dynamics}
     m = np.eye(4)
     for op in k.ops({n: n for n in names}):
-        v = op.const + (op.coeff * values.get(op.param, 0.0) if op.param else 0.0)
+        v = op.value(values.get(op.param, 0.0), values) if op.param else op.const
         if op.kind == "rot":
             m = m @ _rot(op.axis, v)
         else:
@@ -158,8 +158,28 @@ def test_every_default_part_is_a_closed_solid(part_spec: PartSpec, motor: str) -
     assert printed.bounds[0][2] == pytest.approx(0.0, abs=1e-4)  # it sits on the bed
 
 
-def test_every_kind_has_a_part_function() -> None:
-    assert set(KINDS) <= set(PARTS)
+def _default_specs() -> list[PartSpec]:
+    """Every registered kind at its defaults (dynamics at 0 or their lower bound), once per
+    flag it takes: found from the registry, so a new kind is covered without a line here."""
+    out = []
+    for name, kind in KINDS.items():
+        axis = next(iter(kind.axis_choice), None)
+        decls = {**kind.dynamics, **({axis: kind.axis_choice[axis]} if axis else {})}
+        home = {n: min(max(0.0, d.lo), d.hi) for n, d in decls.items()}
+        statics = {n: d.default for n, d in kind.statics.items()}
+        for flag in FLAGS if kind.flaggable else (None,):
+            out.append(spec(name[:1], name, statics, home, flag, axis))
+    return out
+
+
+@pytest.mark.parametrize("part_spec", _default_specs(), ids=lambda s: f"{s.kind}-{s.flag}")
+def test_every_kind_prints_a_closed_solid_at_its_defaults(part_spec: PartSpec) -> None:
+    part = build_part(part_spec, PartContext())
+    if part is None:  # nothing to print (an all-zero Link)
+        assert part_spec.kind == "Link"
+        return
+    for i, body in enumerate(part.bodies):
+        _assert_solid(_trimesh(body.solid), f"{part_spec.kind} body {i}")
 
 
 def test_wall_and_clearance_constants_are_sane() -> None:

@@ -44,9 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 from manifold3d import Manifold, OpType
 
-from ..components import KINDS
 from ..diagnostics import SourceError
-from ..runtime import hardware
+from ..kinds import kind_of
 from .parts import (
     AnchorSpec,
     Body,
@@ -146,7 +145,7 @@ def emit_meshes(
     for spec in parts:
         motor = _motor(str(per_component[spec.name])) if spec.name in per_component else None
         if motor is None and given_motor is None:
-            motor = _motor(hardware.default_motor(spec.kind))
+            motor = _motor(kind_motor(spec.kind))
         ctx = contexts[spec.name] = PartContext(scale=scale, motor=motor or default_motor)
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
@@ -396,7 +395,7 @@ def safe_name(name: str) -> str:
 # ------------------------------------------------------------------ bill of materials
 def node_count(spec: PartSpec) -> int:
     """Bus nodes a component needs: one per actuated, sensed or measured parameter."""
-    kind = KINDS.get(spec.kind)
+    kind = kind_of(spec.kind)
     if kind is None:
         return 1 if spec.flag else 0
     dynamics = dict(kind.dynamics)
@@ -412,6 +411,13 @@ def node_count(spec: PartSpec) -> int:
         else [name for name, d in dynamics.items() if not d.measured]
     )
     return measured + len(targets)
+
+
+def kind_motor(kind_name: str) -> str:
+    """The motor a component of kind ``kind_name`` is built around by default: its drive
+    train's (``ComponentKind.default_motor``), the stock rotary one for an unknown kind."""
+    kind = kind_of(kind_name)
+    return dim.DEFAULT_MOTOR if kind is None else kind.default_motor
 
 
 def _count(bom: dict[str, tuple[int, list[str]]], item: str, n: int, component: str) -> None:

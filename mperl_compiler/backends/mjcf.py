@@ -140,7 +140,11 @@ def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
     for j in tree.joints():
         if j.coupled_to is not None:
             ET.SubElement(
-                equality, "joint", joint1=j.name, joint2=j.coupled_to, polycoef="0 1 0 0 0"
+                equality,
+                "joint",
+                joint1=j.name,
+                joint2=j.coupled_to,
+                polycoef=f"0 {j.ratio:.12g} 0 0 0",
             )
     if not len(equality):
         root.remove(equality)

@@ -10,8 +10,9 @@ kinematic frame of the same name.
 
 Where two paths meet (a closed loop), the other arrival is a body on its own branch, and
 ``Closure`` says what must agree: position, position and axis, or the whole pose.  A joint
-variable used twice (a Parallelogram turns back by ``-pitch``) gets a second joint,
-``C.pitch~2``, coupled to the first.  A FlexBeam's sensed bend is not a joint (the beam is
+variable used twice (a Parallelogram turns back by ``-pitch``, a Helical slides by
+``lead/2π`` times its turn) gets a second joint, ``C.pitch~2``, coupled to the first at that
+ratio.  A FlexBeam's sensed bend is not a joint (the beam is
 rigid here, as unloaded).
 
 The printed parts' masses come from their STL volumes (PLA, solid), spread as the meshes are
@@ -43,7 +44,8 @@ class Joint:
     hi: float | None
     home: float
     role: str  # "actuated" | "sensed" | "passive" | "closing"
-    coupled_to: str | None = None  # this joint's value equals that joint's (same variable)
+    coupled_to: str | None = None  # this joint's value is ``ratio`` times that joint's
+    ratio: float = 1.0
 
 
 @dataclass
@@ -117,32 +119,37 @@ def body_tree(analysis) -> BodyTree:
         for k, op in enumerate(ops, start=1):
             p = variables.get(op.param) if op.param is not None else None
             if p is None or p.role == "measured":  # fixed: a static, or an unloaded bend
-                value = op.const + (op.coeff * statics.get(op.param, 0.0) if op.param else 0.0)
+                value = op.value(statics.get(op.param, 0.0), statics) if op.param else op.const
                 if op.param is not None and p is None and op.param not in statics:
                     raise SourceError(f"{v}: parameter {op.param} has no value")
                 if value != 0.0:
                     pending = pending @ _op_matrix(op.kind, op.axis, value)
                 continue
-            if abs(abs(op.coeff) - 1.0) > 1e-12:
+            coeff = op.coefficient(statics)  # a static scale (a helix's lead) folded in
+            seen[p.name] = seen.get(p.name, 0) + 1
+            copy = seen[p.name] > 1
+            # A second motion of one variable is a joint coupled to the first, at any ratio
+            # (a Parallelogram's -1, a Helical's lead/2π); the first moves one for one.
+            if not copy and abs(abs(coeff) - 1.0) > 1e-12:
                 raise SourceError(
-                    f"{v}: a joint moving by {op.coeff:g} times {p.name} has no equivalent in"
+                    f"{v}: a joint moving by {coeff:g} times {p.name} has no equivalent in"
                     " a simulator's joints"
                 )
+            ratio = abs(coeff) if copy else 1.0
             if op.const:
                 pending = pending @ _op_matrix(op.kind, op.axis, op.const)
             axis = [0.0, 0.0, 0.0]
-            axis[op.axis] = float(np.sign(op.coeff))
-            seen[p.name] = seen.get(p.name, 0) + 1
-            copy = seen[p.name] > 1
+            axis[op.axis] = float(np.sign(coeff))
             joint = Joint(
                 f"{p.name}~{seen[p.name]}" if copy else p.name,
                 "hinge" if op.kind == "rot" else "slide",
                 tuple(axis),
-                p.lo,
-                p.hi,
-                home[p.name],
+                p.lo * ratio if ratio != 1.0 else p.lo,
+                p.hi * ratio if ratio != 1.0 else p.hi,
+                home[p.name] * ratio,
                 p.role,
                 coupled_to=p.name if copy else None,
+                ratio=ratio,
             )
             if p.role == "actuated" and not copy:
                 actuators[p.name] = joint

@@ -101,7 +101,8 @@ def urdf(analysis, tree: BodyTree) -> str:
                 velocity=numbers([VELOCITY[j.kind]]),
             )
             if j.coupled_to is not None:
-                ET.SubElement(joint, "mimic", joint=j.coupled_to, multiplier="1", offset="0")
+                multiplier = f"{j.ratio:.12g}"
+                ET.SubElement(joint, "mimic", joint=j.coupled_to, multiplier=multiplier, offset="0")
     ET.SubElement(root, "link", name="end_effector")
     joint = ET.SubElement(root, "joint", name="end_effector~fixed", type="fixed")
     _origin(joint, np.eye(4))

@@ -208,10 +208,7 @@ def _closures(meeting: Meeting, g, output, add_frame, variables: list[Param]) ->
                     )
                     variables.append(copy)
                     rename[p.name] = copy.name
-            ops = [
-                Op(o.kind, o.axis, rename.get(o.param, o.param), o.coeff, o.const)
-                for o in component.ops
-            ]
+            ops = [o.renamed(rename) for o in component.ops]
             base, prim_ops, path = output(meeting.primary)
             a = add_frame(f"{v}<-{meeting.primary}#{k}", base, prim_ops + ops, path + [v])
             kind = "pose"
@@ -240,12 +237,13 @@ def runtime_frames(model: KinematicModel, statics: dict[str, float], frames=None
         ops = []
         for op in frame.ops:
             if op.param is None or op.param in statics:
-                value = op.const + (op.coeff * statics[op.param] if op.param else 0.0)
+                value = op.value(statics[op.param], statics) if op.param else op.const
                 if value != 0.0:
                     consts[-1] = consts[-1] @ _op_matrix(op, value)
-            else:
+            else:  # a static scale (a helical joint's lead) folded into the coefficient
+                coeff = op.coefficient(statics)
                 ops.append(
-                    [0 if op.kind == "rot" else 1, op.axis, index[op.param], op.coeff, op.const]
+                    [0 if op.kind == "rot" else 1, op.axis, index[op.param], coeff, op.const]
                 )
                 consts.append(np.eye(4))
         out.append(
@@ -297,7 +295,7 @@ def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndar
                 value = op.const
             else:
                 q = statics[op.param] if op.param in statics else x[index[op.param]]
-                value = op.const + op.coeff * float(q)
+                value = op.value(float(q), statics)
             if value != 0.0:
                 T = T @ _op_matrix(op, value)
         return T

@@ -14,12 +14,13 @@ def _num(v: float) -> str:
 
 def describe_op(op: Op, statics: dict[str, float]) -> str:
     if op.param is None or op.param in statics:
-        value = op.const + (op.coeff * statics[op.param] if op.param else 0.0)
+        value = op.value(statics[op.param], statics) if op.param else op.const
         if value == 0.0:
             return ""
         arg = _num(value)
     else:
-        scale = "" if op.coeff == 1 else ("-" if op.coeff == -1 else f"{_num(op.coeff)}*")
+        coeff = op.coefficient(statics)
+        scale = "" if coeff == 1 else ("-" if coeff == -1 else f"{_num(coeff)}*")
         arg = f"{scale}{op.param}" + (f" + {_num(op.const)}" if op.const else "")
     if op.kind == "rot":
         return f"R{AXES[op.axis]}({arg})"

@@ -1,10 +1,11 @@
 """The hardware table: every number about the bought drive trains, sensors and the bus.
 
-One place, read by the node list (``nodes.py``), the firmware header
-(``backends/firmware.py``), the bill of materials and the parts (``backends/``), the
-statics (``statics.py``, ``runtime/statics.py``) and the bus (``runtime/bus.py``).  Standard
-library only, so the controller backend can inline it into the generated module ahead of
-the bus.
+One place, read by the component kinds' drive trains (``kinds/``), the node list
+(``nodes.py``), the firmware headers (``backends/firmware.py`` renders the C constants and
+enums from it: ``templates/hardware.h.j2``), the bill of materials and the parts
+(``backends/``), the statics (``statics.py``, ``runtime/statics.py``) and the bus
+(``runtime/bus.py``).  Standard library only, so the controller backend can inline it into
+the generated module ahead of the bus.
 
 Units: SI (metres, radians, kilograms, newtons, newton-metres).  A drive's ``rated`` is what
 it holds at its output: N·m for a rotary joint, N for a slide or a cable.
@@ -23,7 +24,16 @@ HOST = 0x7F  # the host's own address
 FIRST_NODE = 1
 MAX_NODE = 0x7E  # node addresses are FIRST_NODE..MAX_NODE (126)
 
-# Node kinds and the SI unit each measures (the protocol's numbering is ``bus.KINDS``).
+# Node kinds: the protocol's number of each (PING's reply, the C enum ``mperl_kind_t``) and
+# the SI unit it measures.  Steppers are numbered first (the firmware's MPERL_IS_STEPPER).
+KIND_CODES = {
+    "rotary_stepper": 1,
+    "linear_stepper": 2,
+    "spool": 3,
+    "rotary_encoder": 4,
+    "linear_encoder": 5,
+    "load_cell": 6,
+}
 KIND_UNITS = {
     "rotary_stepper": "rad",
     "linear_stepper": "m",
@@ -33,6 +43,7 @@ KIND_UNITS = {
     "load_cell": "rad",
 }
 STEPPER_KINDS = ("rotary_stepper", "linear_stepper", "spool")
+UNIT_CODES = {"rad": 0, "m": 1}  # the C enum ``mperl_unit_t``
 
 
 # ----------------------------------------------------------------------------- drives
@@ -86,28 +97,31 @@ class DriveTrain:
         return "N·m" if KIND_UNITS[self.kind] == "rad" else "N"
 
 
-def default_motor(component_kind: str) -> str:
-    """The motor a component kind's joints get by default: a NEMA 17 on a slide's lead screw
-    or a cable's spool, a 28BYJ-48 on a turning joint."""
-    return "nema17" if component_kind in ("Prismatic", "Cable") else "28byj48"
+# The stock drive of each stepper node kind: its motor, joint units per motor turn and
+# efficiency: a 28BYJ-48 straight on a rotary joint, a NEMA 17 on a T8 lead screw for a
+# slide, a NEMA 17 on a 15 mm spool for a cable.
+STOCK_DRIVES = {
+    "rotary_stepper": ("28byj48", 2 * math.pi, 1.0),
+    "linear_stepper": ("nema17", LEAD_SCREW_PITCH, LEAD_SCREW_EFFICIENCY),
+    "spool": ("nema17", 2 * math.pi * SPOOL_RADIUS, 1.0),
+}
+
+
+def stock_motor(kind: str) -> str:
+    """The motor key of a stepper node ``kind``'s stock drive."""
+    if kind not in STOCK_DRIVES:
+        raise ValueError(f"{kind!r} is not a stepper node kind ({', '.join(STEPPER_KINDS)})")
+    return STOCK_DRIVES[kind][0]
 
 
 def drive_train(kind: str, motor: str | None = None) -> DriveTrain:
-    """The stock drive of a stepper node ``kind``: a 28BYJ-48 straight on a rotary joint, a
-    NEMA 17 on a T8 lead screw for a slide, a NEMA 17 on a 15 mm spool for a cable;
-    ``motor`` ("28byj48", "nema17") replaces the motor."""
-    if kind not in STEPPER_KINDS:
-        raise ValueError(f"{kind!r} is not a stepper node kind ({', '.join(STEPPER_KINDS)})")
-    default = "28byj48" if kind == "rotary_stepper" else "nema17"
-    key = default if motor is None else motor
+    """The stock drive of a stepper node ``kind`` (:data:`STOCK_DRIVES`); ``motor``
+    ("28byj48", "nema17") replaces its motor."""
+    key = stock_motor(kind) if motor is None else motor
     if key not in MOTORS:
         raise ValueError(f"unknown motor {key!r} (motors: {', '.join(MOTORS)})")
-    m = MOTORS[key]
-    if kind == "rotary_stepper":
-        return DriveTrain(kind, m, 2 * math.pi)
-    if kind == "linear_stepper":
-        return DriveTrain(kind, m, LEAD_SCREW_PITCH, LEAD_SCREW_EFFICIENCY)
-    return DriveTrain(kind, m, 2 * math.pi * SPOOL_RADIUS)
+    _, per_turn, efficiency = STOCK_DRIVES[kind]
+    return DriveTrain(kind, MOTORS[key], per_turn, efficiency)
 
 
 # ----------------------------------------------------------------------------- sensors
@@ -130,18 +144,6 @@ def steps_per_unit(kind: str, motor: str | None = None) -> float:
     if kind == "load_cell":
         return LOAD_CELL_COUNTS_PER_RAD
     raise ValueError(f"unknown node kind {kind!r} (kinds: {', '.join(KIND_UNITS)})")
-
-
-def node_kind(component_kind: str, role: str, unit: str) -> str:
-    """The node kind of a parameter: its role (actuated, sensed, measured), its unit and the
-    component it belongs to (a cable's motor is a spool)."""
-    if role == "measured":
-        return "load_cell"
-    if role == "sensed":
-        return "rotary_encoder" if unit == "rad" else "linear_encoder"
-    if component_kind == "Cable":
-        return "spool"
-    return "rotary_stepper" if unit == "rad" else "linear_stepper"
 
 
 # ----------------------------------------------------------------------------- masses

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from manifold3d import Manifold
 
-from ...components import KINDS
+from ...kinds import kind_of
 from . import dimensions as dim
 from .base import Body, Bought, Part, PartContext, PartSpec, local_out, motor_box, to_mm
 from .housings import drive_hardware, motor_housing, pin_housing
@@ -79,9 +79,8 @@ def cable_part(spec: PartSpec, ctx: PartContext) -> Part:
     bodies.append(Body(tab, to_mm(local_out(spec), ctx.mm), "out"))
 
     part = Part(bodies, bought=[bought] if spec.flag == "actuated" else [])
-    _, hi = spec.bounds.get(
-        "length", (KINDS["Cable"].dynamics["length"].lo, KINDS["Cable"].dynamics["length"].hi)
-    )
+    reach = kind_of(spec.kind).dynamics["length"]  # type: ignore[union-attr]
+    _, hi = spec.bounds.get("length", (reach.lo, reach.hi))
     part.add(f"{dim.CABLE}, {round(hi * ctx.mm + 200)} mm")  # reach plus winding and knots
     part.add(f"{dim.M3.name}x12 screw + nut", 5 if spec.flag else 3)  # flange/base + tab
     if spec.flag == "sensed":

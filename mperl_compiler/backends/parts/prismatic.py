@@ -7,7 +7,7 @@ sensed, a magnetic strip along the rail is read by a linear encoder.  Modelled a
 
 from __future__ import annotations
 
-from ...components import KINDS
+from ...kinds import kind_of
 from . import dimensions as dim
 from .base import Body, Bought, Part, PartContext, PartSpec
 from .housings import drive_hardware, joint_top
@@ -30,7 +30,7 @@ def travel(spec: PartSpec, name: str) -> tuple[float, float]:
     """The joint variable's bounds (metres): given, else the kind's default."""
     if name in spec.bounds:
         return spec.bounds[name]
-    decl = KINDS["Prismatic"].axis_choice[name]
+    decl = kind_of(spec.kind).axis_choice[name]  # type: ignore[union-attr]
     return decl.lo, decl.hi
 
 

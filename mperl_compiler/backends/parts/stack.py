@@ -2,7 +2,7 @@
 
 The printed bodies of a robot fall into *rigid groups*: components joined without a
 hinge between them (a beam, the housing of the hinge at its far end, a slide bolted to
-it).  At every ``Revolute`` the groups meeting there (the one before it, the ones after it)
+it).  At every hinge (a kind whose ``stacking`` is ``"hinge"``: ``Revolute``) the groups meeting there (the one before it, the ones after it)
 would share the joint plane, so each group is moved along the hinge axis, as a whole, to a
 layer of its own: the groups are taken in source order and each is lifted just above
 every group already placed at any hinge it shares, with the printing clearance between
@@ -22,14 +22,22 @@ from dataclasses import replace
 
 import numpy as np
 
+from ...kinds import kind_of
 from .base import Body, Part, PartSpec, as_matrix
 from .shapes import ANGLE_AXES
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
+def stacking(spec: PartSpec) -> str:
+    """How ``spec``'s kind takes part in the layers (``ComponentKind.stacking``): hinge,
+    slide, rigid or free (an unregistered kind)."""
+    kind = kind_of(spec.kind)
+    return "free" if kind is None else kind.stacking
+
+
 def hinge_axis(spec: PartSpec) -> np.ndarray:
-    """A Revolute's axis in the world at home."""
+    """A hinge's axis in the world at home."""
     column = _AXES[ANGLE_AXES.get(spec.axis or "yaw", "z")]
     return as_matrix(spec.world_in)[:3, column].copy()
 
@@ -45,14 +53,14 @@ def _groups(specs: list[PartSpec]) -> dict[str, str]:
             a = parent[a]
         return a
 
-    kinds = {s.name: s.kind for s in specs}
+    hinge = {s.name: stacking(s) == "hinge" for s in specs}
     for s in specs:
         for k, before in enumerate(s.before):
             if before not in parent:
                 continue
-            if kinds[before] == "Revolute":
+            if hinge[before]:
                 continue  # what comes after a hinge turns about it: a group of its own
-            if s.kind == "Revolute" and k > 0:
+            if hinge[s.name] and k > 0:
                 continue  # a hinge shared by several chains is fixed to the first one only
             a, b = find(before), find(s.name)
             if a != b:
@@ -82,7 +90,7 @@ def stack(specs: list[PartSpec], built: dict[str, Part | None], mm: float, clear
     below the rest of its group, then each rigid group's layer along its hinges' axis."""
     group = _groups(specs)
     by_name = {s.name: s for s in specs}
-    hinges = [s for s in specs if s.kind == "Revolute"]
+    hinges = [s for s in specs if stacking(s) == "hinge"]
     world_mm = {}
     for s in specs:
         w = as_matrix(s.world_in).copy()
@@ -97,7 +105,7 @@ def stack(specs: list[PartSpec], built: dict[str, Part | None], mm: float, clear
         out = []
         for n in names:
             part = built.get(n)
-            if part is None or (not housings and by_name[n].kind == "Revolute"):
+            if part is None or (not housings and stacking(by_name[n]) == "hinge"):
                 continue
             out += [(b, world_mm[n], shift[n]) for b in part.bodies]
         return out
@@ -118,7 +126,7 @@ def stack(specs: list[PartSpec], built: dict[str, Part | None], mm: float, clear
     # too, so its carriage rides clear of the link that carries it.
     for p in specs:
         part = built.get(p.name)
-        if p.kind != "Prismatic" or part is None or not part.bodies:
+        if stacking(p) != "slide" or part is None or not part.bodies:
             continue
         slide = as_matrix(p.world_in)[:3, _AXES[p.axis or "x"]]
         axes = [axis_of[h.name] for h in hinges if abs(float(axis_of[h.name] @ slide)) > 1 - 1e-9]
@@ -212,7 +220,7 @@ PIN_BOLT = "M8 bolt + nyloc nut"  # a bare hinge's bolt, sized by pin_lengths()
 def pin_lengths(specs, built, shift, mm: float) -> dict[str, int]:
     """The bolt length (mm, rounded up to 10) through the stack at each bare hinge: from
     the lowest to the highest body of the components around it, plus the nut."""
-    hinges = [s for s in specs if s.kind == "Revolute"]
+    hinges = [s for s in specs if stacking(s) == "hinge"]
     out = {}
     for h in hinges:
         part = built.get(h.name)
@@ -278,10 +286,10 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
         return True
 
     for s in specs:
-        if s.kind not in RIGID or len(s.before) < 2:
+        if stacking(s) != "rigid" or len(s.before) < 2:
             continue
         ends = [b for b in s.before if b in by_name and built.get(b) is not None]
-        rigid = [b for b in ends if by_name[b].kind in RIGID and built[b].bodies]
+        rigid = [b for b in ends if stacking(by_name[b]) == "rigid" and built[b].bodies]
         riding = [b for b in ends if any(x.moves_with == "out" for x in built[b].bodies)]
         if len(rigid) + len(riding) < 2:
             continue
@@ -307,6 +315,3 @@ def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: flo
                 list(own.notes) if own else [],
                 list(own.bought) if own else [],
             )
-
-
-RIGID = frozenset({"Link", "Beam"})

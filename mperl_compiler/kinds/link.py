@@ -16,6 +16,8 @@ class Link(ComponentKind):
     flaggable = False
     transmits = "pose"
     summary = "fixed offset and rotation (a rigid bracket)"
+    order = 110
+    stacking = "rigid"
 
     def ops(self, p):
         return [
@@ -26,3 +28,9 @@ class Link(ComponentKind):
             rot("y", p["pitch"]),
             rot("x", p["roll"]),
         ]
+
+    def part(self, spec, ctx):
+        # The geometry (manifold3d) is imported only when a part is printed.
+        from ..backends.parts.link import link_part
+
+        return link_part(spec, ctx)

@@ -17,6 +17,13 @@ class FlexBeam(ComponentKind):
     flaggable = False
     transmits = "pose"
     summary = "beam with a deflection sensor (load cell)"
+    order = 180
 
     def ops(self, p):
         return [trans("x", p["length"]), rot("z", p["bend_yaw"]), rot("y", p["bend_pitch"])]
+
+    def part(self, spec, ctx):
+        # The geometry (manifold3d) is imported only when a part is printed.
+        from ..backends.parts.flexbeam import flexbeam_part
+
+        return flexbeam_part(spec, ctx)

@@ -9,6 +9,14 @@ class Beam(ComponentKind):
     flaggable = False
     transmits = "pose"
     summary = "rigid bar along its x axis"
+    order = 100
+    stacking = "rigid"
 
     def ops(self, p):
         return [trans("x", p["length"])]
+
+    def part(self, spec, ctx):
+        # The geometry (manifold3d) is imported only when a part is printed.
+        from ..backends.parts.beam import beam_part
+
+        return beam_part(spec, ctx)

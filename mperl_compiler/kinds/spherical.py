@@ -9,6 +9,13 @@ class Spherical(ComponentKind):
     transmits = "position"
     balls = (("yaw", "pitch", "roll"),)
     summary = "ball joint"
+    order = 140
 
     def ops(self, p):
         return [rot("z", p["yaw"]), rot("y", p["pitch"]), rot("x", p["roll"])]
+
+    def part(self, spec, ctx):
+        # The geometry (manifold3d) is imported only when a part is printed.
+        from ..backends.parts.spherical import spherical_part
+
+        return spherical_part(spec, ctx)

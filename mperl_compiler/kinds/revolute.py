@@ -8,7 +8,15 @@ class Revolute(ComponentKind):
     axis_choice = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch", "roll")}
     transmits = "position+axis"
     summary = "hinge about one axis"
+    order = 120
+    stacking = "hinge"
 
     def ops(self, p):
         (angle,) = [a for a in self.axis_choice if a in p]
         return [rot(ANGLE_AXIS[angle], p[angle])]
+
+    def part(self, spec, ctx):
+        # The geometry (manifold3d) is imported only when a part is printed.
+        from ..backends.parts.revolute import revolute_part
+
+        return revolute_part(spec, ctx)

@@ -12,6 +12,7 @@ class Parallelogram(ComponentKind):
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch")}
     transmits = "generic"
     summary = "twin-rod forearm that keeps orientation"
+    order = 160
 
     def ops(self, p):
         return [
@@ -21,3 +22,9 @@ class Parallelogram(ComponentKind):
             rot("y", p["pitch"], coeff=-1.0),
             rot("z", p["yaw"], coeff=-1.0),
         ]
+
+    def part(self, spec, ctx):
+        # The geometry (manifold3d) is imported only when a part is printed.
+        from ..backends.parts.parallelogram import parallelogram_part
+
+        return parallelogram_part(spec, ctx)

@@ -1,20 +1,32 @@
-"""What every component kind shares: declared parameters, argument checking, and its ops.
+"""What every component kind shares: declared parameters, argument checking, its ops, its
+drive train and the hooks of its printed part.
 
-A kind is one small subclass of :class:`ComponentKind` in a file of its own; it declares its
-parameters and says how its state ``S(P)`` is built from elementary ops.  Argument checking
-(names, bounds, flags, ``geometry=``) is common and lives here, so a new kind needs no parser,
-checker or backend change.
+A kind is one subclass of :class:`ComponentKind` in a file of its own under ``kinds/``
+(found by ``kinds/__init__.py``, no list to edit); it declares its parameters, says how its
+state ``S(P)`` is built from elementary ops, what drives its joints and what it prints.
+Argument checking (names, bounds, flags, ``geometry=``) is common and lives here, so a new
+kind needs no parser, checker or backend change.  See ``docs/design/kinds.md``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 from ..diagnostics import SourceError, Span, did_you_mean
 from ..ir import Component, Op, Param
 from ..limits import QUANTITIES, bounds_problem
+from ..runtime import hardware
+
+if TYPE_CHECKING:  # the parts need manifold3d: imported only where a part is built
+    from ..backends.parts.base import Part, PartContext, PartSpec
+
+# How a kind's printed parts take part in the layering of ``backends/parts/stack.py``:
+# ``hinge``: a turn about one axis at its input origin (the links meeting there stack in
+# layers along it), ``slide``: a rail (hangs below the link carrying it when parallel to the
+# hinges), ``rigid``: a bar or bracket (fused into a platform it ends on), ``free``: none.
+Stacking = Literal["hinge", "slide", "rigid", "free"]
 
 FLAGS = ("actuated", "sensed")
 UNKNOWN_LENGTH_BOUNDS = (0.01, 10.0)  # where `length=?` gives no bounds of its own
@@ -72,10 +84,55 @@ class ComponentKind:
     balls: ClassVar[tuple[tuple[str, str, str], ...]] = ()
     physical: ClassVar[bool] = True
     summary: ClassVar[str] = ""
+    # Where the kind is listed among the others (error messages, the README's table):
+    # ascending, then by name.  A new kind can keep the default (after the built-in ones).
+    order: ClassVar[int] = 1000
+
+    # ---- drive train: which bus node drives or reads each flagged variable
+    # The node kind of an actuated variable; None: a rotary stepper for an angle, a stepper
+    # on a lead screw for a length (the hardware table's stock drives).
+    actuator: ClassVar[str | None] = None
+    # Whether its actuator can only pull (a cable): the cable statics' tension bounds.
+    pulls_only: ClassVar[bool] = False
+
+    # ---- printed part
+    stacking: ClassVar[Stacking] = "free"
+    # Whether a printed part spans its two ends (False for a cable: a bought line joins
+    # them, so their distance says nothing of the size of what is printed).
+    printed_span: ClassVar[bool] = True
+    # Whether its printed solid (not only its placement) depends on the home configuration
+    # (a rail spans its travel and home): the mass model weighs such parts per component.
+    part_depends_on_home: ClassVar[bool] = False
 
     def ops(self, p: dict[str, str]) -> list[Op]:
         """The component's state as ops; ``p`` maps a local parameter name to its full name."""
         raise NotImplementedError
+
+    def node_kind(self, role: str, unit: str) -> str:
+        """The bus node kind of one of its variables of ``role`` (actuated, sensed, measured)
+        and ``unit`` ("rad", "m"): its drive train, from the hardware table."""
+        if role == "measured":
+            return "load_cell"
+        if role == "sensed":
+            return "rotary_encoder" if unit == "rad" else "linear_encoder"
+        if self.actuator is not None:
+            return self.actuator
+        return "rotary_stepper" if unit == "rad" else "linear_stepper"
+
+    @property
+    def default_motor(self) -> str:
+        """The stepper its parts are built around by default: the hardware table's stock
+        motor of its actuator (of its first joint variable's unit where none is fixed)."""
+        first = next(iter({**self.axis_choice, **self.dynamics}.values()), None)
+        return hardware.stock_motor(self.node_kind("actuated", first.unit if first else "rad"))
+
+    def part(self, spec: PartSpec, ctx: PartContext) -> Part | None:
+        """Its default printed part (bodies in mm, see ``backends/parts/base.py``); None:
+        nothing to print.  The base class prints a strut from input to output frame, so a
+        new kind never breaks the build."""
+        from ..backends.parts.generic import generic_part
+
+        return generic_part(spec, ctx)
 
     def _unit(self, local: str) -> str:
         """The unit of the parameter ``local`` ("m" or "rad")."""
@@ -230,12 +287,26 @@ class ComponentKind:
         )
 
 
-def rot(axis: str, param: str | None = None, coeff: float = 1.0, const: float = 0.0) -> Op:
-    return Op("rot", "xyz".index(axis), param, coeff, const)
+def rot(
+    axis: str,
+    param: str | None = None,
+    coeff: float = 1.0,
+    const: float = 0.0,
+    scale: str | None = None,
+) -> Op:
+    """A turn about local ``axis`` by ``coeff·[scale]·param + const`` (see :class:`Op`)."""
+    return Op("rot", "xyz".index(axis), param, coeff, const, scale)
 
 
-def trans(axis: str, param: str | None = None, coeff: float = 1.0, const: float = 0.0) -> Op:
-    return Op("trans", "xyz".index(axis), param, coeff, const)
+def trans(
+    axis: str,
+    param: str | None = None,
+    coeff: float = 1.0,
+    const: float = 0.0,
+    scale: str | None = None,
+) -> Op:
+    """A slide along local ``axis`` by ``coeff·[scale]·param + const`` (see :class:`Op`)."""
+    return Op("trans", "xyz".index(axis), param, coeff, const, scale)
 
 
 # The axis a rotation named by its angle turns about: yaw about z, pitch about y, roll about x.

@@ -8,6 +8,13 @@ class Universal(ComponentKind):
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch")}
     transmits = "generic"
     summary = "cardan (universal) joint"
+    order = 150
 
     def ops(self, p):
         return [rot("z", p["yaw"]), rot("y", p["pitch"])]
+
+    def part(self, spec, ctx):
+        # The geometry (manifold3d) is imported only when a part is printed.
+        from ..backends.parts.universal import universal_part
+
+        return universal_part(spec, ctx)
