@@ -77,6 +77,8 @@ class Param:
     value: float | None = None
     unit: Literal["rad", "m"] = "rad"
     span: Span | None = None
+    # Whether an angle whose range spans a turn wraps round (False: a screw's angle).
+    periodic: bool = True
 
     @property
     def dynamic(self) -> bool:

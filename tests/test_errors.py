@@ -8,6 +8,7 @@ import pytest
 from mperl_compiler import cli
 from mperl_compiler.diagnostics import SourceErrors, render
 from mperl_compiler.frontend import load
+from mperl_compiler.kinds import KINDS
 
 # (what, source, the rendered errors for a file named robot.mperl)
 GOLDEN = [
@@ -52,7 +53,7 @@ robot.mperl:2:25: error: 'Bse' is not defined; did you mean 'Base'?
 R0 = Revolut(actuated)
 """,
         """\
-robot.mperl:1:6: error: unknown component kind 'Revolut'; did you mean 'Revolute'? (kinds: Beam, Link, Revolute, Prismatic, Spherical, Universal, Parallelogram, Cable, FlexBeam)
+robot.mperl:1:6: error: unknown component kind 'Revolut'; did you mean 'Revolute'? (kinds: <kinds>)
     R0 = Revolut(actuated)
          ^~~~~~~
 """,
@@ -302,7 +303,7 @@ C = Beam(length=-1)
 D = Link(x=E)
 """,
         """\
-robot.mperl:1:5: error: unknown component kind 'Revolut'; did you mean 'Revolute'? (kinds: Beam, Link, Revolute, Prismatic, Spherical, Universal, Parallelogram, Cable, FlexBeam)
+robot.mperl:1:5: error: unknown component kind 'Revolut'; did you mean 'Revolute'? (kinds: <kinds>)
     A = Revolut()
         ^~~~~~~
 robot.mperl:3:10: error: Beam.length must be positive (got -1)
@@ -324,7 +325,8 @@ def rendered(source: str) -> str:
 
 @pytest.mark.parametrize("what, source, expected", GOLDEN, ids=[g[0] for g in GOLDEN])
 def test_golden_message(what, source, expected):
-    assert rendered(source) == expected
+    # The kinds are listed as registered (kinds/): a new kind is one file, not a golden edit.
+    assert rendered(source) == expected.replace("<kinds>", ", ".join(KINDS))
 
 
 def test_at_least_fifteen_kinds_of_mistake():

@@ -66,6 +66,9 @@ class Dynamic:
     hi: float
     unit: Literal["rad", "m"] = "rad"
     measured: bool = False  # set by the environment, read by a sensor, never solved for
+    # An angle whose range spans a turn wraps round (its ends are one pose); False where a
+    # turn also moves something else (a screw's angle: a turn more is a lead further).
+    periodic: bool = True
 
 
 class ComponentKind:
@@ -273,7 +276,9 @@ class ComponentKind:
                 role = flag
             else:
                 role = "passive"
-            params.append(Param(f"{name}.{local}", local, role, lo, hi, None, decl.unit, pspan))
+            params.append(
+                Param(f"{name}.{local}", local, role, lo, hi, None, decl.unit, pspan, decl.periodic)
+            )
         full = {p.local: p.name for p in params}
         return Component(
             name=name,

@@ -205,6 +205,7 @@ def _closures(meeting: Meeting, g, output, add_frame, variables: list[Param]) ->
                         None,
                         p.unit,
                         p.span,
+                        p.periodic,
                     )
                     variables.append(copy)
                     rename[p.name] = copy.name
@@ -261,7 +262,15 @@ def runtime_model(model: KinematicModel, statics: dict[str, float], **extra) -> 
     index = {p.name: i for i, p in enumerate(model.variables)}
     return {
         "variables": [
-            {"name": p.name, "role": p.role, "lo": p.lo, "hi": p.hi, "unit": p.unit}
+            {
+                "name": p.name,
+                "role": p.role,
+                "lo": p.lo,
+                "hi": p.hi,
+                "unit": p.unit,
+                # said only where an angle must not wrap (a screw's): other models unchanged
+                **({} if p.periodic else {"periodic": False}),
+            }
             for p in model.variables
         ],
         "frames": runtime_frames(model, statics),

@@ -424,8 +424,13 @@ class Kinematics:
         self.n = len(self.variables)
         self.lo = np.array([v["lo"] for v in self.variables], dtype=float)
         self.hi = np.array([v["hi"] for v in self.variables], dtype=float)
-        self.periodic = np.array(
-            [v["unit"] == "rad" and v["hi"] - v["lo"] >= 2 * math.pi - 1e-9 for v in self.variables]
+        self.periodic = np.array(  # a screw's angle never wraps ("periodic": False)
+            [
+                v.get("periodic", True)
+                and v["unit"] == "rad"
+                and v["hi"] - v["lo"] >= 2 * math.pi - 1e-9
+                for v in self.variables
+            ]
         )
         roles = [v["role"] for v in self.variables]
         self.actuated = np.array([i for i, r in enumerate(roles) if r == "actuated"], dtype=int)
