@@ -9,18 +9,7 @@
 
 #include <stdint.h>
 
-#define MPERL_MICRO_PER_UNIT 1000000.0f
-
-typedef enum {
-    MPERL_KIND_ROTARY_STEPPER = 1,
-    MPERL_KIND_LINEAR_STEPPER = 2,
-    MPERL_KIND_SPOOL = 3,
-    MPERL_KIND_ROTARY_ENCODER = 4,
-    MPERL_KIND_LINEAR_ENCODER = 5,
-    MPERL_KIND_LOAD_CELL = 6
-} mperl_kind_t;
-
-typedef enum { MPERL_UNIT_RAD = 0, MPERL_UNIT_M = 1 } mperl_unit_t;
+#include "mperl_hardware.h" /* MPERL_MICRO_PER_UNIT, mperl_kind_t, mperl_unit_t: the table */
 
 typedef struct {
     uint8_t address;       /* bus address, 1..126 */
@@ -34,7 +23,5 @@ typedef struct {
     int32_t max_speed;     /* steps/s */
     int32_t max_accel;     /* steps/s^2 */
 } mperl_node_config_t;
-
-#define MPERL_IS_STEPPER(kind) ((kind) >= MPERL_KIND_ROTARY_STEPPER && (kind) <= MPERL_KIND_SPOOL)
 
 #endif

@@ -10,11 +10,13 @@
 
 #include <stdint.h>
 
+#include "mperl_hardware.h" /* the bus addresses: the hardware table */
+
 #define PROTO_VERSION 1u
 #define PROTO_SOF 0xA5u
-#define PROTO_ADDR_BROADCAST 0x00u
-#define PROTO_ADDR_HOST 0x7Fu
-#define PROTO_ADDR_MAX_NODE 0x7Eu
+#define PROTO_ADDR_BROADCAST MPERL_BUS_BROADCAST
+#define PROTO_ADDR_HOST MPERL_BUS_HOST
+#define PROTO_ADDR_MAX_NODE MPERL_BUS_MAX_NODE
 #define PROTO_MAX_PAYLOAD 32u
 #define PROTO_OVERHEAD 7u /* SOF DST SRC CMD LEN + 2 CRC bytes */
 #define PROTO_MAX_FRAME (PROTO_MAX_PAYLOAD + PROTO_OVERHEAD)

@@ -10,8 +10,10 @@
 
 #include <stdint.h>
 
-#define STEPPER_TICK_HZ 10000L
-#define STEPPER_CONTROL_HZ 1000L
+#include "mperl_hardware.h" /* the step clock: the hardware table */
+
+#define STEPPER_TICK_HZ MPERL_STEPPER_TICK_HZ
+#define STEPPER_CONTROL_HZ MPERL_STEPPER_CONTROL_HZ
 #define STEPPER_MAX_SPEED (STEPPER_TICK_HZ / 2L) /* steps/s: at most one step per two ticks */
 
 typedef struct {

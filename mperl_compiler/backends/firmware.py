@@ -1,9 +1,15 @@
-"""The firmware backend: one C header describing every bus node of a robot.
+"""The firmware backend: one C header describing every bus node of a robot, and the C side of
+the hardware table.
 
 ``emit_firmware`` turns a list of :class:`NodeSpec` (one per actuated or sensed parameter, in
 source order) into ``firmware/<module>_nodes.h``, which the node firmware in ``firmware/``
 includes: addresses, node kinds, limits and home in the node's integer micro-units, and the
 step (or count) scale.  The wire protocol the nodes speak is ``docs/protocol.md``.
+
+``hardware_header`` renders the hardware table (``runtime/hardware.py``: micro-units, bus
+addresses, the step clock, the node kind and unit enums) as ``firmware/src/mperl_hardware.h``,
+which the firmware's own headers read instead of writing the numbers again; ``python -m
+mperl_compiler.backends.firmware`` rewrites it (a test checks the checked-in copy is current).
 """
 
 from __future__ import annotations
@@ -22,17 +28,22 @@ from ..runtime.hardware import KIND_UNITS, MICRO  # the node kinds and units: th
 from ..runtime.hardware import MAX_NODE as MAX_ADDRESS
 
 INT32_MAX = 2**31 - 1
-STEPPER_MAX_SPEED = 5000  # steps/s: firmware/src/stepper.h, STEPPER_TICK_HZ / 2
+STEPPER_MAX_SPEED = hardware.STEPPER_MAX_SPEED  # steps/s: one step per two ticks
 STEPPER_MAX_ACCEL = 200_000  # steps/s^2: keeps the planner's integer arithmetic in range
+HARDWARE_HEADER = "firmware/src/mperl_hardware.h"  # in the repository, from hardware_header()
 
-KIND_ENUMS = {
-    "rotary_stepper": "MPERL_KIND_ROTARY_STEPPER",
-    "linear_stepper": "MPERL_KIND_LINEAR_STEPPER",
-    "spool": "MPERL_KIND_SPOOL",
-    "rotary_encoder": "MPERL_KIND_ROTARY_ENCODER",
-    "linear_encoder": "MPERL_KIND_LINEAR_ENCODER",
-    "load_cell": "MPERL_KIND_LOAD_CELL",
-}
+
+def kind_enum(kind: str) -> str:
+    """The C enumerator of a node kind (``mperl_kind_t``): ``MPERL_KIND_ROTARY_STEPPER``."""
+    return f"MPERL_KIND_{kind.upper()}"
+
+
+def unit_enum(unit: str) -> str:
+    """The C enumerator of a unit (``mperl_unit_t``): ``MPERL_UNIT_RAD``."""
+    return f"MPERL_UNIT_{unit.upper()}"
+
+
+KIND_ENUMS = {kind: kind_enum(kind) for kind in hardware.KIND_CODES}
 STEPPERS = hardware.STEPPER_KINDS
 
 # Default motion limits in SI units (per second, per second squared).
@@ -125,7 +136,7 @@ def _entry(node: NodeSpec) -> dict[str, object]:
         "kind": node.kind,
         "kind_enum": KIND_ENUMS[node.kind],
         "unit": node.unit,
-        "unit_enum": "MPERL_UNIT_RAD" if node.unit == "rad" else "MPERL_UNIT_M",
+        "unit_enum": unit_enum(node.unit),
         "has_endstop": int(stepper and node.endstop),
         "lo": lo,
         "hi": hi,
@@ -147,8 +158,8 @@ def _entry(node: NodeSpec) -> dict[str, object]:
     }
 
 
-def _template() -> jinja2.Template:
-    text = data_text("templates", "nodes.h.j2")
+def _template(name: str = "nodes.h.j2") -> jinja2.Template:
+    text = data_text("templates", name)
     env = jinja2.Environment(
         keep_trailing_newline=True, undefined=jinja2.StrictUndefined, autoescape=False
     )
@@ -187,3 +198,29 @@ def emit_firmware(module: str, nodes: list[NodeSpec], source: str) -> dict[str, 
         nodes=entries,
     )
     return {f"firmware/{ident}_nodes.h": text}
+
+
+def hardware_header() -> str:
+    """``firmware/src/mperl_hardware.h``: the hardware table's numbers and enums in C."""
+    return _template("hardware.h.j2").render(
+        compiler=c_comment(_compiler_name()),
+        micro=MICRO,
+        micro_float=_c_float(float(MICRO)),
+        broadcast=hardware.BROADCAST,
+        host=hardware.HOST,
+        first_node=hardware.FIRST_NODE,
+        max_node=hardware.MAX_NODE,
+        tick_hz=hardware.STEPPER_TICK_HZ,
+        control_hz=hardware.STEPPER_CONTROL_HZ,
+        kinds=[{"enum": kind_enum(k), "code": c} for k, c in hardware.KIND_CODES.items()],
+        units=[{"enum": unit_enum(u), "code": c} for u, c in hardware.UNIT_CODES.items()],
+        steppers=[kind_enum(k) for k in STEPPERS],
+    )
+
+
+if __name__ == "__main__":  # rewrite the checked-in C table from the Python one
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    (root / HARDWARE_HEADER).write_text(hardware_header())
+    print(f"wrote {HARDWARE_HEADER}")

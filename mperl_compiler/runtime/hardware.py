@@ -24,6 +24,12 @@ HOST = 0x7F  # the host's own address
 FIRST_NODE = 1
 MAX_NODE = 0x7E  # node addresses are FIRST_NODE..MAX_NODE (126)
 
+# The node firmware's step clock (firmware/src/stepper.h reads them from the generated
+# firmware/src/mperl_hardware.h): a stepper steps at most once per two ticks.
+STEPPER_TICK_HZ = 10_000
+STEPPER_CONTROL_HZ = 1_000  # the velocity planner's rate
+STEPPER_MAX_SPEED = STEPPER_TICK_HZ // 2  # steps/s
+
 # Node kinds: the protocol's number of each (PING's reply, the C enum ``mperl_kind_t``) and
 # the SI unit it measures.  Steppers are numbered first (the firmware's MPERL_IS_STEPPER).
 KIND_CODES = {

@@ -376,7 +376,7 @@ def test_forty_components_build_quickly() -> None:
 
 
 def test_render_script_writes_a_png(tmp_path: Path) -> None:
-    path = Path(__file__).resolve().parents[1] / "docs" / "render_assembly.py"
+    path = Path(__file__).resolve().parents[2] / "docs" / "render_assembly.py"
     loader = importlib.util.spec_from_file_location("render_assembly", path)
     render = importlib.util.module_from_spec(loader)
     loader.loader.exec_module(render)

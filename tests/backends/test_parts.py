@@ -13,7 +13,7 @@ from mperl_compiler.backends.meshes import emit_meshes, interpenetrations, trian
 from mperl_compiler.backends.parts.stack import hinge_axis
 from mperl_compiler.frontend import load
 
-from .robots import ROOT
+from ..robots import ROOT
 
 # Robots outside the examples: planar and spatial, serial and parallel, cables.
 OWN = {

@@ -14,7 +14,7 @@ import pytest
 from mperl_compiler.backends.firmware import NodeSpec, default_steps_per_unit, emit_firmware
 from mperl_compiler.runtime import bus
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE = ROOT / "firmware"
 NODE_HOST = FIRMWARE / "build" / "node_host"
 WARN = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
@@ -69,7 +69,7 @@ def test_make_firmware_test():
 
 
 def test_checked_in_test_header_is_current():
-    (text,) = emit_firmware("test_robot", TEST_NODES, "tests/test_firmware.py").values()
+    (text,) = emit_firmware("test_robot", TEST_NODES, "tests/backends/test_firmware.py").values()
     checked_in = (FIRMWARE / "test" / "test_robot_nodes.h").read_text()
     assert without_compiler_line(text) == without_compiler_line(checked_in)
 
