@@ -123,7 +123,8 @@ def stock_motor(kind: str) -> str:
 def drive_train(kind: str, motor: str | None = None) -> DriveTrain:
     """The stock drive of a stepper node ``kind`` (:data:`STOCK_DRIVES`); ``motor``
     ("28byj48", "nema17") replaces its motor."""
-    key = stock_motor(kind) if motor is None else motor
+    stock = stock_motor(kind)  # raises for a node kind that is not a stepper
+    key = stock if motor is None else motor
     if key not in MOTORS:
         raise ValueError(f"unknown motor {key!r} (motors: {', '.join(MOTORS)})")
     _, per_turn, efficiency = STOCK_DRIVES[kind]
