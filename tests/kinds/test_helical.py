@@ -273,7 +273,9 @@ def test_a_thread_too_fine_to_print_is_noted():
 def test_mjcf_and_urdf_couple_the_slide_to_the_turn_by_the_lead(screw_arm):
     _, _, folder = screw_arm
     out = folder / "build"
-    mperl_compiler.compile(folder / "screw_arm.mperl", out)
+    result = mperl_compiler.compile(folder / "screw_arm.mperl", out)
+    # its printed parts go together at home (the nut's stand clears the next link)
+    assert not [w for w in result.warnings if "interpenetrate" in w], result.warnings
     ratio = LEAD / (2 * math.pi)
     xml = ET.parse(out / "screw_arm.xml").getroot()
     hinge = xml.find(".//joint[@name='H.yaw']")
