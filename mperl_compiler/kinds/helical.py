@@ -7,9 +7,10 @@ one left-handed.  The lead is a static that scales the slide's coefficient (``Op
 so the runtime frame data is ``[0, 2, yaw, 1, 0]`` and ``[1, 2, yaw, lead/2π, 0]``.
 
 The angle does not wrap round: a turn more is a lead further.  Drive train: a rotary stepper
-turns it, a rotary encoder reads it (the hardware table's stock ones).  Printed part: a nut
-block bolted to the input frame and a threaded screw riding on the output frame, the thread's
-pitch the lead (at the print scale); an actuated screw carries its motor on its collar.
+turns it, a rotary encoder reads it (the hardware table's stock ones).  Printed part: a
+threaded nut on a stand fixed to the input frame and a screw riding on the output frame, the
+thread's pitch the lead (at the print scale); actuated, the motor stands under the nut and
+turns the screw through a sliding key.  See docs/design/kinds.md.
 """
 
 from __future__ import annotations
