@@ -29,7 +29,7 @@ MIN_PITCH = 1.0  # mm: a finer printed thread does not print (a note says so)
 
 class Helical(ComponentKind):
     name = "Helical"
-    statics = {"lead": Static(0.0, "m")}  # no usable default: ``configure`` insists on one
+    statics = {"lead": Static(0.008, "m")}  # a T8 screw, for tests; ``configure`` wants it given
     dynamics = {"yaw": Dynamic(-2 * PI, 2 * PI, "rad", periodic=False)}
     transmits = "generic"
     summary = "screw joint: turns about z and advances by lead per turn"
