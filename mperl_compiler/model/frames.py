@@ -20,10 +20,15 @@ import numpy as np
 from .build import FrameDef, KinematicModel, runtime_frames
 
 
-def stage_names(model: KinematicModel, component: str) -> list[tuple[str, int]]:
-    """``[(frame name, number of the component's ops it includes)]``, input first."""
+def stage_names(
+    model: KinematicModel, component: str, roles: dict[str, str] | None = None
+) -> list[tuple[str, int]]:
+    """``[(frame name, number of the component's ops it includes)]``, input first.
+    ``roles`` (each variable's role) may be given by a caller asking for many components:
+    built once, not once per component (that was quadratic in a long chain)."""
     ops = model.component_ops[component]
-    roles = {p.name: p.role for p in model.variables}
+    if roles is None:
+        roles = {p.name: p.role for p in model.variables}
     out = [(component, 0)]
     seen: set[str] = set()
     moving = [k for k, op in enumerate(ops) if op.param in roles and roles[op.param] != "measured"]
@@ -45,13 +50,14 @@ def component_frames(model: KinematicModel, statics: dict[str, float]) -> list[d
     placed = [v for v in model.components if v in model.inputs]
     order = sorted(placed, key=lambda v: len(model.inputs[v].path))  # parents first
     defs, parents, index = [], [], {}
+    roles = {p.name: p.role for p in model.variables}
     for v in order:
         frame = model.inputs[v]
         ops = model.component_ops[v]
         parent = index[f"{frame.path[-1]}:out"] if frame.path else -1
         base = np.eye(4) if frame.path else frame.base
         done = 0
-        for name, count in stage_names(model, v):
+        for name, count in stage_names(model, v, roles):
             defs.append(FrameDef(name, base, ops[done:count], [v]))
             parents.append(parent)
             index[name] = parent = len(defs) - 1

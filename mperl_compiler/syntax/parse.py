@@ -1,9 +1,9 @@
 """Source text to :class:`~.ast.Module`, with syntax errors a user can act on.
 
-The text is cut into statements first (a line break outside brackets ends one), and each
-statement is parsed on its own with lark's LALR parser, so one run reports a syntax error in
-every broken statement instead of stopping at the first.  Positions are shifted back to the
-whole file.  Lark's ``UnexpectedInput`` never escapes: it becomes a :class:`SourceError` that
+A well-formed file is parsed in one go, the AST built inside lark's LALR parser.  A broken one
+is cut into statements (a line break outside brackets ends one) and each is parsed again on
+its own, so one run reports a syntax error in every broken statement instead of stopping at
+the first; positions are shifted back to the whole file.  Lark's ``UnexpectedInput`` never escapes: it becomes a :class:`SourceError` that
 says in plain words what was expected ("expected ')' or ','").
 """
 
@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 from functools import lru_cache
 
-from lark import Lark, Token, Transformer_NonRecursive, Tree, v_args
+from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.lark import PostLex
 
@@ -60,8 +60,9 @@ def parser() -> Lark:
         parser="lalr",
         lexer="contextual",
         postlex=_Brackets(),
-        propagate_positions=True,
+        keep_all_tokens=True,  # positions from the tokens (see _Builder)
         maybe_placeholders=True,
+        transformer=_Builder(),
         cache=True,
     )
 
@@ -129,69 +130,100 @@ def split_statements(
 
 
 # ---------------------------------------------------------------- parse tree to AST
-class _Builder(Transformer_NonRecursive):
-    """Lark's tree to AST nodes; non-recursive, so deep nesting cannot overflow the stack."""
+# The builder runs inside lark's LALR parser (``transformer=``): each reduction makes its AST
+# node at once, so no parse tree is built and walked.  Positions are taken from the tokens
+# (``keep_all_tokens``, so a call's ')' is there to end its span) instead of lark's
+# ``propagate_positions``, which cost a third of the parse.  A node's span runs from the start
+# of its first child to the end of its last; a parenthesised expression keeps its own span,
+# but a node that contains it starts or ends at its parentheses, as lark's ``meta`` did.
 
-    def __init__(self, line_offset: int, pos_offset: int):
-        super().__init__()
-        self.dl = line_offset
-        self.dp = pos_offset
 
-    # positions ----------------------------------------------------------
-    def _span(self, meta) -> dict:
-        return {
-            "span": Span(
-                meta.line + self.dl, meta.column, meta.end_line + self.dl, meta.end_column
-            ),
-            "start": meta.start_pos + self.dp,
-            "end": meta.end_pos + self.dp,
-        }
+class _Paren:
+    """``( expr )``: the expression, and the parentheses its parent's span includes."""
 
-    def _tok(self, token: Token) -> Span:
-        return Span(token.line + self.dl, token.column, token.end_line + self.dl, token.end_column)
+    __slots__ = ("node", "open", "close")
+
+    def __init__(self, node: ast.Expr, open_: Token, close: Token):
+        self.node, self.open, self.close = node, open_, close
+
+
+def _value(child):
+    return child.node if type(child) is _Paren else child
+
+
+def _begin(child) -> tuple[int, int, int]:
+    """(line, column, offset) where a child starts."""
+    if isinstance(child, Token):
+        return child.line, child.column, child.start_pos
+    if type(child) is _Paren:
+        return _begin(child.open)
+    return child.span.line, child.span.column, child.start
+
+
+def _finish(child) -> tuple[int, int, int]:
+    """(line, column, offset) where a child ends."""
+    if isinstance(child, Token):
+        return child.end_line, child.end_column, child.end_pos
+    if type(child) is _Paren:
+        return _finish(child.close)
+    return child.span.end_line, child.span.end_column, child.end
+
+
+def _place(children: list) -> dict:
+    """The span and offsets of a node made of ``children`` (None placeholders skipped)."""
+    first = next(c for c in children if c is not None)
+    last = next(c for c in reversed(children) if c is not None)
+    line, column, start = _begin(first)
+    end_line, end_column, end = _finish(last)
+    return {"span": Span(line, column, end_line, end_column), "start": start, "end": end}
+
+
+def _tok(token: Token) -> Span:
+    return Span(token.line, token.column, token.end_line, token.end_column)
+
+
+def _nodes(children: list, kind: type) -> list:
+    return [_value(c) for c in children if isinstance(_value(c), kind)]
+
+
+class _Builder(Transformer):
+    """Lark's reductions to AST nodes, with every token kept (see above)."""
 
     # statements ---------------------------------------------------------
-    @v_args(meta=True)
-    def start(self, meta, children):
-        return ast.Module([c for c in children if c is not None])
+    def start(self, children):
+        return ast.Module(_nodes(children, ast.Statement))
 
-    @v_args(meta=True)
-    def binding(self, meta, children):
-        name, value = children
-        return ast.Binding(str(name), value, name_span=self._tok(name), **self._span(meta))
+    def binding(self, children):
+        name, _, value = children
+        return ast.Binding(str(name), _value(value), name_span=_tok(name), **_place(children))
 
-    @v_args(meta=True)
-    def component_def(self, meta, children):
-        name, *params, body = children
+    def component_def(self, children):
+        name = children[1]
         return ast.ComponentDef(
             str(name),
-            [p for p in params if p is not None],
-            body,
-            name_span=self._tok(name),
-            **self._span(meta),
+            _nodes(children[2:-1], ast.ParamDecl),
+            _value(children[-1]),
+            name_span=_tok(name),
+            **_place(children),
         )
 
-    @v_args(meta=True)
-    def param_decl(self, meta, children):
-        name, default = children
-        return ast.ParamDecl(str(name), default, **self._span(meta))
+    def param_decl(self, children):
+        default = children[2] if len(children) > 2 else None
+        return ast.ParamDecl(str(children[0]), _value(default), **_place(children))
 
-    @v_args(meta=True)
-    def call_statement(self, meta, children):
-        return ast.CallStatement(children[0], **self._span(meta))
+    def call_statement(self, children):
+        return ast.CallStatement(children[0], **_place(children))
 
     # expressions --------------------------------------------------------
-    @v_args(meta=True)
-    def chain(self, meta, children):
-        items = children[0::2]
-        arrows = [self._tok(t) for t in children[1::2]]
-        return ast.ChainExpr(items, arrows, **self._span(meta))
+    def chain(self, children):
+        items = [_value(c) for c in children[0::2]]
+        arrows = [_tok(t) for t in children[1::2]]
+        return ast.ChainExpr(items, arrows, **_place(children))
 
     def _binop(op):  # a factory for the operator callbacks below, not a method
-        @v_args(meta=True)
-        def build(self, meta, children):
-            left, right = children
-            return ast.BinOp(op, left, right, **self._span(meta))
+        def build(self, children):
+            left, _, right = children
+            return ast.BinOp(op, _value(left), _value(right), **_place(children))
 
         return build
 
@@ -201,77 +233,65 @@ class _Builder(Transformer_NonRecursive):
     div = _binop("/")
     pow = _binop("**")
 
-    @v_args(meta=True)
-    def neg(self, meta, children):
-        return ast.UnaryOp("-", children[0], **self._span(meta))
+    def neg(self, children):
+        return ast.UnaryOp("-", _value(children[1]), **_place(children))
 
-    @v_args(meta=True)
-    def pos(self, meta, children):
-        return ast.UnaryOp("+", children[0], **self._span(meta))
+    def pos(self, children):
+        return ast.UnaryOp("+", _value(children[1]), **_place(children))
 
-    @v_args(meta=True)
-    def attribute(self, meta, children):
-        value, name = children
-        return ast.Attribute(value, str(name), attr_span=self._tok(name), **self._span(meta))
+    def paren(self, children):
+        return _Paren(_value(children[1]), children[0], children[2])
 
-    @v_args(meta=True)
-    def index(self, meta, children):
-        value, index = children
-        return ast.Index(value, index, **self._span(meta))
+    def attribute(self, children):
+        value, _, name = children
+        return ast.Attribute(_value(value), str(name), attr_span=_tok(name), **_place(children))
 
-    @v_args(meta=True)
-    def number(self, meta, children):
+    def index(self, children):
+        return ast.Index(_value(children[0]), _value(children[2]), **_place(children))
+
+    def number(self, children):
         text = str(children[0])
-        return ast.Number(float(text), text, **self._span(meta))
+        return ast.Number(float(text), text, **_place(children))
 
-    @v_args(meta=True)
-    def name(self, meta, children):
-        return ast.Name(str(children[0]), **self._span(meta))
+    def name(self, children):
+        return ast.Name(str(children[0]), **_place(children))
 
-    @v_args(meta=True)
-    def string(self, meta, children):
-        return ast.String(str(children[0])[1:-1], **self._span(meta))
+    def string(self, children):
+        return ast.String(str(children[0])[1:-1], **_place(children))
 
-    @v_args(meta=True)
-    def unknown(self, meta, children):
-        return ast.Unknown(**self._span(meta))
+    def unknown(self, children):
+        return ast.Unknown(**_place(children))
 
-    @v_args(meta=True)
-    def call(self, meta, children):
-        name, *args = children
+    def call(self, children):
+        name = children[0]
         return ast.Call(
             str(name),
-            [a for a in args if a is not None],
-            func_span=self._tok(name),
-            **self._span(meta),
+            _nodes(children[2:-1], ast.Argument),
+            func_span=_tok(name),
+            **_place(children),
         )
 
-    @v_args(meta=True)
-    def positional(self, meta, children):
-        return ast.Positional(children[0], **self._span(meta))
+    def positional(self, children):
+        return ast.Positional(_value(children[0]), **_place(children))
 
-    @v_args(meta=True)
-    def keyword(self, meta, children):
-        name, value = children
-        return ast.Keyword(str(name), value, name_span=self._tok(name), **self._span(meta))
+    def keyword(self, children):
+        name, _, value = children
+        return ast.Keyword(str(name), _value(value), name_span=_tok(name), **_place(children))
 
-    @v_args(meta=True)
-    def bound(self, meta, children):
-        name, value = children
-        return ast.Bound(str(name), value, name_span=self._tok(name), **self._span(meta))
+    def bound(self, children):
+        name, _, value = children
+        return ast.Bound(str(name), _value(value), name_span=_tok(name), **_place(children))
 
-    @v_args(meta=True)
-    def tuple(self, meta, children):
-        return ast.Tuple(list(children), **self._span(meta))
+    def tuple(self, children):
+        items = [_value(c) for c in children[1:-1] if c is not None and not isinstance(c, Token)]
+        return ast.Tuple(items, **_place(children))
 
-    @v_args(meta=True)
-    def table(self, meta, children):
-        return ast.Table([c for c in children if c is not None], **self._span(meta))
+    def table(self, children):
+        return ast.Table(_nodes(children[1:-1], ast.Pair), **_place(children))
 
-    @v_args(meta=True)
-    def pair(self, meta, children):
-        key, value = children
-        return ast.Pair(key, value, **self._span(meta))
+    def pair(self, children):
+        key, _, value = children
+        return ast.Pair(_value(key), _value(value), **_place(children))
 
 
 # ---------------------------------------------------------------- errors in plain words
@@ -457,19 +477,35 @@ def _unclosed(text: str, piece: Piece, expected: str) -> SourceError:
 
 
 # ---------------------------------------------------------------- entry point
-def _parse_piece(text: str, piece: Piece) -> list[ast.Statement]:
+def _parse_piece(text: str, piece: Piece) -> None:
+    """Parse one statement on its own, only to find its syntax error (raised as SourceError)."""
     chunk = text[piece.start : piece.end]
     if chunk.isspace():  # a blank line (a tenth of the time of the tokenizer)
-        return []
+        return
     try:
-        tree = parser().parse(chunk + "\n")
-        module = _Builder(piece.line - 1, piece.start).transform(tree)
+        parser().parse(chunk + "\n")
     except UnexpectedInput as err:
         raise _syntax_error(err, text, piece) from None
-    except RecursionError:
-        raise SourceError("this statement is nested too deeply", Span(piece.line, 1)) from None
-    assert isinstance(module, ast.Module), type(module)
-    return module.statements
+
+
+def _errors(text: str, pieces: list[Piece]) -> list[SourceError]:
+    """The syntax error of every broken statement, each parsed on its own."""
+    errors: list[SourceError] = []
+    for piece in pieces:
+        try:
+            _parse_piece(text, piece)
+        except SourceError as first:
+            if not piece.unclosed:
+                errors.append(first)
+                continue
+            # An unclosed bracket: cut the piece where new statements seem to begin, so the
+            # statements after a forgotten ')' are still checked.
+            for sub in split_statements(text, piece.start, piece.end, piece.line, guess=True):
+                try:
+                    _parse_piece(text, sub)
+                except SourceError as err:
+                    errors.append(err)
+    return errors
 
 
 # The language's tokens, roughly (a stray character counts as one): to count them before
@@ -505,31 +541,20 @@ def check_tokens(text: str, pieces: list[Piece]) -> None:
 
 
 def parse(text: str) -> ast.Module:
-    """Parse a whole file.  Raises :class:`SourceErrors` listing every broken statement."""
-    statements: list[ast.Statement] = []
-    errors: list[SourceError] = []
+    """Parse a whole file.  Raises :class:`SourceErrors` listing every broken statement.
+
+    A well-formed file is parsed in one go (positions are the file's own); only a broken one
+    is parsed again statement by statement, to report every broken statement, not the first.
+    The two agree: the statements are cut where the grammar's line breaks fall (outside
+    brackets, strings and comments), and each starts the parser afresh."""
     pieces = split_statements(text)
     check_tokens(text, pieces)
-    for piece in pieces:
-        try:
-            statements.extend(_parse_piece(text, piece))
-        except SourceError as first:
-            if not piece.unclosed:
-                errors.append(first)
-                continue
-            # An unclosed bracket: cut the piece where new statements seem to begin, so the
-            # statements after a forgotten ')' are still checked.
-            for sub in split_statements(text, piece.start, piece.end, piece.line, guess=True):
-                try:
-                    _parse_piece(text, sub)
-                except SourceError as err:
-                    errors.append(err)
-    if errors:
-        raise SourceErrors(errors)
-    module = ast.Module(statements, span=Span(1, 1), start=0, end=len(text))
-    return module
-
-
-def parse_tree(text: str) -> Tree:
-    """Lark's raw parse tree of a well-formed file (for debugging the grammar)."""
-    return parser().parse(text + "\n")
+    try:
+        module = parser().parse(text + "\n")
+    except UnexpectedInput as whole:
+        errors = _errors(text, pieces)
+        if not errors:  # (not expected: the statements parse alone but not together)
+            errors = [_syntax_error(whole, text, Piece(0, len(text), 1))]
+        raise SourceErrors(errors) from None
+    assert isinstance(module, ast.Module), type(module)
+    return ast.Module(module.statements, span=Span(1, 1), start=0, end=len(text))
