@@ -96,25 +96,28 @@ def split_statements(
     end = len(text) if end is None else end
     pieces: list[Piece] = []
     stack: list[int] = []
-    i, piece_start, piece_line = start, start, line
-    while i < end:
-        c = text[i]
+    piece_start, piece_line = start, line
+    at = start
+    while True:
+        m = _MARK.search(text, at, end)  # jump from one character that matters to the next
+        if m is None:
+            break
+        i, c = m.start(), m.group()
+        at = i + 1
         if c == "#":
             j = text.find("\n", i, end)
-            i = end if j < 0 else j
-            continue
-        if c == '"':
+            at = end if j < 0 else j
+        elif c == '"':
             j = i + 1
             while j < end and text[j] not in '"\n':
                 j += 1
-            i = j + 1 if j < end and text[j] == '"' else j
-            continue
-        if c in OPEN:
+            at = j + 1 if j < end and text[j] == '"' else j
+        elif c in OPEN:
             stack.append(i)
         elif c in CLOSE:
             if stack:
                 stack.pop()
-        elif c == "\n":
+        else:  # a line break
             line += 1
             split = not stack
             if not split and guess and _STATEMENT_START.match(text, i + 1, end):
@@ -123,10 +126,12 @@ def split_statements(
                 pieces.append(Piece(piece_start, i + 1, piece_line, tuple(stack)))
                 stack = []
                 piece_start, piece_line = i + 1, line
-        i += 1
     if piece_start < end:
         pieces.append(Piece(piece_start, end, piece_line, tuple(stack)))
     return pieces
+
+
+_MARK = re.compile(r'[#"()\[\]{}\n]')
 
 
 # ---------------------------------------------------------------- parse tree to AST
@@ -508,10 +513,10 @@ def _errors(text: str, pieces: list[Piece]) -> list[SourceError]:
     return errors
 
 
-# The language's tokens, roughly (a stray character counts as one): to count them before
-# parsing.
+# The language's tokens, roughly (a stray character counts as one; a comment matches as an
+# empty group and is not counted): to count them before parsing.
 _COUNTED = re.compile(
-    r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[A-Za-z_][A-Za-z0-9_]*|\"[^\"\n]*\"|#[^\n]*|->|\*\*|\S"
+    r"#[^\n]*|((?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[A-Za-z_][A-Za-z0-9_]*|\"[^\"\n]*\"|->|\*\*|\S)"
 )
 
 
@@ -520,24 +525,31 @@ def check_tokens(text: str, pieces: list[Piece]) -> None:
     ``MAX_STATEMENT_TOKENS``, at the token past the limit, before parsing any of it."""
     total = 0
     for piece in pieces:
-        count = 0
-        for m in _COUNTED.finditer(text, piece.start, piece.end):
-            if text[m.start()] == "#":
-                continue
-            count += 1
-            total += 1
-            if count > MAX_STATEMENT_TOKENS or total > MAX_TOKENS:
-                at = m.start()
-                line = text.count("\n", 0, at) + 1
-                column = at - (text.rfind("\n", 0, at) + 1) + 1
-                what = (
-                    f"this statement has more than {MAX_STATEMENT_TOKENS:,} tokens, the most one"
-                    " may have; split it (a Merge of Merges, named sums)"
-                    if count > MAX_STATEMENT_TOKENS
-                    else f"this file has more than {MAX_TOKENS:,} tokens, the most a source may"
-                    " have"
-                )
-                raise SourceError(what, Span(line, column))
+        count = sum(1 for token in _COUNTED.findall(text, piece.start, piece.end) if token)
+        if count > MAX_STATEMENT_TOKENS or total + count > MAX_TOKENS:
+            _too_many_tokens(text, piece, total)
+        total += count
+
+
+def _too_many_tokens(text: str, piece: Piece, total: int) -> None:
+    """Raise the error at the token of ``piece`` past a limit (``total``: the tokens before)."""
+    count = 0
+    for m in _COUNTED.finditer(text, piece.start, piece.end):
+        if m.group(1) is None:  # a comment
+            continue
+        count += 1
+        total += 1
+        if count > MAX_STATEMENT_TOKENS or total > MAX_TOKENS:
+            at = m.start()
+            line = text.count("\n", 0, at) + 1
+            column = at - (text.rfind("\n", 0, at) + 1) + 1
+            what = (
+                f"this statement has more than {MAX_STATEMENT_TOKENS:,} tokens, the most one"
+                " may have; split it (a Merge of Merges, named sums)"
+                if count > MAX_STATEMENT_TOKENS
+                else f"this file has more than {MAX_TOKENS:,} tokens, the most a source may have"
+            )
+            raise SourceError(what, Span(line, column))
 
 
 def parse(text: str) -> ast.Module:
