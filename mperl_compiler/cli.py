@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .diagnostics import CompileError, SourceError, SourceErrors, render
-from .escape import terminal
+from .frontend.escape import terminal
 from .resources import VERSION
 
 PROG = "mperlc"
@@ -77,7 +77,7 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    from .limits import scale_problem  # the range Settings(scale=...) has too
+    from .frontend.limits import scale_problem  # the range Settings(scale=...) has too
 
     problem = scale_problem(value)
     if problem is not None:
@@ -300,7 +300,7 @@ def run(argv: list[str]) -> int:
 
     from .api import build_options
     from .frontend import load, read_source
-    from .limits import MAX_SOURCE_BYTES
+    from .frontend.limits import MAX_SOURCE_BYTES
 
     path = Path(filename)
     if not path.is_file():

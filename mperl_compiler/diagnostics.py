@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 from dataclasses import dataclass, field
 
-from .escape import terminal
+from .frontend.escape import terminal
 
 
 @dataclass(frozen=True)

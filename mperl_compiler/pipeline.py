@@ -29,7 +29,7 @@ from .graph.passes import (
     split_anchors,
 )
 from .ir import Program
-from .limits import MAX_WARNINGS
+from .frontend.limits import MAX_WARNINGS
 from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from functools import cache
 
-from .escape import py_string_body
+from .frontend.escape import py_string_body
 from .resources import data_folder
 
 

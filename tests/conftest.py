@@ -26,7 +26,7 @@ LONG = (
     "tests/test_mjcf.py::test_example_settles_where_forward_says[gough_stewart]",
     "tests/test_inverse_many.py::test_inverse_many_is_inverse_of_each[gough_stewart]",
     "tests/test_inverse_many.py::test_inverse_of_lengths_alone_is_the_full_solve[gough_stewart]",
-    "tests/test_limits.py::test_check_and_compile_agree",
+    "tests/frontend/test_limits.py::test_check_and_compile_agree",
 )
 
 

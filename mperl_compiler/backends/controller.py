@@ -10,7 +10,7 @@ import ast
 import math
 from pathlib import Path
 
-from ..escape import py_string_body
+from ..frontend.escape import py_string_body
 from ..model.describe import describe_closure, describe_frame
 from ..model.symbolic import frame_functions
 from ..templating import render

@@ -15,7 +15,7 @@ from pathlib import PurePath
 
 import jinja2
 
-from ..escape import c_comment, c_string_body
+from ..frontend.escape import c_comment, c_string_body
 from ..resources import VERSION, data_text
 from ..runtime import hardware
 from ..runtime.hardware import KIND_UNITS, MICRO  # the node kinds and units: the one table

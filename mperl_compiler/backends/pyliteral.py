@@ -3,7 +3,7 @@ otherwise one element per line with a trailing comma."""
 
 from __future__ import annotations
 
-from ..escape import py_string
+from ..frontend.escape import py_string
 
 WIDTH = 100
 

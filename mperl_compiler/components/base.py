@@ -14,7 +14,7 @@ from typing import ClassVar, Literal
 
 from ..diagnostics import SourceError, Span, did_you_mean
 from ..ir import Component, Op, Param
-from ..limits import QUANTITIES, bounds_problem
+from ..frontend.limits import QUANTITIES, bounds_problem
 
 FLAGS = ("actuated", "sensed")
 UNKNOWN_LENGTH_BOUNDS = (0.01, 10.0)  # where `length=?` gives no bounds of its own

@@ -279,7 +279,7 @@ def chain(links, joints, tip: str | None, root: Element) -> list[Joint]:
 def _identifier(name: str, taken: set[str]) -> str:
     """A name the language accepts, unused so far: ``\\W`` becomes ``_``; a leading digit,
     a reserved word or a name taken gets a suffix."""
-    from ..semantics import RESERVED
+    from ..frontend import RESERVED
 
     out = re.sub(r"\W", "_", name) or "joint"
     if out[0].isdigit():

@@ -20,7 +20,7 @@ from mperl_compiler import pipeline
 from mperl_compiler.diagnostics import SourceError, SourceErrors
 from mperl_compiler.frontend import load
 
-from .robots import import_controller
+from ..robots import import_controller
 
 
 def controller_from_source(name: str, text: str, folder):

@@ -20,7 +20,7 @@ from mperl_compiler import cli
 from mperl_compiler.diagnostics import SourceError, SourceErrors, render
 from mperl_compiler.frontend import load
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = {p.name: p.read_text("utf-8") for p in sorted((ROOT / "examples").glob("*.mperl"))}
 TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+\.?\d*(?:[eE][+-]?\d+)?|->|\*\*|\S")
 ODD = list("()[]{},.=?:-+*/\"#\\$@!<>'\t\n ") + ["\u00a0", "\x00", "é", "\r", "->", "**", "1e999"]

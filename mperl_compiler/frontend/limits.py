@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .runtime.hardware import FIRST_NODE, MAX_NODE, MICRO  # the one hardware table
+from ..runtime.hardware import FIRST_NODE, MAX_NODE, MICRO  # the one hardware table
 
 NODE_RANGE = (2**31 - 1) / MICRO  # the largest magnitude a node's int32 micro-units hold
 

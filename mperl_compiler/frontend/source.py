@@ -9,9 +9,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .components import KINDS
-from .diagnostics import SourceError, Span
-from .ir import Program
+from ..components import KINDS
+from ..diagnostics import SourceError, Span
+from ..ir import Program
+from .check import resolve
 from .limits import (
     MAX_COMPONENTS,
     MAX_JOINT_VARIABLES,
@@ -19,8 +20,7 @@ from .limits import (
     MAX_NODES,
     MAX_SOURCE_BYTES,
 )
-from .semantics import resolve
-from .syntax.parse import parse
+from .parse import parse
 
 
 def decode_source(raw: bytes) -> str:

@@ -10,9 +10,9 @@ import pytest
 
 from mperl_compiler.diagnostics import SourceError, SourceErrors
 from mperl_compiler.frontend import load
-from mperl_compiler.semantics import module_name, serial_chains
+from mperl_compiler.frontend.check import module_name, serial_chains
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("*.mperl"))
 
 DUAL_SCARA = """\
@@ -349,7 +349,7 @@ def test_front_end_imports_nothing_heavy():
 
 
 def test_module_names_never_shadow_what_the_controller_imports():
-    from mperl_compiler.semantics import module_name
+    from mperl_compiler.frontend.check import module_name
 
     assert module_name("math.mperl") == "math_robot"
     assert module_name("numpy.mperl") == "numpy_robot"

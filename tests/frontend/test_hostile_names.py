@@ -22,9 +22,15 @@ from hypothesis import strategies as st
 
 from mperl_compiler import cli
 from mperl_compiler.diagnostics import SourceError, Span, render
-from mperl_compiler.escape import c_comment, c_string_body, py_string, py_string_body, terminal
+from mperl_compiler.frontend.escape import (
+    c_comment,
+    c_string_body,
+    py_string,
+    py_string_body,
+    terminal,
+)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
 # Text from the whole Unicode range, lone surrogates (undecodable file names) included.

@@ -15,9 +15,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mperl_compiler import cli, limits, pipeline
+from mperl_compiler import cli, pipeline
 from mperl_compiler.diagnostics import SourceError, SourceErrors
-from mperl_compiler.frontend import load
+from mperl_compiler.frontend import limits, load
 from mperl_compiler.model.build import component_poses
 
 from .test_fuzz import EXAMPLES, _captured

@@ -48,11 +48,13 @@ from dataclasses import dataclass, field
 from itertools import pairwise
 from pathlib import PurePath
 
-from .components import KINDS, Arg
-from .diagnostics import SourceError, SourceErrors, Span, did_you_mean
-from .habits import negative_axis, urdf_habit
-from .ir import Action, Anchor, Chain, Component, Home, Param, Program
-from .limits import (
+from ...components import KINDS, Arg
+from ...diagnostics import SourceError, SourceErrors, Span, did_you_mean
+from ...ir import Action, Anchor, Chain, Component, Home, Param, Program
+from .. import ast
+from ..evaluate import CONSTANTS, FUNCTIONS, describe, evaluate
+from ..habits import negative_axis, urdf_habit
+from ..limits import (
     ANGLE,
     LENGTH,
     MAX_COMPONENTS,
@@ -61,8 +63,6 @@ from .limits import (
     SCALE_RANGE,
     scale_problem,
 )
-from .syntax import ast
-from .syntax.evaluate import CONSTANTS, FUNCTIONS, describe, evaluate
 
 PROPERTIES = ("TransformationMatrix", "Jacobian", "GetConstraints", "GetParameters")
 ACTIONS = ("Actuate", "Move")

@@ -18,9 +18,10 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from lark.lark import PostLex
 
 from ..diagnostics import SourceError, SourceErrors, Span
-from ..limits import MAX_STATEMENT_TOKENS, MAX_TOKENS
 from ..resources import data_text
 from . import ast
+from .habits import negative_axis_error
+from .limits import MAX_STATEMENT_TOKENS, MAX_TOKENS
 
 OPEN = {"(": ")", "[": "]", "{": "}"}
 CLOSE = set(OPEN.values())
@@ -392,7 +393,6 @@ _PAIR = re.compile(r"\s*\(([^(),]+),([^(),]+)\)")
 
 def _negated_axis(text: str, piece: Piece, negated: re.Match, token: Token) -> SourceError:
     """``Revolute(-pitch in (lo, hi))``: say what to write, with the bounds as written."""
-    from ..habits import negative_axis_error
 
     after = text[piece.start + token.end_pos : piece.end]
     pair = _PAIR.match(after)

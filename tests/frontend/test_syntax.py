@@ -8,11 +8,11 @@ from pathlib import Path
 import pytest
 
 from mperl_compiler.diagnostics import SourceError, SourceErrors, Span
-from mperl_compiler.syntax import ast
-from mperl_compiler.syntax.evaluate import evaluate
-from mperl_compiler.syntax.parse import grammar_text, parse, split_statements
+from mperl_compiler.frontend import ast
+from mperl_compiler.frontend.evaluate import evaluate
+from mperl_compiler.frontend.parse import grammar_text, parse, split_statements
 
-EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.mperl"))
+EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.mperl"))
 
 
 def expr(text: str) -> ast.Expr:

@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from .diagnostics import SourceError
-from .syntax import ast
+from ..diagnostics import SourceError
+from . import ast
 
 ANGLE_OF_AXIS = {0: "roll", 1: "pitch", 2: "yaw"}
 SLIDE_OF_AXIS = {0: "x", 1: "y", 2: "z"}
