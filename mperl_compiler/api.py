@@ -151,8 +151,7 @@ def compile(  # noqa: A001 - the contract's name for the command
     """
     from . import pipeline
     from .cli import OutputError, UsageError, check_output, write_atomically
-    from .frontend import load
-    from .frontend import module_name
+    from .frontend import load, module_name
 
     source = _source(path_or_text, name)
     out = Path(out_dir)

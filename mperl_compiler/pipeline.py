@@ -20,6 +20,7 @@ from .cables import CableStatics, cable_actuators, statics_at
 from .cables import owner as cable_owner
 from .cables import summary_line as cable_summary
 from .diagnostics import SourceError, Span
+from .frontend.limits import MAX_WARNINGS
 from .graph.ir import build_graph, induced
 from .graph.passes import (
     Segment,
@@ -29,7 +30,6 @@ from .graph.passes import (
     split_anchors,
 )
 from .ir import Program
-from .frontend.limits import MAX_WARNINGS
 from .mobility import Mobility, analyse_mobility
 from .model.analytic6r import ur_arm
 from .model.build import KinematicModel, build_model, runtime_model

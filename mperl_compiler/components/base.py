@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from typing import ClassVar, Literal
 
 from ..diagnostics import SourceError, Span, did_you_mean
-from ..ir import Component, Op, Param
 from ..frontend.limits import QUANTITIES, bounds_problem
+from ..ir import Component, Op, Param
 
 FLAGS = ("actuated", "sensed")
 UNKNOWN_LENGTH_BOUNDS = (0.01, 10.0)  # where `length=?` gives no bounds of its own
