@@ -11,6 +11,7 @@ from __future__ import annotations
 import networkx as nx
 
 from ..diagnostics import SourceError
+from ..frontend.check.cycles import first_cycle
 from ..ir import Program
 
 
@@ -25,12 +26,12 @@ def build_graph(program: Program) -> nx.MultiDiGraph:
             continue
         seen.add((a, b))
         g.add_edge(a, b, order=order)
-    if not nx.is_directed_acyclic_graph(g):
-        cycle = nx.find_cycle(g)
-        names = " -> ".join([e[0] for e in cycle] + [cycle[0][0]])
-        component = program.components[cycle[0][0]]
+    cycle = first_cycle(program.components, program.edges)  # the front end's search
+    if cycle is not None:
+        component = program.components[cycle[0]]
         raise SourceError(
-            f"the chains form a cycle ({names}); frames must flow one way", component.span
+            f"the chains form a cycle ({' -> '.join(cycle)}); frames must flow one way",
+            component.span,
         )
     return g
 
