@@ -53,29 +53,35 @@ def _finite(value: float, node: ast.Node, what: str = "the result") -> float:
     return value
 
 
+def _divide(node: ast.BinOp, left: float, right: float) -> float:
+    if right == 0:
+        raise SourceError("division by zero", node.right.span)
+    return left / right
+
+
+def _power(node: ast.BinOp, left: float, right: float) -> float:
+    if left == 0 and right < 0:
+        raise SourceError("zero cannot be raised to a negative power", node.span)
+    if left < 0 and not float(right).is_integer():
+        raise SourceError(
+            f"a negative number ({left:g}) cannot be raised to a fractional power ({right:g})",
+            node.span,
+        )
+    return math.pow(left, right)
+
+
+_OPERATORS: dict[str, Callable[[ast.BinOp, float, float], float]] = {
+    "+": lambda node, a, b: a + b,
+    "-": lambda node, a, b: a - b,
+    "*": lambda node, a, b: a * b,
+    "/": _divide,
+    "**": _power,
+}
+
+
 def _apply(node: ast.BinOp, left: float, right: float) -> float:
-    op = node.op
     try:
-        if op == "+":
-            value = left + right
-        elif op == "-":
-            value = left - right
-        elif op == "*":
-            value = left * right
-        elif op == "/":
-            if right == 0:
-                raise SourceError("division by zero", node.right.span)
-            value = left / right
-        else:
-            if left == 0 and right < 0:
-                raise SourceError("zero cannot be raised to a negative power", node.span)
-            if left < 0 and not float(right).is_integer():
-                raise SourceError(
-                    f"a negative number ({left:g}) cannot be raised to a fractional power"
-                    f" ({right:g})",
-                    node.span,
-                )
-            value = math.pow(left, right)
+        value = _OPERATORS[node.op](node, left, right)
     except OverflowError:
         raise SourceError("the result is too large", node.span) from None
     return _finite(value, node)
@@ -124,38 +130,62 @@ def evaluate(expr: ast.Expr, lookup: Lookup | None = None) -> float:
     todo: list[tuple[ast.Expr, bool]] = [(expr, False)]
     while todo:
         node, ready = todo.pop()
-        if isinstance(node, ast.Number):
-            values.append(_finite(node.value, node, f"the number {node.text or node.value}"))
-        elif isinstance(node, ast.Name):
-            if node.id in CONSTANTS:
-                values.append(CONSTANTS[node.id])
-            elif lookup is not None:
-                values.append(float(lookup(node)))
-            else:
-                raise SourceError(f"'{node.id}' is not a number", node.span)
-        elif isinstance(node, ast.BinOp):
-            if ready:
-                right = values.pop()
-                left = values.pop()
-                values.append(_apply(node, left, right))
-            else:  # operands are pushed right first so the left one is evaluated first
-                todo += [(node, True), (node.right, False), (node.left, False)]
-        elif isinstance(node, ast.UnaryOp):
-            if ready:
-                operand = values.pop()
-                values.append(-operand if node.op == "-" else operand)
-            else:
-                todo += [(node, True), (node.operand, False)]
-        elif isinstance(node, ast.Call):
-            if ready:
-                count = FUNCTIONS[node.func][0]
-                args = values[len(values) - count :]
-                del values[len(values) - count :]
-                values.append(_call(node, args))
-            else:
-                todo.append((node, True))
-                todo += [(a, False) for a in reversed(_check_call(node))]
-        else:
+        step = _STEPS.get(type(node))
+        if step is None:
             raise SourceError(f"expected a number, found {describe(node)}", node.span)
+        step(node, ready, values, todo, lookup)
     (value,) = values
     return value
+
+
+# One step of the walk for each kind of node: a leaf pushes its value; an operation first
+# pushes itself (ready) and its operands, and once they are evaluated, replaces them by its
+# result.  Operands are pushed right first so the left one is evaluated first.
+def _number_step(node: ast.Number, ready, values, todo, lookup) -> None:
+    values.append(_finite(node.value, node, f"the number {node.text or node.value}"))
+
+
+def _name_step(node: ast.Name, ready, values, todo, lookup) -> None:
+    if node.id in CONSTANTS:
+        values.append(CONSTANTS[node.id])
+    elif lookup is not None:
+        values.append(float(lookup(node)))
+    else:
+        raise SourceError(f"'{node.id}' is not a number", node.span)
+
+
+def _binop_step(node: ast.BinOp, ready, values, todo, lookup) -> None:
+    if ready:
+        right = values.pop()
+        left = values.pop()
+        values.append(_apply(node, left, right))
+    else:
+        todo += [(node, True), (node.right, False), (node.left, False)]
+
+
+def _unary_step(node: ast.UnaryOp, ready, values, todo, lookup) -> None:
+    if ready:
+        operand = values.pop()
+        values.append(-operand if node.op == "-" else operand)
+    else:
+        todo += [(node, True), (node.operand, False)]
+
+
+def _call_step(node: ast.Call, ready, values, todo, lookup) -> None:
+    if ready:
+        count = FUNCTIONS[node.func][0]
+        args = values[len(values) - count :]
+        del values[len(values) - count :]
+        values.append(_call(node, args))
+    else:
+        todo.append((node, True))
+        todo += [(a, False) for a in reversed(_check_call(node))]
+
+
+_STEPS = {
+    ast.Number: _number_step,
+    ast.Name: _name_step,
+    ast.BinOp: _binop_step,
+    ast.UnaryOp: _unary_step,
+    ast.Call: _call_step,
+}

@@ -92,17 +92,7 @@ def _joint_for_axis(kind: str, axis: list[float], bounds: str, flag: str) -> str
             joint = f"{kind}({name_of[i]} in {bounds}{flag})"
             if unit[i] > 0:
                 return joint
-            if kind == "Prismatic":
-                return (
-                    f"Link({FLIP[i]}) -> {joint} -> Link({UNFLIP[i]}) (a half turn that reverses"
-                    f" the axis, and back), or {kind}({name_of[i]} in {_negated(bounds)}{flag})"
-                    " with the slide's value the negative of yours"
-                )
-            return (
-                f"Link({FLIP[i]}) -> {joint} -> Link({UNFLIP[i]}) (a half turn that reverses the"
-                f" axis, and back), or {kind}({name_of[i]} in {_negated(bounds)}{flag}) with the"
-                " joint's value the negative of yours"
-            )
+            return _reversed_axis(kind, i, joint, name_of[i], bounds, flag)
     # Any other direction: turn the frame so that its z is the axis, move, turn back.
     pitch = math.acos(max(-1.0, min(1.0, unit[2])))
     yaw = math.atan2(unit[1], unit[0])
@@ -112,6 +102,16 @@ def _joint_for_axis(kind: str, axis: list[float], bounds: str, flag: str) -> str
         f"Link(pitch={p}, yaw={y}) -> {kind}({z} in {bounds}{flag})"
         f" -> Link(pitch={_negate(p)}) -> Link(yaw={_negate(y)}) (the first Link turns the"
         " frame's z onto your axis, the last two turn it back)"
+    )
+
+
+def _reversed_axis(kind: str, i: int, joint: str, name: str, bounds: str, flag: str) -> str:
+    """A joint about (along) a negative axis: reversed by half turns, or with negated bounds."""
+    value = "slide's" if kind == "Prismatic" else "joint's"
+    return (
+        f"Link({FLIP[i]}) -> {joint} -> Link({UNFLIP[i]}) (a half turn that reverses the"
+        f" axis, and back), or {kind}({name} in {_negated(bounds)}{flag}) with the"
+        f" {value} value the negative of yours"
     )
 
 
@@ -132,59 +132,74 @@ def _negate(text: str) -> str:
 
 def urdf_habit(call: ast.Call, number: Number) -> SourceError | None:
     """The error for a URDF habit in the component call ``call``, or None."""
-    kind = call.func
     keywords = {a.name: a for a in call.args if isinstance(a, ast.Keyword)}
-    if kind in JOINTS and "axis" in keywords:
-        arg = keywords["axis"]
-        axis = _numbers(arg.value, number)
-        default = "(-pi, pi)" if kind == "Revolute" else "(0, 1)"
-        bounds = _bounds_text(call, number, default)
-        names = "yaw, pitch or roll" if kind == "Revolute" else "x, y or z"
-        if axis is None or len(axis) != 3 or not any(axis):
-            return SourceError(
-                f"{kind} has no axis=: it names its axis by its variable ({names}:"
-                f" {kind}({'yaw' if kind == 'Revolute' else 'x'} in {bounds}))",
-                arg.span,
-            )
-        what = _joint_for_axis(kind, axis, bounds, _flag_text(call))
-        return SourceError(
-            f"{kind} has no axis=; it {'turns about' if kind == 'Revolute' else 'moves along'}"
-            f" an axis of its own frame named by its variable ({names}); for"
-            f" axis=({', '.join(_g(a) for a in axis)}) write {what}",
-            arg.span,
-        )
-    if kind in JOINTS and ("limit" in keywords or ("lower" in keywords or "upper" in keywords)):
+    if call.func in JOINTS and "axis" in keywords:
+        return _axis_habit(call, keywords["axis"], number)
+    if call.func in JOINTS and ("limit" in keywords or "lower" in keywords or "upper" in keywords):
         arg = keywords.get("limit") or keywords.get("lower") or keywords["upper"]
-        variable = "yaw" if kind == "Revolute" else "x"
-        bounds = _bounds_text(call, number, "(lo, hi)")
-        return SourceError(
-            f"{kind} has no limit=, lower= or upper=: its bounds come with its variable, as in"
-            f" {kind}({variable} in {bounds}{_flag_text(call)})",
-            arg.span,
-        )
+        return _limit_habit(call, arg, number)
     offsets = [keywords[k] for k in ("xyz", "rpy", "origin") if k in keywords]
     if offsets:
-        parts: list[str] = []
-        for arg in offsets:
-            values = _numbers(arg.value, number)
-            names = ("roll", "pitch", "yaw") if arg.name == "rpy" else ("x", "y", "z")
-            if values is None or len(values) != 3:
-                parts += [f"{n}=..." for n in names]
-            else:
-                parts += [f"{n}={_g(v)}" for n, v in zip(names, values) if v != 0]
-        link = f"Link({', '.join(parts)})"
-        if kind == "Link":
-            message = (
-                f"Link takes x=, y=, z=, roll=, pitch=, yaw= (the same rotation as a URDF rpy):"
-                f" write {link}"
-            )
-        else:
-            message = (
-                f"{kind} has no {offsets[0].name}=: an offset is a Link of its own before it,"
-                f" as in {link} -> {kind}(...)"
-            )
-        return SourceError(message, offsets[0].span)
+        return _offset_habit(call.func, offsets, number)
     return None
+
+
+def _axis_habit(call: ast.Call, arg: ast.Keyword, number: Number) -> SourceError:
+    """``Revolute(axis=(0, 0, 1))``: the joint named by its variable."""
+    kind = call.func
+    axis = _numbers(arg.value, number)
+    default = "(-pi, pi)" if kind == "Revolute" else "(0, 1)"
+    bounds = _bounds_text(call, number, default)
+    names = "yaw, pitch or roll" if kind == "Revolute" else "x, y or z"
+    if axis is None or len(axis) != 3 or not any(axis):
+        return SourceError(
+            f"{kind} has no axis=: it names its axis by its variable ({names}:"
+            f" {kind}({'yaw' if kind == 'Revolute' else 'x'} in {bounds}))",
+            arg.span,
+        )
+    what = _joint_for_axis(kind, axis, bounds, _flag_text(call))
+    return SourceError(
+        f"{kind} has no axis=; it {'turns about' if kind == 'Revolute' else 'moves along'}"
+        f" an axis of its own frame named by its variable ({names}); for"
+        f" axis=({', '.join(_g(a) for a in axis)}) write {what}",
+        arg.span,
+    )
+
+
+def _limit_habit(call: ast.Call, arg: ast.Keyword, number: Number) -> SourceError:
+    """``Revolute(limit=(lo, hi))``: the bounds go with the variable."""
+    kind = call.func
+    variable = "yaw" if kind == "Revolute" else "x"
+    bounds = _bounds_text(call, number, "(lo, hi)")
+    return SourceError(
+        f"{kind} has no limit=, lower= or upper=: its bounds come with its variable, as in"
+        f" {kind}({variable} in {bounds}{_flag_text(call)})",
+        arg.span,
+    )
+
+
+def _offset_habit(kind: str, offsets: list[ast.Keyword], number: Number) -> SourceError:
+    """``Link(xyz=..., rpy=...)``, ``Revolute(origin=...)``: a Link's own keywords."""
+    parts: list[str] = []
+    for arg in offsets:
+        values = _numbers(arg.value, number)
+        names = ("roll", "pitch", "yaw") if arg.name == "rpy" else ("x", "y", "z")
+        if values is None or len(values) != 3:
+            parts += [f"{n}=..." for n in names]
+        else:
+            parts += [f"{n}={_g(v)}" for n, v in zip(names, values) if v != 0]
+    link = f"Link({', '.join(parts)})"
+    if kind == "Link":
+        message = (
+            f"Link takes x=, y=, z=, roll=, pitch=, yaw= (the same rotation as a URDF rpy):"
+            f" write {link}"
+        )
+    else:
+        message = (
+            f"{kind} has no {offsets[0].name}=: an offset is a Link of its own before it,"
+            f" as in {link} -> {kind}(...)"
+        )
+    return SourceError(message, offsets[0].span)
 
 
 def negative_axis(node: ast.Expr, kind: str, call: ast.Call | None = None) -> SourceError | None:

@@ -98,32 +98,17 @@ def split_statements(
     pieces: list[Piece] = []
     stack: list[int] = []
     piece_start, piece_line = start, line
-    at = start
-    while True:
-        m = _MARK.search(text, at, end)  # jump from one character that matters to the next
-        if m is None:
-            break
-        i, c = m.start(), m.group()
-        at = i + 1
-        if c == "#":
-            j = text.find("\n", i, end)
-            at = end if j < 0 else j
-        elif c == '"':
-            j = i + 1
-            while j < end and text[j] not in '"\n':
-                j += 1
-            at = j + 1 if j < end and text[j] == '"' else j
-        elif c in OPEN:
+    # From one character that matters to the next; a comment or a string is one match.
+    for m in _MARK.finditer(text, start, end):
+        c, i = m.group()[0], m.start()
+        if c in OPEN:
             stack.append(i)
         elif c in CLOSE:
             if stack:
                 stack.pop()
-        else:  # a line break
+        elif c == "\n":
             line += 1
-            split = not stack
-            if not split and guess and _STATEMENT_START.match(text, i + 1, end):
-                split = True
-            if split:
+            if not stack or (guess and _STATEMENT_START.match(text, i + 1, end)):
                 pieces.append(Piece(piece_start, i + 1, piece_line, tuple(stack)))
                 stack = []
                 piece_start, piece_line = i + 1, line
@@ -132,7 +117,9 @@ def split_statements(
     return pieces
 
 
-_MARK = re.compile(r'[#"()\[\]{}\n]')
+# A comment (to the end of its line), a string (to its closing quote or the end of its line),
+# a bracket or a line break.
+_MARK = re.compile(r'#[^\n]*|"[^"\n]*"?|[()\[\]{}\n]')
 
 
 # ---------------------------------------------------------------- parse tree to AST
@@ -414,51 +401,57 @@ def _negated_axis(text: str, piece: Piece, negated: re.Match, token: Token) -> S
 
 def _syntax_error(err: UnexpectedInput, text: str, piece: Piece) -> SourceError:
     """Turn lark's exception into a SourceError with a plain message, in file positions."""
-    dl = piece.line - 1
     if isinstance(err, UnexpectedCharacters):
-        ch = (
-            text[piece.start + err.pos_in_stream]
-            if piece.start + err.pos_in_stream < len(text)
-            else ""
-        )
-        span = Span(err.line + dl, err.column, err.line + dl, err.column + 1)
-        if ch == '"':
-            return SourceError("this string is not closed: it needs a '\"' on the same line", span)
-        allowed = _expected(set(err.allowed or ()) - {"_NL"})
-        at = piece.start + err.pos_in_stream
-        if ch == ">" and at > 0 and text[at - 1] == "-":  # '->' where it cannot stand
-            return SourceError(
-                f"unexpected '->'; expected {allowed or 'something else'}",
-                Span(span.line, span.column - 1, span.line, span.column + 1),
-            )
-        message = f"unexpected character {describe_char(ch)}"
-        if ch in "!@$%^&|;`'\\<>~":
-            message += " (MPERL has only + - * / ** for arithmetic)" if ch in "^%" else ""
-        return SourceError(message + (f"; expected {allowed}" if allowed else ""), span)
+        return _character_error(err, text, piece)
     if isinstance(err, UnexpectedToken):
-        token = err.token
-        expected = _expected(set(err.accepts or err.expected))
-        if token.type == "$END" or (token.type == "_NL" and piece.unclosed):
-            return _unclosed(text, piece, expected)
-        line = (token.line or 1) + dl
-        column = token.column or 1
-        width = max(1, len(str(token))) if token.type not in ("_NL",) else 1
-        span = Span(line, column, line, column + width)
-        before = text[piece.start : piece.start + (token.start_pos or 0)]
-        reserved = _RESERVED_BINDING.match(before)
-        if token.type == "EQUAL" and reserved:
-            return SourceError(
-                f"'{reserved.group(1)}' is a reserved word; choose another name",
-                Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1),
-            )
-        negated = _NEGATED_AXIS.search(before)
-        if token.type == "IN" and negated:  # URDF's negative axis: Revolute(-pitch in (...))
-            return _negated_axis(text, piece, negated, token)
-        message = f"unexpected {_describe(token)}"
-        return SourceError(message + (f"; expected {expected}" if expected else ""), span)
+        return _token_error(err, text, piece)
     if isinstance(err, UnexpectedEOF):
         return _unclosed(text, piece, _expected(set(err.expected)))
     return SourceError("syntax error", Span(piece.line, 1))  # pragma: no cover - lark's other kinds
+
+
+def _character_error(err: UnexpectedCharacters, text: str, piece: Piece) -> SourceError:
+    """A character no token starts with (or an unclosed string)."""
+    dl = piece.line - 1
+    at = piece.start + err.pos_in_stream
+    ch = text[at] if at < len(text) else ""
+    span = Span(err.line + dl, err.column, err.line + dl, err.column + 1)
+    if ch == '"':
+        return SourceError("this string is not closed: it needs a '\"' on the same line", span)
+    allowed = _expected(set(err.allowed or ()) - {"_NL"})
+    if ch == ">" and at > 0 and text[at - 1] == "-":  # '->' where it cannot stand
+        return SourceError(
+            f"unexpected '->'; expected {allowed or 'something else'}",
+            Span(span.line, span.column - 1, span.line, span.column + 1),
+        )
+    message = f"unexpected character {describe_char(ch)}"
+    if ch in "^%":
+        message += " (MPERL has only + - * / ** for arithmetic)"
+    return SourceError(message + (f"; expected {allowed}" if allowed else ""), span)
+
+
+def _token_error(err: UnexpectedToken, text: str, piece: Piece) -> SourceError:
+    """A token where it cannot stand: said in words, or the habit it shows answered."""
+    token = err.token
+    expected = _expected(set(err.accepts or err.expected))
+    if token.type == "$END" or (token.type == "_NL" and piece.unclosed):
+        return _unclosed(text, piece, expected)
+    line = (token.line or 1) + piece.line - 1
+    column = token.column or 1
+    width = max(1, len(str(token))) if token.type not in ("_NL",) else 1
+    span = Span(line, column, line, column + width)
+    before = text[piece.start : piece.start + (token.start_pos or 0)]
+    reserved = _RESERVED_BINDING.match(before)
+    if token.type == "EQUAL" and reserved:
+        return SourceError(
+            f"'{reserved.group(1)}' is a reserved word; choose another name",
+            Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1),
+        )
+    negated = _NEGATED_AXIS.search(before)
+    if token.type == "IN" and negated:  # URDF's negative axis: Revolute(-pitch in (...))
+        return _negated_axis(text, piece, negated, token)
+    message = f"unexpected {_describe(token)}"
+    return SourceError(message + (f"; expected {expected}" if expected else ""), span)
 
 
 def _unclosed(text: str, piece: Piece, expected: str) -> SourceError:
