@@ -17,29 +17,25 @@ def _visible(c: str) -> bool:
     return c.isprintable() and not ("\ud800" <= c <= "\udfff")
 
 
+_PY_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\t": "\\t", "\r": "\\r"}
+
+
+def _code_point(c: str) -> str:
+    """``c`` as a ``\\x``, ``\\u`` or ``\\U`` escape, the shortest that holds it."""
+    if ord(c) < 0x100:
+        return f"\\x{ord(c):02x}"
+    return _unicode_escape(c)
+
+
+def _unicode_escape(c: str) -> str:
+    return f"\\u{ord(c):04x}" if ord(c) < 0x10000 else f"\\U{ord(c):08x}"
+
+
 def py_string_body(text: str) -> str:
     """``text`` as the inside of a double-quoted (or triple-quoted) Python string: the string
     it denotes is ``text`` again; quotes and backslashes are escaped, and every character
     that is not printable (newlines, controls, surrogates) is written as an escape."""
-    out = []
-    for c in text:
-        if c in '\\"':
-            out.append("\\" + c)
-        elif _visible(c):
-            out.append(c)
-        elif c == "\n":
-            out.append("\\n")
-        elif c == "\t":
-            out.append("\\t")
-        elif c == "\r":
-            out.append("\\r")
-        elif ord(c) < 0x100:
-            out.append(f"\\x{ord(c):02x}")
-        elif ord(c) < 0x10000:
-            out.append(f"\\u{ord(c):04x}")
-        else:
-            out.append(f"\\U{ord(c):08x}")
-    return "".join(out)
+    return "".join(_PY_ESCAPES.get(c) or (c if _visible(c) else _code_point(c)) for c in text)
 
 
 def py_string(text: str) -> str:
@@ -64,30 +60,21 @@ def c_string_body(text: str) -> str:
     as itself (``"``, ``\\`` and ``?`` escaped, the last against trigraphs), every other byte
     as a three-digit octal escape (which, unlike ``\\x``, cannot swallow a following
     digit)."""
-    out = []
-    for byte in file_bytes(text):
-        c = chr(byte)
-        if c in '\\"?':
-            out.append("\\" + c)
-        elif 0x20 <= byte < 0x7F:
-            out.append(c)
-        else:
-            out.append(f"\\{byte:03o}")
-    return "".join(out)
+    return "".join(_c_byte(byte) for byte in file_bytes(text))
+
+
+def _c_byte(byte: int) -> str:
+    c = chr(byte)
+    if c in '\\"?':
+        return "\\" + c
+    return c if 0x20 <= byte < 0x7F else f"\\{byte:03o}"
 
 
 def c_comment(text: str) -> str:
     """``text`` safe inside a ``/* ... */`` comment on one line: ``*/`` cannot end it, ``/*``
     cannot nest (gcc's -Wcomment), and what is not printable ASCII (a newline, a control
     character, non-ASCII) is shown as ``\\u`` escapes."""
-    out = []
-    for c in text:
-        if 0x20 <= ord(c) < 0x7F:
-            out.append(c)
-        elif ord(c) < 0x10000:
-            out.append(f"\\u{ord(c):04x}")
-        else:
-            out.append(f"\\U{ord(c):08x}")
+    out = [c if 0x20 <= ord(c) < 0x7F else _unicode_escape(c) for c in text]
     flat = "".join(out)
     while "*/" in flat or "/*" in flat:
         flat = flat.replace("*/", "* /").replace("/*", "/ *")

@@ -133,15 +133,14 @@ def _negate(text: str) -> str:
 def urdf_habit(call: ast.Call, number: Number) -> SourceError | None:
     """The error for a URDF habit in the component call ``call``, or None."""
     keywords = {a.name: a for a in call.args if isinstance(a, ast.Keyword)}
-    if call.func in JOINTS and "axis" in keywords:
-        return _axis_habit(call, keywords["axis"], number)
-    if call.func in JOINTS and ("limit" in keywords or "lower" in keywords or "upper" in keywords):
-        arg = keywords.get("limit") or keywords.get("lower") or keywords["upper"]
-        return _limit_habit(call, arg, number)
+    joint = call.func in JOINTS
+    limit = next((keywords[k] for k in ("limit", "lower", "upper") if k in keywords), None)
     offsets = [keywords[k] for k in ("xyz", "rpy", "origin") if k in keywords]
-    if offsets:
-        return _offset_habit(call.func, offsets, number)
-    return None
+    if joint and "axis" in keywords:
+        return _axis_habit(call, keywords["axis"], number)
+    if joint and limit is not None:
+        return _limit_habit(call, limit, number)
+    return _offset_habit(call.func, offsets, number) if offsets else None
 
 
 def _axis_habit(call: ast.Call, arg: ast.Keyword, number: Number) -> SourceError:

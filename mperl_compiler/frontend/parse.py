@@ -323,46 +323,51 @@ def _is_continuation(name: str) -> bool:
     return value in {"->", "+", "-", "*", "/", "**", ".", "[", "("}
 
 
+_FIRST = ["RPAR", "RSQB", "RBRACE", "COMMA", "COLON", "EQUAL"]  # said first, in this order
+_ENDS = {"RPAR", "RSQB", "RBRACE", "COMMA", "_NL", "$END", "COLON"}
+
+
+def _rank(name: str) -> tuple:
+    first = name in _FIRST
+    return (not first, _FIRST.index(name) if first else 0, name == "_NL", _terminal_words(name))
+
+
 def _expected(names: set[str]) -> str:
+    """What the parser expected, in words: "')' or ','", "an expression"."""
     names = set(names)
     words: list[str] = []
     if "NUMBER" in names:  # a place where any expression may stand
         names -= _EXPRESSION_START
         words.append("an expression")
-    if names & {"RPAR", "RSQB", "RBRACE", "COMMA", "_NL", "$END", "COLON"}:
+    if names & _ENDS:  # where the expression may end, do not list what could continue it
         names = {n for n in names if not _is_continuation(n)}
     if "_NL" in names:
         names.discard("$END")
-    order = ["RPAR", "RSQB", "RBRACE", "COMMA", "COLON", "EQUAL"]
-    ranked = sorted(
-        names,
-        key=lambda n: (
-            n not in order,
-            order.index(n) if n in order else 0,
-            n == "_NL",
-            _terminal_words(n),
-        ),
-    )
-    words = [_terminal_words(n) for n in ranked] + words
-    if not words:
-        return ""
+    words = [_terminal_words(n) for n in sorted(names, key=_rank)] + words
     if len(words) > 6:
         words = words[:5] + ["..."]
-    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+    return _either(words)
+
+
+def _either(words: list[str]) -> str:
+    """``a, b or c``."""
+    if len(words) <= 1:
+        return "".join(words)
+    return ", ".join(words[:-1]) + " or " + words[-1]
+
+
+_TOKEN_WORDS = {
+    "_NL": lambda token: "end of line",
+    "$END": lambda token: "end of file",
+    "NAME": lambda token: f"name '{token}'",
+    "NUMBER": lambda token: f"number {token}",
+    "STRING": lambda token: f"string {token}",
+}
 
 
 def _describe(token: Token) -> str:
-    if token.type == "_NL":
-        return "end of line"
-    if token.type == "$END":
-        return "end of file"
-    if token.type == "NAME":
-        return f"name '{token}'"
-    if token.type == "NUMBER":
-        return f"number {token}"
-    if token.type == "STRING":
-        return f"string {token}"
-    return f"'{token}'"
+    words = _TOKEN_WORDS.get(token.type)
+    return words(token) if words else f"'{token}'"
 
 
 def describe_char(ch: str) -> str:
@@ -438,20 +443,28 @@ def _token_error(err: UnexpectedToken, text: str, piece: Piece) -> SourceError:
         return _unclosed(text, piece, expected)
     line = (token.line or 1) + piece.line - 1
     column = token.column or 1
-    width = max(1, len(str(token))) if token.type not in ("_NL",) else 1
+    width = 1 if token.type == "_NL" else max(1, len(str(token)))
+    habit = _habit_error(token, text, piece, line)
+    if habit is not None:
+        return habit
+    message = f"unexpected {_describe(token)}"
     span = Span(line, column, line, column + width)
+    return SourceError(message + (f"; expected {expected}" if expected else ""), span)
+
+
+def _habit_error(token: Token, text: str, piece: Piece, line: int) -> SourceError | None:
+    """A reserved word bound (``in = 1``) or an axis negated (``Revolute(-pitch in ...)``)."""
     before = text[piece.start : piece.start + (token.start_pos or 0)]
-    reserved = _RESERVED_BINDING.match(before)
-    if token.type == "EQUAL" and reserved:
+    reserved = _RESERVED_BINDING.match(before) if token.type == "EQUAL" else None
+    if reserved:
         return SourceError(
             f"'{reserved.group(1)}' is a reserved word; choose another name",
             Span(line, reserved.start(1) + 1, line, reserved.end(1) + 1),
         )
-    negated = _NEGATED_AXIS.search(before)
-    if token.type == "IN" and negated:  # URDF's negative axis: Revolute(-pitch in (...))
+    negated = _NEGATED_AXIS.search(before) if token.type == "IN" else None
+    if negated:  # URDF's negative axis: Revolute(-pitch in (...))
         return _negated_axis(text, piece, negated, token)
-    message = f"unexpected {_describe(token)}"
-    return SourceError(message + (f"; expected {expected}" if expected else ""), span)
+    return None
 
 
 def _unclosed(text: str, piece: Piece, expected: str) -> SourceError:

@@ -29,16 +29,22 @@ def _extend(start: str, nexts: dict[str, list[str]], covered: set[Edge], forward
         path.append(at)
 
 
+def _adjacency(components: list[str], edges: list[Edge]):
+    """Each vertex's successors and predecessors, in the edges' order."""
+    succ: dict[str, list[str]] = {c: [] for c in components}
+    pred: dict[str, list[str]] = {c: [] for c in components}
+    for u, v in edges:
+        succ[u].append(v)
+        pred[v].append(u)
+    return succ, pred
+
+
 def serial_chains(components: list[str], edges: list[Edge]) -> list[list[str]]:
     """The serial chains of a system: paths that together cover every edge and vertex (an
     edge may lie on several), each from a vertex nothing enters to one nothing leaves."""
     inside = set(components)
-    succ: dict[str, list[str]] = {c: [] for c in components}
-    pred: dict[str, list[str]] = {c: [] for c in components}
     own = [(u, v) for u, v in edges if u in inside and v in inside]
-    for u, v in own:
-        succ[u].append(v)
-        pred[v].append(u)
+    succ, pred = _adjacency(components, own)
     covered: set[Edge] = set()
     chains: list[list[str]] = []
     for u, v in own:
@@ -60,15 +66,12 @@ def edge_disjoint(chains: list[list[str]]) -> list[list[str]]:
     used: set[Edge] = set()
     paths: list[list[str]] = []
     for chain in chains:
-        run = [chain[0]]
+        runs = [[chain[0]]]
         for a, b in pairwise(chain):
             if (a, b) in used:
-                if len(run) > 1:
-                    paths.append(run)
-                run = [b]
-                continue
-            used.add((a, b))
-            run.append(b)
-        if len(run) > 1:
-            paths.append(run)
+                runs.append([b])  # a new run after an edge another path has
+            else:
+                used.add((a, b))
+                runs[-1].append(b)
+        paths += [run for run in runs if len(run) > 1]
     return paths

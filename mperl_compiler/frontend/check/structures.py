@@ -181,13 +181,7 @@ class Structures:
         preserved = self._preserved(named["preserve"].value, source, scope) if named else []
         prefix = direct or scope.fresh("Clone", node.span)
         copy = {c: c if c in preserved else f"{prefix}.{c}" for c in source.components}
-        for original in source.components:
-            if original in preserved:
-                continue
-            kind, args = self.draft.recipes[original]
-            self.draft.add_component(
-                KINDS[kind].configure(copy[original], args, node.span), kind, args
-            )
+        self._copy_components(source, copy, preserved, node)
         edges = [(copy[u], copy[v]) for u, v in source.edges]
         for u, v in edges:
             self.draft.edge(u, v, node.span)
@@ -201,6 +195,18 @@ class Structures:
             for rec in source.chains
         ]
         return Structure([copy[c] for c in source.components], edges, chains, prefix)
+
+    def _copy_components(
+        self, source: Structure, copy: dict[str, str], preserved: list[str], node: ast.Call
+    ) -> None:
+        """Make each copy from its original's kind and arguments, checked again."""
+        for original in source.components:
+            if original in preserved:
+                continue
+            kind, args = self.draft.recipes[original]
+            self.draft.add_component(
+                KINDS[kind].configure(copy[original], args, node.span), kind, args
+            )
 
     def _preserved(self, keep: ast.Expr, source: Structure, scope: Scope) -> list[str]:
         preserved: list[str] = []
@@ -357,12 +363,15 @@ class Structures:
                 self._named_parameter(arg, spec.name, names, usage, values, scope)
         for name in names:
             if name not in values:
-                if name not in definition.defaults:
-                    raise SourceError(
-                        f"{spec.name} needs a value for '{name}'; usage: {usage}", node.span
-                    )
-                values[name] = definition.defaults[name]
+                values[name] = self._default(definition, name, usage, node)
         return values
+
+    def _default(self, definition: UserComponent, name: str, usage: str, node: ast.Call) -> float:
+        if name not in definition.defaults:
+            raise SourceError(
+                f"{definition.node.name} needs a value for '{name}'; usage: {usage}", node.span
+            )
+        return definition.defaults[name]
 
     def _named_parameter(self, arg, kind: str, names, usage: str, values, scope: Scope) -> None:
         if not isinstance(arg, ast.Keyword) or arg.name not in names:
