@@ -28,23 +28,21 @@ FUNCTIONS: dict[str, tuple[int, Callable[..., float]]] = {
 Lookup = Callable[[ast.Name], float]
 
 
+_DESCRIBED: dict[type, Callable[..., str]] = {
+    ast.String: lambda node: "a string",
+    ast.Tuple: lambda node: f"a tuple of {len(node.items)}",
+    ast.Unknown: lambda node: "'?'",
+    ast.Table: lambda node: "a {...} table",
+    ast.ChainExpr: lambda node: "a chain",
+    ast.Call: lambda node: f"{node.func}(...)",
+    ast.Attribute: lambda node: f"'{ast.dotted(node) or node.attr}'",
+}
+
+
 def describe(node: ast.Expr) -> str:
     """What a non-number is, for 'expected a number, found ...'."""
-    if isinstance(node, ast.String):
-        return "a string"
-    if isinstance(node, ast.Tuple):
-        return f"a tuple of {len(node.items)}"
-    if isinstance(node, ast.Unknown):
-        return "'?'"
-    if isinstance(node, ast.Table):
-        return "a {...} table"
-    if isinstance(node, ast.ChainExpr):
-        return "a chain"
-    if isinstance(node, ast.Call):
-        return f"{node.func}(...)"
-    if isinstance(node, ast.Attribute):
-        return f"'{ast.dotted(node) or node.attr}'"
-    return "something else"
+    words = _DESCRIBED.get(type(node))
+    return words(node) if words else "something else"
 
 
 def _finite(value: float, node: ast.Node, what: str = "the result") -> float:

@@ -203,19 +203,14 @@ def _offset_habit(kind: str, offsets: list[ast.Keyword], number: Number) -> Sour
 
 def negative_axis(node: ast.Expr, kind: str, call: ast.Call | None = None) -> SourceError | None:
     """The error for ``Revolute(-pitch)`` (a negative axis written as a positional), or None."""
-    if not (
-        kind in JOINTS
-        and isinstance(node, ast.UnaryOp)
-        and node.op == "-"
-        and isinstance(node.operand, ast.Name)
-    ):
+    operand = node.operand if isinstance(node, ast.UnaryOp) and node.op == "-" else None
+    if kind not in JOINTS or not isinstance(operand, ast.Name):
         return None
     names = ANGLE_OF_AXIS if kind == "Revolute" else SLIDE_OF_AXIS
-    by_name = {v: k for k, v in names.items()}
-    if node.operand.id not in by_name:
+    if operand.id not in names.values():
         return None
     flag = _flag_text(call) if call is not None else ""
-    return negative_axis_error(kind, node.operand.id, None, node.span, flag)
+    return negative_axis_error(kind, operand.id, None, node.span, flag)
 
 
 def negative_axis_error(

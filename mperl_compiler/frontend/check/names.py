@@ -173,6 +173,18 @@ def _builtin_misuse(name: str) -> str | None:
     return None
 
 
+def _option(
+    arg: ast.Argument, call: ast.Call, usage: str, keywords: tuple[str, ...], named: dict
+) -> ast.Keyword:
+    """A keyword argument of a statement or builder, checked against its options."""
+    if not (isinstance(arg, ast.Keyword) and arg.name in keywords):
+        hint = did_you_mean(arg.name, keywords)
+        raise SourceError(f"{call.func} has no option '{arg.name}'{hint}; usage: {usage}", arg.span)
+    if arg.name in named:
+        raise SourceError(f"'{arg.name}' is given twice", arg.span)
+    return arg
+
+
 def signature(
     call: ast.Call,
     usage: str,
@@ -183,21 +195,12 @@ def signature(
     positional: list[ast.Expr] = []
     named: dict[str, ast.Keyword] = {}
     for arg in call.args:
-        if isinstance(arg, ast.Positional):
-            if named:
-                raise SourceError(
-                    f"a positional argument after a keyword; usage: {usage}", arg.span
-                )
-            positional.append(arg.value)
-        elif isinstance(arg, ast.Keyword) and arg.name in keywords:
-            if arg.name in named:
-                raise SourceError(f"'{arg.name}' is given twice", arg.span)
-            named[arg.name] = arg
+        if not isinstance(arg, ast.Positional):
+            named[arg.name] = _option(arg, call, usage, keywords, named)
+        elif named:
+            raise SourceError(f"a positional argument after a keyword; usage: {usage}", arg.span)
         else:
-            hint = did_you_mean(arg.name, keywords)
-            raise SourceError(
-                f"{call.func} has no option '{arg.name}'{hint}; usage: {usage}", arg.span
-            )
+            positional.append(arg.value)
     low, high = count
     if len(positional) < low or (high is not None and len(positional) > high):
         raise SourceError(f"usage: {usage}", call.span)

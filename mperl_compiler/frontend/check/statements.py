@@ -301,12 +301,16 @@ class Statements:
             param = self._parameter_of_expression(key, every)
         if param is None:
             raise SourceError(f"unknown parameter '{text}'{did_you_mean(text, every)}", key.span)
+        self._settable(param, structure, key)
+        return param
+
+    def _settable(self, param: Param, structure: Structure, key: ast.Expr) -> None:
+        """Refuse a parameter outside the action's system, or a fixed dimension."""
         owner_name = param.name.rpartition(".")[0]
         if owner_name not in structure.components:
             raise SourceError(f"'{param.name}' is not a parameter of '{structure.label}'", key.span)
         if not param.dynamic:
             raise SourceError(self._fixed(param, structure), key.span)
-        return param
 
     def _parameter_of_expression(self, key: ast.Attribute, every: dict[str, Param]):
         """The component written as an expression: ``Arm2.head.yaw``."""

@@ -185,15 +185,7 @@ class Structures:
         edges = [(copy[u], copy[v]) for u, v in source.edges]
         for u, v in edges:
             self.draft.edge(u, v, node.span)
-        several = len(source.chains) > 1
-        chains = [
-            ChainRec(
-                [copy[c] for c in rec.components],
-                node.span,
-                hint=f"{prefix}.{rec.name}" if several else prefix,
-            )
-            for rec in source.chains
-        ]
+        chains = _copied_chains(source, copy, prefix, node)
         return Structure([copy[c] for c in source.components], edges, chains, prefix)
 
     def _copy_components(
@@ -352,10 +344,9 @@ class Structures:
         usage = f"{spec.name}({', '.join(names)})"
         positional = [a for a in node.args if isinstance(a, ast.Positional)]
         if len(positional) > len(names):
+            plural = "s" if len(names) != 1 else ""
             raise SourceError(
-                f"{spec.name} takes {len(names)} parameter"
-                f"{'s' if len(names) != 1 else ''}; usage: {usage}",
-                node.span,
+                f"{spec.name} takes {len(names)} parameter{plural}; usage: {usage}", node.span
             )
         values = {name: self.expr.number(a.value, scope) for name, a in zip(names, positional)}
         for arg in node.args:
@@ -383,3 +374,18 @@ class Structures:
         if arg.name in values:
             raise SourceError(f"'{arg.name}' is given twice", arg.span)
         values[arg.name] = self.expr.number(arg.value, scope)
+
+
+def _copied_chains(
+    source: Structure, copy: dict[str, str], prefix: str, node: ast.Call
+) -> list[ChainRec]:
+    """A Clone's chains: named after the Clone (one chain) or the Clone and the original."""
+    several = len(source.chains) > 1
+    return [
+        ChainRec(
+            [copy[c] for c in rec.components],
+            node.span,
+            hint=f"{prefix}.{rec.name}" if several else prefix,
+        )
+        for rec in source.chains
+    ]
