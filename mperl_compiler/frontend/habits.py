@@ -46,17 +46,21 @@ def _numbers(node: ast.Expr, number: Number) -> list[float] | None:
 
 def _bounds_text(call: ast.Call, number: Number, default: str) -> str:
     """``(lo, hi)`` as the call's ``limit=``/``lower=``/``upper=`` give them, else ``default``."""
-    keywords = {a.name: a.value for a in call.args if isinstance(a, ast.Keyword)}
-    if "limit" in keywords:
-        pair = _numbers(keywords["limit"], number)
-        if pair and len(pair) == 2:
-            return f"({_g(pair[0])}, {_g(pair[1])})"
+    keywords = _keywords(call)
+    pair = _numbers(keywords["limit"].value, number) if "limit" in keywords else None
+    if pair and len(pair) == 2:
+        return f"({_g(pair[0])}, {_g(pair[1])})"
     if "lower" in keywords and "upper" in keywords:
         try:
-            return f"({_g(number(keywords['lower']))}, {_g(number(keywords['upper']))})"
+            lower, upper = number(keywords["lower"].value), number(keywords["upper"].value)
         except SourceError:
-            pass
+            return default
+        return f"({_g(lower)}, {_g(upper)})"
     return default
+
+
+def _keywords(call: ast.Call) -> dict[str, ast.Keyword]:
+    return {a.name: a for a in call.args if isinstance(a, ast.Keyword)}
 
 
 def _flag_text(call: ast.Call) -> str:
@@ -132,7 +136,7 @@ def _negate(text: str) -> str:
 
 def urdf_habit(call: ast.Call, number: Number) -> SourceError | None:
     """The error for a URDF habit in the component call ``call``, or None."""
-    keywords = {a.name: a for a in call.args if isinstance(a, ast.Keyword)}
+    keywords = _keywords(call)
     joint = call.func in JOINTS
     limit = next((keywords[k] for k in ("limit", "lower", "upper") if k in keywords), None)
     offsets = [keywords[k] for k in ("xyz", "rpy", "origin") if k in keywords]
@@ -143,6 +147,10 @@ def urdf_habit(call: ast.Call, number: Number) -> SourceError | None:
     return _offset_habit(call.func, offsets, number) if offsets else None
 
 
+def _is_direction(axis: list[float] | None) -> bool:
+    return axis is not None and len(axis) == 3 and any(axis)
+
+
 def _axis_habit(call: ast.Call, arg: ast.Keyword, number: Number) -> SourceError:
     """``Revolute(axis=(0, 0, 1))``: the joint named by its variable."""
     kind = call.func
@@ -150,7 +158,7 @@ def _axis_habit(call: ast.Call, arg: ast.Keyword, number: Number) -> SourceError
     default = "(-pi, pi)" if kind == "Revolute" else "(0, 1)"
     bounds = _bounds_text(call, number, default)
     names = "yaw, pitch or roll" if kind == "Revolute" else "x, y or z"
-    if axis is None or len(axis) != 3 or not any(axis):
+    if not _is_direction(axis):
         return SourceError(
             f"{kind} has no axis=: it names its axis by its variable ({names}:"
             f" {kind}({'yaw' if kind == 'Revolute' else 'x'} in {bounds}))",
@@ -177,16 +185,18 @@ def _limit_habit(call: ast.Call, arg: ast.Keyword, number: Number) -> SourceErro
     )
 
 
+def _link_keywords(arg: ast.Keyword, number: Number) -> list[str]:
+    """``xyz=(0, 0, 0.1)`` as a Link's ``z=0.1`` (``rpy=``: roll, pitch, yaw)."""
+    values = _numbers(arg.value, number)
+    names = ("roll", "pitch", "yaw") if arg.name == "rpy" else ("x", "y", "z")
+    if values is None or len(values) != 3:
+        return [f"{n}=..." for n in names]
+    return [f"{n}={_g(v)}" for n, v in zip(names, values) if v != 0]
+
+
 def _offset_habit(kind: str, offsets: list[ast.Keyword], number: Number) -> SourceError:
     """``Link(xyz=..., rpy=...)``, ``Revolute(origin=...)``: a Link's own keywords."""
-    parts: list[str] = []
-    for arg in offsets:
-        values = _numbers(arg.value, number)
-        names = ("roll", "pitch", "yaw") if arg.name == "rpy" else ("x", "y", "z")
-        if values is None or len(values) != 3:
-            parts += [f"{n}=..." for n in names]
-        else:
-            parts += [f"{n}={_g(v)}" for n, v in zip(names, values) if v != 0]
+    parts = [part for arg in offsets for part in _link_keywords(arg, number)]
     link = f"Link({', '.join(parts)})"
     if kind == "Link":
         message = (

@@ -91,19 +91,9 @@ def check_counts(text: str) -> None:
         if kind is not None and kind in KINDS:
             components += 1
             joints += _JOINT_VARIABLES[kind]
-            if joints > MAX_JOINT_VARIABLES:
-                raise _at(
-                    text,
-                    m.start("kind"),
-                    f"this takes the robot to {joints:,} joint variables or more; the solvers"
-                    f" take at most {MAX_JOINT_VARIABLES:,}",
-                )
-            if components > MAX_COMPONENTS:
-                raise _at(
-                    text,
-                    m.start("kind"),
-                    f"this is component {components:,}; a robot has at most {MAX_COMPONENTS:,}",
-                )
+            problem = _component_count_problem(components, joints)
+            if problem is not None:
+                raise _at(text, m.start("kind"), problem)
         elif flag is not None:
             nodes += 1
             if nodes > MAX_NODES:
@@ -114,6 +104,17 @@ def check_counts(text: str) -> None:
                     f" the bus addresses only {MAX_NODES} nodes (1 to {MAX_NODES}; 0 is"
                     " broadcast, 127 the host)",
                 )
+
+
+def _component_count_problem(components: int, joints: int) -> str | None:
+    if joints > MAX_JOINT_VARIABLES:
+        return (
+            f"this takes the robot to {joints:,} joint variables or more; the solvers"
+            f" take at most {MAX_JOINT_VARIABLES:,}"
+        )
+    if components > MAX_COMPONENTS:
+        return f"this is component {components:,}; a robot has at most {MAX_COMPONENTS:,}"
+    return None
 
 
 # Each kind's joint variables (its axis, if it chooses one, and its other dynamics).

@@ -48,15 +48,18 @@ def serial_chains(components: list[str], edges: list[Edge]) -> list[list[str]]:
     covered: set[Edge] = set()
     chains: list[list[str]] = []
     for u, v in own:
-        if (u, v) in covered:
-            continue
-        before = _extend(u, pred, covered, forward=False)
-        after = _extend(v, succ, covered, forward=True)
-        path = [*reversed(before), u, v, *after]
-        covered.update(pairwise(path))
-        chains.append(path)
+        if (u, v) not in covered:
+            before = _extend(u, pred, covered, forward=False)
+            path = [*reversed(before), u, v, *_extend(v, succ, covered, forward=True)]
+            covered.update(pairwise(path))
+            chains.append(path)
+    return chains + _alone(components, chains)
+
+
+def _alone(components: list[str], chains: list[list[str]]) -> list[list[str]]:
+    """The components on no chain, each a chain of its own."""
     on_a_chain = {c for chain in chains for c in chain}
-    return chains + [[c] for c in components if c not in on_a_chain]
+    return [[c] for c in components if c not in on_a_chain]
 
 
 def edge_disjoint(chains: list[list[str]]) -> list[list[str]]:

@@ -342,20 +342,24 @@ class Structures:
         spec = definition.node
         names = [p.name for p in spec.params]
         usage = f"{spec.name}({', '.join(names)})"
+        values = self._positional_parameters(spec.name, names, usage, node, scope)
+        for arg in node.args:
+            if not isinstance(arg, ast.Positional):
+                self._named_parameter(arg, spec.name, names, usage, values, scope)
+        missing = [name for name in names if name not in values]
+        values.update({name: self._default(definition, name, usage, node) for name in missing})
+        return values
+
+    def _positional_parameters(
+        self, kind: str, names: list[str], usage: str, node: ast.Call, scope: Scope
+    ) -> dict[str, float]:
         positional = [a for a in node.args if isinstance(a, ast.Positional)]
         if len(positional) > len(names):
             plural = "s" if len(names) != 1 else ""
             raise SourceError(
-                f"{spec.name} takes {len(names)} parameter{plural}; usage: {usage}", node.span
+                f"{kind} takes {len(names)} parameter{plural}; usage: {usage}", node.span
             )
-        values = {name: self.expr.number(a.value, scope) for name, a in zip(names, positional)}
-        for arg in node.args:
-            if not isinstance(arg, ast.Positional):
-                self._named_parameter(arg, spec.name, names, usage, values, scope)
-        for name in names:
-            if name not in values:
-                values[name] = self._default(definition, name, usage, node)
-        return values
+        return {name: self.expr.number(a.value, scope) for name, a in zip(names, positional)}
 
     def _default(self, definition: UserComponent, name: str, usage: str, node: ast.Call) -> float:
         if name not in definition.defaults:
