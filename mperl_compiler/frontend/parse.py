@@ -164,8 +164,9 @@ def _finish(child) -> tuple[int, int, int]:
 
 def _place(children: list) -> dict:
     """The span and offsets of a node made of ``children`` (None placeholders skipped)."""
-    first = next(c for c in children if c is not None)
-    last = next(c for c in reversed(children) if c is not None)
+    first, last = children[0], children[-1]  # (no rule starts with an optional part)
+    if last is None:  # `param_decl` without its default
+        last = next(c for c in reversed(children) if c is not None)
     line, column, start = _begin(first)
     end_line, end_column, end = _finish(last)
     return {"span": Span(line, column, end_line, end_column), "start": start, "end": end}
