@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from mperl_compiler import limits  # noqa: E402
+from mperl_compiler.frontend import limits  # noqa: E402
 
 
 def chain(joints: int, actuated: int, extra: str = "") -> str:
@@ -54,26 +54,56 @@ def loop(joints: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def cases() -> list[tuple[str, str, list[str]]]:
+def tokens_file(total: int) -> str:
+    """A small robot and named sums, exactly ``total`` tokens in all (``check_tokens``'
+    count): ``Ki = 1+1+...`` lines of 25 tokens, the last one cut to fit."""
+    head = chain(2, 2)
+    left = total - len(limits_tokens(head))
+    lines = []
+    while left > 0:
+        count = 25 if left > 30 else left  # name, '=', an optional '-', terms and '+'s
+        minus = "-" if count % 2 == 0 else ""
+        terms = (count - 1 - len(minus)) // 2
+        lines.append(f"K{len(lines)} = {minus}" + "+".join(["1"] * terms))
+        left -= count
+    return head + "\n".join(lines) + "\n"
+
+
+def limits_tokens(text: str) -> list[str]:
+    from mperl_compiler.frontend.parse import _COUNTED
+
+    return [t for t in _COUNTED.findall(text) if t]
+
+
+def cases() -> list[tuple[str, str, str, list[str]]]:
+    """(what, target, source, extra arguments) for each input."""
     unused = "".join(f"U{i} = Beam(length=0.1)\n" for i in range(limits.MAX_COMPONENTS - 4))
-    long_sum = "X = " + "+".join(["0.001"] * (limits.MAX_STATEMENT_TOKENS // 2 - 10)) + "\n"
+    terms = limits.MAX_STATEMENT_TOKENS // 2 - 10
+    long_sum = "X = " + "+".join(["0.001"] * terms) + "\n"
+    comments = "# comment\n" * ((limits.MAX_SOURCE_BYTES - 2_000) // 10)
     flag = ["--allow-underactuated"]
+    at, past, chain_target = "<= 5 s", "< 1 s", "<= 2 s"
+    joints = limits.MAX_JOINT_VARIABLES
     return [
-        ("1,000-joint chain (100 motors)", chain(1000, 100), flag),
-        ("500-joint chain (100 motors)", chain(500, 100), flag),
-        ("250-joint chain (100 motors)", chain(250, 100), flag),
-        ("126 motors (the bus's nodes)", chain(126, 126), []),
-        ("closed loop of 200 hinges", loop(200), flag),
-        (f"{limits.MAX_COMPONENTS - 4:,} unused components", chain(2, 2, unused), []),
-        ("a sum of 25,000 terms", chain(2, 2, long_sum), []),
-        (f"{limits.MAX_LINES - 10:,} lines", chain(2, 2, "\n" * (limits.MAX_LINES - 10)), []),
-        ("past: 127 motors", chain(130, 130), []),
-        ("past: 10,000 actuated joints", chain(10_000, 10_000)[: limits.MAX_SOURCE_BYTES - 1], []),
-        ("past: 10,000 unused components", chain(2, 2, unused * 4), []),
-        ("past: 1,001 joints", chain(1001, 100), flag),
-        ("past: 100,000 blank lines", chain(2, 2, "\n" * 100_000), []),
-        ("past: 100,000 keyword arguments", "X = Beam(" + ", ".join(f"a{i}=1" for i in range(100_000)) + ")\n", []),
-        ("past: 1e300 m beam", chain(2, 2).replace("length=0.01", "length=1e300", 1), []),
+        (f"{joints:,}-joint chain (100 motors)", chain_target, chain(joints, 100), flag),
+        ("500-joint chain (100 motors)", at, chain(500, 100), flag),
+        ("250-joint chain (100 motors)", at, chain(250, 100), flag),
+        (f"{limits.MAX_NODES} motors (the bus's nodes)", at, chain(limits.MAX_NODES, limits.MAX_NODES), []),
+        ("closed loop of 200 hinges", at, loop(200), flag),
+        (f"{limits.MAX_COMPONENTS - 4:,} unused components", at, chain(2, 2, unused), []),
+        (f"a sum of {terms:,} terms (~{limits.MAX_STATEMENT_TOKENS:,} tokens)", at, chain(2, 2, long_sum), []),
+        (f"{limits.MAX_TOKENS:,} tokens", at, tokens_file(limits.MAX_TOKENS), []),
+        (f"{limits.MAX_LINES - 10:,} lines", at, chain(2, 2, "\n" * (limits.MAX_LINES - 10)), []),
+        (f"{len(chain(2, 2, comments)):,} bytes (comments)", at, chain(2, 2, comments), []),
+        (f"past: {limits.MAX_NODES + 1} motors", past, chain(130, 130), []),
+        ("past: 10,000 actuated joints", past, chain(10_000, 10_000)[: limits.MAX_SOURCE_BYTES - 1], []),
+        ("past: 10,000 unused components", past, chain(2, 2, unused * 4), []),
+        (f"past: {joints + 1:,} joints", past, chain(joints + 1, 100), flag),
+        (f"past: {limits.MAX_TOKENS + 1:,} tokens", past, tokens_file(limits.MAX_TOKENS + 1), []),
+        ("past: a sum of 10,001 terms", past, "X = " + "+".join(["1"] * 10_001) + "\n", []),
+        ("past: 100,000 blank lines", past, chain(2, 2, "\n" * 100_000), []),
+        ("past: 100,000 keyword arguments", past, "X = Beam(" + ", ".join(f"a{i}=1" for i in range(100_000)) + ")\n", []),
+        ("past: 1e300 m beam", past, chain(2, 2).replace("length=0.01", "length=1e300", 1), []),
     ]  # fmt: skip
 
 
@@ -98,11 +128,11 @@ def run(text: str, extra: list[str]) -> tuple[float, float, int, str]:
 
 
 def main() -> None:
-    print("| input | exit | wall s | CPU s | answer |")
-    print("|---|---:|---:|---:|---|")
-    for name, text, extra in cases():
+    print("| input | target | exit | wall s | CPU s | answer |")
+    print("|---|---|---:|---:|---:|---|")
+    for name, target, text, extra in cases():
         wall, cpu, code, said = run(text, extra)
-        print(f"| {name} | {code} | {wall:.2f} | {cpu:.2f} | {said or 'checked'} |")
+        print(f"| {name} | {target} | {code} | {wall:.2f} | {cpu:.2f} | {said or 'checked'} |")
 
 
 if __name__ == "__main__":
