@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from mperl_compiler.frontend import limits  # noqa: E402
+from mperl_compiler.frontend.parse import count_tokens  # noqa: E402
 
 
 def chain(joints: int, actuated: int, extra: str = "") -> str:
@@ -58,7 +59,7 @@ def tokens_file(total: int) -> str:
     """A small robot and named sums, exactly ``total`` tokens in all (``check_tokens``'
     count): ``Ki = 1+1+...`` lines of 25 tokens, the last one cut to fit."""
     head = chain(2, 2)
-    left = total - len(limits_tokens(head))
+    left = total - count_tokens(head)
     lines = []
     while left > 0:
         count = 25 if left > 30 else left  # name, '=', an optional '-', terms and '+'s
@@ -67,12 +68,6 @@ def tokens_file(total: int) -> str:
         lines.append(f"K{len(lines)} = {minus}" + "+".join(["1"] * terms))
         left -= count
     return head + "\n".join(lines) + "\n"
-
-
-def limits_tokens(text: str) -> list[str]:
-    from mperl_compiler.frontend.parse import _COUNTED
-
-    return [t for t in _COUNTED.findall(text) if t]
 
 
 def cases() -> list[tuple[str, str, str, list[str]]]:

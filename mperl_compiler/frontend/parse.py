@@ -527,12 +527,18 @@ _COUNTED = re.compile(
 )
 
 
+def count_tokens(text: str, start: int = 0, end: int | None = None) -> int:
+    """The tokens of ``text[start:end]`` as the token limits count them (comments not)."""
+    end = len(text) if end is None else end
+    return sum(1 for token in _COUNTED.findall(text, start, end) if token)
+
+
 def check_tokens(text: str, pieces: list[Piece]) -> None:
     """Refuse a file with more tokens than ``MAX_TOKENS`` or a statement with more than
     ``MAX_STATEMENT_TOKENS``, at the token past the limit, before parsing any of it."""
     total = 0
     for piece in pieces:
-        count = sum(1 for token in _COUNTED.findall(text, piece.start, piece.end) if token)
+        count = count_tokens(text, piece.start, piece.end)
         if count > MAX_STATEMENT_TOKENS or total + count > MAX_TOKENS:
             _too_many_tokens(text, piece, total)
         total += count

@@ -20,8 +20,8 @@ from mperl_compiler import cli
 from mperl_compiler.diagnostics import SourceError, SourceErrors, render
 from mperl_compiler.frontend import load
 
-ROOT = Path(__file__).resolve().parents[2]
-EXAMPLES = {p.name: p.read_text("utf-8") for p in sorted((ROOT / "examples").glob("*.mperl"))}
+from .helpers import EXAMPLES, captured
+
 TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+\.?\d*(?:[eE][+-]?\d+)?|->|\*\*|\S")
 ODD = list("()[]{},.=?:-+*/\"#\\$@!<>'\t\n ") + ["\u00a0", "\x00", "é", "\r", "->", "**", "1e999"]
 NUMBERS = ["0", "-1", "1e308", "1e-320", "10**400", "1/0", "pi", "?", "(1, 2)", "-0.0"]
@@ -118,26 +118,8 @@ def test_check_never_reaches_an_internal_error(text):
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / 'fuzz"""\\N{x}\n*\u00e9.mperl'  # a hostile name too
         path.write_text(text, encoding="utf-8")
-        with _captured() as output:
+        with captured() as output:
             code = cli.main(["check", str(path)])
     assert code in (0, 1), output.getvalue()
     assert "internal error" not in output.getvalue()
     assert "Traceback" not in output.getvalue()
-
-
-class _captured:
-    """Capture stdout and stderr together (hypothesis and capsys do not mix)."""
-
-    def __enter__(self):
-        import contextlib
-        import io
-
-        self.buffer = io.StringIO()
-        self._stack = contextlib.ExitStack()
-        self._stack.enter_context(contextlib.redirect_stdout(self.buffer))
-        self._stack.enter_context(contextlib.redirect_stderr(self.buffer))
-        return self.buffer
-
-    def __exit__(self, *exc):
-        self._stack.close()
-        return False

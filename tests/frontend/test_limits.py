@@ -20,7 +20,7 @@ from mperl_compiler.diagnostics import SourceError, SourceErrors
 from mperl_compiler.frontend import limits, load
 from mperl_compiler.model.build import component_poses
 
-from .test_fuzz import EXAMPLES, _captured
+from .helpers import EXAMPLES, captured
 
 NUMBER = re.compile(r"(?<![\w.])(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 # Doubles across the whole range, and the edges of ours.
@@ -127,7 +127,7 @@ SMALL = ("single_scara.mperl", "dual_scara.mperl", "synthesis.mperl")
 
 
 def _exit(argv) -> tuple[int, str]:
-    with _captured() as output:
+    with captured() as output:
         code = cli.main(argv)
     return code, output.getvalue()
 
