@@ -84,6 +84,4 @@ def c_comment(text: str) -> str:
 def terminal(text: str) -> str:
     """``text`` for one line of a terminal: control characters (an escape sequence, a
     carriage return, a newline) shown as escapes instead of acting."""
-    if all(_visible(c) or c == " " for c in text):
-        return text
     return "".join(c if _visible(c) or c == " " else py_string_body(c) for c in text)

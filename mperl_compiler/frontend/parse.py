@@ -25,8 +25,7 @@ from .limits import MAX_STATEMENT_TOKENS, MAX_TOKENS
 
 OPEN = {"(": ")", "[": "]", "{": "}"}
 CLOSE = set(OPEN.values())
-_OPEN_TYPES = {"LPAR", "LSQB", "LBRACE"}
-_CLOSE_TYPES = {"RPAR", "RSQB", "RBRACE"}
+_DEPTH = {"LPAR": 1, "LSQB": 1, "LBRACE": 1, "RPAR": -1, "RSQB": -1, "RBRACE": -1}
 
 
 def grammar_text() -> str:
@@ -42,13 +41,11 @@ class _Brackets(PostLex):
     def process(self, stream):
         depth = 0
         for token in stream:
-            if token.type in _OPEN_TYPES:
-                depth += 1
-            elif token.type in _CLOSE_TYPES:
-                depth = max(0, depth - 1)
-            elif token.type == "_NL" and depth:
-                continue
-            yield token
+            if token.type != "_NL":
+                depth = max(0, depth + _DEPTH.get(token.type, 0))
+                yield token
+            elif not depth:
+                yield token
 
 
 @lru_cache(maxsize=1)
@@ -425,15 +422,16 @@ def _character_error(err: UnexpectedCharacters, text: str, piece: Piece) -> Sour
     if ch == '"':
         return SourceError("this string is not closed: it needs a '\"' on the same line", span)
     allowed = _expected(set(err.allowed or ()) - {"_NL"})
-    if ch == ">" and at > 0 and text[at - 1] == "-":  # '->' where it cannot stand
+    if ch == ">" and text[at - 1 : at] == "-":  # '->' where it cannot stand
         return SourceError(
             f"unexpected '->'; expected {allowed or 'something else'}",
             Span(span.line, span.column - 1, span.line, span.column + 1),
         )
-    message = f"unexpected character {describe_char(ch)}"
-    if ch in "^%":
-        message += " (MPERL has only + - * / ** for arithmetic)"
+    message = f"unexpected character {describe_char(ch)}" + _ARITHMETIC.get(ch, "")
     return SourceError(message + (f"; expected {allowed}" if allowed else ""), span)
+
+
+_ARITHMETIC = dict.fromkeys(("^", "%", ""), " (MPERL has only + - * / ** for arithmetic)")
 
 
 def _token_error(err: UnexpectedToken, text: str, piece: Piece) -> SourceError:
@@ -443,14 +441,19 @@ def _token_error(err: UnexpectedToken, text: str, piece: Piece) -> SourceError:
     if token.type == "$END" or (token.type == "_NL" and piece.unclosed):
         return _unclosed(text, piece, expected)
     line = (token.line or 1) + piece.line - 1
-    column = token.column or 1
-    width = 1 if token.type == "_NL" else max(1, len(str(token)))
     habit = _habit_error(token, text, piece, line)
     if habit is not None:
         return habit
     message = f"unexpected {_describe(token)}"
-    span = Span(line, column, line, column + width)
-    return SourceError(message + (f"; expected {expected}" if expected else ""), span)
+    return SourceError(
+        message + (f"; expected {expected}" if expected else ""), _token_span(token, line)
+    )
+
+
+def _token_span(token: Token, line: int) -> Span:
+    column = token.column or 1
+    width = 1 if token.type == "_NL" else max(1, len(str(token)))
+    return Span(line, column, line, column + width)
 
 
 def _habit_error(token: Token, text: str, piece: Piece, line: int) -> SourceError | None:

@@ -37,17 +37,20 @@ def module_name(path: str) -> str:
     not be an importable name (it starts with a digit, is empty, or is a Python keyword), and
     suffixed with ``_robot`` where it would shadow a module the controller imports (a
     standard-library module, numpy, pyserial's ``serial``: ``math.mperl`` -> ``math_robot``)."""
-    stem = PurePath(path).name
-    if stem.endswith(".mperl"):
-        stem = stem[: -len(".mperl")]
-    elif "." in stem[1:]:
-        stem = stem.rsplit(".", 1)[0]
-    name = re.sub(r"[^A-Za-z0-9_]", "_", stem)
+    name = re.sub(r"[^A-Za-z0-9_]", "_", _stem(path))
     if not name or name[0].isdigit() or keyword.iskeyword(name):
         name = "_" + name
     if name in sys.stdlib_module_names or name in ("numpy", "serial"):
         name += "_robot"
     return name
+
+
+def _stem(path: str) -> str:
+    """The file's name without ``.mperl`` (or another extension; a dot file keeps its dot)."""
+    stem = PurePath(path).name
+    if stem.endswith(".mperl"):
+        return stem[: -len(".mperl")]
+    return stem.rsplit(".", 1)[0] if "." in stem[1:] else stem
 
 
 @dataclass
