@@ -50,12 +50,15 @@ class Quantity:
                 f"{_show(value)} {self.unit} is out of range: {self.name}s lie within"
                 f" ±{_show(self.largest)} {self.unit}"
             )
-        if positive and value < self.smallest:
-            return (
-                f"{_show(value)} {self.unit} is too small: {self.name}s are at least"
-                f" {_show(self.smallest)} {self.unit}"
-            )
-        return None
+        return self._too_small(value) if positive else None
+
+    def _too_small(self, value: float) -> str | None:
+        if value >= self.smallest:
+            return None
+        return (
+            f"{_show(value)} {self.unit} is too small: {self.name}s are at least"
+            f" {_show(self.smallest)} {self.unit}"
+        )
 
 
 LENGTH = Quantity("length", "m", 1000.0, 1e-6)

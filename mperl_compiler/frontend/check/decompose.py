@@ -23,10 +23,15 @@ def _extend(start: str, nexts: dict[str, list[str]], covered: set[Edge], forward
         options = [n for n in nexts[at] if n not in seen]
         if not options:
             return path
-        fresh = [n for n in options if ((at, n) if forward else (n, at)) not in covered]
-        at = (fresh or options)[0]
+        at = _fresh_first(at, options, covered, forward)
         seen.add(at)
         path.append(at)
+
+
+def _fresh_first(at: str, options: list[str], covered: set[Edge], forward: bool) -> str:
+    """The first of ``options`` reached by an edge not yet covered, else the first."""
+    edge = (lambda n: (at, n)) if forward else (lambda n: (n, at))
+    return next((n for n in options if edge(n) not in covered), options[0])
 
 
 def _adjacency(components: list[str], edges: list[Edge]):

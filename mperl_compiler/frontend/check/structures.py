@@ -127,10 +127,16 @@ class Structures:
                 node.span,
             )
         parts = [self._serial_part(item, scope) for item in node.items]
+        components, edges = self._join(parts, node.arrows)
+        label = direct or self.expr.text(node)
+        return Structure(components, edges, [ChainRec(components, node.span)], label)
+
+    def _join(self, parts: list[Structure], arrows: list) -> tuple[list[str], list]:
+        """Serial parts joined head to tail: the chain's components and edges."""
         components = list(parts[0].chains[0].components)
         seen = set(components)  # (a list's membership per part was quadratic in a long chain)
         edges = list(parts[0].edges)
-        for arrow, part in zip(node.arrows, parts[1:]):
+        for arrow, part in zip(arrows, parts[1:]):
             a, b = components[-1], part.head
             again = next((c for c in part.chains[0].components if c in seen), None)
             if again is not None:
@@ -141,8 +147,7 @@ class Structures:
             edges += [*part.edges, (a, b)]
             components += part.chains[0].components
             seen.update(part.chains[0].components)
-        label = direct or self.expr.text(node)
-        return Structure(components, edges, [ChainRec(components, node.span)], label)
+        return components, edges
 
     def _serial_part(self, item: ast.Expr, scope: Scope) -> Structure:
         part = self.expr.structure(item, scope, "a chain")
@@ -316,15 +321,7 @@ class Structures:
             raise SourceError(f"'{spec.name}' is built from itself", node.span)
         values = self._parameters(definition, node, scope)
         instance = direct or scope.fresh(spec.name, node.span)
-        inner = Scope(instance, values, owner=spec.name)
-        self.expanding.append(spec.name)
-        try:
-            body = self.expr.value(spec.body, inner, direct=instance)
-        except SourceError as error:
-            error.notes = (*error.notes, f"in {spec.name}(...) used at line {node.span.line}")
-            raise
-        finally:
-            self.expanding.pop()
+        body = self._body(spec, Scope(instance, values, owner=spec.name), node)
         if not isinstance(body, Structure):
             raise SourceError(
                 f"a component definition is a chain of components, not {describe_value(body)}",
@@ -334,6 +331,17 @@ class Structures:
             if not rec.recorded and rec.hint is None:
                 rec.hint = instance
         return Structure(body.components, body.edges, body.chains, instance, body.decomposed)
+
+    def _body(self, spec: ast.ComponentDef, inner: Scope, node: ast.Call) -> object:
+        """The value of a user component's body in its own scope (its use noted on errors)."""
+        self.expanding.append(spec.name)
+        try:
+            return self.expr.value(spec.body, inner, direct=inner.prefix)
+        except SourceError as error:
+            error.notes = (*error.notes, f"in {spec.name}(...) used at line {node.span.line}")
+            raise
+        finally:
+            self.expanding.pop()
 
     def _parameters(
         self, definition: UserComponent, node: ast.Call, scope: Scope
