@@ -137,14 +137,21 @@ def _negate(text: str) -> str:
 def urdf_habit(call: ast.Call, number: Number) -> SourceError | None:
     """The error for a URDF habit in the component call ``call``, or None."""
     keywords = _keywords(call)
-    joint = call.func in JOINTS
-    limit = next((keywords[k] for k in ("limit", "lower", "upper") if k in keywords), None)
+    habit = _joint_habit(call, keywords, number) if call.func in JOINTS else None
     offsets = [keywords[k] for k in ("xyz", "rpy", "origin") if k in keywords]
-    if joint and "axis" in keywords:
+    if habit is None and offsets:
+        habit = _offset_habit(call.func, offsets, number)
+    return habit
+
+
+def _joint_habit(
+    call: ast.Call, keywords: dict[str, ast.Keyword], number: Number
+) -> SourceError | None:
+    """``axis=`` or ``limit=``/``lower=``/``upper=`` on a Revolute or Prismatic."""
+    if "axis" in keywords:
         return _axis_habit(call, keywords["axis"], number)
-    if joint and limit is not None:
-        return _limit_habit(call, limit, number)
-    return _offset_habit(call.func, offsets, number) if offsets else None
+    limit = next((keywords[k] for k in ("limit", "lower", "upper") if k in keywords), None)
+    return _limit_habit(call, limit, number) if limit is not None else None
 
 
 def _is_direction(axis: list[float] | None) -> bool:

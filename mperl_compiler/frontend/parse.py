@@ -100,18 +100,23 @@ def split_statements(
         c, i = m.group()[0], m.start()
         if c in OPEN:
             stack.append(i)
-        elif c in CLOSE:
-            if stack:
-                stack.pop()
+        elif c in CLOSE and stack:
+            stack.pop()
         elif c == "\n":
             line += 1
-            if not stack or (guess and _STATEMENT_START.match(text, i + 1, end)):
+            if _ends_statement(text, i, end, stack, guess):
                 pieces.append(Piece(piece_start, i + 1, piece_line, tuple(stack)))
                 stack = []
                 piece_start, piece_line = i + 1, line
     if piece_start < end:
         pieces.append(Piece(piece_start, end, piece_line, tuple(stack)))
     return pieces
+
+
+def _ends_statement(text: str, i: int, end: int, stack: list[int], guess: bool) -> bool:
+    """Whether the line break at ``i`` ends a statement: outside brackets, or (``guess``)
+    before a line that looks like a new statement."""
+    return not stack or bool(guess and _STATEMENT_START.match(text, i + 1, end))
 
 
 # A comment (to the end of its line), a string (to its closing quote or the end of its line),

@@ -30,15 +30,7 @@ def resolve(module: ast.Module, path: str, source: str) -> Program:
     structures = Structures(draft, expressions)
     expressions.builder = structures
     statements = Statements(draft, bindings, expressions, structures)
-    errors: list[SourceError] = []
-    for statement in module.statements:
-        try:
-            statements.statement(statement)
-        except TooLarge as stop:
-            raise SourceErrors([*errors, stop.error]) from None
-        except (SourceError, SourceErrors, Poisoned, RecursionError) as error:
-            errors += _reported(error, statement)
-            bindings.poison(statement)
+    errors = _check_statements(module.statements, statements, bindings)
     for check in (
         lambda: check_cycles(list(draft.components), draft.edges),
         statements.resolve_home,
@@ -50,6 +42,23 @@ def resolve(module: ast.Module, path: str, source: str) -> Program:
     if errors:
         raise SourceErrors(errors)
     return draft.program(path)
+
+
+def _check_statements(
+    module: list[ast.Statement], statements: Statements, bindings: Bindings
+) -> list[SourceError]:
+    """Every statement's errors; a failed one poisons the name it binds.  Past a size limit,
+    raise at once."""
+    errors: list[SourceError] = []
+    for statement in module:
+        try:
+            statements.statement(statement)
+        except TooLarge as stop:
+            raise SourceErrors([*errors, stop.error]) from None
+        except (SourceError, SourceErrors, Poisoned, RecursionError) as error:
+            errors += _reported(error, statement)
+            bindings.poison(statement)
+    return errors
 
 
 def _reported(error: Exception, statement: ast.Statement) -> list[SourceError]:

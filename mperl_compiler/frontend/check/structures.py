@@ -52,11 +52,9 @@ class Structures:
         habit = urdf_habit(node, lambda expr: self.expr.number(expr, scope))
         if habit is not None:  # axis=, xyz=, rpy=, limit=: say what MPERL writes instead
             raise habit
-        for arg in node.args:  # Revolute(-pitch): a negative axis, as URDF writes it
-            if isinstance(arg, ast.Positional):
-                negated = negative_axis(arg.value, node.func, node)
-                if negated is not None:
-                    raise negated
+        negated = _negated_axis(node)
+        if negated is not None:  # Revolute(-pitch): a negative axis, as URDF writes it
+            raise negated
         args = [self.argument(arg, node.func, scope) for arg in node.args]
         name = direct or scope.fresh(node.func, node.span)
         self.draft.add_component(kind.configure(name, args, node.span), node.func, args)
@@ -401,3 +399,10 @@ def _copied_chains(
         )
         for rec in source.chains
     ]
+
+
+def _negated_axis(node: ast.Call) -> SourceError | None:
+    """The error for the first negated axis among a call's positional arguments, or None."""
+    positional = (a.value for a in node.args if isinstance(a, ast.Positional))
+    errors = (negative_axis(value, node.func, node) for value in positional)
+    return next((e for e in errors if e is not None), None)
