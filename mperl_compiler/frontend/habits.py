@@ -220,14 +220,18 @@ def _offset_habit(kind: str, offsets: list[ast.Keyword], number: Number) -> Sour
 
 def negative_axis(node: ast.Expr, kind: str, call: ast.Call | None = None) -> SourceError | None:
     """The error for ``Revolute(-pitch)`` (a negative axis written as a positional), or None."""
-    operand = node.operand if isinstance(node, ast.UnaryOp) and node.op == "-" else None
-    if kind not in JOINTS or not isinstance(operand, ast.Name):
-        return None
+    name = _negated_name(node)
     names = ANGLE_OF_AXIS if kind == "Revolute" else SLIDE_OF_AXIS
-    if operand.id not in names.values():
+    if kind not in JOINTS or name not in names.values():
         return None
     flag = _flag_text(call) if call is not None else ""
-    return negative_axis_error(kind, operand.id, None, node.span, flag)
+    return negative_axis_error(kind, name, None, node.span, flag)
+
+
+def _negated_name(node: ast.Expr) -> str | None:
+    """``x`` of ``-x``, or None."""
+    negated = isinstance(node, ast.UnaryOp) and node.op == "-"
+    return node.operand.id if negated and isinstance(node.operand, ast.Name) else None
 
 
 def negative_axis_error(

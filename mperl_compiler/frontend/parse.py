@@ -422,12 +422,12 @@ def _character_error(err: UnexpectedCharacters, text: str, piece: Piece) -> Sour
     """A character no token starts with (or an unclosed string)."""
     dl = piece.line - 1
     at = piece.start + err.pos_in_stream
-    ch = text[at] if at < len(text) else ""
+    ch = text[at : at + 1]
     span = Span(err.line + dl, err.column, err.line + dl, err.column + 1)
     if ch == '"':
         return SourceError("this string is not closed: it needs a '\"' on the same line", span)
     allowed = _expected(set(err.allowed or ()) - {"_NL"})
-    if ch == ">" and text[at - 1 : at] == "-":  # '->' where it cannot stand
+    if at > 0 and text[at - 1 : at + 1] == "->":  # '->' where it cannot stand
         return SourceError(
             f"unexpected '->'; expected {allowed or 'something else'}",
             Span(span.line, span.column - 1, span.line, span.column + 1),
@@ -443,7 +443,7 @@ def _token_error(err: UnexpectedToken, text: str, piece: Piece) -> SourceError:
     """A token where it cannot stand: said in words, or the habit it shows answered."""
     token = err.token
     expected = _expected(set(err.accepts or err.expected))
-    if token.type == "$END" or (token.type == "_NL" and piece.unclosed):
+    if _ends_early(token, piece):
         return _unclosed(text, piece, expected)
     line = (token.line or 1) + piece.line - 1
     habit = _habit_error(token, text, piece, line)
@@ -453,6 +453,11 @@ def _token_error(err: UnexpectedToken, text: str, piece: Piece) -> SourceError:
     return SourceError(
         message + (f"; expected {expected}" if expected else ""), _token_span(token, line)
     )
+
+
+def _ends_early(token: Token, piece: Piece) -> bool:
+    """The file, or a statement with a bracket open, ends where a token was expected."""
+    return token.type == "$END" or (token.type == "_NL" and bool(piece.unclosed))
 
 
 def _token_span(token: Token, line: int) -> Span:

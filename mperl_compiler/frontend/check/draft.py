@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from ...components import Arg
 from ...diagnostics import SourceError, Span
-from ...ir import Action, Anchor, Chain, Component, Home, Program
+from ...ir import Action, Anchor, Chain, Component, Home, Param, Program
 from ..limits import MAX_COMPONENTS, MAX_JOINT_VARIABLES, MAX_NODES
 from .names import module_name
 from .values import TooLarge
@@ -35,6 +35,20 @@ class Draft:
 
     def edge(self, a: str, b: str, span: Span | None) -> None:
         self.edges.setdefault((a, b), span)
+
+    def connect(self, edges: list[tuple[str, str]], span: Span | None) -> None:
+        for a, b in edges:
+            self.edge(a, b, span)
+
+    def record_chain(self, name: str, components: list[str], span: Span | None) -> None:
+        """List a chain the file writes (a single component is no chain)."""
+        if len(components) >= 2:
+            self.chains.append(Chain(name, list(components), span))
+            self.systems.setdefault(name, list(components))
+
+    def parameters(self) -> dict[str, Param]:
+        """Every parameter of every component, by its full name."""
+        return {p.name: p for c in self.components.values() for p in c.params}
 
     def add_component(self, component: Component, kind: str, args: list[Arg]) -> None:
         if component.name in self.components:

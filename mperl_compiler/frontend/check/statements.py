@@ -295,7 +295,7 @@ class Statements:
         text = ast.dotted(key)
         if text is None or "." not in text:
             raise SourceError("a parameter is named COMPONENT.PARAM, for example R0.yaw", key.span)
-        every = {p.name: p for c in self.draft.components.values() for p in c.params}
+        every = self.draft.parameters()
         param = every.get(text)
         if param is None and isinstance(key, ast.Attribute):
             param = self._parameter_of_expression(key, every)

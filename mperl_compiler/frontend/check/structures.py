@@ -26,7 +26,6 @@ from itertools import pairwise
 
 from ...components import KINDS, Arg
 from ...diagnostics import SourceError, did_you_mean
-from ...ir import Chain
 from .. import ast
 from ..evaluate import describe
 from ..habits import negative_axis, urdf_habit
@@ -161,18 +160,10 @@ class Structures:
     def finalize(self, value: Structure, scope: Scope, direct: str | None = None) -> None:
         """Give the chains written inside ``value`` their names and list them in the program."""
         for rec in value.chains:
-            if rec.recorded:
-                continue
-            rec.recorded = True
-            if rec.hint is not None:
-                rec.name = rec.hint
-            elif direct is not None and value.serial:
-                rec.name = direct
-            else:
-                rec.name = scope.fresh("Chain", rec.span)
-            if len(rec.components) >= 2:
-                self.draft.chains.append(Chain(rec.name, list(rec.components), rec.span))
-                self.draft.systems.setdefault(rec.name, list(rec.components))
+            if not rec.recorded:
+                rec.recorded = True
+                rec.name = _chain_name(rec, value, scope, direct)
+                self.draft.record_chain(rec.name, rec.components, rec.span)
 
     # ------------------------------------------------------------ Clone, Merge, Decompose
     def clone(self, node: ast.Call, scope: Scope, direct: str | None) -> Structure:
@@ -186,8 +177,7 @@ class Structures:
         copy = {c: c if c in preserved else f"{prefix}.{c}" for c in source.components}
         self._copy_components(source, copy, preserved, node)
         edges = [(copy[u], copy[v]) for u, v in source.edges]
-        for u, v in edges:
-            self.draft.edge(u, v, node.span)
+        self.draft.connect(edges, node.span)
         chains = _copied_chains(source, copy, prefix, node)
         return Structure([copy[c] for c in source.components], edges, chains, prefix)
 
@@ -406,3 +396,13 @@ def _negated_axis(node: ast.Call) -> SourceError | None:
     positional = (a.value for a in node.args if isinstance(a, ast.Positional))
     errors = (negative_axis(value, node.func, node) for value in positional)
     return next((e for e in errors if e is not None), None)
+
+
+def _chain_name(rec: ChainRec, value: Structure, scope: Scope, direct: str | None) -> str:
+    """A chain's name: its hint (a Clone's, an instance's), the binding's for a serial
+    value, else ``PREFIX.ChainK``."""
+    if rec.hint is not None:
+        return rec.hint
+    if direct is not None and value.serial:
+        return direct
+    return scope.fresh("Chain", rec.span)
