@@ -107,9 +107,9 @@ def _check_call(node: ast.Call) -> list[ast.Expr]:
             node.func_span,
         )
     count, _ = FUNCTIONS[node.func]
-    for arg in node.args:
-        if not isinstance(arg, ast.Positional):
-            raise SourceError(f"{node.func} takes plain numbers, not '{arg.name}='", arg.span)
+    named = next((arg for arg in node.args if not isinstance(arg, ast.Positional)), None)
+    if named is not None:
+        raise SourceError(f"{node.func} takes plain numbers, not '{named.name}='", named.span)
     if len(node.args) != count:
         plural = "s" if count > 1 else ""
         raise SourceError(

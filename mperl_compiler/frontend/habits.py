@@ -124,10 +124,14 @@ def _angle(value: float) -> str:
     for den in (1, 2, 3, 4, 6, 8, 12):
         num = value * den / math.pi
         if abs(num - round(num)) < 1e-12 and round(num) != 0:
-            n = round(num)
-            top = "pi" if abs(n) == 1 else f"{abs(n)}*pi"
-            return ("-" if n < 0 else "") + (top if den == 1 else f"{top}/{den}")
+            return _pi_fraction(round(num), den)
     return f"{value:.10g}"
+
+
+def _pi_fraction(n: int, den: int) -> str:
+    """``n*pi/den`` as written: ``pi``, ``-pi/2``, ``3*pi/4``."""
+    top = "pi" if abs(n) == 1 else f"{abs(n)}*pi"
+    return ("-" if n < 0 else "") + (top if den == 1 else f"{top}/{den}")
 
 
 def _negate(text: str) -> str:

@@ -205,6 +205,6 @@ def signature(
         else:
             positional.append(arg.value)
     low, high = count
-    if len(positional) < low or (high is not None and len(positional) > high):
+    if not low <= len(positional) <= (len(positional) if high is None else high):
         raise SourceError(f"usage: {usage}", call.span)
     return positional, named

@@ -229,18 +229,20 @@ class Statements:
                 f"'{arg.name}' is already set at line {self.draft.option_spans[arg.name].line}",
                 arg.span,
             )
-        value: object
-        if isinstance(arg.value, ast.String):
-            value = arg.value.value
-        elif isinstance(arg.value, ast.Tuple):  # gravity=(0, 0, -9.81)
-            value = tuple(self.expr.number(item, NOWHERE) for item in arg.value.items)
-        else:
-            value = self.expr.number(arg.value, NOWHERE)
+        value = self._setting_value(arg.value)
         check, wanted = SETTINGS[arg.name]
         if not check(value):
             raise SourceError(f"{arg.name} must be {wanted}", arg.value.span)
         self.draft.options[arg.name] = value
         self.draft.option_spans[arg.name] = arg.span
+
+    def _setting_value(self, node: ast.Expr) -> object:
+        """A setting's value: a string, numbers (gravity=(0, 0, -9.81)) or a number."""
+        if isinstance(node, ast.String):
+            return node.value
+        if isinstance(node, ast.Tuple):
+            return tuple(self.expr.number(item, NOWHERE) for item in node.items)
+        return self.expr.number(node, NOWHERE)
 
     _HANDLERS = {
         "Anchor": st_anchor,
@@ -274,11 +276,7 @@ class Statements:
             raise SourceError(f"{what} has three {axes}, not {len(values)}", node.span)
         quantity = ANGLE if what == "rpy" else LENGTH
         for value, where in zip(values, spans):
-            if not isinstance(value, float):
-                raise SourceError(f"{what} holds numbers, not {describe_value(value)}", where)
-            problem = quantity.problem(value)
-            if problem is not None:
-                raise SourceError(f"{what}: {problem}", where)
+            _check_coordinate(value, where, what, quantity)
         return values  # type: ignore[return-value]
 
     def _point_values(self, node: ast.Expr, what: str) -> tuple[tuple, list]:
@@ -362,6 +360,15 @@ class Statements:
         if structure.serial:
             return structure.tail
         raise SourceError("Home gives the end effector's pose; name it: Home(X, ...)", span)
+
+
+def _check_coordinate(value: object, where: Span, what: str, quantity) -> None:
+    """One number of a point or an ``rpy``, within its quantity's range."""
+    if not isinstance(value, float):
+        raise SourceError(f"{what} holds numbers, not {describe_value(value)}", where)
+    problem = quantity.problem(value)
+    if problem is not None:
+        raise SourceError(f"{what}: {problem}", where)
 
 
 def _number_or_point(value: object) -> bool:

@@ -100,11 +100,7 @@ class Structures:
         value = (
             self.expr.value(written, scope) if isinstance(written, (ast.Tuple, ast.Name)) else None
         )
-        if not (
-            isinstance(value, tuple)
-            and len(value) == 2
-            and all(isinstance(v, float) for v in value)
-        ):
+        if not _is_pair(value):
             raise SourceError(f"bounds are two numbers: '{arg.name} in (lo, hi)'", written.span)
         if isinstance(written, ast.Tuple):
             lo_span, hi_span = written.items[0].span, written.items[1].span
@@ -239,19 +235,22 @@ class Structures:
                 f"only Decompose(...) can be indexed, not {describe_value(base)}",
                 node.value.span,
             )
-        value = self.expr.number(node.index, scope)
+        rec = base.chains[self._chain_index(node.index, base, scope)]
+        path = rec.components
+        return Structure(list(path), list(pairwise(path)), [rec], rec.name or base.label)
+
+    def _chain_index(self, index: ast.Expr, base: Structure, scope: Scope) -> int:
+        value = self.expr.number(index, scope)
         count = len(base.chains)
         if not value.is_integer():
-            raise SourceError(f"an index is a whole number, not {value:g}", node.index.span)
+            raise SourceError(f"an index is a whole number, not {value:g}", index.span)
         if not 0 <= value < count:
             raise SourceError(
                 f"'{base.label}' has {count} chain{'s' if count != 1 else ''}; index"
                 f" {value:g} is out of range (0 to {count - 1})",
-                node.index.span,
+                index.span,
             )
-        rec = base.chains[int(value)]
-        path = rec.components
-        return Structure(list(path), list(pairwise(path)), [rec], rec.name or base.label)
+        return int(value)
 
     # ------------------------------------------------------------ attributes
     def attribute(self, node: ast.Attribute, scope: Scope) -> Structure:
@@ -315,7 +314,7 @@ class Structures:
                 f"a component definition is a chain of components, not {describe_value(body)}",
                 spec.body.span,
             )
-        for rec in body.chains:
+        for rec in body.chains:  # the chains written inside are named after the instance
             if not rec.recorded and rec.hint is None:
                 rec.hint = instance
         return Structure(body.components, body.edges, body.chains, instance, body.decomposed)
@@ -406,3 +405,8 @@ def _chain_name(rec: ChainRec, value: Structure, scope: Scope, direct: str | Non
     if direct is not None and value.serial:
         return direct
     return scope.fresh("Chain", rec.span)
+
+
+def _is_pair(value: object) -> bool:
+    """Two numbers (a joint's bounds)."""
+    return isinstance(value, tuple) and len(value) == 2 and all(isinstance(v, float) for v in value)
