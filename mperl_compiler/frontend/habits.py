@@ -86,18 +86,17 @@ def _negated(bounds: str) -> str:
 def _joint_for_axis(kind: str, axis: list[float], bounds: str, flag: str) -> str:
     """What to write for a joint of ``kind`` about (along) the vector ``axis``."""
     norm = math.sqrt(sum(a * a for a in axis))
-    if kind == "Prismatic":
-        name_of = SLIDE_OF_AXIS
-    else:
-        name_of = ANGLE_OF_AXIS
+    name_of = SLIDE_OF_AXIS if kind == "Prismatic" else ANGLE_OF_AXIS
     unit = [a / norm for a in axis]
-    for i in range(3):
-        if abs(abs(unit[i]) - 1.0) < 1e-12:
-            joint = f"{kind}({name_of[i]} in {bounds}{flag})"
-            if unit[i] > 0:
-                return joint
-            return _reversed_axis(kind, i, joint, name_of[i], bounds, flag)
-    # Any other direction: turn the frame so that its z is the axis, move, turn back.
+    i = next((i for i in range(3) if abs(abs(unit[i]) - 1.0) < 1e-12), None)
+    if i is None:
+        return _oblique_axis(kind, unit, bounds, flag)
+    joint = f"{kind}({name_of[i]} in {bounds}{flag})"
+    return joint if unit[i] > 0 else _reversed_axis(kind, i, joint, name_of[i], bounds, flag)
+
+
+def _oblique_axis(kind: str, unit: list[float], bounds: str, flag: str) -> str:
+    """Any other direction: turn the frame so that its z is the axis, move, turn back."""
     pitch = math.acos(max(-1.0, min(1.0, unit[2])))
     yaw = math.atan2(unit[1], unit[0])
     z = "z" if kind == "Prismatic" else "yaw"
@@ -198,9 +197,9 @@ def _limit_habit(call: ast.Call, arg: ast.Keyword, number: Number) -> SourceErro
 
 def _link_keywords(arg: ast.Keyword, number: Number) -> list[str]:
     """``xyz=(0, 0, 0.1)`` as a Link's ``z=0.1`` (``rpy=``: roll, pitch, yaw)."""
-    values = _numbers(arg.value, number)
+    values = _numbers(arg.value, number) or []
     names = ("roll", "pitch", "yaw") if arg.name == "rpy" else ("x", "y", "z")
-    if values is None or len(values) != 3:
+    if len(values) != 3:
         return [f"{n}=..." for n in names]
     return [f"{n}={_g(v)}" for n, v in zip(names, values) if v != 0]
 

@@ -594,5 +594,4 @@ def parse(text: str) -> ast.Module:
         if not errors:  # (not expected: the statements parse alone but not together)
             errors = [_syntax_error(whole, text, Piece(0, len(text), 1))]
         raise SourceErrors(errors) from None
-    assert isinstance(module, ast.Module), type(module)
     return ast.Module(module.statements, span=Span(1, 1), start=0, end=len(text))

@@ -88,7 +88,7 @@ def check_counts(text: str) -> None:
     components = nodes = joints = 0
     for m in _COUNTABLE.finditer(text):
         kind, flag = m.group("kind"), m.group("flag")
-        if kind is not None and kind in KINDS:
+        if kind in _JOINT_VARIABLES:  # a component kind's call
             components += 1
             joints += _JOINT_VARIABLES[kind]
             problem = _component_count_problem(components, joints)

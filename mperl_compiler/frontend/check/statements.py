@@ -118,11 +118,7 @@ class Statements:
         if handler is not None:
             handler(self, call)
             return
-        if (
-            call.func in KINDS
-            or call.func in BUILDERS
-            or isinstance(self.bindings.env.get(call.func), UserComponent)
-        ):
+        if self._makes_something(call.func):
             raise SourceError(
                 f"{call.func}(...) makes a component or system; bind it to a name:"
                 f" X = {call.func}(...)",
@@ -133,6 +129,11 @@ class Statements:
             f" (statements: {', '.join(STATEMENTS)})",
             call.func_span,
         )
+
+    def _makes_something(self, func: str) -> bool:
+        """A component kind, a builder or a user component: not a statement."""
+        made = (*KINDS, *BUILDERS, *self.bindings.user_components())
+        return func in made
 
     # ------------------------------------------------------------ the statements
     def st_anchor(self, call: ast.Call) -> None:

@@ -65,8 +65,7 @@ class Structures:
             return self._positional(arg, kind)
         if isinstance(arg, ast.Keyword):
             return self._keyword(arg, kind, scope)
-        assert isinstance(arg, ast.Bound)
-        return self._bound(arg, scope)
+        return self._bound(arg, scope)  # `name in (lo, hi)`: the argument's third form
 
     def _positional(self, arg: ast.Positional, kind: str) -> Arg:
         node = arg.value
@@ -341,9 +340,8 @@ class Structures:
         for arg in node.args:
             if not isinstance(arg, ast.Positional):
                 self._named_parameter(arg, spec.name, names, usage, values, scope)
-        missing = [name for name in names if name not in values]
-        values.update({name: self._default(definition, name, usage, node) for name in missing})
-        return values
+        defaults = {n: self._default(definition, n, usage, node) for n in names if n not in values}
+        return values | defaults
 
     def _positional_parameters(
         self, kind: str, names: list[str], usage: str, node: ast.Call, scope: Scope
