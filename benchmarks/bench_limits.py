@@ -122,12 +122,50 @@ def run(text: str, extra: list[str]) -> tuple[float, float, int, str]:
     return wall, cpu, done.returncode, said.split(": error: ", 1)[-1][:70]
 
 
+def stages(joints: int) -> list[tuple[str, float]]:
+    """CPU seconds of each stage of ``check`` on a ``joints``-joint chain, in this process
+    (the imports not included: a separate process measures them, the table above)."""
+    from mperl_compiler import pipeline
+    from mperl_compiler.api import build_options
+    from mperl_compiler.frontend.check import resolve
+    from mperl_compiler.frontend.parse import parse, parser
+    from mperl_compiler.frontend.source import check_counts, check_size
+
+    parser()  # built (or loaded from lark's cache) once per process
+    text = chain(joints, 100)
+    out, clock = [], time.process_time
+    t = clock()
+    check_size(text)
+    check_counts(text)
+    out.append(("size checks", clock() - t))
+    t = clock()
+    module = parse(text)
+    out.append(("parse (lark)", clock() - t))
+    t = clock()
+    program = resolve(module, "robot.mperl", text)
+    out.append(("check", clock() - t))
+    options = build_options(program, Path("robot.mperl"), None, True)
+    t = clock()
+    analysis = pipeline.analyse(program, options)
+    out.append(("analyse (graph, model, mobility, home)", clock() - t))
+    t = clock()
+    pipeline.preflight(analysis, options)
+    out.append(("preflight", clock() - t))
+    return out
+
+
 def main() -> None:
     print("| input | target | exit | wall s | CPU s | answer |")
     print("|---|---|---:|---:|---:|---|")
     for name, target, text, extra in cases():
         wall, cpu, code, said = run(text, extra)
         print(f"| {name} | {target} | {code} | {wall:.2f} | {cpu:.2f} | {said or 'checked'} |")
+    joints = limits.MAX_JOINT_VARIABLES
+    print(f"\nThe {joints:,}-joint chain's stages, in one process (CPU s):\n")
+    print("| stage | CPU s |")
+    print("|---|---:|")
+    for name, seconds in stages(joints):
+        print(f"| {name} | {seconds:.2f} |")
 
 
 if __name__ == "__main__":
