@@ -1,4 +1,5 @@
-"""The front end in one call: a ``.mperl`` file to a checked :class:`~.ir.Program`.
+"""Reading a source and the front end in one call: a ``.mperl`` file to a checked
+:class:`~mperl_compiler.ir.Program`.
 
 ``load`` is what the command line and the tests use; it never imports anything heavy
 (no sympy, numpy, trimesh), so ``mperlc check`` starts fast.

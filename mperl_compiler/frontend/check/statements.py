@@ -60,8 +60,6 @@ SETTINGS: dict[str, tuple[Callable[[object], bool], str]] = {
     ),
 }
 
-NOWHERE = Scope(None)  # a statement's arguments: nothing may be made there
-
 
 class Statements:
     """Checks each statement into the draft program."""
@@ -73,6 +71,7 @@ class Statements:
         self.bindings = bindings
         self.expr = expressions
         self.structures = structures
+        self.nowhere = Scope(None)  # a statement's arguments: nothing may be made there
         # The home pose as written, resolved once every statement is read (resolve_home).
         self.home: tuple[Structure, tuple[float, float, float], tuple | None, Span] | None = None
 
@@ -163,7 +162,7 @@ class Statements:
     def st_home(self, call: ast.Call) -> None:
         usage = "Home(X, (x, y, z)) or Home(X, (x, y, z), rpy=(r, p, y))"
         (target, where), named = signature(call, usage, (2, 2), ("rpy",))
-        structure = self.expr.structure(target, NOWHERE, "Home")
+        structure = self.expr.structure(target, self.nowhere, "Home")
         position = self.point(where, "a position")
         rpy = self.point(named["rpy"].value, "rpy") if "rpy" in named else None
         if self.home is not None:
@@ -174,14 +173,14 @@ class Statements:
 
     def st_property(self, call: ast.Call) -> None:
         (target,), _ = signature(call, f"{call.func}(RS)", (1, 1))
-        structure = self.expr.structure(target, NOWHERE, call.func)
+        structure = self.expr.structure(target, self.nowhere, call.func)
         system = self.system_name(target, structure)
         self.draft.actions.append(Action(call.func, system, span=call.span))
 
     def st_actuate(self, call: ast.Call) -> None:
         usage = "Actuate(RS, {R0.yaw: 0.3, ...})"
         (target, table), _ = signature(call, usage, (2, 2))
-        structure = self.expr.structure(target, NOWHERE, "Actuate")
+        structure = self.expr.structure(target, self.nowhere, "Actuate")
         if not isinstance(table, ast.Table):
             raise SourceError(
                 f"Actuate takes a table of parameter values; usage: {usage}", table.span
@@ -196,7 +195,7 @@ class Statements:
         self.draft.actions.append(Action("Actuate", system, values=values, span=call.span))
 
     def _setting_of(self, param: Param, node: ast.Expr) -> float:
-        value = self.expr.number(node, NOWHERE)
+        value = self.expr.number(node, self.nowhere)
         if not param.lo <= value <= param.hi:
             raise SourceError(
                 f"{value:g} is outside the limits of {param.name} ({param.lo:g} to {param.hi:g})",
@@ -207,7 +206,7 @@ class Statements:
     def st_move(self, call: ast.Call) -> None:
         usage = "Move(RS, (x, y, z)) or Move(RS, P1, P2, ...)"
         (target, *points), _ = signature(call, usage, (2, None))
-        structure = self.expr.structure(target, NOWHERE, "Move")
+        structure = self.expr.structure(target, self.nowhere, "Move")
         targets = [self.point(p, "a target") for p in points]
         system = self.system_name(target, structure)
         self.draft.actions.append(Action("Move", system, targets=targets, span=call.span))
@@ -242,8 +241,8 @@ class Statements:
         if isinstance(node, ast.String):
             return node.value
         if isinstance(node, ast.Tuple):
-            return tuple(self.expr.number(item, NOWHERE) for item in node.items)
-        return self.expr.number(node, NOWHERE)
+            return tuple(self.expr.number(item, self.nowhere) for item in node.items)
+        return self.expr.number(node, self.nowhere)
 
     _HANDLERS = {
         "Anchor": st_anchor,
@@ -258,7 +257,7 @@ class Statements:
     def component_of(self, node: ast.Expr, end: str) -> str:
         """The component an Anchor (a chain's head) or EndEffector (its tail) refers to."""
         role = "Anchor" if end == "head" else "EndEffector"
-        structure = self.expr.structure(node, NOWHERE, role)
+        structure = self.expr.structure(node, self.nowhere, role)
         if structure.single is not None:
             return structure.single
         if structure.serial:
@@ -282,7 +281,7 @@ class Statements:
 
     def _point_values(self, node: ast.Expr, what: str) -> tuple[tuple, list]:
         if isinstance(node, ast.Tuple):
-            values = tuple(self.expr.number(item, NOWHERE) for item in node.items)
+            values = tuple(self.expr.number(item, self.nowhere) for item in node.items)
             return values, [item.span for item in node.items]
         if isinstance(node, ast.Name) and isinstance(self.bindings.env.get(node.id), tuple):
             values = self.bindings.env[node.id]
@@ -314,7 +313,7 @@ class Statements:
     def _parameter_of_expression(self, key: ast.Attribute, every: dict[str, Param]):
         """The component written as an expression: ``Arm2.head.yaw``."""
         try:
-            owner = self.expr.structure(key.value, NOWHERE, "a parameter")
+            owner = self.expr.structure(key.value, self.nowhere, "a parameter")
         except (SourceError, Poisoned):
             return None
         if owner.single is None:
