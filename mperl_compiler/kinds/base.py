@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar, Literal
 
 from ..diagnostics import SourceError, Span, did_you_mean
+from ..frontend.limits import QUANTITIES, bounds_problem
 from ..ir import Component, Op, Param
-from ..limits import QUANTITIES, bounds_problem
 from ..runtime import hardware
 
 if TYPE_CHECKING:  # the parts need manifold3d: imported only where a part is built

@@ -19,7 +19,7 @@ from mperl_compiler.runtime import hardware
 PACKAGE = Path(kinds.__file__).parent
 # Files that may name a kind: the language's habit hints say "write Revolute(yaw ...)", and the
 # URDF importer writes .mperl source.  Everything else asks the kind for a property.
-MAY_NAME_KINDS = {"habits.py", "importers/urdf.py", "components.py"}
+MAY_NAME_KINDS = {"frontend/habits.py", "importers/urdf.py"}
 
 
 def test_every_kind_class_in_the_package_is_registered_in_order():

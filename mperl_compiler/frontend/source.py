@@ -1,4 +1,5 @@
-"""The front end in one call: a ``.mperl`` file to a checked :class:`~.ir.Program`.
+"""Reading a source and the front end in one call: a ``.mperl`` file to a checked
+:class:`~mperl_compiler.ir.Program`.
 
 ``load`` is what the command line and the tests use; it never imports anything heavy
 (no sympy, numpy, trimesh), so ``mperlc check`` starts fast.
@@ -9,9 +10,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .components import KINDS
-from .diagnostics import SourceError, Span
-from .ir import Program
+from ..diagnostics import SourceError, Span
+from ..ir import Program
+from ..kinds import KINDS
+from .check import resolve
 from .limits import (
     MAX_COMPONENTS,
     MAX_JOINT_VARIABLES,
@@ -19,8 +21,7 @@ from .limits import (
     MAX_NODES,
     MAX_SOURCE_BYTES,
 )
-from .semantics import resolve
-from .syntax.parse import parse
+from .parse import parse
 
 
 def decode_source(raw: bytes) -> str:
@@ -88,22 +89,12 @@ def check_counts(text: str) -> None:
     components = nodes = joints = 0
     for m in _COUNTABLE.finditer(text):
         kind, flag = m.group("kind"), m.group("flag")
-        if kind is not None and kind in KINDS:
+        if kind in _JOINT_VARIABLES:  # a component kind's call
             components += 1
             joints += _JOINT_VARIABLES[kind]
-            if joints > MAX_JOINT_VARIABLES:
-                raise _at(
-                    text,
-                    m.start("kind"),
-                    f"this takes the robot to {joints:,} joint variables or more; the solvers"
-                    f" take at most {MAX_JOINT_VARIABLES:,}",
-                )
-            if components > MAX_COMPONENTS:
-                raise _at(
-                    text,
-                    m.start("kind"),
-                    f"this is component {components:,}; a robot has at most {MAX_COMPONENTS:,}",
-                )
+            problem = _component_count_problem(components, joints)
+            if problem is not None:
+                raise _at(text, m.start("kind"), problem)
         elif flag is not None:
             nodes += 1
             if nodes > MAX_NODES:
@@ -114,6 +105,17 @@ def check_counts(text: str) -> None:
                     f" the bus addresses only {MAX_NODES} nodes (1 to {MAX_NODES}; 0 is"
                     " broadcast, 127 the host)",
                 )
+
+
+def _component_count_problem(components: int, joints: int) -> str | None:
+    if joints > MAX_JOINT_VARIABLES:
+        return (
+            f"this takes the robot to {joints:,} joint variables or more; the solvers"
+            f" take at most {MAX_JOINT_VARIABLES:,}"
+        )
+    if components > MAX_COMPONENTS:
+        return f"this is component {components:,}; a robot has at most {MAX_COMPONENTS:,}"
+    return None
 
 
 # Each kind's joint variables (its axis, if it chooses one, and its other dynamics).

@@ -1,0 +1,39 @@
+"""The one cycle check of the connection graph: a directed cycle (A -> B -> A) has no
+consistent frames.  networkx's depth-first search, linear in vertices and edges; the front end
+reports a cycle at the edge that closes it, ``graph.ir.build_graph`` (for programs made by
+other means) at its first component."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import networkx as nx
+
+from ..diagnostics import SourceError, Span
+
+Edge = tuple[str, str]
+
+
+def first_cycle(vertices: Iterable[str], edges: Iterable[Edge]) -> list[str] | None:
+    """The first directed cycle found (depth first, in the order given), as ``[A, B, ..., A]``
+    (its last edge closes it), or None when the graph has none."""
+    graph = nx.DiGraph()
+    graph.add_nodes_from(vertices)
+    graph.add_edges_from(edges)
+    try:
+        loop = nx.find_cycle(graph)
+    except nx.NetworkXNoCycle:
+        return None
+    return [u for u, _ in loop] + [loop[0][0]]
+
+
+def check_cycles(components: list[str], edges: dict[Edge, Span | None]) -> None:
+    """Raise at the edge that closes the first cycle found, naming the cycle."""
+    loop = first_cycle(components, edges)
+    if loop is not None:
+        raise SourceError(
+            "this makes a cycle: "
+            + " -> ".join(loop)
+            + "; frames must run one way along the graph",
+            edges[(loop[-2], loop[-1])],
+        )
