@@ -40,11 +40,11 @@ def bench_ours(targets, q0):
     mod = controller_module("arm6")
     robot = mod.Robot()
     names = robot.actuators
-    home = robot._x.copy()
+    home = robot.joint_values.copy()
     home[:] = q0
     times, ok = [], 0
     for T in targets:
-        robot._x = home.copy()
+        robot.joint_values = home.copy()
         t0 = time.perf_counter()
         try:
             q = robot.inverse(T)

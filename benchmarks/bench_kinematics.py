@@ -31,12 +31,12 @@ def tracking(mod, task: str, steps: int = 60, seed: int = 3) -> float:
     pose of a configuration perturbed by 1 % of every joint's range and snapped back onto
     the closures, so it is reachable; ``move`` then adopts it."""
     robot = mod.Robot()
-    kin = robot._kin
+    kin = robot.kinematics
     rng = np.random.default_rng(seed)
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)
     times = []
     for _ in range(steps):
-        x = robot._x.copy()
+        x = robot.joint_values.copy()
         x[kin.solvable] += rng.normal(size=kin.solvable.size) * 0.01 * span[kin.solvable]
         x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
         if not ok:
@@ -83,12 +83,12 @@ def bench(stem: str, count: int):
     mod = controller_module(stem)
     kin, configs = random_configurations(stem, count, seed=11)
     robot = mod.Robot()
-    home = robot._x.copy()
+    home = robot.joint_values.copy()
     ik_times, fk_times, move_times, ok = [], [], [], 0
     for x in configs:
         T = kin.pose(x)
         target = T[:3, 3].copy() if a.mobility.task == "position" else T
-        robot._x = home.copy()
+        robot.joint_values = home.copy()
         t0 = time.perf_counter()
         try:
             q = robot.inverse(target)
@@ -103,7 +103,7 @@ def bench(stem: str, count: int):
         if a.mobility.task == "pose":
             err = max(err, np.max(np.abs(pose[:3, :3] - T[:3, :3])))
         ok += err < 1e-6
-        robot._x = home.copy()
+        robot.joint_values = home.copy()
         t0 = time.perf_counter()
         try:  # inverse, the check that the motors moved straight get there, and the drive
             robot.move(target)

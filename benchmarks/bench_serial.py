@@ -78,7 +78,7 @@ def rtb_ets(robot):
     from roboticstoolbox import ET
 
     frame = robot.MODEL["frames"][robot.MODEL["end_effector"]]
-    order = [robot._kin.index[name] for name in robot.actuators]
+    order = [robot.kinematics.index[name] for name in robot.actuators]
     column = {var: k for k, var in enumerate(order)}
     ets = None
 
@@ -125,10 +125,10 @@ def run_arm(name: str, mod, count: int, seed: int, position: bool):
     ets = rtb_ets(robot)
     fk_gap = max(float(np.abs(ets.eval(q) - T).max()) for q, T in zip(Q[:20], poses))
     assert fk_gap < 1e-12, f"{name}: rtb's ETS differs from our FK by {fk_gap}"
-    state = robot._x.copy()
+    state = robot.joint_values.copy()
     ours, ok, near = [], 0, 0
     for q_own, target in zip(Q, targets):
-        robot._x = state.copy()
+        robot.joint_values = state.copy()
         t0 = time.perf_counter()
         try:
             sol = robot.inverse(target)

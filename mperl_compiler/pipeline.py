@@ -323,7 +323,7 @@ def _home_candidates(program: Program, kin: Kinematics) -> list[np.ndarray]:
     found = []
     err = float("inf")
     for attempt in range(attempts):
-        start = x0 if attempt == 0 else kin._random(rng, x0)
+        start = x0 if attempt == 0 else kin.random_configuration(rng, x0)
         x, e, ok = kin.solve_target(
             start, target, rng, restarts=10 if attempt == 0 else 0, same_mode=False
         )

@@ -31,15 +31,15 @@ def _ends(analysis, system: str) -> tuple[str, str]:
 def _frame_jacobian(analysis, robot: RobotBase, component: str, h: float = 1e-6) -> np.ndarray:
     """Actuator rates -> twist of ``component``'s output frame, by central differences of the
     assembled mechanism (the passive joints following, as in ``forward``)."""
-    kin = robot._kin
+    kin = robot.kinematics
     rng = np.random.default_rng(0)
     out = np.zeros((6, len(kin.actuated)))
     for k, i in enumerate(kin.actuated):
         frames = []
         for sign in (1, -1):
-            x = robot._x.copy()
+            x = robot.joint_values.copy()
             x[i] = min(max(x[i] + sign * h, kin.lo[i]), kin.hi[i])
-            x, _, ok = kin.follow(robot._x, x, rng)
+            x, _, ok = kin.follow(robot.joint_values, x, rng)
             frames.append(
                 (x[i], component_poses(analysis.model, analysis.statics, x)[component][1])
             )
@@ -91,7 +91,7 @@ def _run(action, analysis, robot: RobotBase) -> list[str]:
         return lines
     if kind == "TransformationMatrix":
         head, tail = _ends(analysis, action.system)
-        poses = component_poses(analysis.model, analysis.statics, robot._x)
+        poses = component_poses(analysis.model, analysis.statics, robot.joint_values)
         T = np.linalg.inv(poses[head][0]) @ poses[tail][1]
         return [
             f"TransformationMatrix({action.system}) from {head}'s input to {tail}'s output,"

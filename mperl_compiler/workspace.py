@@ -371,18 +371,18 @@ def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver
             if found:  # the controller's own solution (its working mode: ``alternatives``)
                 X[i] = x
             else:
-                ok[i] = err > 0.0 and kin._same_assembly(home, X[i], rng)  # 0: other mode
+                ok[i] = err > 0.0 and kin.same_assembly(home, X[i], rng)  # 0: other mode
                 settled[i] = err == 0.0
     left = np.flatnonzero(~ok & ~settled)
     if left.size == 0:
         return
-    starts = np.array([kin._random(rng, home) for _ in range(RESTARTS) for _ in left])
+    starts = np.array([kin.random_configuration(rng, home) for _ in range(RESTARTS) for _ in left])
     points = (targets[:, :3, 3] if pose_task else targets)[np.tile(left, RESTARTS)]
     Xs, _, found = solver.solve(starts, points, max_iter=WAVE_ITERATIONS)
     for r in range(RESTARTS):
         for j, i in enumerate(left):
             row = r * left.size + j
-            if found[row] and not ok[i] and (not closed or kin._same_assembly(home, Xs[row], rng)):
+            if found[row] and not ok[i] and (not closed or kin.same_assembly(home, Xs[row], rng)):
                 X[i], ok[i] = Xs[row], True
 
 

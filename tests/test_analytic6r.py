@@ -288,7 +288,7 @@ def test_controller_inverse_round_trips_200_full_poses(which):
         kin = Kinematics(a.runtime)
     assert "class URArm" in Path(mod.__file__).read_text()
     robot = mod.Robot()
-    arm = robot._kin.ur_arm
+    arm = robot.kinematics.ur_arm
     assert arm is not None
     closed_form = 0
     solve = arm.solve

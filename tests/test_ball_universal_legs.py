@@ -49,10 +49,10 @@ def test_s_p_u_legs_alone_and_mixed(tmp_path):
         assert pipeline.ik_method(a.runtime).startswith("closed form (6 slide or cable legs")
         mod = import_controller(a, str(tmp_path), name)
         robot = mod.Robot()
-        kin = robot._kin
+        kin = robot.kinematics
         assert kin.legs.spu.tolist() == [k for k, spu in enumerate(kinds) if spu]
         for T in _poses(mod, robot, 40, seed=4):
-            x = kin.legs.solve(T, robot._x)
+            x = kin.legs.solve(T, robot.joint_values)
             assert x is not None
             assert kin.closure_error(x) < 1e-9  # every leg angle assembles
             assert np.max(np.abs(kin.pose(x) - T)) < 1e-9
@@ -60,7 +60,7 @@ def test_s_p_u_legs_alone_and_mixed(tmp_path):
             assert np.max(np.abs(robot.forward(q) - T)) < 1e-9
         # The numeric solver, closed form off, finds the same lengths.
         numeric = mod.Robot()
-        numeric._kin.legs = None
+        numeric.kinematics.legs = None
         for T in _poses(mod, robot, 5, seed=5):
             q, p = robot.inverse(T), numeric.inverse(T)
             assert max(abs(q[n] - p[n]) for n in robot.actuators) < 1e-8

@@ -56,7 +56,7 @@ def _at_a_limit(mod, robot, q: dict, rng) -> dict | None:
 def test_forward_of_inverse_reproduces_the_target(stem):
     mod = controller_module(stem)
     robot = mod.Robot()
-    task_is_point = robot._kin.task_rows.size == 3
+    task_is_point = robot.kinematics.task_rows.size == 3
     kin, xs = random_configurations(stem, 8, seed=20, spread=0.6)
     if len(xs) < 4:
         pytest.skip(f"{stem}: too few random assembled configurations")

@@ -198,7 +198,7 @@ def test_crank_angles_alone_agree_with_the_full_solve(tmp_path, name, text):
     tilted by 1e-6 or 0.1 rad; for the five-bar, points off its plane) it refuses exactly
     where the full closed-form solve does, and otherwise gives its angles."""
     a, mod = _compile(tmp_path, name, text)
-    legs = mod.Robot()._kin.legs
+    legs = mod.Robot().kinematics.legs
     assert legs.values_suffice
     x0 = a.home
     home = mod.Robot().pose
@@ -233,7 +233,7 @@ def test_sides_are_the_sign_of_the_rods_jacobian(tmp_path):
     differences of |p + R·g − elbow| (the elbows from the crank geometry written here)."""
     a, mod = _compile(tmp_path, "delta_s", DELTA)
     robot = mod.Robot()
-    legs, kin = robot._kin.legs, robot._kin
+    legs, kin = robot.kinematics.legs, robot.kinematics
     home = robot.pose
     phis = [0.0, 2 * math.pi / 3, -2 * math.pi / 3]
     rng = np.random.default_rng(2)
@@ -270,7 +270,7 @@ def test_a_point_across_the_deltas_singularity_is_refused(tmp_path):
     mirrored point rather than answer with them."""
     a, mod = _compile(tmp_path, "delta_m", DELTA)
     robot = mod.Robot()
-    legs = robot._kin.legs
+    legs = robot.kinematics.legs
     home = robot.pose
     theta = a.home[legs.actuators]
     centres = legs.elbows(theta[None])[0] - legs.g @ home[:3, :3].T
@@ -292,7 +292,7 @@ def test_a_five_bars_sides_are_the_sign_of_its_rods_jacobian(tmp_path):
     worked out here from the source's numbers."""
     a, mod = _compile(tmp_path, "fivebar_s", FIVE_BAR)
     robot = mod.Robot()
-    legs = robot._kin.legs
+    legs = robot.kinematics.legs
     e1, e2 = legs.side_basis.T
     rng = np.random.default_rng(6)
     seen = set()

@@ -56,14 +56,14 @@ def test_inverse_many_checks_its_targets():
 def test_batched_newton_is_the_single_newton():
     """``forward_many`` takes the steps ``forward`` takes: same poses from the same starts."""
     robot = controller_module("gough_stewart").Robot()
-    kin = robot._kin
+    kin = robot.kinematics
     rng = np.random.default_rng(3)
     starts, lengths = [], []
     for _ in range(20):
-        T = kin.pose(robot._x).copy()
+        T = kin.pose(robot.joint_values).copy()
         T[:3, 3] += rng.uniform(-0.05, 0.05, 3)
         starts.append(T)
-        lengths.append(robot._x[kin.legs.actuators] + rng.uniform(-0.08, 0.08, 6))
+        lengths.append(robot.joint_values[kin.legs.actuators] + rng.uniform(-0.08, 0.08, 6))
     starts, lengths = np.array(starts), np.array(lengths)
     T, err, ok = kin.legs.forward_many(starts, lengths, np.full(20, 1e-10))
     for b in range(20):
@@ -116,7 +116,7 @@ def test_inverse_of_lengths_alone_is_the_full_solve(stem):
     plane, it does not answer, and ``inverse`` raises as the full solve says."""
     mod = controller_module(stem)
     robot = mod.Robot()
-    kin, x0 = robot._kin, robot._x
+    kin, x0 = robot.kinematics, robot.joint_values
     assert kin.legs.values_suffice
     targets = _targets(stem, 15)
     far = targets.pop()
@@ -161,7 +161,7 @@ def test_sides_are_the_sign_of_the_leg_lengths_jacobian(stem):
 
     mod = controller_module(stem)
     robot = mod.Robot()
-    legs = robot._kin.legs
+    legs = robot.kinematics.legs
     home = robot.pose
     rng = np.random.default_rng(4)
     planar = stem == "planar_3rpr"
@@ -192,7 +192,7 @@ def test_one_pose_in_plain_floats_is_the_batched_lengths(stem):
     planar legs lifted off or tilted out of their plane."""
     mod = controller_module(stem)
     robot = mod.Robot()
-    legs, home = robot._kin.legs, robot.pose
+    legs, home = robot.kinematics.legs, robot.pose
     rng = np.random.default_rng(8)
     refused = 0
     for k in range(600):
@@ -202,7 +202,7 @@ def test_one_pose_in_plain_floats_is_the_batched_lengths(stem):
         if stem == "planar_3rpr" and k % 3:  # in the plane, or just off it
             T[:3, :3] = mod.axis_angle_matrix(np.array([0.0, 0.0, rng.normal()])) @ home[:3, :3]
             T[2, 3] = home[2, 3] + (0.0 if k % 3 == 1 else 1e-6)
-        one, side = legs.actuator_values(T, robot._x)
+        one, side = legs.actuator_values(T, robot.joint_values)
         lengths, ok = legs.lengths_many(T[None])
         sides = legs.sides(T[None], None)
         assert (one is not None) == bool(ok[0])

@@ -250,8 +250,8 @@ def test_stewart_mirror_pose_is_another_assembly_mode():
     from home, those lengths give home back, and the mirror pose is not reachable from here."""
     mod = controller_module("gough_stewart")
     robot = mod.Robot()
-    kin = robot._kin
-    T = kin.pose(robot._x)
+    kin = robot.kinematics
+    T = kin.pose(robot.joint_values)
     M = np.diag([1.0, 1.0, -1.0])
     mirror = T.copy()
     mirror[:3, :3], mirror[:3, 3] = M @ T[:3, :3] @ M, M @ T[:3, 3]
@@ -264,7 +264,7 @@ def test_stewart_mirror_pose_is_another_assembly_mode():
             for g, o in zip(kin.legs.g, kin.legs.o0)
         ]
     )
-    assert np.allclose(mirrored, robot._x[act], atol=1e-12)
+    assert np.allclose(mirrored, robot.joint_values[act], atol=1e-12)
     with pytest.raises(mod.Unreachable, match="across a singularity"):
         robot.inverse(mirror)  # (its legs' Jacobian has the other sign)
     np.testing.assert_allclose(robot.forward(robot.inverse(T)), T, atol=1e-9)
@@ -379,7 +379,7 @@ def test_forward_pose_is_the_pose_follow_reaches(stem):
     """``Robot.forward`` skips solving every leg angle where none can leave its limits: the
     pose and the verdict must be ``follow``'s, reachable actuator values or not."""
     robot = controller_module(stem).Robot()
-    kin, x0 = robot._kin, robot._x
+    kin, x0 = robot.kinematics, robot.joint_values
     assert kin.legs.free
     rng = np.random.default_rng(8)
     verdicts = set()

@@ -90,7 +90,7 @@ def test_two_turn_joint_is_not_periodic_with_its_range(planar):
     robot.actuate({"J1.yaw": 2.5, "J2.yaw": 0.0})
     q = robot.inverse((0.999 * math.cos(-2.5), 0.999 * math.sin(-2.5), 0.0))
     assert q["J1.yaw"] == pytest.approx(2 * math.pi - 2.5, abs=0.1)
-    kin = robot._kin
+    kin = robot.kinematics
     a, b = np.zeros(kin.n), np.zeros(kin.n)
     b[kin.index["J1.yaw"]] = 3 * math.pi
     assert kin._distance(a, b) == pytest.approx(3 * math.pi)
@@ -119,15 +119,18 @@ def _nearest_property(module, count: int, seed: int) -> list:
         got = np.array([q[n] for n in names])
         assert np.abs(robot.forward(q) - T).max() < 1e-9
         assert np.all((got >= lo) & (got <= hi))
-        d, d_own = robot._kin._distance(robot._x, _full(robot, got)), np.linalg.norm(own - home)
+        d, d_own = (
+            robot.kinematics._distance(robot.joint_values, _full(robot, got)),
+            np.linalg.norm(own - home),
+        )
         if d > d_own + 1e-6:  # (the same solution, to the solver's precision, is not farther)
             farther.append((round(d, 3), round(d_own, 3)))
     return farther
 
 
 def _full(robot, values: np.ndarray) -> np.ndarray:
-    x = robot._x.copy()
-    x[robot._kin.actuated] = values
+    x = robot.joint_values.copy()
+    x[robot.kinematics.actuated] = values
     return x
 
 

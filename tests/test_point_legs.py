@@ -91,18 +91,18 @@ def test_point_legs_are_the_distances(tmp_path, name, text, anchors, centre, spr
     a, mod = _compile(tmp_path, name, text)
     assert "points" in a.runtime
     robot = mod.Robot()
-    assert isinstance(robot._kin.legs, mod.PointLegs)
+    assert isinstance(robot.kinematics.legs, mod.PointLegs)
     order = [int(n.split(".")[0][-1]) - 1 for n in robot.actuators]  # C2.length -> anchor 1
     points = _points(robot, anchors, 40, seed=2, centre=centre, spread=spread)
-    kin = robot._kin
+    kin = robot.kinematics
     for p in points:
         q = robot.inverse(p)
         expected = np.linalg.norm(p - np.asarray(anchors, dtype=float)[order], axis=1)
         np.testing.assert_allclose([q[n] for n in robot.actuators], expected, atol=1e-9)
         assert np.linalg.norm(robot.forward(q)[:3, 3] - p) < 1e-9
-        T = kin.pose(robot._x)
+        T = kin.pose(robot.joint_values)
         T[:3, 3] = p
-        x = kin.legs.solve(T, robot._x)  # every variable, not only the lengths
+        x = kin.legs.solve(T, robot.joint_values)  # every variable, not only the lengths
         assert kin.closure_error(x) < 1e-9 and np.linalg.norm(kin.pose(x)[:3, 3] - p) < 1e-9
     for p in points[:5]:  # the velocity map: least squares on the leg directions
         U = p - np.asarray(anchors, dtype=float)[order]
@@ -161,7 +161,7 @@ def test_a_pose_target_still_sets_the_turns_at_the_point(tmp_path):
     the numeric solver gives them (the point legs only place the point)."""
     a, mod = _compile(tmp_path, "cables3", CABLES3)
     robot = mod.Robot()
-    kin = robot._kin
+    kin = robot.kinematics
     T = mod.pose_matrix((0.45, 0.3, 0.35), (0.0, 0.0, np.pi / 2))
     x = robot._solve(T)
     assert np.max(np.abs(kin.pose(x) - T)) < 1e-8 and kin.closure_error(x) < 1e-9
@@ -188,7 +188,7 @@ def test_check_says_how_inverse_kinematics_is_solved(tmp_path):
     cases = [(stem, analysis(stem), None) for stem in ROBOTS]
     cases.append(("cables3", *_compile(tmp_path, "cables3", CABLES3)))
     for stem, a, mod in cases:
-        kin = (mod or controller_module(stem)).Robot()._kin
+        kin = (mod or controller_module(stem)).Robot().kinematics
         line = next(x for x in pipeline.summary_text(a).splitlines() if "inverse kinematics" in x)
         kind = type(kin.legs).__name__ if kin.legs is not None else None
         expected = {
@@ -205,7 +205,7 @@ def test_forward_is_follow_s_pose_on_point_legs(tmp_path):
     effector turns with the legs' angles), and refuses a cable of length zero as it does."""
     a, mod = _compile(tmp_path, "cables3", CABLES3)
     robot = mod.Robot()
-    kin, x0 = robot._kin, robot._x
+    kin, x0 = robot.kinematics, robot.joint_values
     for p in _points(robot, ANCHORS3, 10, seed=7, centre=(0.5, 0.3, 0.3), spread=0.15):
         q = robot.inverse(p)
         target = robot._with_actuators(q)

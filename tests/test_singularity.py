@@ -282,11 +282,11 @@ def test_map_reachability_is_the_controllers(stem, maps):
     smap = maps[stem] if stem in maps else workspace.singularity_map(analysis(stem))
     mod = controller_module(stem)
     robot = mod.Robot()
-    kin, rng = robot._kin, np.random.default_rng(0)
+    kin, rng = robot.kinematics, np.random.default_rng(0)
     unreached = [p for p, s in zip(smap["points"], smap["msv"]) if s is None]
     for p, s in zip(smap["points"], smap["msv"]):
         if s is not None:
-            x, _, ok = kin.solve_target(robot._x, np.asarray(p), rng)
+            x, _, ok = kin.solve_target(robot.joint_values, np.asarray(p), rng)
             assert ok and kin.min_singular_value(x) == pytest.approx(s, rel=1e-4, abs=1e-9)
     for k in np.random.default_rng(1).choice(len(unreached), 12, replace=False):
         with pytest.raises(mod.Unreachable):

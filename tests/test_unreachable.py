@@ -78,7 +78,7 @@ def test_a_pose_the_motors_cannot_go_straight_to_says_how_to_get_there(tmp_path)
     with pytest.raises(mod.Unreachable, match="trajectory"):
         robot.move(target)
     assert robot.state == before
-    lengths = robot._kin.legs.lengths(target)
+    lengths = robot.kinematics.legs.lengths(target)
     assert lengths is not None  # the legs do fit the pose
     values = dict(zip(robot.actuators, lengths))
     with pytest.raises(mod.Unreachable, match="trajectory"):
@@ -123,7 +123,7 @@ def test_a_step_across_the_legs_singularity_is_not_taken():
     target = np.array(
         [[c, -s, 0, 0.294074424361], [s, c, 0, 0.348952506295], [0, 0, 1, 0], [0, 0, 0, 1]]
     )
-    legs = robot._kin.legs
+    legs = robot.kinematics.legs
     assert legs.side(robot.pose, None) == -legs.side(target, None) != 0.0  # the premise
     for method in (robot.inverse, robot.move):
         with pytest.raises(mod.Unreachable, match="across a singularity"):
@@ -144,7 +144,7 @@ def test_a_five_bar_point_across_its_singularity_is_refused():
     mod = controller_module("dual_scara")
     robot = mod.Robot()
     point = np.array([1.77, -0.61, 0.0])
-    assert robot._kin.lies_across(robot._x, point)  # the premise
+    assert robot.kinematics.lies_across(robot.joint_values, point)  # the premise
     for method in (robot.inverse, robot.move):
         with pytest.raises(mod.Unreachable, match="across a singularity"):
             method(point)

@@ -2,41 +2,101 @@
 
 The solvers are the ordinary, tested modules in ``mperl_compiler/runtime``; their source is
 inlined into the generated file so it stays one self-contained module (stdlib + numpy).
+Only the sections a robot uses are inlined (as Lark's standalone parser generator does):
+``RUNTIME_SECTIONS`` pairs each runtime module with the test that opts it in, asked of the
+compiler's own ``Kinematics`` of the robot (the one the generated code will build from the
+same ``MODEL``), so a five-bar gets the crank legs and no URArm, a serial arm no legs.
+Each section keeps its module's docstring as a comment under a ``# from
+mperl_compiler/runtime/<path>`` marker, and its functions keep their names, so a traceback
+from a generated controller names the runtime function and module it came from.
 """
 
 from __future__ import annotations
 
 import ast
 import math
+import re
+import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 from ..escape import py_string_body
 from ..model.describe import describe_closure, describe_frame
 from ..model.symbolic import frame_functions
+from ..runtime.closed_form import SOLVERS
+from ..runtime.kinematics import Kinematics
 from ..templating import render
-from .pyliteral import literal
+from .pyliteral import data_literal
 
 RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
-RUNTIME_MODULES = (
-    "core.py",
-    "legs.py",
-    "analytic6r.py",
-    "serial.py",
-    "statics.py",
-    "hardware.py",
-    "bus.py",
-    "robot.py",
+
+
+def _uses(key: str) -> Callable[[Kinematics], bool]:
+    """The test of a solver section: the robot's kinematics holds the solver ``key`` names."""
+
+    def test(kin: Kinematics) -> bool:
+        cls = SOLVERS[key]
+        return any(isinstance(s, cls) for s in (kin.legs, kin.ur_arm, kin.serial))
+
+    test.__name__ = f"uses_{key}"
+    return test
+
+
+def _has_legs(kin: Kinematics) -> bool:
+    return kin.legs is not None
+
+
+def _has_loads(kin: Kinematics) -> bool:
+    return "loads" in kin.model
+
+
+# The runtime's modules in the order a generated controller defines them (each after what
+# it needs when the module is executed: base classes, decorators), and the test that opts
+# each in (None: every controller has it).
+RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = (
+    ("errors.py", None),
+    ("se3.py", None),
+    ("frames.py", None),
+    ("lm.py", None),
+    ("closed_form.py", None),
+    ("singularity.py", None),
+    ("assembly.py", None),
+    ("inverse.py", None),
+    ("legs/common.py", _has_legs),
+    ("legs/distance.py", _uses("legs")),
+    ("legs/crank.py", _uses("cranks")),
+    ("legs/point.py", _uses("points")),
+    ("analytic6r.py", _uses("ur_arm")),
+    ("serial.py", _uses("serial")),
+    ("kinematics.py", None),
+    ("statics.py", _has_loads),
+    ("hardware.py", None),
+    ("bus/protocol.py", None),
+    ("bus/emulator.py", None),
+    ("bus/transports.py", None),
+    ("bus/buses.py", None),
+    ("devices.py", None),
+    ("trajectory.py", None),
+    ("robot.py", None),
 )
+# Every module of the runtime is a section or a namespace that is never inlined.
+NOT_INLINED = ("__init__.py", "legs/__init__.py", "bus/__init__.py", "core.py")
+
+
+def runtime_sections(kin: Kinematics) -> list[str]:
+    """The runtime modules (paths under ``runtime/``) a robot with kinematics ``kin`` uses."""
+    return [path for path, test in RUNTIME_SECTIONS if test is None or test(kin)]
 
 
 def inline_source(path: Path) -> tuple[list[str], str]:
     """A runtime module's standard-library/numpy imports, and its body without its
-    docstring, imports and ``inline:`` blocks."""
+    imports and ``inline:`` blocks, headed by its marker and its docstring as a comment."""
     text = path.read_text(encoding="utf-8")
     tree = ast.parse(text)
     lines = text.splitlines()
     drop: set[int] = set()
     imports: list[str] = []
+    doc = ast.get_docstring(tree, clean=True) or ""
     for node in tree.body:
         is_doc = isinstance(node, ast.Expr) and isinstance(
             getattr(node, "value", None), ast.Constant
@@ -57,34 +117,47 @@ def inline_source(path: Path) -> tuple[list[str], str]:
         elif not skipping and i not in drop:
             out.append(line)
     body = "\n".join(out).strip("\n")
+    name = path.relative_to(RUNTIME).as_posix()
     rule = "# " + "-" * 70
-    return imports, f"{rule}\n# from mperl_compiler/runtime/{path.name}\n{rule}\n\n\n{body}\n"
+    comment = "".join(f"# {line}".rstrip() + "\n" for line in doc.splitlines())
+    comment = "#\n" + comment if comment else ""
+    header = f"{rule}\n# from mperl_compiler/runtime/{name}\n{comment}{rule}"
+    return imports, f"{header}\n\n\n{body}\n"
 
 
 def _sorted_imports(imports: list[str]) -> str:
     """The standard-library imports, ``import x`` lines before ``from x import ...``
-    (numpy is imported by the template, after limiting BLAS to one thread)."""
-    std = {i for i in imports if "numpy" not in i} | {"import os"}
-    return "\n".join(sorted(std, key=lambda s: (s.startswith("from"), s)))
+    (numpy is imported by the template, after limiting BLAS to one thread); the names of
+    one module's ``from`` imports merged."""
+    plain = {i for i in imports if "numpy" not in i and i.startswith("import ")} | {"import os"}
+    froms: dict[str, set[str]] = {}
+    for i in imports:
+        match = re.match(r"from (\S+) import (.+)$", i)
+        if match and "numpy" not in i:
+            froms.setdefault(match[1], set()).update(n.strip() for n in match[2].split(","))
+    lines = sorted(plain)
+    lines += [f"from {m} import {', '.join(sorted(names))}" for m, names in sorted(froms.items())]
+    return "\n".join(lines)
 
 
 def emit(analysis, version: str) -> dict[str, str]:
     model = analysis.model
+    kin = analysis.kinematics()
     frame_code, frame_names = frame_functions(analysis.runtime)
-    parts = [inline_source(RUNTIME / name) for name in RUNTIME_MODULES]
+    frame_code = name_frame_inputs(frame_code, kin.names)
+    parts = [inline_source(RUNTIME / name) for name in runtime_sections(kin)]
     runtime = "\n\n".join(body for _, body in parts)
     imports = _sorted_imports([i for imp, _ in parts for i in imp])
     statics = analysis.statics
     # Escaped for the docstring first (names are the user's), then wrapped.
     equations = [_wrap(py_string_body(describe_frame(f, statics))) for f in model.frames]
     closures = [_wrap(py_string_body(describe_closure(c, model.frames))) for c in model.closures]
-    kin = analysis.kinematics()
     home_pose = kin.pose(analysis.home)
     target = ", ".join(f"{v:.3g}" for v in home_pose[:3, 3])
     actuators = model.actuators
     values = "{" + ", ".join(f"'{n}': {analysis.home[kin.index[n]]:.3g}" for n in actuators[:2])
     values += ", ...}" if len(actuators) > 2 else "}"
-    data = literal(_rounded(analysis.runtime), 0, len("MODEL: dict = "))
+    data = data_literal(_rounded(analysis.runtime), 0, len("MODEL: dict = "))
     text = render(
         "controller.py.j2",
         module=analysis.program.module,
@@ -108,6 +181,18 @@ def emit(analysis, version: str) -> dict[str, str]:
     return {f"{analysis.program.module}.py": text}
 
 
+def name_frame_inputs(code: str, names: list[str]) -> str:
+    """The frame functions with each input ``q_k = q[k]`` commented with its joint variable's
+    name (``q_0 = q[0]  # R0.yaw``), so the straight-line code maps back to the source."""
+
+    def named(match: re.Match) -> str:
+        k = int(match[2])
+        label = names[k].replace("\n", " ") if k < len(names) else ""
+        return f"{match[1]}q_{k} = q[{k}]  # {label}" if label else match[0]
+
+    return re.sub(r"^( +)q_(\d+) = q\[\2\]$", named, code, flags=re.M)
+
+
 def _rounded(value):
     """Floats as short as they can be without changing them (repr round-trips exactly)."""
     if isinstance(value, float):
@@ -121,8 +206,6 @@ def _rounded(value):
 
 def _wrap(line: str, width: int = 92) -> str:
     """An equation broken after its ``·`` so that the docstring stays within 100 columns."""
-    import textwrap
-
     return "\n        ".join(
         textwrap.wrap(line, width, break_on_hyphens=False, break_long_words=False)
     )

@@ -1,6 +1,6 @@
 """Closed-form inverse kinematics of six-joint arms of the Universal Robots family.
 
-Inlined into generated controllers after ``legs.py``.  The compiler (``model/analytic6r.py``)
+The compiler (``model/analytic6r.py``)
 has rewritten the chain as ``T = B · A1(θ1) ··· A6(θ6) · E`` with standard DH joints
 ``Ai = Rz(θi)·T(ai, 0, di)·Rx(αi)``, ``α = (π/2, 0, 0, π/2, -π/2, 0)``,
 ``a = (0, a2, a3, 0, 0, 0)``, ``d = (d1, 0, 0, d4, d5, d6)`` and ``θi = θ0_i + σi·q_i``.
@@ -26,12 +26,15 @@ import math
 
 import numpy as np
 
+from .closed_form import ClosedForm, solver
+
 TWO_PI = 2.0 * math.pi
 SINGULAR = 1e-10  # |sin θ5| (or the wrist point's distance from axis 1) below this: singular
 VERIFY = 1e-9  # largest pose error (entries of the 3x4 [R | p]) a solution may have
 
 
-class URArm:
+@solver("ur_arm")
+class URArm(ClosedForm):
     """Closed-form inverse kinematics of one UR-type arm (data from ``model/analytic6r``)."""
 
     def __init__(self, data: dict, kin):

@@ -1,8 +1,7 @@
 """The ``Robot`` of a generated controller: state, devices and the contract's API (§4).
 
-Inlined into every generated module after ``core.py`` (lines between the ``inline:`` markers
-are dropped there, since the names they import are already defined).
-"""
+``RobotBase`` holds the state (``joint_values``), the devices or the bus, and the lock; the
+kinematics are ``kinematics.py``'s, trajectories ``trajectory.py``'s."""
 
 from __future__ import annotations
 
@@ -16,42 +15,32 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
-from .bus import (
+from .bus.protocol import (
     FLAG_COMM_LOST,
     FLAG_FAULT,
     FLAG_STOPPED,
     HOME,
     OUT_OF_LIMITS,
     SET_TARGET,
-    BusError,
-    NodeError,
-    NodeRestarted,
 )
-
-# inline: strip-begin
-from .core import (
+from .devices import VirtualDevice, VirtualFlexSensor
+from .errors import (
     ArgumentError,
     AssemblyError,
-    KinematicFrame,
-    Kinematics,
+    BusError,
     LimitError,
     MperlError,
+    NodeError,
+    NodeRestarted,
     ParameterError,
-    SingularityError,
+    StateUnknown,
     Unreachable,
-    axis_angle_matrix,
-    rotvec,
+    shown,
 )
+from .frames import KinematicFrame
+from .kinematics import Kinematics
 from .statics import MotorLoads
-
-# inline: strip-end
-
-
-class StateUnknown(MperlError):
-    """The controller does not know where the robot is: a bus error after which the nodes
-    could not all be read back, or a node that restarted or lost its reference.  Moves and
-    the state (``configuration``, ``pose``, ``state``) are refused until ``home()`` (or
-    ``sync()``, where every node answers and is homed) succeeds."""
+from .trajectory import PathFollower, trajectory_arguments
 
 
 def _locked(method):
@@ -63,34 +52,6 @@ def _locked(method):
             return method(self, *args, **kwargs)
 
     return locked
-
-
-class VirtualDevice:
-    """A simulated node: an actuator follows its target at once; an encoder reports
-    ``value``, the simulated joint's angle (``Robot`` sets it as the mechanism moves)."""
-
-    def __init__(self, name: str, role: str, value: float = 0.0):
-        self.name = name
-        self.role = role
-        self.value = value
-
-    def set_target(self, value: float) -> None:
-        self.value = value
-
-    def read(self) -> float:
-        return self.value
-
-
-class VirtualFlexSensor(VirtualDevice):
-    """A FlexBeam's load cell: the bend angle is proportional to the load hung on it."""
-
-    def __init__(self, name: str, compliance: float = 0.02):
-        super().__init__(name, "measured")
-        self.compliance = compliance  # rad per unit load
-        self.load = 0.0
-
-    def read(self) -> float:
-        return self.compliance * self.load
 
 
 DEFICIENT_RESTARTS = 5  # random restarts for a full pose asked of an arm with < 6 freedoms
@@ -130,27 +91,29 @@ class RobotBase:
         ``solver``: ``"lm"`` (Levenberg–Marquardt, the default) or ``"ccd"`` (cyclic
         coordinate descent on the chain to the end effector, as the MPERL prototype)."""
         if not isinstance(solver, str) or solver not in ("lm", "ccd"):
-            raise ArgumentError(f"solver is 'lm' or 'ccd', not {_shown(solver)}")
+            raise ArgumentError(f"solver is 'lm' or 'ccd', not {shown(solver)}")
         try:
             if seed is not None and (isinstance(seed, bool) or operator.index(seed) < 0):
                 raise TypeError
         except TypeError:
             raise ArgumentError(
-                f"seed is a whole number, at least 0 (or None), not {_shown(seed)}"
+                f"seed is a whole number, at least 0 (or None), not {shown(seed)}"
             ) from None
         self._lock = threading.RLock()
         self._unknown: str | None = None  # why the state is unknown (None: it is known)
-        self._kin = Kinematics(self.MODEL, self.FRAME_FUNCTIONS)
-        self._kin.solver = solver
+        # The robot's kinematics and its current configuration (every variable, in
+        # ``kinematics.names`` order): public for the compiler's simulation and benchmarks.
+        self.kinematics = Kinematics(self.MODEL, self.FRAME_FUNCTIONS)
+        self.kinematics.solver = solver
         self._rng = np.random.default_rng(seed)
-        kin = self._kin
+        kin = self.kinematics
         self.actuators: tuple[str, ...] = tuple(kin.names[i] for i in kin.actuated)
         self.limits: dict[str, tuple[float, float]] = {
             v["name"]: (float(v["lo"]), float(v["hi"]))
             for v in self.MODEL["variables"]
             if ".meet" not in v["name"]
         }
-        self._x = np.array(self.MODEL["home"], dtype=float)
+        self.joint_values = np.array(self.MODEL["home"], dtype=float)
         self._target: np.ndarray | None = None
         self._loads = None  # MotorLoads, made on the first motor_loads()
         self.devices: dict[str, VirtualDevice] = {}
@@ -204,10 +167,10 @@ class RobotBase:
         except BusError:  # (NodeTimeout, NodeError: naming the node) the state stays unknown
             self.bus.stop_all()
             raise
-        self._x = np.array(self.MODEL["home"], dtype=float)
+        self.joint_values = np.array(self.MODEL["home"], dtype=float)
         self._unknown = None
         self._target = None
-        self._drive(self._x.copy())
+        self._drive(self.joint_values.copy())
 
     def _connect_nodes(self) -> None:
         """Ping every node and home the steppers that are not homed (waiting for them)."""
@@ -249,7 +212,7 @@ class RobotBase:
     def _read_back(self) -> np.ndarray:
         """The configuration the nodes report (passive joints solved, nearest the last known
         state); BusError, or MperlError where it is not one the robot can have."""
-        x = self._x.copy()
+        x = self.joint_values.copy()
         for name in self.actuators:
             node = self.nodes.get(name)
             if node is None:
@@ -264,11 +227,11 @@ class RobotBase:
                     f"{self.bus.describe(node['address'])} reports {name} = {value:.6g},"
                     f" outside [{lo:.6g}, {hi:.6g}]"
                 )
-            x[self._kin.index[name]] = min(max(value, lo), hi)
-        if self._kin.closures:
-            solved, err, ok = self._kin.follow(self._x, x, self._rng)
+            x[self.kinematics.index[name]] = min(max(value, lo), hi)
+        if self.kinematics.closures:
+            solved, err, ok = self.kinematics.follow(self.joint_values, x, self._rng)
             if not ok:
-                solved, err, ok = self._kin.assemble(x, self._rng)
+                solved, err, ok = self.kinematics.assemble(x, self._rng)
             if not ok:
                 raise StateUnknown(
                     f"the positions the nodes report do not assemble (closure error {err:.3g})"
@@ -278,8 +241,8 @@ class RobotBase:
 
     def _adopt(self, x: np.ndarray) -> None:
         for name in self.actuators:
-            self.devices[name].set_target(float(x[self._kin.index[name]]))
-        self._x = x
+            self.devices[name].set_target(float(x[self.kinematics.index[name]]))
+        self.joint_values = x
 
     def _after_bus_error(self, error: BusError) -> None:
         """Every motor has been stopped: read the nodes back, else mark the state unknown."""
@@ -358,14 +321,14 @@ class RobotBase:
 
     # ------------------------------------------------------------------ state
     def _value(self, name: str) -> float:
-        return float(self._x[self._kin.index[name]])
+        return float(self.joint_values[self.kinematics.index[name]])
 
     @property
     @_locked
     def state(self) -> dict[str, float]:
         """Every joint variable of the current configuration (actuated and passive)."""
         self._check_known()
-        return {n: float(v) for n, v in zip(self._kin.names, self._x)}
+        return {n: float(v) for n, v in zip(self.kinematics.names, self.joint_values)}
 
     @property
     @_locked
@@ -379,7 +342,7 @@ class RobotBase:
     def pose(self) -> np.ndarray:
         """The end effector's current pose (4x4, world frame)."""
         self._check_known()
-        return self._kin.pose(self._x)
+        return self.kinematics.pose(self.joint_values)
 
     # ------------------------------------------------------------------ checks
     def _with_actuators(self, values: Mapping[str, float]) -> np.ndarray:
@@ -388,9 +351,9 @@ class RobotBase:
                 "actuator values are a mapping of actuator names to numbers, such as"
                 f" {{{self.actuators[0]!r}: 0.0}}, not a {type(values).__name__}"
             )
-        x = self._x.copy()
+        x = self.joint_values.copy()
         for name, value in values.items():
-            if name not in self._kin.index or name not in self.actuators:
+            if name not in self.kinematics.index or name not in self.actuators:
                 close = [a for a in self.actuators if a.lower() == str(name).lower()]
                 hint = f"; did you mean '{close[0]}'?" if close else ""
                 raise ParameterError(
@@ -401,7 +364,7 @@ class RobotBase:
             lo, hi = self.limits[name]
             if not (lo - 1e-12 <= value <= hi + 1e-12) or not math.isfinite(value):
                 raise LimitError(f"{name} = {value:.6g} is outside its limits [{lo:.6g}, {hi:.6g}]")
-            x[self._kin.index[name]] = value
+            x[self.kinematics.index[name]] = value
         return x
 
     @staticmethod
@@ -458,12 +421,12 @@ class RobotBase:
         end-effector pose); AssemblyError if the mechanism cannot take them."""
         target = self._with_actuators(values)
         if pose_only:
-            x, err, ok = self._kin.forward_pose(self._x, target, self._rng)
+            x, err, ok = self.kinematics.forward_pose(self.joint_values, target, self._rng)
         else:
-            x, err, ok = self._kin.follow(self._x, target, self._rng)
+            x, err, ok = self.kinematics.follow(self.joint_values, target, self._rng)
         if not ok:
             if math.isinf(err):  # the following stopped short: is there no path, or no fit?
-                _, err, exists = self._kin.assemble(target, self._rng, restarts=10)
+                _, err, exists = self.kinematics.assemble(target, self._rng, restarts=10)
                 if exists:
                     raise AssemblyError(
                         "the motors cannot take the mechanism to these actuator values from"
@@ -485,8 +448,8 @@ class RobotBase:
         # random restarts for one it cannot take cost seconds; a few settle it.
         deficient = t.shape == (4, 4) and self.MODEL.get("dof", 6) < 6
         restarts = {"restarts": DEFICIENT_RESTARTS} if deficient else {}
-        x, err, ok = self._kin.solve_target(
-            self._x if start is None else start, t, self._rng, **restarts
+        x, err, ok = self.kinematics.solve_target(
+            self.joint_values if start is None else start, t, self._rng, **restarts
         )
         if not ok and deficient and err > 0.0 and not self.MODEL.get("underactuated"):
             dof = self.MODEL["dof"]
@@ -499,8 +462,8 @@ class RobotBase:
             )
         if not ok:
             what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
-            beyond = getattr(self._kin.legs, "beyond", None)
-            if beyond is not None and t.shape == (3,) and beyond(t) > 0.0:
+            legs = self.kinematics.legs
+            if legs is not None and t.shape == (3,) and legs.beyond(t) > 0.0:
                 raise Unreachable(
                     f"the {what} is out of the legs' reach: at least {err:.3g} m from where"
                     " their lengths allow the end effector to be, whatever its orientation",
@@ -509,7 +472,7 @@ class RobotBase:
             # ``miss``: metres from the point, plus radians of turn for a pose -- where the
             # nearest configuration found meets the closures (else it is their residual)
             unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
-            if self._kin.closures and self._kin.closure_error(x) > 1e-6:
+            if self.kinematics.closures and self.kinematics.closure_error(x) > 1e-6:
                 unit = ", a closure residual: nothing near it assembles"
             if self.MODEL.get("underactuated"):
                 miss = "" if err == 0.0 else f" (closest miss {err:.3g}{unit})"
@@ -519,7 +482,9 @@ class RobotBase:
                     " go where the motors' moves and the loads push them, not to a target",
                     err,
                 )
-            if err == 0.0 and self._kin.lies_across(self._x if start is None else start, t):
+            if err == 0.0 and self.kinematics.lies_across(
+                self.joint_values if start is None else start, t
+            ):
                 raise Unreachable(
                     f"the {what} lies across a singularity from the current configuration (the"
                     " legs' Jacobian changes sign between them): no motion of the motors takes"
@@ -559,13 +524,13 @@ class RobotBase:
         does not either, ``Unreachable`` (a trajectory may reach what the straight move
         does not).  The check costs a ``forward`` (about 0.4 ms on the five-bar)."""
         t = self._target_array(target)
-        x = self._kin.solve_actuators(self._x, t)
+        x = self.kinematics.solve_actuators(self.joint_values, t)
         if x is not None:
-            values = {n: float(x[self._kin.index[n]]) for n in self.actuators}
+            values = {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
             if self._miss(values, t) <= self.VERIFY_TOLERANCE:
                 return values
         x = self._solve(t)  # every variable (and, where unreachable, the reason)
-        values = {n: float(x[self._kin.index[n]]) for n in self.actuators}
+        values = {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
         miss = self._miss(values, t)
         if miss > self.VERIFY_TOLERANCE:
             raise Unreachable(
@@ -578,10 +543,10 @@ class RobotBase:
     def _miss(self, values: Mapping[str, float], t: np.ndarray) -> float:
         """How far ``forward(values)`` lands from target ``t`` (inf: it does not assemble)."""
         try:
-            if self._kin.closures:
+            if self.kinematics.closures:
                 pose = self._assemble(values, pose_only=True)
             else:  # a serial robot's forward is its pose there (no joint to follow)
-                pose = self._kin.pose(self._with_actuators(values))
+                pose = self.kinematics.pose(self._with_actuators(values))
         except MperlError:
             return math.inf
         return _task_miss(pose, t)
@@ -595,8 +560,10 @@ class RobotBase:
         The state does not change.  (Unlike ``inverse``, these answers are not checked one
         by one with ``forward``.)"""
         t = self._targets_array(targets)
-        X, ok = self._kin.solve_targets(self._x, t, self._rng, actuators_only=True, follow=False)
-        values = X[:, self._kin.actuated]
+        X, ok = self.kinematics.solve_targets(
+            self.joint_values, t, self._rng, actuators_only=True, follow=False
+        )
+        values = X[:, self.kinematics.actuated]
         values[~ok] = np.nan
         return values, ok
 
@@ -606,7 +573,7 @@ class RobotBase:
         self._check_known()
         x = self._assemble(values)
         self._drive(x)
-        pose = self._kin.pose(x)
+        pose = self.kinematics.pose(x)
         self._target = self._task_target(pose)  # what ``step`` now holds
         return pose
 
@@ -617,7 +584,7 @@ class RobotBase:
         self._check_known()
         t = self._target_array(target)
         x = self._solve(t)
-        pose = self._kin.pose(x)
+        pose = self.kinematics.pose(x)
         miss = _task_miss(pose, t)
         if miss > self.VERIFY_TOLERANCE:  # (the closures: the solver's own test, ``ok``)
             raise Unreachable(
@@ -632,36 +599,36 @@ class RobotBase:
     def _task_target(self, T: np.ndarray) -> np.ndarray:
         """Pose ``T`` as a target of this robot's task (a copy): its position where that is
         the task."""
-        return T[:3, 3].copy() if self._kin.task_rows.size == 3 else T.copy()
+        return T[:3, 3].copy() if self.kinematics.task_rows.size == 3 else T.copy()
 
     def _drive(self, x: np.ndarray) -> None:
         """Send every actuator its target, then adopt the configuration (all or nothing)."""
-        targets = {n: float(x[self._kin.index[n]]) for n in self.actuators}
+        targets = {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
         if self.bus is not None:
             self._send(targets)
         for name, value in targets.items():
             self.devices[name].set_target(value)
         for name, device in self.devices.items():
             if device.role == "sensed":  # the simulated encoder turns with its joint
-                device.value = float(x[self._kin.index[name]])
-        self._x = x
+                device.value = float(x[self.kinematics.index[name]])
+        self.joint_values = x
 
     def _configuration(self, values: Mapping[str, float] | None) -> np.ndarray:
         if values is None:
             self._check_known()
-            return self._x
+            return self.joint_values
         return self._assemble(values)
 
     @_locked
     def jacobian(self, values: Mapping[str, float] | None = None) -> np.ndarray:
         """6 x len(actuators): actuator rates to the end effector's twist (vx vy vz wx wy wz
         of its origin, world frame); passive rates follow from the closures."""
-        return self._kin.actuator_jacobian(self._configuration(values))
+        return self.kinematics.actuator_jacobian(self._configuration(values))
 
     @_locked
     def min_singular_value(self, values: Mapping[str, float] | None = None) -> float:
         """Distance to a singularity: 0 at any singularity, serial or parallel."""
-        return self._kin.min_singular_value(self._configuration(values))
+        return self.kinematics.min_singular_value(self._configuration(values))
 
     @_locked
     def motor_loads(
@@ -677,7 +644,7 @@ class RobotBase:
         if "loads" not in self.MODEL:
             raise ArgumentError("this controller was compiled without the parts' masses")
         if self._loads is None:
-            self._loads = MotorLoads(self._kin, self.MODEL["loads"])
+            self._loads = MotorLoads(self.kinematics, self.MODEL["loads"])
         return self._loads.report(self._configuration(q), float(payload))
 
     @_locked
@@ -690,7 +657,7 @@ class RobotBase:
         x = self._configuration(q)
         frames = getattr(self, "_component_frames", None)
         if frames is None:  # built on first use: most scripts never ask
-            frames = [KinematicFrame(f, self._kin.n) for f in self.MODEL["component_frames"]]
+            frames = [KinematicFrame(f, self.kinematics.n) for f in self.MODEL["component_frames"]]
             self._component_frames = frames
         return component_poses(frames, self.MODEL["component_frames"], x)
 
@@ -716,209 +683,11 @@ class RobotBase:
         configurations in all (``ArgumentError`` beyond), since the whole path is checked
         before any of it is returned.
         """
-        if isinstance(waypoints, (str, bytes)) or not isinstance(waypoints, Iterable):
-            raise ArgumentError(f"waypoints are a sequence of targets, not {_shown(waypoints)}")
-        points = []
-        for w in waypoints:
-            points.append(self._target_array(w))
-            if len(points) > self.MAX_PATH:
-                raise ArgumentError(f"a trajectory has at most {self.MAX_PATH} waypoints")
-        if len(points) < 2:
-            raise ArgumentError("a trajectory needs at least two waypoints")
-        if len({p.shape for p in points}) > 1:
-            raise ArgumentError(
-                "the waypoints of a trajectory are all points (x, y, z) or all 4x4 poses, not a mix"
-            )
-        try:
-            count = operator.index(steps)  # a whole number of any integer type
-        except TypeError:
-            count = None
-        if isinstance(steps, bool) or count is None or count < 2:
-            raise ArgumentError(
-                f"steps is a whole number, at least 2 (both ends of each segment), not {steps!r}"
-            )
-        if count > self.MAX_STEPS or (count - 1) * (len(points) - 1) + 1 > self.MAX_PATH:
-            raise ArgumentError(
-                f"steps={count} over {len(points) - 1} segments is too long a path: at most"
-                f" {self.MAX_STEPS} steps per segment and {self.MAX_PATH} configurations in"
-                " all (split the motion into several trajectories)"
-            )
-        steps = count
-        kin = self._kin
-        act = kin.actuated
-        # The short way only across the ends of a range of one turn (3π is not π).
-        span = (kin.hi - kin.lo)[act]
-        period = np.where(kin.periodic[act] & (span <= 2 * math.pi + 1e-9), 2 * math.pi, 0.0)
-        threshold = float(self.MODEL.get("singularity_threshold", 1e-3))
-        max_depth = 6  # bisections of one step: 64 times finer before a jump is refused
-        growth = 4.0  # how much the joint rate may grow from one step to the next
-        map_substeps = 4  # live checks per step near a singular region of the map
-        smap = self.MODEL.get("singularity_map") or {}
-        if smap:
-            centre = np.asarray(smap["centre"], dtype=float)
-            axes = np.asarray(smap["axes"], dtype=float)
-            spacing = np.asarray(smap["spacing"], dtype=float)  # (side, axis)
-
-            def cells(p: np.ndarray) -> np.ndarray:
-                """Positions in grid cells from the map's centre (the spacing differs by
-                axis and by side of the centre)."""
-                u = (p - centre) @ axes.T
-                return u / np.where(u < 0, spacing[0], spacing[1])
-
-            flagged = cells(
-                np.array(
-                    [
-                        p
-                        for p, s in zip(smap["points"], smap["msv"])
-                        if s is not None and s < threshold
-                    ],
-                    dtype=float,
-                ).reshape(-1, 3)
-            )
-
-        def position(t: np.ndarray) -> np.ndarray:
-            return t if t.shape == (3,) else t[:3, 3]
-
-        def describe(t: np.ndarray) -> str:
-            p = position(t)
-            return f"({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
-
-        def length(ta: np.ndarray, tb: np.ndarray) -> float:
-            """Metres of travel, plus radians of turn for poses."""
-            d = float(np.linalg.norm(position(tb) - position(ta)))
-            if ta.shape == (4, 4):
-                d += float(np.linalg.norm(rotvec((tb[:3, :3] @ ta[:3, :3].T)[None])[0]))
-            return d
-
-        def joint_step(x0: np.ndarray, x1: np.ndarray) -> float:
-            d = x1[act] - x0[act]
-            d = np.where(
-                period > 0, (d + 0.5 * period) % np.where(period > 0, period, 1.0) - 0.5 * period, d
-            )
-            return float(np.linalg.norm(d))
-
-        def live_check(x: np.ndarray, t: np.ndarray) -> None:
-            sigma = kin.min_singular_value(x)
-            if sigma < threshold:
-                raise SingularityError(
-                    f"the path passes a singularity near {describe(t)}: distance to it"
-                    f" (minimum singular value) {sigma:.3g} < threshold {threshold:.3g}"
-                )
-
-        def near_singular_region(ta: np.ndarray, tb: np.ndarray) -> bool:
-            """Whether a near-singular point of the stored map lies within one grid cell of
-            the line from ``ta`` to ``tb``."""
-            if not smap or flagged.shape[0] == 0:
-                return False
-            a, b = cells(position(ta)), cells(position(tb))
-            ab = b - a
-            s = np.clip((flagged - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
-            gap = np.linalg.norm(flagged - (a + s[:, None] * ab), axis=1)
-            return bool(np.any(gap <= 1.0))
-
-        blocked: list[str] = []  # joints at a limit where the last local solve failed
-
-        def edge(x: np.ndarray, ta: np.ndarray, tb: np.ndarray) -> np.ndarray:
-            """Where the line from ``ta`` (reached, at ``x``) to ``tb`` (not) leaves the
-            workspace, to 1/1024 of the step: continued solves, bisected."""
-            lo, hi = 0.0, 1.0
-            for _ in range(10):
-                mid = 0.5 * (lo + hi)
-                xm, _, ok = kin.solve_target(x, _interpolate(ta, tb, mid), self._rng, restarts=0)
-                lo, hi, x = (mid, hi, xm) if ok else (lo, mid, x)
-            return _interpolate(ta, tb, lo)
-
-        def solve_near(x: np.ndarray, t: np.ndarray, ta: np.ndarray) -> np.ndarray | None:
-            """The solution continued from ``x`` (at ``ta``); None when ``t`` is reachable only
-            from elsewhere (another branch); ``Unreachable`` when it is not reachable at all
-            (naming where the line from ``ta`` leaves the workspace)."""
-            x1, _, ok = kin.solve_target(x, t, self._rng, restarts=0)
-            if ok:
-                return x1
-            bounded = ~kin.periodic[kin.solvable]
-            lo, hi = kin.lo[kin.solvable], kin.hi[kin.solvable]
-            xs = x1[kin.solvable]
-            stuck = bounded & ((xs <= lo + 1e-9) | (xs >= hi - 1e-9))
-            blocked[:] = [kin.names[i] for i in kin.solvable[stuck]]
-            try:
-                self._solve(t, start=x)
-            except Unreachable as e:
-                raise Unreachable(
-                    f"the path leaves the workspace near {describe(edge(x, ta, t))}, before"
-                    f" {describe(t)}: {e}",
-                    e.residual,
-                ) from e
-            return None
-
-        def advance(x, ta, tb, rate, depth):
-            """Configuration at ``tb`` continued from ``x`` at ``ta``, and the joint rate
-            (joint change per unit of travel).  Without a rate yet (a segment's first step)
-            the step is tested against its own midpoint instead."""
-            h = length(ta, tb)
-            x1 = solve_near(x, tb, ta)
-            if x1 is not None:
-                d = joint_step(x, x1)
-                if rate is not None:
-                    smooth = d <= growth * rate * h + 1e-9
-                else:
-                    xm = solve_near(x, _interpolate(ta, tb, 0.5), ta)
-                    # On one branch each half is about half of the whole; across a jump
-                    # one half carries all of it.
-                    smooth = xm is not None and (
-                        max(joint_step(x, xm), joint_step(xm, x1)) <= 0.75 * d + 1e-9
-                    )
-                    if smooth:
-                        live_check(xm, _interpolate(ta, tb, 0.5))
-                if smooth:
-                    live_check(x1, tb)
-                    return x1, (d / h if h > 0 else rate)
-            if depth >= max_depth:
-                if x1 is not None:
-                    # A jump: where a joint is about to reach its limit, the solver has
-                    # taken the other branch, within limits, instead of stopping there.
-                    margin = max(1e-6, growth * (rate or 0.0) * h)
-                    bounded = ~kin.periodic[kin.solvable]
-                    xs = x[kin.solvable]
-                    near = bounded & (
-                        (xs <= kin.lo[kin.solvable] + margin)
-                        | (xs >= kin.hi[kin.solvable] - margin)
-                    )
-                    blocked[:] = [kin.names[i] for i in kin.solvable[near]]
-                if blocked:
-                    limit = "reaches its limit" if len(blocked) == 1 else "reach their limits"
-                    raise Unreachable(
-                        f"the path leaves the workspace at {describe(tb)}: {', '.join(blocked)}"
-                        f" {limit}; beyond, the line is reachable only on another branch of the"
-                        " inverse kinematics, which the robot cannot switch to on the way"
-                    )
-                raise SingularityError(
-                    f"the path cannot be followed continuously near {describe(tb)}: the"
-                    " joints would jump to another branch of the inverse kinematics (a"
-                    " singularity lies on or beside the line)"
-                )
-            mid = _interpolate(ta, tb, 0.5)
-            xm, rate = advance(x, ta, mid, rate, depth + 1)
-            return advance(xm, mid, tb, rate, depth + 1)
-
+        points, steps = trajectory_arguments(
+            waypoints, steps, self.MAX_STEPS, self.MAX_PATH, self._target_array
+        )
         self._check_known()
-        x = self._solve(points[0])  # the start is reached from wherever the robot is
-        live_check(x, points[0])
-        path: list[dict[str, float]] = []
-        for a, b in zip(points, points[1:]):
-            path.append({n: float(x[kin.index[n]]) for n in self.actuators})
-            rate = None  # a corner may change the joint rates at once
-            previous = a
-            for k in range(1, steps):
-                target = _interpolate(a, b, k / (steps - 1))
-                pieces = map_substeps if near_singular_region(previous, target) else 1
-                for j in range(1, pieces + 1):
-                    sub = _interpolate(previous, target, j / pieces)
-                    x, rate = advance(
-                        x, _interpolate(previous, target, (j - 1) / pieces), sub, rate, 0
-                    )
-                previous = target
-                path.append({n: float(x[kin.index[n]]) for n in self.actuators})
-        return path
+        return PathFollower(self).follow(points, steps)
 
     @_locked
     def step(self) -> float:
@@ -930,26 +699,26 @@ class RobotBase:
 
         Returns the end effector's distance from its target before the correction."""
         self._check_known()
-        x = self._x.copy()
+        x = self.joint_values.copy()
         try:
             for name in self.devices:
-                x[self._kin.index[name]] = self._read(name)
+                x[self.kinematics.index[name]] = self._read(name)
         except BusError as e:
             self._after_bus_error(e)
             raise
         if self._target is None:  # hold where the robot is
-            self._target = self._task_target(self._kin.pose(self._x))
+            self._target = self._task_target(self.kinematics.pose(self.joint_values))
         target = self._target
-        pose = self._kin.pose(x)
+        pose = self.kinematics.pose(x)
         if target.shape == (3,):
             residual = float(np.linalg.norm(pose[:3, 3] - target))
         else:
             residual = float(np.linalg.norm(pose[:3, 3] - target[:3, 3]))
         solved = self._solve(target, start=x)
         corrected = x.copy()
-        for i in self._kin.actuated:
+        for i in self.kinematics.actuated:
             corrected[i] = x[i] + self.FEEDBACK_GAIN * (solved[i] - x[i])
-        corrected, err, ok = self._kin.follow(x, corrected, self._rng)
+        corrected, err, ok = self.kinematics.follow(x, corrected, self._rng)
         if not ok:
             raise AssemblyError("the feedback correction cannot be assembled", err)
         self._drive(corrected)
@@ -979,7 +748,7 @@ def _numbers(value, what: str) -> np.ndarray:
             raise TypeError
         return raw.astype(float)
     except (TypeError, ValueError, ArithmeticError):
-        raise ArgumentError(f"{what}, not {_shown(value)}") from None
+        raise ArgumentError(f"{what}, not {shown(value)}") from None
 
 
 def _number(value, what: str) -> float:
@@ -994,7 +763,7 @@ def _number(value, what: str) -> float:
             return math.inf if value > 0 else -math.inf
         except (ValueError, ArithmeticError):  # Decimal('sNaN')
             pass
-    raise ArgumentError(f"{what} is a number, not {_shown(value)}")
+    raise ArgumentError(f"{what} is a number, not {shown(value)}")
 
 
 def _task_miss(pose: np.ndarray, t: np.ndarray) -> float:
@@ -1017,19 +786,3 @@ def _how_far(miss: float, t: np.ndarray) -> str:
     if math.isinf(miss):
         return "nowhere (it does not assemble)"
     return f"{miss:.3g} m" if t.shape == (3,) else f"{miss:.3g} (metres off plus radians turned)"
-
-
-def _shown(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _interpolate(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
-    if a.shape == (3,):
-        return (1 - s) * a + s * b
-    # Poses: straight line for the origin, rotation along the geodesic.
-    out = np.eye(4)
-    out[:3, 3] = (1 - s) * a[:3, 3] + s * b[:3, 3]
-    relative = rotvec((a[:3, :3].T @ b[:3, :3])[None])[0]
-    out[:3, :3] = a[:3, :3] @ axis_angle_matrix(relative * s)
-    return out

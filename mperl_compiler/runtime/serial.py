@@ -1,6 +1,6 @@
 """Numeric inverse kinematics of serial arms at the cost of straight-line code.
 
-Inlined into generated controllers after ``analytic6r.py``.  A serial arm (no closures, no
+A serial arm (no closures, no
 closed-form legs) whose end-effector frame is moved only by joints inverse kinematics may
 steer is solved here instead of by the general block solver (``solve_least_squares``), whose
 every iteration builds batched arrays.  One iteration here is:
@@ -46,6 +46,8 @@ import math
 
 import numpy as np
 
+from .closed_form import solver
+
 TWO_PI = 2.0 * math.pi
 # numpy's gufunc behind ``np.linalg.solve`` (which spends ~90 % of a 6x6 solve in its
 # argument checks and error-state context); the public function where it is missing.
@@ -79,6 +81,7 @@ def _halton(count: int, dims: int) -> np.ndarray:
     return out
 
 
+@solver("serial")
 class SerialArm:
     """Fast numeric inverse kinematics of one serial arm (see the module docstring)."""
 

@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .core import KinematicFrame, _null_space
+from .frames import KinematicFrame
+from .se3 import skew
+from .singularity import null_space
 
 
 class MotorLoads:
@@ -55,7 +57,7 @@ class MotorLoads:
             T, J = poses[int(k)][0], jacs[int(k)][0]
             arm = T[:3, :3] @ np.array([px, py, pz])  # from the frame's origin, world axes
             # A point's velocity is v + ω × r: the rows of J's translation minus [r]×·ω.
-            Jp = J[:3] - _skew(arm) @ J[3:]
+            Jp = J[:3] - skew(arm) @ J[3:]
             grad -= mass * (self.gravity @ Jp)
         if payload:
             grad -= payload * (self.gravity @ jacs[-1][0][:3])
@@ -73,7 +75,7 @@ class MotorLoads:
             poses, jacs = kin.evaluate(x[None, :])
             jacs = kin.angular_rates(jacs)
             G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])
-            N = _null_space(G[:, solvable])
+            N = null_space(G[:, solvable])
         else:
             N = np.eye(solvable.size)
         where = {int(v): i for i, v in enumerate(solvable)}
@@ -96,7 +98,3 @@ class MotorLoads:
                 "share": abs(float(tau[k])) / rated if rated > 0 else float("inf"),
             }
         return out
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
