@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .runtime.core import Kinematics, rotvec
+from .runtime.lm import solve_least_squares_many
 
 GRID_RADIUS = 5
 THRESHOLD_FRACTION = 0.1
@@ -89,9 +90,6 @@ class BatchSolver:
         self.kin = kin
         self.orientation = orientation  # fixed end-effector rotation for "pose" tasks
         self.idx = kin.solvable if unknowns is None else np.asarray(unknowns, dtype=int)
-        self.lo, self.hi = kin.lo[self.idx], kin.hi[self.idx]
-        self.periodic = kin.periodic[self.idx]
-        self.width = np.where(self.periodic, self.hi - self.lo, 1.0)
 
     def residual(self, X: np.ndarray, targets: np.ndarray | None):
         """Residuals ``(B, m)`` and Jacobians ``(B, m, solvable)``: the task (if ``targets``,
@@ -125,100 +123,16 @@ class BatchSolver:
         max_iter: int = 40,
         tol: float = TOLERANCE,
     ):
-        """Bounded Levenberg–Marquardt per row, as ``core.solve_least_squares`` but batched:
-        a variable at a bound whose descent points outward is held for that step.  Returns
-        ``(X, max |r| per row, converged per row)``."""
-        X = X0.copy()
-        B = X.shape[0]
-        if B == 0:
-            return X, np.zeros(0), np.zeros(0, bool)
-        r, J = self.residual(X, targets)
-        cost = np.einsum("bm,bm->b", r, r)
-        err = np.abs(r).max(1) if r.shape[1] else np.zeros(B)
-        lam = np.full(B, 1e-4)
-        active = err >= tol
-        eye = np.eye(self.idx.size)
-        for _ in range(max_iter):
-            a = np.flatnonzero(active)
-            if a.size == 0:
-                break
-            xa, ra, Ja = X[a][:, self.idx], r[a], J[a]
-            g = (ra[:, None, :] @ Ja)[:, 0]
-            held = ~self.periodic & (((xa <= self.lo) & (g > 0)) | ((xa >= self.hi) & (g < 0)))
-            Jf = Ja * ~held[:, None, :]
-            JfT = np.swapaxes(Jf, 1, 2)
-            H = JfT @ Jf
-            diag = np.diagonal(H, axis1=1, axis2=2)
-            H = H + eye * (lam[a, None] * (1.0 + diag) + held)[:, None, :]
-            step = -np.linalg.solve(H, JfT @ ra[..., None])[..., 0]
-            new = xa + step
-            new = np.where(
-                self.periodic,
-                self.lo + np.mod(new - self.lo, self.width),
-                np.clip(new, self.lo, self.hi),
-            )
-            trial = X[a].copy()
-            trial[:, self.idx] = new
-            tr = targets[a] if targets is not None else None
-            r_new, J_new = self.residual(trial, tr)
-            cost_new = np.einsum("bm,bm->b", r_new, r_new)
-            better = cost_new < cost[a]
-            b = a[better]
-            X[b], r[b], J[b], cost[b] = (
-                trial[better],
-                r_new[better],
-                J_new[better],
-                cost_new[better],
-            )
-            lam[b] = np.maximum(lam[b] / 5.0, 1e-12)
-            lam[a[~better]] *= 6.0
-            err[b] = np.abs(r_new[better]).max(1)
-            # Converged, or stalled (the damping would have to exceed 1e8): stop that row.
-            active[a] = (err[a] >= tol) & (lam[a] <= 1e8)
-        return X, err, err < tol
+        """Bounded Levenberg–Marquardt per row (``runtime.lm.solve_least_squares_many``).
+        Returns ``(X, max |r| per row, converged per row)``."""
+        kin = self.kin
 
+        def fun(X: np.ndarray, rows: np.ndarray):
+            return self.residual(X, None if targets is None else targets[rows])
 
-def min_singular_values(kin: Kinematics, X: np.ndarray) -> np.ndarray:
-    """``kin.min_singular_value`` of every row of ``X`` at once (the same definition: the
-    task Jacobian's least singular value, and the passive constraint Jacobian's least
-    non-idle one)."""
-    B = X.shape[0]
-    if B == 0:
-        return np.zeros(0)
-    poses, jacs = kin.evaluate(X)
-    jacs = kin.angular_rates(jacs)
-    E = jacs[kin.ee]
-    if kin.closures:
-        G = np.concatenate([c.residual(poses, jacs)[1] for c in kin.closures], 1)
-    else:
-        G = np.zeros((B, 0, kin.n))
-    act, pas = kin.actuated, kin.passive
-    Ea, Ep, Ga, Gp = E[:, :, act], E[:, :, pas], G[:, :, act], G[:, :, pas]
-    if kin.redundant:  # the least-squares velocity map (``actuator_jacobian``): point by point
-        return np.array([kin.singular_distance(Ea[b], Ep[b], Ga[b], Gp[b]) for b in range(B)])
-    closed = bool(Gp.shape[1] and Gp.shape[2])
-    if closed:
-        s = np.linalg.svd(Gp, compute_uv=False)
-        # Gp⁺·Ga by regularised normal equations, not np.linalg.pinv: a stacked SVD with
-        # singular vectors runs ~100x slower than this under a threaded OpenBLAS on a busy
-        # machine.  The damping (1e-12 of the largest σ²) changes directions with
-        # σ > 1e-3·σmax by < 1e-6; idle directions (σ = 0) move neither the actuators nor
-        # the task, so what the damping leaves there does not reach ``J``.
-        GpT = np.swapaxes(Gp, 1, 2)
-        damping = 1e-12 * s[:, 0] ** 2 + 1e-300
-        H = GpT @ Gp + np.eye(Gp.shape[2]) * damping[:, None, None]
-        J = Ea - Ep @ np.linalg.solve(H, GpT @ Ga)
-    else:
-        J = Ea
-    J = J[:, kin.task_rows][:, :, kin.task_actuators]
-    sigma = np.linalg.svd(J, compute_uv=False).min(1) if J[0].size else np.zeros(B)
-    if closed:
-        k = Gp.shape[2] - kin.idle
-        if 0 < k <= s.shape[1]:
-            sigma = np.minimum(sigma, s[:, k - 1])
-        elif k > s.shape[1]:
-            sigma = np.zeros(B)
-    return sigma
+        return solve_least_squares_many(
+            fun, X0, self.idx, kin.lo, kin.hi, kin.periodic, tol, max_iter
+        )
 
 
 # --------------------------------------------------------------------------- the grid
@@ -264,7 +178,7 @@ def _sample_reach(kin: Kinematics, home: np.ndarray, rng: np.random.Generator) -
     X = np.clip(X, lo, hi)
     ok = np.ones(SAMPLES, bool)
     legs = kin.legs
-    if legs is not None and legs.exact and legs.posed and getattr(legs, "batched", False):
+    if legs is not None and legs.exact and legs.posed:
         # Closed-form legs: ``forward``'s Newton on the platform pose, for all at once.
         T0 = np.repeat(kin.pose(home)[None], SAMPLES, axis=0)
         T, _, ok = legs.forward_many(T0, X[:, legs.actuators], np.full(SAMPLES, 1e-6))
@@ -357,7 +271,7 @@ def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver
             x = kin.ur_arm.solve(targets[i], home)
             if x is not None:
                 X[i] = x
-    if getattr(legs, "batched", False) and (legs.posed or not pose_task):
+    if legs is not None and (legs.posed or not pose_task):
         Xl, okl = kin.solve_targets(home, targets, rng, one_by_one=False)
         X[okl] = Xl[okl]
         if legs.exact and (pose_task or not legs.posed):  # the legs' answer is the whole one
@@ -437,7 +351,7 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
     X, ok = _solve_waves(solver, grid, keys, home)
     _as_the_controller(kin, home, targets_of(grid.points(keys)), X, ok, solver, rng)
     msv = np.full(keys.shape[0], np.nan)
-    msv[ok] = min_singular_values(kin, X[ok])
+    msv[ok] = kin.min_singular_values(X[ok])
     cells = keys.shape[0]
     reached = msv[ok]
     threshold = float(THRESHOLD_FRACTION * np.median(reached)) if reached.size else 1e-3
@@ -454,7 +368,7 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
         Xm, _, okm = solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
         _as_the_controller(kin, home, targets_of(grid.points(mids)), Xm, okm, solver, rng)
         msvm = np.full(mids.shape[0], np.nan)
-        msvm[okm] = min_singular_values(kin, Xm[okm])
+        msvm[okm] = kin.min_singular_values(Xm[okm])
         keys = np.concatenate([keys, mids])
         X, ok, msv = np.concatenate([X, Xm]), np.concatenate([ok, okm]), np.concatenate([msv, msvm])
     points = grid.points(keys)

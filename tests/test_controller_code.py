@@ -4,9 +4,12 @@ functions equal to the general product-of-motions evaluation."""
 from __future__ import annotations
 
 import ast
+import re
 import shutil
 import subprocess
 import sys
+import traceback
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,20 +39,71 @@ def test_imports_only_stdlib_and_numpy(stem):
             assert root in ALLOWED or root == "serial", name
 
 
-@pytest.mark.skipif(shutil.which("ruff") is None, reason="needs ruff")
-@pytest.mark.parametrize("stem", ["dual_scara", "gough_stewart", "arm6"])
+def _ruff() -> str:
+    """The ruff of this environment (the test extra installs it beside the interpreter):
+    the format test must not skip."""
+    found = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
+    assert Path(found).exists(), "ruff is in the test extra: pip install -e '.[test]'"
+    return found
+
+
+@pytest.mark.parametrize("stem", STEMS)
 def test_generated_code_is_formatted_and_clean(stem):
     path = controller_module(stem).__file__
+    ruff = _ruff()
     fmt = subprocess.run(
-        ["ruff", "format", "--check", "--line-length", "100", path], capture_output=True, text=True
+        [ruff, "format", "--check", "--line-length", "100", path], capture_output=True, text=True
     )
     assert fmt.returncode == 0, fmt.stdout + fmt.stderr
     lint = subprocess.run(
-        ["ruff", "check", "--select", "E,F,W", "--line-length", "100", "--no-cache", path],
+        [ruff, "check", "--select", "E,F,W", "--line-length", "100", "--no-cache", path],
         capture_output=True,
         text=True,
     )
     assert lint.returncode == 0, lint.stdout
+
+
+@pytest.mark.parametrize(
+    ("stem", "present", "absent"),
+    [
+        ("dual_scara", {"crank.py"}, {"analytic6r.py", "serial.py", "distance.py", "point.py"}),
+        ("arm6", {"analytic6r.py"}, {"legs/common.py", "crank.py", "distance.py"}),
+        ("gough_stewart", {"distance.py"}, {"analytic6r.py", "serial.py", "crank.py"}),
+        ("single_scara", set(), {"legs/common.py", "analytic6r.py", "crank.py"}),
+    ],
+)
+def test_only_the_runtime_a_robot_uses_is_inlined(stem, present, absent):
+    text = Path(controller_module(stem).__file__).read_text()
+    sections = set(re.findall(r"^# from mperl_compiler/runtime/(\S+)$", text, flags=re.M))
+    names = sections | {s.rsplit("/", 1)[-1] for s in sections}
+    assert present <= names and not (absent & names), sorted(sections)
+    assert "kinematics.py" in names and "robot.py" in names
+
+
+def test_frame_inputs_are_named_after_their_joints():
+    text = Path(controller_module("dual_scara").__file__).read_text()
+    assert re.search(r"^    q_0 = q\[0\]  # R0\.yaw$", text, flags=re.M)
+    assert re.search(r"^    q_3 = q\[3\]  # Arm2\.R0\.yaw$", text, flags=re.M)
+
+
+def test_a_traceback_names_the_runtime_function_and_module():
+    """An error raised inside the inlined runtime: the traceback's frames carry the runtime
+    function names, and each line lies under the ``# from`` marker of its module."""
+    mod = controller_module("dual_scara")
+    lines = Path(mod.__file__).read_text().splitlines()
+    kin = mod.Robot().kinematics
+    with pytest.raises(IndexError) as caught:
+        kin.evaluate(np.zeros((2, 1)))  # too few variables: fails inside the frame product
+    frames = [f for f in traceback.extract_tb(caught.tb) if f.filename == mod.__file__]
+    assert [f.name for f in frames][:2] == ["evaluate", "evaluate"]
+
+    def section(lineno: int) -> str:
+        for line in reversed(lines[:lineno]):
+            if line.startswith("# from mperl_compiler/runtime/"):
+                return line.rsplit("/", 1)[-1]
+        return ""
+
+    assert [section(f.lineno) for f in frames][:2] == ["kinematics.py", "frames.py"]
 
 
 @pytest.mark.parametrize("stem", STEMS)

@@ -235,7 +235,7 @@ def test_batched_msv_equals_pointwise(stem):
     kin, configs = random_configurations(stem, 6, seed=2)
     X = np.array(configs)
     expected = np.array([kin.min_singular_value(x) for x in X])
-    assert np.allclose(workspace.min_singular_values(kin, X), expected, rtol=1e-6, atol=1e-9)
+    assert np.allclose(kin.min_singular_values(X), expected, rtol=1e-6, atol=1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -144,7 +144,7 @@ def emit(analysis, version: str) -> dict[str, str]:
     model = analysis.model
     kin = analysis.kinematics()
     frame_code, frame_names = frame_functions(analysis.runtime)
-    frame_code = name_frame_inputs(frame_code, kin.names)
+    frame_code = _split_long_tuples(name_frame_inputs(frame_code, kin.names))
     parts = [inline_source(RUNTIME / name) for name in runtime_sections(kin)]
     runtime = "\n\n".join(body for _, body in parts)
     imports = _sorted_imports([i for imp, _ in parts for i in imp])
@@ -191,6 +191,30 @@ def name_frame_inputs(code: str, names: list[str]) -> str:
         return f"{match[1]}q_{k} = q[{k}]  # {label}" if label else match[0]
 
     return re.sub(r"^( +)q_(\d+) = q\[\2\]$", named, code, flags=re.M)
+
+
+def _split_long_tuples(code: str, width: int = 100) -> str:
+    """Tuple lines of the frame code longer than ``width`` (``(4, a, b, ...),``: a Jacobian
+    column) laid out as ``ruff format`` does: one element a line, with a trailing comma."""
+    out = []
+    for line in code.splitlines():
+        match = re.match(r"^( *)\((.*)\)(,?)$", line)
+        if len(line) <= width or not match:
+            out.append(line)
+            continue
+        indent, inner, comma = match.groups()
+        items, depth, start = [], 0, 0
+        for i, ch in enumerate(inner):
+            depth += ch in "(["
+            depth -= ch in ")]"
+            if ch == "," and depth == 0:
+                items.append(inner[start:i].strip())
+                start = i + 1
+        items.append(inner[start:].strip())
+        out.append(f"{indent}(")
+        out += [f"{indent}    {item}," for item in items if item]
+        out.append(f"{indent}){comma}")
+    return "\n".join(out) + ("\n" if code.endswith("\n") else "")
 
 
 def _rounded(value):

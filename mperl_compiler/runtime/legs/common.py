@@ -76,10 +76,10 @@ def _aim(v: np.ndarray) -> np.ndarray:
 
 def _beyond_reach(legs, p: np.ndarray, g) -> float:
     """How far point ``p`` is, at least, from every place the end effector's origin can be:
-    a leg's end lies ``g`` (its platform point's distance) from the origin (its platform point; 0 for legs meeting in the
-    point) and between its length limits from its base point, so the origin lies in a shell
-    about that base point whatever the orientation.  0 where ``p`` is in every shell (which
-    does not make it reachable)."""
+    a leg's end lies ``g`` from the origin (its platform point's distance; 0 for legs
+    meeting in the point) and between its length limits from its base point, so the origin
+    lies in a shell about that base point whatever the orientation.  0 where ``p`` is in
+    every shell (which does not make it reachable)."""
     r = np.sqrt(((p - legs.o0) ** 2).sum(1))
     lo, hi = legs.kin.lo[legs.actuators], legs.kin.hi[legs.actuators]
     return float(np.max(np.maximum(0.0, np.maximum(r - (hi + g), (lo - g) - r))))
