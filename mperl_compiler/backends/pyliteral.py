@@ -41,32 +41,70 @@ def _flat(value) -> str:
     return repr(value)
 
 
+IDENTITY = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+
+
 def data_literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> str:
-    """``value`` as source like ``literal``, but lists whose elements are flat (numbers, short
-    rows) filled onto lines of at most ``width`` columns, for a table of data that a formatter
-    leaves as it is (``# fmt: off``)."""
-    flat = _flat(value)
+    """``value`` as source like ``literal``, but compact, for a table of data that a
+    formatter leaves as it is (``# fmt: off``): lists of flat elements (numbers, short rows)
+    and dicts of flat values filled onto lines of at most ``width`` columns, and the 4x4
+    identity written ``I4`` (a name the generated module defines)."""
+    if _is_identity(value):
+        return "I4"
+    flat = _flat_data(value)
     if used + len(flat) <= width or not isinstance(value, (dict, list, tuple)) or not value:
         return flat
     pad = " " * (indent + 4)
     if isinstance(value, dict):
+        pieces = [f"{_flat(k)}: {_flat_data(v)}" for k, v in value.items()]
+        if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
+            return "{\n" + _fill(pieces, pad, width) + "\n" + " " * indent + "}"
         items = []
         for k, v in value.items():
             key = f"{_flat(k)}: "
             items.append(pad + key + data_literal(v, indent + 4, indent + 4 + len(key) + 1, width))
         return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
     open_, close = ("[", "]") if isinstance(value, list) else ("(", ")")
-    pieces = [_flat(v) for v in value]
+    pieces = [_flat_data(v) for v in value]
     if all(
         len(pad) + len(p) + 1 <= width and not isinstance(v, dict) for p, v in zip(pieces, value)
     ):
-        rows, line = [], ""
-        for p in pieces:
-            if line and len(pad) + len(line) + len(p) + 2 > width:
-                rows.append(pad + line.rstrip())
-                line = ""
-            line += p + ", "
-        rows.append(pad + line.rstrip())
-        return open_ + "\n" + "\n".join(rows) + "\n" + " " * indent + close
+        return open_ + "\n" + _fill(pieces, pad, width) + "\n" + " " * indent + close
     items = [pad + data_literal(v, indent + 4, indent + 4 + 1, width) for v in value]
     return open_ + "\n" + ",\n".join(items) + ",\n" + " " * indent + close
+
+
+def _is_identity(value) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 4
+        and all(isinstance(r, list) and len(r) == 4 for r in value)
+        and all(type(v) is float for r in value for v in r)
+        and value == IDENTITY
+    )
+
+
+def _fill(pieces: list[str], pad: str, width: int) -> str:
+    """``pieces`` joined by ``, `` onto lines indented by ``pad``, each at most ``width``."""
+    rows, line = [], ""
+    for p in pieces:
+        if line and len(pad) + len(line) + len(p) + 1 > width:
+            rows.append(pad + line.rstrip())
+            line = ""
+        line += p + ", "
+    rows.append(pad + line.rstrip())
+    return "\n".join(rows)
+
+
+def _flat_data(value) -> str:
+    """``_flat`` with the identity as ``I4``."""
+    if _is_identity(value):
+        return "I4"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_flat(k)}: {_flat_data(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_flat_data(v) for v in value) + "]"
+    if isinstance(value, tuple):
+        inner = ", ".join(_flat_data(v) for v in value)
+        return "(" + inner + ("," if len(value) == 1 else "") + ")"
+    return _flat(value)
