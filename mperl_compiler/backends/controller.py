@@ -70,7 +70,7 @@ RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = 
     ("serial.py", _uses("serial")),
     ("kinematics.py", None),
     ("statics.py", _has_loads),
-    ("hardware.py", None),
+    ("hardware.py", None),  # its bus constants only (``SECTION_NAMES``)
     ("bus/protocol.py", None),
     ("bus/emulator.py", None),
     ("bus/transports.py", None),
@@ -79,6 +79,19 @@ RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = 
     ("trajectory.py", None),
     ("robot.py", None),
 )
+# Of these modules, only the top-level names listed (and what they need): the hardware
+# table's drive trains and masses are the compiler's; the bus needs its constants.
+SECTION_NAMES = {
+    "hardware.py": {
+        "MICRO",
+        "BROADCAST",
+        "HOST",
+        "FIRST_NODE",
+        "MAX_NODE",
+        "KIND_UNITS",
+        "STEPPER_KINDS",
+    },
+}
 # Every module of the runtime is a section or a namespace that is never inlined.
 NOT_INLINED = ("__init__.py", "legs/__init__.py", "bus/__init__.py", "core.py")
 
@@ -88,9 +101,11 @@ def runtime_sections(kin: Kinematics) -> list[str]:
     return [path for path, test in RUNTIME_SECTIONS if test is None or test(kin)]
 
 
-def inline_source(path: Path) -> tuple[list[str], str]:
+def inline_source(path: Path, keep: set[str] | None = None) -> tuple[list[str], str]:
     """A runtime module's standard-library/numpy imports, and its body without its
-    imports and ``inline:`` blocks, headed by its marker and its docstring as a comment."""
+    imports and ``inline:`` blocks (and, given ``keep``, without the top-level statements
+    that define other names, with the comments just above them), headed by its marker and
+    its docstring as a comment."""
     text = path.read_text(encoding="utf-8")
     tree = ast.parse(text)
     lines = text.splitlines()
@@ -108,21 +123,48 @@ def inline_source(path: Path) -> tuple[list[str], str]:
             )
             if isinstance(node, (ast.Import, ast.ImportFrom)) and not relative:
                 imports.append(ast.unparse(node))
+    if keep is not None:
+        for node in tree.body:
+            defined = _defined_names(node)
+            if defined and not defined & keep:
+                decorators = getattr(node, "decorator_list", ())
+                start = min([node.lineno] + [d.lineno for d in decorators]) - 1
+                while start > 0 and lines[start - 1].startswith("#"):
+                    start -= 1
+                drop.update(range(start, node.end_lineno))
     out, skipping = [], False
     for i, line in enumerate(lines):
-        if line.strip() == "# inline: strip-begin":
+        if line.strip().startswith("# inline: strip-begin"):
             skipping = True
         elif line.strip() == "# inline: strip-end":
             skipping = False
         elif not skipping and i not in drop:
             out.append(line)
-    body = "\n".join(out).strip("\n")
+    body = re.sub(r"\n{4,}", "\n\n\n", "\n".join(out)).strip("\n")
+    if keep is not None:  # the imports the kept statements use
+        imports = [i for i in imports if any(re.search(rf"\b{n}\b", body) for n in _bound(i))]
     name = path.relative_to(RUNTIME).as_posix()
     rule = "# " + "-" * 70
     comment = "".join(f"# {line}".rstrip() + "\n" for line in doc.splitlines())
     comment = "#\n" + comment if comment else ""
     header = f"{rule}\n# from mperl_compiler/runtime/{name}\n{comment}{rule}"
     return imports, f"{header}\n\n\n{body}\n"
+
+
+def _defined_names(node: ast.stmt) -> set[str]:
+    """The names a top-level statement defines (a function, a class, assigned names)."""
+    if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+        return {node.name}
+    targets = node.targets if isinstance(node, ast.Assign) else []
+    if isinstance(node, ast.AnnAssign):
+        targets = [node.target]
+    return {n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name)}
+
+
+def _bound(statement: str) -> list[str]:
+    """The names an import statement binds."""
+    node = ast.parse(statement).body[0]
+    return [(a.asname or a.name).split(".")[0] for a in node.names]
 
 
 def _sorted_imports(imports: list[str]) -> str:
@@ -145,7 +187,9 @@ def emit(analysis, version: str) -> dict[str, str]:
     kin = analysis.kinematics()
     frame_code, frame_names = frame_functions(analysis.runtime)
     frame_code = _split_long_tuples(name_frame_inputs(frame_code, kin.names))
-    parts = [inline_source(RUNTIME / name) for name in runtime_sections(kin)]
+    parts = [
+        inline_source(RUNTIME / name, SECTION_NAMES.get(name)) for name in runtime_sections(kin)
+    ]
     runtime = "\n\n".join(body for _, body in parts)
     imports = _sorted_imports([i for imp, _ in parts for i in imp])
     statics = analysis.statics

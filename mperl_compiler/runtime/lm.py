@@ -94,6 +94,7 @@ def solve_least_squares(
     return x, err, err < tol
 
 
+# inline: strip-begin (the compiler's workspace grids; a controller solves one at a time)
 def solve_least_squares_many(
     fun,
     X0: np.ndarray,
@@ -153,3 +154,6 @@ def solve_least_squares_many(
         # Converged, or stalled (the damping would have to exceed 1e8): stop that row.
         active[a] = (err[a] >= tol) & (lam[a] <= 1e8)
     return Solution(X, err, err < tol)
+
+
+# inline: strip-end

@@ -153,6 +153,7 @@ class Velocities:
             sigma = float(_constraint_sigma(sigma, s, Gp.shape[1], self.idle))
         return sigma
 
+    # inline: strip-begin (the compiler's workspace map)
     def min_singular_values(self, X: np.ndarray) -> np.ndarray:
         """``min_singular_value`` of every row of ``X`` at once (the same definition: the
         task Jacobian's least singular value, and the passive constraint Jacobian's least
@@ -190,3 +191,5 @@ class Velocities:
         if closed:
             sigma = _constraint_sigma(sigma, s, Gp.shape[2], self.idle)
         return sigma
+
+    # inline: strip-end
