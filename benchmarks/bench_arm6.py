@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from tests.robots import controller_module  # noqa: E402
-from tests.test_kinematics import ur5_dh  # noqa: E402
+from tests.runtime.test_kinematics import ur5_dh  # noqa: E402
 
 D = [0.089159, 0, 0, 0.10915, 0.09465, 0.0823]
 A = [0, -0.425, -0.39225, 0, 0, 0]

@@ -14,9 +14,9 @@ import pytest
 
 # Node ids (or, for parametrised tests, their start up to the parameter) of the long tests.
 LONG = (
-    "tests/test_kinematics.py::test_round_trip[gough_stewart]",
-    "tests/test_kinematics.py::test_round_trip[cable_robot]",
-    "tests/test_kinematics.py::test_ccd_solver_round_trip[arm6]",
+    "tests/runtime/test_kinematics.py::test_round_trip[gough_stewart]",
+    "tests/runtime/test_kinematics.py::test_round_trip[cable_robot]",
+    "tests/runtime/test_kinematics.py::test_ccd_solver_round_trip[arm6]",
     "tests/test_parts_placement.py::test_parts_placed_by_frames_rebuild_the_assembly[/",
     "tests/test_parts_placement.py::test_parts_placed_by_frames_rebuild_the_assembly[cable_robot]",
     "tests/test_parts_placement.py::test_parts_placed_by_frames_rebuild_the_assembly[gough_stewart]",

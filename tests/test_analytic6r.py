@@ -17,7 +17,7 @@ from mperl_compiler.runtime.analytic6r import URArm
 from mperl_compiler.runtime.core import Kinematics, pose_matrix
 
 from .robots import EXAMPLES, analysis, controller_module, import_controller
-from .test_kinematics import ur5_dh
+from .runtime.test_kinematics import ur5_dh
 
 UR5 = {"d1": 0.089159, "a2": -0.425, "a3": -0.39225, "d4": 0.10915, "d5": 0.09465, "d6": 0.0823}
 UR10 = {"d1": 0.1273, "a2": -0.612, "a3": -0.5723, "d4": 0.163941, "d5": 0.1157, "d6": 0.0922}

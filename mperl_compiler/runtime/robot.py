@@ -116,6 +116,7 @@ class RobotBase:
         self.joint_values = np.array(self.MODEL["home"], dtype=float)
         self._target: np.ndarray | None = None
         self._loads = None  # MotorLoads, made on the first motor_loads()
+        self._component_frames = None  # KinematicFrames, made on the first frames()
         self.devices: dict[str, VirtualDevice] = {}
         for v in self.MODEL["variables"]:
             if v["role"] == "measured":
@@ -655,7 +656,7 @@ class RobotBase:
         piece turns with some of its joints (a Universal's cross: ``C:yaw``). The printed
         parts of ``<module>.json``'s ``"parts"`` are placed in these frames."""
         x = self._configuration(q)
-        frames = getattr(self, "_component_frames", None)
+        frames = self._component_frames
         if frames is None:  # built on first use: most scripts never ask
             frames = [KinematicFrame(f, self.kinematics.n) for f in self.MODEL["component_frames"]]
             self._component_frames = frames

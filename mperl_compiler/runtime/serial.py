@@ -36,7 +36,7 @@ start (steps in the null space of the Jacobian, each polished back onto the targ
 for a redundant arm a local minimum of the distance along its self-motion, and the nearest
 of all wherever the starts fall into every nearer solution's basin -- not a guarantee: on
 random arms 0-3 of 40 answers were farther than the target's own configuration
-(``tests/test_nearest_serial.py``).  Distances are the joints' travel, the short way only
+(``tests/runtime/test_nearest_serial.py``).  Distances are the joints' travel, the short way only
 across the ends of a range of exactly one turn.
 """
 

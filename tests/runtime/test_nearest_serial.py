@@ -26,7 +26,7 @@ import pytest
 from mperl_compiler import pipeline
 from mperl_compiler.frontend import load
 
-from .robots import import_controller
+from ..robots import import_controller
 
 PLANAR = """\
 J1 = Revolute(yaw in (-2*pi, 2*pi), actuated)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import os
 import random
-import select
 import signal
 import subprocess
 import threading
@@ -28,7 +27,7 @@ import numpy as np
 import pytest
 
 from tests.robots import analysis, controller_module, random_configurations
-from tests.test_bus_integration import FIRMWARE, NODE_HOST, Node, PtyHub, built  # noqa: F401
+from tests.runtime.bus_hub import FIRMWARE, NODE_HOST, Node, PtyHub
 
 serial = pytest.importorskip("serial")
 
@@ -36,7 +35,7 @@ FIGURES: dict[tuple[str, str], Counter] = {}  # (robot, scenario): outcomes
 
 
 # ---------------------------------------------------------------- the firmware over ptys
-def test_homing_after_set_limits_references_the_switch(built):  # noqa: F811
+def test_homing_after_set_limits_references_the_switch(built):
     from mperl_compiler.runtime import bus
 
     hub = PtyHub()
@@ -69,7 +68,7 @@ def test_homing_after_set_limits_references_the_switch(built):  # noqa: F811
         hub.close()
 
 
-def test_node_host_exits_when_its_pty_closes(built):  # noqa: F811
+def test_node_host_exits_when_its_pty_closes(built):
     master, slave = os.openpty()
     proc = subprocess.Popen(
         [str(NODE_HOST), "--node", "2", "--device", os.ttyname(slave)],
@@ -88,61 +87,8 @@ def test_node_host_exits_when_its_pty_closes(built):  # noqa: F811
 
 
 # ---------------------------------------------------------------- a robot on a faulty bus
-class FaultyHub(PtyHub):
-    """The pty bus with a fault injector on the host's line: ``fault`` (None: a clean
-    line) maps each chunk of bytes, either way, to chunks and their delay in seconds."""
-
-    def __init__(self) -> None:
-        self.fault = None
-        self._held: list[tuple[float, int, bytes]] = []  # (due, from fd, data)
-        super().__init__()
-
-    def _run(self) -> None:
-        host = None
-        while self._running:
-            with self._lock:
-                parties = list(self._parties)
-            host = parties[0] if parties else None
-            now = time.monotonic()
-            due = [h for h in self._held if h[0] <= now]
-            self._held = [h for h in self._held if h[0] > now]
-            for _, src, data in due:
-                self._forward(src, data, parties)
-            try:
-                readable, _, _ = select.select(parties, [], [], 0.005)
-            except (OSError, ValueError):
-                continue
-            for fd in readable:
-                try:
-                    data = os.read(fd, 4096)
-                except BlockingIOError:
-                    continue
-                except OSError:
-                    self._drop(fd)
-                    continue
-                fault = self.fault
-                if fault is None:
-                    self._forward(fd, data, parties)
-                    continue
-                last = max([h[0] for h in self._held], default=0.0)
-                for chunk, delay in fault(data, fd == host):
-                    if delay <= 0 and not self._held:
-                        self._forward(fd, chunk, parties)
-                    else:  # kept in order behind what is held already
-                        last = max(last, time.monotonic() + delay)
-                        self._held.append((last, fd, chunk))
-
-    def _forward(self, src: int, data: bytes, parties: list[int]) -> None:
-        for other in parties:
-            if other != src:
-                try:
-                    os.write(other, data)
-                except OSError:
-                    pass
-
-
 def byte_faults(kind: str, rate: float, rng: random.Random):
-    """A fault function for ``FaultyHub``."""
+    """A fault function for ``PtyHub``."""
 
     def fault(data: bytes, from_host: bool):
         if kind == "delay":
@@ -206,7 +152,7 @@ class SimNode:
 
 
 class Rig:
-    """A robot's nodes as node_host processes on a FaultyHub, and a SerialBus to them."""
+    """A robot's nodes as node_host processes on a PtyHub, and a SerialBus to them."""
 
     def __init__(self, stem: str, tmp: Path) -> None:
         self.stem = stem
@@ -219,7 +165,7 @@ class Rig:
         assert build.returncode == 0, build.stdout + build.stderr
         self.executable = str(FIRMWARE / "build" / "sim" / header.stem / "node_host")
         self.mod = controller_module(stem)
-        self.hub = FaultyHub()
+        self.hub = PtyHub()
         self.addresses = [n["address"] for n in self.mod.MODEL["nodes"]]
         self.nodes = {a: SimNode(self.hub, self.executable, a) for a in self.addresses}
         names = {n["address"]: n["name"] for n in self.mod.MODEL["nodes"]}
@@ -241,7 +187,7 @@ ROBOTS = os.environ.get("MPERL_FAULT_ROBOTS", "dual_scara").split(",")
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
-def rig(built, tmp_path_factory, request):  # noqa: F811
+def rig(built, tmp_path_factory, request):
     r = Rig(request.param, tmp_path_factory.mktemp("faults"))
     try:
         yield r

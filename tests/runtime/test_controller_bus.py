@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tests.robots import analysis, controller_module
-from tests.test_bus_integration import FIRMWARE, PtyHub
+from tests.runtime.bus_hub import FIRMWARE, PtyHub
 
 serial = pytest.importorskip("serial")
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc and make")

@@ -24,7 +24,9 @@ from mperl_compiler.runtime.bus import (
     encode_frame,
 )
 
-VECTORS = json.loads((Path(__file__).parent / "vectors" / "protocol_vectors.json").read_text())
+VECTORS = json.loads(
+    (Path(__file__).parent.parent / "vectors" / "protocol_vectors.json").read_text()
+)
 
 
 def corruptions(raw: bytes):

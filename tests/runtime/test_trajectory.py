@@ -18,8 +18,8 @@ import pytest
 
 from mperl_compiler import workspace
 
-from .robots import analysis, controller_module, import_controller
-from .test_singularity import SHOULDER2, circle_meet, cross, ur5_frames
+from ..robots import analysis, controller_module, import_controller
+from ..test_singularity import SHOULDER2, circle_meet, cross, ur5_frames
 
 
 @cache

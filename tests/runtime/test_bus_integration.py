@@ -7,135 +7,23 @@ RS-485), so the host talks to all nodes through one SerialBus, with real pyseria
 
 from __future__ import annotations
 
-import os
-import select
 import shutil
-import subprocess
-import threading
 import time
-import tty
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
 
 from mperl_compiler.runtime import bus
 
+from .bus_hub import Node, PtyHub
+
 serial = pytest.importorskip("serial")
 
-ROOT = Path(__file__).resolve().parents[1]
-FIRMWARE = ROOT / "firmware"
-NODE_HOST = FIRMWARE / "build" / "node_host"
 NAMES = {1: "R0.yaw", 2: "P1.x", 3: "S0.bend_pitch"}  # firmware/test/test_robot_nodes.h
 
 pytestmark = pytest.mark.skipif(
     shutil.which("gcc") is None or shutil.which("make") is None, reason="needs gcc and make"
 )
-
-
-class PtyHub:
-    """A multi-drop bus of pseudo terminals, forwarded by a thread."""
-
-    def __init__(self) -> None:
-        self._parties: list[int] = []
-        self._keep: list[int] = []
-        self._lock = threading.Lock()
-        self._running = True
-        self.host_path = self._new_pty(keep=True)
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def _new_pty(self, keep: bool) -> str:
-        master, slave = os.openpty()
-        tty.setraw(slave)
-        os.set_blocking(master, False)
-        path = os.ttyname(slave)
-        with self._lock:
-            self._parties.append(master)
-        if keep:
-            self._keep.append(slave)
-        else:
-            self._pending = slave
-        return path
-
-    def add_node(self) -> tuple[str, int]:
-        """A new pty for a node: its path, and our copy of the slave end (close it once the
-        node has opened the path, so that the node's death reads as EIO here)."""
-        path = self._new_pty(keep=False)
-        return path, self._pending
-
-    def _run(self) -> None:
-        while self._running:
-            with self._lock:
-                parties = list(self._parties)
-            try:
-                readable, _, _ = select.select(parties, [], [], 0.02)
-            except (OSError, ValueError):
-                continue
-            for fd in readable:
-                try:
-                    data = os.read(fd, 4096)
-                except BlockingIOError:
-                    continue
-                except OSError:  # EIO: the node at the far end is gone
-                    self._drop(fd)
-                    continue
-                for other in parties:
-                    if other != fd:
-                        try:
-                            os.write(other, data)
-                        except OSError:  # full or gone: that party misses the bytes
-                            pass
-
-    def _drop(self, fd: int) -> None:
-        with self._lock:
-            if fd in self._parties:
-                self._parties.remove(fd)
-        os.close(fd)
-
-    def close(self) -> None:
-        self._running = False
-        self._thread.join(timeout=2)
-        for fd in self._parties + self._keep:
-            try:
-                os.close(fd)
-            except OSError:
-                pass
-
-
-class Node:
-    """A node_host process on one of the hub's ptys."""
-
-    def __init__(self, hub: PtyHub, address: int, *extra: str) -> None:
-        path, slave = hub.add_node()
-        self.address = address
-        self.proc = subprocess.Popen(
-            [str(NODE_HOST), "--node", str(address), "--device", path, "--control-stdin", *extra],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-        )
-        assert self.proc.stdout is not None
-        assert self.proc.stdout.readline().strip() == path  # it has opened the device
-        os.close(slave)
-
-    def control(self, line: str) -> None:
-        assert self.proc.stdin is not None
-        self.proc.stdin.write(line + "\n")
-        self.proc.stdin.flush()
-
-    def kill(self) -> None:
-        self.proc.kill()
-        self.proc.wait(timeout=5)
-
-
-@pytest.fixture(scope="module")
-def built() -> None:
-    result = subprocess.run(
-        ["make", "-C", str(FIRMWARE), "host"], check=False, capture_output=True, text=True
-    )
-    assert result.returncode == 0, result.stdout + result.stderr
 
 
 @pytest.fixture

@@ -1,0 +1,1 @@
+"""Tests of the runtime (``mperl_compiler/runtime``) and the generated controller."""
