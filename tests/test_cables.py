@@ -15,7 +15,7 @@ from mperl_compiler import pipeline
 from mperl_compiler.cables import statics_at
 from mperl_compiler.frontend import load
 from tests.robots import analysis
-from tests.test_kinematics import CABLE_CORNERS, cable_end
+from tests.runtime.test_kinematics import CABLE_CORNERS, cable_end
 
 
 def _cam(anchors, home) -> str:
