@@ -147,7 +147,7 @@ def test_random_arm_never_farther_than_the_own_configuration(seed, joints, tmp_p
 def test_real_arm_never_farther_than_the_own_configuration(arm, tmp_path):
     from mperl_compiler.importers.urdf import import_urdf
 
-    from .test_urdf_import import ARMS, ERD
+    from ..test_urdf_import import ARMS, ERD
 
     if ERD is None:
         pytest.skip("example-robot-data is not installed")
