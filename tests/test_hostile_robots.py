@@ -141,7 +141,7 @@ def test_a_five_joint_arm_refuses_a_full_pose_it_cannot_take_and_says_why(monkey
     rng = np.random.default_rng(5)
     calls = []
     solve = robot.kinematics.solve_planned
-    monkeypatch.setattr(robot.kinematics, "_solve_planned", lambda *a: calls.append(1) or solve(*a))
+    monkeypatch.setattr(robot.kinematics, "solve_planned", lambda *a: calls.append(1) or solve(*a))
     for _ in range(3):
         T = np.eye(4)
         T[:3, 3] = rng.uniform(-0.4, 0.4, 3)
