@@ -1,76 +1,48 @@
-"""Python literals laid out the way ``ruff format`` / black would (``literal``: one line if
-it fits, otherwise one element per line with a trailing comma), or as a compact table for
-data the formatter is told to leave alone (``data_literal``, between ``# fmt: off`` and
-``# fmt: on``: numbers filled onto lines, a matrix a few rows a line)."""
+"""Python literals as a compact table for data the formatter is told to leave alone
+(``data_literal``, between ``# fmt: off`` and ``# fmt: on``): one line where it fits,
+else one element per line with a trailing comma as ``ruff format`` would, except that flat
+elements (numbers, short rows, a dict's plain values) are filled onto lines."""
 
 from __future__ import annotations
 
 from ..escape import py_string
 
 WIDTH = 100
+IDENTITY = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 
 
-def literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> str:
-    """``value`` as source, at block indentation ``indent``, ``used`` columns already taken
-    on its first line."""
+def data_literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> str:
+    """``value`` as source at block indentation ``indent`` (``used`` columns taken on its
+    first line), compact, for a table of data that a formatter leaves as it is: lists of
+    flat elements (numbers, short rows) and dicts of flat values filled onto lines of at
+    most ``width`` columns, and the 4x4 identity written ``I4`` (a name the generated
+    module defines)."""
+    return _layout(value, indent, used, width)
+
+
+def _layout(value, indent: int, used: int, width: int) -> str:
+    if _is_identity(value):
+        return "I4"
     flat = _flat(value)
     if used + len(flat) <= width or not isinstance(value, (dict, list, tuple)) or not value:
         return flat
     pad = " " * (indent + 4)
     if isinstance(value, dict):
-        items = []
-        for k, v in value.items():
-            key = f"{_flat(k)}: "
-            items.append(pad + key + literal(v, indent + 4, indent + 4 + len(key) + 1, width))
-        return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
-    open_, close = ("[", "]") if isinstance(value, list) else ("(", ")")
-    items = [pad + literal(v, indent + 4, indent + 4 + 1, width) for v in value]
-    return open_ + "\n" + ",\n".join(items) + ",\n" + " " * indent + close
-
-
-def _flat(value) -> str:
-    if isinstance(value, str):
-        return py_string(value)
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{_flat(k)}: {_flat(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, list):
-        return "[" + ", ".join(_flat(v) for v in value) + "]"
-    if isinstance(value, tuple):
-        inner = ", ".join(_flat(v) for v in value)
-        return "(" + inner + ("," if len(value) == 1 else "") + ")"
-    return repr(value)
-
-
-IDENTITY = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
-
-
-def data_literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> str:
-    """``value`` as source like ``literal``, but compact, for a table of data that a
-    formatter leaves as it is (``# fmt: off``): lists of flat elements (numbers, short rows)
-    and dicts of flat values filled onto lines of at most ``width`` columns, and the 4x4
-    identity written ``I4`` (a name the generated module defines)."""
-    if _is_identity(value):
-        return "I4"
-    flat = _flat_data(value)
-    if used + len(flat) <= width or not isinstance(value, (dict, list, tuple)) or not value:
-        return flat
-    pad = " " * (indent + 4)
-    if isinstance(value, dict):
-        pieces = [f"{_flat(k)}: {_flat_data(v)}" for k, v in value.items()]
         if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
+            pieces = [f"{_flat(k)}: {_flat(v)}" for k, v in value.items()]
             return "{\n" + _fill(pieces, pad, width) + "\n" + " " * indent + "}"
         items = []
         for k, v in value.items():
             key = f"{_flat(k)}: "
-            items.append(pad + key + data_literal(v, indent + 4, indent + 4 + len(key) + 1, width))
+            inner = _layout(v, indent + 4, indent + 4 + len(key) + 1, width)
+            items.append(pad + key + inner)
         return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
     open_, close = ("[", "]") if isinstance(value, list) else ("(", ")")
-    pieces = [_flat_data(v) for v in value]
-    if all(
-        len(pad) + len(p) + 1 <= width and not isinstance(v, dict) for p, v in zip(pieces, value)
-    ):
+    pieces = [_flat(v) for v in value]
+    fits = all(len(pad) + len(p) + 1 <= width for p in pieces)
+    if fits and not any(isinstance(v, dict) for v in value):
         return open_ + "\n" + _fill(pieces, pad, width) + "\n" + " " * indent + close
-    items = [pad + data_literal(v, indent + 4, indent + 4 + 1, width) for v in value]
+    items = [pad + _layout(v, indent + 4, indent + 4 + 1, width) for v in value]
     return open_ + "\n" + ",\n".join(items) + ",\n" + " " * indent + close
 
 
@@ -96,15 +68,17 @@ def _fill(pieces: list[str], pad: str, width: int) -> str:
     return "\n".join(rows)
 
 
-def _flat_data(value) -> str:
-    """``_flat`` with the identity as ``I4``."""
+def _flat(value) -> str:
+    """``value`` on one line (the identity as ``I4``)."""
     if _is_identity(value):
         return "I4"
+    if isinstance(value, str):
+        return py_string(value)
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{_flat(k)}: {_flat_data(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{_flat(k)}: {_flat(v)}" for k, v in value.items()) + "}"
     if isinstance(value, list):
-        return "[" + ", ".join(_flat_data(v) for v in value) + "]"
+        return "[" + ", ".join(_flat(v) for v in value) + "]"
     if isinstance(value, tuple):
-        inner = ", ".join(_flat_data(v) for v in value)
+        inner = ", ".join(_flat(v) for v in value)
         return "(" + inner + ("," if len(value) == 1 else "") + ")"
-    return _flat(value)
+    return repr(value)

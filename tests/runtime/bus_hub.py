@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import select
+import signal
 import subprocess
 import threading
 import time
@@ -128,14 +129,24 @@ class PtyHub:
 
 
 class Node:
-    """A node_host process on one of the hub's ptys."""
+    """A ``node_host`` process on a fresh pty of the hub: the firmware's test build by
+    default, or ``executable`` (a robot header's build); with ``control``, commands to the
+    simulated hardware go to its stdin (``control``)."""
 
-    def __init__(self, hub: PtyHub, address: int, *extra: str) -> None:
+    def __init__(
+        self,
+        hub: PtyHub,
+        address: int,
+        *extra: str,
+        executable: str | Path = NODE_HOST,
+        control: bool = True,
+    ) -> None:
         path, slave = hub.add_node()
         self.address = address
+        flags = ["--control-stdin"] if control else []
         self.proc = subprocess.Popen(
-            [str(NODE_HOST), "--node", str(address), "--device", path, "--control-stdin", *extra],
-            stdin=subprocess.PIPE,
+            [str(executable), "--node", str(address), "--device", path, *flags, *extra],
+            stdin=subprocess.PIPE if control else None,
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
             text=True,
@@ -150,5 +161,7 @@ class Node:
         self.proc.stdin.flush()
 
     def kill(self) -> None:
-        self.proc.kill()
+        if self.proc.poll() is None:  # (a stopped process is woken to die)
+            os.kill(self.proc.pid, signal.SIGCONT)
+            self.proc.kill()
         self.proc.wait(timeout=5)

@@ -15,29 +15,10 @@ import numpy as np
 import pytest
 
 from tests.robots import analysis, controller_module
-from tests.runtime.bus_hub import FIRMWARE, PtyHub
+from tests.runtime.bus_hub import FIRMWARE, Node, PtyHub
 
 serial = pytest.importorskip("serial")
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc and make")
-
-
-class SimNode:
-    def __init__(self, hub: PtyHub, executable: str, address: int) -> None:
-        import os
-
-        path, slave = hub.add_node()
-        self.proc = subprocess.Popen(
-            [executable, "--node", str(address), "--device", path],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-        )
-        assert self.proc.stdout.readline().strip() == path
-        os.close(slave)
-
-    def kill(self) -> None:
-        self.proc.kill()
-        self.proc.wait(timeout=5)
 
 
 @pytest.fixture
@@ -56,7 +37,10 @@ def dual_scara_on_bus(tmp_path):
     executable = FIRMWARE / "build" / "sim" / "dual_scara_nodes" / "node_host"
     mod = controller_module("dual_scara")
     hub = PtyHub()
-    nodes = [SimNode(hub, str(executable), n["address"]) for n in mod.MODEL["nodes"]]
+    nodes = [
+        Node(hub, n["address"], executable=str(executable), control=False)
+        for n in mod.MODEL["nodes"]
+    ]
     names = {n["address"]: n["name"] for n in mod.MODEL["nodes"]}
     link = mod.SerialBus(hub.host_path, timeout=0.1, names=names)
     try:

@@ -129,28 +129,6 @@ def fast_header(stem: str, tmp: Path) -> Path:
     return path
 
 
-class SimNode:
-    """A node_host of the robot's header, on a fresh pty of the hub."""
-
-    def __init__(self, hub: PtyHub, executable: str, address: int) -> None:
-        path, slave = hub.add_node()
-        self.address = address
-        self.proc = subprocess.Popen(
-            [executable, "--node", str(address), "--device", path],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-        )
-        assert self.proc.stdout.readline().strip() == path
-        os.close(slave)
-
-    def kill(self) -> None:
-        if self.proc.poll() is None:
-            os.kill(self.proc.pid, signal.SIGCONT)
-            self.proc.kill()
-        self.proc.wait(timeout=5)
-
-
 class Rig:
     """A robot's nodes as node_host processes on a PtyHub, and a SerialBus to them."""
 
@@ -167,14 +145,16 @@ class Rig:
         self.mod = controller_module(stem)
         self.hub = PtyHub()
         self.addresses = [n["address"] for n in self.mod.MODEL["nodes"]]
-        self.nodes = {a: SimNode(self.hub, self.executable, a) for a in self.addresses}
+        self.nodes = {
+            a: Node(self.hub, a, executable=self.executable, control=False) for a in self.addresses
+        }
         names = {n["address"]: n["name"] for n in self.mod.MODEL["nodes"]}
         self.link = self.mod.SerialBus(self.hub.host_path, timeout=0.1, names=names)
 
     def respawn(self, address: int) -> None:
         """Restart a node: a new process (a new boot count) on a new pty of the hub."""
         self.nodes[address].kill()
-        self.nodes[address] = SimNode(self.hub, self.executable, address)
+        self.nodes[address] = Node(self.hub, address, executable=self.executable, control=False)
 
     def close(self) -> None:
         self.link.close()
