@@ -150,3 +150,32 @@ def test_every_solver_is_registered_behind_the_one_interface():
     for key in ("legs", "points", "cranks"):
         assert issubclass(SOLVERS[key], ClosedFormLegs)
     assert issubclass(SOLVERS["ur_arm"], ClosedForm)
+
+
+def test_the_straight_line_code_of_a_helical_joint_matches_the_product():
+    """The generated per-frame code (``model/symbolic.py``, what a controller runs for one
+    configuration) of a frame with a screw's two motions on one variable equals the
+    general product of motions, pose and Jacobian."""
+    import math as m
+
+    from mperl_compiler.model.symbolic import frame_function
+
+    lead = 0.01
+    data = {
+        "name": "screw",
+        "consts": [
+            se3.pose_matrix((0.1, 0, 0.2), (0.3, 0, 0)).tolist(),
+            np.eye(4).tolist(),
+            se3.pose_matrix((0, 0.05, 0)).tolist(),
+        ],
+        "ops": [[se3.ROT, 2, 0, 1.0, 0.0], [se3.TRANS, 2, 0, lead / (2 * math.pi), 0.0]],
+    }
+    scope: dict = {"math": m}
+    exec(frame_function(data, 1, "_frame"), scope)  # the code a controller holds for it
+    fast = KinematicFrame(data, 1)
+    fast.fast = scope["_frame"]
+    slow = KinematicFrame(data, 1)
+    for q in RNG.uniform(-7, 7, 5):
+        T1, J1 = fast.evaluate(np.array([[q]]))
+        T2, J2 = slow.evaluate(np.array([[q], [q]]))  # a batch of two: the general path
+        assert np.allclose(T1[0], T2[0], atol=1e-12) and np.allclose(J1[0], J2[0], atol=1e-12)
