@@ -2,41 +2,116 @@
 
 The solvers are the ordinary, tested modules in ``mperl_compiler/runtime``; their source is
 inlined into the generated file so it stays one self-contained module (stdlib + numpy).
+Only the sections a robot uses are inlined (as Lark's standalone parser generator does):
+``RUNTIME_SECTIONS`` pairs each runtime module with the test that opts it in, asked of the
+compiler's own ``Kinematics`` of the robot (the one the generated code will build from the
+same ``MODEL``), so a five-bar gets the crank legs and no URArm, a serial arm no legs.
+Each section keeps its module's docstring as a comment under a ``# from
+mperl_compiler/runtime/<path>`` marker, and its functions keep their names, so a traceback
+from a generated controller names the runtime function and module it came from.
 """
 
 from __future__ import annotations
 
 import ast
 import math
+import re
+import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 from ..frontend.escape import py_string_body
 from ..model.describe import describe_closure, describe_frame
 from ..model.symbolic import frame_functions
+from ..runtime.closed_form import SOLVERS
+from ..runtime.kinematics import Kinematics
 from ..templating import render
-from .pyliteral import literal
+from .pyliteral import data_literal
 
 RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
-RUNTIME_MODULES = (
-    "core.py",
-    "legs.py",
-    "analytic6r.py",
-    "serial.py",
-    "statics.py",
-    "hardware.py",
-    "bus.py",
-    "robot.py",
+
+
+def _uses(key: str) -> Callable[[Kinematics], bool]:
+    """The test of a solver section: the robot's kinematics holds the solver ``key`` names."""
+
+    def test(kin: Kinematics) -> bool:
+        cls = SOLVERS[key]
+        return any(isinstance(s, cls) for s in (kin.legs, kin.ur_arm, kin.serial))
+
+    test.__name__ = f"uses_{key}"
+    return test
+
+
+def _has_legs(kin: Kinematics) -> bool:
+    return kin.legs is not None
+
+
+def _has_loads(kin: Kinematics) -> bool:
+    return "loads" in kin.model
+
+
+# The runtime's modules in the order a generated controller defines them (each after what
+# it needs when the module is executed: base classes, decorators), and the test that opts
+# each in (None: every controller has it).
+RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = (
+    ("errors.py", None),
+    ("se3.py", None),
+    ("frames.py", None),
+    ("lm.py", None),
+    ("closed_form.py", None),
+    ("singularity.py", None),
+    ("assembly.py", None),
+    ("inverse.py", None),
+    ("legs/common.py", _has_legs),
+    ("legs/distance.py", _uses("legs")),
+    ("legs/crank.py", _uses("cranks")),
+    ("legs/point.py", _uses("points")),
+    ("analytic6r.py", _uses("ur_arm")),
+    ("serial.py", _uses("serial")),
+    ("kinematics.py", None),
+    ("statics.py", _has_loads),
+    ("hardware.py", None),  # its bus constants only (``SECTION_NAMES``)
+    ("bus/protocol.py", None),
+    ("bus/emulator.py", None),
+    ("bus/transports.py", None),
+    ("bus/buses.py", None),
+    ("devices.py", None),
+    ("trajectory.py", None),
+    ("robot.py", None),
 )
+# Of these modules, only the top-level names listed (and what they need): the hardware
+# table's drive trains and masses are the compiler's; the bus needs its constants.
+SECTION_NAMES = {
+    "hardware.py": {
+        "MICRO",
+        "BROADCAST",
+        "HOST",
+        "FIRST_NODE",
+        "MAX_NODE",
+        "KIND_UNITS",
+        "STEPPER_KINDS",
+    },
+}
+# Every module of the runtime is a section or a namespace that is never inlined.
+NOT_INLINED = ("__init__.py", "legs/__init__.py", "bus/__init__.py", "core.py")
 
 
-def inline_source(path: Path) -> tuple[list[str], str]:
+def runtime_sections(kin: Kinematics) -> list[str]:
+    """The runtime modules (paths under ``runtime/``) a robot with kinematics ``kin`` uses."""
+    return [path for path, test in RUNTIME_SECTIONS if test is None or test(kin)]
+
+
+def inline_source(path: Path, keep: set[str] | None = None) -> tuple[list[str], str]:
     """A runtime module's standard-library/numpy imports, and its body without its
-    docstring, imports and ``inline:`` blocks."""
+    imports and ``inline:`` blocks (and, given ``keep``, without the top-level statements
+    that define other names, with the comments just above them), headed by its marker and
+    its docstring as a comment."""
     text = path.read_text(encoding="utf-8")
     tree = ast.parse(text)
     lines = text.splitlines()
     drop: set[int] = set()
     imports: list[str] = []
+    doc = ast.get_docstring(tree, clean=True) or ""
     for node in tree.body:
         is_doc = isinstance(node, ast.Expr) and isinstance(
             getattr(node, "value", None), ast.Constant
@@ -48,43 +123,85 @@ def inline_source(path: Path) -> tuple[list[str], str]:
             )
             if isinstance(node, (ast.Import, ast.ImportFrom)) and not relative:
                 imports.append(ast.unparse(node))
+    if keep is not None:
+        for node in tree.body:
+            defined = _defined_names(node)
+            if defined and not defined & keep:
+                decorators = getattr(node, "decorator_list", ())
+                start = min([node.lineno] + [d.lineno for d in decorators]) - 1
+                while start > 0 and lines[start - 1].startswith("#"):
+                    start -= 1
+                drop.update(range(start, node.end_lineno))
     out, skipping = [], False
     for i, line in enumerate(lines):
-        if line.strip() == "# inline: strip-begin":
+        if line.strip().startswith("# inline: strip-begin"):
             skipping = True
         elif line.strip() == "# inline: strip-end":
             skipping = False
         elif not skipping and i not in drop:
             out.append(line)
-    body = "\n".join(out).strip("\n")
+    body = re.sub(r"\n{4,}", "\n\n\n", "\n".join(out)).strip("\n")
+    if keep is not None:  # the imports the kept statements use
+        imports = [i for i in imports if any(re.search(rf"\b{n}\b", body) for n in _bound(i))]
+    name = path.relative_to(RUNTIME).as_posix()
     rule = "# " + "-" * 70
-    return imports, f"{rule}\n# from mperl_compiler/runtime/{path.name}\n{rule}\n\n\n{body}\n"
+    comment = "".join(f"# {line}".rstrip() + "\n" for line in doc.splitlines())
+    comment = "#\n" + comment if comment else ""
+    header = f"{rule}\n# from mperl_compiler/runtime/{name}\n{comment}{rule}"
+    return imports, f"{header}\n\n\n{body}\n"
+
+
+def _defined_names(node: ast.stmt) -> set[str]:
+    """The names a top-level statement defines (a function, a class, assigned names)."""
+    if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+        return {node.name}
+    targets = node.targets if isinstance(node, ast.Assign) else []
+    if isinstance(node, ast.AnnAssign):
+        targets = [node.target]
+    return {n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name)}
+
+
+def _bound(statement: str) -> list[str]:
+    """The names an import statement binds."""
+    node = ast.parse(statement).body[0]
+    return [(a.asname or a.name).split(".")[0] for a in node.names]
 
 
 def _sorted_imports(imports: list[str]) -> str:
     """The standard-library imports, ``import x`` lines before ``from x import ...``
-    (numpy is imported by the template, after limiting BLAS to one thread)."""
-    std = {i for i in imports if "numpy" not in i} | {"import os"}
-    return "\n".join(sorted(std, key=lambda s: (s.startswith("from"), s)))
+    (numpy is imported by the template, after limiting BLAS to one thread); the names of
+    one module's ``from`` imports merged."""
+    plain = {i for i in imports if "numpy" not in i and i.startswith("import ")} | {"import os"}
+    froms: dict[str, set[str]] = {}
+    for i in imports:
+        match = re.match(r"from (\S+) import (.+)$", i)
+        if match and "numpy" not in i:
+            froms.setdefault(match[1], set()).update(n.strip() for n in match[2].split(","))
+    lines = sorted(plain)
+    lines += [f"from {m} import {', '.join(sorted(names))}" for m, names in sorted(froms.items())]
+    return "\n".join(lines)
 
 
 def emit(analysis, version: str) -> dict[str, str]:
     model = analysis.model
+    kin = analysis.kinematics()
     frame_code, frame_names = frame_functions(analysis.runtime)
-    parts = [inline_source(RUNTIME / name) for name in RUNTIME_MODULES]
+    frame_code = _split_long_tuples(name_frame_inputs(frame_code, kin.names))
+    parts = [
+        inline_source(RUNTIME / name, SECTION_NAMES.get(name)) for name in runtime_sections(kin)
+    ]
     runtime = "\n\n".join(body for _, body in parts)
     imports = _sorted_imports([i for imp, _ in parts for i in imp])
     statics = analysis.statics
     # Escaped for the docstring first (names are the user's), then wrapped.
     equations = [_wrap(py_string_body(describe_frame(f, statics))) for f in model.frames]
     closures = [_wrap(py_string_body(describe_closure(c, model.frames))) for c in model.closures]
-    kin = analysis.kinematics()
     home_pose = kin.pose(analysis.home)
     target = ", ".join(f"{v:.3g}" for v in home_pose[:3, 3])
     actuators = model.actuators
     values = "{" + ", ".join(f"'{n}': {analysis.home[kin.index[n]]:.3g}" for n in actuators[:2])
     values += ", ...}" if len(actuators) > 2 else "}"
-    data = literal(_rounded(analysis.runtime), 0, len("MODEL: dict = "))
+    data = data_literal(_rounded(analysis.runtime), 0, len("MODEL: dict = "))
     text = render(
         "controller.py.j2",
         module=analysis.program.module,
@@ -108,6 +225,42 @@ def emit(analysis, version: str) -> dict[str, str]:
     return {f"{analysis.program.module}.py": text}
 
 
+def name_frame_inputs(code: str, names: list[str]) -> str:
+    """The frame functions with each input ``q_k = q[k]`` commented with its joint variable's
+    name (``q_0 = q[0]  # R0.yaw``), so the straight-line code maps back to the source."""
+
+    def named(match: re.Match) -> str:
+        k = int(match[2])
+        label = names[k].replace("\n", " ") if k < len(names) else ""
+        return f"{match[1]}q_{k} = q[{k}]  # {label}" if label else match[0]
+
+    return re.sub(r"^( +)q_(\d+) = q\[\2\]$", named, code, flags=re.M)
+
+
+def _split_long_tuples(code: str, width: int = 100) -> str:
+    """Tuple lines of the frame code longer than ``width`` (``(4, a, b, ...),``: a Jacobian
+    column) laid out as ``ruff format`` does: one element a line, with a trailing comma."""
+    out = []
+    for line in code.splitlines():
+        match = re.match(r"^( *)\((.*)\)(,?)$", line)
+        if len(line) <= width or not match:
+            out.append(line)
+            continue
+        indent, inner, comma = match.groups()
+        items, depth, start = [], 0, 0
+        for i, ch in enumerate(inner):
+            depth += ch in "(["
+            depth -= ch in ")]"
+            if ch == "," and depth == 0:
+                items.append(inner[start:i].strip())
+                start = i + 1
+        items.append(inner[start:].strip())
+        out.append(f"{indent}(")
+        out += [f"{indent}    {item}," for item in items if item]
+        out.append(f"{indent}){comma}")
+    return "\n".join(out) + ("\n" if code.endswith("\n") else "")
+
+
 def _rounded(value):
     """Floats as short as they can be without changing them (repr round-trips exactly)."""
     if isinstance(value, float):
@@ -121,8 +274,6 @@ def _rounded(value):
 
 def _wrap(line: str, width: int = 92) -> str:
     """An equation broken after its ``·`` so that the docstring stays within 100 columns."""
-    import textwrap
-
     return "\n        ".join(
         textwrap.wrap(line, width, break_on_hyphens=False, break_long_words=False)
     )

@@ -1,32 +1,77 @@
-"""Python literals laid out the way ``ruff format`` / black would: one line if it fits,
-otherwise one element per line with a trailing comma."""
+"""Python literals as a compact table for data the formatter is told to leave alone
+(``data_literal``, between ``# fmt: off`` and ``# fmt: on``): one line where it fits,
+else one element per line with a trailing comma as ``ruff format`` would, except that flat
+elements (numbers, short rows, a dict's plain values) are filled onto lines."""
 
 from __future__ import annotations
 
 from ..frontend.escape import py_string
 
 WIDTH = 100
+IDENTITY = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 
 
-def literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> str:
-    """``value`` as source, at block indentation ``indent``, ``used`` columns already taken
-    on its first line."""
+def data_literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> str:
+    """``value`` as source at block indentation ``indent`` (``used`` columns taken on its
+    first line), compact, for a table of data that a formatter leaves as it is: lists of
+    flat elements (numbers, short rows) and dicts of flat values filled onto lines of at
+    most ``width`` columns, and the 4x4 identity written ``I4`` (a name the generated
+    module defines)."""
+    return _layout(value, indent, used, width)
+
+
+def _layout(value, indent: int, used: int, width: int) -> str:
+    if _is_identity(value):
+        return "I4"
     flat = _flat(value)
     if used + len(flat) <= width or not isinstance(value, (dict, list, tuple)) or not value:
         return flat
     pad = " " * (indent + 4)
     if isinstance(value, dict):
+        if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
+            pieces = [f"{_flat(k)}: {_flat(v)}" for k, v in value.items()]
+            return "{\n" + _fill(pieces, pad, width) + "\n" + " " * indent + "}"
         items = []
         for k, v in value.items():
             key = f"{_flat(k)}: "
-            items.append(pad + key + literal(v, indent + 4, indent + 4 + len(key) + 1, width))
+            inner = _layout(v, indent + 4, indent + 4 + len(key) + 1, width)
+            items.append(pad + key + inner)
         return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
     open_, close = ("[", "]") if isinstance(value, list) else ("(", ")")
-    items = [pad + literal(v, indent + 4, indent + 4 + 1, width) for v in value]
+    pieces = [_flat(v) for v in value]
+    fits = all(len(pad) + len(p) + 1 <= width for p in pieces)
+    if fits and not any(isinstance(v, dict) for v in value):
+        return open_ + "\n" + _fill(pieces, pad, width) + "\n" + " " * indent + close
+    items = [pad + _layout(v, indent + 4, indent + 4 + 1, width) for v in value]
     return open_ + "\n" + ",\n".join(items) + ",\n" + " " * indent + close
 
 
+def _is_identity(value) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 4
+        and all(isinstance(r, list) and len(r) == 4 for r in value)
+        and all(type(v) is float for r in value for v in r)
+        and value == IDENTITY
+    )
+
+
+def _fill(pieces: list[str], pad: str, width: int) -> str:
+    """``pieces`` joined by ``, `` onto lines indented by ``pad``, each at most ``width``."""
+    rows, line = [], ""
+    for p in pieces:
+        if line and len(pad) + len(line) + len(p) + 1 > width:
+            rows.append(pad + line.rstrip())
+            line = ""
+        line += p + ", "
+    rows.append(pad + line.rstrip())
+    return "\n".join(rows)
+
+
 def _flat(value) -> str:
+    """``value`` on one line (the identity as ``I4``)."""
+    if _is_identity(value):
+        return "I4"
     if isinstance(value, str):
         return py_string(value)
     if isinstance(value, dict):

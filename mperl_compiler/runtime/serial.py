@@ -1,6 +1,6 @@
 """Numeric inverse kinematics of serial arms at the cost of straight-line code.
 
-Inlined into generated controllers after ``analytic6r.py``.  A serial arm (no closures, no
+A serial arm (no closures, no
 closed-form legs) whose end-effector frame is moved only by joints inverse kinematics may
 steer is solved here instead of by the general block solver (``solve_least_squares``), whose
 every iteration builds batched arrays.  One iteration here is:
@@ -36,7 +36,7 @@ start (steps in the null space of the Jacobian, each polished back onto the targ
 for a redundant arm a local minimum of the distance along its self-motion, and the nearest
 of all wherever the starts fall into every nearer solution's basin -- not a guarantee: on
 random arms 0-3 of 40 answers were farther than the target's own configuration
-(``tests/test_nearest_serial.py``).  Distances are the joints' travel, the short way only
+(``tests/runtime/test_nearest_serial.py``).  Distances are the joints' travel, the short way only
 across the ends of a range of exactly one turn.
 """
 
@@ -45,6 +45,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .closed_form import solver
 
 TWO_PI = 2.0 * math.pi
 # numpy's gufunc behind ``np.linalg.solve`` (which spends ~90 % of a 6x6 solve in its
@@ -79,6 +81,7 @@ def _halton(count: int, dims: int) -> np.ndarray:
     return out
 
 
+@solver("serial")
 class SerialArm:
     """Fast numeric inverse kinematics of one serial arm (see the module docstring)."""
 
