@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from mperl_compiler import workspace  # noqa: E402
+from mperl_compiler.analysis import workspace  # noqa: E402
 from tests.robots import ROBOTS, analysis  # noqa: E402
 
 EXAMPLES = ROBOTS + ["synthesis"]

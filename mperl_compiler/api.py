@@ -129,9 +129,7 @@ def check(
         actions = pipeline.run_actions(analysis)
     except CompileError as error:
         raise _failed(error, source) from None
-    warnings = tuple(
-        render(w, source.text, source.filename) for w in getattr(analysis, "warnings", ()) or ()
-    )
+    warnings = tuple(render(w, source.text, source.filename) for w in analysis.warnings)
     return CheckResult(pipeline.summary_text(analysis), warnings, tuple(actions))
 
 

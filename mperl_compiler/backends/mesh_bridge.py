@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..diagnostics import SourceError
+from ..diagnostics import SourceError, Span
 from ..model.build import component_poses
 from ..runtime.core import pose_matrix
 
@@ -67,7 +68,8 @@ def part_specs(analysis):
 TOO_BIG_BEDS = 8
 
 
-def _check_sizes(analysis, parts, options: dict) -> None:
+def check_sizes(analysis, parts, options: dict) -> None:
+    """SourceError at the first part longer than ``TOO_BIG_BEDS`` print beds."""
     from .parts import UNPRINTED_SPAN
     from .parts import dimensions as dim
 
@@ -117,7 +119,7 @@ def preflight(analysis, options: dict) -> None:
         )
         for name in model.components
     ]
-    _check_sizes(analysis, parts, options)
+    check_sizes(analysis, parts, options)
     source_dir = str(Path(program.path).resolve().parent)
     for part in parts:
         if part.geometry:
@@ -174,32 +176,43 @@ def bought_placements(frames: dict[str, np.ndarray], bought, mm: float) -> list[
     return out
 
 
-def emit(analysis, options: dict) -> dict[str, bytes]:
+@dataclass(frozen=True)
+class MeshOutput:
+    """The mesh backend's files, where each STL and motor goes, and its warnings."""
+
+    files: dict
+    parts: list[dict]
+    bought: list[dict]
+    warnings: tuple[SourceError, ...]
+
+
+def _at_component(error: SourceError, spans: dict[str, Span]) -> SourceError:
+    """``error`` at its component's line where it has no position: the mesh backend names
+    the component first (``"Arm2.B0: part ..."``, ``"Arm2.B0: geometry file ..."``)."""
+    if error.span is None:
+        error.span = spans.get(error.message.split(":", 1)[0])
+    return error
+
+
+def emit(analysis, options: dict) -> MeshOutput:
     from .meshes import emit_meshes
+    from .parts import dimensions as dim
 
     parts, anchors = part_specs(analysis)
-    _check_sizes(analysis, parts, options)
+    check_sizes(analysis, parts, options)
+    spans = {name: c.span for name, c in analysis.program.components.items()}
     try:
         files = emit_meshes(analysis.program.module, parts, anchors, options)
     except SourceError as e:
-        if e.span is None:  # attach the component's position (custom geometry problems)
-            for part in parts:
-                if part.name in e.message:
-                    e.span = analysis.program.components[part.name].span
-                    break
-        raise
-    from .parts import dimensions as dim
-
+        raise _at_component(e, spans) from None
     frames = home_frames(analysis)  # every component frame at home, evaluated once
     mm = 1000.0 * float(options.get("scale") or dim.DEFAULT_SCALE)
-    analysis.parts = placements(frames, files.placements, mm)
-    analysis.bought = bought_placements(frames, files.bought, mm)
-    # Warnings name their component first ("Arm2.B0: part ... is bigger than the bed"): point
-    # them at the component's line.
-    for text in files.warnings:
-        name = text.split(":", 1)[0]
-        component = analysis.program.components.get(name)
-        analysis.warnings.append(
-            SourceError(text, component.span if component else None, severity="warning")
-        )
-    return files
+    warnings = tuple(
+        _at_component(SourceError(text, None, severity="warning"), spans) for text in files.warnings
+    )
+    return MeshOutput(
+        dict(files),
+        placements(frames, files.placements, mm),
+        bought_placements(frames, files.bought, mm),
+        warnings,
+    )

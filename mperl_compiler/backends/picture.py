@@ -95,7 +95,7 @@ def render(smap: dict, title: str) -> bytes:
 
 def emit(analysis) -> dict[str, bytes]:
     """``<module>_singularities.png`` when the analysis carries a singularity map."""
-    smap = getattr(analysis, "singularity_map", None)
+    smap = analysis.singularity_map
     if smap is None:
         return {}
     module = analysis.program.module

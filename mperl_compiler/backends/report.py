@@ -97,12 +97,10 @@ def report_dict(analysis) -> dict:
         out["motor_loads"] = analysis.motor_loads
     if analysis.synthesis:
         out["synthesis"] = {"values": analysis.synthesis, "note": analysis.synthesis_note}
-    parts = getattr(analysis, "parts", None)  # set by the mesh backend (build only)
-    if parts is not None:
-        out["parts"] = parts
-    smap = getattr(analysis, "singularity_map", None)
-    if smap is not None:
-        out["singularity_map"] = smap
+    if analysis.parts is not None:  # the mesh backend's placements (build only)
+        out["parts"] = analysis.parts
+    if analysis.singularity_map is not None:
+        out["singularity_map"] = analysis.singularity_map
     return out
 
 

@@ -22,10 +22,12 @@ return None (the numeric solver stays in charge), never a wrong model.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-ROT, TRANS = 0, 1
+from .controller_model import ROT, KinematicCore
+
 TOL = 1e-9  # geometric tests (unit directions; lengths relative to the arm's size)
 
 
@@ -102,23 +104,46 @@ def _pose(x: np.ndarray, z: np.ndarray, o: np.ndarray) -> np.ndarray:
     return T
 
 
-def _chain(runtime: dict):
+@dataclass(frozen=True)
+class URArmSpec:
+    """The ``ur_arm`` data of ``runtime/analytic6r.py``: the canonical UR form's
+    Denavit–Hartenberg lengths, each joint's variable, sign and offset, base and tool."""
+
+    joints: tuple[int, ...]
+    sign: tuple[float, ...]
+    theta0: tuple[float, ...]
+    lengths: tuple[float, ...]  # d1, a2, a3, d4, d5, d6
+    base: np.ndarray
+    tool: np.ndarray
+
+    def to_dict(self) -> dict:
+        out = {"joints": list(self.joints), "sign": list(self.sign), "theta0": list(self.theta0)}
+        out.update(zip(LENGTHS, self.lengths))
+        out["base"] = self.base.tolist()
+        out["tool"] = self.tool.tolist()
+        return out
+
+
+LENGTHS = ("d1", "a2", "a3", "d4", "d5", "d6")
+
+
+def _chain(core: KinematicCore):
     """The end-effector frame's constants and ops if it is a serial chain of six rotations
     of six distinct, actuated, whole-radian variables (±1 coefficients), else None."""
-    if runtime.get("closures"):
+    if core.closures:
         return None
-    variables = runtime["variables"]
-    frame = runtime["frames"][runtime["end_effector"]]
-    ops = [tuple(op) for op in frame["ops"]]
+    variables = core.variables
+    frame = core.frames[core.end_effector]
+    ops = [tuple(op) for op in frame.ops]
     if len(variables) != 6 or len(ops) != 6:
         return None
-    if any(v["role"] != "actuated" or v.get("unit", "rad") != "rad" for v in variables):
+    if any(v.role != "actuated" or v.unit != "rad" for v in variables):
         return None
     if any(int(op[0]) != ROT or abs(abs(float(op[3])) - 1.0) > 1e-15 for op in ops):
         return None
     if sorted(int(op[2]) for op in ops) != list(range(6)):
         return None
-    consts = [np.asarray(c, dtype=float) for c in frame["consts"]]
+    consts = list(frame.consts)
     for M in consts:
         R = M[:3, :3]
         if M.shape != (4, 4) or not np.allclose(R @ R.T, np.eye(3), atol=1e-12):
@@ -128,10 +153,10 @@ def _chain(runtime: dict):
     return consts, ops
 
 
-def ur_arm(runtime: dict) -> dict | None:
+def ur_arm(core: KinematicCore) -> URArmSpec | None:
     """The ``ur_arm`` data for ``runtime/analytic6r.py``, or None if the robot is not a
     UR-type 6R arm (see the module doc for the criteria)."""
-    chain = _chain(runtime)
+    chain = _chain(core)
     if chain is None:
         return None
     consts, ops = chain
@@ -205,6 +230,11 @@ def ur_arm(runtime: dict) -> dict | None:
     for q in [np.zeros(6), *rng.uniform(-math.pi, math.pi, (16, 6))]:
         if np.max(np.abs(ur_forward(data, q) - _frame_product(consts, ops, q))) > tol:
             return None
-    data["base"] = np.round(data["base"], 15).tolist()
-    data["tool"] = np.round(data["tool"], 15).tolist()
-    return data
+    return URArmSpec(
+        tuple(data["joints"]),
+        tuple(data["sign"]),
+        tuple(data["theta0"]),
+        tuple(data[k] for k in LENGTHS),
+        np.round(data["base"], 15),
+        np.round(data["tool"], 15),
+    )

@@ -20,6 +20,15 @@ from ..graph.ir import all_in_edges_ordered, induced, is_anchor
 from ..graph.passes import Meeting, meetings
 from ..ir import Component, Op, Param, Program
 from ..runtime.core import pose_matrix
+from .controller_model import (
+    ROT,
+    TRANS,
+    KinematicCore,
+    MotionOp,
+    RuntimeClosure,
+    RuntimeFrame,
+    Variable,
+)
 
 
 @dataclass
@@ -50,7 +59,6 @@ class KinematicModel:
     closures: list[ClosureDef]
     end_effector: int  # frame index
     end_effector_component: str
-    plan: list[dict] = field(default_factory=list)
     components: list[str] = field(default_factory=list)  # those in the robot, source order
     # Every component's input frame along its primary path (for parts and the assembly).
     inputs: dict[str, FrameDef] = field(default_factory=dict)
@@ -231,7 +239,9 @@ def _op_matrix(op: Op, value: float) -> np.ndarray:
     return M
 
 
-def runtime_frames(model: KinematicModel, statics: dict[str, float], frames=None) -> list[dict]:
+def runtime_frames(
+    model: KinematicModel, statics: dict[str, float], frames=None
+) -> list[RuntimeFrame]:
     """Frames in the runtime's form: constants folded, one op per variable motion."""
     index = {p.name: i for i, p in enumerate(model.variables)}
     out = []
@@ -244,42 +254,29 @@ def runtime_frames(model: KinematicModel, statics: dict[str, float], frames=None
                 if value != 0.0:
                     consts[-1] = consts[-1] @ _op_matrix(op, value)
             else:
-                ops.append(
-                    [0 if op.kind == "rot" else 1, op.axis, index[op.param], op.coeff, op.const]
-                )
+                kind = ROT if op.kind == "rot" else TRANS
+                ops.append(MotionOp(kind, op.axis, index[op.param], op.coeff, op.const))
                 consts.append(np.eye(4))
-        out.append(
-            {
-                "name": frame.name,
-                "consts": [np.round(c, 15).tolist() for c in consts],
-                "ops": ops,
-            }
-        )
+        rounded = tuple(np.round(c, 15) for c in consts)
+        out.append(RuntimeFrame(frame.name, rounded, tuple(ops)))
     return out
 
 
-def runtime_model(model: KinematicModel, statics: dict[str, float], **extra) -> dict:
-    """The plain-data ``MODEL`` a controller (and the compiler's analysis) runs on."""
+def kinematic_core(
+    model: KinematicModel, statics: dict[str, float], plan: list[dict] | tuple = ()
+) -> KinematicCore:
+    """The kinematic part of the controller's model (``controller_model.KinematicCore``)."""
     index = {p.name: i for i, p in enumerate(model.variables)}
-    return {
-        "variables": [
-            {"name": p.name, "role": p.role, "lo": p.lo, "hi": p.hi, "unit": p.unit}
-            for p in model.variables
-        ],
-        "frames": runtime_frames(model, statics),
-        "closures": [
-            {"kind": c.kind, "a": c.a, "b": c.b, "axis": c.axis, "vertex": c.vertex}
-            for c in model.closures
-        ],
-        "end_effector": model.end_effector,
-        "balls": [
-            [index[n] for n in trio] for trio in model.balls if all(n in index for n in trio)
-        ],
-        "plan": model.plan,
-        "task_rows": extra.pop("task_rows", [0, 1, 2, 3, 4, 5]),
-        "idle": extra.pop("idle", 0),
-        **extra,
-    }
+    return KinematicCore(
+        variables=tuple(Variable(p.name, p.role, p.lo, p.hi, p.unit) for p in model.variables),
+        frames=tuple(runtime_frames(model, statics)),
+        closures=tuple(RuntimeClosure(c.kind, c.a, c.b, c.axis, c.vertex) for c in model.closures),
+        end_effector=model.end_effector,
+        balls=tuple(
+            tuple(index[n] for n in trio) for trio in model.balls if all(n in index for n in trio)
+        ),
+        plan=tuple(plan),
+    )
 
 
 def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndarray):
@@ -308,7 +305,3 @@ def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndar
         T_in = poses[d.path[-1]][1] if d.path else np.array(d.base, dtype=float)
         poses[v] = (T_in, motions(v, T_in))
     return {v: poses[v] for v in model.inputs}
-
-
-def _component_ops(model: KinematicModel, v: str) -> list[Op]:
-    return model.component_ops[v]

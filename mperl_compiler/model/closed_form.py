@@ -1,4 +1,4 @@
-"""Recognise robots whose inverse kinematics has a closed form, from the runtime frames.
+"""Recognise robots whose inverse kinematics has a closed form, on the kinematic core.
 
 Two kinds of leg are recognised: *distance legs* (a slide between two multi-axis joints) and
 *crank legs* (a motorised crank carrying a rod of fixed length to the platform; see
@@ -14,16 +14,123 @@ a Stewart platform, a cable robot, or any U-P-S / S-P-S hexapod of the user's fi
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-ROT, TRANS = 0, 1
+from .controller_model import ROT, TRANS, KinematicCore, RuntimeFrame
 
 
-def _slide_chain(frame: dict):
+def _rounded(M) -> np.ndarray:
+    return np.round(np.asarray(M, dtype=float), 15)
+
+
+# --------------------------------------------------------------------------- typed specs
+@dataclass(frozen=True)
+class DistanceLeg:
+    """``M0 · base rotations · T(length) · end rotations``, the platform at ``·G``."""
+
+    M0: np.ndarray
+    G: np.ndarray
+    base: tuple[int, ...]
+    length: int
+    end: tuple[int, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "M0": self.M0.tolist(),
+            "G": self.G.tolist(),
+            "base": list(self.base),
+            "length": self.length,
+            "end": list(self.end),
+        }
+
+
+@dataclass(frozen=True)
+class DistanceLegs:
+    """The ``legs`` data of ``runtime/legs.py`` (``DistanceLegs``)."""
+
+    legs: tuple[DistanceLeg, ...]
+    actuated_rows: tuple[int, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "legs": [leg.to_dict() for leg in self.legs],
+            "actuated_rows": list(self.actuated_rows),
+        }
+
+
+@dataclass(frozen=True)
+class PointLeg:
+    M0: np.ndarray
+    base: tuple[int, ...]
+    length: int
+
+    def to_dict(self) -> dict:
+        return {"M0": self.M0.tolist(), "base": list(self.base), "length": self.length}
+
+
+@dataclass(frozen=True)
+class PointLegs:
+    """The ``points`` data of ``runtime/legs.py`` (``PointLegs``)."""
+
+    legs: tuple[PointLeg, ...]
+
+    def to_dict(self) -> dict:
+        return {"legs": [leg.to_dict() for leg in self.legs]}
+
+
+@dataclass(frozen=True)
+class CrankLeg:
+    M0: np.ndarray
+    axis: int
+    crank: int
+    c1: np.ndarray
+    rod: float
+    point: np.ndarray
+    C1: np.ndarray
+    rod_vector: np.ndarray
+    Rk: np.ndarray
+    G: np.ndarray
+    # Whether this leg's whole frame is known from the platform pose (a pose closure, or
+    # the end effector of a pose task), not only its rod's end.
+    oriented: bool
+    shape: dict | None
+
+    def to_dict(self) -> dict:
+        return {
+            "M0": self.M0.tolist(),
+            "axis": self.axis,
+            "crank": self.crank,
+            "c1": self.c1.tolist(),
+            "rod": self.rod,
+            "point": self.point.tolist(),
+            "C1": self.C1.tolist(),
+            "rod_vector": self.rod_vector.tolist(),
+            "Rk": self.Rk.tolist(),
+            "G": self.G.tolist(),
+            "oriented": self.oriented,
+            "shape": self.shape,
+        }
+
+
+@dataclass(frozen=True)
+class CrankLegs:
+    """The ``cranks`` data of ``runtime/legs.py`` (``CrankLegs``)."""
+
+    legs: tuple[CrankLeg, ...]
+    point_task: bool
+
+    def to_dict(self) -> dict:
+        return {"legs": [leg.to_dict() for leg in self.legs], "point_task": self.point_task}
+
+
+# --------------------------------------------------------------------------- distance legs
+def _slide_chain(frame: RuntimeFrame):
     """``(ops, consts, kinds, s)`` of a frame that is joint motions with nothing between
     them, one of them a slide along x (index ``s``), all with unit scale and no offset; None
     otherwise."""
-    ops, consts = frame["ops"], [np.asarray(c, dtype=float) for c in frame["consts"]]
+    ops, consts = list(frame.ops), list(frame.consts)
     if not ops or any(not np.allclose(c, np.eye(4), atol=1e-12) for c in consts[1:-1]):
         return None
     kinds = [(op[0], op[1]) for op in ops]
@@ -33,7 +140,7 @@ def _slide_chain(frame: dict):
     return ops, consts, kinds, slides[0]
 
 
-def _leg(frame: dict) -> dict | None:
+def _leg(frame: RuntimeFrame) -> dict | None:
     chain = _slide_chain(frame)
     if chain is None:
         return None
@@ -55,61 +162,41 @@ def _leg(frame: dict) -> dict | None:
     }
 
 
-def distance_legs(runtime: dict) -> dict | None:
+def distance_legs(core: KinematicCore) -> DistanceLegs | None:
     """The ``legs`` data for ``runtime/legs.py``, or None if the robot does not qualify."""
-    frames = runtime["frames"]
-    ee_frame = frames[runtime["end_effector"]]
+    frames = core.frames
+    ee_frame = frames[core.end_effector]
     ee = _leg(ee_frame)
     if ee is None:
         return None
-    legs = [
-        {
-            "M0": ee["M0"],
-            "G": np.linalg.inv(ee["Mk"]),
-            "base": ee["base"],
-            "length": ee["length"],
-            "end": ee["end"],
-        }
-    ]
-    for closure in runtime["closures"]:
-        if closure["kind"] != "pose":
+    legs = [DistanceLeg(ee["M0"], np.linalg.inv(ee["Mk"]), ee["base"], ee["length"], ee["end"])]
+    for closure in core.closures:
+        if closure.kind != "pose":
             return None
-        other = _leg(frames[closure["b"]])
-        C = _platform_offset(ee_frame, frames[closure["a"]], pose=True)  # frame a = EE · C
+        other = _leg(frames[closure.b])
+        C = _platform_offset(ee_frame, frames[closure.a], pose=True)  # frame a = EE · C
         if other is None or C is None:
             return None
-        legs.append(
-            {
-                "M0": other["M0"],
-                "G": C @ np.linalg.inv(other["Mk"]),
-                "base": other["base"],
-                "length": other["length"],
-                "end": other["end"],
-            }
-        )
-    used = [v for leg in legs for v in (*leg["base"], leg["length"], *leg["end"])]
+        G = C @ np.linalg.inv(other["Mk"])
+        legs.append(DistanceLeg(other["M0"], G, other["base"], other["length"], other["end"]))
+    used = [v for leg in legs for v in (*leg.base, leg.length, *leg.end)]
     if len(used) != len(set(used)):
         return None
-    if any(runtime["variables"][leg["length"]]["lo"] < 0 for leg in legs):
+    if any(core.variables[leg.length].lo < 0 for leg in legs):
         return None  # a slide reaching backwards: its length is not the distance
-    roles = [v["role"] for v in runtime["variables"]]
-    actuated = [i for i, r in enumerate(roles) if r == "actuated"]
-    lengths = [leg["length"] for leg in legs]
+    actuated = [i for i, r in enumerate(core.roles) if r == "actuated"]
+    lengths = [leg.length for leg in legs]
     if sorted(actuated) != sorted(lengths):
         return None  # the slides must be exactly the actuators
-    return {
-        "legs": [
-            {
-                "M0": np.round(leg["M0"], 15).tolist(),
-                "G": np.round(leg["G"], 15).tolist(),
-                "base": leg["base"],
-                "length": leg["length"],
-                "end": leg["end"],
-            }
+    return DistanceLegs(
+        tuple(
+            DistanceLeg(
+                _rounded(leg.M0), _rounded(leg.G), tuple(leg.base), leg.length, tuple(leg.end)
+            )
             for leg in legs
-        ],
-        "actuated_rows": [lengths.index(i) for i in actuated],
-    }
+        ),
+        tuple(lengths.index(i) for i in actuated),
+    )
 
 
 # --------------------------------------------------------------------------- point legs
@@ -121,7 +208,7 @@ def distance_legs(runtime: dict) -> dict | None:
 # distances from the base points, and the turns at the point are left as they are.
 
 
-def _point_leg(frame: dict) -> dict | None:
+def _point_leg(frame: RuntimeFrame) -> dict | None:
     chain = _slide_chain(frame)
     if chain is None:
         return None
@@ -135,12 +222,12 @@ def _point_leg(frame: dict) -> dict | None:
     return {"M0": consts[0], "base": [int(op[2]) for op in ops[:s]], "length": int(ops[s][2])}
 
 
-def point_legs(runtime: dict) -> dict | None:
+def point_legs(core: KinematicCore) -> PointLegs | None:
     """The ``points`` data for ``runtime/legs.py`` (``PointLegs``), or None if the robot
     is not a point held by point legs (every closure ties two of their ends together, all
     of them one point with the end effector's, and the slides are exactly the actuators)."""
-    frames = runtime["frames"]
-    ee = _point_leg(frames[runtime["end_effector"]])
+    frames = core.frames
+    ee = _point_leg(frames[core.end_effector])
     if ee is None:
         return None
     legs = {ee["length"]: ee}
@@ -151,10 +238,10 @@ def point_legs(runtime: dict) -> dict | None:
             k = joined[k]
         return k
 
-    for closure in runtime["closures"]:
-        if closure["kind"] != "position":
+    for closure in core.closures:
+        if closure.kind != "position":
             return None
-        ends = [_point_leg(frames[closure[side]]) for side in ("a", "b")]
+        ends = [_point_leg(frames[closure.a]), _point_leg(frames[closure.b])]
         if None in ends:
             return None
         for leg in ends:
@@ -165,19 +252,18 @@ def point_legs(runtime: dict) -> dict | None:
         joined[group(ends[0]["length"])] = group(ends[1]["length"])
     if len({group(k) for k in legs}) != 1:
         return None
-    if any(runtime["variables"][k]["lo"] < 0 for k in legs):
+    if any(core.variables[k].lo < 0 for k in legs):
         return None  # a slide reaching backwards: its length is not the distance
     used = [v for leg in legs.values() for v in (*leg["base"], leg["length"])]
-    roles = [v["role"] for v in runtime["variables"]]
+    roles = core.roles
     actuated = sorted(i for i, r in enumerate(roles) if r == "actuated")
     if len(used) != len(set(used)) or actuated != sorted(legs):
         return None
-    return {
-        "legs": [
-            {"M0": np.round(leg["M0"], 15).tolist(), "base": leg["base"], "length": k}
-            for k, leg in sorted(legs.items())
-        ]
-    }
+    return PointLegs(
+        tuple(
+            PointLeg(_rounded(leg["M0"]), tuple(leg["base"]), k) for k, leg in sorted(legs.items())
+        )
+    )
 
 
 # --------------------------------------------------------------------------- crank legs
@@ -194,8 +280,8 @@ def _translated(C: np.ndarray) -> bool:
     return bool(np.linalg.norm(C[:3, 3]) > 1e-12)
 
 
-def _crank(frame: dict, roles: list[str]) -> dict | None:
-    ops, consts = frame["ops"], [np.asarray(c, dtype=float) for c in frame["consts"]]
+def _crank(frame: RuntimeFrame, roles: list[str]) -> dict | None:
+    ops, consts = list(frame.ops), list(frame.consts)
     if len(ops) < 2 or any(op[0] != ROT for op in ops):
         return None
     first = ops[0]
@@ -233,13 +319,12 @@ def _crank(frame: dict, roles: list[str]) -> dict | None:
     }
 
 
-def _platform_offset(ee: dict, a: dict, pose: bool) -> np.ndarray | None:
+def _platform_offset(ee: RuntimeFrame, a: RuntimeFrame, pose: bool) -> np.ndarray | None:
     """``C`` with frame ``a = EE · C`` (a pose closure), or, where only positions must meet,
     with ``a``'s origin at ``EE · C · 0`` -- one frame a prefix of the other, the rest turning
     about the common origin (a five-bar's tip joint).  None if ``a`` is not on the platform."""
-    ops_e, ops_a = ee["ops"], a["ops"]
-    ce = [np.asarray(c, dtype=float) for c in ee["consts"]]
-    ca = [np.asarray(c, dtype=float) for c in a["consts"]]
+    ops_e, ops_a = ee.ops, a.ops
+    ce, ca = list(ee.consts), list(a.consts)
     if ops_a == ops_e:
         if all(np.allclose(x, y, atol=1e-12) for x, y in zip(ca[:-1], ce[:-1])):
             return np.linalg.inv(ce[-1]) @ ca[-1]
@@ -295,54 +380,51 @@ def _joint_shape(ops: list, consts: list[np.ndarray]) -> dict | None:
     return None
 
 
-def crank_legs(runtime: dict) -> dict | None:
+def crank_legs(core: KinematicCore) -> CrankLegs | None:
     """The ``cranks`` data for ``runtime/legs.py``, or None if the robot does not qualify:
     the end effector's chain and every leg closing on it are crank legs, the closures'
     platform side is the end-effector frame times a constant, and the cranks are exactly the
     actuators."""
-    frames, roles = runtime["frames"], [v["role"] for v in runtime["variables"]]
-    if not runtime["closures"]:
+    frames, roles = core.frames, core.roles
+    if not core.closures:
         return None  # a serial arm: its passive joints are not driven by anything
-    ee_frame = frames[runtime["end_effector"]]
+    ee_frame = frames[core.end_effector]
     ee = _crank(ee_frame, roles)
     if ee is None:
         return None
     # The end effector's own rod ends at its frame origin: a point target is enough.
     point_task = bool(np.linalg.norm(ee["q"]) < 1e-12)
     legs = [dict(ee, G=np.eye(4), oriented=not point_task)]
-    for closure in runtime["closures"]:
-        a, other = frames[closure["a"]], _crank(frames[closure["b"]], roles)
+    for closure in core.closures:
+        a, other = frames[closure.a], _crank(frames[closure.b], roles)
         if other is None:
             return None
-        C = _platform_offset(ee_frame, a, closure["kind"] == "pose")
+        C = _platform_offset(ee_frame, a, closure.kind == "pose")
         if C is None:
             return None
-        if closure["kind"] != "pose" and np.linalg.norm(other["q"]) > 1e-12:
+        if closure.kind != "pose" and np.linalg.norm(other["q"]) > 1e-12:
             return None  # only a position is shared: the rod must end at the frame origin
-        legs.append(dict(other, G=C, oriented=closure["kind"] == "pose"))
+        legs.append(dict(other, G=C, oriented=closure.kind == "pose"))
     used = [v for leg in legs for v in (leg["crank"], *leg["passive"])]
     actuated = [i for i, r in enumerate(roles) if r == "actuated"]
     if len(used) != len(set(used)) or sorted(actuated) != sorted(leg["crank"] for leg in legs):
         return None
-    return {
-        "legs": [
-            {
-                "M0": np.round(leg["M0"], 15).tolist(),
-                "axis": leg["axis"],
-                "crank": leg["crank"],
-                "c1": np.round(leg["c1"], 15).tolist(),
-                "rod": leg["rod"],
-                "point": np.round(leg["G"][:3, :3] @ leg["q"] + leg["G"][:3, 3], 15).tolist(),
-                "C1": np.round(leg["C1"], 15).tolist(),
-                "rod_vector": np.round(leg["rod_vector"], 15).tolist(),
-                "Rk": np.round(leg["Mk"][:3, :3], 15).tolist(),
-                "G": np.round(leg["G"], 15).tolist(),
-                # Whether this leg's whole frame is known from the platform pose (a pose
-                # closure, or the end effector of a pose task), not only its rod's end.
-                "oriented": leg["oriented"],
-                "shape": leg["shape"],
-            }
-            for leg in legs
-        ],
-        "point_task": point_task,
-    }
+    return CrankLegs(tuple(_crank_spec(leg) for leg in legs), point_task)
+
+
+def _crank_spec(leg: dict) -> CrankLeg:
+    G = leg["G"]
+    return CrankLeg(
+        M0=_rounded(leg["M0"]),
+        axis=leg["axis"],
+        crank=leg["crank"],
+        c1=_rounded(leg["c1"]),
+        rod=leg["rod"],
+        point=_rounded(G[:3, :3] @ leg["q"] + G[:3, 3]),
+        C1=_rounded(leg["C1"]),
+        rod_vector=_rounded(leg["rod_vector"]),
+        Rk=_rounded(leg["Mk"][:3, :3]),
+        G=_rounded(G),
+        oriented=leg["oriented"],
+        shape=leg["shape"],
+    )

@@ -15,9 +15,12 @@ separately.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .build import FrameDef, KinematicModel, runtime_frames
+from .controller_model import RuntimeFrame
 
 
 def stage_names(model: KinematicModel, component: str) -> list[tuple[str, int]]:
@@ -37,7 +40,7 @@ def stage_names(model: KinematicModel, component: str) -> list[tuple[str, int]]:
     return out
 
 
-def component_frames(model: KinematicModel, statics: dict[str, float]) -> list[dict]:
+def component_frames(model: KinematicModel, statics: dict[str, float]) -> list[RuntimeFrame]:
     """Every component's stages, named as in the module docstring, parents first: each a
     runtime frame (``runtime_frames`` form) *relative to* its ``"parent"`` (an index into
     this list; -1: the world), so that a long chain costs one product per frame, not one per
@@ -56,7 +59,5 @@ def component_frames(model: KinematicModel, statics: dict[str, float]) -> list[d
             parents.append(parent)
             index[name] = parent = len(defs) - 1
             base, done = np.eye(4), count
-    out = runtime_frames(model, statics, defs)
-    for data, parent in zip(out, parents):
-        data["parent"] = parent
-    return out
+    frames = runtime_frames(model, statics, defs)
+    return [dataclasses.replace(f, parent=parent) for f, parent in zip(frames, parents)]

@@ -57,7 +57,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .runtime.core import Kinematics, rotvec
+from ..model.controller_model import WorkspaceData
+from ..runtime.core import Kinematics, rotvec
 
 GRID_RADIUS = 5
 THRESHOLD_FRACTION = 0.1
@@ -349,33 +350,52 @@ def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver
     is in home's assembly mode (it may have crossed a singular curve); and, where a point
     was reached by neither, a batched multi-start (the controller's restarts reach branches
     the continuation from home does not: an elbow flipped at a joint limit)."""
-    legs = kin.legs
     pose_task = solver.orientation is not None
-    settled = np.zeros(len(targets), bool)
     if kin.ur_arm is not None:  # a closed-form arm: its solution nearest home, as ``inverse``
-        for i in np.flatnonzero(ok):
-            x = kin.ur_arm.solve(targets[i], home)
-            if x is not None:
-                X[i] = x
-    if getattr(legs, "batched", False) and (legs.posed or not pose_task):
-        Xl, okl = kin.solve_targets(home, targets, rng, one_by_one=False)
-        X[okl] = Xl[okl]
-        if legs.exact and (pose_task or not legs.posed):  # the legs' answer is the whole one
-            ok[:], settled[:] = okl, True
-        else:
-            ok[okl], settled = True, okl
+        _closed_form_arm(kin, home, targets, X, ok)
+    settled = _closed_form_legs(kin, home, targets, X, ok, pose_task, rng)
     closed = bool(kin.closures) and kin.passive.size > 0
     if closed:
-        for i in np.flatnonzero(ok & ~settled):
-            x, err, found = kin.solve_target(home, targets[i], rng, restarts=0)
-            if found:  # the controller's own solution (its working mode: ``alternatives``)
-                X[i] = x
-            else:
-                ok[i] = err > 0.0 and kin._same_assembly(home, X[i], rng)  # 0: other mode
-                settled[i] = err == 0.0
+        _in_home_mode(kin, home, targets, X, ok, settled, rng)
     left = np.flatnonzero(~ok & ~settled)
-    if left.size == 0:
-        return
+    if left.size:
+        _restarts(kin, home, targets, X, ok, solver, rng, left, closed)
+
+
+def _closed_form_arm(kin: Kinematics, home, targets, X, ok) -> None:
+    for i in np.flatnonzero(ok):
+        x = kin.ur_arm.solve(targets[i], home)
+        if x is not None:
+            X[i] = x
+
+
+def _closed_form_legs(kin: Kinematics, home, targets, X, ok, pose_task: bool, rng) -> np.ndarray:
+    """Closed-form legs' answers (in place); the points whose verdict they settle."""
+    legs = kin.legs
+    settled = np.zeros(len(targets), bool)
+    if not (getattr(legs, "batched", False) and (legs.posed or not pose_task)):
+        return settled
+    Xl, okl = kin.solve_targets(home, targets, rng, one_by_one=False)
+    X[okl] = Xl[okl]
+    if legs.exact and (pose_task or not legs.posed):  # the legs' answer is the whole one
+        ok[:] = okl
+        return np.ones(len(targets), bool)
+    ok[okl] = True
+    return okl
+
+
+def _in_home_mode(kin: Kinematics, home, targets, X, ok, settled, rng) -> None:
+    for i in np.flatnonzero(ok & ~settled):
+        x, err, found = kin.solve_target(home, targets[i], rng, restarts=0)
+        if found:  # the controller's own solution (its working mode: ``alternatives``)
+            X[i] = x
+        else:
+            ok[i] = err > 0.0 and kin._same_assembly(home, X[i], rng)  # 0: other mode
+            settled[i] = err == 0.0
+
+
+def _restarts(kin: Kinematics, home, targets, X, ok, solver, rng, left, closed: bool) -> None:
+    pose_task = solver.orientation is not None
     starts = np.array([kin._random(rng, home) for _ in range(RESTARTS) for _ in left])
     points = (targets[:, :3, 3] if pose_task else targets)[np.tile(left, RESTARTS)]
     Xs, _, found = solver.solve(starts, points, max_iter=WAVE_ITERATIONS)
@@ -415,7 +435,7 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
     """The workspace grid of ``analysis`` solved and measured (see the module docstring):
     ``{"points", "msv", "threshold", "cells", "refined"}`` plus the grid's geometry.  A list
     given as ``configurations`` receives each point's configuration (None where unreached)."""
-    kin = Kinematics(analysis.runtime)
+    kin = analysis.kinematics()
     home = np.asarray(analysis.home, dtype=float)
     pose_task = analysis.mobility.task == "pose"
     orientation = kin.pose(home)[:3, :3] if pose_task else None
@@ -474,20 +494,22 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
     }
 
 
-def attach(analysis, levels: int = 1) -> dict:
-    """Compute the map and store it where the backends look: ``analysis.singularity_map``
-    (the report) and, compactly, ``analysis.runtime`` (the controller's ``MODEL``, so that
-    ``Robot.trajectory`` can look up singular regions)."""
+@dataclass(frozen=True)
+class WorkspaceMap:
+    """The map (the report's ``singularity_map``), each point's configuration (None where
+    unreached) and what the controller keeps of it."""
+
+    map: dict
+    configurations: list
+    data: WorkspaceData
+
+
+def map_workspace(analysis, levels: int = 1) -> WorkspaceMap:
+    """The map of ``analysis``, with the threshold and a compact copy for the controller's
+    ``MODEL`` (so that ``Robot.trajectory`` can look up singular regions)."""
     configurations: list = []
     smap = singularity_map(analysis, levels, configurations)
-    analysis.singularity_map = smap
-    if analysis.cables is not None:
-        analysis.cable_workspace = cable_workspace(analysis, configurations)
-    from .statics import workspace_loads
-
-    workspace_loads(analysis, smap["points"], configurations)
-    analysis.runtime["singularity_threshold"] = smap["threshold"]
-    analysis.runtime["singularity_map"] = {
+    compact = {
         "points": [[round(v, 6) for v in p] for p in smap["points"]],
         "msv": [None if s is None else float(f"{s:.4g}") for s in smap["msv"]],
         # The grid's geometry, so a path point can be measured in cells (the spacing differs
@@ -496,27 +518,4 @@ def attach(analysis, levels: int = 1) -> dict:
         "axes": smap["axes"],
         "spacing": smap["spacing"],
     }
-    return smap
-
-
-# Cable statics are two linear programs a point: a sample of the reached map points.
-CABLE_SAMPLE = 100
-
-
-def cable_workspace(analysis, configurations: list) -> dict:
-    """The share of the map's reached points (an even sample of at most ``CABLE_SAMPLE``)
-    where the cables hold the end effector's weight, and where they are force closed (None
-    where no point was reached)."""
-    from .cables import statics_at
-
-    reached = [x for x in configurations if x is not None]
-    if len(reached) > CABLE_SAMPLE:
-        reached = [reached[i] for i in np.linspace(0, len(reached) - 1, CABLE_SAMPLE, dtype=int)]
-    kin = Kinematics(analysis.runtime)
-    found = [statics_at(kin, x, analysis.cables.cables) for x in reached]
-    n = len(found)
-    return {
-        "points": n,
-        "holds_weight": sum(s.holds_weight for s in found) / n if n else None,
-        "force_closure": sum(s.force_closure for s in found) / n if n else None,
-    }
+    return WorkspaceMap(smap, configurations, WorkspaceData(smap["threshold"], compact))

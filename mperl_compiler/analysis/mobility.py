@@ -17,16 +17,19 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from .graph.ir import induced, is_anchor
-from .graph.passes import meetings
-from .ir import Op
-from .model.build import KinematicModel, _op_matrix
-from .runtime.core import Kinematics
+from ..diagnostics import SourceError
+from ..graph.ir import induced, is_anchor
+from ..graph.passes import meetings
+from ..ir import Program
+from ..model.build import KinematicModel
+from ..model.controller_model import ROT, KinematicCore, motion_matrix
+from ..runtime.core import Kinematics
+from .home import assembled_near
 
 AGREEMENT_FREEDOMS = {"pose": 0, "position": 3, "position+axis": 1}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Mobility:
     gk: int  # Grübler–Kutzbach count
     planar: bool
@@ -88,15 +91,15 @@ def _describe(v: np.ndarray) -> str:
     return " with ".join(parts)
 
 
-def _planar(kin: Kinematics, x: np.ndarray) -> bool:
+def _planar(core: KinematicCore, x: np.ndarray) -> bool:
     """All joint axes parallel and all slides perpendicular to them (at home)."""
     axes, slides = [], []
-    for frame in kin.frames:
+    for frame in core.frames:
         # Walk the frame op by op: the world axis of each op.
         M = frame.consts[0].copy()
         for k, (kind, axis, var, coeff, offset) in enumerate(frame.ops):
-            (axes if kind == 0 else slides).append(M[:3, axis].copy())
-            M = M @ _op_matrix(Op("rot" if kind == 0 else "trans", axis), coeff * x[var] + offset)
+            (axes if kind == ROT else slides).append(M[:3, axis].copy())
+            M = M @ motion_matrix(kind, axis, coeff * x[var] + offset)
             M = M @ frame.consts[k + 1]
     if not axes:
         return False
@@ -134,6 +137,7 @@ def analyse_mobility(
     model: KinematicModel,
     g: nx.MultiDiGraph,
     kin: Kinematics,
+    core: KinematicCore,
     x: np.ndarray,
     counts: dict | None = None,
 ) -> Mobility:
@@ -182,7 +186,7 @@ def analyse_mobility(
         msv_idle = _null(np.vstack([Gp, Et[:, P]]), P.size).shape[1]
     else:
         msv_idle = 0
-    planar = _planar(kin, x)
+    planar = _planar(core, x)
     counts = {} if counts is None else counts
     if planar not in counts:
         counts[planar] = grubler_kutzbach(model, g, planar)
@@ -200,4 +204,51 @@ def analyse_mobility(
         task=task,
         free_motions=free_motions,
         msv_idle=msv_idle,
+    )
+
+
+def generic_mobility(
+    model: KinematicModel, g, kin: Kinematics, home: np.ndarray, core: KinematicCore
+) -> Mobility:
+    """Mobility at a generic configuration: home may sit on a singularity (a UR5 at zero
+    has its wrist axes aligned), which would under-count freedoms; a few assembled
+    configurations near it are measured too and the most mobile one is kept."""
+    counts: dict = {}  # the Grübler–Kutzbach count, once
+
+    def rank(m: Mobility) -> tuple:
+        return (m.dof, m.independent_actuators, -len(m.free_motions))
+
+    # Singular configurations are rare (measure zero): a large robot is measured at one
+    # more, a small one at three (each measure is linear in the robot's size, but not cheap).
+    count = 3 if kin.lo.size <= 100 else 1
+    candidates = assembled_near(kin, home, count=count, spread=0.05, seed=1)
+    candidates.append(home)  # last: among equals, a generic configuration wins
+    results = [analyse_mobility(model, g, kin, core, x, counts) for x in candidates]
+    return max(results, key=rank)
+
+
+def check_mobility(program: Program, m: Mobility, options: dict) -> SourceError | None:
+    """An error for a mechanism that cannot move, or whose motors leave it free to move (a
+    warning instead, returned, with ``allow_underactuated``)."""
+    if m.dof == 0:
+        raise SourceError(
+            "the mechanism cannot move: with these joints and closures it has no degree of"
+            " freedom at its home configuration",
+            program.end_effector_span,
+        )
+    if not m.underactuated:
+        return None
+    controlled = m.dof - len(m.free_motions)
+    message = (
+        f"the end effector has {m.dof} degree{'s' if m.dof != 1 else ''} of freedom but the"
+        f" {m.actuators} actuator{'s' if m.actuators != 1 else ''} control only {controlled}"
+        f" of them: with every motor locked it can still move ({'; '.join(m.free_motions)});"
+        " mark more joints 'actuated'"
+    )
+    if options.get("allow_underactuated"):
+        return SourceError(message, program.end_effector_span, severity="warning")
+    raise SourceError(
+        message,
+        program.end_effector_span,
+        notes=("pass --allow-underactuated to compile it anyway",),
     )

@@ -1,22 +1,23 @@
 """Motor loads at compile time: part masses from the meshes, the drives from the hardware
 table, and the loads at home (``mperlc check``) and over the workspace map (the build).
 
-``attach(analysis, options)`` puts ``MODEL["loads"]`` into the controller's data (the
-frames the parts move with, their masses and centres of mass, gravity, payload, the drives)
-and the loads at home into ``analysis.motor_loads``; a motor that cannot hold the robot at
-home is a warning at its component.  ``workspace_loads`` adds the figures at every reachable
-point of the map.  The mechanics are ``runtime/statics.py`` (shared with the controller's
-``motor_loads``).
+``loads_at_home(analysis, options)`` gives ``MODEL["loads"]`` for the controller's data (the
+frames the parts move with, their masses and centres of mass, gravity, payload, the drives),
+the loads at home for the report, and a warning per motor that cannot hold the robot at
+home.  ``workspace_loads`` gives the figures at every reachable point of the map.  The
+mechanics are ``runtime/statics.py`` (shared with the controller's ``motor_loads``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from .diagnostics import SourceError
-from .model.build import FrameDef, runtime_frames
-from .runtime import hardware
-from .runtime.statics import MotorLoads
+from ..diagnostics import SourceError
+from ..model.build import FrameDef, runtime_frames
+from ..runtime import hardware
+from ..runtime.statics import MotorLoads
 
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 
@@ -47,13 +48,13 @@ def _frames_and_masses(analysis, options: dict):
     """The component frames (runtime form) and ``[frame, x, y, z, kg]`` rows: every printed
     body at its centre of mass in the frame it moves with, the bought parts of a component
     at its first body's centre (its housing or bar)."""
-    from .backends.mesh_bridge import _check_sizes, part_specs
-    from .backends.parts import PartContext
-    from .backends.parts import dimensions as dim
+    from ..backends.mesh_bridge import check_sizes, part_specs
+    from ..backends.parts import PartContext
+    from ..backends.parts import dimensions as dim
 
     model = analysis.model
     parts, _ = part_specs(analysis)
-    _check_sizes(analysis, parts, options)  # before modelling a part a mistake made huge
+    check_sizes(analysis, parts, options)  # before modelling a part a mistake made huge
     scale = float(options.get("scale") or dim.DEFAULT_SCALE)
     infill = float(options.get("infill", hardware.DEFAULT_INFILL))
     mm = scale * 1000.0
@@ -92,14 +93,14 @@ def _frames_and_masses(analysis, options: dict):
             spec, PartContext(scale=scale, motor=motor), infill, weighed, key
         ):
             rows.append([frame_of(spec.name, end), *(point[:3] / mm), kg])
-    return runtime_frames(model, analysis.statics, frame_defs), rows
+    return [f.to_dict() for f in runtime_frames(model, analysis.statics, frame_defs)], rows
 
 
 def _weigh(spec, ctx, infill: float, weighed: dict, key: tuple) -> list:
     """A component's masses: (frame end, centre in that frame in mm, kg) per body, its
     bought parts with its first body (at the joint where it has none); ``weighed`` holds
     the mass properties of solids already weighed, by ``key`` and body."""
-    from .backends.parts import as_matrix, build_part, load_geometry, local_out
+    from ..backends.parts import as_matrix, build_part, load_geometry, local_out
 
     part = build_part(spec, ctx)
     if spec.geometry:
@@ -134,7 +135,7 @@ def _weigh(spec, ctx, infill: float, weighed: dict, key: tuple) -> list:
 def _motor(spec, options: dict):
     """The motor a component's part is built around: ``motors`` per component, ``motor``
     for all, else the hardware table's default for its kind."""
-    from .backends.parts import dimensions as dim
+    from ..backends.parts import dimensions as dim
 
     name = (options.get("motors") or {}).get(spec.name) or options.get("motor")
     if name is None:
@@ -169,20 +170,30 @@ def _motor_key(name: str) -> str:
 
 
 #: Motor loads are worked out for robots of at most this many components: each part's frame
-#: is evaluated from the base (quadratic in the chain's length), and no printable robot has
-#: more; past it the summary says the loads were not computed.
+#: is evaluated from the base, with a Jacobian over every variable (quadratic in the chain's
+#: length, here and in the controller's ``motor_loads``), and no printable robot has more;
+#: past it the summary says the loads were not computed.
 MAX_WEIGHED_COMPONENTS = 200
 
 
-def attach(analysis, options: dict) -> None:
-    """``MODEL["loads"]``, ``analysis.motor_loads`` (at home) and a warning per motor that
-    cannot hold the robot at home."""
+@dataclass(frozen=True)
+class HomeLoads:
+    """``MODEL["loads"]``, the report's ``motor_loads`` at home, and the warnings."""
+
+    data: dict
+    report: dict
+    warnings: tuple[SourceError, ...]
+
+
+def loads_at_home(analysis, options: dict) -> HomeLoads | None:
+    """The motors' loads at home (None for a robot past ``MAX_WEIGHED_COMPONENTS``) and a
+    warning per motor that cannot hold the robot there."""
     if len(analysis.model.components) > MAX_WEIGHED_COMPONENTS:
-        return
+        return None
     frames, masses = _frames_and_masses(analysis, options)
     gravity = [float(g) for g in options.get("gravity", DEFAULT_GRAVITY)]
     payload = float(options.get("payload", 0.0))
-    analysis.runtime["loads"] = {
+    data = {
         "frames": frames,
         "masses": masses,
         "gravity": gravity,
@@ -190,46 +201,64 @@ def attach(analysis, options: dict) -> None:
         "scale": float(options.get("scale") or 0.1),
         "drives": drives(analysis, options),
     }
-    statics = MotorLoads(analysis.kinematics(), analysis.runtime["loads"])
-    home = statics.report(analysis.home)
-    analysis.motor_loads = {
+    home = MotorLoads(analysis.kinematics(), data).report(analysis.home)
+    report = {
         "payload": payload,
         "gravity": gravity,
         "mass": float(sum(m[4] for m in masses)),
-        "drives": analysis.runtime["loads"]["drives"],
+        "drives": data["drives"],
         "home": home,
     }
-    for name, load in home.items():
-        if load["share"] > 1.0:
-            component = analysis.program.components[name.rsplit(".", 1)[0]]
-            analysis.warnings.append(
-                SourceError(
-                    f"the motor of {name} cannot hold the robot at home: it must deliver"
-                    f" {_value(load)}, {load['share']:.1f} times its rated {_rated(load)}"
-                    f" ({_drive(analysis, name)}); see docs/hardware.md (motor loads)",
-                    component.span,
-                    severity="warning",
-                )
-            )
+    drive_of = {d["name"]: d for d in data["drives"]}
+    warnings = tuple(
+        SourceError(
+            f"the motor of {name} cannot hold the robot at home: it must deliver"
+            f" {_value(load)}, {load['share']:.1f} times its rated {_rated(load)}"
+            f" ({_drive(drive_of[name])}); see docs/hardware.md (motor loads)",
+            analysis.program.components[name.rsplit(".", 1)[0]].span,
+            severity="warning",
+        )
+        for name, load in home.items()
+        if load["share"] > 1.0
+    )
+    return HomeLoads(data, report, warnings)
 
 
-def workspace_loads(analysis, points: list, configurations: list) -> None:
+def workspace_loads(
+    analysis, points: list, configurations: list
+) -> tuple[dict, tuple[SourceError, ...]]:
     """The loads at every reachable point of the map (``None`` where unreached), the share of
-    those points where each motor is overloaded and the worst; a warning per motor that is
-    overloaded somewhere."""
-    if analysis.motor_loads is None:
-        return
+    those points where each motor is overloaded and the worst (the report's
+    ``motor_loads["workspace"]``); a warning per motor that is overloaded somewhere."""
     statics = MotorLoads(analysis.kinematics(), analysis.runtime["loads"])
     names = list(analysis.model.actuators)
-    rated = np.array([d["rated"] for d in analysis.motor_loads["drives"]])
-    per_point: list = []
-    for x in configurations:
-        per_point.append(None if x is None else [float(v) for v in statics.loads(x)])
+    per_point = [
+        None if x is None else [float(v) for v in statics.loads(x)] for x in configurations
+    ]
     reached = np.array([p for p in per_point if p is not None]).reshape(-1, len(names))
+    summary = _overloads(names, analysis.motor_loads["drives"], reached)
+    workspace = {
+        "points": [[float(v) for v in p] for p in points],
+        "loads": per_point,
+        "actuators": names,
+        "summary": summary,
+    }
+    home = analysis.motor_loads["home"]
+    warnings = tuple(
+        _overloaded_somewhere(analysis, name, s, home[name])
+        for name, s in summary.items()
+        if s["overloaded_share"] > 0 and home[name]["share"] <= 1.0
+    )
+    return workspace, warnings
+
+
+def _overloads(names: list[str], drives_: list[dict], reached: np.ndarray) -> dict:
+    """Per motor: the share of reached points where it is overloaded, and the worst."""
+    if not reached.size:
+        return {}
+    rated = np.array([d["rated"] for d in drives_])
     summary = {}
     for k, name in enumerate(names):
-        if not reached.size:
-            break
         shares = np.abs(reached[:, k]) / rated[k]
         worst = int(np.argmax(shares))
         summary[name] = {
@@ -237,26 +266,20 @@ def workspace_loads(analysis, points: list, configurations: list) -> None:
             "worst_load": float(reached[worst, k]),
             "worst_share": float(shares[worst]),
         }
-    analysis.motor_loads["workspace"] = {
-        "points": [[float(v) for v in p] for p in points],
-        "loads": per_point,
-        "actuators": names,
-        "summary": summary,
-    }
-    for name, s in summary.items():
-        if s["overloaded_share"] > 0 and analysis.motor_loads["home"][name]["share"] <= 1.0:
-            component = analysis.program.components[name.rsplit(".", 1)[0]]
-            unit = analysis.motor_loads["home"][name]["unit"]
-            analysis.warnings.append(
-                SourceError(
-                    f"the motor of {name} cannot hold the robot at"
-                    f" {100 * s['overloaded_share']:.0f} % of the mapped reachable points (worst"
-                    f" {abs(s['worst_load']):.3g} {unit}, {s['worst_share']:.1f} times its rated"
-                    f" {analysis.motor_loads['home'][name]['rated']:.3g} {unit})",
-                    component.span,
-                    severity="warning",
-                )
-            )
+    return summary
+
+
+def _overloaded_somewhere(analysis, name: str, s: dict, home: dict) -> SourceError:
+    component = analysis.program.components[name.rsplit(".", 1)[0]]
+    unit = home["unit"]
+    return SourceError(
+        f"the motor of {name} cannot hold the robot at"
+        f" {100 * s['overloaded_share']:.0f} % of the mapped reachable points (worst"
+        f" {abs(s['worst_load']):.3g} {unit}, {s['worst_share']:.1f} times its rated"
+        f" {home['rated']:.3g} {unit})",
+        component.span,
+        severity="warning",
+    )
 
 
 def summary_line(analysis) -> str:
@@ -291,6 +314,5 @@ def _rated(load: dict) -> str:
     return f"{load['rated']:.3g} {load['unit']}"
 
 
-def _drive(analysis, name: str) -> str:
-    drive = next(d for d in analysis.motor_loads["drives"] if d["name"] == name)
+def _drive(drive: dict) -> str:
     return f"{drive['motor']}, {drive['kind'].replace('_', ' ')}"

@@ -20,10 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .runtime.core import Kinematics
+from ..diagnostics import SourceError
+from ..ir import Program
+from ..runtime.core import Kinematics
 
 
-@dataclass
+@dataclass(frozen=True)
 class CableStatics:
     cables: list[str]  # the cable actuators
     holds_weight: bool
@@ -103,3 +105,43 @@ def summary_line(s: CableStatics) -> str:
         else "not taut against every load (no force closure)"
     )
     return f"  cables ({len(s.cables)}): {weight}; {closure}"
+
+
+def cables_at_home(
+    program: Program, variables, kin: Kinematics, home: np.ndarray
+) -> tuple[CableStatics | None, tuple[SourceError, ...]]:
+    """The cables' statics at home (None without cables) and a warning where they cannot
+    hold the end effector's weight."""
+    cables = cable_actuators(variables, program.components)
+    if not cables:
+        return None, ()
+    found = statics_at(kin, home, [p.name for p in cables])
+    if found.holds_weight:
+        return found, ()
+    first = program.components[owner(cables[0])]
+    warning = SourceError(
+        "the cables cannot hold the end effector's weight at home: some cable would have to push",
+        first.span,
+        severity="warning",
+    )
+    return found, (warning,)
+
+
+# Cable statics are two linear programs a point: a sample of the reached map points.
+CABLE_SAMPLE = 100
+
+
+def cable_workspace(kin: Kinematics, cables: list[str], configurations: list) -> dict:
+    """The share of the map's reached points (an even sample of at most ``CABLE_SAMPLE``)
+    where the cables hold the end effector's weight, and where they are force closed (None
+    where no point was reached)."""
+    reached = [x for x in configurations if x is not None]
+    if len(reached) > CABLE_SAMPLE:
+        reached = [reached[i] for i in np.linspace(0, len(reached) - 1, CABLE_SAMPLE, dtype=int)]
+    found = [statics_at(kin, x, cables) for x in reached]
+    n = len(found)
+    return {
+        "points": n,
+        "holds_weight": sum(s.holds_weight for s in found) / n if n else None,
+        "force_closure": sum(s.force_closure for s in found) / n if n else None,
+    }
