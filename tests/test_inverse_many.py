@@ -157,7 +157,7 @@ def test_sides_are_the_sign_of_the_leg_lengths_jacobian(stem):
     """``sides`` against the determinant of the leg lengths' derivative by the platform's
     motion (its slides and turns: all six, or the plane's three), by central differences of
     |p + R·g − a| from each leg's platform point g and base point a."""
-    from tests.test_crank_legs import _finite_difference_sign
+    from tests.model.test_crank_legs import _finite_difference_sign
 
     mod = controller_module(stem)
     robot = mod.Robot()

@@ -8,26 +8,22 @@ circle intersection, UR5 Denavit–Hartenberg), not by the compiler's own model.
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import math
 from functools import cache
 
 import numpy as np
 import pytest
 
-from mperl_compiler import workspace
+from mperl_compiler import pipeline
+from tests.analysis.test_singularity import SHOULDER2, circle_meet, cross, ur5_frames
 
 from .robots import analysis, controller_module, import_controller
-from .test_singularity import SHOULDER2, circle_meet, cross, ur5_frames
 
 
 @cache
 def mapped_controller(stem: str):
     """``<stem>.py`` with its singularity map and threshold, imported as a user would."""
-    a = analysis(stem)
-    a = dataclasses.replace(a, runtime=copy.deepcopy(a.runtime))  # the cached one stays clean
-    workspace.attach(a)
+    a = pipeline.with_workspace(analysis(stem))  # a new analysis: the cached one stays clean
     return import_controller(a, "/tmp/mperl-test-trajectory", "traj")
 
 

@@ -145,7 +145,7 @@ def test_a_walk_of_small_moves_stays_on_its_side(tmp_path):
 
 def test_only_point_robots_are_taken_for_point_legs():
     for stem in ROBOTS:
-        assert point_legs(analysis(stem).runtime) is None, stem
+        assert point_legs(analysis(stem).controller.core) is None, stem
     # The legs must end where the end effector is: a tool offset from the ball is not a point
     # (and swings freely about it, hence the under-actuation allowed here).
     offset = CABLES3.replace(
@@ -153,7 +153,7 @@ def test_only_point_robots_are_taken_for_point_legs():
         "Tool = Link(x=0.1)\nL4 = P -> Tool\nEndEffector(Tool)\nHome(Tool,",
     )
     a = pipeline.analyse(load("offset.mperl", offset), {"allow_underactuated": True})
-    assert point_legs(a.runtime) is None and not isinstance(a.runtime.get("points"), dict)
+    assert point_legs(a.controller.core) is None and not isinstance(a.runtime.get("points"), dict)
 
 
 def test_a_pose_target_still_sets_the_turns_at_the_point(tmp_path):

@@ -19,8 +19,7 @@ import pytest
 from mperl_compiler import pipeline
 from mperl_compiler.diagnostics import SourceError
 from mperl_compiler.frontend import load
-
-from .robots import ROOT, analysis, controller_module, import_controller
+from tests.robots import ROOT, analysis, controller_module, import_controller
 
 TWO_LINK = """\
 B0 = Beam(length in (0.2, 2))

@@ -15,9 +15,8 @@ from mperl_compiler.frontend import load
 from mperl_compiler.model.analytic6r import dh_matrix, ur_arm, ur_forward
 from mperl_compiler.runtime.analytic6r import URArm
 from mperl_compiler.runtime.core import Kinematics, pose_matrix
-
-from .robots import EXAMPLES, analysis, controller_module, import_controller
-from .test_kinematics import ur5_dh
+from tests.robots import EXAMPLES, analysis, controller_module, import_controller
+from tests.test_kinematics import ur5_dh
 
 UR5 = {"d1": 0.089159, "a2": -0.425, "a3": -0.39225, "d4": 0.10915, "d5": 0.09465, "d6": 0.0823}
 UR10 = {"d1": 0.1273, "a2": -0.612, "a3": -0.5723, "d4": 0.163941, "d5": 0.1157, "d6": 0.0922}
@@ -56,7 +55,7 @@ Anchor(J1, (0, 0, 0))
 EndEffector(Arm.tail)
 """
 
-ARM6 = (Path(__file__).resolve().parent.parent / "examples" / "arm6.mperl").read_text()
+ARM6 = (Path(__file__).resolve().parents[2] / "examples" / "arm6.mperl").read_text()
 # Not UR-type: the UR5 with the link after J3 tilted, so axes 2, 3 and 4 are not parallel.
 TILTED_TEXT = ARM6.replace("J3 -> Link(x=-0.39225)", "J3 -> Link(x=-0.39225, roll=0.2)")
 # Not all actuated: a passive joint means the chain is not the motors' arm.
@@ -103,7 +102,7 @@ def _pose_error(T: np.ndarray, target: np.ndarray) -> float:
 
 # --------------------------------------------------------------------------- recognition
 def test_recognises_the_ur5_example_with_its_dh_numbers():
-    data = ur_arm(analysis("arm6").runtime)
+    data = ur_arm(analysis("arm6").controller.core).to_dict()
     assert data is not None
     for key, value in UR5.items():
         assert data[key] == pytest.approx(value, abs=1e-12)
@@ -137,13 +136,13 @@ def test_rejects_other_six_joint_chains(text):
     path.mkdir(parents=True, exist_ok=True)
     (path / "other6r.mperl").write_text(text)
     runtime = pipeline.analyse(load(str(path / "other6r.mperl")), {"allow_underactuated": True})
-    assert ur_arm(runtime.runtime) is None
+    assert ur_arm(runtime.controller.core) is None
     assert "ur_arm" not in runtime.runtime
 
 
 @pytest.mark.parametrize("stem", [p.stem for p in EXAMPLES if p.stem != "arm6"])
 def test_rejects_the_other_examples(stem):
-    assert ur_arm(analysis(stem).runtime) is None
+    assert ur_arm(analysis(stem).controller.core) is None
     assert Kinematics(analysis(stem).runtime).ur_arm is None
 
 

@@ -14,11 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from mperl_compiler import pipeline, workspace
+from mperl_compiler import pipeline
+from mperl_compiler.analysis import workspace
 from mperl_compiler.frontend import load
 from mperl_compiler.runtime.core import Kinematics
-
-from .robots import ROOT, analysis, controller_module, random_configurations
+from tests.robots import ROOT, analysis, controller_module, random_configurations
 
 # --------------------------------------------------------------------------- UR5 by DH
 UR5_D = [0.089159, 0, 0, 0.10915, 0.09465, 0.0823]

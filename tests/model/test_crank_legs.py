@@ -167,7 +167,7 @@ def test_a_turning_platform_is_left_to_the_numeric_solver(tmp_path):
     """A 3-RRR's platform turns as it translates: Newton on its position alone would be
     wrong, so the compiler does not use crank legs there, and IK still round-trips."""
     a, mod = _compile(tmp_path, "rrr3", PLANAR_3RRR)
-    assert crank_legs(a.runtime) is not None  # the legs have the shape ...
+    assert crank_legs(a.controller.core) is not None  # the legs have the shape ...
     assert "cranks" not in a.runtime  # ... but the platform turns
     kin, configs = _targets(a, 10, seed=5, spread=0.2)
     for x in configs:

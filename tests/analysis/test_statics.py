@@ -14,8 +14,7 @@ from mperl_compiler.frontend import load
 from mperl_compiler.model.build import component_poses
 from mperl_compiler.runtime.core import KinematicFrame
 from mperl_compiler.runtime.statics import MotorLoads
-
-from .robots import ROOT, import_controller
+from tests.robots import ROOT, import_controller
 
 G = 9.81
 TWO_LINK = """

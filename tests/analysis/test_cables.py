@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import linprog
 
 from mperl_compiler import pipeline
-from mperl_compiler.cables import statics_at
+from mperl_compiler.analysis.cables import cable_workspace, statics_at
 from mperl_compiler.frontend import load
 from tests.robots import analysis
 from tests.test_kinematics import CABLE_CORNERS, cable_end
@@ -80,7 +80,7 @@ def test_over_the_workspace_a_hung_point_is_held_inside_its_winches():
     weight is held exactly where the point is below them and inside their square (strictly:
     positive tensions along cables that all slant up from it); the build's report gives the
     share over a sample of the reached map points."""
-    from mperl_compiler import workspace
+    from mperl_compiler.analysis import workspace
 
     anchors = [(1, 0, 2), (0, 1, 2), (-1, 0, 2), (0, -1, 2)]
     a = pipeline.analyse(load("cam4.mperl", _cam(anchors, (0, 0, 1))), {})
@@ -99,7 +99,7 @@ def test_over_the_workspace_a_hung_point_is_held_inside_its_winches():
         assert statics_at(kin, x, a.cables.cables).holds_weight == inside, p
         checked += 1
     assert checked > 50
-    share = workspace.cable_workspace(a, configurations)
+    share = cable_workspace(kin, a.cables.cables, configurations)
     assert 0 < share["holds_weight"] <= 1 and share["force_closure"] == 0
 
 
