@@ -319,4 +319,8 @@ def test_build_writes_map_picture_and_controller_threshold(tmp_path):
 
 
 def test_check_does_not_compute_the_map():
-    assert not hasattr(analysis("dual_scara"), "singularity_map")
+    a = analysis("dual_scara")
+    assert a.singularity_map is None and "singularity_map" not in a.runtime
+    mapped = pipeline.with_workspace(a)  # the build's stage: a new analysis, this one unchanged
+    assert mapped.singularity_map is not None and "singularity_map" in mapped.runtime
+    assert a.singularity_map is None and "singularity_map" not in a.runtime
