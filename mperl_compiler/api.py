@@ -148,8 +148,8 @@ def compile(  # noqa: A001 - the contract's name for the command
     as it was.
     """
     from . import pipeline
-    from .cli import OutputError, UsageError, check_output, write_atomically
     from .frontend import load
+    from .output import OutputError, UsageError, check_output, write_atomically
     from .semantics import module_name
 
     source = _source(path_or_text, name)
