@@ -140,7 +140,7 @@ def report(error: CompileError, source: str, filename: str) -> None:
 
 
 def _warnings(analysis, source: str, filename: str) -> None:
-    warnings = list(getattr(analysis, "warnings", None) or ())
+    warnings = list(analysis.warnings)
     for warning in warnings[:MAX_ERRORS]:
         print(render(warning, source, filename), file=sys.stderr)
     if len(warnings) > MAX_ERRORS:
@@ -160,29 +160,7 @@ def run(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.args and args.args[0] == "import":
         return import_command(args)
-    if args.tip is not None:
-        raise UsageError(
-            "--tip is for 'import': mperlc import robot.urdf -o robot.mperl --tip LINK"
-        )
-    checking = bool(args.args) and args.args[0] == "check" and len(args.args) == 2
-    if checking:
-        filename = args.args[1]
-        if args.output is not None:
-            raise UsageError("'check' writes nothing; drop -o or leave out 'check'")
-    elif len(args.args) == 1 and args.args[0] != "check":
-        filename = args.args[0]
-        if args.output is None:
-            raise UsageError(f"say where to put the outputs: {PROG} {filename} -o DIR")
-    elif args.args == ["check"]:
-        raise UsageError(f"give the file to check: {PROG} check FILE")
-    else:
-        files = args.args[1:] if args.args[0] == "check" else args.args
-        raise UsageError(f"expected one file, got {len(files)}: {' '.join(files)}")
-
-    from .api import build_options
-    from .frontend import load, read_source
-    from .limits import MAX_SOURCE_BYTES
-
+    checking, filename = _command(args)
     path = Path(filename)
     if not path.is_file():
         raise UsageError(
@@ -190,37 +168,83 @@ def run(argv: list[str]) -> int:
         )
     if not checking:
         check_output(Path(args.output), path)
+    text = _read(path, filename)
+    if text is None:
+        return 1
     try:
-        text = read_source(path)
+        messages = _compile(args, path, filename, text, checking)
+    except CompileError as error:
+        report(error, text, filename)
+        return 1
+    if checking:
+        return 0
+    _print_messages(messages, text, filename)
+    print(f"{PROG}: wrote {terminal(args.output)}", file=sys.stderr)
+    return 0
+
+
+def _command(args: argparse.Namespace) -> tuple[bool, str]:
+    """``(checking, the source's file name)``; UsageError for a wrong command line."""
+    if args.tip is not None:
+        raise UsageError(
+            "--tip is for 'import': mperlc import robot.urdf -o robot.mperl --tip LINK"
+        )
+    if bool(args.args) and args.args[0] == "check" and len(args.args) == 2:
+        if args.output is not None:
+            raise UsageError("'check' writes nothing; drop -o or leave out 'check'")
+        return True, args.args[1]
+    if len(args.args) == 1 and args.args[0] != "check":
+        if args.output is None:
+            raise UsageError(f"say where to put the outputs: {PROG} {args.args[0]} -o DIR")
+        return False, args.args[0]
+    if args.args == ["check"]:
+        raise UsageError(f"give the file to check: {PROG} check FILE")
+    files = args.args[1:] if args.args[0] == "check" else args.args
+    raise UsageError(f"expected one file, got {len(files)}: {' '.join(files)}")
+
+
+def _read(path: Path, filename: str) -> str | None:
+    """The source's text; None (the error printed) where it cannot be read."""
+    from .frontend import read_source
+    from .limits import MAX_SOURCE_BYTES
+
+    try:
+        return read_source(path)
     except SourceError as error:  # not UTF-8, or too long: show the line as best we can
         with open(path, "rb") as file:  # no more of it than the limit
             head = file.read(MAX_SOURCE_BYTES)
         report(error, head.decode("utf-8", "replace"), filename)
-        return 1
     except OSError as error:
         print(
             f"{PROG}: error: cannot read '{terminal(filename)}': {error.strerror}", file=sys.stderr
         )
-        return 1
-    try:
-        program = load(filename, text)
-        options = build_options(program, path, args.scale, args.allow_underactuated)
-        pipeline = _pipeline()
-        if checking:
-            analysis = pipeline.analyse(program, options)
-            pipeline.preflight(analysis, options)  # what the backends would refuse
-            actions = pipeline.run_actions(analysis)  # Move/Actuate/...: errors count here too
-            _warnings(analysis, text, filename)
-            print(pipeline.summary_text(analysis))
-            for line in actions:
-                print(line)
-            return 0
-        messages = write_atomically(
-            Path(args.output), lambda folder: pipeline.build(program, options, folder)
-        )
-    except CompileError as error:
-        report(error, text, filename)
-        return 1
+    return None
+
+
+def _compile(args, path: Path, filename: str, text: str, checking: bool):
+    """``check`` (printing the summary and the actions) or the build (its messages)."""
+    from .api import build_options
+    from .frontend import load
+
+    program = load(filename, text)
+    options = build_options(program, path, args.scale, args.allow_underactuated)
+    pipeline = _pipeline()
+    if checking:
+        analysis = pipeline.analyse(program, options)
+        pipeline.preflight(analysis, options)  # what the backends would refuse
+        actions = pipeline.run_actions(analysis)  # Move/Actuate/...: errors count here too
+        _warnings(analysis, text, filename)
+        print(pipeline.summary_text(analysis))
+        for line in actions:
+            print(line)
+        return ()
+    return write_atomically(
+        Path(args.output), lambda folder: pipeline.build(program, options, folder)
+    )
+
+
+def _print_messages(messages, text: str, filename: str) -> None:
+    """The build's warnings (at most ``MAX_ERRORS``) and its actions' output."""
     shown = 0
     for message in messages or ():
         if isinstance(message, SourceError):  # a warning, with its place in the source
@@ -231,8 +255,6 @@ def run(argv: list[str]) -> int:
             print(message)
     if shown > MAX_ERRORS:
         print(f"{PROG}: ... and {shown - MAX_ERRORS} more warnings", file=sys.stderr)
-    print(f"{PROG}: wrote {terminal(args.output)}", file=sys.stderr)
-    return 0
 
 
 def import_command(args: argparse.Namespace) -> int:

@@ -80,92 +80,17 @@ def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
     ET.SubElement(default, "geom", contype="0", conaffinity="0", density="0", group="2")
     ET.SubElement(default, "equality", solref="0.001 1", solimp="0.9999 0.9999 0.001 0.5 2")
     ET.SubElement(default, "site", size="0.01", group="3")
-    asset = ET.SubElement(root, "asset")
-    meshes: dict[str, str] = {}
-    for body in tree.bodies:
-        for part in body.meshes:
-            if part["stl"] in meshes:
-                continue
-            scale, _ = split_scale(np.asarray(part["mesh_to_frame"], dtype=float))
-            name = part["stl"].removeprefix("meshes/").removesuffix(".stl")
-            meshes[part["stl"]] = name
-            ET.SubElement(
-                asset, "mesh", name=name, file=part["stl"], scale=numbers([scale] * 3, 12)
-            )
+    meshes = _assets(ET.SubElement(root, "asset"), tree)
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "light", pos="0 0 5", dir="0 0 -1", directional="true")
     elements: dict[str | None, ET.Element] = {None: world}
     for body in tree.bodies:
-        el = ET.SubElement(elements[body.parent], "body", name=body.name)
-        elements[body.name] = el
-        _pose(el, body.offset)
-        if body.mass > 0:
-            inertial = ET.SubElement(
-                el, "inertial", pos=numbers(body.com, 9), mass=number(body.mass, 9)
-            )
-            J = body.inertia
-            inertial.set(
-                "fullinertia", numbers([J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]], 9)
-            )
-        j = body.joint
-        if j is not None:
-            joint = ET.SubElement(el, "joint", name=j.name, type=j.kind, axis=numbers(j.axis))
-            if _limited(j):
-                joint.set("range", numbers([j.lo, j.hi]))
-        for part in body.meshes:
-            _, rigid = split_scale(np.asarray(part["mesh_to_frame"], dtype=float))
-            geom = ET.SubElement(el, "geom", type="mesh", mesh=meshes[part["stl"]])
-            geom.set("pos", numbers(rigid[:3, 3], 12))
-            geom.set("quat", numbers(quaternion(rigid[:3, :3]), 12))
-        for box in body.boxes:  # a bought motor (its mass is in the inertial above)
-            pose = np.asarray(box["pose"], dtype=float)
-            geom = ET.SubElement(
-                el, "geom", type="box", size=numbers(np.array(box["size"]) / 2, 12)
-            )
-            geom.set("pos", numbers(pose[:3, 3], 12))
-            geom.set("quat", numbers(quaternion(pose[:3, :3]), 12))
-            geom.set("rgba", "0.2 0.2 0.2 1")
+        elements[body.name] = _body(elements[body.parent], body, meshes)
     ET.SubElement(elements[tree.end_effector], "site", name="end_effector")
-    sited = set()
-    for c in tree.closures:
-        for name, body, origin in ((c.name_a, c.body_a, c.origin_a), (c.name_b, c.body_b, c.origin_b)):  # fmt: skip
-            if name not in sited:
-                sited.add(name)
-                _pose(ET.SubElement(elements[body], "site", name=name), origin)
-    equality = ET.SubElement(root, "equality")
-    for c in tree.closures:
-        ET.SubElement(
-            equality, "connect" if c.kind == "position" else "weld", site1=c.name_a, site2=c.name_b
-        )
-    for j in tree.joints():
-        if j.coupled_to is not None:
-            ET.SubElement(
-                equality, "joint", joint1=j.name, joint2=j.coupled_to, polycoef="0 1 0 0 0"
-            )
-    if not len(equality):
-        root.remove(equality)
-    actuator = ET.SubElement(root, "actuator")
-    for j in tree.actuators:
-        kp = KP[j.kind]
-        ET.SubElement(
-            actuator,
-            "position",
-            name=j.name,
-            joint=j.name,
-            kp=number(kp),
-            kv=number(kp * KV_RATIO),
-            ctrlrange=numbers([j.lo, j.hi]),
-        )
-    keyframe = ET.SubElement(root, "keyframe")
-    order = [el.get("name") for el in root.iter("joint") if el.get("type")]
-    home = {j.name: j.home for j in tree.joints()}
-    ET.SubElement(
-        keyframe,
-        "key",
-        name="home",
-        qpos=numbers([home[n] for n in order]),
-        ctrl=numbers([j.home for j in tree.actuators]),
-    )
+    _sites(tree, elements)
+    _equalities(root, tree)
+    _actuators(root, tree)
+    _keyframe(root, tree)
     source = Path(analysis.program.path).name.replace("--", "- -")  # "--" ends a comment
     root.insert(
         0,
@@ -178,11 +103,111 @@ def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
     return ET.tostring(root, encoding="unicode") + "\n"
 
 
+def _assets(asset: ET.Element, tree: BodyTree) -> dict[str, str]:
+    """A ``mesh`` asset per STL (its scale: the STL unit); the assets' names by STL."""
+    meshes: dict[str, str] = {}
+    for body in tree.bodies:
+        for part in body.meshes:
+            if part["stl"] in meshes:
+                continue
+            scale, _ = split_scale(np.asarray(part["mesh_to_frame"], dtype=float))
+            name = part["stl"].removeprefix("meshes/").removesuffix(".stl")
+            meshes[part["stl"]] = name
+            ET.SubElement(
+                asset, "mesh", name=name, file=part["stl"], scale=numbers([scale] * 3, 12)
+            )
+    return meshes
+
+
+def _body(parent: ET.Element, body, meshes: dict[str, str]) -> ET.Element:
+    """One body: its pose, inertia, joint, meshes and motor boxes."""
+    el = ET.SubElement(parent, "body", name=body.name)
+    _pose(el, body.offset)
+    if body.mass > 0:
+        inertial = ET.SubElement(
+            el, "inertial", pos=numbers(body.com, 9), mass=number(body.mass, 9)
+        )
+        J = body.inertia
+        inertial.set(
+            "fullinertia", numbers([J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]], 9)
+        )
+    j = body.joint
+    if j is not None:
+        joint = ET.SubElement(el, "joint", name=j.name, type=j.kind, axis=numbers(j.axis))
+        if _limited(j):
+            joint.set("range", numbers([j.lo, j.hi]))
+    for part in body.meshes:
+        _, rigid = split_scale(np.asarray(part["mesh_to_frame"], dtype=float))
+        geom = ET.SubElement(el, "geom", type="mesh", mesh=meshes[part["stl"]])
+        geom.set("pos", numbers(rigid[:3, 3], 12))
+        geom.set("quat", numbers(quaternion(rigid[:3, :3]), 12))
+    for box in body.boxes:  # a bought motor (its mass is in the inertial above)
+        pose = np.asarray(box["pose"], dtype=float)
+        geom = ET.SubElement(el, "geom", type="box", size=numbers(np.array(box["size"]) / 2, 12))
+        geom.set("pos", numbers(pose[:3, 3], 12))
+        geom.set("quat", numbers(quaternion(pose[:3, :3]), 12))
+        geom.set("rgba", "0.2 0.2 0.2 1")
+    return el
+
+
+def _sites(tree: BodyTree, elements: dict) -> None:
+    """A site at each end of every closure (once per name)."""
+    sited = set()
+    for c in tree.closures:
+        for name, body, origin in ((c.name_a, c.body_a, c.origin_a), (c.name_b, c.body_b, c.origin_b)):  # fmt: skip
+            if name not in sited:
+                sited.add(name)
+                _pose(ET.SubElement(elements[body], "site", name=name), origin)
+
+
+def _equalities(root: ET.Element, tree: BodyTree) -> None:
+    """The loops' closures (connect or weld) and the coupled joints; none: no element."""
+    equality = ET.SubElement(root, "equality")
+    for c in tree.closures:
+        ET.SubElement(
+            equality, "connect" if c.kind == "position" else "weld", site1=c.name_a, site2=c.name_b
+        )
+    for j in tree.joints():
+        if j.coupled_to is not None:
+            ET.SubElement(
+                equality, "joint", joint1=j.name, joint2=j.coupled_to, polycoef="0 1 0 0 0"
+            )
+    if not len(equality):
+        root.remove(equality)
+
+
+def _actuators(root: ET.Element, tree: BodyTree) -> None:
+    actuator = ET.SubElement(root, "actuator")
+    for j in tree.actuators:
+        kp = KP[j.kind]
+        ET.SubElement(
+            actuator,
+            "position",
+            name=j.name,
+            joint=j.name,
+            kp=number(kp),
+            kv=number(kp * KV_RATIO),
+            ctrlrange=numbers([j.lo, j.hi]),
+        )
+
+
+def _keyframe(root: ET.Element, tree: BodyTree) -> None:
+    keyframe = ET.SubElement(root, "keyframe")
+    order = [el.get("name") for el in root.iter("joint") if el.get("type")]
+    home = {j.name: j.home for j in tree.joints()}
+    ET.SubElement(
+        keyframe,
+        "key",
+        name="home",
+        qpos=numbers([home[n] for n in order]),
+        ctrl=numbers([j.home for j in tree.actuators]),
+    )
+
+
 def emit(analysis, files: dict, options: dict) -> dict[str, str]:
     """``{"<module>.xml": MJCF}``; ``files`` holds the meshes already built (their volumes
     give the masses)."""
     per_mm = STL_UNITS.get(str(options.get("units") or "mm"), 1.0)
     tree = body_tree(analysis)
-    parts, bought = getattr(analysis, "parts", None), getattr(analysis, "bought", None)
-    add_masses(tree, parts or [], files, per_mm, bought or [])
+    add_masses(tree, analysis.parts or [], files, per_mm, analysis.bought or [])
     return {f"{analysis.program.module}.xml": mjcf(analysis, tree, per_mm)}

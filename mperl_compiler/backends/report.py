@@ -16,11 +16,42 @@ def _param(p: Param, value: float | None = None) -> dict:
 
 
 def report_dict(analysis) -> dict:
-    program, model, m = analysis.program, analysis.model, analysis.mobility
+    """Everything ``<module>.json`` holds, in its order."""
+    program, model = analysis.program, analysis.model
     kin = analysis.kinematics()
     home = {n: float(v) for n, v in zip(kin.names, analysis.home)}
+    out = {
+        "module": program.module,
+        "source": PurePath(program.path).name,  # its name: no folder of the machine
+        "graph": {"vertices": _vertices(analysis), "edges": _edges(analysis)},
+        "end_effector": model.end_effector_component,
+        "parameters": _parameters(analysis, home),
+        "mobility": _mobility(analysis.mobility),
+        "chains": [[_ground(s.start), *s.components, s.end] for s in analysis.segments],
+        "path_cover": [[_ground(v) for v in p] for p in analysis.cover],
+        "home": {"configuration": home, "pose": kin.pose(analysis.home).tolist()},
+    }
+    if analysis.cables is not None:
+        out["cables"] = _cables(analysis)
+    if analysis.motor_loads is not None:  # per motor at home and at every mapped point
+        out["motor_loads"] = analysis.motor_loads
+    if analysis.synthesis:
+        out["synthesis"] = {"values": analysis.synthesis, "note": analysis.synthesis_note}
+    if analysis.parts is not None:  # the mesh backend's placements (build only)
+        out["parts"] = analysis.parts
+    if analysis.singularity_map is not None:
+        out["singularity_map"] = analysis.singularity_map
+    return out
+
+
+def _ground(v: str) -> str:
+    return "ground" if v.startswith("@") else v
+
+
+def _vertices(analysis) -> list[dict]:
+    program, model = analysis.program, analysis.model
     robot = set(model.components)
-    vertices = [{"name": c, "kind": program.components[c].kind} for c in model.components] + [
+    return [{"name": c, "kind": program.components[c].kind} for c in model.components] + [
         {
             "name": f"anchor:{k}",
             "kind": "Anchor",
@@ -31,76 +62,68 @@ def report_dict(analysis) -> dict:
         for k, a in enumerate(program.anchors)
         if a.component in robot
     ]
-    edges = [
+
+
+def _edges(analysis) -> list[list[str]]:
+    return [
         [("anchor:" + a.split(":")[1]) if a.startswith("@anchor") else a, b]
         for a, b in analysis.robot_edges()
     ]
+
+
+def _parameters(analysis, home: dict[str, float]) -> dict:
+    program, model = analysis.program, analysis.model
     params = [p for c in model.components for p in program.components[c].params]
-    out = {
-        "module": program.module,
-        "source": PurePath(program.path).name,  # its name: no folder of the machine
-        "graph": {"vertices": vertices, "edges": edges},
-        "end_effector": model.end_effector_component,
-        "parameters": {
-            "active": [_param(p, home.get(p.name)) for p in params if p.role == "actuated"],
-            "passive": [
-                _param(p, home.get(p.name)) for p in params if p.role in ("passive", "sensed")
-            ],
-            "measured": [_param(p, home.get(p.name)) for p in params if p.role == "measured"],
-            "static": [
-                {
-                    "name": p.name,
-                    "unit": p.unit,
-                    "value": analysis.statics[p.name],
-                    "synthesised": p.name in analysis.synthesis,
-                }
-                for p in params
-                if p.role == "static"
-            ],
-        },
-        "mobility": {
-            "grubler_kutzbach": m.gk,
-            "planar": m.planar,
-            "loops": m.loops,
-            "joint_freedoms": m.joint_freedoms,
-            "instantaneous": m.instantaneous,
-            "idle": m.idle,
-            "degrees_of_freedom": m.dof,
-            "actuators": m.actuators,
-            "independent_actuators": m.independent_actuators,
-            "status": m.status,
-            "task": m.task,
-            "free_motions": m.free_motions,
-        },
-        "chains": [
-            [s.start if not s.start.startswith("@") else "ground", *s.components, s.end]
-            for s in analysis.segments
+
+    def of(*roles: str) -> list[dict]:
+        return [_param(p, home.get(p.name)) for p in params if p.role in roles]
+
+    return {
+        "active": of("actuated"),
+        "passive": of("passive", "sensed"),
+        "measured": of("measured"),
+        "static": [
+            {
+                "name": p.name,
+                "unit": p.unit,
+                "value": analysis.statics[p.name],
+                "synthesised": p.name in analysis.synthesis,
+            }
+            for p in params
+            if p.role == "static"
         ],
-        "path_cover": [
-            [v if not v.startswith("@") else "ground" for v in p] for p in analysis.cover
-        ],
-        "home": {"configuration": home, "pose": kin.pose(analysis.home).tolist()},
     }
-    if analysis.cables is not None:
-        c = analysis.cables
-        out["cables"] = {
-            "cables": c.cables,
-            "at_home": {
-                "holds_weight": c.holds_weight,
-                "peak_tension_per_weight": c.peak_tension,
-                "force_closure": c.force_closure,
-            },
-        }
-        if analysis.cable_workspace is not None:  # shares of the mapped reachable points
-            out["cables"]["workspace"] = analysis.cable_workspace
-    if analysis.motor_loads is not None:  # per motor at home and at every mapped point
-        out["motor_loads"] = analysis.motor_loads
-    if analysis.synthesis:
-        out["synthesis"] = {"values": analysis.synthesis, "note": analysis.synthesis_note}
-    if analysis.parts is not None:  # the mesh backend's placements (build only)
-        out["parts"] = analysis.parts
-    if analysis.singularity_map is not None:
-        out["singularity_map"] = analysis.singularity_map
+
+
+def _mobility(m) -> dict:
+    return {
+        "grubler_kutzbach": m.gk,
+        "planar": m.planar,
+        "loops": m.loops,
+        "joint_freedoms": m.joint_freedoms,
+        "instantaneous": m.instantaneous,
+        "idle": m.idle,
+        "degrees_of_freedom": m.dof,
+        "actuators": m.actuators,
+        "independent_actuators": m.independent_actuators,
+        "status": m.status,
+        "task": m.task,
+        "free_motions": m.free_motions,
+    }
+
+
+def _cables(analysis) -> dict:
+    c = analysis.cables
+    out = {
+        "cables": c.cables,
+        "at_home": {
+            "holds_weight": c.holds_weight,
+            "peak_tension_per_weight": c.peak_tension,
+            "force_closure": c.force_closure,
+        },
+    }
+    if analysis.cable_workspace is not None:  # shares of the mapped reachable points
+        out["workspace"] = analysis.cable_workspace
     return out
 
 

@@ -117,6 +117,5 @@ def emit(analysis, files: dict, options: dict) -> dict[str, str]:
         return {}
     per_mm = STL_UNITS.get(str(options.get("units") or "mm"), 1.0)
     tree = body_tree(analysis)
-    parts, bought = getattr(analysis, "parts", None), getattr(analysis, "bought", None)
-    add_masses(tree, parts or [], files, per_mm, bought or [])
+    add_masses(tree, analysis.parts or [], files, per_mm, analysis.bought or [])
     return {f"{analysis.program.module}.urdf": urdf(analysis, tree)}

@@ -160,17 +160,46 @@ def ur_arm(core: KinematicCore) -> URArmSpec | None:
     if chain is None:
         return None
     consts, ops = chain
-    # Joint axes at q = 0 as world lines (point p, direction u signed by the coefficient).
+    p, u, tip = _axis_lines(consts, ops)
+    scale = max(1.0, max(float(np.linalg.norm(x - p[0])) for x in (*p, tip[:3, 3])))
+    tol = TOL * scale
+    if not _ur_shaped(p, u, tol):
+        return None
+    frames = _dh_frames(p, u, tip, tol)
+    if frames is None:
+        return None
+    data = _dh_data(ops, tip, *frames)
+    if abs(data["a2"]) < tol or abs(data["a3"]) < tol:
+        return None
+    # The model must reproduce the chain exactly, or it is not used.
+    rng = np.random.default_rng(12345)
+    for q in [np.zeros(6), *rng.uniform(-math.pi, math.pi, (16, 6))]:
+        if np.max(np.abs(ur_forward(data, q) - _frame_product(consts, ops, q))) > tol:
+            return None
+    return URArmSpec(
+        tuple(data["joints"]),
+        tuple(data["sign"]),
+        tuple(data["theta0"]),
+        tuple(data[k] for k in LENGTHS),
+        np.round(data["base"], 15),
+        np.round(data["tool"], 15),
+    )
+
+
+def _axis_lines(consts: list[np.ndarray], ops: list):
+    """Joint axes at q = 0 as world lines (points, directions signed by the coefficient),
+    and the tip's pose."""
     T = consts[0].copy()
     points, dirs = [], []
     for k, (_kind, axis, _var, coeff, offset) in enumerate(ops):
         points.append(T[:3, 3].copy())
         dirs.append(float(np.sign(coeff)) * T[:3, int(axis)].copy())
         T = T @ _rotation(int(axis), offset) @ consts[k + 1]
-    tip = T
-    p, u = points, dirs
-    scale = max(1.0, max(float(np.linalg.norm(x - p[0])) for x in (*p, tip[:3, 3])))
-    tol = TOL * scale
+    return points, dirs, T
+
+
+def _ur_shaped(p: list, u: list, tol: float) -> bool:
+    """Axes 2, 3, 4 parallel; 1-2, 4-5 and 5-6 perpendicular and intersecting."""
 
     def parallel(i: int, j: int) -> bool:
         return float(np.linalg.norm(np.cross(u[i], u[j]))) < TOL
@@ -178,11 +207,18 @@ def ur_arm(core: KinematicCore) -> URArmSpec | None:
     def meet_square(i: int, j: int) -> bool:  # perpendicular and intersecting
         return abs(float(u[i] @ u[j])) < TOL and _line_distance(p[i], u[i], p[j], u[j]) < tol
 
-    if not (parallel(1, 2) and parallel(2, 3)):
-        return None
-    if not (meet_square(0, 1) and meet_square(3, 4) and meet_square(4, 5)):
-        return None
-    # DH frames 0..6 from the lines.  Joint i turns about z_{i-1} = σi·u_i.
+    return (
+        parallel(1, 2)
+        and parallel(2, 3)
+        and meet_square(0, 1)
+        and meet_square(3, 4)
+        and meet_square(4, 5)
+    )
+
+
+def _dh_frames(p: list, u: list, tip: np.ndarray, tol: float):
+    """DH frames 0..6 from the lines, ``(sign, z, x, o)``; None for coincident elbow axes.
+    Joint i turns about z_{i-1} = σi·u_i."""
     sign = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     z = [u[0], u[1], None, None, u[4], u[5], u[5]]
     sign[2] = 1.0 if u[2] @ z[1] > 0 else -1.0
@@ -209,6 +245,11 @@ def ur_arm(core: KinematicCore) -> URArmSpec | None:
     x[5] = _unit(np.cross(z[5], z[4]))  # α5 = -π/2
     x[6] = x[5]
     o[6] = o[5] + z[5] * float((tip[:3, 3] - o[5]) @ z[5])  # the tool point's foot on axis 6
+    return sign, z, x, o
+
+
+def _dh_data(ops: list, tip: np.ndarray, sign, z, x, o) -> dict:
+    """The canonical form's joints, signs, offsets and lengths, base and tool."""
     theta0 = [_angle_about(x[i], x[i + 1], z[i]) for i in range(6)]
     data = {
         "joints": [int(op[2]) for op in ops],
@@ -223,18 +264,4 @@ def ur_arm(core: KinematicCore) -> URArmSpec | None:
         "base": _pose(x[0], z[0], o[0]),
         "tool": np.linalg.inv(_pose(x[6], z[6], o[6])) @ tip,
     }
-    if abs(data["a2"]) < tol or abs(data["a3"]) < tol:
-        return None
-    # The model must reproduce the chain exactly, or it is not used.
-    rng = np.random.default_rng(12345)
-    for q in [np.zeros(6), *rng.uniform(-math.pi, math.pi, (16, 6))]:
-        if np.max(np.abs(ur_forward(data, q) - _frame_product(consts, ops, q))) > tol:
-            return None
-    return URArmSpec(
-        tuple(data["joints"]),
-        tuple(data["sign"]),
-        tuple(data["theta0"]),
-        tuple(data[k] for k in LENGTHS),
-        np.round(data["base"], 15),
-        np.round(data["tool"], 15),
-    )
+    return data

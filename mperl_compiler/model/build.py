@@ -89,6 +89,48 @@ def _end_effector(program: Program, g: nx.MultiDiGraph) -> str:
     )
 
 
+class _Outputs:
+    """World pose of each vertex's output frame along primary predecessors, as
+    ``(base, ops, path)``; memoised, iterative (deep chains)."""
+
+    def __init__(self, sub: nx.MultiDiGraph, incoming: dict):
+        self.sub, self.incoming = sub, incoming
+        self.known: dict[str, tuple[np.ndarray, list[Op], list[str]]] = {}
+
+    def __call__(self, u: str) -> tuple[np.ndarray, list[Op], list[str]]:
+        stack = [u]
+        while stack:
+            v = stack[-1]
+            if v not in self.known:
+                pred = self._step(v)
+                if pred is not None:
+                    stack.append(pred)
+                    continue
+            stack.pop()
+        return self.known[u]
+
+    def _step(self, v: str) -> str | None:
+        """Settle ``v`` if its predecessor is known; else the predecessor to settle first."""
+        sub = self.sub
+        if is_anchor(sub, v):
+            self.known[v] = (_anchor_pose(sub.nodes[v]["anchor"]), [], [])
+            return None
+        edges = self.incoming[v]
+        component: Component = sub.nodes[v]["component"]
+        if not edges:
+            raise SourceError(
+                f"'{v}' starts a chain but is not anchored: its position in the world is"
+                f" unknown; add Anchor({v}, (x, y, z)) or attach it to the structure",
+                component.span,
+            )
+        pred = edges[0][0]
+        if pred not in self.known:
+            return pred
+        base, ops, path = self.known[pred]
+        self.known[v] = (base, ops + component.ops, path + [v])
+        return None
+
+
 def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     """``g`` is the graph after ``split_anchors``."""
     ee = _end_effector(program, g)
@@ -97,37 +139,7 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     sub = induced(g, robot)  # a graph of its own: lookups on a view are slow
     order = [c for c in program.components if c in robot]
     incoming = all_in_edges_ordered(sub)  # once: a lookup per vertex on the view is slow
-
-    outputs: dict[str, tuple[np.ndarray, list[Op], list[str]]] = {}
-
-    def output(u: str) -> tuple[np.ndarray, list[Op], list[str]]:
-        """World pose of u's output frame along primary predecessors (iterative: deep chains)."""
-        stack = [u]
-        while stack:
-            v = stack[-1]
-            if v in outputs:
-                stack.pop()
-                continue
-            if is_anchor(sub, v):
-                outputs[v] = (_anchor_pose(sub.nodes[v]["anchor"]), [], [])
-                stack.pop()
-                continue
-            edges = incoming[v]
-            component: Component = sub.nodes[v]["component"]
-            if not edges:
-                raise SourceError(
-                    f"'{v}' starts a chain but is not anchored: its position in the world is"
-                    f" unknown; add Anchor({v}, (x, y, z)) or attach it to the structure",
-                    component.span,
-                )
-            pred = edges[0][0]
-            if pred not in outputs:
-                stack.append(pred)
-                continue
-            base, ops, path = outputs[pred]
-            outputs[v] = (base, ops + component.ops, path + [v])
-            stack.pop()
-        return outputs[u]
+    output = _Outputs(sub, incoming)
 
     frames: list[FrameDef] = []
 
@@ -145,31 +157,6 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     for meeting in meetings(sub):
         closures.extend(_closures(meeting, sub, output, add_frame, variables))
     inputs = {}
-    names = {p.name for p in variables}
-    # The copies of each joint's variables where it is a generic meeting (``V.meetK.param``),
-    # by joint: looked up, not searched for among all names per joint (that was quadratic).
-    meet_copies: dict[str, set[str]] = {}
-    for n in names:
-        head, sep, rest = n.rpartition(".meet")
-        if sep and head in program.components:
-            meet_copies.setdefault(head, set()).add("meet" + rest.split(".")[0])
-    balls = []
-    for v in order:
-        component = program.components[v]
-        trios = component.attrs.get("balls", ())
-        if not trios:
-            continue
-        # the joint's own variables, and their copies where it is a generic meeting
-        copies = meet_copies.get(v, set())
-        prefixes = [""] + [f"{c}." for c in sorted(copies)]
-        for trio in trios:
-            for prefix in prefixes:
-                full = [
-                    component.param(local).name if not prefix else f"{v}.{prefix}{local}"
-                    for local in trio
-                ]
-                if all(n in names for n in full):
-                    balls.append(full)
     for v in order:
         pred = incoming[v][0][0] if incoming[v] else None
         if pred is not None:
@@ -184,8 +171,33 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
         components=order,
         inputs=inputs,
         component_ops={v: program.components[v].ops for v in order},
-        balls=balls,
+        balls=_balls(program, order, {p.name for p in variables}),
     )
+
+
+def _balls(program: Program, order: list[str], names: set[str]) -> list[list[str]]:
+    """Ball joints (three turns about one point) as the full names of their variables: each
+    joint's own, and its copies where it is a generic meeting (``V.meetK.param``)."""
+    # The copies by joint: looked up, not searched for among all names per joint (that was
+    # quadratic).
+    meet_copies: dict[str, set[str]] = {}
+    for n in names:
+        head, sep, rest = n.rpartition(".meet")
+        if sep and head in program.components:
+            meet_copies.setdefault(head, set()).add("meet" + rest.split(".")[0])
+    balls = []
+    for v in order:
+        component = program.components[v]
+        prefixes = [""] + [f"{c}." for c in sorted(meet_copies.get(v, set()))]
+        for trio in component.attrs.get("balls", ()):
+            for prefix in prefixes:
+                full = [
+                    component.param(local).name if not prefix else f"{v}.{prefix}{local}"
+                    for local in trio
+                ]
+                if all(n in names for n in full):
+                    balls.append(full)
+    return balls
 
 
 def _closures(meeting: Meeting, g, output, add_frame, variables: list[Param]) -> list[ClosureDef]:

@@ -362,22 +362,34 @@ def _joint_shape(ops: list, consts: list[np.ndarray]) -> dict | None:
     moved = [k for k, c in enumerate(inner) if _translated(c)]  # index into ops[1:]
     rod_after = moved[0] if moved else len(ops) - 2  # the rod follows ops[1 + rod_after]
     if len(rest) == 4 and rod_after == 2:
-        (za, y, c1, o1), (ya, p, c2, o2), (yb, p2, c3, o3), (zb, y2, c4, o4) = rest
-        if (
-            (za, ya, yb, zb) == (2, 1, 1, 2)
-            and (y2, p2) == (y, p)
-            and (c1, c2, c3, c4) == (1.0, 1.0, -1.0, -1.0)
-            and not any((o1, o2, o3, o4))
-            and len({elbow["var"], y, p}) == 3
-        ):
-            return {"kind": "parallelogram", "elbow": elbow, "yaw": y, "pitch": p}
-        return None
-    if rod_after == 0 and len(rest) <= 1 and all(c == 1.0 and o == 0.0 for _, _, c, o in rest):
-        end = {"var": rest[0][1], "axis": rest[0][0]} if rest else None
-        if end is not None and end["var"] == elbow["var"]:
-            return None
-        return {"kind": "hinge", "elbow": elbow, "end": end}
+        return _parallelogram(elbow, rest)
+    if rod_after == 0 and len(rest) <= 1:
+        return _hinge(elbow, rest)
     return None
+
+
+def _parallelogram(elbow: dict, rest: list[tuple]) -> dict | None:
+    """``Rz(y)·Ry(p)·T(rod)·Ry(-p)·Rz(-y)`` after the elbow hinge, or None."""
+    (za, y, c1, o1), (ya, p, c2, o2), (yb, p2, c3, o3), (zb, y2, c4, o4) = rest
+    if (
+        (za, ya, yb, zb) == (2, 1, 1, 2)
+        and (y2, p2) == (y, p)
+        and (c1, c2, c3, c4) == (1.0, 1.0, -1.0, -1.0)
+        and not any((o1, o2, o3, o4))
+        and len({elbow["var"], y, p}) == 3
+    ):
+        return {"kind": "parallelogram", "elbow": elbow, "yaw": y, "pitch": p}
+    return None
+
+
+def _hinge(elbow: dict, rest: list[tuple]) -> dict | None:
+    """The rod then at most one more hinge (unit scale, no offset, not the elbow's), or None."""
+    if not all(c == 1.0 and o == 0.0 for _, _, c, o in rest):
+        return None
+    end = {"var": rest[0][1], "axis": rest[0][0]} if rest else None
+    if end is not None and end["var"] == elbow["var"]:
+        return None
+    return {"kind": "hinge", "elbow": elbow, "end": end}
 
 
 def crank_legs(core: KinematicCore) -> CrankLegs | None:

@@ -86,6 +86,15 @@ def frame_equations(frame: dict, variable_symbols) -> tuple[list, dict]:
             for i, row in enumerate(T)
         ]
     p = [T[i][3] for i in range(3)]
+    R = [T[i][j] for i in range(3) for j in range(3)]
+    return b.assignments, {"p": p, "R": R, "J": _jacobian(records, p)}
+
+
+def _jacobian(records: list, p: list) -> dict[int, list]:
+    """``{variable: 6 entries}``: each motion's column at the frame's origin ``p`` (a turn
+    moves it by ``w × (p - origin)``), summed per variable."""
+    import sympy as sp
+
     J: dict[int, list] = {}
     for kind, var, coeff, w, origin in records:
         col = J.setdefault(var, [sp.Integer(0)] * 6)
@@ -99,8 +108,7 @@ def frame_equations(frame: dict, variable_symbols) -> tuple[list, dict]:
         else:
             for i in range(3):
                 col[i] += cf * w[i]
-    R = [T[i][j] for i in range(3) for j in range(3)]
-    return b.assignments, {"p": p, "R": R, "J": J}
+    return J
 
 
 def frame_function(frame: dict, n: int, name: str) -> str:
