@@ -3,7 +3,7 @@ compiler answers for (issue 14).
 
 A number outside its range is a source error at that number (``file:line:col``), found by the
 front end, so that no later stage -- the solvers, the meshes, the nodes' 32-bit integers --
-ever sees it.  ``docs/design/limits.md`` gives the reasons; in short:
+ever sees it.  ``docs/design.md`` ("Limits") gives the reasons; in short:
 
 * **Lengths** (a beam, a link's offset, a slide's or cable's bounds, an anchor, a home, a
   target) lie within ±1000 m: a kilometre-long robot is a mistake of units, and inside this
@@ -91,7 +91,7 @@ def scale_problem(value: float) -> str | None:
 # ---------------------------------------------------------------- sizes of an input
 # Past these, an input is refused at once with a source error at the place it crosses the
 # limit (tests/test_limits.py); benchmarks/bench_limits.py shows that inputs up to them
-# answer in seconds.  docs/design/limits.md says why each is where it is.
+# answer in seconds.  docs/design.md ("Limits") says why each is where it is.
 MAX_SOURCE_BYTES = 500_000  # a robot is a page; half a megabyte is a generated file gone wrong
 MAX_LINES = 50_000
 MAX_TOKENS = 50_000  # the whole file: lark parses about 15,000 tokens a second here
