@@ -143,49 +143,14 @@ def analyse_mobility(
 ) -> Mobility:
     """The mobility at ``x``.  ``counts`` memoises the Grübler–Kutzbach count, which depends on
     the graph alone (and whether the robot is planar), across calls at several configurations."""
-    S = kin.solvable
-    n = S.size
-    poses, jacs = kin.evaluate(x[None, :])
-    E = jacs[kin.ee][0][:, S]
-    if kin.closures:
-        G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])[:, S]
-    else:
-        G = np.zeros((0, n))
-    # The motors that move the mechanism (a tool's beyond the end effector moves nothing).
-    motors = kin.actuated[kin.task_actuators]
-    column = {int(i): k for k, i in enumerate(S)}  # variable -> its column (a list's index()
-    # per variable was quadratic)
-    act = np.array([column[int(i)] for i in motors], dtype=int)
-    A = np.zeros((act.size, n))
-    A[np.arange(act.size), act] = 1.0
-
+    E, G, A, column = _jacobians(kin, x)
+    n = kin.solvable.size
     N = _null(G, n)
     locked = _null(np.vstack([G, A]), n)
-    r_pos, r_all = _rank(E[:3] @ N), _rank(E @ N)
-    # A positioning robot: its orientation never changes independently of the position, or
-    # only through joints that move nothing else (a free tip joint) when the motors are locked.
-    only_orientation_free = (
-        locked.size > 0 and _rank(E[3:] @ locked) > 0 and _rank(E[:3] @ locked) == 0
-    )
-    task = "position" if (only_orientation_free or r_pos == r_all) else "pose"
+    task = _task(E, N, locked)
     rows = [0, 1, 2] if task == "position" else [0, 1, 2, 3, 4, 5]
     Et = E[rows]
-    free = Et @ locked if locked.size else np.zeros((len(rows), 0))
-    free_motions = []
-    if _rank(free) > 0:
-        u, s, _ = np.linalg.svd(free)
-        for k in range(int(np.sum(s > 1e-8))):
-            full = np.zeros(6)
-            full[rows] = u[:, k]
-            free_motions.append(_describe(full))
     idle_space = _null(np.vstack([G, A, Et]), n)
-    # Idle motions of the passive parameters alone (actuators fixed), for the MSV measure.
-    P = np.array([column[int(i)] for i in kin.passive], dtype=int)
-    if P.size:
-        Gp = G[:, P]
-        msv_idle = _null(np.vstack([Gp, Et[:, P]]), P.size).shape[1]
-    else:
-        msv_idle = 0
     planar = _planar(core, x)
     counts = {} if counts is None else counts
     if planar not in counts:
@@ -199,12 +164,65 @@ def analyse_mobility(
         instantaneous=N.shape[1],
         idle=idle_space.shape[1],
         dof=_rank(Et @ N),
-        actuators=int(motors.size),
+        actuators=A.shape[0],
         independent_actuators=_rank(A @ N),
         task=task,
-        free_motions=free_motions,
-        msv_idle=msv_idle,
+        free_motions=_free_motions(Et, locked, rows),
+        msv_idle=_msv_idle(kin, G, Et, column),
     )
+
+
+def _jacobians(kin: Kinematics, x: np.ndarray):
+    """At ``x``, over the solvable variables: the end effector's Jacobian ``E``, the
+    closures' ``G``, the motors' selection ``A`` (a tool's beyond the end effector moves
+    nothing), and each variable's column."""
+    S = kin.solvable
+    n = S.size
+    poses, jacs = kin.evaluate(x[None, :])
+    E = jacs[kin.ee][0][:, S]
+    if kin.closures:
+        G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])[:, S]
+    else:
+        G = np.zeros((0, n))
+    motors = kin.actuated[kin.task_actuators]
+    column = {int(i): k for k, i in enumerate(S)}  # variable -> its column (a list's index()
+    # per variable was quadratic)
+    act = np.array([column[int(i)] for i in motors], dtype=int)
+    A = np.zeros((act.size, n))
+    A[np.arange(act.size), act] = 1.0
+    return E, G, A, column
+
+
+def _task(E: np.ndarray, N: np.ndarray, locked: np.ndarray) -> str:
+    """A positioning robot: its orientation never changes independently of the position, or
+    only through joints that move nothing else (a free tip joint) when the motors are
+    locked."""
+    only_orientation_free = (
+        locked.size > 0 and _rank(E[3:] @ locked) > 0 and _rank(E[:3] @ locked) == 0
+    )
+    return "position" if (only_orientation_free or _rank(E[:3] @ N) == _rank(E @ N)) else "pose"
+
+
+def _free_motions(Et: np.ndarray, locked: np.ndarray, rows: list[int]) -> list[str]:
+    """The end effector's motions with every motor locked, described."""
+    free = Et @ locked if locked.size else np.zeros((len(rows), 0))
+    if _rank(free) == 0:
+        return []
+    u, s, _ = np.linalg.svd(free)
+    out = []
+    for k in range(int(np.sum(s > 1e-8))):
+        full = np.zeros(6)
+        full[rows] = u[:, k]
+        out.append(_describe(full))
+    return out
+
+
+def _msv_idle(kin: Kinematics, G: np.ndarray, Et: np.ndarray, column: dict) -> int:
+    """Idle motions of the passive parameters alone (actuators fixed), for the MSV measure."""
+    P = np.array([column[int(i)] for i in kin.passive], dtype=int)
+    if not P.size:
+        return 0
+    return _null(np.vstack([G[:, P], Et[:, P]]), P.size).shape[1]
 
 
 def generic_mobility(

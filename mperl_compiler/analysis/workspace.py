@@ -431,38 +431,46 @@ def _refine(keys: np.ndarray, ok: np.ndarray, msv: np.ndarray, threshold: float)
     return np.array(list(new.keys()), dtype=int), np.array(list(new.values()), dtype=int)
 
 
+class _Mapper:
+    """Solving and measuring points of the map as the controller would (one generator of
+    random numbers for the whole map, so the same source always maps the same way)."""
+
+    def __init__(self, kin: Kinematics, home: np.ndarray, orientation: np.ndarray | None):
+        self.kin, self.home, self.orientation = kin, home, orientation
+        self.solver = BatchSolver(kin, orientation)
+        self.rng = np.random.default_rng(0)
+
+    def targets(self, points: np.ndarray) -> np.ndarray:
+        if self.orientation is None:
+            return np.array(list(points))
+        out = np.repeat(np.eye(4)[None], len(points), axis=0)
+        out[:, :3, :3], out[:, :3, 3] = self.orientation, points
+        return out
+
+    def verdict(self, points: np.ndarray, X: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """The controller's verdict on solved ``X`` (in place), and each point's distance to a
+        singularity (NaN where unreached)."""
+        kin = self.kin
+        _as_the_controller(kin, self.home, self.targets(points), X, ok, self.solver, self.rng)
+        msv = np.full(X.shape[0], np.nan)
+        msv[ok] = min_singular_values(kin, X[ok])
+        return msv
+
+
 def singularity_map(analysis, levels: int = 1, configurations: list | None = None) -> dict:
     """The workspace grid of ``analysis`` solved and measured (see the module docstring):
     ``{"points", "msv", "threshold", "cells", "refined"}`` plus the grid's geometry.  A list
     given as ``configurations`` receives each point's configuration (None where unreached)."""
     kin = analysis.kinematics()
     home = np.asarray(analysis.home, dtype=float)
-    pose_task = analysis.mobility.task == "pose"
-    orientation = kin.pose(home)[:3, :3] if pose_task else None
+    orientation = kin.pose(home)[:3, :3] if analysis.mobility.task == "pose" else None
     grid = make_grid(kin, home, bool(analysis.mobility.planar))
-    solver = BatchSolver(kin, orientation)
-
-    def target_of(p: np.ndarray) -> np.ndarray:
-        if orientation is None:
-            return p
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = orientation, p
-        return T
-
-    def targets_of(points: np.ndarray) -> np.ndarray:
-        return np.array([target_of(p) for p in points])
-
-    rng = np.random.default_rng(0)
+    mapper = _Mapper(kin, home, orientation)
     keys = grid.initial_keys()
-    X, ok = _solve_waves(solver, grid, keys, home)
-    _as_the_controller(kin, home, targets_of(grid.points(keys)), X, ok, solver, rng)
-    msv = np.full(keys.shape[0], np.nan)
-    msv[ok] = min_singular_values(kin, X[ok])
+    X, ok = _solve_waves(mapper.solver, grid, keys, home)
+    msv = mapper.verdict(grid.points(keys), X, ok)
     cells = keys.shape[0]
-    reached = msv[ok]
-    threshold = float(THRESHOLD_FRACTION * np.median(reached)) if reached.size else 1e-3
-    if not threshold > 0:
-        threshold = 1e-3  # every reached point singular: fall back to an absolute value
+    threshold = _threshold(msv[ok])
     spacing = grid.spacing.copy()
     for level in range(levels):
         if level:  # finer lattice: double the keys, halve the unit
@@ -471,17 +479,14 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
         if mids.size == 0:
             break
         starts = np.where(ok[parents, None], X[parents], home)
-        Xm, _, okm = solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
-        _as_the_controller(kin, home, targets_of(grid.points(mids)), Xm, okm, solver, rng)
-        msvm = np.full(mids.shape[0], np.nan)
-        msvm[okm] = min_singular_values(kin, Xm[okm])
+        Xm, _, okm = mapper.solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
+        msvm = mapper.verdict(grid.points(mids), Xm, okm)
         keys = np.concatenate([keys, mids])
         X, ok, msv = np.concatenate([X, Xm]), np.concatenate([ok, okm]), np.concatenate([msv, msvm])
-    points = grid.points(keys)
     if configurations is not None:
         configurations.extend(x if reached else None for x, reached in zip(X, ok))
     return {
-        "points": [[float(v) for v in p] for p in points],
+        "points": [[float(v) for v in p] for p in grid.points(keys)],
         "msv": [float(s) if math.isfinite(s) else None for s in msv],
         "threshold": threshold,
         "cells": int(cells),
@@ -492,6 +497,14 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
         "task": analysis.mobility.task,
         "planar": bool(analysis.mobility.planar),
     }
+
+
+def _threshold(reached: np.ndarray) -> float:
+    """A tenth of the median distance to a singularity over the reached points."""
+    threshold = float(THRESHOLD_FRACTION * np.median(reached)) if reached.size else 1e-3
+    if not threshold > 0:
+        threshold = 1e-3  # every reached point singular: fall back to an absolute value
+    return threshold
 
 
 @dataclass(frozen=True)

@@ -171,23 +171,15 @@ def distance_legs(core: KinematicCore) -> DistanceLegs | None:
         return None
     legs = [DistanceLeg(ee["M0"], np.linalg.inv(ee["Mk"]), ee["base"], ee["length"], ee["end"])]
     for closure in core.closures:
-        if closure.kind != "pose":
+        leg = _platform_leg(frames, ee_frame, closure)
+        if leg is None:
             return None
-        other = _leg(frames[closure.b])
-        C = _platform_offset(ee_frame, frames[closure.a], pose=True)  # frame a = EE · C
-        if other is None or C is None:
-            return None
-        G = C @ np.linalg.inv(other["Mk"])
-        legs.append(DistanceLeg(other["M0"], G, other["base"], other["length"], other["end"]))
+        legs.append(leg)
     used = [v for leg in legs for v in (*leg.base, leg.length, *leg.end)]
-    if len(used) != len(set(used)):
-        return None
-    if any(core.variables[leg.length].lo < 0 for leg in legs):
-        return None  # a slide reaching backwards: its length is not the distance
-    actuated = [i for i, r in enumerate(core.roles) if r == "actuated"]
     lengths = [leg.length for leg in legs]
-    if sorted(actuated) != sorted(lengths):
-        return None  # the slides must be exactly the actuators
+    if _reaches_back(core, lengths) or not _drives_exactly(core, used, lengths):
+        return None
+    actuated = [i for i, r in enumerate(core.roles) if r == "actuated"]
     return DistanceLegs(
         tuple(
             DistanceLeg(
@@ -197,6 +189,18 @@ def distance_legs(core: KinematicCore) -> DistanceLegs | None:
         ),
         tuple(lengths.index(i) for i in actuated),
     )
+
+
+def _platform_leg(frames, ee_frame: RuntimeFrame, closure) -> DistanceLeg | None:
+    """The distance leg closing on the platform at ``closure`` (frame a = EE · C), or None."""
+    if closure.kind != "pose":
+        return None
+    other = _leg(frames[closure.b])
+    C = _platform_offset(ee_frame, frames[closure.a], pose=True)
+    if other is None or C is None:
+        return None
+    G = C @ np.linalg.inv(other["Mk"])
+    return DistanceLeg(other["M0"], G, other["base"], other["length"], other["end"])
 
 
 # --------------------------------------------------------------------------- point legs
@@ -226,10 +230,23 @@ def point_legs(core: KinematicCore) -> PointLegs | None:
     """The ``points`` data for ``runtime/legs.py`` (``PointLegs``), or None if the robot
     is not a point held by point legs (every closure ties two of their ends together, all
     of them one point with the end effector's, and the slides are exactly the actuators)."""
-    frames = core.frames
-    ee = _point_leg(frames[core.end_effector])
-    if ee is None:
+    ee = _point_leg(core.frames[core.end_effector])
+    legs = None if ee is None else _one_point(core, ee)
+    if legs is None or _reaches_back(core, list(legs)):
         return None
+    used = [v for leg in legs.values() for v in (*leg["base"], leg["length"])]
+    if not _drives_exactly(core, used, list(legs)):
+        return None
+    return PointLegs(
+        tuple(
+            PointLeg(_rounded(leg["M0"]), tuple(leg["base"]), k) for k, leg in sorted(legs.items())
+        )
+    )
+
+
+def _one_point(core: KinematicCore, ee: dict) -> dict[int, dict] | None:
+    """The point legs by their slide, where every closure ties two of their ends together
+    and all of them end in one point; None otherwise."""
     legs = {ee["length"]: ee}
     joined = {ee["length"]: ee["length"]}  # each leg's group: all must end in one point
 
@@ -239,10 +256,8 @@ def point_legs(core: KinematicCore) -> PointLegs | None:
         return k
 
     for closure in core.closures:
-        if closure.kind != "position":
-            return None
-        ends = [_point_leg(frames[closure.a]), _point_leg(frames[closure.b])]
-        if None in ends:
+        ends = [_point_leg(core.frames[closure.a]), _point_leg(core.frames[closure.b])]
+        if closure.kind != "position" or None in ends:
             return None
         for leg in ends:
             known = legs.setdefault(leg["length"], leg)
@@ -250,20 +265,19 @@ def point_legs(core: KinematicCore) -> PointLegs | None:
                 return None  # one slide reached along two different paths
             joined.setdefault(leg["length"], leg["length"])
         joined[group(ends[0]["length"])] = group(ends[1]["length"])
-    if len({group(k) for k in legs}) != 1:
-        return None
-    if any(core.variables[k].lo < 0 for k in legs):
-        return None  # a slide reaching backwards: its length is not the distance
-    used = [v for leg in legs.values() for v in (*leg["base"], leg["length"])]
-    roles = core.roles
-    actuated = sorted(i for i, r in enumerate(roles) if r == "actuated")
-    if len(used) != len(set(used)) or actuated != sorted(legs):
-        return None
-    return PointLegs(
-        tuple(
-            PointLeg(_rounded(leg["M0"]), tuple(leg["base"]), k) for k, leg in sorted(legs.items())
-        )
-    )
+    return legs if len({group(k) for k in legs}) == 1 else None
+
+
+def _reaches_back(core: KinematicCore, slides: list[int]) -> bool:
+    """A slide reaching backwards: its length is not the distance."""
+    return any(core.variables[k].lo < 0 for k in slides)
+
+
+def _drives_exactly(core: KinematicCore, used: list[int], drivers: list[int]) -> bool:
+    """Every leg its own variables, and ``drivers`` (the slides, the cranks) exactly the
+    actuators."""
+    actuated = sorted(i for i, r in enumerate(core.roles) if r == "actuated")
+    return len(used) == len(set(used)) and actuated == sorted(drivers)
 
 
 # --------------------------------------------------------------------------- crank legs
@@ -408,20 +422,27 @@ def crank_legs(core: KinematicCore) -> CrankLegs | None:
     point_task = bool(np.linalg.norm(ee["q"]) < 1e-12)
     legs = [dict(ee, G=np.eye(4), oriented=not point_task)]
     for closure in core.closures:
-        a, other = frames[closure.a], _crank(frames[closure.b], roles)
-        if other is None:
+        leg = _closing_crank(frames, ee_frame, closure, roles)
+        if leg is None:
             return None
-        C = _platform_offset(ee_frame, a, closure.kind == "pose")
-        if C is None:
-            return None
-        if closure.kind != "pose" and np.linalg.norm(other["q"]) > 1e-12:
-            return None  # only a position is shared: the rod must end at the frame origin
-        legs.append(dict(other, G=C, oriented=closure.kind == "pose"))
+        legs.append(leg)
     used = [v for leg in legs for v in (leg["crank"], *leg["passive"])]
-    actuated = [i for i, r in enumerate(roles) if r == "actuated"]
-    if len(used) != len(set(used)) or sorted(actuated) != sorted(leg["crank"] for leg in legs):
+    if not _drives_exactly(core, used, [leg["crank"] for leg in legs]):
         return None
     return CrankLegs(tuple(_crank_spec(leg) for leg in legs), point_task)
+
+
+def _closing_crank(frames, ee_frame: RuntimeFrame, closure, roles: list[str]) -> dict | None:
+    """The crank leg closing on the platform at ``closure``, with its platform offset."""
+    other = _crank(frames[closure.b], roles)
+    if other is None:
+        return None
+    C = _platform_offset(ee_frame, frames[closure.a], closure.kind == "pose")
+    if C is None:
+        return None
+    if closure.kind != "pose" and np.linalg.norm(other["q"]) > 1e-12:
+        return None  # only a position is shared: the rod must end at the frame origin
+    return dict(other, G=C, oriented=closure.kind == "pose")
 
 
 def _crank_spec(leg: dict) -> CrankLeg:
