@@ -18,7 +18,7 @@ key and in the same order, that the controller's ``MODEL`` literal is written fr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
@@ -209,7 +209,6 @@ class ControllerModel:
     nodes: tuple[NodeEntry, ...]
     loads: dict | None = None
     workspace: WorkspaceData | None = None
-    extra: dict = field(default_factory=dict)  # nothing today: room for a backend's key
 
     def to_dict(self) -> dict:
         s = self.settings
@@ -230,5 +229,4 @@ class ControllerModel:
         if self.workspace is not None:
             out["singularity_threshold"] = self.workspace.threshold
             out["singularity_map"] = self.workspace.compact_map
-        out.update(self.extra)
         return out
