@@ -129,9 +129,7 @@ def check(
         actions = pipeline.run_actions(analysis)
     except CompileError as error:
         raise _failed(error, source) from None
-    warnings = tuple(
-        render(w, source.text, source.filename) for w in getattr(analysis, "warnings", ()) or ()
-    )
+    warnings = tuple(render(w, source.text, source.filename) for w in analysis.warnings)
     return CheckResult(pipeline.summary_text(analysis), warnings, tuple(actions))
 
 
@@ -150,8 +148,8 @@ def compile(  # noqa: A001 - the contract's name for the command
     as it was.
     """
     from . import pipeline
-    from .cli import OutputError, UsageError, check_output, write_atomically
     from .frontend import load, module_name
+    from .output import OutputError, UsageError, check_output, write_atomically
 
     source = _source(path_or_text, name)
     out = Path(out_dir)

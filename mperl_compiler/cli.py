@@ -15,14 +15,9 @@ The heavy stages (``pipeline``: sympy, scipy, meshes) are imported only when nee
 from __future__ import annotations
 
 import argparse
-import glob
 import os
-import shutil
-import signal
 import sys
 import tempfile
-import threading
-import time
 import traceback
 import warnings
 from collections.abc import Sequence
@@ -30,11 +25,19 @@ from pathlib import Path
 
 from .diagnostics import CompileError, SourceError, SourceErrors, render
 from .frontend.escape import terminal
+from .output import (  # MARKER, write_atomically: the CLI's, as tests and scripts call them
+    MARKER,
+    PROG,
+    OutputError,
+    Terminated,
+    UsageError,
+    check_output,
+    umask,
+    write_atomically,
+)
 from .resources import VERSION
 
-PROG = "mperlc"
-# Written into every build folder, so a later build knows it may replace the folder.
-MARKER = ".mperlc-build"
+__all__ = ["MARKER", "main", "run", "write_atomically"]
 MAX_ERRORS = 30  # beyond this many errors in one run, only their count is printed
 
 USAGE = """\
@@ -52,14 +55,6 @@ printable STL parts, firmware headers and an analysis report.
                                  a URDF's chain from its root link to LINK as a .mperl source
 
 exit status: 0 ok, 1 error in the source or output folder, 2 usage error, 3 internal error"""
-
-
-class UsageError(Exception):
-    """A wrong command line: exit status 2."""
-
-
-class OutputError(Exception):
-    """The output folder cannot be written: exit status 1."""
 
 
 def version() -> str:
@@ -128,120 +123,6 @@ def _pipeline():
     return pipeline
 
 
-# ---------------------------------------------------------------- output folder
-def check_output(out: Path, source: Path) -> None:
-    """Refuse an output folder that cannot or must not be replaced, before any work."""
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"the output '{out}' exists and is not a folder")
-    target = Path(os.path.abspath(out))
-    cwd = Path(os.path.abspath(os.getcwd()))
-    if target == cwd or target in cwd.parents:
-        raise UsageError(
-            f"refusing to replace '{out}': it contains the current folder;"
-            " choose a folder of its own, such as build/"
-        )
-    if target in Path(os.path.abspath(source)).parents:
-        raise UsageError(f"refusing to replace '{out}': it contains the source file")
-    if out.is_dir() and not (out / MARKER).exists():
-        try:
-            empty = not any(out.iterdir())
-        except OSError as error:
-            raise OutputError(f"cannot read the output folder '{out}': {error.strerror}") from None
-        if not empty:
-            raise UsageError(
-                f"refusing to replace '{out}': it is not empty and was not made by"
-                " mperlc; remove it or choose another folder"
-            )
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-class Terminated(BaseException):
-    """SIGTERM arrived during a build: unwound like Ctrl-C, so the temporary folder goes."""
-
-
-def _on_sigterm(signum, frame) -> None:
-    raise Terminated
-
-
-def _sweep_stale(parent: Path, name: str) -> None:
-    """Remove ``.<name>.new-<pid>-*`` folders of builds whose process is gone (killed hard,
-    or a crash); one without a pid (older mperlc) once it is an hour old."""
-    for path in parent.glob(f".{glob.escape(name)}.new-*"):
-        pid = path.name[len(name) + 6 :].split("-")[0]
-        try:
-            if pid.isdigit():
-                try:
-                    os.kill(int(pid), 0)
-                    continue  # still running: another build's folder
-                except ProcessLookupError:
-                    pass
-                except PermissionError:
-                    continue
-            elif time.time() - path.lstat().st_mtime < 3600:
-                continue
-            if path.is_dir() and not path.is_symlink():
-                shutil.rmtree(path, ignore_errors=True)
-        except OSError:
-            pass
-
-
-def write_atomically(out: Path, write) -> object:
-    """Build into a fresh folder next to ``out``, then swap it into place.
-
-    A failed build leaves the previous ``out`` untouched and no half-written folder: the new
-    folder is made on the same filesystem, renamed in only when complete, and the old one is
-    renamed away first and deleted last.
-    """
-    target = Path(os.path.abspath(out))
-    parent = target.parent
-    existing = next(p for p in parent.parents if p.exists()) if not parent.exists() else parent
-    if not existing.is_dir():
-        raise OutputError(f"cannot write to '{out}': '{existing}' is a file, not a folder")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        _sweep_stale(parent, target.name)
-        fresh = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-{os.getpid()}-", dir=parent))
-        fresh.chmod(0o777 & ~_umask())  # mkdtemp makes it private; a build folder is not
-    except OSError as error:
-        raise OutputError(f"cannot write to '{out}': {error.strerror or error}") from None
-    # SIGTERM (a killed job, a closed terminal's kill) unwinds like Ctrl-C: the folder goes.
-    main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
-    try:
-        result = write(fresh)
-        (fresh / MARKER).write_text(f"built by {PROG} {version()}\n", encoding="utf-8")
-        if target.is_symlink() or target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
-            os.replace(target, old)  # onto the empty placeholder folder
-            try:
-                os.replace(fresh, target)
-            except OSError:
-                os.replace(old, target)
-                raise
-            if old.is_symlink():
-                old.unlink()
-            else:
-                shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(fresh, target)
-    except OSError as error:
-        shutil.rmtree(fresh, ignore_errors=True)
-        name = error.filename or out
-        raise OutputError(f"cannot write to '{name}': {error.strerror or error}") from None
-    except BaseException:
-        shutil.rmtree(fresh, ignore_errors=True)
-        raise
-    finally:
-        if main_thread:
-            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
-    return result
-
-
 # ---------------------------------------------------------------- reporting
 def report(error: CompileError, source: str, filename: str) -> None:
     """Print compiler errors as ``file:line:col: error: message`` with the line and a caret."""
@@ -259,7 +140,7 @@ def report(error: CompileError, source: str, filename: str) -> None:
 
 
 def _warnings(analysis, source: str, filename: str) -> None:
-    warnings = list(getattr(analysis, "warnings", None) or ())
+    warnings = list(analysis.warnings)
     for warning in warnings[:MAX_ERRORS]:
         print(render(warning, source, filename), file=sys.stderr)
     if len(warnings) > MAX_ERRORS:
@@ -279,29 +160,7 @@ def run(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.args and args.args[0] == "import":
         return import_command(args)
-    if args.tip is not None:
-        raise UsageError(
-            "--tip is for 'import': mperlc import robot.urdf -o robot.mperl --tip LINK"
-        )
-    checking = bool(args.args) and args.args[0] == "check" and len(args.args) == 2
-    if checking:
-        filename = args.args[1]
-        if args.output is not None:
-            raise UsageError("'check' writes nothing; drop -o or leave out 'check'")
-    elif len(args.args) == 1 and args.args[0] != "check":
-        filename = args.args[0]
-        if args.output is None:
-            raise UsageError(f"say where to put the outputs: {PROG} {filename} -o DIR")
-    elif args.args == ["check"]:
-        raise UsageError(f"give the file to check: {PROG} check FILE")
-    else:
-        files = args.args[1:] if args.args[0] == "check" else args.args
-        raise UsageError(f"expected one file, got {len(files)}: {' '.join(files)}")
-
-    from .api import build_options
-    from .frontend import load, read_source
-    from .frontend.limits import MAX_SOURCE_BYTES
-
+    checking, filename = _command(args)
     path = Path(filename)
     if not path.is_file():
         raise UsageError(
@@ -309,37 +168,83 @@ def run(argv: list[str]) -> int:
         )
     if not checking:
         check_output(Path(args.output), path)
+    text = _read(path, filename)
+    if text is None:
+        return 1
     try:
-        text = read_source(path)
+        messages = _compile(args, path, filename, text, checking)
+    except CompileError as error:
+        report(error, text, filename)
+        return 1
+    if checking:
+        return 0
+    _print_messages(messages, text, filename)
+    print(f"{PROG}: wrote {terminal(args.output)}", file=sys.stderr)
+    return 0
+
+
+def _command(args: argparse.Namespace) -> tuple[bool, str]:
+    """``(checking, the source's file name)``; UsageError for a wrong command line."""
+    if args.tip is not None:
+        raise UsageError(
+            "--tip is for 'import': mperlc import robot.urdf -o robot.mperl --tip LINK"
+        )
+    if bool(args.args) and args.args[0] == "check" and len(args.args) == 2:
+        if args.output is not None:
+            raise UsageError("'check' writes nothing; drop -o or leave out 'check'")
+        return True, args.args[1]
+    if len(args.args) == 1 and args.args[0] != "check":
+        if args.output is None:
+            raise UsageError(f"say where to put the outputs: {PROG} {args.args[0]} -o DIR")
+        return False, args.args[0]
+    if args.args == ["check"]:
+        raise UsageError(f"give the file to check: {PROG} check FILE")
+    files = args.args[1:] if args.args[0] == "check" else args.args
+    raise UsageError(f"expected one file, got {len(files)}: {' '.join(files)}")
+
+
+def _read(path: Path, filename: str) -> str | None:
+    """The source's text; None (the error printed) where it cannot be read."""
+    from .frontend import read_source
+    from .frontend.limits import MAX_SOURCE_BYTES
+
+    try:
+        return read_source(path)
     except SourceError as error:  # not UTF-8, or too long: show the line as best we can
         with open(path, "rb") as file:  # no more of it than the limit
             head = file.read(MAX_SOURCE_BYTES)
         report(error, head.decode("utf-8", "replace"), filename)
-        return 1
     except OSError as error:
         print(
             f"{PROG}: error: cannot read '{terminal(filename)}': {error.strerror}", file=sys.stderr
         )
-        return 1
-    try:
-        program = load(filename, text)
-        options = build_options(program, path, args.scale, args.allow_underactuated)
-        pipeline = _pipeline()
-        if checking:
-            analysis = pipeline.analyse(program, options)
-            pipeline.preflight(analysis, options)  # what the backends would refuse
-            actions = pipeline.run_actions(analysis)  # Move/Actuate/...: errors count here too
-            _warnings(analysis, text, filename)
-            print(pipeline.summary_text(analysis))
-            for line in actions:
-                print(line)
-            return 0
-        messages = write_atomically(
-            Path(args.output), lambda folder: pipeline.build(program, options, folder)
-        )
-    except CompileError as error:
-        report(error, text, filename)
-        return 1
+    return None
+
+
+def _compile(args, path: Path, filename: str, text: str, checking: bool):
+    """``check`` (printing the summary and the actions) or the build (its messages)."""
+    from .api import build_options
+    from .frontend import load
+
+    program = load(filename, text)
+    options = build_options(program, path, args.scale, args.allow_underactuated)
+    pipeline = _pipeline()
+    if checking:
+        analysis = pipeline.analyse(program, options)
+        pipeline.preflight(analysis, options)  # what the backends would refuse
+        actions = pipeline.run_actions(analysis)  # Move/Actuate/...: errors count here too
+        _warnings(analysis, text, filename)
+        print(pipeline.summary_text(analysis))
+        for line in actions:
+            print(line)
+        return ()
+    return write_atomically(
+        Path(args.output), lambda folder: pipeline.build(program, options, folder)
+    )
+
+
+def _print_messages(messages, text: str, filename: str) -> None:
+    """The build's warnings (at most ``MAX_ERRORS``) and its actions' output."""
     shown = 0
     for message in messages or ():
         if isinstance(message, SourceError):  # a warning, with its place in the source
@@ -350,8 +255,6 @@ def run(argv: list[str]) -> int:
             print(message)
     if shown > MAX_ERRORS:
         print(f"{PROG}: ... and {shown - MAX_ERRORS} more warnings", file=sys.stderr)
-    print(f"{PROG}: wrote {terminal(args.output)}", file=sys.stderr)
-    return 0
 
 
 def import_command(args: argparse.Namespace) -> int:
@@ -388,7 +291,7 @@ def import_command(args: argparse.Namespace) -> int:
         fd, temp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             stream.write(imported.source)
-        os.chmod(temp, 0o666 & ~_umask())
+        os.chmod(temp, 0o666 & ~umask())
         os.replace(temp, out)
     except OSError as error:
         if temp is not None and os.path.exists(temp):

@@ -16,7 +16,7 @@ import numpy as np
 from mperl_compiler import pipeline
 from mperl_compiler.backends import controller
 from mperl_compiler.frontend import load
-from mperl_compiler.runtime.core import Kinematics
+from mperl_compiler.runtime.kinematics import Kinematics
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted((ROOT / "examples").glob("*.mperl"))

@@ -93,7 +93,7 @@ SECTION_NAMES = {
     },
 }
 # Every module of the runtime is a section or a namespace that is never inlined.
-NOT_INLINED = ("__init__.py", "legs/__init__.py", "bus/__init__.py", "core.py")
+NOT_INLINED = ("__init__.py", "legs/__init__.py", "bus/__init__.py")
 
 
 def runtime_sections(kin: Kinematics) -> list[str]:

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..diagnostics import SourceError
 from ..model.frames import stage_names
-from ..runtime.core import KinematicFrame
+from ..runtime.frames import KinematicFrame
 
 PLA_DENSITY = 1240.0  # kg/m^3, printed solid (the infill is not modelled)
 MIN_MASS = 1e-3  # kg: a body with a joint but no printed part (simulators need some mass)

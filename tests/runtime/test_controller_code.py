@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mperl_compiler.runtime.core import Kinematics
+from mperl_compiler.runtime.kinematics import Kinematics
 from tests.robots import EXAMPLES, analysis, controller_module
 
 STEMS = [p.stem for p in EXAMPLES]

@@ -9,7 +9,7 @@ import pytest
 
 from mperl_compiler import pipeline
 from mperl_compiler.frontend import load
-from mperl_compiler.runtime.core import Kinematics
+from mperl_compiler.runtime.kinematics import Kinematics
 from mperl_compiler.runtime.serial import SerialArm, _halton
 
 ARM = """\

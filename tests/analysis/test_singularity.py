@@ -14,11 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from mperl_compiler import pipeline, workspace
+from mperl_compiler import pipeline
+from mperl_compiler.analysis import workspace
 from mperl_compiler.frontend import load
-from mperl_compiler.runtime.core import Kinematics
-
-from .robots import ROOT, analysis, controller_module, random_configurations
+from mperl_compiler.runtime.kinematics import Kinematics
+from tests.robots import ROOT, analysis, controller_module, random_configurations
 
 # --------------------------------------------------------------------------- UR5 by DH
 UR5_D = [0.089159, 0, 0, 0.10915, 0.09465, 0.0823]
@@ -319,4 +319,8 @@ def test_build_writes_map_picture_and_controller_threshold(tmp_path):
 
 
 def test_check_does_not_compute_the_map():
-    assert not hasattr(analysis("dual_scara"), "singularity_map")
+    a = analysis("dual_scara")
+    assert a.singularity_map is None and "singularity_map" not in a.runtime
+    mapped = pipeline.with_workspace(a)  # the build's stage: a new analysis, this one unchanged
+    assert mapped.singularity_map is not None and "singularity_map" in mapped.runtime
+    assert a.singularity_map is None and "singularity_map" not in a.runtime

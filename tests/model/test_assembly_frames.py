@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mperl_compiler.backends.mesh_bridge import part_specs
-from mperl_compiler.runtime.core import pose_matrix
+from mperl_compiler.runtime.se3 import pose_matrix
 from tests.robots import EXAMPLES, analysis, controller_module
 
 STEMS = [p.stem for p in EXAMPLES]

@@ -57,8 +57,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .runtime.core import Kinematics, rotvec
-from .runtime.lm import solve_least_squares_many
+from ..model.controller_model import WorkspaceData
+from ..runtime.kinematics import Kinematics
+from ..runtime.lm import solve_least_squares_many
+from ..runtime.se3 import rotvec
 
 GRID_RADIUS = 5
 THRESHOLD_FRACTION = 0.1
@@ -263,33 +265,52 @@ def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver
     is in home's assembly mode (it may have crossed a singular curve); and, where a point
     was reached by neither, a batched multi-start (the controller's restarts reach branches
     the continuation from home does not: an elbow flipped at a joint limit)."""
-    legs = kin.legs
     pose_task = solver.orientation is not None
-    settled = np.zeros(len(targets), bool)
     if kin.ur_arm is not None:  # a closed-form arm: its solution nearest home, as ``inverse``
-        for i in np.flatnonzero(ok):
-            x = kin.ur_arm.solve(targets[i], home)
-            if x is not None:
-                X[i] = x
-    if legs is not None and (legs.posed or not pose_task):
-        Xl, okl = kin.solve_targets(home, targets, rng, one_by_one=False)
-        X[okl] = Xl[okl]
-        if legs.exact and (pose_task or not legs.posed):  # the legs' answer is the whole one
-            ok[:], settled[:] = okl, True
-        else:
-            ok[okl], settled = True, okl
+        _closed_form_arm(kin, home, targets, X, ok)
+    settled = _closed_form_legs(kin, home, targets, X, ok, pose_task, rng)
     closed = bool(kin.closures) and kin.passive.size > 0
     if closed:
-        for i in np.flatnonzero(ok & ~settled):
-            x, err, found = kin.solve_target(home, targets[i], rng, restarts=0)
-            if found:  # the controller's own solution (its working mode: ``alternatives``)
-                X[i] = x
-            else:
-                ok[i] = err > 0.0 and kin.same_assembly(home, X[i], rng)  # 0: other mode
-                settled[i] = err == 0.0
+        _in_home_mode(kin, home, targets, X, ok, settled, rng)
     left = np.flatnonzero(~ok & ~settled)
-    if left.size == 0:
-        return
+    if left.size:
+        _restarts(kin, home, targets, X, ok, solver, rng, left, closed)
+
+
+def _closed_form_arm(kin: Kinematics, home, targets, X, ok) -> None:
+    for i in np.flatnonzero(ok):
+        x = kin.ur_arm.solve(targets[i], home)
+        if x is not None:
+            X[i] = x
+
+
+def _closed_form_legs(kin: Kinematics, home, targets, X, ok, pose_task: bool, rng) -> np.ndarray:
+    """Closed-form legs' answers (in place); the points whose verdict they settle."""
+    legs = kin.legs
+    settled = np.zeros(len(targets), bool)
+    if not (legs is not None and (legs.posed or not pose_task)):
+        return settled
+    Xl, okl = kin.solve_targets(home, targets, rng, one_by_one=False)
+    X[okl] = Xl[okl]
+    if legs.exact and (pose_task or not legs.posed):  # the legs' answer is the whole one
+        ok[:] = okl
+        return np.ones(len(targets), bool)
+    ok[okl] = True
+    return okl
+
+
+def _in_home_mode(kin: Kinematics, home, targets, X, ok, settled, rng) -> None:
+    for i in np.flatnonzero(ok & ~settled):
+        x, err, found = kin.solve_target(home, targets[i], rng, restarts=0)
+        if found:  # the controller's own solution (its working mode: ``alternatives``)
+            X[i] = x
+        else:
+            ok[i] = err > 0.0 and kin.same_assembly(home, X[i], rng)  # 0: other mode
+            settled[i] = err == 0.0
+
+
+def _restarts(kin: Kinematics, home, targets, X, ok, solver, rng, left, closed: bool) -> None:
+    pose_task = solver.orientation is not None
     starts = np.array([kin.random_configuration(rng, home) for _ in range(RESTARTS) for _ in left])
     points = (targets[:, :3, 3] if pose_task else targets)[np.tile(left, RESTARTS)]
     Xs, _, found = solver.solve(starts, points, max_iter=WAVE_ITERATIONS)
@@ -325,38 +346,46 @@ def _refine(keys: np.ndarray, ok: np.ndarray, msv: np.ndarray, threshold: float)
     return np.array(list(new.keys()), dtype=int), np.array(list(new.values()), dtype=int)
 
 
+class _Mapper:
+    """Solving and measuring points of the map as the controller would (one generator of
+    random numbers for the whole map, so the same source always maps the same way)."""
+
+    def __init__(self, kin: Kinematics, home: np.ndarray, orientation: np.ndarray | None):
+        self.kin, self.home, self.orientation = kin, home, orientation
+        self.solver = BatchSolver(kin, orientation)
+        self.rng = np.random.default_rng(0)
+
+    def targets(self, points: np.ndarray) -> np.ndarray:
+        if self.orientation is None:
+            return np.array(list(points))
+        out = np.repeat(np.eye(4)[None], len(points), axis=0)
+        out[:, :3, :3], out[:, :3, 3] = self.orientation, points
+        return out
+
+    def verdict(self, points: np.ndarray, X: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """The controller's verdict on solved ``X`` (in place), and each point's distance to a
+        singularity (NaN where unreached)."""
+        kin = self.kin
+        _as_the_controller(kin, self.home, self.targets(points), X, ok, self.solver, self.rng)
+        msv = np.full(X.shape[0], np.nan)
+        msv[ok] = kin.min_singular_values(X[ok])
+        return msv
+
+
 def singularity_map(analysis, levels: int = 1, configurations: list | None = None) -> dict:
     """The workspace grid of ``analysis`` solved and measured (see the module docstring):
     ``{"points", "msv", "threshold", "cells", "refined"}`` plus the grid's geometry.  A list
     given as ``configurations`` receives each point's configuration (None where unreached)."""
-    kin = Kinematics(analysis.runtime)
+    kin = analysis.kinematics()
     home = np.asarray(analysis.home, dtype=float)
-    pose_task = analysis.mobility.task == "pose"
-    orientation = kin.pose(home)[:3, :3] if pose_task else None
+    orientation = kin.pose(home)[:3, :3] if analysis.mobility.task == "pose" else None
     grid = make_grid(kin, home, bool(analysis.mobility.planar))
-    solver = BatchSolver(kin, orientation)
-
-    def target_of(p: np.ndarray) -> np.ndarray:
-        if orientation is None:
-            return p
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = orientation, p
-        return T
-
-    def targets_of(points: np.ndarray) -> np.ndarray:
-        return np.array([target_of(p) for p in points])
-
-    rng = np.random.default_rng(0)
+    mapper = _Mapper(kin, home, orientation)
     keys = grid.initial_keys()
-    X, ok = _solve_waves(solver, grid, keys, home)
-    _as_the_controller(kin, home, targets_of(grid.points(keys)), X, ok, solver, rng)
-    msv = np.full(keys.shape[0], np.nan)
-    msv[ok] = kin.min_singular_values(X[ok])
+    X, ok = _solve_waves(mapper.solver, grid, keys, home)
+    msv = mapper.verdict(grid.points(keys), X, ok)
     cells = keys.shape[0]
-    reached = msv[ok]
-    threshold = float(THRESHOLD_FRACTION * np.median(reached)) if reached.size else 1e-3
-    if not threshold > 0:
-        threshold = 1e-3  # every reached point singular: fall back to an absolute value
+    threshold = _threshold(msv[ok])
     spacing = grid.spacing.copy()
     for level in range(levels):
         if level:  # finer lattice: double the keys, halve the unit
@@ -365,17 +394,14 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
         if mids.size == 0:
             break
         starts = np.where(ok[parents, None], X[parents], home)
-        Xm, _, okm = solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
-        _as_the_controller(kin, home, targets_of(grid.points(mids)), Xm, okm, solver, rng)
-        msvm = np.full(mids.shape[0], np.nan)
-        msvm[okm] = kin.min_singular_values(Xm[okm])
+        Xm, _, okm = mapper.solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
+        msvm = mapper.verdict(grid.points(mids), Xm, okm)
         keys = np.concatenate([keys, mids])
         X, ok, msv = np.concatenate([X, Xm]), np.concatenate([ok, okm]), np.concatenate([msv, msvm])
-    points = grid.points(keys)
     if configurations is not None:
         configurations.extend(x if reached else None for x, reached in zip(X, ok))
     return {
-        "points": [[float(v) for v in p] for p in points],
+        "points": [[float(v) for v in p] for p in grid.points(keys)],
         "msv": [float(s) if math.isfinite(s) else None for s in msv],
         "threshold": threshold,
         "cells": int(cells),
@@ -388,20 +414,30 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
     }
 
 
-def attach(analysis, levels: int = 1) -> dict:
-    """Compute the map and store it where the backends look: ``analysis.singularity_map``
-    (the report) and, compactly, ``analysis.runtime`` (the controller's ``MODEL``, so that
-    ``Robot.trajectory`` can look up singular regions)."""
+def _threshold(reached: np.ndarray) -> float:
+    """A tenth of the median distance to a singularity over the reached points."""
+    threshold = float(THRESHOLD_FRACTION * np.median(reached)) if reached.size else 1e-3
+    if not threshold > 0:
+        threshold = 1e-3  # every reached point singular: fall back to an absolute value
+    return threshold
+
+
+@dataclass(frozen=True)
+class WorkspaceMap:
+    """The map (the report's ``singularity_map``), each point's configuration (None where
+    unreached) and what the controller keeps of it."""
+
+    map: dict
+    configurations: list
+    data: WorkspaceData
+
+
+def map_workspace(analysis, levels: int = 1) -> WorkspaceMap:
+    """The map of ``analysis``, with the threshold and a compact copy for the controller's
+    ``MODEL`` (so that ``Robot.trajectory`` can look up singular regions)."""
     configurations: list = []
     smap = singularity_map(analysis, levels, configurations)
-    analysis.singularity_map = smap
-    if analysis.cables is not None:
-        analysis.cable_workspace = cable_workspace(analysis, configurations)
-    from .statics import workspace_loads
-
-    workspace_loads(analysis, smap["points"], configurations)
-    analysis.runtime["singularity_threshold"] = smap["threshold"]
-    analysis.runtime["singularity_map"] = {
+    compact = {
         "points": [[round(v, 6) for v in p] for p in smap["points"]],
         "msv": [None if s is None else float(f"{s:.4g}") for s in smap["msv"]],
         # The grid's geometry, so a path point can be measured in cells (the spacing differs
@@ -410,27 +446,4 @@ def attach(analysis, levels: int = 1) -> dict:
         "axes": smap["axes"],
         "spacing": smap["spacing"],
     }
-    return smap
-
-
-# Cable statics are two linear programs a point: a sample of the reached map points.
-CABLE_SAMPLE = 100
-
-
-def cable_workspace(analysis, configurations: list) -> dict:
-    """The share of the map's reached points (an even sample of at most ``CABLE_SAMPLE``)
-    where the cables hold the end effector's weight, and where they are force closed (None
-    where no point was reached)."""
-    from .cables import statics_at
-
-    reached = [x for x in configurations if x is not None]
-    if len(reached) > CABLE_SAMPLE:
-        reached = [reached[i] for i in np.linspace(0, len(reached) - 1, CABLE_SAMPLE, dtype=int)]
-    kin = Kinematics(analysis.runtime)
-    found = [statics_at(kin, x, analysis.cables.cables) for x in reached]
-    n = len(found)
-    return {
-        "points": n,
-        "holds_weight": sum(s.holds_weight for s in found) / n if n else None,
-        "force_closure": sum(s.force_closure for s in found) / n if n else None,
-    }
+    return WorkspaceMap(smap, configurations, WorkspaceData(smap["threshold"], compact))

@@ -17,16 +17,19 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from .graph.ir import induced, is_anchor
-from .graph.passes import meetings
-from .ir import Op
-from .model.build import KinematicModel, _op_matrix
-from .runtime.core import Kinematics
+from ..diagnostics import SourceError
+from ..graph.ir import induced, is_anchor
+from ..graph.passes import meetings
+from ..ir import Program
+from ..model.build import KinematicModel
+from ..model.controller_model import ROT, KinematicCore, motion_matrix
+from ..runtime.kinematics import Kinematics
+from .home import assembled_near
 
 AGREEMENT_FREEDOMS = {"pose": 0, "position": 3, "position+axis": 1}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Mobility:
     gk: int  # Grübler–Kutzbach count
     planar: bool
@@ -88,15 +91,15 @@ def _describe(v: np.ndarray) -> str:
     return " with ".join(parts)
 
 
-def _planar(kin: Kinematics, x: np.ndarray) -> bool:
+def _planar(core: KinematicCore, x: np.ndarray) -> bool:
     """All joint axes parallel and all slides perpendicular to them (at home)."""
     axes, slides = [], []
-    for frame in kin.frames:
+    for frame in core.frames:
         # Walk the frame op by op: the world axis of each op.
         M = frame.consts[0].copy()
         for k, (kind, axis, var, coeff, offset) in enumerate(frame.ops):
-            (axes if kind == 0 else slides).append(M[:3, axis].copy())
-            M = M @ _op_matrix(Op("rot" if kind == 0 else "trans", axis), coeff * x[var] + offset)
+            (axes if kind == ROT else slides).append(M[:3, axis].copy())
+            M = M @ motion_matrix(kind, axis, coeff * x[var] + offset)
             M = M @ frame.consts[k + 1]
     if not axes:
         return False
@@ -134,55 +137,21 @@ def analyse_mobility(
     model: KinematicModel,
     g: nx.MultiDiGraph,
     kin: Kinematics,
+    core: KinematicCore,
     x: np.ndarray,
     counts: dict | None = None,
 ) -> Mobility:
     """The mobility at ``x``.  ``counts`` memoises the Grübler–Kutzbach count, which depends on
     the graph alone (and whether the robot is planar), across calls at several configurations."""
-    S = kin.solvable
-    n = S.size
-    poses, jacs = kin.evaluate(x[None, :])
-    E = jacs[kin.ee][0][:, S]
-    if kin.closures:
-        G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])[:, S]
-    else:
-        G = np.zeros((0, n))
-    # The motors that move the mechanism (a tool's beyond the end effector moves nothing).
-    motors = kin.actuated[kin.task_actuators]
-    column = {int(i): k for k, i in enumerate(S)}  # variable -> its column (a list's index()
-    # per variable was quadratic)
-    act = np.array([column[int(i)] for i in motors], dtype=int)
-    A = np.zeros((act.size, n))
-    A[np.arange(act.size), act] = 1.0
-
+    E, G, A, column = _jacobians(kin, x)
+    n = kin.solvable.size
     N = _null(G, n)
     locked = _null(np.vstack([G, A]), n)
-    r_pos, r_all = _rank(E[:3] @ N), _rank(E @ N)
-    # A positioning robot: its orientation never changes independently of the position, or
-    # only through joints that move nothing else (a free tip joint) when the motors are locked.
-    only_orientation_free = (
-        locked.size > 0 and _rank(E[3:] @ locked) > 0 and _rank(E[:3] @ locked) == 0
-    )
-    task = "position" if (only_orientation_free or r_pos == r_all) else "pose"
+    task = _task(E, N, locked)
     rows = [0, 1, 2] if task == "position" else [0, 1, 2, 3, 4, 5]
     Et = E[rows]
-    free = Et @ locked if locked.size else np.zeros((len(rows), 0))
-    free_motions = []
-    if _rank(free) > 0:
-        u, s, _ = np.linalg.svd(free)
-        for k in range(int(np.sum(s > 1e-8))):
-            full = np.zeros(6)
-            full[rows] = u[:, k]
-            free_motions.append(_describe(full))
     idle_space = _null(np.vstack([G, A, Et]), n)
-    # Idle motions of the passive parameters alone (actuators fixed), for the MSV measure.
-    P = np.array([column[int(i)] for i in kin.passive], dtype=int)
-    if P.size:
-        Gp = G[:, P]
-        msv_idle = _null(np.vstack([Gp, Et[:, P]]), P.size).shape[1]
-    else:
-        msv_idle = 0
-    planar = _planar(kin, x)
+    planar = _planar(core, x)
     counts = {} if counts is None else counts
     if planar not in counts:
         counts[planar] = grubler_kutzbach(model, g, planar)
@@ -195,9 +164,109 @@ def analyse_mobility(
         instantaneous=N.shape[1],
         idle=idle_space.shape[1],
         dof=_rank(Et @ N),
-        actuators=int(motors.size),
+        actuators=A.shape[0],
         independent_actuators=_rank(A @ N),
         task=task,
-        free_motions=free_motions,
-        msv_idle=msv_idle,
+        free_motions=_free_motions(Et, locked, rows),
+        msv_idle=_msv_idle(kin, G, Et, column),
+    )
+
+
+def _jacobians(kin: Kinematics, x: np.ndarray):
+    """At ``x``, over the solvable variables: the end effector's Jacobian ``E``, the
+    closures' ``G``, the motors' selection ``A`` (a tool's beyond the end effector moves
+    nothing), and each variable's column."""
+    S = kin.solvable
+    n = S.size
+    poses, jacs = kin.evaluate(x[None, :])
+    E = jacs[kin.ee][0][:, S]
+    if kin.closures:
+        G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])[:, S]
+    else:
+        G = np.zeros((0, n))
+    motors = kin.actuated[kin.task_actuators]
+    column = {int(i): k for k, i in enumerate(S)}  # variable -> its column (a list's index()
+    # per variable was quadratic)
+    act = np.array([column[int(i)] for i in motors], dtype=int)
+    A = np.zeros((act.size, n))
+    A[np.arange(act.size), act] = 1.0
+    return E, G, A, column
+
+
+def _task(E: np.ndarray, N: np.ndarray, locked: np.ndarray) -> str:
+    """A positioning robot: its orientation never changes independently of the position, or
+    only through joints that move nothing else (a free tip joint) when the motors are
+    locked."""
+    only_orientation_free = (
+        locked.size > 0 and _rank(E[3:] @ locked) > 0 and _rank(E[:3] @ locked) == 0
+    )
+    return "position" if (only_orientation_free or _rank(E[:3] @ N) == _rank(E @ N)) else "pose"
+
+
+def _free_motions(Et: np.ndarray, locked: np.ndarray, rows: list[int]) -> list[str]:
+    """The end effector's motions with every motor locked, described."""
+    free = Et @ locked if locked.size else np.zeros((len(rows), 0))
+    if _rank(free) == 0:
+        return []
+    u, s, _ = np.linalg.svd(free)
+    out = []
+    for k in range(int(np.sum(s > 1e-8))):
+        full = np.zeros(6)
+        full[rows] = u[:, k]
+        out.append(_describe(full))
+    return out
+
+
+def _msv_idle(kin: Kinematics, G: np.ndarray, Et: np.ndarray, column: dict) -> int:
+    """Idle motions of the passive parameters alone (actuators fixed), for the MSV measure."""
+    P = np.array([column[int(i)] for i in kin.passive], dtype=int)
+    if not P.size:
+        return 0
+    return _null(np.vstack([G[:, P], Et[:, P]]), P.size).shape[1]
+
+
+def generic_mobility(
+    model: KinematicModel, g, kin: Kinematics, home: np.ndarray, core: KinematicCore
+) -> Mobility:
+    """Mobility at a generic configuration: home may sit on a singularity (a UR5 at zero
+    has its wrist axes aligned), which would under-count freedoms; a few assembled
+    configurations near it are measured too and the most mobile one is kept."""
+    counts: dict = {}  # the Grübler–Kutzbach count, once
+
+    def rank(m: Mobility) -> tuple:
+        return (m.dof, m.independent_actuators, -len(m.free_motions))
+
+    # Singular configurations are rare (measure zero): a large robot is measured at one
+    # more, a small one at three (each measure is linear in the robot's size, but not cheap).
+    count = 3 if kin.lo.size <= 100 else 1
+    candidates = assembled_near(kin, home, count=count, spread=0.05, seed=1)
+    candidates.append(home)  # last: among equals, a generic configuration wins
+    results = [analyse_mobility(model, g, kin, core, x, counts) for x in candidates]
+    return max(results, key=rank)
+
+
+def check_mobility(program: Program, m: Mobility, options: dict) -> SourceError | None:
+    """An error for a mechanism that cannot move, or whose motors leave it free to move (a
+    warning instead, returned, with ``allow_underactuated``)."""
+    if m.dof == 0:
+        raise SourceError(
+            "the mechanism cannot move: with these joints and closures it has no degree of"
+            " freedom at its home configuration",
+            program.end_effector_span,
+        )
+    if not m.underactuated:
+        return None
+    controlled = m.dof - len(m.free_motions)
+    message = (
+        f"the end effector has {m.dof} degree{'s' if m.dof != 1 else ''} of freedom but the"
+        f" {m.actuators} actuator{'s' if m.actuators != 1 else ''} control only {controlled}"
+        f" of them: with every motor locked it can still move ({'; '.join(m.free_motions)});"
+        " mark more joints 'actuated'"
+    )
+    if options.get("allow_underactuated"):
+        return SourceError(message, program.end_effector_span, severity="warning")
+    raise SourceError(
+        message,
+        program.end_effector_span,
+        notes=("pass --allow-underactuated to compile it anyway",),
     )

@@ -12,10 +12,9 @@ from mperl_compiler import pipeline
 from mperl_compiler.diagnostics import CompileError
 from mperl_compiler.frontend import load
 from mperl_compiler.model.build import component_poses
-from mperl_compiler.runtime.core import KinematicFrame
+from mperl_compiler.runtime.frames import KinematicFrame
 from mperl_compiler.runtime.statics import MotorLoads
-
-from .robots import ROOT, import_controller
+from tests.robots import ROOT, import_controller
 
 G = 9.81
 TWO_LINK = """
