@@ -474,6 +474,9 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
     files.update(controller.emit(analysis, VERSION))
     files.update(_optional_backends(analysis, options))
     files.update(report.emit(analysis, options))  # after the meshes: it lists their placements
+    from .backends import page  # the 3-D page: after the meshes and the map (it inlines them)
+
+    files.update(page.emit(analysis, files))
     files.update(_picture(analysis))
     for rel, content in files.items():
         path = out_dir / rel

@@ -1033,3 +1033,26 @@ def _interpolate(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     relative = rotvec((a[:3, :3].T @ b[:3, :3])[None])[0]
     out[:3, :3] = a[:3, :3] @ axis_angle_matrix(relative * s)
     return out
+
+
+def save_trajectory(path, configurations: Iterable[Mapping[str, float]]) -> None:
+    """Write configurations (what ``robot.trajectory(...)`` returns: a list of ``{actuator:
+    value}``) to the file ``path`` as JSON, the form the trajectory player of the robot's
+    3-D page (``<module>.html``) loads."""
+    import json  # (here: nothing else in the controller writes files)
+
+    if isinstance(configurations, (str, bytes, Mapping)) or not isinstance(
+        configurations, Iterable
+    ):
+        raise ArgumentError(f"configurations are a list of dicts, not {_shown(configurations)}")
+    rows = []
+    for c in configurations:
+        if not isinstance(c, Mapping):
+            raise ArgumentError(f"a configuration is a dict of actuator values, not {_shown(c)}")
+        row = {str(k): _number(v, f"the value of {k}") for k, v in c.items()}
+        if not all(math.isfinite(v) for v in row.values()):
+            raise ArgumentError("a configuration's values must be finite")
+        rows.append(row)
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(rows, f, indent=1)
+        f.write("\n")
