@@ -18,6 +18,14 @@ if [ ${#need[@]} -gt 0 ]; then
     clang libclang-rt-14-dev >/dev/null
 fi
 
+# Debian's chromium for the 3-D page's tests (tests/page/, driven by Playwright; Playwright's
+# own browser download is not used).
+if ! command -v chromium >/dev/null; then
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends chromium fonts-liberation >/dev/null
+fi
+
 VENV="${VENV:-.venv}"
 python3 -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q --upgrade pip

@@ -98,8 +98,16 @@ class OpenPage:
         return np.array(json.loads(text), dtype=float).reshape(4, 4)
 
     def slide(self, name: str, value: float) -> None:
-        """Move one slider as a user does: its value set, its ``input`` event fired."""
-        self.page.fill(f'input[data-name="{name}"]', repr(float(value)))
+        """Move one slider as a user does: its value set, one ``input`` event fired (as at
+        the end of a drag; ``fill`` would pass through the empty value, the range's middle)."""
+        self.page.evaluate(
+            """([name, value]) => {
+                const slider = document.querySelector(`input[data-name="${name}"]`);
+                slider.value = String(value);
+                slider.dispatchEvent(new Event("input", { bubbles: true }));
+            }""",
+            [name, float(value)],
+        )
 
     def close(self) -> None:
         self.context.close()
@@ -149,7 +157,8 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
         for name in robot.actuators:
             lo, hi = robot.limits[name]
             for fraction in FRACTIONS:
-                asked = {**page.state()["values"], name: lo + fraction * (hi - lo)}
+                before = page.state()["values"]
+                asked = {**before, name: lo + fraction * (hi - lo)}
                 page.slide(name, asked[name])
                 state = page.state()
                 shown = page.pose()
@@ -159,10 +168,11 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
                     assert error <= TOLERANCE, (name, asked[name], error)
                     moved += 1
                 else:
-                    # The page stops where the motors cannot go on: the controller refuses
-                    # the values asked for, and the configuration shown is an assembled one.
+                    # The motors cannot take it there: the controller refuses the values too,
+                    # and the page, as the robot, stays where it was, and says so.
                     with pytest.raises(mod.AssemblyError):
                         robot.forward(asked)
+                    assert state["values"] == before
                     assert page.page.is_visible("#mark")
                     assert state["residual"] <= 1e-9
                     refused += 1
@@ -172,7 +182,9 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
         if not report["mobility"].get("status", "").startswith("redundant"):
             assert moved > 0
         _assert_frames_and_parts(page, robot, report)
-        page.page.screenshot(path=str(screenshots / f"{_module(source)}.png"))
+        if page.page.is_enabled("#show-map"):
+            page.page.check("#show-map")  # the picture shows the workspace too
+        page.page.screenshot(path=str(screenshots / f"{_module(source)}_page.png"))
         assert page.requests == []
         assert page.errors == []
         print(f"{_stem(source)}: {moved} moves, {refused} refused, {page.state()['ms']:.1f} ms")

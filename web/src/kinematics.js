@@ -14,6 +14,7 @@ const MAX_STEP = 2.0; // largest change of one variable in one solver step (rad 
 export const FOLLOW_TOL = 1e-6; // intermediate steps only stay on the branch
 const STEP = 0.05; // the motors move in steps of at most this share of their ranges
 const MAX_STEPS = 60;
+const MAX_PASSIVE_STEP = 0.2; // rad or m: the most a passive joint may move in one step
 
 export function identity() {
   return [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
@@ -275,8 +276,9 @@ export class Mechanism {
    * Move the motors from q to ``values`` as the real mechanism would: in steps of at most 5 %
    * of their ranges, the passive joints following (``step``), a failed step halved (as
    * runtime/core.py's ``continuation``).  Where the steps become 64 times finer than planned
-   * the motors cannot go on: ``reached`` is false and ``q`` is the last configuration
-   * assembled on the way (solved to full precision), where the sliders stop.
+   * the motors cannot take the mechanism there: ``reached`` is false and ``q`` is where it
+   * was, as the controller refuses such a move (AssemblyError) and leaves the robot where it
+   * is; dragging a slider, the last value the mechanism took is where it stops.
    */
   follow(q, values) {
     const a0 = this.actuated.map((v) => q[v]);
@@ -305,10 +307,7 @@ export class Mechanism {
         h = Math.min(2 * h, 1 / n);
       } else {
         h /= 2;
-        if (h < 1 / (64 * n)) {
-          const here = this.assemble(state, this.actuated.map((v) => state[v]));
-          return here.ok ? { q: here.q, err: here.err, reached: false } : { q, err: s.err, reached: false };
-        }
+        if (h < 1 / (64 * n)) return { q, err: s.err, reached: false };
       }
     }
     return { q: state, err, reached: true };
@@ -333,6 +332,9 @@ export class Mechanism {
       const value = state[v] + dp[k];
       predicted[v] = this.periodic[v] ? value : Math.min(this.hi[v], Math.max(this.lo[v], value));
     });
+    // Near a singularity the tangent is steep: a large predicted turn is a step too long to
+    // tell the branches apart (halved by ``follow``).
+    if (maxAbs(dp) > MAX_PASSIVE_STEP) return { q: state, err: Infinity, ok: false };
     const s = this.solvePassive(predicted, tol);
     if (!s.ok) return s;
     const moved = Math.max(maxAbs(da), maxAbs(dp));

@@ -222,7 +222,8 @@ function show() {
   mark.hidden = last.reached;
   mark.textContent = last.reached
     ? ""
-    : "The mechanism cannot be assembled with those actuator values: the motors stop here.";
+    : "The motors cannot take the mechanism to those values from here (it cannot be assembled" +
+      " there, or only past a singularity): it stays where it was.";
   render();
 }
 
