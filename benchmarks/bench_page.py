@@ -1,7 +1,7 @@
 """The offline 3-D page in headless Chromium: how long a page takes to show the robot (from
 navigation to its first frame drawn) and one slider move (the passive joints solved in the
-page), for the five-bar, the Stewart platform and a generated robot of about 500 printed
-parts (a serial arm of 10 motors and 490 beams of different lengths: no two meshes alike).
+page), for the five-bar, the Stewart platform and a generated robot of 500 printed parts (10
+motors, 490 beams of different lengths: no two meshes alike).
 
 Run: ``python benchmarks/bench_page.py [--parts 500] [--keep DIR]``.  It compiles the robots
 first (the 500-part one takes minutes on a busy 2-core machine: its parts' meshes and their
@@ -28,17 +28,25 @@ MOVES = 20  # slider moves per robot
 
 
 def many_parts_source(parts: int) -> str:
-    """A serial arm of about ``parts`` printed parts: a motor every 50 parts, beams between."""
-    joints = max(1, parts // 50)
-    lines, chain, k = [], [], 0
+    """A robot of ``parts`` printed parts: a serial arm of 10 motors, each followed by a beam
+    from which short chains of beams of different lengths hang (a tree: a chain of 500 parts
+    hits a recursion limit in the compiler today)."""
+    joints = 10
+    per = (parts - 2 * joints) // joints  # hanging beams per joint
+    lines, main, k = [], [], 0
     for j in range(joints):
-        lines.append(f"R{j} = Revolute(yaw in (-pi/2, pi/2), actuated)")
-        chain.append(f"R{j}")
-        for _ in range(parts // joints - 1):
-            lines.append(f"B{k} = Beam(length={0.01 + 0.00002 * k:.5f})")
-            chain.append(f"B{k}")
-            k += 1
-    lines += ["Arm = " + " -> ".join(chain), "Anchor(R0, (0, 0, 0))", f"EndEffector({chain[-1]})"]
+        lines += [f"R{j} = Revolute(yaw in (-pi/2, pi/2), actuated)", f"A{j} = Beam(length=0.1)"]
+        main += [f"R{j}", f"A{j}"]
+    lines.append("Arm = " + " -> ".join(main))
+    for j in range(joints):
+        for c in range(0, per, 7):
+            chain = [f"A{j}"]
+            for _ in range(min(7, per - c)):
+                lines.append(f"S{k} = Beam(length={0.01 + 0.00002 * k:.5f})")
+                chain.append(f"S{k}")
+                k += 1
+            lines.append(f"Side{j}_{c} = " + " -> ".join(chain))
+    lines += ["Anchor(R0, (0, 0, 0))", f"EndEffector(A{joints - 1})"]
     return "\n".join(lines) + "\n"
 
 
@@ -86,7 +94,7 @@ def main() -> None:
 
     folder = args.keep or Path(tempfile.mkdtemp(prefix="mperl-bench-page-"))
     folder.mkdir(parents=True, exist_ok=True)
-    generated = folder / f"parts{args.parts}.mperl"
+    generated = folder / f"tree{args.parts}.mperl"
     generated.write_text(many_parts_source(args.parts))
     robots = [ROOT / "examples" / "dual_scara.mperl", ROOT / "examples" / "gough_stewart.mperl"]
     pages = [build(r, folder / r.stem) for r in [*robots, generated]]

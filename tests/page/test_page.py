@@ -19,6 +19,7 @@ import math
 import os
 import re
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -148,6 +149,11 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
     mod = builds.controller(source)
     report = builds.report(source)
     robot = mod.Robot()
+    # A redundantly actuated robot (8 cables, 6 freedoms) assembles only where all its
+    # motors agree: one motor moved alone is refused, whatever the value; one try each.
+    redundant = report["mobility"]["status"].startswith("redundant")
+    fractions = FRACTIONS[1:2] if redundant else FRACTIONS
+    started = time.perf_counter()
     page = OpenPage(browser, _page(source))
     try:
         assert page.page.evaluate("mperlPage.actuators") == list(robot.actuators)
@@ -156,7 +162,7 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
         moved = refused = 0
         for name in robot.actuators:
             lo, hi = robot.limits[name]
-            for fraction in FRACTIONS:
+            for fraction in fractions:
                 before = page.state()["values"]
                 asked = {**before, name: lo + fraction * (hi - lo)}
                 page.slide(name, asked[name])
@@ -179,7 +185,7 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
                 # Where the page stands, the controller agrees; it follows the page there.
                 assert np.abs(shown - robot.forward(state["values"])).max() <= TOLERANCE
                 robot.actuate(state["values"])
-        if not report["mobility"].get("status", "").startswith("redundant"):
+        if not redundant:
             assert moved > 0
         _assert_frames_and_parts(page, robot, report)
         if page.page.is_enabled("#show-map"):
@@ -187,21 +193,34 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
         page.page.screenshot(path=str(screenshots / f"{_module(source)}_page.png"))
         assert page.requests == []
         assert page.errors == []
-        print(f"{_stem(source)}: {moved} moves, {refused} refused, {page.state()['ms']:.1f} ms")
+        print(
+            f"{_stem(source)}: {moved} moves, {refused} refused, last {page.state()['ms']:.1f} ms;"
+            f" {time.perf_counter() - started:.1f} s in all (the build before not counted)"
+        )
     finally:
         page.close()
 
 
-def test_trajectory_plays_what_the_controller_saved(browser, tmp_path):
+# Waypoints (offsets from home) of the trajectories played: the five-bar, and the 8-cable robot
+# (redundantly actuated: its motors move only together, so a trajectory is how it moves).
+PATHS = {
+    "dual_scara": [(0.0, 0.0, 0.0), (0.3, -0.1, 0.0), (0.1, -0.3, 0.0)],
+    OTHERS[1]: [(0.0, 0.0, 0.0), (0.2, 0.1, 0.05), (-0.1, 0.2, -0.05)],
+}
+
+
+@pytest.mark.parametrize("source", list(PATHS), ids=_stem)
+def test_trajectory_plays_what_the_controller_saved(browser, tmp_path, source):
     """``save_trajectory`` writes ``robot.trajectory(...)``'s output; the page loads it from a
     file and plays it to the controller's last configuration."""
-    mod = builds.controller("dual_scara")
+    mod = builds.controller(source)
     robot = mod.Robot()
-    path = robot.trajectory([(1.0, 1.5, 0.0), (1.3, 1.4, 0.0), (1.1, 1.2, 0.0)], steps=15)
+    start = robot.pose[:3, 3]
+    path = robot.trajectory([start + np.array(d) for d in PATHS[source]], steps=15)
     saved = tmp_path / "path.json"
     mod.save_trajectory(saved, path)
     assert json.loads(saved.read_text()) == [dict(c) for c in path]
-    page = OpenPage(browser, _page("dual_scara"))
+    page = OpenPage(browser, _page(source))
     try:
         page.page.set_input_files("#trajectory-file", str(saved))
         page.wait_for_status("loaded")

@@ -6,6 +6,7 @@
 import {
   AmbientLight,
   AxesHelper,
+  Box3,
   BoxGeometry,
   BufferAttribute,
   BufferGeometry,
@@ -216,9 +217,9 @@ function show() {
   const [roll, pitch, yaw] = rpy(T);
   readout.dataset.pose = JSON.stringify(T);
   readout.textContent =
-    `end effector  x ${T[3].toFixed(4)}  y ${T[7].toFixed(4)}  z ${T[11].toFixed(4)} m\n` +
-    `roll ${roll.toFixed(4)}  pitch ${pitch.toFixed(4)}  yaw ${yaw.toFixed(4)} rad\n` +
-    `closure residual ${last.residual.toExponential(2)}   update ${last.ms.toFixed(1)} ms`;
+    `x ${T[3].toFixed(4)}  y ${T[7].toFixed(4)}  z ${T[11].toFixed(4)} m\n` +
+    `roll ${roll.toFixed(3)} pitch ${pitch.toFixed(3)} yaw ${yaw.toFixed(3)} rad\n` +
+    `closure residual ${last.residual.toExponential(1)}, ${last.ms.toFixed(1)} ms`;
   mark.hidden = last.reached;
   mark.textContent = last.reached
     ? ""
@@ -291,15 +292,25 @@ document.getElementById("trajectory-file").addEventListener("change", async (e) 
 document.getElementById("play").addEventListener("click", () => play());
 
 // ---------------------------------------------------------------- start
+/** Look at the whole robot at home (its parts' box; the frames' where nothing is printed). */
 function frameView() {
-  const centre = new Vector3(...data.centre);
-  const distance = data.scale * 2.6;
+  place();
+  scene.updateMatrixWorld(true);
+  const box = new Box3();
+  for (const p of pieces) box.expandByObject(p.object);
+  if (box.isEmpty()) box.setFromCenterAndSize(new Vector3(...data.centre), new Vector3(1, 1, 1).multiplyScalar(data.scale));
+  const centre = box.getCenter(new Vector3());
+  const radius = Math.max(box.getSize(new Vector3()).length() / 2, 1e-3);
+  const distance = (1.15 * radius) / Math.sin(((camera.fov / 2) * Math.PI) / 180);
   camera.position.copy(centre).add(new Vector3(0.9, -1.6, 0.9).normalize().multiplyScalar(distance));
-  camera.near = distance / 500;
-  camera.far = distance * 50;
+  camera.near = distance / 100;
+  camera.far = distance * 20;
+  camera.updateProjectionMatrix();
   controls.target.copy(centre);
   sun.position.copy(camera.position).add(new Vector3(0, 0, distance));
   controls.update();
+  grid.scale.setScalar((4 * radius) / (data.scale * 2));
+  grid.position.set(centre.x, centre.y, box.min.z);
 }
 document.title = `${data.module}: mperl`;
 document.getElementById("title").textContent = `${data.module} (${data.source})`;
