@@ -4,8 +4,8 @@ page), for the five-bar, the Stewart platform and a generated robot of 500 print
 motors, 490 beams of different lengths: no two meshes alike).
 
 Run: ``python benchmarks/bench_page.py [--parts 500] [--keep DIR]``.  It compiles the robots
-first (the 500-part one takes minutes on a busy 2-core machine: its parts' meshes and their
-pairwise interference check); ``--keep DIR`` keeps the builds there and reuses them.
+first (the 500-part one takes minutes on a busy 2-core machine, its interference check
+skipped); ``--keep DIR`` keeps the builds there and reuses them.
 Needs Playwright and Debian's ``chromium`` (as the tests do).
 """
 
@@ -21,7 +21,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from mperl_compiler import cli  # noqa: E402
+from mperl_compiler import cli, pipeline  # noqa: E402
+from mperl_compiler.api import build_options  # noqa: E402
+from mperl_compiler.frontend import load  # noqa: E402
 
 LOADS = 5  # page loads per robot (the median is printed)
 MOVES = 20  # slider moves per robot
@@ -50,9 +52,16 @@ def many_parts_source(parts: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def build(source: Path, out: Path) -> Path:
-    if not (out / ".mperlc-build").exists():
-        assert cli.main([str(source), "-o", str(out)]) == 0, f"mperlc {source} failed"
+def build(source: Path, out: Path, interference: bool = True) -> Path:
+    """``mperlc source -o out`` (kept if there); without the parts' pairwise interference
+    check where not ``interference`` (quadratic in the parts, and not what is measured)."""
+    if not list(out.glob("*.html")):
+        if interference:
+            assert cli.main([str(source), "-o", str(out)]) == 0, f"mperlc {source} failed"
+        else:
+            program = load(str(source))
+            options = build_options(program, str(source), None, False)
+            pipeline.build(program, {**options, "interference": False}, out)
     (page,) = out.glob("*.html")
     return page
 
@@ -97,7 +106,8 @@ def main() -> None:
     generated = folder / f"tree{args.parts}.mperl"
     generated.write_text(many_parts_source(args.parts))
     robots = [ROOT / "examples" / "dual_scara.mperl", ROOT / "examples" / "gough_stewart.mperl"]
-    pages = [build(r, folder / r.stem) for r in [*robots, generated]]
+    pages = [build(r, folder / r.stem) for r in robots]
+    pages.append(build(generated, folder / generated.stem, interference=False))
     chromium = shutil.which("chromium")
     print("| robot | parts | page MB | load ms (median of 5) | slider move ms (median of 20) |")
     print("|---|---:|---:|---:|---:|")

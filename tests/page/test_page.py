@@ -160,6 +160,7 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
         assert np.abs(page.pose() - robot.pose).max() <= TOLERANCE
         _assert_frames_and_parts(page, robot, report)
         moved = refused = 0
+        worst = 0.0  # the read-out's largest difference from forward()
         for name in robot.actuators:
             lo, hi = robot.limits[name]
             for fraction in fractions:
@@ -172,6 +173,7 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
                     assert state["values"][name] == pytest.approx(asked[name], abs=1e-12)
                     error = np.abs(shown - robot.forward(asked)).max()
                     assert error <= TOLERANCE, (name, asked[name], error)
+                    worst = max(worst, error)
                     moved += 1
                 else:
                     # The motors cannot take it there: the controller refuses the values too,
@@ -194,7 +196,8 @@ def test_page_moves_as_the_controller(browser, screenshots, source):
         assert page.requests == []
         assert page.errors == []
         print(
-            f"{_stem(source)}: {moved} moves, {refused} refused, last {page.state()['ms']:.1f} ms;"
+            f"{_stem(source)}: {moved} moves (read-out within {worst:.1e} of forward),"
+            f" {refused} refused, last {page.state()['ms']:.1f} ms;"
             f" {time.perf_counter() - started:.1f} s in all (the build before not counted)"
         )
     finally:

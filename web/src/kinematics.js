@@ -101,7 +101,7 @@ export function rotationVector(M) {
     const d = [M[0] + 1, M[5] + 1, M[10] + 1];
     const k = d.indexOf(Math.max(...d));
     const u = [M[k] + (k === 0 ? 1 : 0), M[4 + k] + (k === 1 ? 1 : 0), M[8 + k] + (k === 2 ? 1 : 0)];
-    const norm = Math.hypot(u[0], u[1], u[2]);
+    const norm = Math.hypot(u[0], u[1], u[2]) * (u[0] * s[0] + u[1] * s[1] + u[2] * s[2] < 0 ? -1 : 1);
     return u.map((x) => (x / norm) * angle);
   }
   const scale = sin < 1e-7 ? 0.5 + (angle * angle) / 12 : angle / (2 * sin);

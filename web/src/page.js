@@ -38,8 +38,7 @@ let q = data.model.home.slice();
 
 // ---------------------------------------------------------------- scene
 const view = document.getElementById("view");
-const ANTIALIAS = !new URLSearchParams(location.search).has("noaa");
-const renderer = new WebGLRenderer({ antialias: ANTIALIAS, preserveDrawingBuffer: true });
+const renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
 renderer.setPixelRatio(window.devicePixelRatio);
 view.appendChild(renderer.domElement);
 const scene = new Scene();
