@@ -55,14 +55,14 @@ def many_parts_source(parts: int) -> str:
 def build(source: Path, out: Path, interference: bool = True) -> Path:
     """``mperlc source -o out`` (kept if there); without the parts' pairwise interference
     check where not ``interference`` (quadratic in the parts, and not what is measured)."""
-    if not list(out.glob("*.html")):
+    page = out / f"{source.stem}.html"  # (the examples' stems are their module names)
+    if not page.exists():
         if interference:
             assert cli.main([str(source), "-o", str(out)]) == 0, f"mperlc {source} failed"
         else:
             program = load(str(source))
             options = build_options(program, str(source), None, False)
             pipeline.build(program, {**options, "interference": False}, out)
-    (page,) = out.glob("*.html")
     return page
 
 

@@ -29,6 +29,7 @@ import {
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { Mechanism, multiply, rpy } from "./kinematics.js";
 
+const MAX_SMOOTH_TRIANGLES = 200000; // antialiased up to this many triangles (see below)
 const started = performance.now();
 const data = JSON.parse(document.getElementById("mperl-data").textContent);
 const timing = { script: started, data: performance.now() - started };
@@ -38,7 +39,13 @@ let q = data.model.home.slice();
 
 // ---------------------------------------------------------------- scene
 const view = document.getElementById("view");
-const renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+// Triangles drawn: past a few hundred thousand, a software renderer (a browser without a GPU,
+// headless Chromium) takes seconds per frame with multisampling, so it is left off there.
+const triangles = data.parts.reduce((sum, p) => {
+  const m = data.meshes[p.mesh];
+  return sum + (m.indices.length * 3) / 4 / (m.wide ? 4 : 2) / 3;
+}, 0);
+const renderer = new WebGLRenderer({ antialias: triangles <= MAX_SMOOTH_TRIANGLES, preserveDrawingBuffer: true });
 renderer.setPixelRatio(window.devicePixelRatio);
 view.appendChild(renderer.domElement);
 const scene = new Scene();
@@ -339,5 +346,6 @@ window.mperlPage = {
   loadTrajectory,
   play: () => new Promise((resolve) => play(resolve)),
   timing,
+  triangles,
   ready: true,
 };
