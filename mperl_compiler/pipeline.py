@@ -150,7 +150,7 @@ def run_actions(analysis: Analysis) -> list[str]:
 def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceError]:
     """Write every output into ``out_dir``; returns what to print: warnings (SourceError with
     severity "warning") and the output of the source's compile-time actions."""
-    from .backends import controller, report
+    from .backends import controller, page, report
 
     analysis = analyse(program, options)
     preflight(analysis, options)
@@ -161,6 +161,7 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
     analysis, optional = _optional_backends(analysis, options)
     files.update(optional)
     files.update(report.emit(analysis, options))  # after the meshes: it lists their placements
+    files.update(page.emit(analysis, files))  # after the meshes and the map: it inlines them
     files.update(_picture(analysis))
     for rel, content in files.items():
         path = out_dir / rel
