@@ -46,7 +46,7 @@ def cable_actuators(variables, components) -> list:
 
 def _pulls_only(component) -> bool:
     """Whether ``component``'s actuator can only pull (its kind's ``pulls_only``: a cable)."""
-    from .kinds import kind_of
+    from ..kinds import kind_of
 
     kind = kind_of(getattr(component, "kind", ""))
     return kind is not None and kind.pulls_only

@@ -98,7 +98,7 @@ def _frames_and_masses(analysis, options: dict):
 
 def _home_shaped(kind_name: str) -> bool:
     """Whether a part of this kind has a solid that depends on the home configuration."""
-    from .kinds import kind_of
+    from ..kinds import kind_of
 
     kind = kind_of(kind_name)
     return kind is not None and kind.part_depends_on_home
@@ -147,7 +147,7 @@ def _motor(spec, options: dict):
 
     name = (options.get("motors") or {}).get(spec.name) or options.get("motor")
     if name is None:
-        from .backends.meshes import kind_motor
+        from ..backends.meshes import kind_motor
 
         name = kind_motor(spec.kind)
     return dim.motor_named(str(name)) or dim.BYJ48
