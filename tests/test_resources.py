@@ -64,3 +64,19 @@ def test_an_install_uses_its_package_data(tmp_path):
 def test_one_version_everywhere():
     assert mperl_compiler.__version__ == VERSION
     assert (data_folder("grammar") / "mperl.lark").is_file()
+
+
+def test_every_package_folder_ships():
+    """pyproject.toml lists the packages by hand: a new folder missing from the list would be
+    left out of the wheel (and work only in a checkout)."""
+    import tomllib
+
+    listed = set(
+        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    folders = {
+        ".".join(init.parent.relative_to(ROOT).parts)
+        for init in (ROOT / "mperl_compiler").rglob("__init__.py")
+    }
+    assert folders, "no package found"
+    assert folders - listed == set()
