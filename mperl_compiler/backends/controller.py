@@ -88,8 +88,10 @@ SECTION_NAMES = {
         "HOST",
         "FIRST_NODE",
         "MAX_NODE",
+        "KIND_CODES",
         "KIND_UNITS",
         "STEPPER_KINDS",
+        "UNIT_CODES",
     },
 }
 # Every module of the runtime is a section or a namespace that is never inlined.

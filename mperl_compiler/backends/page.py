@@ -25,25 +25,20 @@ from pathlib import Path, PurePath
 
 import numpy as np
 
+from ..kinds import kind_of
 from ..resources import VERSION
 from ..templating import render
 
 ASSETS = Path(__file__).resolve().parent / "page_assets"
 
-# Colours of the printed parts by their component's kind (base plates and unknown kinds grey).
-COLOURS = {
-    "Beam": "#e07b39",
-    "Link": "#e0a339",
-    "Revolute": "#3b73c4",
-    "Prismatic": "#2e9c8f",
-    "Spherical": "#7b4fb5",
-    "Universal": "#9c4fa8",
-    "Parallelogram": "#d9b526",
-    "Cable": "#b03a3a",
-    "FlexBeam": "#4f9c4a",
-    "Helical": "#3b9bc4",
-}
-BASE_COLOUR = "#8d939c"
+BASE_COLOUR = "#8d939c"  # base plates (each kind's own colour is ``ComponentKind.colour``)
+
+
+def _pulls_only(kind_name: str) -> bool:
+    """A cable's kind (drawn as a string from its spool to its end, not as a part)."""
+    kind = kind_of(kind_name)
+    return kind is not None and kind.pulls_only
+
 
 # Of the controller's model, what the page runs on.
 MODEL_KEYS = (
@@ -110,7 +105,7 @@ def page_data(analysis, files: dict) -> dict:
     meshes: list[dict] = []
     seen: dict[str, int] = {}
     parts = []
-    for p in getattr(analysis, "parts", None) or []:
+    for p in analysis.parts or []:
         content = files.get(p["stl"])
         if content is None:
             continue
@@ -119,28 +114,30 @@ def page_data(analysis, files: dict) -> dict:
             seen[key] = len(meshes)
             meshes.append(mesh_data(stl_triangles(content)))
         component = p["frame"].split(":", 1)[0]
-        kind = program.components[component].kind if component in program.components else ""
+        kind = (
+            kind_of(program.components[component].kind) if component in program.components else None
+        )
         base = p["stl"].endswith(".base.stl")
         parts.append(
             {
                 "mesh": seen[key],
                 "frame": p["frame"],
                 "mesh_to_frame": p["mesh_to_frame"],
-                "colour": BASE_COLOUR if base else COLOURS.get(kind, BASE_COLOUR),
+                "colour": BASE_COLOUR if base or kind is None else kind.colour,
             }
         )
     motors = [
         {"frame": b["frame"], "size": b["size"], "pose": np.asarray(b["pose"]).tolist()}
-        for b in getattr(analysis, "bought", None) or []
+        for b in analysis.bought or []
     ]
     names = {f["name"] for f in model["component_frames"]}
     cables = [
         [c, f"{c}:out"]
         for c in analysis.model.components
-        if program.components[c].kind == "Cable" and c in names and f"{c}:out" in names
+        if _pulls_only(program.components[c].kind) and c in names and f"{c}:out" in names
     ]
     centre, scale, floor = _extent(analysis, model)
-    smap = getattr(analysis, "singularity_map", None)
+    smap = analysis.singularity_map
     return {
         "module": program.module,
         "source": PurePath(program.path).name,

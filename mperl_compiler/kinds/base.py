@@ -90,6 +90,7 @@ class ComponentKind:
     # Where the kind is listed among the others (error messages, the README's table):
     # ascending, then by name.  A new kind can keep the default (after the built-in ones).
     order: ClassVar[int] = 1000
+    colour: ClassVar[str] = "#8d939c"  # the 3-D page's colour of its printed parts
 
     # ---- drive train: which bus node drives or reads each flagged variable
     # The node kind of an actuated variable; None: a rotary stepper for an angle, a stepper

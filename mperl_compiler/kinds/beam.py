@@ -5,6 +5,7 @@ from .base import ComponentKind, Static, trans
 
 class Beam(ComponentKind):
     name = "Beam"
+    colour = "#e07b39"  # its printed parts in the 3-D page
     statics = {"length": Static(1.0, "m", positive=True)}
     flaggable = False
     transmits = "pose"

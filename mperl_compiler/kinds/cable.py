@@ -10,6 +10,7 @@ _ANGLES = ("yaw", "pitch", "roll")
 
 class Cable(ComponentKind):
     name = "Cable"
+    colour = "#b03a3a"  # its printed parts in the 3-D page
     dynamics = {
         "length": Dynamic(0.0, 1.0, "m"),
         **{f"{a}{end}": Dynamic(-PI, PI, "rad") for end in (0, 1) for a in _ANGLES},

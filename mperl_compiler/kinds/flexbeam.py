@@ -9,6 +9,7 @@ from .base import ComponentKind, Dynamic, Static, rot, trans
 
 class FlexBeam(ComponentKind):
     name = "FlexBeam"
+    colour = "#4f9c4a"  # its printed parts in the 3-D page
     statics = {"length": Static(1.0, "m", positive=True)}
     dynamics = {
         "bend_pitch": Dynamic(-0.5, 0.5, "rad", measured=True),

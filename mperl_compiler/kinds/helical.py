@@ -29,6 +29,7 @@ MIN_PITCH = 1.0  # mm: a finer printed thread does not print (a note says so)
 
 class Helical(ComponentKind):
     name = "Helical"
+    colour = "#3b9bc4"  # its printed parts in the 3-D page
     statics = {"lead": Static(0.008, "m")}  # a T8 screw, for tests; ``configure`` wants it given
     dynamics = {"yaw": Dynamic(-2 * PI, 2 * PI, "rad", periodic=False)}
     transmits = "generic"

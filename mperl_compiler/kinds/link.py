@@ -5,6 +5,7 @@ from .base import ComponentKind, Static, rot, trans
 
 class Link(ComponentKind):
     name = "Link"
+    colour = "#e0a339"  # its printed parts in the 3-D page
     statics = {
         "x": Static(0.0, "m"),
         "y": Static(0.0, "m"),

@@ -8,6 +8,7 @@ from .base import PI, ComponentKind, Dynamic, Static, rot, trans
 
 class Parallelogram(ComponentKind):
     name = "Parallelogram"
+    colour = "#d9b526"  # its printed parts in the 3-D page
     statics = {"length": Static(1.0, "m", positive=True)}
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch")}
     transmits = "generic"

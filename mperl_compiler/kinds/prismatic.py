@@ -5,6 +5,7 @@ from .base import ComponentKind, Dynamic, trans
 
 class Prismatic(ComponentKind):
     name = "Prismatic"
+    colour = "#2e9c8f"  # its printed parts in the 3-D page
     axis_choice = {a: Dynamic(0.0, 1.0, "m") for a in ("x", "y", "z")}
     transmits = "generic"
     summary = "slider along one axis"

@@ -5,6 +5,7 @@ from .base import ANGLE_AXIS, PI, ComponentKind, Dynamic, rot
 
 class Revolute(ComponentKind):
     name = "Revolute"
+    colour = "#3b73c4"  # its printed parts in the 3-D page
     axis_choice = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch", "roll")}
     transmits = "position+axis"
     summary = "hinge about one axis"

@@ -5,6 +5,7 @@ from .base import PI, ComponentKind, Dynamic, rot
 
 class Spherical(ComponentKind):
     name = "Spherical"
+    colour = "#7b4fb5"  # its printed parts in the 3-D page
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch", "roll")}
     transmits = "position"
     balls = (("yaw", "pitch", "roll"),)

@@ -5,6 +5,7 @@ from .base import PI, ComponentKind, Dynamic, rot
 
 class Universal(ComponentKind):
     name = "Universal"
+    colour = "#9c4fa8"  # its printed parts in the 3-D page
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch")}
     transmits = "generic"
     summary = "cardan (universal) joint"

@@ -148,7 +148,7 @@ def test_the_headers_numbers_are_the_imported_controllers_constants(robot, reque
     assert table["MPERL_BUS_HOST"] == module.HOST
     assert table["MPERL_BUS_FIRST_NODE"] == module.FIRST_NODE
     assert table["MPERL_BUS_MAX_NODE"] == module.MAX_NODE
-    assert table["MPERL_STEPPER_TICK_HZ"] == module.STEPPER_TICK_HZ
+    assert table["MPERL_STEPPER_TICK_HZ"] == hardware.STEPPER_TICK_HZ  # the firmware's alone
     for kind, code in module.KINDS.items():  # what a node's PING reply says it is
         assert table[f"MPERL_KIND_{kind.upper()}"] == code == module.KIND_CODES[kind]
     for unit, code in module.UNITS.items():

@@ -12,7 +12,16 @@ import struct
 from dataclasses import dataclass
 
 from ..errors import FrameError
-from ..hardware import BROADCAST, HOST, KIND_UNITS, MAX_NODE, MICRO, STEPPER_KINDS  # noqa: F401
+from ..hardware import (  # noqa: F401
+    BROADCAST,
+    HOST,
+    KIND_CODES,
+    KIND_UNITS,
+    MAX_NODE,
+    MICRO,
+    STEPPER_KINDS,
+    UNIT_CODES,
+)
 
 # ----------------------------------------------------------------------------- protocol
 PROTO_VERSION = 1
@@ -64,16 +73,9 @@ FLAG_SENSOR_FAULT = 0x0080
 FLAG_OUT_OF_RANGE = 0x0100
 FLAG_WATCHDOG_RESET = 0x0200
 
-KINDS = {
-    "rotary_stepper": 1,
-    "linear_stepper": 2,
-    "spool": 3,
-    "rotary_encoder": 4,
-    "linear_encoder": 5,
-    "load_cell": 6,
-}
+KINDS = dict(KIND_CODES)  # the hardware table's numbering (the C enum is rendered from it)
 KIND_NAMES = {v: k for k, v in KINDS.items()}
-UNITS = {"rad": 0, "m": 1}
+UNITS = dict(UNIT_CODES)
 UNIT_NAMES = {v: k for k, v in UNITS.items()}
 
 
