@@ -292,3 +292,22 @@ def test_motors_are_boxes_in_their_housings(stem):
     )
     expected = printed + bought
     assert model.body_subtreemass[0] == pytest.approx(expected + 1e-3 * joints_only, rel=1e-3)
+
+
+def test_a_deep_chain_of_bodies_serialises():
+    """MJCF nests each body in its parent; a chain of 3,000 bodies (past Python's default
+    recursion limit in ElementTree's indent and serialiser) still writes, and the limit is
+    restored afterwards."""
+    import sys
+    import xml.etree.ElementTree as ET
+
+    from mperl_compiler.backends.mjcf import xml_text
+
+    root = element = ET.Element("mujoco")
+    for i in range(3000):
+        element = ET.SubElement(element, "body", name=f"b{i}")
+    limit = sys.getrecursionlimit()
+    text = xml_text(root)
+    assert sys.getrecursionlimit() == limit
+    assert text.count("<body") == 3000 and '    <body name="b1">' in text
+    assert ET.fromstring(text).find(".//body[@name='b2999']") is not None

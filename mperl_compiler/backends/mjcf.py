@@ -36,6 +36,8 @@ Choices (see the README):
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -99,8 +101,32 @@ def mjcf(analysis, tree: BodyTree, per_mm: float) -> str:
             " mujoco.MjModel.from_xml_path and start from the keyframe 'home' "
         ),
     )
-    ET.indent(root, space="  ")
-    return ET.tostring(root, encoding="unicode") + "\n"
+    return xml_text(root)
+
+
+def xml_text(root: ET.Element) -> str:
+    """``root`` indented and serialised.  ElementTree does both recursively, a few Python
+    frames per level of nesting, and MJCF nests every body in its parent: a long chain
+    (a body per joint) would pass Python's recursion limit, so the limit is raised for the
+    call to what the depth needs (Python 3.11+ grows no C stack for these frames)."""
+    depth, level = 0, [(root, 1)]
+    while level:
+        element, d = level.pop()
+        depth = max(depth, d)
+        level.extend((child, d + 1) for child in element)
+    with _recursion_room(4 * depth + 200):
+        ET.indent(root, space="  ")
+        return ET.tostring(root, encoding="unicode") + "\n"
+
+
+@contextlib.contextmanager
+def _recursion_room(frames: int):
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old, frames))
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(old)
 
 
 def _assets(asset: ET.Element, tree: BodyTree) -> dict[str, str]:
