@@ -22,8 +22,9 @@ from ..graph.ir import induced, is_anchor
 from ..graph.passes import meetings
 from ..ir import Program
 from ..model.build import KinematicModel
-from ..model.controller_model import ROT, KinematicCore, motion_matrix
+from ..model.controller_model import KinematicCore
 from ..runtime.kinematics import Kinematics
+from ..runtime.se3 import ROT, motion_matrix
 from .home import assembled_near
 
 AGREEMENT_FREEDOMS = {"pose": 0, "position": 3, "position+axis": 1}

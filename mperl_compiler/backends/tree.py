@@ -29,6 +29,7 @@ import numpy as np
 from ..diagnostics import SourceError
 from ..model.frames import stage_names
 from ..runtime.frames import KinematicFrame
+from ..runtime.se3 import ROT, TRANS, motion_matrix
 
 PLA_DENSITY = 1240.0  # kg/m^3, printed solid (the infill is not modelled)
 MIN_MASS = 1e-3  # kg: a body with a joint but no printed part (simulators need some mass)
@@ -90,14 +91,7 @@ class BodyTree:
 
 
 def _op_matrix(kind: str, axis: int, value: float) -> np.ndarray:
-    M = np.eye(4)
-    if kind == "trans":
-        M[axis, 3] = value
-    else:
-        a, b = (axis + 1) % 3, (axis + 2) % 3
-        c, s = math.cos(value), math.sin(value)
-        M[a, a], M[a, b], M[b, a], M[b, b] = c, -s, s, c
-    return M
+    return motion_matrix(ROT if kind == "rot" else TRANS, axis, value)
 
 
 def body_tree(analysis) -> BodyTree:

@@ -26,17 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller_model import ROT, KinematicCore
+from ..runtime.se3 import ROT, axis_rotation4
+from .controller_model import KinematicCore
 
 TOL = 1e-9  # geometric tests (unit directions; lengths relative to the arm's size)
 
 
 def _rotation(axis: int, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    R = np.eye(4)
-    a, b = (axis + 1) % 3, (axis + 2) % 3
-    R[a, a], R[a, b], R[b, a], R[b, b] = c, -s, s, c
-    return R
+    return axis_rotation4(axis, angle)
 
 
 def _frame_product(consts: list[np.ndarray], ops: list, q: np.ndarray) -> np.ndarray:

@@ -9,7 +9,6 @@ closure constraint, of the agreement the vertex's joint requires (graph.passes.m
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -19,10 +18,8 @@ from ..diagnostics import SourceError, Span
 from ..graph.ir import all_in_edges_ordered, induced, is_anchor
 from ..graph.passes import Meeting, meetings
 from ..ir import Component, Op, Param, Program
-from ..runtime.se3 import pose_matrix
+from ..runtime.se3 import ROT, TRANS, motion_matrix, pose_matrix
 from .controller_model import (
-    ROT,
-    TRANS,
     KinematicCore,
     MotionOp,
     RuntimeClosure,
@@ -239,14 +236,7 @@ def _closures(meeting: Meeting, g, output, add_frame, variables: list[Param]) ->
 
 # --------------------------------------------------------------------------- runtime data
 def _op_matrix(op: Op, value: float) -> np.ndarray:
-    M = np.eye(4)
-    if op.kind == "trans":
-        M[op.axis, 3] = value
-    else:
-        a, b = (op.axis + 1) % 3, (op.axis + 2) % 3
-        c, s = math.cos(value), math.sin(value)
-        M[a, a], M[a, b], M[b, a], M[b, b] = c, -s, s, c
-    return M
+    return motion_matrix(ROT if op.kind == "rot" else TRANS, op.axis, value)
 
 
 def runtime_frames(

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller_model import ROT, TRANS, KinematicCore, RuntimeFrame
+from ..runtime.se3 import ROT, TRANS
+from .controller_model import KinematicCore, RuntimeFrame
 
 
 def _rounded(M) -> np.ndarray:

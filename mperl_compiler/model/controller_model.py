@@ -17,13 +17,10 @@ key and in the same order, that the controller's ``MODEL`` literal is written fr
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
-
-ROT, TRANS = 0, 1
 
 
 class Spec(Protocol):
@@ -101,18 +98,6 @@ class RuntimeClosure:
             "axis": self.axis,
             "vertex": self.vertex,
         }
-
-
-def motion_matrix(kind: int, axis: int, value: float) -> np.ndarray:
-    """The 4x4 of one runtime motion (ROT or TRANS) by ``value``."""
-    M = np.eye(4)
-    if kind == TRANS:
-        M[axis, 3] = value
-    else:
-        a, b = (axis + 1) % 3, (axis + 2) % 3
-        c, s = math.cos(value), math.sin(value)
-        M[a, a], M[a, b], M[b, a], M[b, b] = c, -s, s, c
-    return M
 
 
 @dataclass(frozen=True)

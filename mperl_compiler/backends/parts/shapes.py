@@ -7,6 +7,7 @@ import math
 import numpy as np
 from manifold3d import Manifold
 
+from ...runtime.se3 import axis_rotation4
 from . import dimensions as dim
 
 
@@ -128,11 +129,7 @@ def translation(x: float, y: float, z: float) -> np.ndarray:
 
 def rotation(axis: str, angle: float) -> np.ndarray:
     """A rotation by ``angle`` radians about the local x, y or z axis."""
-    c, s = math.cos(angle), math.sin(angle)
-    m = np.eye(4)
-    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
-    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
-    return m
+    return axis_rotation4("xyz".index(axis), angle)
 
 
 def z_to(axis: str) -> np.ndarray:
