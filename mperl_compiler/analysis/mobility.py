@@ -81,6 +81,18 @@ def _rank(A: np.ndarray) -> int:
     return int(np.sum(s > 1e-8 * max(1.0, s[0])))
 
 
+def _nullity(A: np.ndarray, n: int) -> int:
+    """``_null(A, n).shape[1]`` from the singular values alone: no ``n × n`` basis (a
+    long chain's was most of the mobility's time)."""
+    return n - _rank(A)
+
+
+def _over(M: np.ndarray, N: np.ndarray | None) -> np.ndarray:
+    """``M`` over the mobility's basis ``N``; ``None``: no closure, every motion is free
+    (``M @ I``, a product of ``n × n`` for nothing)."""
+    return M if N is None else M @ N
+
+
 def _describe(v: np.ndarray) -> str:
     lin, ang = v[:3], v[3:]
     parts = []
@@ -140,17 +152,18 @@ def analyse_mobility(
     core: KinematicCore,
     x: np.ndarray,
     counts: dict | None = None,
+    jacobians: tuple | None = None,
 ) -> Mobility:
     """The mobility at ``x``.  ``counts`` memoises the Grübler–Kutzbach count, which depends on
-    the graph alone (and whether the robot is planar), across calls at several configurations."""
-    E, G, A, column = _jacobians(kin, x)
+    the graph alone (and whether the robot is planar), across calls at several configurations;
+    ``jacobians`` are ``_jacobians``' at ``x`` when already evaluated (in a batch)."""
+    E, G, A, column = _jacobians(kin, x[None, :])[0] if jacobians is None else jacobians
     n = kin.solvable.size
-    N = _null(G, n)
+    N = _null(G, n) if G.shape[0] else None  # None: no closure, the identity
     locked = _null(np.vstack([G, A]), n)
     task = _task(E, N, locked)
     rows = [0, 1, 2] if task == "position" else [0, 1, 2, 3, 4, 5]
     Et = E[rows]
-    idle_space = _null(np.vstack([G, A, Et]), n)
     planar = _planar(core, x)
     counts = {} if counts is None else counts
     if planar not in counts:
@@ -161,46 +174,50 @@ def analyse_mobility(
         planar=planar,
         loops=loops,
         joint_freedoms=freedoms,
-        instantaneous=N.shape[1],
-        idle=idle_space.shape[1],
-        dof=_rank(Et @ N),
+        instantaneous=n if N is None else N.shape[1],
+        idle=_nullity(np.vstack([G, A, Et]), n),
+        dof=_rank(_over(Et, N)),
         actuators=A.shape[0],
-        independent_actuators=_rank(A @ N),
+        independent_actuators=_rank(_over(A, N)),
         task=task,
         free_motions=_free_motions(Et, locked, rows),
         msv_idle=_msv_idle(kin, G, Et, column),
     )
 
 
-def _jacobians(kin: Kinematics, x: np.ndarray):
-    """At ``x``, over the solvable variables: the end effector's Jacobian ``E``, the
-    closures' ``G``, the motors' selection ``A`` (a tool's beyond the end effector moves
-    nothing), and each variable's column."""
+def _jacobians(kin: Kinematics, X: np.ndarray) -> list[tuple]:
+    """At each configuration of ``X`` ``(B, n)``, over the solvable variables: the end
+    effector's Jacobian ``E``, the closures' ``G``, the motors' selection ``A`` (a tool's
+    beyond the end effector moves nothing), and each variable's column.  The frames are
+    evaluated for the whole batch at once (their loop over a long chain's motions is most of
+    the cost, and a batch of two costs about what one does)."""
     S = kin.solvable
     n = S.size
-    poses, jacs = kin.evaluate(x[None, :])
-    E = jacs[kin.ee][0][:, S]
-    if kin.closures:
-        G = np.concatenate([c.residual(poses, jacs)[1][0] for c in kin.closures])[:, S]
-    else:
-        G = np.zeros((0, n))
+    poses, jacs = kin.evaluate(X)
+    closures = [c.residual(poses, jacs)[1] for c in kin.closures]
     motors = kin.actuated[kin.task_actuators]
     column = {int(i): k for k, i in enumerate(S)}  # variable -> its column (a list's index()
     # per variable was quadratic)
     act = np.array([column[int(i)] for i in motors], dtype=int)
     A = np.zeros((act.size, n))
     A[np.arange(act.size), act] = 1.0
-    return E, G, A, column
+    out = []
+    for b in range(X.shape[0]):
+        E = jacs[kin.ee][b][:, S]
+        G = np.concatenate([J[b] for J in closures])[:, S] if closures else np.zeros((0, n))
+        out.append((E, G, A, column))
+    return out
 
 
-def _task(E: np.ndarray, N: np.ndarray, locked: np.ndarray) -> str:
+def _task(E: np.ndarray, N: np.ndarray | None, locked: np.ndarray) -> str:
     """A positioning robot: its orientation never changes independently of the position, or
     only through joints that move nothing else (a free tip joint) when the motors are
     locked."""
     only_orientation_free = (
         locked.size > 0 and _rank(E[3:] @ locked) > 0 and _rank(E[:3] @ locked) == 0
     )
-    return "position" if (only_orientation_free or _rank(E[:3] @ N) == _rank(E @ N)) else "pose"
+    same = _rank(_over(E[:3], N)) == _rank(_over(E, N))
+    return "position" if (only_orientation_free or same) else "pose"
 
 
 def _free_motions(Et: np.ndarray, locked: np.ndarray, rows: list[int]) -> list[str]:
@@ -222,7 +239,7 @@ def _msv_idle(kin: Kinematics, G: np.ndarray, Et: np.ndarray, column: dict) -> i
     P = np.array([column[int(i)] for i in kin.passive], dtype=int)
     if not P.size:
         return 0
-    return _null(np.vstack([G[:, P], Et[:, P]]), P.size).shape[1]
+    return _nullity(np.vstack([G[:, P], Et[:, P]]), P.size)
 
 
 def generic_mobility(
@@ -241,7 +258,10 @@ def generic_mobility(
     count = 3 if kin.lo.size <= 100 else 1
     candidates = assembled_near(kin, home, count=count, spread=0.05, seed=1)
     candidates.append(home)  # last: among equals, a generic configuration wins
-    results = [analyse_mobility(model, g, kin, core, x, counts) for x in candidates]
+    jacobians = _jacobians(kin, np.array(candidates))
+    results = [
+        analyse_mobility(model, g, kin, core, x, counts, j) for x, j in zip(candidates, jacobians)
+    ]
     return max(results, key=rank)
 
 
