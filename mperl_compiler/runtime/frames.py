@@ -27,7 +27,10 @@ class KinematicFrame:
         self.n = n
         self.variables = sorted({int(op[2]) for op in self.ops})
         # Skip multiplying by identities: most constants between joint ops are identity.
-        self._identity = [bool(np.allclose(m, np.eye(4), atol=0.0)) for m in self.consts]
+        # (``np.allclose(m, I, atol=0)`` written out: it cost 0.1 ms a matrix, seconds over a
+        # long chain's frames.)
+        eye = np.eye(4)
+        self._identity = [bool(np.all(np.abs(m - eye) <= 1e-5 * eye)) for m in self.consts]
         # Generated straight-line code for one configuration (see model/symbolic.py).
         self.fast = None
 
