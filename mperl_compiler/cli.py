@@ -15,6 +15,7 @@ The heavy stages (``pipeline``: sympy, scipy, meshes) are imported only when nee
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import tempfile
@@ -313,6 +314,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     # numpy is first imported, lazily, by the pipeline).
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     argv = list(sys.argv[1:] if argv is None else argv)
+    # The front end and the analysis make many small objects and few cycles: at the default
+    # thresholds the collector ran full passes over the whole heap (the AST, the graph, the
+    # model) and took a tenth of a 1,000-joint chain's check.  Fewer collections while we
+    # run; restored after, for a caller that runs ``main`` in its own process (the tests).
+    thresholds = gc.get_threshold()
+    gc.set_threshold(100_000, 50, 50)
     try:
         with warnings.catch_warnings():
             # The last line of defence: the front end keeps every number in its range so that
@@ -348,6 +355,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 3
+    finally:
+        gc.set_threshold(*thresholds)
 
 
 if __name__ == "__main__":
