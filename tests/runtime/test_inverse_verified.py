@@ -7,7 +7,7 @@ certificate that replaces it must still do:
   refuses;
 - where the legs answer a target that ``forward`` of that answer does not reach (the motors,
   moved straight from the current state, meet a singularity or end in another assembly:
-  12-31 % of large random moves of the distance-leg examples), ``inverse`` does not return
+  13-67 % of large random moves of the distance-leg examples), ``inverse`` does not return
   that answer.  A certificate evaluated only at the legs' configuration (closure and task
   residuals, limits, the sides of the singularities at both ends) accepts these, which is
   why ``forward`` is still the check (``docs/benchmarks.md``).
