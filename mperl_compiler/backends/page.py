@@ -53,13 +53,6 @@ MODEL_KEYS = (
 )
 
 
-def controller_model(analysis) -> dict:
-    """The controller's model as plain data: what ``backends/controller.py`` writes as
-    ``MODEL`` (``analysis.runtime``; a typed model's ``to_dict()`` where it has one)."""
-    runtime = analysis.runtime
-    return runtime.to_dict() if hasattr(runtime, "to_dict") else runtime
-
-
 def stl_triangles(content: bytes) -> np.ndarray:
     """The triangles ``(T, 3, 3)`` of a binary STL (what the mesh backend writes)."""
     count = int.from_bytes(content[80:84], "little")
@@ -100,7 +93,7 @@ def mesh_data(triangles: np.ndarray) -> dict:
 def page_data(analysis, files: dict) -> dict:
     """Everything the page shows, as plain data (see the module docstring)."""
     program = analysis.program
-    full = controller_model(analysis)
+    full = analysis.runtime  # the MODEL the controller is written with
     model = {k: full[k] for k in MODEL_KEYS if k in full}
     meshes: list[dict] = []
     seen: dict[str, int] = {}

@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..diagnostics import SourceError
+from ..model.build import op_matrix
 from ..model.frames import stage_names
 from ..runtime.frames import KinematicFrame
-from ..runtime.se3 import ROT, TRANS, motion_matrix
 
 PLA_DENSITY = 1240.0  # kg/m^3, printed solid (the infill is not modelled)
 MIN_MASS = 1e-3  # kg: a body with a joint but no printed part (simulators need some mass)
@@ -90,10 +90,6 @@ class BodyTree:
         return out
 
 
-def _op_matrix(kind: str, axis: int, value: float) -> np.ndarray:
-    return motion_matrix(ROT if kind == "rot" else TRANS, axis, value)
-
-
 def body_tree(analysis) -> BodyTree:
     """The analysis's robot as a :class:`BodyTree` at home (masses added by
     ``add_masses``)."""
@@ -117,7 +113,7 @@ def body_tree(analysis) -> BodyTree:
                 if op.param is not None and p is None and op.param not in statics:
                     raise SourceError(f"{v}: parameter {op.param} has no value")
                 if value != 0.0:
-                    pending = pending @ _op_matrix(op.kind, op.axis, value)
+                    pending = pending @ op_matrix(op, value)
                 continue
             coeff = op.coefficient(statics)  # a static scale (a helix's lead) folded in
             seen[p.name] = seen.get(p.name, 0) + 1
@@ -131,7 +127,7 @@ def body_tree(analysis) -> BodyTree:
                 )
             ratio = abs(coeff) if copy else 1.0
             if op.const:
-                pending = pending @ _op_matrix(op.kind, op.axis, op.const)
+                pending = pending @ op_matrix(op, op.const)
             axis = [0.0, 0.0, 0.0]
             axis[op.axis] = float(np.sign(coeff))
             joint = Joint(

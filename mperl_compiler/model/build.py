@@ -235,7 +235,8 @@ def _closures(meeting: Meeting, g, output, add_frame, variables: list[Param]) ->
 
 
 # --------------------------------------------------------------------------- runtime data
-def _op_matrix(op: Op, value: float) -> np.ndarray:
+def op_matrix(op: Op, value: float) -> np.ndarray:
+    """The 4x4 of ``op``'s motion by ``value`` (a turn about, or a slide along, its axis)."""
     return motion_matrix(ROT if op.kind == "rot" else TRANS, op.axis, value)
 
 
@@ -252,7 +253,7 @@ def runtime_frames(
             if op.param is None or op.param in statics:
                 value = op.value(statics[op.param], statics) if op.param else op.const
                 if value != 0.0:
-                    consts[-1] = consts[-1] @ _op_matrix(op, value)
+                    consts[-1] = consts[-1] @ op_matrix(op, value)
             else:  # a static scale (a helical joint's lead) folded into the coefficient
                 kind = ROT if op.kind == "rot" else TRANS
                 coeff = op.coefficient(statics)
@@ -299,7 +300,7 @@ def component_poses(model: KinematicModel, statics: dict[str, float], x: np.ndar
                 q = statics[op.param] if op.param in statics else x[index[op.param]]
                 value = op.value(float(q), statics)
             if value != 0.0:
-                T = T @ _op_matrix(op, value)
+                T = T @ op_matrix(op, value)
         return T
 
     poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
