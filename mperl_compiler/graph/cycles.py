@@ -7,8 +7,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-import networkx as nx
-
 from ..diagnostics import SourceError, Span
 
 Edge = tuple[str, str]
@@ -17,6 +15,8 @@ Edge = tuple[str, str]
 def first_cycle(vertices: Iterable[str], edges: Iterable[Edge]) -> list[str] | None:
     """The first directed cycle found (depth first, in the order given), as ``[A, B, ..., A]``
     (its last edge closes it), or None when the graph has none."""
+    import networkx as nx  # here: the front end, which calls this, imports nothing heavy
+
     graph = nx.DiGraph()
     graph.add_nodes_from(vertices)
     graph.add_edges_from(edges)

@@ -9,9 +9,10 @@ closure constraint, of the agreement the vertex's joint requires (graph.passes.m
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Generic, TypeVar
 
-import networkx as nx
 import numpy as np
 
 from ..diagnostics import SourceError, Span
@@ -27,6 +28,56 @@ from .controller_model import (
     Variable,
 )
 
+if TYPE_CHECKING:  # networkx is imported by the graph stage that makes ``g``
+    import networkx as nx
+
+T = TypeVar("T")
+
+
+class Shared(Sequence, Generic[T]):
+    """A read-only sequence that is its predecessor's plus a few items, sharing the prefix
+    instead of copying it: every component's path and ops from its anchor cost O(1) each,
+    not O(depth) (copies made a 1,000-joint chain's model quadratic, ~80 MB).  ``len`` and
+    the last items are O(1); iteration O(length)."""
+
+    __slots__ = ("_prefix", "_items", "_length")
+
+    def __init__(self, prefix: Shared[T] | None, items: Sequence[T]):
+        self._prefix = prefix
+        self._items = tuple(items)
+        self._length = (len(prefix) if prefix is not None else 0) + len(self._items)
+
+    def __len__(self) -> int:
+        return self._length
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return list(self)[i]
+        k = i + self._length if i < 0 else i
+        if not 0 <= k < self._length:
+            raise IndexError(i)
+        node = self
+        while k < node._length - len(node._items):  # in an earlier node
+            node = node._prefix
+        return node._items[k - (node._length - len(node._items))]
+
+    def __iter__(self) -> Iterator[T]:
+        nodes, node = [], self
+        while node is not None:
+            nodes.append(node._items)
+            node = node._prefix
+        for items in reversed(nodes):
+            yield from items
+
+    def __add__(self, other: Sequence[T]) -> list[T]:
+        return [*self, *other]
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    def __repr__(self) -> str:
+        return f"Shared({list(self)!r})"
+
 
 @dataclass
 class FrameDef:
@@ -34,8 +85,8 @@ class FrameDef:
 
     name: str
     base: np.ndarray
-    ops: list[Op]
-    path: list[str]  # components along the way, anchor first
+    ops: Sequence[Op]  # a list, or (component inputs) a ``Shared`` one
+    path: Sequence[str]  # components along the way, anchor first
 
 
 @dataclass
@@ -88,13 +139,14 @@ def _end_effector(program: Program, g: nx.MultiDiGraph) -> str:
 
 class _Outputs:
     """World pose of each vertex's output frame along primary predecessors, as
-    ``(base, ops, path)``; memoised, iterative (deep chains)."""
+    ``(base, ops, path)``; memoised, iterative (deep chains); ops and path are ``Shared``
+    with the predecessor's."""
 
     def __init__(self, sub: nx.MultiDiGraph, incoming: dict):
         self.sub, self.incoming = sub, incoming
-        self.known: dict[str, tuple[np.ndarray, list[Op], list[str]]] = {}
+        self.known: dict[str, tuple[np.ndarray, Shared[Op], Shared[str]]] = {}
 
-    def __call__(self, u: str) -> tuple[np.ndarray, list[Op], list[str]]:
+    def __call__(self, u: str) -> tuple[np.ndarray, Shared[Op], Shared[str]]:
         stack = [u]
         while stack:
             v = stack[-1]
@@ -110,7 +162,11 @@ class _Outputs:
         """Settle ``v`` if its predecessor is known; else the predecessor to settle first."""
         sub = self.sub
         if is_anchor(sub, v):
-            self.known[v] = (_anchor_pose(sub.nodes[v]["anchor"]), [], [])
+            self.known[v] = (
+                _anchor_pose(sub.nodes[v]["anchor"]),
+                Shared(None, ()),
+                Shared(None, ()),
+            )
             return None
         edges = self.incoming[v]
         component: Component = sub.nodes[v]["component"]
@@ -124,7 +180,7 @@ class _Outputs:
         if pred not in self.known:
             return pred
         base, ops, path = self.known[pred]
-        self.known[v] = (base, ops + component.ops, path + [v])
+        self.known[v] = (base, Shared(ops, component.ops), Shared(path, (v,)))
         return None
 
 
@@ -132,6 +188,8 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
     """``g`` is the graph after ``split_anchors``."""
     ee = _end_effector(program, g)
     # The robot is what is connected to the end effector; the rest is not part of it.
+    import networkx as nx  # (the caller's graph: already imported)
+
     robot = nx.node_connected_component(g.to_undirected(as_view=True), ee)
     sub = induced(g, robot)  # a graph of its own: lookups on a view are slow
     order = [c for c in program.components if c in robot]
@@ -240,28 +298,41 @@ def op_matrix(op: Op, value: float) -> np.ndarray:
     return motion_matrix(ROT if op.kind == "rot" else TRANS, op.axis, value)
 
 
+IDENTITY = np.eye(4)
+IDENTITY.flags.writeable = False  # a shared base (``FrameDef.base``): never modified
+
+
 def runtime_frames(
-    model: KinematicModel, statics: dict[str, float], frames=None
+    model: KinematicModel, statics: dict[str, float], frames=None, parents=None
 ) -> list[RuntimeFrame]:
-    """Frames in the runtime's form: constants folded, one op per variable motion."""
+    """Frames in the runtime's form: constants folded, one op per variable motion;
+    ``parents`` (component frames): each frame's ``RuntimeFrame.parent``."""
     index = {p.name: i for i, p in enumerate(model.variables)}
-    out = []
-    for frame in model.frames if frames is None else frames:
-        consts = [frame.base.copy()]
-        ops = []
-        for op in frame.ops:
-            if op.param is None or op.param in statics:
-                value = op.value(statics[op.param], statics) if op.param else op.const
-                if value != 0.0:
-                    consts[-1] = consts[-1] @ op_matrix(op, value)
-            else:  # a static scale (a helical joint's lead) folded into the coefficient
-                kind = ROT if op.kind == "rot" else TRANS
-                coeff = op.coefficient(statics)
-                ops.append(MotionOp(kind, op.axis, index[op.param], coeff, op.const))
-                consts.append(np.eye(4))
-        rounded = tuple(np.round(c, 15) for c in consts)
-        out.append(RuntimeFrame(frame.name, rounded, tuple(ops)))
-    return out
+    frames = model.frames if frames is None else frames
+    parents = [None] * len(frames) if parents is None else parents
+    return [_runtime_frame(f, statics, index, parent) for f, parent in zip(frames, parents)]
+
+
+def _runtime_frame(frame: FrameDef, statics, index: dict[str, int], parent) -> RuntimeFrame:
+    consts = [frame.base.copy()]
+    # The constants still exactly the identity need no rounding (most of a long chain's
+    # component frames: 5,000 roundings were a third of their cost).
+    plain = [frame.base is IDENTITY]
+    ops = []
+    for op in frame.ops:
+        if op.param is None or op.param in statics:
+            value = op.value(statics[op.param], statics) if op.param else op.const
+            if value != 0.0:
+                consts[-1] = consts[-1] @ op_matrix(op, value)
+                plain[-1] = False
+        else:  # a static scale (a helical joint's lead) folded into the coefficient
+            kind = ROT if op.kind == "rot" else TRANS
+            coeff = op.coefficient(statics)
+            ops.append(MotionOp(kind, op.axis, index[op.param], coeff, op.const))
+            consts.append(np.eye(4))
+            plain.append(True)
+    rounded = tuple(c if same else np.round(c, 15) for c, same in zip(consts, plain))
+    return RuntimeFrame(frame.name, rounded, tuple(ops), parent)
 
 
 def kinematic_core(

@@ -15,11 +15,7 @@ separately.
 
 from __future__ import annotations
 
-import dataclasses
-
-import numpy as np
-
-from .build import FrameDef, KinematicModel, runtime_frames
+from .build import IDENTITY, FrameDef, KinematicModel, runtime_frames
 from .controller_model import RuntimeFrame
 
 
@@ -58,12 +54,11 @@ def component_frames(model: KinematicModel, statics: dict[str, float]) -> list[R
         frame = model.inputs[v]
         ops = model.component_ops[v]
         parent = index[f"{frame.path[-1]}:out"] if frame.path else -1
-        base = np.eye(4) if frame.path else frame.base
+        base = IDENTITY if frame.path else frame.base
         done = 0
         for name, count in stage_names(model, v, roles):
             defs.append(FrameDef(name, base, ops[done:count], [v]))
             parents.append(parent)
             index[name] = parent = len(defs) - 1
-            base, done = np.eye(4), count
-    frames = runtime_frames(model, statics, defs)
-    return [dataclasses.replace(f, parent=parent) for f, parent in zip(frames, parents)]
+            base, done = IDENTITY, count
+    return runtime_frames(model, statics, defs, parents)
