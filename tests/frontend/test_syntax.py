@@ -222,3 +222,65 @@ def test_empty_and_comment_only_files():
     assert parse("").statements == []
     assert parse("# nothing\n\n   # here\n").statements == []
     assert len(parse("X = 1").statements) == 1  # no final newline
+
+
+# ---------------------------------------------------------------- the fast path
+def _same_tree(a, b, where: str = "module") -> None:
+    """``a`` and ``b`` are the same tree: node types, every field, spans and offsets."""
+    import dataclasses
+
+    assert type(a) is type(b), where
+    if dataclasses.is_dataclass(a):
+        for f in dataclasses.fields(a):
+            _same_tree(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same_tree(x, y, f"{where}[{i}]")
+    else:
+        assert repr(a) == repr(b), where
+
+
+OTHER_ROBOTS = sorted((Path(__file__).resolve().parents[1] / "other_robots").glob("*.mperl"))
+TRICKY = [
+    "X = (1)\nY = ((2))\nZ = (1,)\nW = ()\nV = (1, 2,)\n",
+    "X = -2 ** -2 ** 3 * 4 / +5 - 6 + 7\n",
+    "T = {R0.yaw: 0.3, Arm2.R0.yaw: (0.1), }\nActuate(T)\n",
+    "A = Revolute(yaw in (-pi, pi), actuated,)\n  \n# c\nB = A -> Beam(length=?) -> (A)\n",
+    'B = Beam(geometry="x.stl", length=1e-3)\nC = Decompose(B)[0].head\n',
+    "component Leg(L, lo=0.2,) = Revolute(\n  actuated\n) -> Beam(length in (lo, L))\nL1 = Leg(1)\n",
+    "component Empty() = Beam()\n\n\n   X = 1 # trailing\n",
+    "X = .5e3 + 1. + 1.e-2 + 3E+2\n",
+    "A = Revolute(in)\n",  # lark's contextual lexer reads 'in' as a name here
+    "X = component\n",
+    "X = R0.5\n",
+    "X = 1 -> -> 2\n",
+]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [p.read_text("utf-8") for p in EXAMPLES + OTHER_ROBOTS] + TRICKY,
+    ids=[p.stem for p in EXAMPLES + OTHER_ROBOTS] + [f"tricky{i}" for i in range(len(TRICKY))],
+)
+def test_the_fast_path_builds_lark_s_tree_or_defers_to_it(text):
+    """The recursive-descent parser (``frontend/descent.py``) gives lark's tree, spans
+    included, or declines; it never accepts what lark refuses."""
+    from lark.exceptions import UnexpectedInput
+
+    from mperl_compiler.frontend.descent import Unsure, parse_fast
+    from mperl_compiler.frontend.parse import _Builder, parser
+
+    try:
+        slow = parser().parse(text + "\n")
+    except UnexpectedInput:
+        slow = None
+    try:
+        fast = parse_fast(text + "\n", _Builder())
+    except Unsure:
+        fast = None
+    if text in TRICKY[:8] or text not in TRICKY:
+        assert fast is not None  # well-formed and unambiguous: the fast path takes it
+    if fast is not None:
+        assert slow is not None
+        _same_tree(fast, slow)
