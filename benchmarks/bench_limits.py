@@ -102,6 +102,12 @@ def cases() -> list[tuple[str, str, str, list[str]]]:
     ]  # fmt: skip
 
 
+# As a user's install runs: compiled bytecode cached (a session with
+# PYTHONDONTWRITEBYTECODE compiled ~90 modules in every process, 0.2-0.3 s).
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+ENV["OPENBLAS_NUM_THREADS"] = "1"
+
+
 def run(text: str, extra: list[str]) -> tuple[float, float, int, str]:
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "robot.mperl"
@@ -112,7 +118,7 @@ def run(text: str, extra: list[str]) -> tuple[float, float, int, str]:
             [sys.executable, "-m", "mperl_compiler.cli", "check", str(path), *extra],
             capture_output=True,
             text=True,
-            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
+            env=ENV,
             check=False,
         )
         wall = time.perf_counter() - t0
@@ -140,7 +146,7 @@ def stages(joints: int) -> list[tuple[str, float]]:
     out.append(("size checks", clock() - t))
     t = clock()
     module = parse(text)
-    out.append(("parse (lark)", clock() - t))
+    out.append(("parse", clock() - t))
     t = clock()
     program = resolve(module, "robot.mperl", text)
     out.append(("check", clock() - t))
@@ -155,6 +161,8 @@ def stages(joints: int) -> list[tuple[str, float]]:
 
 
 def main() -> None:
+    run(chain(2, 2), [])  # once, to leave the bytecode cached
+    print(f"load average before: {os.getloadavg()[0]:.2f}\n")
     print("| input | target | exit | wall s | CPU s | answer |")
     print("|---|---|---:|---:|---:|---|")
     for name, target, text, extra in cases():
@@ -166,6 +174,7 @@ def main() -> None:
     print("|---|---:|")
     for name, seconds in stages(joints):
         print(f"| {name} | {seconds:.2f} |")
+    print(f"\nload average after: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":
