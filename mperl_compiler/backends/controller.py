@@ -111,29 +111,54 @@ def inline_source(path: Path, keep: set[str] | None = None) -> tuple[list[str], 
     text = path.read_text(encoding="utf-8")
     tree = ast.parse(text)
     lines = text.splitlines()
+    imports, drop = _imports(tree)
+    if keep is not None:
+        drop |= _unkept(tree, lines, keep)
+    body = re.sub(r"\n{4,}", "\n\n\n", "\n".join(_unstripped(lines, drop))).strip("\n")
+    if keep is not None:  # the imports the kept statements use
+        imports = [i for i in imports if any(re.search(rf"\b{n}\b", body) for n in _bound(i))]
+    header = _marker(path.relative_to(RUNTIME).as_posix(), ast.get_docstring(tree) or "")
+    return imports, f"{header}\n\n\n{body}\n"
+
+
+def _imports(tree: ast.Module) -> tuple[list[str], set[int]]:
+    """The module's absolute imports (as text), and the lines of every import and of the
+    docstring (0-based), which the inlined body leaves out."""
     drop: set[int] = set()
     imports: list[str] = []
-    doc = ast.get_docstring(tree, clean=True) or ""
-    for node in tree.body:
-        is_doc = isinstance(node, ast.Expr) and isinstance(
-            getattr(node, "value", None), ast.Constant
-        )
-        if isinstance(node, (ast.Import, ast.ImportFrom)) or (is_doc and node is tree.body[0]):
+    for k, node in enumerate(tree.body):
+        is_import = isinstance(node, (ast.Import, ast.ImportFrom))
+        is_doc = k == 0 and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
+        if is_import or is_doc:
             drop.update(range(node.lineno - 1, node.end_lineno))
-            relative = isinstance(node, ast.ImportFrom) and (
-                node.level or node.module == "__future__"
-            )
-            if isinstance(node, (ast.Import, ast.ImportFrom)) and not relative:
-                imports.append(ast.unparse(node))
-    if keep is not None:
-        for node in tree.body:
-            defined = _defined_names(node)
-            if defined and not defined & keep:
-                decorators = getattr(node, "decorator_list", ())
-                start = min([node.lineno] + [d.lineno for d in decorators]) - 1
-                while start > 0 and lines[start - 1].startswith("#"):
-                    start -= 1
-                drop.update(range(start, node.end_lineno))
+        if is_import and not _relative(node):
+            imports.append(ast.unparse(node))
+    return imports, drop
+
+
+def _relative(node: ast.Import | ast.ImportFrom) -> bool:
+    """A package-relative import, or ``from __future__``: neither is inlined."""
+    return isinstance(node, ast.ImportFrom) and bool(node.level or node.module == "__future__")
+
+
+def _unkept(tree: ast.Module, lines: list[str], keep: set[str]) -> set[int]:
+    """The lines of the top-level statements defining none of ``keep``, with their
+    decorators and the comment lines just above them."""
+    drop: set[int] = set()
+    for node in tree.body:
+        defined = _defined_names(node)
+        if defined and not defined & keep:
+            decorators = getattr(node, "decorator_list", ())
+            start = min([node.lineno] + [d.lineno for d in decorators]) - 1
+            while start > 0 and lines[start - 1].startswith("#"):
+                start -= 1
+            drop.update(range(start, node.end_lineno))
+    return drop
+
+
+def _unstripped(lines: list[str], drop: set[int]) -> list[str]:
+    """``lines`` without those in ``drop`` and the ``# inline: strip-begin`` … ``-end``
+    blocks."""
     out, skipping = [], False
     for i, line in enumerate(lines):
         if line.strip().startswith("# inline: strip-begin"):
@@ -142,15 +167,15 @@ def inline_source(path: Path, keep: set[str] | None = None) -> tuple[list[str], 
             skipping = False
         elif not skipping and i not in drop:
             out.append(line)
-    body = re.sub(r"\n{4,}", "\n\n\n", "\n".join(out)).strip("\n")
-    if keep is not None:  # the imports the kept statements use
-        imports = [i for i in imports if any(re.search(rf"\b{n}\b", body) for n in _bound(i))]
-    name = path.relative_to(RUNTIME).as_posix()
+    return out
+
+
+def _marker(name: str, doc: str) -> str:
+    """A section's head: the module it comes from and its docstring, as comments."""
     rule = "# " + "-" * 70
     comment = "".join(f"# {line}".rstrip() + "\n" for line in doc.splitlines())
     comment = "#\n" + comment if comment else ""
-    header = f"{rule}\n# from mperl_compiler/runtime/{name}\n{comment}{rule}"
-    return imports, f"{header}\n\n\n{body}\n"
+    return f"{rule}\n# from mperl_compiler/runtime/{name}\n{comment}{rule}"
 
 
 def _defined_names(node: ast.stmt) -> set[str]:
