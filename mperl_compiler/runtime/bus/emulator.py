@@ -237,79 +237,90 @@ class VirtualNode:
         return f
 
     def _command(self, cmd: int, p: bytes) -> bytes:
-        n = len(p)
-        if cmd == PING:
-            if n:
-                return bytes((BAD_LENGTH,))
-            head = bytes((OK, PROTO_VERSION, KINDS[self.kind], UNITS[self.unit]))
-            return head + _i32(self.cfg_lo) + _i32(self.cfg_hi) + _i32(self.cfg_home)
-        if cmd == SET_TARGET:
-            if n != 4:
-                return bytes((BAD_LENGTH,))
-            if not self.stepper:
-                return bytes((UNSUPPORTED,))
-            if self.latched & FLAG_FAULT:
-                return bytes((FAULT,))
-            if not self.homed:
-                return bytes((NOT_HOMED,))
-            (target,) = struct.unpack("<i", p)
-            if not self.lo <= target <= self.hi:
-                return bytes((OUT_OF_LIMITS,))
-            steps = min(max(self._to_steps(target), self.lo_steps), self.hi_steps)
-            self.target = steps
-            self.latched &= ~(FLAG_STOPPED | FLAG_COMM_LOST)
-            if self.instant:
-                self.pos, self.vel = float(steps), 0.0
+        """The reply payload of command ``cmd``: its payload's length checked first, as the
+        firmware does, then its handler (``_HANDLERS``)."""
+        if cmd not in _HANDLERS:
+            return bytes((UNKNOWN_COMMAND,))
+        size, handler = _HANDLERS[cmd]
+        if len(p) != size:
+            return bytes((BAD_LENGTH,))
+        return handler(self, p)
+
+    def _ping(self, p: bytes) -> bytes:
+        head = bytes((OK, PROTO_VERSION, KINDS[self.kind], UNITS[self.unit]))
+        return head + _i32(self.cfg_lo) + _i32(self.cfg_hi) + _i32(self.cfg_home)
+
+    def _set_target(self, p: bytes) -> bytes:
+        if not self.stepper:
+            return bytes((UNSUPPORTED,))
+        if self.latched & FLAG_FAULT:
+            return bytes((FAULT,))
+        if not self.homed:
+            return bytes((NOT_HOMED,))
+        (target,) = struct.unpack("<i", p)
+        if not self.lo <= target <= self.hi:
+            return bytes((OUT_OF_LIMITS,))
+        steps = min(max(self._to_steps(target), self.lo_steps), self.hi_steps)
+        self.target = steps
+        self.latched &= ~(FLAG_STOPPED | FLAG_COMM_LOST)
+        if self.instant:
+            self.pos, self.vel = float(steps), 0.0
+        return bytes((OK,))
+
+    def _read_state(self, p: bytes) -> bytes:
+        if self.stepper:
+            vel = _round_f32(_F32(int(self.vel)) * self._micro_per_step)
+        else:
+            vel = 0
+        flags = struct.pack("<H", self.flags())
+        return (
+            bytes((OK,))
+            + _i32(self._position_micro())
+            + _i32(vel)
+            + flags
+            + bytes((self.rx_errors,))
+            + struct.pack("<H", self.boot)
+        )
+
+    def _read_sensor(self, p: bytes) -> bytes:
+        raw = round(self.pos) if self.stepper else self.sensor_raw
+        return bytes((OK,)) + _i32(raw) + _i32(self._position_micro())
+
+    def _set_limits(self, p: bytes) -> bytes:
+        lo, hi = struct.unpack("<ii", p)
+        if lo > hi:
+            return bytes((BAD_ARGUMENT,))
+        if lo < self.cfg_lo or hi > self.cfg_hi:
+            return bytes((OUT_OF_LIMITS,))
+        if self.moving:
+            return bytes((BUSY,))
+        self.lo, self.hi = lo, hi
+        self._update_step_limits()
+        return bytes((OK,))
+
+    def _stop_command(self, p: bytes) -> bytes:
+        self._stop()
+        return bytes((OK,))
+
+    def _home(self, p: bytes) -> bytes:
+        if not self.stepper:
+            self.sensor_zero = self.sensor_raw
             return bytes((OK,))
-        if cmd == READ_STATE:
-            if n:
-                return bytes((BAD_LENGTH,))
-            if self.stepper:
-                vel = _round_f32(_F32(int(self.vel)) * self._micro_per_step)
-            else:
-                vel = 0
-            flags = struct.pack("<H", self.flags())
-            return (
-                bytes((OK,))
-                + _i32(self._position_micro())
-                + _i32(vel)
-                + flags
-                + bytes((self.rx_errors,))
-                + struct.pack("<H", self.boot)
-            )
-        if cmd == READ_SENSOR:
-            if n:
-                return bytes((BAD_LENGTH,))
-            raw = round(self.pos) if self.stepper else self.sensor_raw
-            return bytes((OK,)) + _i32(raw) + _i32(self._position_micro())
-        if cmd == SET_LIMITS:
-            if n != 8:
-                return bytes((BAD_LENGTH,))
-            lo, hi = struct.unpack("<ii", p)
-            if lo > hi:
-                return bytes((BAD_ARGUMENT,))
-            if lo < self.cfg_lo or hi > self.cfg_hi:
-                return bytes((OUT_OF_LIMITS,))
-            if self.moving:
-                return bytes((BUSY,))
-            self.lo, self.hi = lo, hi
-            self._update_step_limits()
-            return bytes((OK,))
-        if cmd == STOP:
-            if n:
-                return bytes((BAD_LENGTH,))
-            self._stop()
-            return bytes((OK,))
-        if cmd == HOME:
-            if n:
-                return bytes((BAD_LENGTH,))
-            if not self.stepper:
-                self.sensor_zero = self.sensor_raw
-                return bytes((OK,))
-            if self.moving:
-                return bytes((BUSY,))
-            self.latched &= ~(FLAG_STOPPED | FLAG_COMM_LOST | FLAG_FAULT)
-            self.pos, self.vel, self.target = float(self.home_steps), 0.0, self.home_steps
-            self.homed = True
-            return bytes((OK,))
-        return bytes((UNKNOWN_COMMAND,))
+        if self.moving:
+            return bytes((BUSY,))
+        self.latched &= ~(FLAG_STOPPED | FLAG_COMM_LOST | FLAG_FAULT)
+        self.pos, self.vel, self.target = float(self.home_steps), 0.0, self.home_steps
+        self.homed = True
+        return bytes((OK,))
+
+
+# Each command's payload length and handler (the firmware's dispatch table).
+_HANDLERS = {
+    PING: (0, VirtualNode._ping),
+    SET_TARGET: (4, VirtualNode._set_target),
+    READ_STATE: (0, VirtualNode._read_state),
+    READ_SENSOR: (0, VirtualNode._read_sensor),
+    SET_LIMITS: (8, VirtualNode._set_limits),
+    STOP: (0, VirtualNode._stop_command),
+    HOME: (0, VirtualNode._home),
+}
