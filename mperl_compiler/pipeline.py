@@ -195,6 +195,7 @@ def _optional_backends(
         analysis,
         parts=meshes.parts,
         bought=meshes.bought,
+        home_frames=meshes.frames,
         warnings=(*analysis.warnings, *meshes.warnings),
     )
     from .backends import mjcf, urdf  # after the meshes: their placements and volumes

@@ -41,6 +41,7 @@ class Analysis:
     singularity_map: dict | None = None  # the workspace map (build only)
     parts: list | None = None  # the STLs' placements (build only: the mesh backend)
     bought: list | None = None  # the motors' boxes (build only)
+    home_frames: dict | None = None  # every component frame at home (build: the meshes')
 
     @cached_property
     def runtime(self) -> dict:

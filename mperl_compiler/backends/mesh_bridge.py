@@ -184,6 +184,7 @@ class MeshOutput:
     parts: list[dict]
     bought: list[dict]
     warnings: tuple[SourceError, ...]
+    frames: dict | None = None  # every component frame at home (the page reuses them)
 
 
 def _at_component(error: SourceError, spans: dict[str, Span]) -> SourceError:
@@ -215,4 +216,5 @@ def emit(analysis, options: dict) -> MeshOutput:
         placements(frames, files.placements, mm),
         bought_placements(frames, files.bought, mm),
         warnings,
+        frames,
     )

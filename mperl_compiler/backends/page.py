@@ -153,7 +153,9 @@ def _extent(analysis, model: dict) -> tuple[list[float], float, float]:
     the height of the floor grid (the lowest frame)."""
     from .mesh_bridge import home_frames
 
-    points = np.array([T[:3, 3] for T in home_frames(analysis).values()] or [np.zeros(3)])
+    # The mesh backend's (build), evaluated once; evaluated here only without it.
+    frames = analysis.home_frames if analysis.home_frames is not None else home_frames(analysis)
+    points = np.array([T[:3, 3] for T in frames.values()] or [np.zeros(3)])
     lo, hi = points.min(0), points.max(0)
     scale = float(np.max(hi - lo)) if points.size else 1.0
     if not math.isfinite(scale) or scale <= 0:
