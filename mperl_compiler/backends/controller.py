@@ -20,6 +20,8 @@ import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from ..frontend.escape import py_string_body
 from ..model.describe import describe_closure, describe_frame
 from ..model.symbolic import frame_functions
@@ -289,7 +291,10 @@ def _split_long_tuples(code: str, width: int = 100) -> str:
 
 
 def _rounded(value):
-    """Floats as short as they can be without changing them (repr round-trips exactly)."""
+    """Floats as short as they can be without changing them (repr round-trips exactly);
+    numpy's scalars as Python's (``np.float64(0.5)`` is written ``0.5``: the same value)."""
+    if isinstance(value, np.generic):
+        value = value.item()
     if isinstance(value, float):
         return 0.0 if value == 0 else (value if math.isfinite(value) else value)
     if isinstance(value, dict):

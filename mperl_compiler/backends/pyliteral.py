@@ -1,7 +1,10 @@
 """Python literals as a compact table for data the formatter is told to leave alone
 (``data_literal``, between ``# fmt: off`` and ``# fmt: on``): one line where it fits,
 else one element per line with a trailing comma as ``ruff format`` would, except that flat
-elements (numbers, short rows, a dict's plain values) are filled onto lines."""
+elements (numbers, short rows, a dict's plain values) are filled onto lines.  A 4x4 pose is
+written ``I4`` (the identity), ``T4(x, y, z)`` (a translation) or ``P4(...)`` (its top three
+rows), names the generated module defines; a table of frames is mostly poses, and four
+lines each made half of a controller's MODEL."""
 
 from __future__ import annotations
 
@@ -27,6 +30,10 @@ def _layout(value, indent: int, used: int, width: int) -> str:
     if used + len(flat) <= width or not isinstance(value, (dict, list, tuple)) or not value:
         return flat
     pad = " " * (indent + 4)
+    call = _pose_call(value)
+    if call is not None:  # P4(...) past the width: its numbers filled onto lines
+        name, numbers = call
+        return f"{name}(\n" + _fill(numbers, pad, width) + "\n" + " " * indent + ")"
     if isinstance(value, dict):
         if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
             pieces = [f"{_flat(k)}: {_flat(v)}" for k, v in value.items()]
@@ -56,6 +63,26 @@ def _is_identity(value) -> bool:
     )
 
 
+def _pose_call(value) -> tuple[str, list[str]] | None:
+    """A 4x4 pose (floats, last row exactly 0, 0, 0, 1) as ``("T4", [x, y, z])`` where its
+    rotation is exactly the identity, else ``("P4", its top three rows)``; None otherwise.
+    Exactly: the numbers are compared by their text, so that -0.0 stays -0.0."""
+    if not (
+        isinstance(value, list)
+        and len(value) == 4
+        and all(isinstance(r, list) and len(r) == 4 for r in value)
+        and all(type(v) is float for r in value for v in r)
+    ):
+        return None
+    text = [[repr(v) for v in row] for row in value]
+    if text[3] != ["0.0", "0.0", "0.0", "1.0"]:
+        return None
+    rotation = [row[:3] for row in text[:3]]
+    if rotation == [["1.0", "0.0", "0.0"], ["0.0", "1.0", "0.0"], ["0.0", "0.0", "1.0"]]:
+        return "T4", [row[3] for row in text[:3]]
+    return "P4", [v for row in text[:3] for v in row]
+
+
 def _fill(pieces: list[str], pad: str, width: int) -> str:
     """``pieces`` joined by ``, `` onto lines indented by ``pad``, each at most ``width``."""
     rows, line = [], ""
@@ -72,6 +99,9 @@ def _flat(value) -> str:
     """``value`` on one line (the identity as ``I4``)."""
     if _is_identity(value):
         return "I4"
+    call = _pose_call(value)
+    if call is not None:
+        return f"{call[0]}({', '.join(call[1])})"
     if isinstance(value, str):
         return py_string(value)
     if isinstance(value, dict):
