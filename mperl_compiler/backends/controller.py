@@ -150,11 +150,7 @@ def _unkept(tree: ast.Module, lines: list[str], keep: set[str]) -> set[int]:
     for node in tree.body:
         defined = _defined_names(node)
         if defined and not defined & keep:
-            decorators = getattr(node, "decorator_list", ())
-            start = min([node.lineno] + [d.lineno for d in decorators]) - 1
-            while start > 0 and lines[start - 1].startswith("#"):
-                start -= 1
-            drop.update(range(start, node.end_lineno))
+            drop.update(_statement_lines(node, lines))
     return drop
 
 
@@ -251,7 +247,68 @@ def emit(analysis, version: str) -> dict[str, str]:
         frame_tuple=_name_tuple(frame_names, indent=4, used=len("    FRAME_FUNCTIONS = ")),
         model=data,
     )
-    return {f"{analysis.program.module}.py": text}
+    return {f"{analysis.program.module}.py": without_unused_helpers(text)}
+
+
+def without_unused_helpers(text: str) -> str:
+    """``text`` without the private top-level functions that nothing else uses, directly or
+    through other helpers (a helper of a solver section that another section, not inlined
+    here, calls); each with its decorators and the comment lines just above it."""
+    tree = ast.parse(text)
+    private = {
+        node.name: node
+        for node in tree.body
+        if isinstance(node, ast.FunctionDef) and node.name.startswith("_")
+    }
+    live = _live_helpers(tree, private)
+    lines = text.splitlines()
+    drop: set[int] = set()
+    for name in private.keys() - live:
+        drop.update(_statement_lines(private[name], lines))
+    if not drop:
+        return text
+    kept = "\n".join(line for i, line in enumerate(lines) if i not in drop)
+    return re.sub(r"\n{4,}", "\n\n\n", kept) + "\n"
+
+
+def _live_helpers(tree: ast.Module, private: dict[str, ast.FunctionDef]) -> set[str]:
+    """The helpers of ``private`` that the rest of the module uses, directly or through
+    other helpers."""
+    calls: dict[str, set[str]] = {}  # the names each helper uses
+    roots: set[str] = set()  # the names the rest of the module uses
+    for node in tree.body:
+        if private.get(getattr(node, "name", None)) is node:
+            calls[node.name] = _names(node) - {node.name}
+        else:
+            roots |= _names(node)
+    live, todo = set(), [n for n in private if n in roots]
+    while todo:
+        name = todo.pop()
+        if name not in live:
+            live.add(name)
+            todo += [n for n in calls[name] if n in private]
+    return live
+
+
+def _statement_lines(node: ast.stmt, lines: list[str]) -> range:
+    """The lines (0-based) of a top-level statement with its decorators and the comment
+    lines just above it."""
+    decorators = getattr(node, "decorator_list", ())
+    start = min([node.lineno] + [d.lineno for d in decorators]) - 1
+    while start > 0 and lines[start - 1].startswith("#"):
+        start -= 1
+    return range(start, node.end_lineno)
+
+
+def _names(node: ast.AST) -> set[str]:
+    """The names ``node`` uses, as names or as attributes."""
+    out: set[str] = set()
+    for sub in ast.walk(node):
+        if isinstance(sub, ast.Name):
+            out.add(sub.id)
+        elif isinstance(sub, ast.Attribute):
+            out.add(sub.attr)
+    return out
 
 
 def name_frame_inputs(code: str, names: list[str]) -> str:
