@@ -35,15 +35,27 @@ def _layout(value, indent: int, used: int, width: int) -> str:
         name, numbers = call
         return f"{name}(\n" + _fill(numbers, pad, width) + "\n" + " " * indent + ")"
     if isinstance(value, dict):
-        if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
-            pieces = [f"{_flat(k)}: {_flat(v)}" for k, v in value.items()]
-            return "{\n" + _fill(pieces, pad, width) + "\n" + " " * indent + "}"
-        items = []
-        for k, v in value.items():
-            key = f"{_flat(k)}: "
-            inner = _layout(v, indent + 4, indent + 4 + len(key) + 1, width)
-            items.append(pad + key + inner)
-        return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
+        return _layout_dict(value, indent, width)
+    return _layout_sequence(value, indent, width)
+
+
+def _layout_dict(value: dict, indent: int, width: int) -> str:
+    """A dict past the width: plain values filled onto lines, else one item a line."""
+    pad = " " * (indent + 4)
+    if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
+        pieces = [f"{_flat(k)}: {_flat(v)}" for k, v in value.items()]
+        return "{\n" + _fill(pieces, pad, width) + "\n" + " " * indent + "}"
+    items = []
+    for k, v in value.items():
+        key = f"{_flat(k)}: "
+        inner = _layout(v, indent + 4, indent + 4 + len(key) + 1, width)
+        items.append(pad + key + inner)
+    return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
+
+
+def _layout_sequence(value: list | tuple, indent: int, width: int) -> str:
+    """A list or tuple past the width: flat elements filled onto lines, else one a line."""
+    pad = " " * (indent + 4)
     open_, close = ("[", "]") if isinstance(value, list) else ("(", ")")
     pieces = [_flat(v) for v in value]
     fits = all(len(pad) + len(p) + 1 <= width for p in pieces)
@@ -53,34 +65,35 @@ def _layout(value, indent: int, used: int, width: int) -> str:
     return open_ + "\n" + ",\n".join(items) + ",\n" + " " * indent + close
 
 
+def _is_matrix4(value) -> bool:
+    """A 4x4 of floats, as nested lists."""
+    rows = value if isinstance(value, list) and len(value) == 4 else []
+    return bool(rows) and all(_is_row4(r) for r in rows)
+
+
+def _is_row4(row) -> bool:
+    return isinstance(row, list) and len(row) == 4 and all(type(v) is float for v in row)
+
+
 def _is_identity(value) -> bool:
-    return (
-        isinstance(value, list)
-        and len(value) == 4
-        and all(isinstance(r, list) and len(r) == 4 for r in value)
-        and all(type(v) is float for r in value for v in r)
-        and value == IDENTITY
-    )
+    return _is_matrix4(value) and value == IDENTITY
 
 
 def _pose_call(value) -> tuple[str, list[str]] | None:
     """A 4x4 pose (floats, last row exactly 0, 0, 0, 1) as ``("T4", [x, y, z])`` where its
     rotation is exactly the identity, else ``("P4", its top three rows)``; None otherwise.
     Exactly: the numbers are compared by their text, so that -0.0 stays -0.0."""
-    if not (
-        isinstance(value, list)
-        and len(value) == 4
-        and all(isinstance(r, list) and len(r) == 4 for r in value)
-        and all(type(v) is float for r in value for v in r)
-    ):
+    if not _is_matrix4(value):
         return None
     text = [[repr(v) for v in row] for row in value]
     if text[3] != ["0.0", "0.0", "0.0", "1.0"]:
         return None
-    rotation = [row[:3] for row in text[:3]]
-    if rotation == [["1.0", "0.0", "0.0"], ["0.0", "1.0", "0.0"], ["0.0", "0.0", "1.0"]]:
+    if [row[:3] for row in text[:3]] == _IDENTITY_TEXT:
         return "T4", [row[3] for row in text[:3]]
     return "P4", [v for row in text[:3] for v in row]
+
+
+_IDENTITY_TEXT = [["1.0", "0.0", "0.0"], ["0.0", "1.0", "0.0"], ["0.0", "0.0", "1.0"]]
 
 
 def _fill(pieces: list[str], pad: str, width: int) -> str:
