@@ -339,8 +339,8 @@ def test_front_end_imports_nothing_heavy():
     code = (
         "import sys; from mperl_compiler.frontend import load; import mperl_compiler.cli;"
         f" load({str(EXAMPLES[0])!r});"
-        # networkx is allowed: the one cycle check (graph/cycles.py) is its depth-first search.
-        " heavy = {'sympy', 'scipy', 'trimesh', 'matplotlib', 'manifold3d', 'numpy'};"
+        # networkx too: the cycle check (graph/cycles.py) imports it only to name a cycle.
+        " heavy = {'sympy', 'scipy', 'trimesh', 'matplotlib', 'manifold3d', 'numpy', 'networkx'};"
         " print(sorted(heavy & set(sys.modules)))"
     )
     out = subprocess.run(
@@ -356,3 +356,26 @@ def test_module_names_never_shadow_what_the_controller_imports():
     assert module_name("numpy.mperl") == "numpy_robot"
     assert module_name("serial.mperl") == "serial_robot"
     assert module_name("my-arm.mperl") == "my_arm"
+
+
+def test_the_cycle_check_finds_a_cycle_exactly_where_networkx_does():
+    """``first_cycle`` answers "no cycle" without networkx (Kahn's algorithm) and names a cycle
+    with it: on random graphs (self-loops and repeated edges included) it finds one exactly
+    when networkx's search does, and what it returns is a closed walk along the edges."""
+    import random
+
+    import networkx as nx
+
+    from mperl_compiler.graph.cycles import first_cycle
+
+    rng = random.Random(5)
+    for _ in range(300):
+        n = rng.randint(1, 8)
+        vertices = [f"V{i}" for i in range(n)]
+        edges = [(rng.choice(vertices), rng.choice(vertices)) for _ in range(rng.randint(0, 12))]
+        graph = nx.MultiDiGraph(edges)
+        graph.add_nodes_from(vertices)
+        loop = first_cycle(vertices, edges)
+        assert (loop is None) == nx.is_directed_acyclic_graph(graph)
+        if loop is not None:
+            assert loop[0] == loop[-1] and all(e in edges for e in zip(loop, loop[1:]))
