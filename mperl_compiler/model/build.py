@@ -202,20 +202,16 @@ def build_model(program: Program, g: nx.MultiDiGraph) -> KinematicModel:
         frames.append(FrameDef(name, base, list(ops), list(path)))
         return len(frames) - 1
 
-    variables = [p for c in order for p in program.components[c].params if p.dynamic]
-    statics = {
-        p.name: p.value for c in order for p in program.components[c].params if not p.dynamic
-    }
+    params = [p for c in order for p in program.components[c].params]
+    variables = [p for p in params if p.dynamic]
+    statics = {p.name: p.value for p in params if not p.dynamic}
     ee_frame = add_frame(ee, *output(ee))
 
     closures: list[ClosureDef] = []
     for meeting in meetings(sub):
         closures.extend(_closures(meeting, sub, output, add_frame, variables))
-    inputs = {}
-    for v in order:
-        pred = incoming[v][0][0] if incoming[v] else None
-        if pred is not None:
-            inputs[v] = FrameDef(f"{v}.input", *output(pred))
+    # Each component's input frame: its primary predecessor's output (anchored ones have none).
+    inputs = {v: FrameDef(f"{v}.input", *output(incoming[v][0][0])) for v in order if incoming[v]}
     return KinematicModel(
         variables,
         statics,
