@@ -20,7 +20,6 @@ from lark.lark import PostLex
 from ..diagnostics import SourceError, SourceErrors, Span
 from ..resources import data_text
 from . import ast
-from .descent import Unsure, parse_fast
 from .habits import negative_axis_error
 from .limits import MAX_STATEMENT_TOKENS, MAX_TOKENS
 
@@ -588,13 +587,8 @@ def parse(text: str) -> ast.Module:
     brackets, strings and comments), and each starts the parser afresh."""
     pieces = split_statements(text)
     check_tokens(text, pieces)
-    try:  # the recursive-descent fast path (``descent.py``); lark where it is unsure
-        module = parse_fast(text + "\n", _Builder())
-    except Unsure:
-        module = None
     try:
-        if module is None:
-            module = parser().parse(text + "\n")
+        module = parser().parse(text + "\n")
     except UnexpectedInput as whole:
         errors = _errors(text, pieces)
         if not errors:  # (not expected: the statements parse alone but not together)

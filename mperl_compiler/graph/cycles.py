@@ -16,7 +16,7 @@ def first_cycle(vertices: Iterable[str], edges: Iterable[Edge]) -> list[str] | N
     """The first directed cycle found (depth first, in the order given), as ``[A, B, ..., A]``
     (its last edge closes it), or None when the graph has none."""
     vertices, edges = list(vertices), list(edges)
-    if _acyclic(vertices, edges):  # the usual case, without networkx (0.1 s on 2,000 edges)
+    if _acyclic(vertices, edges):  # the usual case, without importing networkx (0.3 s)
         return None
     import networkx as nx  # here: the front end, which calls this, imports nothing heavy
 
@@ -31,24 +31,18 @@ def first_cycle(vertices: Iterable[str], edges: Iterable[Edge]) -> list[str] | N
 
 
 def _acyclic(vertices: list[str], edges: list[Edge]) -> bool:
-    """Whether the graph has no directed cycle: every vertex can be removed in a
-    topological order (Kahn's algorithm, linear)."""
-    out: dict[str, list[str]] = {v: [] for v in vertices}
-    indegree = dict.fromkeys(out, 0)
+    """Whether the graph has no directed cycle (the standard library's topological sorter,
+    linear; networkx is imported only to name a cycle once one is known to exist)."""
+    from graphlib import CycleError, TopologicalSorter
+
+    order: TopologicalSorter[str] = TopologicalSorter({v: () for v in vertices})
     for u, v in edges:
-        out.setdefault(u, []).append(v)
-        indegree[v] = indegree.get(v, 0) + 1
-        indegree.setdefault(u, 0)
-    ready = [v for v, d in indegree.items() if d == 0]
-    removed = 0
-    while ready:
-        u = ready.pop()
-        removed += 1
-        for v in out.get(u, ()):
-            indegree[v] -= 1
-            if indegree[v] == 0:
-                ready.append(v)
-    return removed == len(indegree)
+        order.add(v, u)
+    try:
+        order.prepare()
+    except CycleError:
+        return False
+    return True
 
 
 def check_cycles(components: list[str], edges: dict[Edge, Span | None]) -> None:

@@ -359,7 +359,7 @@ def test_module_names_never_shadow_what_the_controller_imports():
 
 
 def test_the_cycle_check_finds_a_cycle_exactly_where_networkx_does():
-    """``first_cycle`` answers "no cycle" without networkx (Kahn's algorithm) and names a cycle
+    """``first_cycle`` answers "no cycle" without importing networkx (graphlib's topological sort) and names a cycle
     with it: on random graphs (self-loops and repeated edges included) it finds one exactly
     when networkx's search does, and what it returns is a closed walk along the edges."""
     import random
