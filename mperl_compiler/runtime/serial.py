@@ -55,14 +55,29 @@ _SOLVE = getattr(getattr(np.linalg, "_umath_linalg", None), "solve1", None) or n
 SERIAL_MAX_STEP = 1.0  # largest change of one joint in one step (rad, or m per unit reach)
 SERIAL_ITERATIONS = 40  # iterations of one start before it is given up
 SERIAL_MU = 0.1  # the damping per squared error at the start of a descent
-STALL = 0.1  # a start whose error does not fall below this share in 10 iterations stops
-NEAR_STARTS = 4  # starts of one round looking for a nearer solution
+STALL = 0.3  # a start whose error does not fall below this share in STALL_EVERY stops
+STALL_EVERY = 5  # iterations between those checks
+NEAR_STARTS = 4  # table starts looking for a nearer solution
 SPREAD = 8  # the starts are spread out among this many times as many nearest samples
 AVOID = 0.5  # table starts this near a known solution (joint space) are in its basin
-NEAR_ROUNDS = 2  # rounds of them (each in the ball the best solution so far bounds)
-NEAR_SLIDES = 4  # steps of a redundant arm's slide towards the start
+NEAR = 0.5  # a first solution this near the start (joint-space norm) is taken as it is
+BALL = 1.1  # a search start whose iterate goes this much farther than the best is given up
+NEAR_SLIDES = 6  # steps of a redundant arm's slide towards the start
 TABLE_SIZE = 4096  # sample configurations whose poses give starts near a target
 TABLE_STARTS = 16  # of them, the starts tried for one target (nearest pose first)
+
+
+def _spread(candidates: list, count: int, avoid: list) -> list:
+    """The first ``count`` of ``candidates`` (joint vectors, best first) none of which lies
+    within ``AVOID`` of one taken before it or of one in ``avoid``."""
+    taken: list = []
+    limit = AVOID * AVOID
+    for c in candidates:
+        if all(sum([(a - b) ** 2 for a, b in zip(c, o)]) >= limit for o in taken + avoid):
+            taken.append(c)
+            if len(taken) == count:
+                break
+    return taken
 
 
 def _halton(count: int, dims: int) -> np.ndarray:
@@ -114,6 +129,7 @@ class SerialArm:
         )
         self.reach = max(reach, 1e-3)
         self.floor = 1e-12 * self.reach**2  # λ₀: keeps J Jᵀ + λ I invertible at singularities
+        self.longest = SERIAL_MAX_STEP * self.reach
         span = np.where(kin.periodic[self.joints], TWO_PI, hi - lo)
         base = np.where(kin.periodic[self.joints], -math.pi, lo)
         self.seeds = (base + _halton(64, self.n) * span).tolist()
@@ -232,52 +248,35 @@ class SerialArm:
         tol: float,
         iterations: int = SERIAL_ITERATIONS,
         patient: bool = False,
+        ball=None,
     ):
         """Damped Gauss–Newton from ``q`` (all variables, a list; not changed):
         ``(q, largest error, converged, |error|²)``.  Plain floats wherever numpy's per-call cost
         would exceed the arithmetic (everything but the matrix products and the solve).
         A start that stalls is given up early unless ``patient`` (which goes on to the
-        least-squares minimum: the closest miss of a target out of reach)."""
-        joints, bounded = self.joints, self._bounded
+        least-squares minimum: the closest miss of a target out of reach); with ``ball``
+        (``(centre, radius)``), so is one whose iterate leaves that ball (the search for a
+        nearer solution: its solution would lie farther)."""
         rows = 3 if target[3] is None else 6
-        eye = self._eye[rows]
-        fast, error, solve, array = self.fast, self._error, _SOLVE, np.array
+        fast, error = self.fast, self._error
         q = list(q)
         p, R, cols = fast(q)
         e = error(p, R, target)
         cost = sum([v * v for v in e])
         err = max(map(abs, e))
-        mu, floor = SERIAL_MU, self.floor
-        longest = SERIAL_MAX_STEP * self.reach
-        checkpoint = err
+        mu, checkpoint = SERIAL_MU, err
         for it in range(iterations):
             if err < tol:
                 return q, err, True, cost
-            if it and not it % 10 and not patient:  # stalled (a minimum, no solution): give up
+            if it and not it % STALL_EVERY and not patient:  # a minimum, not a solution
                 if err > STALL * checkpoint:
                     break
                 checkpoint = err
-            JT = array(cols)[:, 1 : rows + 1]
-            lam = mu * cost + floor
-            step = (JT @ solve(JT.T @ JT + lam * eye, array(e))).tolist()
-            biggest = max(map(abs, step))
-            if not biggest <= longest:  # a trust region: the linearisation holds no further
-                if not math.isfinite(biggest):
-                    break
-                f = longest / biggest
-                step = [v * f for v in step]
-            trial = list(q)
-            out = False
-            for j, d, b in zip(joints, step, bounded):
-                v = q[j] + d
-                if b is not None and not b[0] <= v <= b[1]:
-                    out = True
-                trial[j] = v
-            if out:  # the step ends at a limit; the rest re-solved
-                qj = array([q[j] for j in joints])
-                new = self._at_limits(JT, array(e), qj, qj + array(step), lam, rows)
-                for j, v in zip(joints, new.tolist()):
-                    trial[j] = v
+            if ball is not None and self.distance(ball[0], q) > ball[1]:
+                break
+            trial = self._step(q, cols, e, mu * cost + self.floor, rows)
+            if trial is None:
+                break
             p, R, cols_new = fast(trial)
             e_new = error(p, R, target)
             cost_new = sum([v * v for v in e_new])
@@ -290,6 +289,33 @@ class SerialArm:
                 if mu > 1e8:  # no step lowers the error: a local minimum or a limit
                     break
         return q, err, err < tol, cost
+
+    def _step(self, q: list[float], cols, e: list[float], lam: float, rows: int):
+        """``q`` after one damped step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` (at most
+        ``SERIAL_MAX_STEP`` per joint: the linearisation holds no further), ending at the
+        joint limits; None where the step is not finite."""
+        JT = np.array(cols)[:, 1 : rows + 1]
+        ev = np.array(e)
+        step = (JT @ _SOLVE(JT.T @ JT + lam * self._eye[rows], ev)).tolist()
+        biggest = max(map(abs, step))
+        if not biggest <= self.longest:
+            if not math.isfinite(biggest):
+                return None
+            f = self.longest / biggest
+            step = [v * f for v in step]
+        trial = list(q)
+        out = False
+        for j, d, b in zip(self.joints, step, self._bounded):
+            v = q[j] + d
+            if b is not None and not b[0] <= v <= b[1]:
+                out = True
+            trial[j] = v
+        if out:  # the step ends at a limit; the rest re-solved
+            qj = np.array([q[j] for j in self.joints])
+            new = self._at_limits(JT, ev, qj, qj + np.array(step), lam, rows)
+            for j, v in zip(self.joints, new.tolist()):
+                trial[j] = v
+        return trial
 
     def _at_limits(self, JT, e, qj, new, lam, rows) -> np.ndarray:
         """A step to ``new`` that would take joints past their limits: those go to the
@@ -363,9 +389,10 @@ class SerialArm:
 
     def _starts(self, target: np.ndarray, count: int, near=None, radius: float = 0.0, avoid=()):
         """The ``count`` samples whose poses are nearest ``target`` (position, plus the
-        turn between the orientations weighed by the reach squared), nearest first; with
-        ``near`` (joint values), only samples less than ``radius`` from it, and none within
-        ``AVOID`` of the solutions in ``avoid`` (their basins are known)."""
+        turn between the orientations weighed by the reach squared), nearest first, none
+        within ``AVOID`` of one taken before it (it would most likely fall into the same
+        basin); with ``near`` (joint values), only samples less than ``radius`` from it, and
+        none within ``AVOID`` of the solutions in ``avoid`` (their basins are known)."""
         Q, P, R = self._table()
         if target.shape == (3,):
             score = ((P - target) ** 2).sum(1)
@@ -376,22 +403,11 @@ class SerialArm:
         if near is not None:  # full-turn joints: each sample's value nearest ``near``
             Q = np.where(self._turns, near + np.remainder(Q - near + math.pi, TWO_PI) - math.pi, Q)
             score[((Q - near) ** 2).sum(1) >= radius * radius] = np.inf
-            for a in avoid:
-                score[((Q - a) ** 2).sum(1) < AVOID * AVOID] = np.inf
         pool = min(SPREAD * count, len(score) - 1)
         best = np.argpartition(score, pool)[:pool]
         best = best[np.argsort(score[best])]
         best = best[np.isfinite(score[best])]
-        # Spread out: a sample within ``AVOID`` of one taken is most likely in its basin.
-        C = Q[best]
-        close = (((C[:, None, :] - C[None, :, :]) ** 2).sum(2) < AVOID * AVOID).tolist()
-        taken: list[int] = []
-        for k in range(len(best)):
-            if not any(close[k][i] for i in taken):
-                taken.append(k)
-                if len(taken) == count:
-                    break
-        return C[taken]
+        return _spread(Q[best].tolist(), count, [a.tolist() for a in avoid])
 
     def solve(self, x0: np.ndarray, target: np.ndarray, restarts: int = 30):
         """``(x, err, ok)``: the solution nearest ``x0`` found (see the module docstring);
@@ -400,86 +416,68 @@ class SerialArm:
         tol = kin.tol
         t = self.target(target)
         start = x0.tolist()
-        best_miss = (math.inf, start)
-        found = None
-        table = self._starts(target, TABLE_STARTS) if restarts > 0 else ()
-        # (at least the table and the seeds: an arm's basins are many, and cheap to try)
-        for attempt in range(max(restarts, len(table) + len(self.seeds)) + 1 if restarts else 1):
-            q0 = list(start)
-            if attempt:
-                k = attempt - 1
-                seed = table[k] if k < len(table) else self.seeds[(k - len(table)) % 64]
-                for i, j in enumerate(self.joints):
-                    q0[j] = float(seed[i])
-            q, err, ok, cost = self.descend(q0, t, tol)
-            if ok:
-                found = self.wrap(q, start)
-                break
-            if cost < best_miss[0]:
-                best_miss = (cost, q)
-        if found is None:  # the best start, taken on to its least-squares minimum
+        q, err, ok, cost = self.descend(start, t, tol)
+        best_miss = (cost, q)
+        if not ok and restarts > 0:
+            q, ok, best_miss = self._restart(start, target, t, restarts, best_miss)
+        if not ok:  # the best start, taken on to its least-squares minimum
             q, err, _, _ = self.descend(best_miss[1], t, tol, iterations=200, patient=True)
             x = np.array(self.wrap(q, start))
             return x, kin.miss(x, target, err), False
+        found = self.wrap(q, start)
         if restarts > 0:
             found = self.nearer(start, found, target, t, tol)
         p, R, _ = self.fast(found)
         err = max(abs(v) for v in self._error(p, R, t))
         return np.array(found), err, err < tol * 10
 
+    def _restart(self, start, target, t, restarts, best_miss):
+        """``(q, converged, best miss)`` of the first start that converges: the table's
+        samples whose poses are nearest the target (spread out), then Halton seeds (at
+        least all of those: an arm's basins are many, and cheap to try)."""
+        table = self._starts(target, TABLE_STARTS)
+        for k in range(max(restarts, len(table) + len(self.seeds))):
+            seed = table[k] if k < len(table) else self.seeds[(k - len(table)) % len(self.seeds)]
+            q, _, ok, cost = self.descend(self._full(start, seed), t, self.kin.tol)
+            if ok:
+                return q, True, best_miss
+            if cost < best_miss[0]:
+                best_miss = (cost, q)
+        return best_miss[1], False, best_miss
+
     def nearer(self, start, q, target, t, tol):
         """``q`` or a nearer solution (module docstring): from the start mirrored away from
-        ``q``, and in rounds from the table's samples inside the ball about the start that
-        the best solution so far bounds, nearest the target's pose first (each nearer
-        solution shrinks the ball); then, for a redundant arm, along its self-motion."""
+        ``q`` and from the table's samples inside the ball about the start that ``q``
+        bounds, nearest the target's pose first; then, for a redundant arm, along its
+        self-motion."""
         gap = self.distance(start, q)
-        if gap <= 0.5:  # (``NEAR``) small moves, the everyday case, pay nothing
+        if gap <= NEAR:  # small moves, the everyday case, pay nothing
             return q
-        x0 = np.array([start[j] for j in self.joints])
-        known = [np.array([q[j] for j in self.joints])]
-        tried: set[bytes] = set()
-        starts = [np.array([2.0 * start[j] - q[j] for j in self.joints])]
         rows = 3 if t[3] is None else 6
+        starts = [[2.0 * start[j] - q[j] for j in self.joints]]  # the start mirrored
         # Far more joints than the task needs (a point for six joints): the minimum-norm
         # steps from the start already end near it, and the self-motion slide does the rest.
-        rounds = NEAR_ROUNDS if self.n <= rows + 1 else 0
-        for _round in range(rounds):
-            # A nearer solution lies in the ball of radius ``gap`` about the start: the
-            # samples in it whose poses are nearest the target start in its basins.
-            for seed in self._starts(target, NEAR_STARTS + len(tried), x0, gap, known):
-                if len(starts) >= NEAR_STARTS + (not tried):
-                    break
-                if seed.tobytes() not in tried:
-                    tried.add(seed.tobytes())
-                    starts.append(seed)
-            if not starts:
-                break
-            improved = False
-            for seed in starts:
-                s = list(start)
-                for i, j in enumerate(self.joints):
-                    v = float(seed[i])
-                    s[j] = v if self.turns[i] else min(max(v, self.lo[i]), self.hi[i])
-                y, _, ok, _ = self.descend(s, t, tol)
-                if ok:
-                    y = self.wrap(y, start)
-                    d = self.distance(start, y)
-                    known.append(np.array([y[j] for j in self.joints]))
-                    if d < gap - 1e-9:
-                        q, gap, improved = y, d, True
-            starts = []
-            if not improved and _round:  # a third round only where the second came nearer
-                break
-        for seed in starts if not rounds else ():  # (the mirrored start alone)
-            y, _, ok, _ = self.descend(self._full(start, seed), t, tol)
-            if ok:
-                y = self.wrap(y, start)
-                d = self.distance(start, y)
-                if d < gap - 1e-9:
-                    q, gap = y, d
+        if self.n <= rows + 1:
+            x0 = np.array([start[j] for j in self.joints])
+            starts += self._starts(target, NEAR_STARTS, x0, gap, [np.array(q)[self.joints]])
+        q, gap = self._nearest_of(start, starts, q, gap, t, tol)
         if self.n > rows:
             q, gap = self._slide(start, q, gap, t, tol, rows)
         return q
+
+    def _nearest_of(self, start, starts, q, gap, t, tol):
+        """The nearest to ``start`` of ``q`` (``gap`` from it) and the solutions the
+        descents from ``starts`` reach: ``(q, gap)``."""
+        for seed in starts:
+            ball = (start, gap * BALL)
+            y, _, ok, _ = self.descend(self._full(start, seed), t, tol, ball=ball)
+            if not ok:
+                continue
+            y = self.wrap(y, start)
+            d = self.distance(start, y)
+            if d < gap - 1e-9:
+                q, gap = y, d
+        return q, gap
 
     def _full(self, start: list[float], values) -> list[float]:
         """``start`` with the joints set to ``values`` (those with limits kept inside)."""

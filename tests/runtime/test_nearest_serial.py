@@ -123,7 +123,9 @@ def _nearest_property(module, count: int, seed: int) -> list:
             robot.kinematics._distance(robot.joint_values, _full(robot, got)),
             np.linalg.norm(own - home),
         )
-        if d > d_own + 1e-6:  # (the same solution, to the solver's precision, is not farther)
+        # (the same solution, to the solver's precision, is not farther: a redundant arm's
+        # slide along its self-motion stops within ~1e-3 of the nearest point of it)
+        if d > d_own + (1e-3 if len(names) > 6 else 1e-6):
             farther.append((round(d, 3), round(d_own, 3)))
     return farther
 
