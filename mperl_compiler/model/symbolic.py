@@ -69,8 +69,11 @@ def frame_equations(frame: dict, variable_symbols) -> tuple[list, dict]:
             c, s = b.name(sp.cos(value)), b.name(sp.sin(value))
             a, bb = (axis + 1) % 3, (axis + 2) % 3
             for i in range(3):
+                # Named before the constant that follows multiplies them: expanded
+                # through a dense constant, each entry would grow threefold.
                 ta, tb = T[i][a], T[i][bb]
-                T[i][a], T[i][bb] = c * ta + s * tb, c * tb - s * ta
+                T[i][a] = b.name(sp.expand(c * ta + s * tb))
+                T[i][bb] = b.name(sp.expand(c * tb - s * ta))
         else:
             records.append((TRANS, var, coeff, column, None))
             for i in range(3):
