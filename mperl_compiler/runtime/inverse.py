@@ -86,26 +86,48 @@ class InverseKinematics:
         For a closed mechanism a solution is preferred whose actuator values, assembled from
         ``x0`` (what ``forward``/``actuate`` do), give that same configuration back: one in
         the current assembly mode, reachable without passing a singularity."""
-        if self.ur_arm is not None and self.solver == "lm":  # closed form (no closures)
+        answer = self._solve_serial(x0, target, restarts) if self.solver == "lm" else None
+        if answer is None and self.legs is not None:
+            answer = self._solve_with_legs(x0, target, same_mode)
+        if answer is not None:
+            return answer
+        return self._search(x0, target, rng, restarts, same_mode)
+
+    def _solve_serial(self, x0: np.ndarray, target: np.ndarray, restarts: int):
+        """``solve_target``'s answer by the UR-type closed form or the serial-arm solver,
+        or None where neither applies (or the closed form finds no solution)."""
+        if self.ur_arm is not None:  # closed form (no closures)
             x = self.ur_arm.solve(target, x0)
             if x is not None:
                 return x, 0.0, True
-        if self.serial is not None and self.solver == "lm":
+        if self.serial is not None:
             return self.serial.solve(x0, target, restarts)
-        if self.legs is not None and target.shape == (3,) and self.solver == "lm":
-            gap = self.legs.beyond(target)
+        return None
+
+    def _solve_with_legs(self, x0: np.ndarray, target: np.ndarray, same_mode: bool):
+        """``solve_target``'s answer by the closed-form legs, or None (then the search)."""
+        legs = self.legs
+        point = target.shape == (3,)
+        if point and self.solver == "lm":
+            gap = legs.beyond(target)
             if gap > 0.0:  # outside a leg's reach whatever the orientation: no search
                 return x0, gap, False
-        if self.legs is not None and (self.legs.posed or target.shape == (3,)):
-            x = self._solve_legs(x0, target, same_mode)
-            if x is not None:
-                return x, 0.0, True
-            if self.legs.exact and target.shape == (4, 4):
-                # A pose has one set of leg values: if they exist, they are in another mode
-                # (and a search would find them again, slowly).
-                other = self.legs.solve(target, x0)
-                if other is not None:
-                    return other, 0.0, False
+        if not (legs.posed or point):
+            return None
+        x = self._solve_legs(x0, target, same_mode)
+        if x is not None:
+            return x, 0.0, True
+        if legs.exact and not point:
+            # A pose has one set of leg values: if they exist, they are in another mode
+            # (and a search would find them again, slowly).
+            other = legs.solve(target, x0)
+            if other is not None:
+                return other, 0.0, False
+        return None
+
+    def _search(self, x0: np.ndarray, target: np.ndarray, rng, restarts: int, same_mode: bool):
+        """The plan's block solver from ``x0``, then from random starts (near the first
+        solution found in another assembly mode, once there is one)."""
         best = (x0, math.inf)
         other_mode, seen = None, 0
         for attempt in range(restarts + 1):
@@ -113,30 +135,35 @@ class InverseKinematics:
                 seen += 1
                 if seen > OTHER_MODE_TRIES:
                     break
-            if attempt == 0:
-                start = x0
-            elif other_mode is not None:  # the current mode's solution lies nearer x0
-                start = self.random_near(rng, x0, 0.05 * seen)
-            else:
-                start = self.random_configuration(rng, x0)
+            start = self._start(rng, x0, attempt, other_mode is not None, seen)
             x, err, ok = self.solve_planned(start, target)
             if not ok:
                 x, err, ok = self._solve_joint(x if err < math.inf else start, target)
-            if ok:
-                if not same_mode or self.same_assembly(x0, x, rng):
-                    if not self.closures:
-                        x = self._nearer(x0, x, target, rng)
-                    return x, err, True
-                other_mode = x
-            else:
+            if not ok:
                 miss = self.miss(x, target, err)
                 if miss < best[1]:
                     best = (x, miss)
+            elif not same_mode or self.same_assembly(x0, x, rng):
+                if not self.closures:
+                    x = self._nearer(x0, x, target, rng)
+                return x, err, True
+            else:
+                other_mode = x
         if other_mode is not None:
             # Reachable only in another assembly mode: the actuators cannot take the mechanism
             # there from here without passing a singularity, so it is not reachable from here.
             return other_mode, 0.0, False
         return best[0], best[1], False
+
+    def _start(self, rng, x0: np.ndarray, attempt: int, other_mode: bool, seen: int):
+        """The start of ``_search``'s attempt: ``x0``, then random configurations (near
+        ``x0`` once a solution in another assembly mode is known: the current mode's lies
+        nearer)."""
+        if attempt == 0:
+            return x0
+        if other_mode:
+            return self.random_near(rng, x0, 0.05 * seen)
+        return self.random_configuration(rng, x0)
 
     def solve_targets(
         self,

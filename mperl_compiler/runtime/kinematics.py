@@ -45,46 +45,13 @@ class Kinematics(Assembly, InverseKinematics, Velocities):
 
     def __init__(self, model: dict, fast_frames=()):
         self.model = model
-        self.variables = model["variables"]
-        self.names = [v["name"] for v in self.variables]
-        self.index = {name: i for i, name in enumerate(self.names)}
-        self.n = len(self.variables)
-        self.lo = np.array([v["lo"] for v in self.variables], dtype=float)
-        self.hi = np.array([v["hi"] for v in self.variables], dtype=float)
-        self.periodic = np.array(  # a screw's angle never wraps ("periodic": False)
-            [
-                v.get("periodic", True)
-                and v["unit"] == "rad"
-                and v["hi"] - v["lo"] >= 2 * math.pi - 1e-9
-                for v in self.variables
-            ]
-        )
-        roles = [v["role"] for v in self.variables]
-        self.actuated = np.array([i for i, r in enumerate(roles) if r == "actuated"], dtype=int)
-        self.solvable = np.array([i for i, r in enumerate(roles) if r != "measured"], dtype=int)
-        self.passive = np.array(
-            [i for i, r in enumerate(roles) if r in ("passive", "sensed")], dtype=int
-        )
+        self._variables(model["variables"])
         self.frames = [KinematicFrame(f, self.n) for f in model["frames"]]
         for frame, fast in zip(self.frames, fast_frames):
             frame.fast = fast
         self.closures = [Closure(c) for c in model["closures"]]
-        # Passive ball joints (a ``Spherical``, a cable's ends): their variables' indices.
-        passive = set(self.passive.tolist())
-        self.balls = np.array(
-            [b for b in model.get("balls", ()) if passive.issuperset(b)], dtype=int
-        ).reshape(-1, 3)
-        # Passive joints that no closure ties to the actuators (a free tip joint, the elbow of
-        # an under-actuated arm) are not steered by anything: inverse kinematics must not
-        # move them, or it would reach targets the motors cannot.
-        tied = {v for c in self.closures for k in (c.a, c.b) for v in self.frames[k].variables}
-        free = {int(i) for i in self.passive if int(i) not in tied}
-        # Nor the motors of a tool beyond the end effector (a gripper's): ``actuate`` alone
-        # drives them.
         tools = set(model.get("tools", ()))
-        free |= {i for i, name in enumerate(self.names) if name in tools}
-        self.steerable = np.array([i for i in self.solvable if int(i) not in free], dtype=int)
-        self.steerable_set = {int(i) for i in self.steerable}
+        self._steering(model, tools)
         self.ee = model["end_effector"]
         self.plan = model["plan"]
         self.task_rows = np.asarray(model["task_rows"], dtype=int)
@@ -99,25 +66,67 @@ class Kinematics(Assembly, InverseKinematics, Velocities):
         self.tol = float(model.get("tolerance", 1e-10))
         self.solver = "lm"  # or "ccd": cyclic coordinate descent on the end-effector chain
         self.redundant = bool(model.get("redundant_actuation", False))
-        # The closed forms the model names (``closed_form.SOLVERS``, registered by their
-        # modules): a parallel robot's legs, a UR-type arm.
+        self._memo = None  # (a configuration's bytes, its pose, its legs' side): ``_here``
+        self._closed_forms(model)
+
+    def _variables(self, variables: list) -> None:
+        """Names, bounds, periodicity and roles of the model's variables."""
+        self.variables = variables
+        self.names = [v["name"] for v in variables]
+        self.index = {name: i for i, name in enumerate(self.names)}
+        self.n = len(variables)
+        self.lo = np.array([v["lo"] for v in variables], dtype=float)
+        self.hi = np.array([v["hi"] for v in variables], dtype=float)
+        self.periodic = np.array(  # a screw's angle never wraps ("periodic": False)
+            [
+                v.get("periodic", True)
+                and v["unit"] == "rad"
+                and v["hi"] - v["lo"] >= 2 * math.pi - 1e-9
+                for v in variables
+            ]
+        )
+        roles = [v["role"] for v in variables]
+
+        def having(*wanted: str) -> np.ndarray:
+            return np.array([i for i, r in enumerate(roles) if r in wanted], dtype=int)
+
+        self.actuated = having("actuated")
+        self.solvable = np.array([i for i, r in enumerate(roles) if r != "measured"], dtype=int)
+        self.passive = having("passive", "sensed")
+
+    def _steering(self, model: dict, tools: set) -> None:
+        """The passive ball joints and the variables inverse kinematics may steer."""
+        # Passive ball joints (a ``Spherical``, a cable's ends): their variables' indices.
+        passive = set(self.passive.tolist())
+        self.balls = np.array(
+            [b for b in model.get("balls", ()) if passive.issuperset(b)], dtype=int
+        ).reshape(-1, 3)
+        # Passive joints that no closure ties to the actuators (a free tip joint, the elbow of
+        # an under-actuated arm) are not steered by anything: inverse kinematics must not
+        # move them, or it would reach targets the motors cannot.
+        tied = {v for c in self.closures for k in (c.a, c.b) for v in self.frames[k].variables}
+        free = {int(i) for i in self.passive if int(i) not in tied}
+        # Nor the motors of a tool beyond the end effector (a gripper's): ``actuate`` alone
+        # drives them.
+        free |= {i for i, name in enumerate(self.names) if name in tools}
+        self.steerable = np.array([i for i in self.solvable if int(i) not in free], dtype=int)
+        self.steerable_set = {int(i) for i in self.steerable}
+
+    def _closed_forms(self, model: dict) -> None:
+        """The closed forms the model names (``closed_form.SOLVERS``, registered by their
+        modules): a parallel robot's legs, a UR-type arm; and the fast numeric solver of a
+        serial arm (runtime/serial.py) whose end effector only steerable joints move."""
         self.legs = None
         for key in LEG_KEYS:
             if model.get(key):
                 self.legs = SOLVERS[key](model[key], self)
                 break
-        self._memo = None  # (a configuration's bytes, its pose, its legs' side): ``_here``
         self.ur_arm = SOLVERS["ur_arm"](model["ur_arm"], self) if model.get("ur_arm") else None
-        # A serial arm whose end effector only steerable joints move: the fast numeric solver
-        # (runtime/serial.py) instead of the general block solver.
-        self.serial = None
-        if (
-            not self.closures
-            and self.legs is None
-            and self.frames[self.ee].variables
-            and self.steerable_set.issuperset(self.frames[self.ee].variables)
-        ):
-            self.serial = SOLVERS["serial"](self)
+        moving = self.frames[self.ee].variables
+        chain = not self.closures and self.legs is None and moving
+        self.serial = (
+            SOLVERS["serial"](self) if chain and self.steerable_set.issuperset(moving) else None
+        )
 
     # ---- evaluation
     def evaluate(self, q: np.ndarray, frames=None, jacobian: bool = True):

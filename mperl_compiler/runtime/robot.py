@@ -462,50 +462,52 @@ class RobotBase:
                 err,
             )
         if not ok:
-            what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
-            legs = self.kinematics.legs
-            if legs is not None and t.shape == (3,) and legs.beyond(t) > 0.0:
-                raise Unreachable(
-                    f"the {what} is out of the legs' reach: at least {err:.3g} m from where"
-                    " their lengths allow the end effector to be, whatever its orientation",
-                    err,
-                )
-            # ``miss``: metres from the point, plus radians of turn for a pose -- where the
-            # nearest configuration found meets the closures (else it is their residual)
-            unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
-            if self.kinematics.closures and self.kinematics.closure_error(x) > 1e-6:
-                unit = ", a closure residual: nothing near it assembles"
-            if self.MODEL.get("underactuated"):
-                miss = "" if err == 0.0 else f" (closest miss {err:.3g}{unit})"
-                raise Unreachable(
-                    f"the {what} cannot be reached by the motors alone{miss}: the mechanism is"
-                    " underactuated (compiled with --allow-underactuated), so its free joints"
-                    " go where the motors' moves and the loads push them, not to a target",
-                    err,
-                )
-            if err == 0.0 and self.kinematics.lies_across(
-                self.joint_values if start is None else start, t
-            ):
-                raise Unreachable(
-                    f"the {what} lies across a singularity from the current configuration (the"
-                    " legs' Jacobian changes sign between them): no motion of the motors takes"
-                    " the mechanism there without passing one",
-                    err,
-                )
-            if err == 0.0:
-                raise Unreachable(
-                    f"the {what} is not reached by moving the motors straight from the current"
-                    " configuration: on the way the mechanism meets a singularity or ends in"
-                    " another assembly mode; a trajectory of small steps may reach it, if it is"
-                    " in this assembly mode",
-                    err,
-                )
-            raise Unreachable(
-                f"the {what} cannot be reached within the joint limits (closest miss"
-                f" {err:.3g}{unit})",
+            raise self._unreachable(t, x, err, self.joint_values if start is None else start)
+        return x
+
+    def _unreachable(self, t: np.ndarray, x: np.ndarray, err: float, start: np.ndarray):
+        """The ``Unreachable`` that explains why the solver's best ``x`` (``err`` off) from
+        ``start`` does not reach ``t``."""
+        what = "pose" if t.shape == (4, 4) else f"point ({t[0]:.4g}, {t[1]:.4g}, {t[2]:.4g})"
+        legs = self.kinematics.legs
+        if legs is not None and t.shape == (3,) and legs.beyond(t) > 0.0:
+            return Unreachable(
+                f"the {what} is out of the legs' reach: at least {err:.3g} m from where"
+                " their lengths allow the end effector to be, whatever its orientation",
                 err,
             )
-        return x
+        # ``miss``: metres from the point, plus radians of turn for a pose -- where the
+        # nearest configuration found meets the closures (else it is their residual)
+        unit = " m" if t.shape == (3,) else " (metres off plus radians turned)"
+        if self.kinematics.closures and self.kinematics.closure_error(x) > 1e-6:
+            unit = ", a closure residual: nothing near it assembles"
+        if self.MODEL.get("underactuated"):
+            miss = "" if err == 0.0 else f" (closest miss {err:.3g}{unit})"
+            return Unreachable(
+                f"the {what} cannot be reached by the motors alone{miss}: the mechanism is"
+                " underactuated (compiled with --allow-underactuated), so its free joints"
+                " go where the motors' moves and the loads push them, not to a target",
+                err,
+            )
+        if err == 0.0 and self.kinematics.lies_across(start, t):
+            return Unreachable(
+                f"the {what} lies across a singularity from the current configuration (the"
+                " legs' Jacobian changes sign between them): no motion of the motors takes"
+                " the mechanism there without passing one",
+                err,
+            )
+        if err == 0.0:
+            return Unreachable(
+                f"the {what} is not reached by moving the motors straight from the current"
+                " configuration: on the way the mechanism meets a singularity or ends in"
+                " another assembly mode; a trajectory of small steps may reach it, if it is"
+                " in this assembly mode",
+                err,
+            )
+        return Unreachable(
+            f"the {what} cannot be reached within the joint limits (closest miss {err:.3g}{unit})",
+            err,
+        )
 
     @_locked
     def forward(self, values: Mapping[str, float]) -> np.ndarray:

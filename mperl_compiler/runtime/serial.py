@@ -62,7 +62,7 @@ SPREAD = 8  # the starts are spread out among this many times as many nearest sa
 AVOID = 0.5  # table starts this near a known solution (joint space) are in its basin
 NEAR = 0.5  # a first solution this near the start (joint-space norm) is taken as it is
 BALL = 1.1  # a search start whose iterate goes this much farther than the best is given up
-NEAR_SLIDES = 6  # steps of a redundant arm's slide towards the start
+NEAR_SLIDES = 4  # steps of a redundant arm's slide towards the start
 TABLE_SIZE = 4096  # sample configurations whose poses give starts near a target
 TABLE_STARTS = 16  # of them, the starts tried for one target (nearest pose first)
 
