@@ -21,23 +21,37 @@ error is undone and ``μ`` grows tenfold.  Joints with limits are held inside th
 ends at a limit); full-turn joints (range ≥ 2π) turn freely and are wrapped at the end to
 the representative inside their limits nearest the start.
 
-Starts: the current configuration; then the samples of a table (Halton points of the joint
-ranges with their poses, made on first use) whose poses are nearest the target, spread out;
-then Halton seeds.  A target none of them reaches is missed by the best start taken on to
-its least-squares minimum (``Unreachable`` says by how much).
+Starts: the current configuration; where that fails, the samples of a table (Halton points
+of the joint ranges with their poses, made on first use) whose poses are nearest the
+target, spread out; then Halton seeds.  A start whose error does not fall to ``STALL`` of
+itself in ``STALL_EVERY`` iterations is given up.  A target none of them reaches is missed
+by the best start taken on to its least-squares minimum (``Unreachable`` says by how much).
 
-Nearest (contract §4): where the solution found is more than 0.5 (joint-space norm) from
-the start, more starts look for a nearer one -- the start mirrored away from it, and in two
-rounds the table's samples inside the ball about the start that the best solution so far
-bounds (any nearer solution lies there), nearest the target's pose first and away from the
-solutions known -- and a redundant arm's solution slides along its self-motion towards the
-start (steps in the null space of the Jacobian, each polished back onto the target).  So
-``inverse`` returns the nearest of the solutions found: never farther than the first one,
-for a redundant arm a local minimum of the distance along its self-motion, and the nearest
-of all wherever the starts fall into every nearer solution's basin -- not a guarantee: on
-random arms 0-3 of 40 answers were farther than the target's own configuration
-(``tests/runtime/test_nearest_serial.py``).  Distances are the joints' travel, the short way only
-across the ends of a range of exactly one turn.
+Nearest (contract §4), what it means for an arm solved numerically -- precisely:
+
+1. The answer is a solution (its error below the tolerance, inside the limits) and never
+   farther from the start than the first solution found (the descent from the start,
+   where it converges): every later candidate replaces it only when strictly nearer.
+2. A first solution within ``NEAR`` (0.5, joint-space norm) of the start is returned as it
+   is: for the small moves of everyday use, the solution the damped descent reaches from
+   the start is taken to be the nearest (very probably, not proven).
+3. Otherwise the search is bounded: the start mirrored away from the first solution, and
+   ``NEAR_STARTS`` table samples inside the ball about the start that the first solution
+   bounds (any nearer solution lies in it), nearest the target's pose first and at least
+   ``AVOID`` from the first solution and from each other; a descent whose iterate leaves
+   that ball by ``BALL`` is given up (it is heading for a farther solution).  For a
+   redundant arm the best is then slid along its self-motion towards the start (steps in
+   the null space of the Jacobian, each polished back onto the target) to within ~1e-3 of
+   a local minimum of the distance along it.
+4. So it is the nearest of all solutions wherever those starts fall into every nearer
+   solution's basin -- not a guarantee: on random arms 0-3 of 40 answers from home were
+   farther than the target's own configuration (to 1e-3 on the redundant ones;
+   ``tests/runtime/test_nearest_serial.py`` allows at most 3 of 40, and checks item 1
+   exactly); a UR-type arm's closed form
+   (``analytic6r.py``) compares all its solutions instead, and is exact.
+
+Distances are the joints' travel, the short way only across the ends of a range of exactly
+one turn (a joint spanning two turns travels 3π as 3π).
 """
 
 from __future__ import annotations

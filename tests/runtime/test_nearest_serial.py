@@ -145,6 +145,32 @@ def test_random_arm_never_farther_than_the_own_configuration(seed, joints, tmp_p
     assert len(farther) <= 3, farther
 
 
+@pytest.mark.parametrize("seed,joints", [(2, 6), (5, 7)])
+def test_never_farther_than_the_descent_from_the_start(seed, joints, tmp_path):
+    """The guarantee (``runtime/serial.py``, item 1): the answer is never farther from the
+    start than the solution the damped descent from the start reaches, where it does --
+    from random starts, on random arms, poses and points."""
+    path = tmp_path / f"random{seed}.mperl"
+    path.write_text(random_arm_source(seed, joints))
+    module = import_controller(pipeline.analyse(load(str(path)), {}), str(tmp_path), "neard")
+    robot = module.Robot()
+    kin, arm = robot.kinematics, robot.kinematics.serial
+    rng = np.random.default_rng(seed)
+    compared = 0
+    for k in range(30):
+        start = rng.uniform(kin.lo, kin.hi)
+        T = kin.pose(rng.uniform(kin.lo, kin.hi))
+        target = T if k % 2 else T[:3, 3].copy()
+        q, _, ok, _ = arm.descend(start.tolist(), arm.target(target), kin.tol)
+        x, err, solved = kin.solve_target(start, target, rng)
+        assert solved and err < 1e-9
+        if ok:
+            compared += 1
+            first = arm.distance(start.tolist(), arm.wrap(q, start.tolist()))
+            assert kin._distance(start, x) <= first + 1e-9
+    assert compared >= 10
+
+
 @pytest.mark.parametrize("arm", ["kinova", "z1", "panda"])
 def test_real_arm_never_farther_than_the_own_configuration(arm, tmp_path):
     from mperl_compiler.importers.urdf import import_urdf
