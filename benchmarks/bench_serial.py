@@ -19,6 +19,9 @@ its pose within 1e-9 of the target (position in metres and turn in radians, each
 with ``tol=1e-20`` (its error measure is ``½ eᵀe``), joint limits on, its default 30
 iterations and 100 searches.  "nearest" counts targets whose answer is no farther from home
 (joint-space norm) than the target's own configuration.
+
+Times are the CPU time of this process per call (``time.process_time``), for both solvers:
+on a shared machine the wall clock mostly measures the other users' load.
 """
 
 from __future__ import annotations
@@ -129,13 +132,13 @@ def run_arm(name: str, mod, count: int, seed: int, position: bool):
     ours, ok, near = [], 0, 0
     for q_own, target in zip(Q, targets):
         robot.joint_values = state.copy()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             sol = robot.inverse(target)
         except mod.Unreachable:
-            ours.append(time.perf_counter() - t0)
+            ours.append(time.process_time() - t0)
             continue
-        ours.append(time.perf_counter() - t0)
+        ours.append(time.process_time() - t0)
         qv = np.array([sol[n] for n in names])
         good = pose_error(robot.forward(sol), target) <= SUCCESS
         ok += good and bool(np.all((qv >= lo) & (qv <= hi)))
@@ -144,9 +147,9 @@ def run_arm(name: str, mod, count: int, seed: int, position: bool):
     theirs, rok, rnear = [], 0, 0
     for q_own, target, T in zip(Q, targets, poses):
         goal = T.copy()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         q = ets.ik_LM(goal, q0=home, tol=1e-20, joint_limits=True, mask=mask).q
-        theirs.append(time.perf_counter() - t0)
+        theirs.append(time.process_time() - t0)
         good = pose_error(ets.eval(q), target) <= SUCCESS and bool(np.all((q >= lo) & (q <= hi)))
         rok += good
         rnear += good and np.linalg.norm(q - home) <= np.linalg.norm(q_own - home) + 1e-9

@@ -36,7 +36,7 @@ Nearest (contract §4), what it means for an arm solved numerically -- precisely
    is: for the small moves of everyday use, the solution the damped descent reaches from
    the start is taken to be the nearest (very probably, not proven).
 3. Otherwise the search is bounded: the start mirrored away from the first solution, and
-   ``NEAR_STARTS`` table samples inside the ball about the start that the first solution
+   ``NEAR_STARTS`` (6) table samples inside the ball about the start that the first solution
    bounds (any nearer solution lies in it), nearest the target's pose first and at least
    ``AVOID`` from the first solution and from each other; a descent whose iterate leaves
    that ball by ``BALL`` is given up (it is heading for a farther solution).  For a
@@ -71,7 +71,7 @@ SERIAL_ITERATIONS = 40  # iterations of one start before it is given up
 SERIAL_MU = 0.1  # the damping per squared error at the start of a descent
 STALL = 0.3  # a start whose error does not fall below this share in STALL_EVERY stops
 STALL_EVERY = 5  # iterations between those checks
-NEAR_STARTS = 4  # table starts looking for a nearer solution
+NEAR_STARTS = 6  # table starts looking for a nearer solution
 SPREAD = 8  # the starts are spread out among this many times as many nearest samples
 AVOID = 0.5  # table starts this near a known solution (joint space) are in its basin
 NEAR = 0.5  # a first solution this near the start (joint-space norm) is taken as it is
