@@ -414,9 +414,13 @@ class SerialArm:
             score = ((P - target[:3, 3]) ** 2).sum(1)
             # 3 - trace(Rtᵀ R): 4 sin²(θ/2) ≈ θ² for the angle θ between them
             score += (3.0 - R @ target[:3, :3].ravel()) * self.reach**2
-        if near is not None:  # full-turn joints: each sample's value nearest ``near``
-            Q = np.where(self._turns, near + np.remainder(Q - near + math.pi, TWO_PI) - math.pi, Q)
-            score[((Q - near) ** 2).sum(1) >= radius * radius] = np.inf
+        if near is not None:
+            if self._turns.any():  # full-turn joints: each sample's value nearest ``near``
+                Q = np.where(
+                    self._turns, near + np.remainder(Q - near + math.pi, TWO_PI) - math.pi, Q
+                )
+            D = Q - near
+            score[np.einsum("ij,ij->i", D, D) >= radius * radius] = np.inf
         pool = min(SPREAD * count, len(score) - 1)
         best = np.argpartition(score, pool)[:pool]
         best = best[np.argsort(score[best])]
