@@ -1,6 +1,6 @@
 """The whole ``mperlc ROBOT.mperl -o build/`` per robot: wall seconds and CPU seconds of the
 process (``getrusage(RUSAGE_CHILDREN)``: the machine is shared, CPU is the fairer number), and
-a per-stage breakdown (a second process timing the pipeline's stages in order).
+a per-stage breakdown in CPU seconds (a second process timing the pipeline's stages in order).
 
 Robots: every example, ``tests/other_robots/``, the Panda of ``example-robot-data`` (imported
 with ``mperlc import``, when the package is installed) and serial chains of N parts
@@ -98,17 +98,17 @@ def _stage_times(path: str, out: str) -> None:
     """In this process: wrap every stage in a timer, run the build, print the times."""
     import importlib
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     from mperl_compiler import pipeline
     from mperl_compiler.api import build_options
     from mperl_compiler.frontend import load
 
-    times = {"import": time.perf_counter() - t0}
+    times = {"import": time.process_time() - t0}
     for label, module, name in STAGES:
         _wrap(importlib.import_module(module), name, label, times)
     program = load(path, Path(path).read_text(encoding="utf-8"))
     pipeline.build(program, build_options(program, Path(path), None, False), Path(out))
-    times["total"] = time.perf_counter() - t0
+    times["total"] = time.process_time() - t0
     print(json.dumps(times))
 
 
@@ -116,11 +116,11 @@ def _wrap(module, name: str, label: str, times: dict[str, float]) -> None:
     inner = getattr(module, name)
 
     def timed(*args, **kwargs):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             return inner(*args, **kwargs)
         finally:
-            times[label] = times.get(label, 0.0) + time.perf_counter() - t0
+            times[label] = times.get(label, 0.0) + time.process_time() - t0
 
     setattr(module, name, timed)
 
@@ -137,7 +137,9 @@ def main() -> None:
         return
     print(f"load average {os.getloadavg()[0]:.2f} (2 cores shared)")
     labels = ["import", *dict.fromkeys(label for label, _, _ in STAGES)]
-    head = "| robot | wall s | CPU s | exit |" + ("" if args.no_stages else " " + " | ".join(labels) + " |")
+    head = "| robot | wall s | CPU s | exit |" + (
+        "" if args.no_stages else " " + " | ".join(labels) + " |"
+    )
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     with tempfile.TemporaryDirectory() as folder:

@@ -234,6 +234,15 @@ def loads_at_home(analysis, options: dict) -> HomeLoads | None:
     return HomeLoads(data, report, warnings)
 
 
+def _loads_per_point(statics: MotorLoads, configurations: list) -> list:
+    """``statics.loads`` at each configuration (None where None), batched (``batch_loads``)."""
+    from .batch_loads import loads_many
+
+    reached = [x for x in configurations if x is not None]
+    loads = iter(loads_many(statics, np.array(reached).reshape(len(reached), statics.kin.n)))
+    return [None if x is None else [float(v) for v in next(loads)] for x in configurations]
+
+
 def workspace_loads(
     analysis, points: list, configurations: list
 ) -> tuple[dict, tuple[SourceError, ...]]:
@@ -242,9 +251,7 @@ def workspace_loads(
     ``motor_loads["workspace"]``); a warning per motor that is overloaded somewhere."""
     statics = MotorLoads(analysis.kinematics(), analysis.runtime["loads"])
     names = list(analysis.model.actuators)
-    per_point = [
-        None if x is None else [float(v) for v in statics.loads(x)] for x in configurations
-    ]
+    per_point = _loads_per_point(statics, configurations)
     reached = np.array([p for p in per_point if p is not None]).reshape(-1, len(names))
     summary = _overloads(names, analysis.motor_loads["drives"], reached)
     workspace = {

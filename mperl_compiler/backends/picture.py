@@ -29,10 +29,10 @@ def _plane_label(axis: np.ndarray) -> str:
 
 def render(smap: dict, title: str) -> bytes:
     """The map as PNG bytes."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # The figure and the Agg canvas directly: pyplot (its backend machinery, ~0.5 s of
+    # imports) is not needed to draw one picture into bytes.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     points = np.asarray(smap["points"], dtype=float).reshape(-1, 3)
     msv = np.array([np.nan if v is None else v for v in smap["msv"]], dtype=float)
@@ -46,7 +46,8 @@ def render(smap: dict, title: str) -> bytes:
     size = np.where(near, np.maximum(size, 18.0), size)
     planar = bool(smap.get("planar")) and len(smap.get("axes", [])) == 2
 
-    fig = plt.figure(figsize=(7.5, 6.5), dpi=100)
+    fig = Figure(figsize=(7.5, 6.5), dpi=100)
+    FigureCanvasAgg(fig)
     if planar:
         axes = np.asarray(smap["axes"], dtype=float)
         # Plane coordinates measured from the world origin along the plane's axes.
@@ -89,7 +90,6 @@ def render(smap: dict, title: str) -> bytes:
     buffer = io.BytesIO()
     fig.tight_layout()
     fig.savefig(buffer, format="png")
-    plt.close(fig)
     return buffer.getvalue()
 
 

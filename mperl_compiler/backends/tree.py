@@ -226,8 +226,6 @@ def add_masses(
     """Each part's mesh on the body of its frame, and its mass (printed volume × PLA) and
     inertia (the mesh's, in the body frame, metres) added to the body's; each bought motor a
     solid box of its mass there too."""
-    import trimesh.triangles  # only the simulator backends need it
-
     by_name = {b.name: b for b in tree.bodies}
     for part in parts:
         body = by_name.get(part["frame"])
@@ -235,15 +233,14 @@ def add_masses(
             continue
         body.meshes.append(part)
         tris = stl_corners(files[part["stl"]])
-        printed = abs(float(trimesh.triangles.mass_properties(tris, skip_inertia=True).volume))
+        printed = abs(float(mass_properties(tris)[0]))
         mass = printed / per_mm**3 * 1e-9 * PLA_DENSITY  # STL units^3 -> m^3 printed
         M = np.asarray(part["mesh_to_frame"], dtype=float)
         placed = tris @ M[:3, :3].T + M[:3, 3]
-        props = trimesh.triangles.mass_properties(placed, density=1.0)
-        if not props.volume > 0:
+        volume, com, inertia = mass_properties(placed)
+        if not volume > 0:
             continue
-        com = np.asarray(props.center_mass, dtype=float)
-        inertia = np.asarray(props.inertia, dtype=float) * (mass / props.volume)
+        inertia = inertia * (mass / volume)
         _combine(body, mass, com, inertia)
     for box in bought:
         body = by_name.get(box["frame"])
@@ -256,6 +253,61 @@ def add_masses(
     for body in tree.bodies:
         if body.joint is not None and body.mass < MIN_MASS:
             _combine(body, MIN_MASS, np.zeros(3), np.eye(3) * MIN_INERTIA)
+
+
+_INTEGRAL_DIVISORS = np.array([6, 24, 24, 24, 60, 60, 60, 120, 120, 120], dtype=np.float64)
+
+
+def mass_properties(triangles: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Volume, centre of mass and inertia (about the centre, density 1) of a closed mesh's
+    ``(n, 3, 3)`` triangles: the divergence-theorem integrals of Eberly's "Polyhedral Mass
+    Properties", written as ``trimesh.triangles.mass_properties`` writes them (same operations
+    in the same order, so the same floats) without importing trimesh (~0.7 s)."""
+    if len(triangles) == 0:
+        return 0.0, np.zeros(3), np.zeros((3, 3))
+    sample = triangles[:: len(triangles) // 10 + 1].reshape((-1, 3))
+    offset = (sample.min(axis=0) + sample.max(axis=0)) / 2.0  # against cancellation far out
+    t = triangles - offset
+    edges = t[:, 1:, :] - t[:, :2, :]
+    crosses = np.cross(edges[:, 0], edges[:, 1])
+    integrated = _integrals(t, crosses) / _INTEGRAL_DIVISORS
+    volume = integrated[0]
+    com = integrated[1:4] / volume
+    return volume, com + offset, _inertia(integrated, volume, com)
+
+
+def _integrals(t: np.ndarray, crosses: np.ndarray) -> np.ndarray:
+    """The ten surface integrals (volume, first and second moments), summed over triangles."""
+    f1 = t[:, 0, :] + t[:, 1, :] + t[:, 2, :]
+    squares = t[:, 0, :] ** 2 + t[:, 1, :] ** 2
+    f2 = squares + t[:, 0, :] * t[:, 1, :] + t[:, 2, :] * f1
+    f3 = (t[:, 0, :] + t[:, 1, :]) * squares + t[:, 2, :] * f2
+    g = [f2 + (t[:, k, :] + f1) * t[:, k, :] for k in range(3)]
+    integral = np.zeros((10, len(f1)))
+    integral[0] = crosses[:, 0] * f1[:, 0]
+    integral[1:4] = (crosses * f2).T
+    integral[4:7] = (crosses * f3).T
+    for i in range(3):
+        j = (i + 1) % 3
+        integral[i + 7] = crosses[:, i] * (
+            (t[:, 0, j] * g[0][:, i]) + (t[:, 1, j] * g[1][:, i]) + (t[:, 2, j] * g[2][:, i])
+        )
+    return integral.sum(axis=1)
+
+
+def _inertia(integrated: np.ndarray, volume: float, c: np.ndarray) -> np.ndarray:
+    """The inertia tensor about the centre of mass ``c`` from the integrals."""
+    inertia = np.zeros((3, 3))
+    inertia[0, 0] = integrated[5] + integrated[6] - (volume * (c[[1, 2]] ** 2).sum())
+    inertia[1, 1] = integrated[4] + integrated[6] - (volume * (c[[0, 2]] ** 2).sum())
+    inertia[2, 2] = integrated[4] + integrated[5] - (volume * (c[[0, 1]] ** 2).sum())
+    inertia[0, 1] = -(integrated[7] - (volume * np.prod(c[[0, 1]])))
+    inertia[1, 2] = -(integrated[8] - (volume * np.prod(c[[1, 2]])))
+    inertia[0, 2] = -(integrated[9] - (volume * np.prod(c[[0, 2]])))
+    inertia[2, 0] = inertia[0, 2]
+    inertia[2, 1] = inertia[1, 2]
+    inertia[1, 0] = inertia[0, 1]
+    return inertia
 
 
 def _combine(body: Body, mass: float, com: np.ndarray, inertia: np.ndarray) -> None:
