@@ -54,9 +54,14 @@ def _pulls_only(component) -> bool:
 
 def statics_at(kin: Kinematics, x: np.ndarray, cables: list[str]) -> CableStatics:
     """The statics of configuration ``x`` (see the module docstring)."""
+    return _statics(kin, kin.actuator_jacobian(x), cables)
+
+
+def _statics(kin: Kinematics, V: np.ndarray, cables: list[str]) -> CableStatics:
+    """The statics where the actuator Jacobian (``actuator_jacobian``) is ``V``."""
     from scipy.optimize import linprog
 
-    J = kin.actuator_jacobian(x)[kin.task_rows]
+    J = V[kin.task_rows]
     A = np.linalg.pinv(J, rcond=1e-10)  # actuators x task: rates per twist
     m, n = A.shape
     names = [kin.names[i] for i in kin.actuated]
@@ -142,10 +147,38 @@ def cable_workspace(kin: Kinematics, cables: list[str], configurations: list) ->
     reached = [x for x in configurations if x is not None]
     if len(reached) > CABLE_SAMPLE:
         reached = [reached[i] for i in np.linspace(0, len(reached) - 1, CABLE_SAMPLE, dtype=int)]
-    found = [statics_at(kin, x, cables) for x in reached]
+    found = [_statics(kin, V, cables) for V in actuator_jacobians(kin, np.array(reached))]
     n = len(found)
     return {
         "points": n,
         "holds_weight": sum(s.holds_weight for s in found) / n if n else None,
         "force_closure": sum(s.force_closure for s in found) / n if n else None,
     }
+
+
+def actuator_jacobians(kin: Kinematics, X: np.ndarray) -> list[np.ndarray]:
+    """``kin.actuator_jacobian`` at every row of ``X`` (B, n): the frames evaluated for the
+    whole batch at once (one call per frame, not per frame and point), the small algebra
+    per point with the same calls (``velocity_map``)."""
+    if X.shape[0] == 0:
+        return []
+    out = [kin.velocity_map(*blocks) for blocks in _split_many(kin, X, angular=True)]
+    if kin.balls.size and kin.task_rows.size < 6:  # as ``actuator_jacobian``: the free rows
+        free = np.setdiff1d(np.arange(6), kin.task_rows)
+        for V, blocks in zip(out, _split_many(kin, X, angular=False)):
+            V[free] = kin.velocity_map(*blocks)[free]
+    return out
+
+
+def _split_many(kin: Kinematics, X: np.ndarray, angular: bool):
+    """``kin.split_jacobians`` of every row of ``X``, one tuple of four blocks per row."""
+    poses, jacs = kin.evaluate(X)
+    if angular:
+        jacs = kin.angular_rates(jacs)
+    E = jacs[kin.ee]
+    if kin.closures:
+        G = np.concatenate([c.residual(poses, jacs)[1] for c in kin.closures], axis=1)
+    else:
+        G = np.zeros((X.shape[0], 0, kin.n))
+    a, p = kin.actuated, kin.passive
+    return [(e[:, a], e[:, p], g[:, a], g[:, p]) for e, g in zip(E, G)]
