@@ -60,16 +60,26 @@ def _chain(joints: int) -> str:
 
 def _panda(folder: Path) -> Path | None:
     """The Panda URDF of example-robot-data as .mperl (``mperlc import``), or None."""
-    try:
-        import example_robot_data as erd
-    except ImportError:
+    urdf = _package_file("example-robot-data", "panda_description/urdf/panda.urdf")
+    if urdf is None:
         return None
-    urdf = Path(erd.getModelPath("panda_description/urdf/panda.urdf", True))
-    urdf = urdf / "panda_description/urdf/panda.urdf"
     out = folder / "panda.mperl"
     cmd = [sys.executable, "-m", "mperl_compiler.cli", "import", str(urdf), "-o", str(out)]
     done = subprocess.run([*cmd, "--tip", "panda_hand"], capture_output=True, env=ENV, check=False)
     return out if done.returncode == 0 else None
+
+
+def _package_file(package: str, tail: str) -> Path | None:
+    """A data file an installed distribution ships (example-robot-data's cmeel prefix is
+    not always importable: its ``.pth`` may be missing; its file list always says where)."""
+    from importlib import metadata
+
+    try:
+        files = metadata.files(package) or []
+    except metadata.PackageNotFoundError:
+        return None
+    found = [f for f in files if str(f).endswith(tail)]
+    return Path(found[0].locate()) if found else None
 
 
 def whole(path: Path, out: Path) -> tuple[float, float, int]:
