@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.controller_model import WorkspaceData
+from ..runtime.assembly import SAME_POSE
 from ..runtime.kinematics import Kinematics
 from ..runtime.lm import solve_least_squares_many
 from ..runtime.se3 import rotvec
@@ -80,6 +81,9 @@ REACH_MARGIN = 1.1
 # Random starts per point that neither continuation nor closed-form legs reached (in one
 # batch): the controller's restarts find branches the continuation from home does not.
 RESTARTS = 4
+# A continued point is in its neighbour's assembly mode where one step of ``follow`` (the
+# controller's: at most 0.15 of each actuator's range) assembles it from the neighbour.
+FOLLOW_STEP = 0.15
 
 
 # --------------------------------------------------------------------------- batched solver
@@ -229,9 +233,11 @@ def _plane_axes(delta: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- the map
 def _solve_waves(
     solver: BatchSolver, grid: Grid, keys: np.ndarray, home: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Continuation outward from home: each wave is every untried point with a solved point
-    within ``NEIGHBOUR`` spacings, started from its nearest; one batched solve per wave."""
+    within ``NEIGHBOUR`` spacings, started from its nearest; one batched solve per wave.
+    Returns the configurations, which were solved and each point's parent (the index of the
+    point its last solve started from; -1: from home)."""
     N = keys.shape[0]
     points = grid.points(keys)
     X = np.tile(home, (N, 1))
@@ -255,10 +261,12 @@ def _solve_waves(
         again = reach & ~ok & (tried == 1) & (nearest != start_from) & ~np.isin(np.arange(N), wave)
         wave = np.flatnonzero(fresh | again)
         start_from[wave] = nearest[wave]
-    return X, ok
+    return X, ok, start_from
 
 
-def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver, rng) -> None:
+def _as_the_controller(
+    kin: Kinematics, home: np.ndarray, targets, X, ok, solver, rng, anchors: "_Anchors"
+) -> None:
     """Each point's verdict made the controller's (``Robot().move`` from home), in place:
     where closed-form legs answer, their solution in home's assembly mode (exact legs that
     do not answer: unreachable); a solution the continuation found elsewhere only where it
@@ -271,7 +279,7 @@ def _as_the_controller(kin: Kinematics, home: np.ndarray, targets, X, ok, solver
     settled = _closed_form_legs(kin, home, targets, X, ok, pose_task, rng)
     closed = bool(kin.closures) and kin.passive.size > 0
     if closed:
-        _in_home_mode(kin, home, targets, X, ok, settled, rng)
+        _in_home_mode(kin, home, targets, X, ok, settled, rng, anchors)
     left = np.flatnonzero(~ok & ~settled)
     if left.size:
         _restarts(kin, home, targets, X, ok, solver, rng, left, closed)
@@ -299,14 +307,76 @@ def _closed_form_legs(kin: Kinematics, home, targets, X, ok, pose_task: bool, rn
     return okl
 
 
-def _in_home_mode(kin: Kinematics, home, targets, X, ok, settled, rng) -> None:
-    for i in np.flatnonzero(ok & ~settled):
-        x, err, found = kin.solve_target(home, targets[i], rng, restarts=0)
-        if found:  # the controller's own solution (its working mode: ``alternatives``)
-            X[i] = x
-        else:
-            ok[i] = err > 0.0 and kin.same_assembly(home, X[i], rng)  # 0: other mode
-            settled[i] = err == 0.0
+@dataclass(frozen=True)
+class _Anchors:
+    """Where each point of a batch was continued from: ``configurations`` (B, n) and
+    ``parent`` (B,), the index in the same batch of the point it was continued from, or -1
+    where that configuration is home itself."""
+
+    configurations: np.ndarray
+    parent: np.ndarray
+
+
+def _in_home_mode(kin: Kinematics, home, targets, X, ok, settled, rng, anchors) -> None:
+    """A continued solution counts where it is in home's assembly mode.  Continuation along
+    the grid: a point whose neighbour (the one it was continued from) is in home's mode, and
+    whose actuators, moved from the neighbour's by at most one step of ``follow``, assemble
+    into it again, is in that mode too (one batched assembly for all such points).  Every
+    other point gets the controller's own verdict, ``solve_target`` from home."""
+    todo = np.flatnonzero(ok & ~settled)
+    follows = np.zeros(len(X), bool)
+    if anchors is None:  # no continuation to follow: every point from home
+        anchors = _Anchors(X, np.full(len(X), -1))
+    else:
+        follows[todo] = _follows(kin, anchors.configurations[todo], X[todo])
+    for i in todo[np.argsort(_depths(anchors.parent)[todo], kind="stable")]:
+        # (by depth: a parent is decided before the points continued from it)
+        parent = anchors.parent[i]
+        if follows[i] and (parent < 0 or (ok[parent] and follows[parent])):
+            continue
+        follows[i] = False
+        _from_home(kin, home, targets, X, ok, settled, rng, i)
+
+
+def _depths(parent: np.ndarray) -> np.ndarray:
+    """How many continuations from a known configuration led to each point."""
+    depth = np.zeros(len(parent), int)
+    for _ in range(len(parent)):
+        deeper = np.where(parent >= 0, depth[np.maximum(parent, 0)] + 1, 0)
+        if np.array_equal(deeper, depth):
+            break
+        depth = deeper
+    return depth
+
+
+def _follows(kin: Kinematics, anchors: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Whether each row of ``X`` is what ``follow`` reaches from its anchor's configuration in
+    one step (actuators moved by at most ``FOLLOW_STEP`` of their ranges, the passive joints
+    assembled from the anchor's): then it is in the anchor's assembly mode."""
+    if len(X) == 0:
+        return np.zeros(0, bool)
+    act = kin.actuated
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)[act]
+    near = np.max(np.abs(X[:, act] - anchors[:, act]) / span, axis=1, initial=0.0) <= FOLLOW_STEP
+    start = anchors.copy()
+    start[:, act] = X[:, act]
+    assembled, _, done = BatchSolver(kin, None, kin.passive).solve(start, None)
+    poses = kin.evaluate(np.concatenate([assembled, X]), [kin.ee], jacobian=False)[0][kin.ee]
+    there, here = poses[: len(X)], poses[len(X) :]
+    same = np.max(np.abs(there[:, :3, 3] - here[:, :3, 3]), axis=1, initial=0.0) < SAME_POSE
+    if kin.task_rows.size != 3:
+        same &= np.abs(there[:, :3, :3] - here[:, :3, :3]).max((1, 2)) < SAME_POSE
+    return near & done & same
+
+
+def _from_home(kin: Kinematics, home, targets, X, ok, settled, rng, i: int) -> None:
+    """The controller's verdict on point ``i`` (``Robot().move`` from home), in place."""
+    x, err, found = kin.solve_target(home, targets[i], rng, restarts=0)
+    if found:  # the controller's own solution (its working mode: ``alternatives``)
+        X[i] = x
+    else:
+        ok[i] = err > 0.0 and kin.same_assembly(home, X[i], rng)  # 0: other mode
+        settled[i] = err == 0.0
 
 
 def _restarts(kin: Kinematics, home, targets, X, ok, solver, rng, left, closed: bool) -> None:
@@ -362,11 +432,13 @@ class _Mapper:
         out[:, :3, :3], out[:, :3, 3] = self.orientation, points
         return out
 
-    def verdict(self, points: np.ndarray, X: np.ndarray, ok: np.ndarray) -> np.ndarray:
-        """The controller's verdict on solved ``X`` (in place), and each point's distance to a
+    def verdict(self, points: np.ndarray, X: np.ndarray, ok: np.ndarray, anchors) -> np.ndarray:
+        """The controller's verdict on solved ``X`` (in place; ``anchors``: where each was
+        continued from, None: check each from home), and each point's distance to a
         singularity (NaN where unreached)."""
         kin = self.kin
-        _as_the_controller(kin, self.home, self.targets(points), X, ok, self.solver, self.rng)
+        targets = self.targets(points)
+        _as_the_controller(kin, self.home, targets, X, ok, self.solver, self.rng, anchors)
         msv = np.full(X.shape[0], np.nan)
         msv[ok] = kin.min_singular_values(X[ok])
         return msv
@@ -382,8 +454,9 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
     grid = make_grid(kin, home, bool(analysis.mobility.planar))
     mapper = _Mapper(kin, home, orientation)
     keys = grid.initial_keys()
-    X, ok = _solve_waves(mapper.solver, grid, keys, home)
-    msv = mapper.verdict(grid.points(keys), X, ok)
+    X, ok, parent = _solve_waves(mapper.solver, grid, keys, home)
+    anchors = _Anchors(np.where(parent[:, None] >= 0, X[np.maximum(parent, 0)], home), parent)
+    msv = mapper.verdict(grid.points(keys), X, ok, anchors)
     cells = keys.shape[0]
     threshold = _threshold(msv[ok])
     spacing = grid.spacing.copy()
@@ -395,7 +468,9 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
             break
         starts = np.where(ok[parents, None], X[parents], home)
         Xm, _, okm = mapper.solver.solve(starts, grid.points(mids), max_iter=WAVE_ITERATIONS)
-        msvm = mapper.verdict(grid.points(mids), Xm, okm)
+        # Refined points lie at singular curves and the workspace's edge, where a continued
+        # solution may have changed working mode: the controller's verdict from home for them.
+        msvm = mapper.verdict(grid.points(mids), Xm, okm, None)
         keys = np.concatenate([keys, mids])
         X, ok, msv = np.concatenate([X, Xm]), np.concatenate([ok, okm]), np.concatenate([msv, msvm])
     if configurations is not None:
