@@ -30,7 +30,9 @@ each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
   closed-form arm's solution nearest home; where the robot has closed-form legs, their
   solution in home's assembly mode (the continuation can cross a singular curve into
   another mode, which the controller refuses); a solution found by continuation is kept
-  only in home's assembly mode; a point neither reached gets ``RESTARTS`` random starts in
+  only in home's assembly mode (a grid point: where one batched ``follow`` step from the
+  neighbour it was continued from, itself in that mode, gives it back; the rest, and the
+  refined points, by ``solve_target`` from home); a point neither reached gets ``RESTARTS`` random starts in
   one batch (the controller's restarts reach branches that continuation from home misses,
   such as an elbow flipped at a joint limit).
 * **threshold** — "near singular" is ``THRESHOLD_FRACTION`` (a tenth) of the median msv over
