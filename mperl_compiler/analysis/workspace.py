@@ -462,6 +462,34 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
     cells = keys.shape[0]
     threshold = _threshold(msv[ok])
     spacing = grid.spacing.copy()
+    keys, grid, X, ok, msv = _refine_levels(mapper, grid, levels, threshold, keys, X, ok, msv)
+    if configurations is not None:
+        configurations.extend(x if reached else None for x, reached in zip(X, ok))
+    return {
+        "points": [[float(v) for v in p] for p in grid.points(keys)],
+        "msv": [float(s) if math.isfinite(s) else None for s in msv],
+        "threshold": threshold,
+        "cells": int(cells),
+        "refined": int(keys.shape[0] - cells),
+        **_geometry(grid, spacing),
+        "task": analysis.mobility.task,
+        "planar": bool(analysis.mobility.planar),
+    }
+
+
+def _geometry(grid: Grid, spacing: np.ndarray) -> dict:
+    """The grid's centre, axes and (coarsest) spacing, as plain lists."""
+    return {
+        "centre": [float(v) for v in grid.centre],
+        "axes": [[float(v) for v in a] for a in grid.axes],
+        "spacing": [[float(v) for v in side] for side in spacing],
+    }
+
+
+def _refine_levels(mapper: _Mapper, grid: Grid, levels: int, threshold: float, keys, X, ok, msv):
+    """``levels`` rounds of refinement (``_refine``): the keys, grid, configurations, reached
+    flags and distances to a singularity with the refined points appended."""
+    home = mapper.home
     for level in range(levels):
         if level:  # finer lattice: double the keys, halve the unit
             keys, grid = 2 * keys, Grid(grid.centre, grid.axes, grid.spacing / 2)
@@ -475,20 +503,7 @@ def singularity_map(analysis, levels: int = 1, configurations: list | None = Non
         msvm = mapper.verdict(grid.points(mids), Xm, okm, None)
         keys = np.concatenate([keys, mids])
         X, ok, msv = np.concatenate([X, Xm]), np.concatenate([ok, okm]), np.concatenate([msv, msvm])
-    if configurations is not None:
-        configurations.extend(x if reached else None for x, reached in zip(X, ok))
-    return {
-        "points": [[float(v) for v in p] for p in grid.points(keys)],
-        "msv": [float(s) if math.isfinite(s) else None for s in msv],
-        "threshold": threshold,
-        "cells": int(cells),
-        "refined": int(keys.shape[0] - cells),
-        "centre": [float(v) for v in grid.centre],
-        "axes": [[float(v) for v in a] for a in grid.axes],
-        "spacing": [[float(v) for v in side] for side in spacing],
-        "task": analysis.mobility.task,
-        "planar": bool(analysis.mobility.planar),
-    }
+    return keys, grid, X, ok, msv
 
 
 def _threshold(reached: np.ndarray) -> float:
