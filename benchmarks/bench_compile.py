@@ -65,7 +65,8 @@ def _panda(folder: Path) -> Path | None:
         return None
     out = folder / "panda.mperl"
     cmd = [sys.executable, "-m", "mperl_compiler.cli", "import", str(urdf), "-o", str(out)]
-    done = subprocess.run([*cmd, "--tip", "panda_hand"], capture_output=True, env=ENV, check=False)
+    tip = [*cmd, "--tip", "panda_hand"]
+    done = subprocess.run(tip, capture_output=True, env=ENV, check=False, cwd=folder)
     return out if done.returncode == 0 else None
 
 
@@ -87,7 +88,9 @@ def whole(path: Path, out: Path) -> tuple[float, float, int]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     cmd = [sys.executable, "-m", "mperl_compiler.cli", str(path), "-o", str(out)]
-    done = subprocess.run(cmd, capture_output=True, env=ENV, check=False)
+    # From the output's folder, not the repository's: ``-m`` puts the working directory first
+    # on the path, and PYTHONPATH (another checkout, to measure it) must win.
+    done = subprocess.run(cmd, capture_output=True, env=ENV, check=False, cwd=out.parent)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
@@ -97,7 +100,7 @@ def whole(path: Path, out: Path) -> tuple[float, float, int]:
 def stages(path: Path, out: Path) -> dict[str, float]:
     """The stages' seconds (a fresh process: the first stage that imports a library pays)."""
     cmd = [sys.executable, __file__, "--stage-times", str(path), str(out)]
-    done = subprocess.run(cmd, capture_output=True, text=True, env=ENV, check=False)
+    done = subprocess.run(cmd, capture_output=True, text=True, env=ENV, check=False, cwd=out.parent)
     try:
         return json.loads(done.stdout.strip().splitlines()[-1])
     except (ValueError, IndexError):
@@ -138,7 +141,9 @@ def _wrap(module, name: str, label: str, times: dict[str, float]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--no-stages", action="store_true", help="whole process only")
-    parser.add_argument("--only", nargs="*", default=[], help="robots whose name contains ...")
+    parser.add_argument(
+        "--only", nargs="*", default=[], help="only these robots (names as in the table)"
+    )
     parser.add_argument("--chain", nargs="*", type=int, default=[], help="chains of N parts")
     parser.add_argument("--stage-times", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -154,7 +159,7 @@ def main() -> None:
     print("|" + "---|" * (head.count("|") - 1))
     with tempfile.TemporaryDirectory() as folder:
         for name, path in robots(Path(folder), args.chain):
-            if args.only and not any(word in name for word in args.only):
+            if args.only and name not in args.only:
                 continue
             wall, cpu, code = whole(path, Path(folder) / "out")
             row = f"| {name} | {wall:.2f} | {cpu:.2f} | {code} |"

@@ -83,9 +83,10 @@ REACH_MARGIN = 1.1
 # Random starts per point that neither continuation nor closed-form legs reached (in one
 # batch): the controller's restarts find branches the continuation from home does not.
 RESTARTS = 4
-# A continued point is in its neighbour's assembly mode where one step of ``follow`` (the
-# controller's: at most 0.15 of each actuator's range) assembles it from the neighbour.
+# A continued point is in its neighbour's assembly mode where ``follow``'s steps (the
+# controller's: at most 0.15 of each actuator's range each) assemble it from the neighbour.
 FOLLOW_STEP = 0.15
+FOLLOW_STEPS = 4  # more than this many steps from the neighbour: solved from home instead
 
 
 # --------------------------------------------------------------------------- batched solver
@@ -352,23 +353,37 @@ def _depths(parent: np.ndarray) -> np.ndarray:
 
 
 def _follows(kin: Kinematics, anchors: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Whether each row of ``X`` is what ``follow`` reaches from its anchor's configuration in
-    one step (actuators moved by at most ``FOLLOW_STEP`` of their ranges, the passive joints
-    assembled from the anchor's): then it is in the anchor's assembly mode."""
+    """Whether each row of ``X`` is what ``follow`` reaches from its anchor's configuration:
+    the actuators moved to ``X``'s in at most ``FOLLOW_STEPS`` equal steps of at most
+    ``FOLLOW_STEP`` of their ranges, the passive joints assembled after each (all rows in one
+    batch per step); then it is in the anchor's assembly mode."""
     if len(X) == 0:
         return np.zeros(0, bool)
     act = kin.actuated
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 1.0)[act]
-    near = np.max(np.abs(X[:, act] - anchors[:, act]) / span, axis=1, initial=0.0) <= FOLLOW_STEP
-    start = anchors.copy()
-    start[:, act] = X[:, act]
-    assembled, _, done = BatchSolver(kin, None, kin.passive).solve(start, None)
-    poses = kin.evaluate(np.concatenate([assembled, X]), [kin.ee], jacobian=False)[0][kin.ee]
+    a0, a1 = anchors[:, act], X[:, act]
+    steps = np.ceil(np.max(np.abs(a1 - a0) / (FOLLOW_STEP * span), axis=1, initial=0.0))
+    steps = np.maximum(steps, 1).astype(int)
+    ok = steps <= FOLLOW_STEPS
+    Y = anchors.copy()
+    solver = BatchSolver(kin, None, kin.passive)
+    for k in range(1, int(steps[ok].max(initial=1)) + 1):
+        rows = np.flatnonzero(ok & (k <= steps))
+        Y[rows[:, None], act] = a0[rows] + (a1[rows] - a0[rows]) * (k / steps[rows])[:, None]
+        Y[rows], _, done = solver.solve(Y[rows], None)
+        ok[rows[~done]] = False
+    return ok & _same_poses(kin, Y, X)
+
+
+def _same_poses(kin: Kinematics, Y: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Whether rows of ``Y`` and ``X`` put the end effector in the same place (as
+    ``same_task_pose``: the position, and the orientation for pose tasks)."""
+    poses = kin.evaluate(np.concatenate([Y, X]), [kin.ee], jacobian=False)[0][kin.ee]
     there, here = poses[: len(X)], poses[len(X) :]
     same = np.max(np.abs(there[:, :3, 3] - here[:, :3, 3]), axis=1, initial=0.0) < SAME_POSE
     if kin.task_rows.size != 3:
         same &= np.abs(there[:, :3, :3] - here[:, :3, :3]).max((1, 2)) < SAME_POSE
-    return near & done & same
+    return same
 
 
 def _from_home(kin: Kinematics, home, targets, X, ok, settled, rng, i: int) -> None:
