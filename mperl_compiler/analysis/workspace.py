@@ -30,8 +30,8 @@ each direction": 81 cells for the planar SCARAs, 541 for the spatial robots):
   closed-form arm's solution nearest home; where the robot has closed-form legs, their
   solution in home's assembly mode (the continuation can cross a singular curve into
   another mode, which the controller refuses); a solution found by continuation is kept
-  only in home's assembly mode (a grid point: where one batched ``follow`` step from the
-  neighbour it was continued from, itself in that mode, gives it back; the rest, and the
+  only in home's assembly mode (a grid point: where batched ``follow`` steps from the
+  neighbour it was continued from, itself in that mode, give it back; the rest, and the
   refined points, by ``solve_target`` from home); a point neither reached gets ``RESTARTS`` random starts in
   one batch (the controller's restarts reach branches that continuation from home misses,
   such as an elbow flipped at a joint limit).
@@ -323,8 +323,8 @@ class _Anchors:
 def _in_home_mode(kin: Kinematics, home, targets, X, ok, settled, rng, anchors) -> None:
     """A continued solution counts where it is in home's assembly mode.  Continuation along
     the grid: a point whose neighbour (the one it was continued from) is in home's mode, and
-    whose actuators, moved from the neighbour's by at most one step of ``follow``, assemble
-    into it again, is in that mode too (one batched assembly for all such points).  Every
+    whose actuators, moved from the neighbour's in ``follow``'s steps, assemble into it again,
+    is in that mode too (``_follows``: batched over all such points).  Every
     other point gets the controller's own verdict, ``solve_target`` from home."""
     todo = np.flatnonzero(ok & ~settled)
     follows = np.zeros(len(X), bool)
