@@ -157,7 +157,7 @@ def emit_meshes(
     # Links meeting at a hinge in layers along its axis, a printing clearance apart.
     clearance = float(_given(options, "clearance", DEFAULT_CLEARANCE))
     fuse_platforms(parts, built, scale * 1000.0)
-    shifts = stack(parts, built, scale * 1000.0, clearance)
+    shifts = stack(parts, built, scale * 1000.0, clearance, contexts.get)
     pins = pin_lengths(parts, built, shifts, scale * 1000.0)
     out.shifts = shifts
     for spec in parts:

@@ -107,6 +107,8 @@ class ComponentKind:
     # Whether its printed solid (not only its placement) depends on the home configuration
     # (a rail spans its travel and home): the mass model weighs such parts per component.
     part_depends_on_home: ClassVar[bool] = False
+    # Whether its part honours ``PartSpec.ends`` (its ends moved along a hinge's axis).
+    reshapes_ends: ClassVar[bool] = False
 
     def ops(self, p: dict[str, str]) -> list[Op]:
         """The component's state as ops; ``p`` maps a local parameter name to its full name."""

@@ -19,6 +19,7 @@ class Link(ComponentKind):
     summary = "fixed offset and rotation (a rigid bracket)"
     order = 110
     stacking = "rigid"
+    reshapes_ends = True
 
     def ops(self, p):
         return [

@@ -39,6 +39,9 @@ class PartSpec:
     # the one it is fixed to), and whether an Anchor fixes it: how the parts stack.
     before: tuple[str, ...] = ()
     anchored: bool = False
+    # Set by the stacking for a kind that ``reshapes_ends`` (a ``Link``): how far (mm, in
+    # the input frame) its input and output ends are moved along their hinges' axes.
+    ends: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
 @dataclass(frozen=True)

@@ -39,13 +39,31 @@ def _transform(solid: Manifold, pose: np.ndarray) -> Manifold:
     return solid.transform(pose[:3, :])
 
 
+def _end_poses(spec: PartSpec, mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """The two blocks' poses in the input frame (mm), each end moved by ``spec.ends``."""
+    poses = [np.eye(4), to_mm(link_pose(spec.statics), mm)]
+    for pose, offset in zip(poses, spec.ends):
+        pose[:3, 3] += offset
+    return poses[0], poses[1]
+
+
+def end_block(spec: PartSpec, mm: float, which: int, offset) -> Manifold:
+    """The block at the input (0) or output (1) end, moved by ``offset`` (mm, input frame),
+    in the input frame: what the stacking lifts clear of a hinge's other links."""
+    pose = [np.eye(4), to_mm(link_pose(spec.statics), mm)][which]
+    pose[:3, 3] += offset
+    return _transform(_block()[0], pose)
+
+
 def link_part(spec: PartSpec, ctx: PartContext) -> Part | None:
     if all(abs(spec.statics.get(k, 0.0)) < 1e-12 for k in ("x", "y", "z", "roll", "pitch", "yaw")):
         return None
-    out = to_mm(link_pose(spec.statics), ctx.mm)
+    start, out = _end_poses(spec, ctx.mm)
     block, holes = _block()
-    hull = Manifold.batch_hull([block, _transform(block, out)])
-    solid = subtract(hull, [*holes, *[_transform(c, out) for c in holes]])
+    hull = Manifold.batch_hull([_transform(block, start), _transform(block, out)])
+    solid = subtract(
+        hull, [*[_transform(c, start) for c in holes], *[_transform(c, out) for c in holes]]
+    )
     # Print on whichever block's bottom face gives the larger footprint on the bed.
     if _footprint(solid) >= _footprint(_transform(solid, np.linalg.inv(out))):
         part = Part([Body(solid)])

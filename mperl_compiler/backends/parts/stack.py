@@ -23,6 +23,7 @@ from dataclasses import replace
 import numpy as np
 
 from ...kinds import kind_of
+from . import build_part
 from .base import Body, Part, PartSpec, as_matrix
 from .shapes import ANGLE_AXES
 
@@ -85,123 +86,243 @@ def _corners(body: Body) -> np.ndarray:
     return np.array([[x, y, z, 1.0] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)]).T
 
 
-def stack(specs: list[PartSpec], built: dict[str, Part | None], mm: float, clearance: float):
-    """Offsets (mm, world, at home) of every component's bodies: each hinge housing lowered
-    below the rest of its group, then each rigid group's layer along its hinges' axis."""
-    group = _groups(specs)
-    by_name = {s.name: s for s in specs}
-    hinges = [s for s in specs if stacking(s) == "hinge"]
-    world_mm = {}
-    for s in specs:
-        w = as_matrix(s.world_in).copy()
-        w[:3, 3] *= mm
-        world_mm[s.name] = w
-    members: dict[str, list[str]] = {}
-    for name, g in group.items():
-        members.setdefault(g, []).append(name)
-    shift = {name: np.zeros(3) for name in group}
+class _Stacker:
+    """The state of one stacking: the groups, each component's world pose (mm) and shift,
+    and the parts as built (a reshaped end rebuilds its component's part)."""
 
-    def placed_bodies(names, housings: bool = True):
+    def __init__(self, specs, built, mm: float, clearance: float, ctx_of=None, flipped=()):
+        self.specs, self.built, self.mm, self.clearance = specs, dict(built), mm, clearance
+        self.flipped = set(flipped)  # housings set above their group, not below
+        self.ctx_of = ctx_of  # component -> PartContext, to rebuild a reshaped part
+        self.group = _groups(specs)
+        self.by_name = {s.name: s for s in specs}
+        self.hinges = [s for s in specs if stacking(s) == "hinge"]
+        self.world_mm = {s.name: _world_mm(s, mm) for s in specs}
+        self.members: dict[str, list[str]] = {}
+        for name, g in self.group.items():
+            self.members.setdefault(g, []).append(name)
+        self.shift = {name: np.zeros(3) for name in self.group}
+        self.axis_of = {h.name: hinge_axis(h) for h in self.hinges}
+        self.ends: dict[str, list[np.ndarray]] = {}  # reshaped rigid parts: in/out offsets
+
+    def bodies(self, names, housings: bool = True):
+        """(body, world mm, shift) of the named components' bodies."""
         out = []
         for n in names:
-            part = built.get(n)
-            if part is None or (not housings and stacking(by_name[n]) == "hinge"):
+            part = self.built.get(n)
+            if part is None or (not housings and stacking(self.by_name[n]) == "hinge"):
                 continue
-            out += [(b, world_mm[n], shift[n]) for b in part.bodies]
+            out += [(b, self.world_mm[n], self.shift[n]) for b in part.bodies]
         return out
 
-    axis_of = {h.name: hinge_axis(h) for h in hinges}
-    # 1. A housing hangs below the rest of its group at its hinge.
-    for h in hinges:
-        part = built.get(h.name)
-        rest = [n for n in members[group[h.name]] if n != h.name]
-        if part is None or not part.bodies or not rest:
-            continue
-        a, o = axis_of[h.name], world_mm[h.name][:3, 3]
-        lo, _ = _extent(placed_bodies(rest, housings=False), a, o)
-        _, top = _extent(placed_bodies([h.name]), a, o)
-        if np.isfinite(lo) and top > lo - clearance:
-            shift[h.name] = shift[h.name] - (top - lo + clearance) * a
-    # A slide along the hinges' axis (a SCARA's quill) hangs below the rest of its group
-    # too, so its carriage rides clear of the link that carries it.
-    for p in specs:
-        part = built.get(p.name)
-        if stacking(p) != "slide" or part is None or not part.bodies:
-            continue
-        slide = as_matrix(p.world_in)[:3, _AXES[p.axis or "x"]]
-        axes = [axis_of[h.name] for h in hinges if abs(float(axis_of[h.name] @ slide)) > 1 - 1e-9]
-        rest = [n for n in members[group[p.name]] if n != p.name]
-        if not axes or not rest:
-            continue
-        a, o = axes[0], world_mm[p.name][:3, 3]
-        lo, _ = _extent(placed_bodies(rest, housings=False), a, o)
-        _, top = _extent(placed_bodies([p.name]), a, o)
-        if np.isfinite(lo) and top > lo - clearance:
-            shift[p.name] = shift[p.name] - (top - lo + clearance) * a
-    # 2. Who meets at each hinge: the group it is fixed to, then the groups after it.
-    meeting: dict[str, list[str]] = {}
-    for h in hinges:
-        at = [group[h.name]]
-        at += [group[s.name] for s in specs if h.name in s.before and group[s.name] not in at]
-        at += [group[b] for b in h.before[1:] if b in group and group[b] not in at]
-        meeting[h.name] = at
-    # A group may move along an axis only if every hinge it meets at is parallel to it.
-    movable: dict[str, np.ndarray | None] = {}
-    for g in members:
-        axes = [axis_of[h] for h, at in meeting.items() if g in at]
-        ok = axes and all(abs(float(a @ axes[0])) > 1 - 1e-9 for a in axes)
-        movable[g] = axes[0] if ok else None
-    grounded = {group[s.name] for s in specs if s.anchored}
-    index = list(members)
-    order = sorted(members, key=lambda g: (g not in grounded, index.index(g)))
-    placed: list[str] = []
-    for g in order:
-        axis = movable[g]
-        if axis is not None:
-            for _ in range(4 * len(members) + 4):  # lifted past each neighbour at most once
-                moved = False
-                for h, at in meeting.items():
-                    if g not in at:
-                        continue
-                    a = axis_of[h] * np.sign(float(axis_of[h] @ axis))
-                    o = world_mm[h][:3, 3]
-                    lo, hi = _extent(placed_bodies(members[g]), a, o)
-                    for other in at:
-                        if other == g or other not in placed:
-                            continue
-                        olo, ohi = _extent(placed_bodies(members[other]), a, o)
-                        if lo < ohi + clearance and olo < hi + clearance:
-                            lift = (ohi + clearance - lo) * a
-                            for n in members[g]:
-                                shift[n] = shift[n] + lift
-                            lo, hi = lo + (ohi + clearance - lo), hi + (ohi + clearance - lo)
-                            moved = True
-                # Any other part of the same planar stack that overlaps it: above that too
-                # (the legs of a planar parallel robot, crossing on their way to the platform).
-                for other in placed:
-                    if other == g or movable[other] is None:
-                        continue
-                    if abs(float(movable[other] @ axis)) < 1 - 1e-9:
-                        continue
-                    mine = placed_bodies(members[g])
-                    theirs = placed_bodies(members[other])
-                    if not _touch(mine, theirs):
-                        continue
-                    lo, hi = _extent(mine, axis, np.zeros(3))
-                    olo, ohi = _extent(theirs, axis, np.zeros(3))
-                    if lo < ohi + clearance and olo < hi + clearance:
-                        lift = (ohi + clearance - lo) * axis
-                        for n in members[g]:
-                            shift[n] = shift[n] + lift
-                        moved = True
-                if not moved:
-                    break
-        placed.append(g)
-    return shift
+    def lower_below_group(self, name: str, axis: np.ndarray) -> None:
+        """Hang ``name``'s bodies below the rest of its group along ``axis`` (or set them
+        on top of it, if ``name`` is flipped: it hung into another part)."""
+        rest = [n for n in self.members[self.group[name]] if n != name]
+        if not rest:
+            return
+        o = self.world_mm[name][:3, 3]
+        lo, hi = _extent(self.bodies(rest, housings=False), axis, o)
+        bottom, top = _extent(self.bodies([name]), axis, o)
+        if name in self.flipped and np.isfinite(hi):
+            self.shift[name] = self.shift[name] + (hi + self.clearance - bottom) * axis
+        elif np.isfinite(lo) and top > lo - self.clearance:
+            self.shift[name] = self.shift[name] - (top - lo + self.clearance) * axis
+
+    def housings_in_the_way(self) -> set[str]:
+        """Hinge housings that, hung below their group, cut into a part of another group."""
+        out = set()
+        for h in self.hinges:
+            if h.name in self.flipped or not self.built.get(h.name):
+                continue
+            mine = self.bodies([h.name])
+            others = [n for n in self.group if self.group[n] != self.group[h.name]]
+            if mine and _touch(mine, self.bodies(others), boxes_first=True):
+                out.add(h.name)
+        return out
+
+    def lower_housings(self) -> None:
+        """A housing hangs below the rest of its group at its hinge; a slide along the
+        hinges' axis (a SCARA's quill) too, so its carriage rides clear of its link."""
+        for h in self.hinges:
+            part = self.built.get(h.name)
+            if part is not None and part.bodies:
+                self.lower_below_group(h.name, self.axis_of[h.name])
+        for p in self.specs:
+            part = self.built.get(p.name)
+            if stacking(p) != "slide" or part is None or not part.bodies:
+                continue
+            slide = as_matrix(p.world_in)[:3, _AXES[p.axis or "x"]]
+            axes = [a for a in self.axis_of.values() if abs(float(a @ slide)) > 1 - 1e-9]
+            if axes:
+                self.lower_below_group(p.name, axes[0])
+
+    def meetings(self) -> dict[str, list[str]]:
+        """Who meets at each hinge: the group it is fixed to, then the groups after it."""
+        meeting: dict[str, list[str]] = {}
+        for h in self.hinges:
+            at = [self.group[h.name]]
+            at += [
+                self.group[s.name]
+                for s in self.specs
+                if h.name in s.before and self.group[s.name] not in at
+            ]
+            at += [self.group[b] for b in h.before[1:] if b in self.group]
+            meeting[h.name] = list(dict.fromkeys(at))
+        return meeting
+
+    def movable_axes(self, meeting) -> dict[str, np.ndarray | None]:
+        """A group may move along an axis only if every hinge it meets at is parallel to it."""
+        movable: dict[str, np.ndarray | None] = {}
+        for g in self.members:
+            axes = [self.axis_of[h] for h, at in meeting.items() if g in at]
+            ok = axes and all(abs(float(a @ axes[0])) > 1 - 1e-9 for a in axes)
+            movable[g] = axes[0] if ok else None
+        return movable
+
+    def lift_group(self, g: str, amount: float, axis: np.ndarray) -> None:
+        for n in self.members[g]:
+            self.shift[n] = self.shift[n] + amount * axis
+
+    def clear_at_hinges(self, g, axis, meeting, placed) -> bool:
+        """Lift ``g`` above every placed group it meets at a hinge; whether it moved."""
+        moved = False
+        for h, at in meeting.items():
+            if g not in at:
+                continue
+            a = self.axis_of[h] * np.sign(float(self.axis_of[h] @ axis))
+            o = self.world_mm[h][:3, 3]
+            lo, hi = _extent(self.bodies(self.members[g]), a, o)
+            for other in at:
+                if other == g or other not in placed:
+                    continue
+                olo, ohi = _extent(self.bodies(self.members[other]), a, o)
+                if lo < ohi + self.clearance and olo < hi + self.clearance:
+                    step = ohi + self.clearance - lo
+                    self.lift_group(g, step, a)
+                    lo, hi = lo + step, hi + step
+                    moved = True
+        return moved
+
+    def clear_in_plane(self, g, axis, movable, placed) -> bool:
+        """Lift ``g`` above any placed group of the same planar stack it overlaps (the legs
+        of a planar parallel robot, crossing on their way to the platform)."""
+        moved = False
+        for other in placed:
+            if other == g or movable[other] is None:
+                continue
+            if abs(float(movable[other] @ axis)) < 1 - 1e-9:
+                continue
+            mine = self.bodies(self.members[g])
+            theirs = self.bodies(self.members[other])
+            if not _touch(mine, theirs):
+                continue
+            lo, hi = _extent(mine, axis, np.zeros(3))
+            olo, ohi = _extent(theirs, axis, np.zeros(3))
+            if lo < ohi + self.clearance and olo < hi + self.clearance:
+                self.lift_group(g, ohi + self.clearance - lo, axis)
+                moved = True
+        return moved
+
+    def layer(self) -> None:
+        """Each rigid group's layer along its hinges' axis, in order (grounded first); a
+        group that cannot move as a whole gets its reshapable ends lifted instead."""
+        meeting = self.meetings()
+        movable = self.movable_axes(meeting)
+        grounded = {self.group[s.name] for s in self.specs if s.anchored}
+        index = list(self.members)
+        order = sorted(self.members, key=lambda g: (g not in grounded, index.index(g)))
+        placed: list[str] = []
+        for g in order:
+            axis = movable[g]
+            if axis is None:
+                self.lift_ends(g, meeting, placed)
+            else:
+                for _ in range(4 * len(self.members) + 4):  # past each neighbour at most once
+                    moved = self.clear_at_hinges(g, axis, meeting, placed)
+                    if not (self.clear_in_plane(g, axis, movable, placed) or moved):
+                        break
+            placed.append(g)
+
+    # ---- a group whose hinges are not parallel: its ends move along each hinge's axis
+    def end_at(self, g: str, h: str) -> tuple[str, int] | None:
+        """The reshapable member of ``g`` with an end on hinge ``h``: (name, 0 in / 1 out)."""
+        for n in self.members[g]:
+            kind = kind_of(self.by_name[n].kind)
+            if kind is None or not getattr(kind, "reshapes_ends", False):
+                continue
+            if h in self.by_name[n].before:
+                return n, 0
+            if n in self.by_name[h].before:
+                return n, 1
+        return None
+
+    def lift_ends(self, g: str, meeting, placed) -> None:
+        """At each hinge ``g`` meets placed groups, its end there lifted along the hinge's
+        axis above them (a bracket's block moved along the pin: no joint axis moves)."""
+        if self.ctx_of is None:
+            return
+        for h, at in meeting.items():
+            others = [o for o in at if o != g and o in placed]
+            end = self.end_at(g, h) if g in at and others else None
+            if end is None:
+                continue
+            name, which = end
+            a, o = self.axis_of[h], self.world_mm[h][:3, 3]
+            theirs = self.bodies([n for other in others for n in self.members[other]])
+            olo, ohi = _extent(theirs, a, o)
+            lo, hi = self.end_extent(name, which, a, o)
+            if lo < ohi + self.clearance and olo < hi + self.clearance:
+                self.move_end(name, which, (ohi + self.clearance - lo) * a)
+
+    def end_extent(self, name: str, which: int, axis, origin) -> tuple[float, float]:
+        """Extent along ``axis`` of the block at one end of a reshapable part."""
+        from .link import end_block
+
+        spec = self.by_name[name]
+        offsets = self.ends.get(name, [np.zeros(3), np.zeros(3)])
+        block = end_block(spec, self.mm, which, offsets[which])
+        world = self.world_mm[name].copy()
+        return _extent([(Body(block), world, self.shift[name])], axis, origin)
+
+    def move_end(self, name: str, which: int, world_offset: np.ndarray) -> None:
+        """Move one end of ``name``'s part by ``world_offset`` (mm) and rebuild it."""
+        spec = self.by_name[name]
+        offsets = self.ends.setdefault(name, [np.zeros(3), np.zeros(3)])
+        offsets[which] = offsets[which] + as_matrix(spec.world_in)[:3, :3].T @ world_offset
+        ends = tuple(tuple(float(v) for v in o) for o in offsets)
+        self.built[name] = build_part(replace(spec, ends=ends), self.ctx_of(name))
 
 
-def _touch(a, b, tolerance: float = 0.5) -> bool:
-    """Whether two sets of placed bodies intersect by more than ``tolerance`` mm³."""
+def _world_mm(spec: PartSpec, mm: float) -> np.ndarray:
+    w = as_matrix(spec.world_in).copy()
+    w[:3, 3] *= mm
+    return w
+
+
+def stack(
+    specs: list[PartSpec], built: dict[str, Part | None], mm: float, clearance: float, ctx_of=None
+):
+    """Offsets (mm, world, at home) of every component's bodies: each hinge housing lowered
+    below the rest of its group, then each rigid group's layer along its hinges' axis (or,
+    where its hinges are not parallel, its brackets' ends along each hinge's axis: those
+    parts are rebuilt in ``built``, given ``ctx_of(component)``, its PartContext)."""
+    flipped: set[str] = set()
+    for _ in range(3):  # a housing that hangs into another part is set on top instead
+        stacker = _Stacker(specs, built, mm, clearance, ctx_of, flipped)
+        stacker.lower_housings()
+        stacker.layer()
+        more = stacker.housings_in_the_way() if ctx_of is not None else set()
+        if not more:
+            break
+        flipped |= more
+    built.update(stacker.built)
+    return stacker.shift
+
+
+def _touch(a, b, tolerance: float = 0.5, boxes_first: bool = False) -> bool:
+    """Whether two sets of placed bodies intersect by more than ``tolerance`` mm³
+    (``boxes_first``: only pairs whose bounding boxes overlap are intersected)."""
     solids = []
     for bodies in (a, b):
         placed = []
@@ -211,7 +332,17 @@ def _touch(a, b, tolerance: float = 0.5) -> bool:
             pose[:3, 3] += shift
             placed.append(body.solid.transform(pose[:3, :]))
         solids.append(placed)
-    return any((s ^ t).volume() > tolerance for s in solids[0] for t in solids[1])
+    return any(
+        (s ^ t).volume() > tolerance
+        for s in solids[0]
+        for t in solids[1]
+        if not boxes_first or _boxes_meet(s, t)
+    )
+
+
+def _boxes_meet(s, t) -> bool:
+    a, b = np.array(s.bounding_box()), np.array(t.bounding_box())
+    return bool(np.all(np.minimum(a[3:], b[3:]) > np.maximum(a[:3], b[:3])))
 
 
 PIN_BOLT = "M8 bolt + nyloc nut"  # a bare hinge's bolt, sized by pin_lengths()
