@@ -119,11 +119,10 @@ OWN = {
         EndEffector(Arm.tail)
     """,
 }
-EXAMPLES = ["dual_scara", "synthesis", "single_scara", "cable_robot", "planar_3rpr"]
-# Still interpenetrating at home (issue 17, item 1 remains open for them): spatial robots
-# whose hinges are not parallel get no layers yet, and the Stewart platforms' rails and
-# the delta's rod cups crowd each other near their platforms.
-NOT_YET = ["arm6", "delta", "gough_stewart", "delta_wide", "stewart_wide", "arm6_spread"]
+EXAMPLES = ["dual_scara", "synthesis", "single_scara", "cable_robot", "planar_3rpr", "arm6"]
+# Still interpenetrating at home (issue 17, item 1 remains open for them): the Stewart
+# platforms' rails and the delta's rod cups crowd each other near their platforms.
+NOT_YET = ["delta", "gough_stewart", "delta_wide", "stewart_wide"]
 
 
 def _meshes(stem: str, text: str | None = None, extra: str = ""):
@@ -169,7 +168,7 @@ def test_home_chosen_without_clearance(name):
     "name",
     [n for n in NOT_YET if n not in OWN] + [n for n in NOT_YET if n in OWN],
 )
-@pytest.mark.xfail(strict=True, reason="spatial robots still interpenetrate (issue 17 item 1)")
+@pytest.mark.xfail(strict=True, reason="platforms crowded at home (issue 17 item 1)")
 def test_not_yet(name):
     _check(name, OWN.get(name))
 
@@ -187,7 +186,7 @@ def test_the_placed_bodies_are_the_assembly():
 def test_layers_are_offsets_along_hinge_axes():
     """Every body moved by the stacking moved along the axis of a hinge of the robot (so no
     joint axis moves off its line, and the kinematic model is the same)."""
-    for stem in ("dual_scara", "single_scara", "planar_3rpr"):
+    for stem in ("dual_scara", "single_scara", "planar_3rpr", "arm6"):
         a, parts, files = _meshes(stem)
         axes = [hinge_axis(s) for s in parts if s.kind == "Revolute"]
         moved = {n: v for n, v in files.shifts.items() if np.linalg.norm(v) > 1e-9}
@@ -225,7 +224,7 @@ def test_the_build_warns_interpenetrating_parts():
     rest counted), at the first part's component."""
     from mperl_compiler.backends.meshes import MAX_PAIRS_WARNED
 
-    _, _, files = _meshes("arm6")
+    _, _, files = _meshes("gough_stewart")
     pairs = interpenetrations(files.placed)
     assert len(pairs) > MAX_PAIRS_WARNED
     said = [w for w in files.warnings if "interpenetrate at home" in w]

@@ -10,6 +10,7 @@ bodies out on the bed.  ``None`` means the component has nothing to print.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from manifold3d import Manifold
@@ -76,6 +77,13 @@ class Body:
     solid: Manifold
     placement: Matrix = field(default_factory=lambda: np.eye(4))
     moves_with: str = ""
+
+    @cached_property
+    def corners(self) -> Matrix:
+        """The 8 corners (4 x 8, homogeneous) of the solid's bounding box, in its print
+        frame (asked once: the stacking and the collision culling ask it often)."""
+        x0, y0, z0, x1, y1, z1 = self.solid.bounding_box()
+        return np.array([[x, y, z, 1.0] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)]).T
 
 
 @dataclass

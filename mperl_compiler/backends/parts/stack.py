@@ -82,8 +82,7 @@ def _extent(bodies, axis: np.ndarray, origin: np.ndarray) -> tuple[float, float]
 
 def _corners(body: Body) -> np.ndarray:
     """The 8 corners (4 x 8, homogeneous) of a body's bounding box."""
-    x0, y0, z0, x1, y1, z1 = body.solid.bounding_box()
-    return np.array([[x, y, z, 1.0] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)]).T
+    return body.corners
 
 
 class _Stacker:
@@ -130,14 +129,21 @@ class _Stacker:
             self.shift[name] = self.shift[name] - (top - lo + self.clearance) * axis
 
     def housings_in_the_way(self) -> set[str]:
-        """Hinge housings that, hung below their group, cut into a part of another group."""
+        """Hinge housings that, hung below their group, cut into a part of another group
+        (bounding boxes first; exact booleans only where the boxes overlap)."""
+        placed = [(n, x, _box(*x)) for n in self.group for x in self.bodies([n])]
         out = set()
         for h in self.hinges:
-            if h.name in self.flipped or not self.built.get(h.name):
+            if h.name in self.flipped:
                 continue
-            mine = self.bodies([h.name])
-            others = [n for n in self.group if self.group[n] != self.group[h.name]]
-            if mine and _touch(mine, self.bodies(others), boxes_first=True):
+            mine = [(x, box) for n, x, box in placed if n == h.name]
+            near = [
+                y
+                for n, y, other in placed
+                if self.group[n] != self.group[h.name]
+                and any(_boxes_overlap(box, other) for _, box in mine)
+            ]
+            if near and _touch([x for x, _ in mine], near):
                 out.add(h.name)
         return out
 
@@ -320,29 +326,36 @@ def stack(
     return stacker.shift
 
 
+def _placed_solid(body: Body, world: np.ndarray, shift: np.ndarray):
+    pose = (world @ body.placement).copy()
+    pose[:3, 3] += shift
+    return body.solid.transform(pose[:3, :])
+
+
+def _box(body: Body, world: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """A placed body's world bounding box (lo, hi: 6 numbers), from its own box's corners
+    (no boolean, no mesh: cheap, and never smaller than the body)."""
+    pts = (world @ body.placement @ _corners(body)).T[:, :3] + shift
+    return np.concatenate([pts.min(axis=0), pts.max(axis=0)])
+
+
+def _boxes_overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(np.all(np.minimum(a[3:], b[3:]) > np.maximum(a[:3], b[:3])))
+
+
 def _touch(a, b, tolerance: float = 0.5, boxes_first: bool = False) -> bool:
     """Whether two sets of placed bodies intersect by more than ``tolerance`` mm³
     (``boxes_first``: only pairs whose bounding boxes overlap are intersected)."""
-    solids = []
-    for bodies in (a, b):
-        placed = []
-        for body, world, shift in bodies:
-            pose = world @ body.placement
-            pose = pose.copy()
-            pose[:3, 3] += shift
-            placed.append(body.solid.transform(pose[:3, :]))
-        solids.append(placed)
-    return any(
-        (s ^ t).volume() > tolerance
-        for s in solids[0]
-        for t in solids[1]
-        if not boxes_first or _boxes_meet(s, t)
-    )
-
-
-def _boxes_meet(s, t) -> bool:
-    a, b = np.array(s.bounding_box()), np.array(t.bounding_box())
-    return bool(np.all(np.minimum(a[3:], b[3:]) > np.maximum(a[:3], b[:3])))
+    if boxes_first:
+        boxes = [_box(*x) for x in b]
+        for x in a:
+            box = _box(*x)
+            near = [y for y, other in zip(b, boxes) if _boxes_overlap(box, other)]
+            if near and _touch([x], near, tolerance):
+                return True
+        return False
+    solids = [[_placed_solid(*x) for x in bodies] for bodies in (a, b)]
+    return any((s ^ t).volume() > tolerance for s in solids[0] for t in solids[1])
 
 
 PIN_BOLT = "M8 bolt + nyloc nut"  # a bare hinge's bolt, sized by pin_lengths()
