@@ -113,10 +113,29 @@ class Placement:
     stl_to_world: np.ndarray
 
 
-def emit_meshes(
-    module: str, parts: list[PartSpec], anchors: list[AnchorSpec], options: dict
-) -> MeshFiles:
-    """{"meshes/<component>.stl": binary STL, "<module>_assembly.stl": ..., "bom.csv": ...}"""
+@dataclass(frozen=True)
+class _Options:
+    """``emit_meshes``' options, read and checked once."""
+
+    scale: float
+    bed: tuple[float, ...]
+    units: str
+    base_dir: str | None
+    given_motor: str | None
+    default_motor: dim.Motor
+    per_component: dict
+    clearance: float
+
+    @property
+    def per_mm(self) -> float:
+        return STL_UNITS[self.units]
+
+    @property
+    def mm(self) -> float:
+        return self.scale * 1000.0
+
+
+def _read_options(options: dict) -> _Options:
     # A key present with None (an unset command-line option) means the default too.
     scale = float(_given(options, "scale", dim.DEFAULT_SCALE))
     if not (math.isfinite(scale) and scale > 0):
@@ -127,94 +146,72 @@ def emit_meshes(
     units = str(_given(options, "units", "mm"))
     if units not in STL_UNITS:
         raise SourceError(f"units is one of {', '.join(STL_UNITS)} (got {units!r})")
-    per_mm = STL_UNITS[units]
     base_dir = options.get("source_dir")
     if base_dir is None and options.get("source"):
         base_dir = os.path.dirname(os.path.abspath(str(options["source"])))
     # One motor for every joint where ``motor`` is given, else the hardware table's per kind.
     given_motor = options.get("motor")
-    default_motor = _motor(str(given_motor or dim.DEFAULT_MOTOR))
-    per_component = dict(options.get("motors") or {})
+    return _Options(
+        scale=scale,
+        bed=bed,
+        units=units,
+        base_dir=base_dir,
+        given_motor=given_motor,
+        default_motor=_motor(str(given_motor or dim.DEFAULT_MOTOR)),
+        per_component=dict(options.get("motors") or {}),
+        clearance=float(_given(options, "clearance", DEFAULT_CLEARANCE)),
+    )
 
-    out = MeshFiles()
-    assembly: list[tuple[np.ndarray, np.ndarray]] = []
-    bom: dict[str, tuple[int, list[str]]] = {}
+
+def _build_parts(parts: list[PartSpec], opt: _Options):
+    """Every component's part as its kind (or its ``geometry=`` file) makes it, and the
+    context it was built in."""
     built: dict[str, Part | None] = {}
-
     contexts: dict[str, PartContext] = {}
     for spec in parts:
-        motor = _motor(str(per_component[spec.name])) if spec.name in per_component else None
-        if motor is None and given_motor is None:
+        motor = None
+        if spec.name in opt.per_component:
+            motor = _motor(str(opt.per_component[spec.name]))
+        elif opt.given_motor is None:
             motor = _motor(kind_motor(spec.kind))
-        ctx = contexts[spec.name] = PartContext(scale=scale, motor=motor or default_motor)
+        ctx = contexts[spec.name] = PartContext(scale=opt.scale, motor=motor or opt.default_motor)
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
-            body = load_geometry(spec.geometry, base_dir, spec.name)
+            body = load_geometry(spec.geometry, opt.base_dir, spec.name)
             part = Part(
                 [body], dict(part.hardware) if part else {}, [], list(part.bought) if part else []
             )
         built[spec.name] = part
+    return built, contexts
+
+
+def emit_meshes(
+    module: str, parts: list[PartSpec], anchors: list[AnchorSpec], options: dict
+) -> MeshFiles:
+    """{"meshes/<component>.stl": binary STL, "<module>_assembly.stl": ..., "bom.csv": ...}"""
+    opt = _read_options(options)
+    out = MeshFiles()
+    assembly: list[tuple[np.ndarray, np.ndarray]] = []
+    bom: dict[str, tuple[int, list[str]]] = {}
+    built, contexts = _build_parts(parts, opt)
     # Links meeting at a hinge in layers along its axis, a printing clearance apart.
-    clearance = float(_given(options, "clearance", DEFAULT_CLEARANCE))
-    fuse_platforms(parts, built, scale * 1000.0)
-    shifts = stack(parts, built, scale * 1000.0, clearance, contexts.get)
-    pins = pin_lengths(parts, built, shifts, scale * 1000.0)
+    fuse_platforms(parts, built, opt.mm)
+    shifts = stack(parts, built, opt.mm, opt.clearance, contexts.get)
+    pins = pin_lengths(parts, built, shifts, opt.mm)
     out.shifts = shifts
     for spec in parts:
-        world = as_matrix(spec.world_in)
-        part = built[spec.name]
-        nodes = node_count(spec)
-        if nodes:
-            _count(bom, dim.MICROCONTROLLER, nodes, spec.name)
-        if part is None:
-            continue
-        part = built[spec.name] = shifted(part, world, shifts[spec.name])
-        if part.bodies:
-            _emit_part(out, spec.name, part, world, contexts[spec.name], bed, assembly, per_mm)
-        world_mm = to_mm(world, contexts[spec.name].mm)
-        out.bought += [(b, spec.name, world_mm @ b.placement) for b in part.bought]
-        for item, n in part.hardware.items():
-            if item == PIN_BOLT and spec.name in pins:
-                item = f"M8x{pins[spec.name]} bolt + nyloc nut"
-            _count(bom, item, n, spec.name)
-        out.warnings.extend(part.notes)
-
-    ctx = PartContext(scale=scale, motor=default_motor)
-    plates = []
-    for anchor in anchors:
-        anchored = built.get(anchor.component)
-        # Only the first body is fixed to the input frame (a cable's far eyelet, a rail's
-        # carriage move away from it), so only it stands on the plate.
-        footprint = (
-            footprint_of([(b.solid, b.placement) for b in anchored.bodies[:1]])
-            if anchored and anchored.bodies
-            else None
-        )
-        plates.append((anchor, base_plate(footprint)))
+        _emit_component(out, spec, built, shifts, pins, contexts[spec.name], opt, assembly, bom)
+    ctx = PartContext(scale=opt.scale, motor=opt.default_motor)
+    plates = [(a, _plate(a, built.get(a.component), out.placed, ctx.mm)) for a in anchors]
     for anchor, plate, name in _merge_plates(plates, ctx.mm):
-        _emit_part(
-            out, name, plate, as_matrix(anchor.world), ctx, bed, assembly, per_mm, anchor.component
-        )
+        world = as_matrix(anchor.world)
+        _emit_part(out, name, plate, world, ctx, opt.bed, assembly, opt.per_mm, anchor.component)
         for item, n in plate.hardware.items():
             _count(bom, item, n, name)
-
-    # Parts that would not go together: one warning per pair, at the first's component.
     if options.get("interference", True):
-        pairs = interpenetrations(out.placed)
-        for a, b, volume in pairs[:MAX_PAIRS_WARNED]:  # the largest; the rest counted
-            who = a[: -len(".base")] if a.endswith(".base") else a
-            out.warnings.append(
-                f"{who}: parts '{a}' and '{b}' interpenetrate at home ({volume:.0f} mm³ in"
-                " common): the printed robot would not go together; raise the scale"
-                " (Settings(scale=...)) or move the anchors apart (docs/hardware.md)"
-            )
-        if len(pairs) > MAX_PAIRS_WARNED:
-            out.warnings.append(
-                f"{pairs[MAX_PAIRS_WARNED][0]}: and {len(pairs) - MAX_PAIRS_WARNED} more pairs"
-                f" of parts interpenetrate at home ({len(pairs)} in all)"
-            )
+        _warn_interpenetrations(out)
     v, t = _concatenate(assembly)
-    out[f"{module}_assembly.stl"] = stl_bytes(v * per_mm, t, f"{module} assembly ({units})")
+    out[f"{module}_assembly.stl"] = stl_bytes(v * opt.per_mm, t, f"{module} assembly ({opt.units})")
     out["bom.csv"] = _bom_csv(bom).encode()
 
     if out.oversize and options.get("oversize", "warn") == "error":
@@ -223,6 +220,73 @@ def emit_meshes(
     if isinstance(sink, list):
         sink.extend(out.warnings)
     return out
+
+
+def _emit_component(out, spec, built, shifts, pins, ctx, opt: _Options, assembly, bom) -> None:
+    """One component: its part moved to its layer, written, and its hardware counted."""
+    world = as_matrix(spec.world_in)
+    part = built[spec.name]
+    nodes = node_count(spec)
+    if nodes:
+        _count(bom, dim.MICROCONTROLLER, nodes, spec.name)
+    if part is None:
+        return
+    part = built[spec.name] = shifted(part, world, shifts[spec.name])
+    if part.bodies:
+        _emit_part(out, spec.name, part, world, ctx, opt.bed, assembly, opt.per_mm)
+    world_mm = to_mm(world, ctx.mm)
+    out.bought += [(b, spec.name, world_mm @ b.placement) for b in part.bought]
+    for item, n in part.hardware.items():
+        if item == PIN_BOLT and spec.name in pins:
+            item = f"M8x{pins[spec.name]} bolt + nyloc nut"
+        _count(bom, item, n, spec.name)
+    out.warnings.extend(part.notes)
+
+
+def _plate(anchor: AnchorSpec, anchored: Part | None, placed, mm: float) -> Part:
+    """The base plate under the anchored part, in the anchor frame's floor; where another
+    part passes through that floor at home (an arm hanging below its shoulder), against
+    the back of the first body instead (a wall plate behind a hinge's housing)."""
+    if not anchored or not anchored.bodies:
+        return base_plate(None)
+    # Only the first body is fixed to the input frame (a cable's far eyelet, a rail's
+    # carriage move away from it), so only it stands on the plate.
+    first = anchored.bodies[0]
+    floor = base_plate(footprint_of([(first.solid, first.placement)]))
+    world = to_mm(as_matrix(anchor.world), mm)
+    turn = first.placement.copy()
+    turn[:3, 3] = 0.0
+    if not np.any(turn[:3, :3] - np.eye(3)) or not _crosses(floor, world, placed, anchor):
+        return floor
+    wall = base_plate(footprint_of([(first.solid, turn.T @ first.placement)]))
+    body = wall.bodies[0]
+    wall = Part([Body(body.solid, turn @ body.placement)], dict(wall.hardware))
+    return floor if _crosses(wall, world, placed, anchor) else wall
+
+
+def _crosses(plate: Part, world: np.ndarray, placed, anchor: AnchorSpec) -> bool:
+    """Whether ``plate`` (in the anchor frame ``world``, mm) cuts into a placed body."""
+    body = plate.bodies[0]
+    solid = body.solid.transform((world @ body.placement)[:3, :])
+    mine = [(f"{anchor.component}.base", 0, solid)]
+    return bool(interpenetrations(mine + list(placed), only=mine[0][0]))
+
+
+def _warn_interpenetrations(out: MeshFiles) -> None:
+    """Parts that would not go together: one warning per pair, at the first's component."""
+    pairs = interpenetrations(out.placed)
+    for a, b, volume in pairs[:MAX_PAIRS_WARNED]:  # the largest; the rest counted
+        who = a[: -len(".base")] if a.endswith(".base") else a
+        out.warnings.append(
+            f"{who}: parts '{a}' and '{b}' interpenetrate at home ({volume:.0f} mm³ in"
+            " common): the printed robot would not go together; raise the scale"
+            " (Settings(scale=...)) or move the anchors apart (docs/hardware.md)"
+        )
+    if len(pairs) > MAX_PAIRS_WARNED:
+        out.warnings.append(
+            f"{pairs[MAX_PAIRS_WARNED][0]}: and {len(pairs) - MAX_PAIRS_WARNED} more pairs"
+            f" of parts interpenetrate at home ({len(pairs)} in all)"
+        )
 
 
 # ------------------------------------------------------------------ one part
@@ -295,17 +359,18 @@ def _merge_plates(plates: list, mm: float) -> list:
 
 
 def interpenetrations(
-    placed: list[tuple[str, int, Manifold]], tolerance: float = 1.0
+    placed: list[tuple[str, int, Manifold]], tolerance: float = 1.0, only: str | None = None
 ) -> list[tuple[str, str, float]]:
     """Pairs of placed bodies of different parts whose intersection is more than
     ``tolerance`` mm³: (part, part, volume), largest first.  Bodies of one part are one
-    piece or a pair made to touch (a rail and its carriage ride on bought rods)."""
+    piece or a pair made to touch (a rail and its carriage ride on bought rods).
+    ``only``: just the pairs with that part."""
     boxes = np.array([s.bounding_box() for _, _, s in placed]).reshape(-1, 6)
     found: dict[tuple[str, str], float] = {}
     for i in range(len(placed)):
         for j in range(i + 1, len(placed)):
             a, b = placed[i], placed[j]
-            if a[0] == b[0]:
+            if a[0] == b[0] or (only is not None and only not in (a[0], b[0])):
                 continue
             lo = np.maximum(boxes[i, :3], boxes[j, :3])
             hi = np.minimum(boxes[i, 3:], boxes[j, 3:])

@@ -147,21 +147,21 @@ def test_examples_assemble_at_home(stem):
     _check(stem)
 
 
-# A redundant arm's home is one of a continuum of solutions, the best conditioned of those
-# found; with the new serial solver that one hangs the first beam through the wall plate.
-# Choosing home with the parts' clearance in mind needs the collision check (issue 17, item 3).
-HOME_COLLIDES = ["two_link_wall"]
-
-
-@pytest.mark.parametrize("name", [n for n in OWN if n not in NOT_YET + HOME_COLLIDES])
+@pytest.mark.parametrize("name", [n for n in OWN if n not in NOT_YET])
 def test_own_robots_assemble_at_home(name):
     _check(name, OWN[name])
 
 
-@pytest.mark.parametrize("name", HOME_COLLIDES)
-@pytest.mark.xfail(strict=True, reason="home chosen without the parts' clearance (17 item 3)")
-def test_home_chosen_without_clearance(name):
-    _check(name, OWN[name])
+def test_a_plate_something_passes_through_goes_behind_the_housing():
+    """The wall arm's home hangs its first beam below the shoulder: the floor plate under
+    the shoulder's housing would cut through the beam, so the plate stands behind the
+    housing (perpendicular to the hinge axis, world y), clear of the arm's plane."""
+    _, _, files = _meshes("two_link_wall", OWN["two_link_wall"])
+    (plate,) = [s for n, _, s in files.placed if n == "R0.base"]
+    x0, y0, z0, x1, y1, z1 = plate.bounding_box()
+    assert y1 - y0 < min(x1 - x0, z1 - z0)  # thin along the hinge axis
+    beam = next(s for n, _, s in files.placed if n == "B0")
+    assert y1 < beam.bounding_box()[1]
 
 
 @pytest.mark.parametrize(
