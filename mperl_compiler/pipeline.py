@@ -127,6 +127,7 @@ def with_workspace(analysis: Analysis, levels: int = 1) -> Analysis:
         changes["motor_loads"] = {**analysis.motor_loads, "workspace": loads}
         changes["warnings"] = (*analysis.warnings, *warnings)
     controller = dataclasses.replace(analysis.controller, workspace=mapped.data)
+    changes["map_configurations"] = tuple(mapped.configurations)  # the collision check's
     return dataclasses.replace(analysis, controller=controller, **changes)
 
 
@@ -157,8 +158,8 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
     analysis = with_workspace(analysis)
     out_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, bytes | str] = {}
-    files.update(controller.emit(analysis, VERSION))
     analysis, optional = _optional_backends(analysis, options)
+    files.update(controller.emit(analysis, VERSION))  # after the meshes: their collision model
     files.update(optional)
     files.update(report.emit(analysis, options))  # after the meshes: it lists their placements
     files.update(page.emit(analysis, files))  # after the meshes and the map: it inlines them
@@ -197,6 +198,9 @@ def _optional_backends(
         bought=meshes.bought,
         warnings=(*analysis.warnings, *meshes.warnings),
     )
+    from .analysis.collision import with_collisions
+
+    analysis = with_collisions(analysis, meshes.bodies, options)  # over the map's points
     from .backends import mjcf, urdf  # after the meshes: their placements and volumes
 
     files.update(mjcf.emit(analysis, files, options))

@@ -41,6 +41,7 @@ class Analysis:
     singularity_map: dict | None = None  # the workspace map (build only)
     parts: list | None = None  # the STLs' placements (build only: the mesh backend)
     bought: list | None = None  # the motors' boxes (build only)
+    map_configurations: tuple | None = None  # the configuration of each map point (build)
 
     @cached_property
     def runtime(self) -> dict:

@@ -70,6 +70,7 @@ RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = 
     ("serial.py", _uses("serial")),
     ("kinematics.py", None),
     ("statics.py", _has_loads),
+    ("collision.py", None),
     ("hardware.py", None),  # its bus constants only (``SECTION_NAMES``)
     ("bus/protocol.py", None),
     ("bus/emulator.py", None),

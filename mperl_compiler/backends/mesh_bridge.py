@@ -184,6 +184,7 @@ class MeshOutput:
     parts: list[dict]
     bought: list[dict]
     warnings: tuple[SourceError, ...]
+    bodies: tuple = ()  # every printed body in its frame (analysis/collision.PlacedBody)
 
 
 def _at_component(error: SourceError, spans: dict[str, Span]) -> SourceError:
@@ -210,9 +211,12 @@ def emit(analysis, options: dict) -> MeshOutput:
     warnings = tuple(
         _at_component(SourceError(text, None, severity="warning"), spans) for text in files.warnings
     )
+    from ..analysis.collision import bodies_in_frames
+
     return MeshOutput(
         dict(files),
         placements(frames, files.placements, mm),
         bought_placements(frames, files.bought, mm),
         warnings,
+        tuple(bodies_in_frames(files, frames, mm)),
     )

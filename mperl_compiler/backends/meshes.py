@@ -80,6 +80,8 @@ class MeshFiles(dict):
         self.oversize: list[str] = []  # the warnings about parts bigger than the bed
         # (part name, body index, the body placed at home in mm): what the assembly holds.
         self.placed: list[tuple[str, int, Manifold]] = []
+        # (component, moves_with) of each placed body: the frame it moves with.
+        self.placed_frames: list[tuple[str, str]] = []
         # Each component's layer: how far (mm, world, at home) the stacking moved its bodies.
         self.shifts: dict[str, np.ndarray] = {}
         self._folded: set[str] = set()  # the part paths written, case-folded
@@ -324,6 +326,7 @@ def _emit_part(
         pose = world_mm @ body.placement
         assembly.append((pv @ pose[:3, :3].T + pose[:3, 3], pt))
         out.placed.append((name, k, body.solid.transform(pose[:3, :])))
+        out.placed_frames.append((component, body.moves_with))
         if len(part.bodies) == 1:  # the printable file itself, laid out on the bed
             shift = np.eye(4)
             shift[:3, 3] = np.subtract(body.solid.bounding_box()[:3], shown.bounding_box()[:3])

@@ -197,6 +197,7 @@ class ControllerModel:
     nodes: tuple[NodeEntry, ...]
     loads: dict | None = None
     workspace: WorkspaceData | None = None
+    collision: dict | None = None  # the parts' boxes (analysis/collision.py; build only)
 
     def to_dict(self) -> dict:
         s = self.settings
@@ -217,4 +218,6 @@ class ControllerModel:
         if self.workspace is not None:
             out["singularity_threshold"] = self.workspace.threshold
             out["singularity_map"] = self.workspace.compact_map
+        if self.collision is not None:
+            out["collision"] = self.collision
         return out

@@ -23,6 +23,7 @@ from .bus.protocol import (
     OUT_OF_LIMITS,
     SET_TARGET,
 )
+from .collision import CollisionGuard, nearest_free
 from .devices import VirtualDevice, VirtualFlexSensor
 from .errors import (
     ArgumentError,
@@ -85,11 +86,16 @@ class RobotBase:
     MAX_STEPS = 2000
     MAX_PATH = 10000
 
-    def __init__(self, bus=None, seed: int | None = 0, solver: str = "lm"):
+    def __init__(self, bus=None, seed: int | None = 0, solver: str = "lm", collisions: bool = True):
         """``bus``: a bus of real nodes (``SerialBus``), None for simulated ones;
         ``seed``: a whole number (or None) for the solvers' random restarts;
         ``solver``: ``"lm"`` (Levenberg–Marquardt, the default) or ``"ccd"`` (cyclic
-        coordinate descent on the chain to the end effector, as the MPERL prototype)."""
+        coordinate descent on the chain to the end effector, as the MPERL prototype);
+        ``collisions``: False turns off the self-collision check of ``move``, ``actuate``,
+        ``trajectory`` and ``inverse`` (``runtime/collision.py``)."""
+        if not isinstance(collisions, bool):
+            raise ArgumentError(f"collisions is True or False, not {shown(collisions)}")
+        self.collisions = collisions
         if not isinstance(solver, str) or solver not in ("lm", "ccd"):
             raise ArgumentError(f"solver is 'lm' or 'ccd', not {shown(solver)}")
         try:
@@ -117,6 +123,7 @@ class RobotBase:
         self._target: np.ndarray | None = None
         self._loads = None  # MotorLoads, made on the first motor_loads()
         self._component_frames = None  # KinematicFrames, made on the first frames()
+        self._guard: CollisionGuard | None = None  # the collision model, made on first use
         self.devices: dict[str, VirtualDevice] = {}
         for v in self.MODEL["variables"]:
             if v["role"] == "measured":
@@ -526,12 +533,18 @@ class RobotBase:
         does not).  The check costs a ``forward`` (about 0.4 ms on the five-bar)."""
         t = self._target_array(target)
         x = self.kinematics.solve_actuators(self.joint_values, t)
+        guard = self._collision_guard()
         if x is not None:
             values = {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
-            if self._miss(values, t) <= self.VERIFY_TOLERANCE:
+            if self._miss(values, t) <= self.VERIFY_TOLERANCE and (
+                guard is None or self._free_here(guard, values)
+            ):
                 return values
         x = self._solve(t)  # every variable (and, where unreachable, the reason)
-        values = {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
+        x = self._free(
+            x, t, lambda y: self._miss(self._actuator_values(y), t) <= self.VERIFY_TOLERANCE
+        )
+        values = self._actuator_values(x)
         miss = self._miss(values, t)
         if miss > self.VERIFY_TOLERANCE:
             raise Unreachable(
@@ -540,6 +553,31 @@ class RobotBase:
                 miss,
             )
         return values
+
+    def _free_here(self, guard: CollisionGuard, values: Mapping[str, float]) -> bool:
+        """Whether the mechanism assembled at actuator ``values`` is collision-free."""
+        try:
+            x = self._assemble(values)
+        except MperlError:
+            return False
+        return guard.first_contacts(x)[0] is None
+
+    def _actuator_values(self, x: np.ndarray) -> dict[str, float]:
+        return {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
+
+    def _collision_guard(self) -> CollisionGuard | None:
+        """The collision model, or None where it is off or the robot has none."""
+        if not self.collisions or "collision" not in self.MODEL:
+            return None
+        if self._guard is None:
+            data = self.MODEL["component_frames"]
+            self._guard = CollisionGuard(self.MODEL["collision"], data, self.kinematics.n)
+        return self._guard
+
+    def _free(self, x: np.ndarray, t: np.ndarray, accept) -> np.ndarray:
+        """``x``, or the nearest collision-free solution of ``t`` (``CollisionError``)."""
+        guard = self._collision_guard()
+        return x if guard is None else nearest_free(self, guard, x, t, accept)
 
     def _miss(self, values: Mapping[str, float], t: np.ndarray) -> float:
         """How far ``forward(values)`` lands from target ``t`` (inf: it does not assemble)."""
@@ -573,6 +611,9 @@ class RobotBase:
         """Drive the actuators to ``values``; returns the reached pose."""
         self._check_known()
         x = self._assemble(values)
+        guard = self._collision_guard()
+        if guard is not None:
+            guard.check(x, "at these actuator values")
         self._drive(x)
         pose = self.kinematics.pose(x)
         self._target = self._task_target(pose)  # what ``step`` now holds
@@ -585,6 +626,9 @@ class RobotBase:
         self._check_known()
         t = self._target_array(target)
         x = self._solve(t)
+        x = self._free(
+            x, t, lambda y: _task_miss(self.kinematics.pose(y), t) <= self.VERIFY_TOLERANCE
+        )
         pose = self.kinematics.pose(x)
         miss = _task_miss(pose, t)
         if miss > self.VERIFY_TOLERANCE:  # (the closures: the solver's own test, ``ok``)
@@ -688,7 +732,13 @@ class RobotBase:
             waypoints, steps, self.MAX_STEPS, self.MAX_PATH, self._target_array
         )
         self._check_known()
-        return PathFollower(self).follow(points, steps)
+        follower = PathFollower(self)
+        path = follower.follow(points, steps)
+        guard = self._collision_guard()
+        if guard is not None:
+            X = np.array(follower.configurations)
+            guard.check_path(X, lambda k: _on_path(self.kinematics.pose(X[k]), k, len(X)))
+        return path
 
     @_locked
     def step(self) -> float:
@@ -735,6 +785,12 @@ def component_poses(frames: list, data: list[dict], x: np.ndarray) -> dict[str, 
         T = frame.evaluate(X, jacobian=False)[0][0]
         poses.append(T if d["parent"] < 0 else poses[d["parent"]] @ T)
     return {f.name: T for f, T in zip(frames, poses)}
+
+
+def _on_path(pose: np.ndarray, k: int, count: int) -> str:
+    """Where configuration ``k`` of a path of ``count`` is, for a message."""
+    p = pose[:3, 3]
+    return f"at step {k} of {count} of the path, near ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
 
 
 def _numbers(value, what: str) -> np.ndarray:

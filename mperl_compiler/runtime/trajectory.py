@@ -136,6 +136,7 @@ class PathFollower:
         self.threshold = float(robot.MODEL.get("singularity_threshold", 1e-3))
         self.map = SingularityMap(robot.MODEL.get("singularity_map") or {}, self.threshold)
         self.blocked: list[str] = []  # joints at a limit where the last local solve failed
+        self.configurations: list[np.ndarray] = []  # every variable at each path point
 
     def follow(self, points: list[np.ndarray], steps: int) -> list[dict[str, float]]:
         """``steps`` configurations per segment between the waypoints ``points``, both ends
@@ -146,6 +147,7 @@ class PathFollower:
         path: list[dict[str, float]] = []
         for a, b in zip(points, points[1:]):
             path.append({n: float(x[kin.index[n]]) for n in names})
+            self.configurations.append(x.copy())
             rate = None  # a corner may change the joint rates at once
             previous = a
             for k in range(1, steps):
@@ -157,6 +159,7 @@ class PathFollower:
                     x, rate = self.advance(x, start, sub, rate, 0)
                 previous = target
                 path.append({n: float(x[kin.index[n]]) for n in names})
+                self.configurations.append(x.copy())
         return path
 
     def joint_step(self, x0: np.ndarray, x1: np.ndarray) -> float:

@@ -1,0 +1,388 @@
+"""Self-collision at compile time, and the controller's conservative collision model.
+
+From the mesh backend's placed bodies (each in the frame it moves with) this module makes
+
+* the **boxes** of ``runtime/collision.py``'s model: each body split into slabs (halved
+  along its longest side while that makes the boxes much smaller; at most 8), each slab's
+  box in the body's own axes or its principal axes, whichever is smaller — the box holds the
+  slab's vertices, so the boxes hold the whole body;
+* the **pairs** to check: parts of different components that no joint joins (neither
+  adjacent in the robot's graph nor both fixed to one joint) and whose relative pose moves
+  over the map (a pair that never moves is as it is at home, which the parts' own check
+  reports);
+* the **map's verdicts**: at every reachable point of the workspace map, the configuration
+  the map solved there, the boxes first (numpy, all points), then the exact meshes
+  (manifold3d intersection volume) only for the pairs the boxes flag.  Why manifold3d
+  and not fcl: it is already the mesh backend's library (no new compiled dependency), the
+  boxes leave it a handful of pairs per point, and an intersection volume is the same test
+  as the parts' check at home (mm³ in common), so the two verdicts agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..runtime.collision import CollisionModel
+
+MAX_SPLITS = 3  # a body is covered by at most 2**3 boxes
+SPLIT_GAIN = 0.75  # a split is kept where the two halves' boxes are this much smaller
+TOUCH = 0.01  # mm³ of intersection that is a collision (the meshes' own rounding is less)
+MARGIN = 0.02  # mm added to every box: the exact check's touch must never escape them
+
+
+@dataclass(frozen=True)
+class PlacedBody:
+    """A printed body in the frame it moves with (mm, solid in that frame's coordinates)."""
+
+    part: str  # the part's name ("Arm2.B0", "R0.base")
+    component: str  # whose part it is
+    frame: str  # ``robot.frames()``'s name of its frame
+    solid: object  # manifold3d.Manifold
+
+
+def bodies_in_frames(files, frames_home: dict[str, np.ndarray], mm: float) -> list[PlacedBody]:
+    """The mesh backend's placed bodies (``MeshFiles.placed``, world mm at home) in their
+    frames (``MeshFiles.placed_frames``)."""
+    from ..backends.mesh_bridge import frame_name
+
+    out = []
+    for (part, _, solid), (component, moves_with) in zip(files.placed, files.placed_frames):
+        frame = frame_name(component, moves_with)
+        if frame not in frames_home:
+            frame = f"{component}:out"
+        T = np.array(frames_home[frame], dtype=float)
+        T[:3, 3] *= mm
+        out.append(PlacedBody(part, component, frame, solid.transform(np.linalg.inv(T)[:3, :])))
+    return out
+
+
+# --------------------------------------------------------------------------- boxes
+def _box_of(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The box of ``points`` in ``axes`` (columns): centre, half sizes, volume."""
+    local = points @ axes
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    half = (hi - lo) / 2 + MARGIN
+    return axes @ ((lo + hi) / 2), half, float(np.prod(2 * half))
+
+
+def _vertices(solid) -> np.ndarray:
+    mesh = solid.to_mesh()
+    return np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+
+
+def _best_axes(points: np.ndarray) -> np.ndarray:
+    """The frame's own axes or the points' principal axes: whichever gives the smaller box."""
+    own = np.eye(3)
+    centred = points - points.mean(axis=0)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    pca = vt.T if np.linalg.det(vt) > 0 else vt.T * np.array([1, 1, -1])
+    return min((own, pca), key=lambda a: _box_of(points, a)[2])
+
+
+def cover(solid, depth: int = 0, axes: np.ndarray | None = None) -> list[tuple]:
+    """Boxes (centre, 3x3 axes as columns, half sizes; mm) that together hold ``solid``."""
+    points = _vertices(solid)
+    if points.size == 0:
+        return []
+    axes = _best_axes(points) if axes is None else axes
+    centre, half, volume = _box_of(points, axes)
+    if depth < MAX_SPLITS:
+        k = int(np.argmax(half))
+        normal = axes[:, k]
+        offset = float(centre @ normal)
+        halves = [solid.trim_by_plane(tuple(normal), offset)]
+        halves.append(solid.trim_by_plane(tuple(-normal), -offset))
+        pieces = [h for h in halves if not h.is_empty()]
+        boxes = [_box_of(_vertices(h), axes) for h in pieces]
+        if len(pieces) == 2 and sum(b[2] for b in boxes) < SPLIT_GAIN * volume:
+            return [b for h in pieces for b in cover(h, depth + 1, axes)]
+    return [(centre, axes, half)]
+
+
+# --------------------------------------------------------------------------- pairs
+def joined(edges, is_joint) -> set[frozenset]:
+    """Component pairs a joint joins: adjacent in the robot's graph, or both next to one
+    joint (``is_joint(name)``: the hinge between two links, the ball two brackets meet at)."""
+    nbrs: dict[str, set[str]] = {}
+    for u, v in edges:
+        if not (u.startswith("@") or v.startswith("@")):
+            nbrs.setdefault(u, set()).add(v)
+            nbrs.setdefault(v, set()).add(u)
+    out = {frozenset((u, v)) for u in nbrs for v in nbrs[u]}
+    for c, around in nbrs.items():
+        if is_joint(c):
+            out |= {frozenset((a, b)) for a in around for b in around if a != b}
+    return out
+
+
+def _is_joint(analysis):
+    from ..kinds import kind_of
+
+    def test(name: str) -> bool:
+        kind = kind_of(analysis.program.components[name].kind)
+        return kind is None or kind.stacking != "rigid"
+
+    return test
+
+
+def frames_at(analysis, X: np.ndarray) -> dict[str, np.ndarray]:
+    """Every component frame's world pose (B x 4 x 4, metres) at configurations ``X``."""
+    from ..runtime.frames import KinematicFrame
+
+    data = analysis.runtime["component_frames"]
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    poses: list[np.ndarray] = []
+    for d in data:
+        T = KinematicFrame(d, X.shape[1]).evaluate(X, jacobian=False)[0]
+        poses.append(T if d["parent"] < 0 else poses[d["parent"]] @ T)
+    return {d["name"]: T for d, T in zip(data, poses)}
+
+
+def collision_data(analysis, bodies: list[PlacedBody], mm: float, X: np.ndarray) -> dict:
+    """``MODEL["collision"]``: the boxes (model metres) and the part pairs to check, those
+    no joint joins whose relative pose moves over the configurations ``X`` (rows)."""
+    parts = list(dict.fromkeys(b.part for b in bodies))
+    frames = list(dict.fromkeys(b.frame for b in bodies))
+    component_of = {b.part: b.component for b in bodies}
+    anchored = {b.part: b.component for b in bodies if b.part.endswith(".base")}
+    rows = []
+    for b in bodies:
+        for centre, axes, half in cover(b.solid):
+            rows.append(
+                [frames.index(b.frame), parts.index(b.part)]
+                + (centre / mm).tolist()
+                + axes.ravel().tolist()
+                + (half / mm).tolist()
+            )
+    near = joined(analysis.robot_edges(), _is_joint(analysis))
+    T = frames_at(analysis, X) if len(X) else {}
+    frame_of = {b.part: b.frame for b in bodies}
+    pairs = []
+    for i, a in enumerate(parts):
+        for j in range(i + 1, len(parts)):
+            b = parts[j]
+            ca, cb = anchored.get(a, component_of[a]), anchored.get(b, component_of[b])
+            if ca == cb or frozenset((ca, cb)) in near:
+                continue
+            if T and not _moves(T[frame_of[a]], T[frame_of[b]]):
+                continue
+            pairs.append([i, j])
+    return {"parts": parts, "frames": frames, "boxes": rows, "pairs": pairs}
+
+
+def _moves(Ta: np.ndarray, Tb: np.ndarray) -> bool:
+    """Whether the relative pose of two frames (B x 4 x 4 each) changes over the batch."""
+    rel = np.linalg.inv(Ta) @ Tb
+    return bool(np.abs(rel - rel[:1]).max() > 1e-9)
+
+
+# --------------------------------------------------------------------------- exact
+class ExactMeshes:
+    """The placed bodies' exact meshes, tested pair by pair at given frames.
+
+    With python-fcl installed (the ``collision`` extra) a pair is tested by fcl's
+    bounding-volume trees (about 50 us: surfaces crossing), and where no surface crosses,
+    by whether one body's box lies inside the other's and then manifold3d's volume (a part
+    swallowed whole); without it by manifold3d's intersection volume alone (0.5-20 ms a
+    pair).  Either way the verdict is the meshes' own: volume in common above ``TOUCH``."""
+
+    def __init__(self, bodies: list[PlacedBody], mm: float):
+        self.mm = mm
+        self.by_part: dict[str, list[PlacedBody]] = {}
+        for b in bodies:
+            self.by_part.setdefault(b.part, []).append(b)
+        try:
+            import fcl
+        except ImportError:  # the manifold3d path: slower, same verdicts
+            fcl = None
+        self.fcl = fcl
+        self.trees: dict[int, object] = {}
+
+    def _tree(self, body: PlacedBody):
+        if id(body) not in self.trees:
+            mesh = body.solid.to_mesh()
+            v = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+            t = np.asarray(mesh.tri_verts, dtype=np.int32).reshape(-1, 3)
+            model = self.fcl.BVHModel()
+            model.beginModel(len(v), len(t))
+            model.addSubModel(v, t)
+            model.endModel()
+            self.trees[id(body)] = model
+        return self.trees[id(body)]
+
+    def _pose(self, frames, body: PlacedBody) -> np.ndarray:
+        T = np.array(frames[body.frame], dtype=float)
+        T[:3, 3] *= self.mm
+        return T
+
+    def _crossing(self, frames, x: PlacedBody, y: PlacedBody) -> bool:
+        fcl = self.fcl
+        objects = []
+        for body in (x, y):
+            T = self._pose(frames, body)
+            objects.append(
+                fcl.CollisionObject(self._tree(body), fcl.Transform(T[:3, :3], T[:3, 3]))
+            )
+        result = fcl.CollisionResult()
+        return fcl.collide(objects[0], objects[1], fcl.CollisionRequest(), result) > 0
+
+    def volume(self, frames, x: PlacedBody, y: PlacedBody) -> float:
+        """mm³ the two bodies share at ``frames`` (manifold3d)."""
+        s = x.solid.transform(self._pose(frames, x)[:3, :])
+        t = y.solid.transform(self._pose(frames, y)[:3, :])
+        if _boxes_apart(s, t):
+            return 0.0
+        return float((s ^ t).volume())
+
+    def _touch(self, frames, x: PlacedBody, y: PlacedBody) -> bool:
+        if self.fcl is None:
+            return self.volume(frames, x, y) > TOUCH
+        if self._crossing(frames, x, y):
+            return True
+        # No surface crosses: they meet only if one holds the other whole, and then any
+        # vertex of the one lies inside the other.
+        Tx, Ty = self._pose(frames, x), self._pose(frames, y)
+        return self._holds(y, np.linalg.inv(Ty) @ Tx, x) or self._holds(
+            x, np.linalg.inv(Tx) @ Ty, y
+        )
+
+    def _holds(self, outer: PlacedBody, inner_to_outer: np.ndarray, inner: PlacedBody) -> bool:
+        """Whether a vertex of ``inner`` (its frame to ``outer``'s given) is inside ``outer``."""
+        tri, lo, hi = self._triangles(outer)
+        inner_tri = self._triangles(inner)[0]
+        if tri.size == 0 or inner_tri.size == 0:
+            return False
+        point = inner_to_outer[:3, :3] @ inner_tri[0, 0] + inner_to_outer[:3, 3]
+        if np.any(point < lo) or np.any(point > hi):
+            return False
+        return _inside(point, tri)
+
+    def _triangles(self, body: PlacedBody) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The body's triangles (m x 3 x 3, its frame, mm) and their bounds."""
+        key = ("tri", id(body))
+        if key not in self.trees:
+            mesh = body.solid.to_mesh()
+            v = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+            t = np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3)
+            lo, hi = (v.min(axis=0), v.max(axis=0)) if len(v) else (np.zeros(3), np.zeros(3))
+            self.trees[key] = (v[t], lo, hi)
+        return self.trees[key]
+
+    def contacts(self, frames, pairs, first: bool = False) -> list[tuple[str, str]]:
+        """The part pairs of ``pairs`` whose meshes meet at ``frames`` (world 4x4, metres);
+        ``first``: stop at the first."""
+        out = []
+        for a, c in pairs:
+            if any(
+                self._touch(frames, x, y)
+                for x in self.by_part.get(a, [])
+                for y in self.by_part.get(c, [])
+            ):
+                out.append((a, c))
+                if first:
+                    break
+        return out
+
+
+_RAY = np.array([1.0, 0.0123, 0.0271]) / np.linalg.norm([1.0, 0.0123, 0.0271])
+
+
+def _inside(point: np.ndarray, tri: np.ndarray) -> bool:
+    """Whether ``point`` is inside the closed mesh ``tri`` (m x 3 x 3): the parity of the
+    crossings of a ray (Möller-Trumbore, all triangles at once; an oblique ray, so edges
+    and vertices are not hit)."""
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    h = np.cross(_RAY, e2)
+    det = np.einsum("ij,ij->i", e1, h)
+    ok = np.abs(det) > 1e-12
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = point - tri[:, 0]
+    u = inv * np.einsum("ij,ij->i", s, h)
+    q = np.cross(s, e1)
+    w = inv * (q @ _RAY)
+    t = inv * np.einsum("ij,ij->i", e2, q)
+    crossed = ok & (u >= 0) & (w >= 0) & (u + w <= 1) & (t > 0)
+    return bool(np.count_nonzero(crossed) % 2)
+
+
+def _boxes_apart(s, t) -> bool:
+    a, b = np.array(s.bounding_box()), np.array(t.bounding_box())
+    return bool(np.any(np.minimum(a[3:], b[3:]) <= np.maximum(a[:3], b[:3])))
+
+
+# --------------------------------------------------------------------------- the map
+def map_collisions(analysis, exact: ExactMeshes, data: dict, configurations) -> dict:
+    """Per map point: ``collision_free`` (None where unreached) and the first colliding
+    pair (exact meshes, where the boxes flag any), and the share of reachable points free."""
+    model = CollisionModel(data)
+    reached = [i for i, x in enumerate(configurations) if x is not None]
+    free: list = [None] * len(configurations)
+    pair: list = [None] * len(configurations)
+    if reached:
+        X = np.array([configurations[i] for i in reached])
+        T = frames_at(analysis, X)
+        stack = np.stack([T[f] for f in model.frames], axis=1)
+        pose, box_a, box_b = model.hits(stack)
+        flagged: dict[int, dict] = {}
+        for k, a, b in zip(pose.tolist(), box_a.tolist(), box_b.tolist()):
+            pair_k = (model.parts[model.box_part[a]], model.parts[model.box_part[b]])
+            flagged.setdefault(k, {})[pair_k] = None
+        for row, i in enumerate(reached):
+            free[i] = True
+            if row not in flagged:
+                continue
+            frames = {f: T[f][row] for f in T}
+            hits = exact.contacts(frames, list(flagged[row]), first=True)
+            if hits:
+                free[i], pair[i] = False, [hits[0][0], hits[0][1]]
+    share = sum(1 for v in free if v) / len(reached) if reached else None
+    return {"collision_free": free, "collision": pair, "collision_free_share": share}
+
+
+def with_collisions(analysis, bodies, options: dict):
+    """The analysis with the controller's collision model, the map's collision verdicts
+    and a warning where the home pose itself collides."""
+    import dataclasses
+
+    from ..backends.parts import dimensions as dim
+
+    if not bodies:
+        return analysis
+    mm = 1000.0 * float(options.get("scale") or dim.DEFAULT_SCALE)
+    configurations = list(analysis.map_configurations or ())
+    home = np.asarray(analysis.home, dtype=float)
+    X = np.array([home, *(x for x in configurations if x is not None)])
+    data = collision_data(analysis, bodies, mm, X)
+    exact = ExactMeshes(list(bodies), mm)
+    changes: dict = {"controller": dataclasses.replace(analysis.controller, collision=data)}
+    warning = _home_warning(analysis, exact, data)
+    if warning is not None:
+        changes["warnings"] = (*analysis.warnings, warning)
+    if analysis.singularity_map is not None:
+        verdicts = map_collisions(analysis, exact, data, configurations)
+        changes["singularity_map"] = {**analysis.singularity_map, **verdicts}
+    return dataclasses.replace(analysis, **changes)
+
+
+def _home_warning(analysis, exact: ExactMeshes, data: dict):
+    """A warning at the first part's component where the home pose collides."""
+    from ..diagnostics import SourceError
+
+    pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
+    home = np.asarray(analysis.home, dtype=float)
+    frames = {k: v[0] for k, v in frames_at(analysis, home).items()}
+    at_home = exact.contacts(frames, pairs)
+    if not at_home:
+        return None
+    a, b = at_home[0]
+    volume = max(exact.volume(frames, x, y) for x in exact.by_part[a] for y in exact.by_part[b])
+    component = a[: -len(".base")] if a.endswith(".base") else a
+    more = f" ({len(at_home)} pairs in all)" if len(at_home) > 1 else ""
+    return SourceError(
+        f"the home pose collides: parts '{a}' and '{b}' share {volume:.0f} mm³{more};"
+        " give Home(...) a pose where they are apart (docs/hardware.md)",
+        analysis.program.components[component].span,
+        severity="warning",
+    )
