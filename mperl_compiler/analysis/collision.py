@@ -27,7 +27,7 @@ import numpy as np
 from ..runtime.collision import CollisionModel
 
 MAX_SPLITS = 3  # a body is covered by at most 2**3 boxes
-SPLIT_GAIN = 0.75  # a split is kept where the two halves' boxes are this much smaller
+SPLIT_GAIN = 0.85  # a split is kept where the two halves' boxes are this much smaller
 TOUCH = 0.01  # mm³ of intersection that is a collision (the meshes' own rounding is less)
 MARGIN = 0.02  # mm added to every box: the exact check's touch must never escape them
 
@@ -82,23 +82,32 @@ def _best_axes(points: np.ndarray) -> np.ndarray:
 
 
 def cover(solid, depth: int = 0, axes: np.ndarray | None = None) -> list[tuple]:
-    """Boxes (centre, 3x3 axes as columns, half sizes; mm) that together hold ``solid``."""
+    """Boxes (centre, 3x3 axes as columns, half sizes; mm) that together hold ``solid``:
+    its box, or the boxes of its two halves where a cut through the box's centre (across
+    whichever of its axes gives the least) makes them ``SPLIT_GAIN`` smaller."""
     points = _vertices(solid)
     if points.size == 0:
         return []
     axes = _best_axes(points) if axes is None else axes
     centre, half, volume = _box_of(points, axes)
     if depth < MAX_SPLITS:
-        k = int(np.argmax(half))
-        normal = axes[:, k]
-        offset = float(centre @ normal)
-        halves = [solid.trim_by_plane(tuple(normal), offset)]
-        halves.append(solid.trim_by_plane(tuple(-normal), -offset))
-        pieces = [h for h in halves if not h.is_empty()]
-        boxes = [_box_of(_vertices(h), axes) for h in pieces]
-        if len(pieces) == 2 and sum(b[2] for b in boxes) < SPLIT_GAIN * volume:
-            return [b for h in pieces for b in cover(h, depth + 1, axes)]
+        best = min((_halves(solid, axes, centre, k) for k in range(3)), key=lambda h: h[0])
+        if best[0] < SPLIT_GAIN * volume:
+            return [b for piece in best[1] for b in cover(piece, depth + 1, axes)]
     return [(centre, axes, half)]
+
+
+def _halves(solid, axes: np.ndarray, centre: np.ndarray, k: int) -> tuple[float, list]:
+    """The two halves of ``solid`` cut across axis ``k`` at ``centre``, and their boxes'
+    total volume (inf where the cut leaves one side empty)."""
+    normal = axes[:, k]
+    offset = float(centre @ normal)
+    pieces = [solid.trim_by_plane(tuple(normal), offset)]
+    pieces.append(solid.trim_by_plane(tuple(-normal), -offset))
+    pieces = [p for p in pieces if not p.is_empty()]
+    if len(pieces) < 2:
+        return np.inf, pieces
+    return sum(_box_of(_vertices(p), axes)[2] for p in pieces), pieces
 
 
 # --------------------------------------------------------------------------- pairs
@@ -386,3 +395,87 @@ def _home_warning(analysis, exact: ExactMeshes, data: dict):
         analysis.program.components[component].span,
         severity="warning",
     )
+
+
+# --------------------------------------------------------------------------- audit
+def random_configurations(analysis, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` random assembled configurations (rows): a serial robot's joints uniform in
+    their limits (a turn at most); a closed loop's map configurations with their actuators
+    moved at random (a tenth of their range) and the loops closed again by ``follow``."""
+    kin = analysis.kinematics()
+    lo, hi = np.maximum(kin.lo, -np.pi), np.minimum(kin.hi, np.pi)
+    if not kin.closures:
+        return rng.uniform(lo, hi, size=(count, kin.n))
+    seeds = [x for x in (analysis.map_configurations or ()) if x is not None]
+    seeds = seeds or [np.asarray(analysis.home, dtype=float)]
+    act = kin.actuated
+    out: list[np.ndarray] = []
+    for _ in range(20 * count):
+        if len(out) == count:
+            break
+        x = np.array(seeds[rng.integers(len(seeds))], dtype=float)
+        target = x.copy()
+        target[act] = np.clip(
+            x[act] + 0.1 * (hi - lo)[act] * rng.uniform(-1, 1, act.size), lo[act], hi[act]
+        )
+        y, _, ok = kin.follow(x, target, rng)
+        if ok:
+            out.append(y)
+    return np.array(out)
+
+
+@dataclass(frozen=True)
+class Audit:
+    """The boxes' verdicts against the exact meshes' over a set of configurations."""
+
+    poses: int
+    flagged: int  # the boxes said: two parts touch
+    colliding: int  # the meshes said so
+    missed: int  # the boxes said free where the meshes touch (must be 0)
+    false_alarms: int  # the boxes flagged, the meshes are apart
+
+    @property
+    def false_alarm_share(self) -> float:
+        return self.false_alarms / self.poses if self.poses else 0.0
+
+
+def audit(analysis, bodies, data: dict, X: np.ndarray, mm: float) -> Audit:
+    """Every pair of ``data`` tested with the boxes and with the exact meshes at each
+    configuration of ``X`` (the meshes only where the pair's bodies' world boxes meet)."""
+    model = CollisionModel(data)
+    exact = ExactMeshes(list(bodies), mm)
+    T = frames_at(analysis, X)
+    flagged = model.first_contacts(np.stack([T[f] for f in model.frames], axis=1))
+    pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
+    counts = {"flagged": 0, "colliding": 0, "missed": 0, "false_alarms": 0}
+    for row in range(len(X)):
+        frames = {f: T[f][row] for f in model.frames}
+        near = [p for p in pairs if _world_boxes_meet(exact, frames, *p)]
+        touching = bool(exact.contacts(frames, near, first=True))
+        counts["flagged"] += flagged[row] is not None
+        counts["colliding"] += touching
+        counts["missed"] += touching and flagged[row] is None
+        counts["false_alarms"] += flagged[row] is not None and not touching
+    return Audit(len(X), **counts)
+
+
+def _world_boxes_meet(exact: ExactMeshes, frames, a: str, b: str) -> bool:
+    """Whether the world bounding boxes of any body of ``a`` and of ``b`` overlap (from
+    their triangles' bounds in their frames: never smaller than the bodies)."""
+
+    def box(body):
+        _, lo, hi = exact._triangles(body)
+        corners = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
+        T = exact._pose(frames, body)
+        pts = corners @ T[:3, :3].T + T[:3, 3]
+        return pts.min(axis=0), pts.max(axis=0)
+
+    for x in exact.by_part.get(a, []):
+        lo_x, hi_x = box(x)
+        for y in exact.by_part.get(b, []):
+            lo_y, hi_y = box(y)
+            if np.all(np.minimum(hi_x, hi_y) > np.maximum(lo_x, lo_y)):
+                return True
+    return False

@@ -87,6 +87,8 @@ class CollisionModel:
             tag += [k] * (len(a) * len(b))
         self.box_a, self.box_b = np.array(ia, dtype=int), np.array(ib, dtype=int)
         self.box_tag = np.array(tag, dtype=int)
+        size = np.linalg.norm(self.half, axis=1)  # each box's bounding sphere
+        self.reach = size[self.box_a] + size[self.box_b]
 
     def _corners(self, mask: np.ndarray) -> np.ndarray:
         """The corners of the masked boxes in their frame (k*8 x 3)."""
@@ -124,29 +126,27 @@ class CollisionModel:
         if self.piece_a.size == 0:
             return none, none, none
         R, p = T[:, :, :3, :3], T[:, :, :3, 3]
-        f = self.piece_frame
-        centres = np.einsum("bkij,kj->bki", R[:, f], self.sphere) + p[:, f]
-        gap = np.linalg.norm(centres[:, self.piece_a] - centres[:, self.piece_b], axis=2)
-        near = gap < self.radius[self.piece_a] + self.radius[self.piece_b]  # B x piece pairs
-        pose, k = np.nonzero(near[:, self.box_tag])  # the box pairs of near piece pairs
+        f = self.box_frame
+        centres = np.einsum("bkij,kj->bki", R[:, f], self.centre) + p[:, f]  # B x boxes x 3
+        gap = np.linalg.norm(centres[:, self.box_a] - centres[:, self.box_b], axis=2)
+        pose, k = np.nonzero(gap < self.reach)  # box pairs whose bounding spheres meet
         if pose.size == 0:
             return none, none, none
         a, b = self.box_a[k], self.box_b[k]
+        Ra, Rb = R[pose, f[a]], R[pose, f[b]]
         hit = _overlap(
-            self._world(R, p, pose, a), self._world(R, p, pose, b), self.half[a], self.half[b]
+            (centres[pose, a], Ra @ self.axes[a]),
+            (centres[pose, b], Rb @ self.axes[b]),
+            self.half[a],
+            self.half[b],
         )
         return pose[hit], a[hit], b[hit]
-
-    def _world(self, R, p, pose, boxes):
-        f = self.box_frame[boxes]
-        Rw = R[pose, f]
-        centre = np.einsum("kij,kj->ki", Rw, self.centre[boxes]) + p[pose, f]
-        return centre, Rw @ self.axes[boxes]
 
 
 def _overlap(a, b, ha: np.ndarray, hb: np.ndarray) -> np.ndarray:
     """Whether each pair of oriented boxes overlaps (the separating-axis test: no face
-    normal of either and no cross product of two edges separates them)."""
+    normal of either and no cross product of two edges separates them).  The face normals
+    settle most pairs; the nine edge axes are tried on the rest only."""
     (ca, Aa), (cb, Ab) = a, b
     R = np.einsum("kji,kjl->kil", Aa, Ab)  # R[i, j] = a_i . b_j
     t = np.einsum("kji,kj->ki", Aa, cb - ca)  # the centres' offset on a's axes
@@ -155,14 +155,17 @@ def _overlap(a, b, ha: np.ndarray, hb: np.ndarray) -> np.ndarray:
     sep |= (np.abs(np.einsum("ki,kij->kj", t, R)) > np.einsum("ki,kij->kj", ha, absR) + hb).any(
         axis=1
     )
-    lhs = np.abs(t[:, _I2, None] * R[:, _I1, :] - t[:, _I1, None] * R[:, _I2, :])
-    rhs = (
-        ha[:, _I1, None] * absR[:, _I2, :]
-        + ha[:, _I2, None] * absR[:, _I1, :]
-        + hb[:, None, _I1] * absR[:, :, _I2]
-        + hb[:, None, _I2] * absR[:, :, _I1]
-    )
-    sep |= (lhs > rhs).reshape(len(t), -1).any(axis=1)
+    left = np.flatnonzero(~sep)
+    if left.size:
+        t, R, absR, ha, hb = t[left], R[left], absR[left], ha[left], hb[left]
+        lhs = np.abs(t[:, _I2, None] * R[:, _I1, :] - t[:, _I1, None] * R[:, _I2, :])
+        rhs = (
+            ha[:, _I1, None] * absR[:, _I2, :]
+            + ha[:, _I2, None] * absR[:, _I1, :]
+            + hb[:, None, _I1] * absR[:, :, _I2]
+            + hb[:, None, _I2] * absR[:, :, _I1]
+        )
+        sep[left] = (lhs > rhs).reshape(left.size, -1).any(axis=1)
     return ~sep
 
 
@@ -228,11 +231,13 @@ class CollisionGuard:
 ALTERNATIVES = 12  # random starts tried for a collision-free solution of a colliding target
 
 
-def nearest_free(robot, guard: CollisionGuard, x: np.ndarray, t: np.ndarray, accept) -> np.ndarray:
+def nearest_free(
+    robot, guard: CollisionGuard, x: np.ndarray, t: np.ndarray, accept, required: bool = True
+) -> np.ndarray:
     """``x`` if it is collision-free, else the solution of target ``t`` nearest the robot's
     configuration among those found from ``ALTERNATIVES`` random starts that are free and
-    that ``accept(x)`` (the caller's own check of an answer); ``CollisionError`` naming the
-    pair at ``x`` where there is none."""
+    that ``accept(x)`` (the caller's own check of an answer); where there is none,
+    ``CollisionError`` naming the pair at ``x`` (``required``), or ``x`` itself."""
     pair = guard.first_contacts(x)[0]
     if pair is None:
         return x
@@ -253,6 +258,8 @@ def nearest_free(robot, guard: CollisionGuard, x: np.ndarray, t: np.ndarray, acc
         act = kin.actuated
         here = robot.joint_values[act]
         return min(free, key=lambda y: float(np.linalg.norm(y[act] - here)))
+    if not required:
+        return x
     p = t[:3, 3] if t.shape == (4, 4) else t
     where = f"at the target ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
     raise CollisionError(

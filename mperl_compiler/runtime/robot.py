@@ -541,8 +541,9 @@ class RobotBase:
             ):
                 return values
         x = self._solve(t)  # every variable (and, where unreachable, the reason)
+        # Among the solutions, the nearest collision-free one (nothing moves: no error).
         x = self._free(
-            x, t, lambda y: self._miss(self._actuator_values(y), t) <= self.VERIFY_TOLERANCE
+            x, t, lambda y: self._miss(self._actuator_values(y), t) <= self.VERIFY_TOLERANCE, False
         )
         values = self._actuator_values(x)
         miss = self._miss(values, t)
@@ -574,10 +575,11 @@ class RobotBase:
             self._guard = CollisionGuard(self.MODEL["collision"], data, self.kinematics.n)
         return self._guard
 
-    def _free(self, x: np.ndarray, t: np.ndarray, accept) -> np.ndarray:
-        """``x``, or the nearest collision-free solution of ``t`` (``CollisionError``)."""
+    def _free(self, x: np.ndarray, t: np.ndarray, accept, required: bool = True) -> np.ndarray:
+        """``x``, or the nearest collision-free solution of ``t``; where none is found,
+        ``CollisionError`` (``required``: ``move``) or ``x`` (``inverse``)."""
         guard = self._collision_guard()
-        return x if guard is None else nearest_free(self, guard, x, t, accept)
+        return x if guard is None else nearest_free(self, guard, x, t, accept, required)
 
     def _miss(self, values: Mapping[str, float], t: np.ndarray) -> float:
         """How far ``forward(values)`` lands from target ``t`` (inf: it does not assemble)."""
