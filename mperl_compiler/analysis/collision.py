@@ -149,9 +149,12 @@ def frames_at(analysis, X: np.ndarray) -> dict[str, np.ndarray]:
     return {d["name"]: T for d, T in zip(data, poses)}
 
 
-def collision_data(analysis, bodies: list[PlacedBody], mm: float, X: np.ndarray) -> dict:
+def collision_data(
+    analysis, bodies: list[PlacedBody], mm: float, X: np.ndarray, moving: bool = True
+) -> dict:
     """``MODEL["collision"]``: the boxes (model metres) and the part pairs to check, those
-    no joint joins whose relative pose moves over the configurations ``X`` (rows)."""
+    no joint joins (and, ``moving``, whose relative pose moves over the configurations
+    ``X``, rows)."""
     parts = list(dict.fromkeys(b.part for b in bodies))
     frames = list(dict.fromkeys(b.frame for b in bodies))
     component_of = {b.part: b.component for b in bodies}
@@ -166,7 +169,7 @@ def collision_data(analysis, bodies: list[PlacedBody], mm: float, X: np.ndarray)
                 + (half / mm).tolist()
             )
     near = joined(analysis.robot_edges(), _is_joint(analysis))
-    T = frames_at(analysis, X) if len(X) else {}
+    T = frames_at(analysis, X) if moving and len(X) > 1 else {}
     frame_of = {b.part: b.frame for b in bodies}
     pairs = []
     for i, a in enumerate(parts):
@@ -363,20 +366,65 @@ def with_collisions(analysis, bodies, options: dict):
     configurations = list(analysis.map_configurations or ())
     home = np.asarray(analysis.home, dtype=float)
     X = np.array([home, *(x for x in configurations if x is not None)])
-    data = collision_data(analysis, bodies, mm, X)
     exact = ExactMeshes(list(bodies), mm)
+    # Pairs that already meet at home would stop every move: the parts' own check warns of
+    # them (and so does this one); the controller and the map check the others.
+    at_home, warning = _home_contacts(
+        analysis, exact, collision_data(analysis, bodies, mm, X, False)
+    )
+    data = collision_data(analysis, bodies, mm, X)
+    data["pairs"] = [
+        [i, j] for i, j in data["pairs"] if (data["parts"][i], data["parts"][j]) not in at_home
+    ]
     changes: dict = {"controller": dataclasses.replace(analysis.controller, collision=data)}
-    warning = _home_warning(analysis, exact, data)
     if warning is not None:
         changes["warnings"] = (*analysis.warnings, warning)
     if analysis.singularity_map is not None:
         verdicts = map_collisions(analysis, exact, data, configurations)
         changes["singularity_map"] = {**analysis.singularity_map, **verdicts}
+        warning = _map_warning(analysis, verdicts)
+        if warning is not None:
+            changes["warnings"] = (*changes.get("warnings", analysis.warnings), warning)
     return dataclasses.replace(analysis, **changes)
 
 
-def _home_warning(analysis, exact: ExactMeshes, data: dict):
-    """A warning at the first part's component where the home pose collides."""
+def summary_line(smap: dict | None) -> str | None:
+    """``self-collision: 86 % of 44 reachable map points free (B0/Arm2.B0 at 6)``."""
+    if not smap or smap.get("collision_free_share") is None:
+        return None
+    free = [v for v in smap["collision_free"] if v is not None]
+    counts: dict[tuple, int] = {}
+    for pair in smap["collision"]:
+        if pair:
+            counts[tuple(pair)] = counts.get(tuple(pair), 0) + 1
+    worst = sorted(counts.items(), key=lambda kv: -kv[1])[:3]
+    where = ", ".join(f"{a}/{b} at {n}" for (a, b), n in worst)
+    share = 100 * smap["collision_free_share"]
+    return f"  self-collision: {share:.0f} % of {len(free)} reachable map points free" + (
+        f" (colliding: {where})" if where else ""
+    )
+
+
+def _map_warning(analysis, verdicts: dict):
+    """A warning where parts collide somewhere on the map: the pair seen most, and how often."""
+    from ..diagnostics import SourceError
+
+    line = summary_line(verdicts)
+    if line is None or verdicts["collision_free_share"] == 1.0:
+        return None
+    first = next(p for p in verdicts["collision"] if p)
+    component = first[0][: -len(".base")] if first[0].endswith(".base") else first[0]
+    return SourceError(
+        f"{line.strip()}: the controller refuses those poses (CollisionError); see"
+        " docs/hardware.md (self-collision)",
+        analysis.program.components[component].span,
+        severity="warning",
+    )
+
+
+def _home_contacts(analysis, exact: ExactMeshes, data: dict):
+    """The pairs of ``data`` that touch at home, and a warning at the first part's
+    component (None where none do)."""
     from ..diagnostics import SourceError
 
     pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
@@ -384,14 +432,15 @@ def _home_warning(analysis, exact: ExactMeshes, data: dict):
     frames = {k: v[0] for k, v in frames_at(analysis, home).items()}
     at_home = exact.contacts(frames, pairs)
     if not at_home:
-        return None
+        return set(), None
     a, b = at_home[0]
     volume = max(exact.volume(frames, x, y) for x in exact.by_part[a] for y in exact.by_part[b])
     component = a[: -len(".base")] if a.endswith(".base") else a
     more = f" ({len(at_home)} pairs in all)" if len(at_home) > 1 else ""
-    return SourceError(
+    return set(at_home), SourceError(
         f"the home pose collides: parts '{a}' and '{b}' share {volume:.0f} mm³{more};"
-        " give Home(...) a pose where they are apart (docs/hardware.md)",
+        " the controller does not check the pairs that touch at home; give Home(...) a pose"
+        " where they are apart, or fix the parts (docs/hardware.md)",
         analysis.program.components[component].span,
         severity="warning",
     )

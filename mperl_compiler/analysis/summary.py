@@ -27,6 +27,7 @@ def summary_text(a: Analysis) -> str:
         lines.append(cable_summary(a.cables))
     if motor_statics.summary_line(a):
         lines.append(motor_statics.summary_line(a))
+    lines += _collision_lines(a)
     lines.append(f"  inverse kinematics: {ik_method(a.runtime)}")
     lines.append(_simulators_line(a))
     lines.append("  chains after normalisation:")
@@ -35,6 +36,14 @@ def summary_text(a: Analysis) -> str:
         lines.append(f"    {_vertex(s.start)} -> {inner + ' -> ' if inner else ''}{_vertex(s.end)}")
     # (Synthesised values are printed by the Move actions that asked for them.)
     return "\n".join(lines)
+
+
+def _collision_lines(a: Analysis) -> list[str]:
+    """The self-collision check's share of the map (``analysis/collision.py``; the build)."""
+    from .collision import summary_line
+
+    line = summary_line(a.singularity_map)
+    return [line] if line else []
 
 
 def _s(count: int) -> str:

@@ -79,6 +79,17 @@ def render(smap: dict, title: str) -> bytes:
             ax.scatter(*pick(mask), s=size[mask], alpha=0.75, **style)
     if (~reached).any():
         ax.scatter(*pick(~reached), s=10, marker="x", c="0.6", linewidths=0.7, label="unreachable")
+    colliding = np.array([v is False for v in smap.get("collision_free", [])], dtype=bool)
+    if colliding.any():  # analysis/collision.py: two printed parts touch there
+        ax.scatter(
+            *pick(colliding),
+            s=size[colliding] + 40,
+            marker="s",
+            facecolors="none",
+            edgecolors="black",
+            linewidths=1.0,
+            label="parts collide",
+        )
     reached_count = int(reached.sum())
     ax.set_title(
         f"{title}: singularity map\n{int(smap['cells'])} cells + {int(smap['refined'])} refined,"
