@@ -7,6 +7,8 @@ sensed, a magnetic strip along the rail is read by a linear encoder.  Modelled a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ...kinds import kind_of
 from . import dimensions as dim
 from .base import Body, Bought, Part, PartContext, PartSpec
@@ -34,67 +36,100 @@ def travel(spec: PartSpec, name: str) -> tuple[float, float]:
     return decl.lo, decl.hi
 
 
-def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
-    axis = spec.axis or "x"
-    lo, hi = travel(spec, axis)
-    home = spec.dynamics.get(axis, (lo + hi) / 2)
-    cx, cy, cz = dim.CARRIAGE
-    z_top = joint_top()  # the carriage's top face, just under the next part
-    z_axis = z_top - cz / 2  # rods and screw run along x at this height
+@dataclass(frozen=True)
+class _Rail:
+    """Where a rail's pieces go (mm, the rail's print frame: x along the travel)."""
+
+    x0: float
+    x1: float
+    z_axis: float  # rods and screw run along x at this height
+    z_base: float
+    z_block: float
+    z_motor_top: float
+    half_y: float
+
+
+def _rail_geometry(spec: PartSpec, ctx: PartContext, lo: float, hi: float, home: float) -> _Rail:
+    cx, _, cz = dim.CARRIAGE
+    z_axis = joint_top() - cz / 2
     actuated = spec.flag == "actuated"
     motor = ctx.motor
-
-    # The rail: base plate, two end blocks, rod and screw holes.
     x0 = min(lo, home) * ctx.mm - cx / 2 - (COUPLER_ROOM if actuated else 0.0) - dim.RAIL_END
     x1 = max(hi, home) * ctx.mm + cx / 2 + dim.RAIL_END
     below = motor.body / 2 + 2 * dim.WALL if actuated and not motor.round else 0.0
     z_base = min(z_axis - cz / 2 - 1 - dim.BASE_THICK, z_axis - below)
     z_block = z_axis + dim.ROD / 2 + 3 * dim.WALL
-    half_y = cy / 2
+    half_y = dim.CARRIAGE[1] / 2
     if actuated and motor.round:  # the 28BYJ-48 stands above the screw, its ears along y
         half_y = max(half_y, motor.hole_spacing / 2 + 5)
         z_motor_top = z_axis + motor.shaft_offset + motor.body / 2 + dim.WALL
     else:
         z_motor_top = z_axis + (motor.body / 2 + dim.WALL if actuated else 0)
+    return _Rail(x0, x1, z_axis, z_base, z_block, z_motor_top, half_y)
+
+
+def _rods(r: _Rail) -> list[tuple[float, float]]:
+    return [(sy * dim.ROD_SPACING / 2, r.z_axis) for sy in (-1, 1)]
+
+
+def _rail_body(r: _Rail, motor, actuated: bool, axis: str) -> Body:
+    """The rail: base plate, two end blocks, rod and screw holes (and the motor's face)."""
+    cy = dim.CARRIAGE[1]
     rail = union(
         [
-            box(x0, x1, -half_y, half_y, z_base, z_base + dim.BASE_THICK),
-            box(x0, x0 + dim.RAIL_END, -half_y, half_y, z_base, max(z_block, z_motor_top)),
-            box(x1 - dim.RAIL_END, x1, -cy / 2, cy / 2, z_base, z_block),
+            box(r.x0, r.x1, -r.half_y, r.half_y, r.z_base, r.z_base + dim.BASE_THICK),
+            box(
+                r.x0,
+                r.x0 + dim.RAIL_END,
+                -r.half_y,
+                r.half_y,
+                r.z_base,
+                max(r.z_block, r.z_motor_top),
+            ),
+            box(r.x1 - dim.RAIL_END, r.x1, -cy / 2, cy / 2, r.z_base, r.z_block),
         ]
     )
-    rods = [(sy * dim.ROD_SPACING / 2, z_axis) for sy in (-1, 1)]
-    cutters = [xcyl(dim.ROD + 2 * dim.PRESS, x0 - 1, x1 + 1, p) for p in rods]
+    cutters = [xcyl(dim.ROD + 2 * dim.PRESS, r.x0 - 1, r.x1 + 1, p) for p in _rods(r)]
     cutters += screw_holes(
         dim.M3,
-        [(x, sy * (half_y - 6)) for x in (x0 + 30, x1 - 30) for sy in (-1, 1)],
-        z_base,
-        z_base + dim.BASE_THICK,
+        [(x, sy * (r.half_y - 6)) for x in (r.x0 + 30, r.x1 - 30) for sy in (-1, 1)],
+        r.z_base,
+        r.z_base + dim.BASE_THICK,
     )
     if actuated:
-        b = dim.B608
-        cutters.append(xcyl(b.outer + 2 * dim.PRESS, x1 - b.width, x1 + 1, (0, z_axis)))
-        cutters.append(xcyl(b.bore + 2, x1 - dim.RAIL_END - 1, x1, (0, z_axis)))
-        # Motor face on the outside of the input end block: spigot and screw holes along x.
-        cutters.append(
-            xcyl(motor.boss + 2 * dim.CLEARANCE + 1, x0 - 1, x0 + dim.RAIL_END + 1, (0, z_axis))
-        )
-        if motor.round:
-            mz = z_axis + motor.shaft_offset
-            pts = [(sy * motor.hole_spacing / 2, mz) for sy in (-1, 1)]
-        else:
-            h = motor.hole_spacing / 2
-            pts = [(sy * h, z_axis + sz * h) for sy in (-1, 1) for sz in (-1, 1)]
-        cutters += [xcyl(motor.screw.hole, x0 - 1, x0 + dim.RAIL_END + 1, p, 16) for p in pts]
-    rail_body = Body(subtract(rail, cutters), x_to(axis))
+        cutters += _drive_cutters(r, motor)
+    return Body(subtract(rail, cutters), x_to(axis))
 
-    # The carriage, centred on x = 0 in its own frame and placed at the home position.
+
+def _drive_cutters(r: _Rail, motor) -> list:
+    """The screw's bearing at the far end, the motor's spigot and screws at the near end."""
+    b = dim.B608
+    z_axis, x0, x1 = r.z_axis, r.x0, r.x1
+    cutters = [
+        xcyl(b.outer + 2 * dim.PRESS, x1 - b.width, x1 + 1, (0, z_axis)),
+        xcyl(b.bore + 2, x1 - dim.RAIL_END - 1, x1, (0, z_axis)),
+        # Motor face on the outside of the input end block: spigot and screw holes along x.
+        xcyl(motor.boss + 2 * dim.CLEARANCE + 1, x0 - 1, x0 + dim.RAIL_END + 1, (0, z_axis)),
+    ]
+    if motor.round:
+        mz = z_axis + motor.shaft_offset
+        pts = [(sy * motor.hole_spacing / 2, mz) for sy in (-1, 1)]
+    else:
+        h = motor.hole_spacing / 2
+        pts = [(sy * h, z_axis + sz * h) for sy in (-1, 1) for sz in (-1, 1)]
+    return cutters + [xcyl(motor.screw.hole, x0 - 1, x0 + dim.RAIL_END + 1, p, 16) for p in pts]
+
+
+def _carriage_body(r: _Rail, spec: PartSpec, ctx: PartContext, home: float, axis: str) -> Body:
+    """The carriage, centred on x = 0 in its own frame and placed at the home position."""
+    cx, cy, cz = dim.CARRIAGE
+    z_axis, z_top = r.z_axis, joint_top()
     carriage = cbox((cx, cy, cz), (0, 0, z_axis))
-    cut = [xcyl(dim.LM8UU.outer + 2 * dim.PRESS, -cx, cx, p) for p in rods]
+    cut = [xcyl(dim.LM8UU.outer + 2 * dim.PRESS, -cx, cx, p) for p in _rods(r)]
     cut += screw_holes(
         dim.M3, [(sx * 12, sy * 8) for sx in (-1, 1) for sy in (-1, 1)], z_top - 6, z_top
     )
-    if actuated:
+    if spec.flag == "actuated":
         cut.append(xcyl(dim.LEADNUT_BODY + 2 * dim.CLEARANCE, -cx, cx, (0, z_axis)))
         cut.append(
             xcyl(
@@ -110,26 +145,37 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
         ]
     if spec.flag == "sensed":  # the slide pot's knob rides in a slot under the carriage
         cut.append(box(-2, 2, -3, 3, z_axis - cz / 2 - 1, z_axis - cz / 2 + 6))
-    carriage_body = Body(
-        subtract(carriage, cut), x_to(axis) @ translation(home * ctx.mm, 0, 0), "out"
-    )
+    return Body(subtract(carriage, cut), x_to(axis) @ translation(home * ctx.mm, 0, 0), "out")
 
-    part = Part([rail_body, carriage_body])
-    if actuated:  # the motor outside the input end block, shaft along x into the screw
-        centre = translation(
-            x0 - motor.length / 2, 0, z_axis + (motor.shaft_offset if motor.round else 0)
-        )
-        size = (motor.length, motor.body, motor.body)
-        part.bought.append(Bought(motor.name, motor.mass, size, rail_body.placement @ centre))
-    rail_mm = round(x1 - x0)
+
+def _rail_hardware(part: Part, r: _Rail, motor, flag: str | None) -> None:
+    rail_mm = round(r.x1 - r.x0)
     part.add(f"{dim.ROD:g} mm smooth rod, {rail_mm} mm", 2)
     part.add(dim.LM8UU.name, 2)
     part.add(f"{dim.M3.name}x10 screw + nut", 4 + 4)  # base plate, carriage top
-    if actuated:
-        part.add(f"T8 lead screw, {round(x1 - x0 - COUPLER_ROOM)} mm")
+    if flag == "actuated":
+        part.add(f"T8 lead screw, {round(r.x1 - r.x0 - COUPLER_ROOM)} mm")
         part.add("T8 brass lead nut")
         part.add(dim.B608.name)
         part.add(dim.COUPLER)
         part.add(f"{dim.M3.name}x16 screw + nut", 4)  # lead nut
-    drive_hardware(part, motor, spec.flag, linear=True)
+    drive_hardware(part, motor, flag, linear=True)
+
+
+def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
+    axis = spec.axis or "x"
+    lo, hi = travel(spec, axis)
+    home = spec.dynamics.get(axis, (lo + hi) / 2)
+    actuated = spec.flag == "actuated"
+    motor = ctx.motor
+    r = _rail_geometry(spec, ctx, lo, hi, home)
+    rail_body = _rail_body(r, motor, actuated, axis)
+    part = Part([rail_body, _carriage_body(r, spec, ctx, home, axis)])
+    if actuated:  # the motor outside the input end block, shaft along x into the screw
+        centre = translation(
+            r.x0 - motor.length / 2, 0, r.z_axis + (motor.shaft_offset if motor.round else 0)
+        )
+        size = (motor.length, motor.body, motor.body)
+        part.bought.append(Bought(motor.name, motor.mass, size, rail_body.placement @ centre))
+    _rail_hardware(part, r, motor, spec.flag)
     return part
