@@ -399,63 +399,77 @@ def shifted(part: Part, world_in: np.ndarray, offset_mm: np.ndarray) -> Part:
     return Part(bodies, dict(part.hardware), list(part.notes), bought)
 
 
-def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: float) -> None:
-    """Brackets that all end on one rigid component (a platform's ``Link``s to ``Top``) are
-    one rigid body: their bodies become one printed piece of that component, in its frame
-    (each bracket keeps its bought parts).  In place, on ``built``."""
-    from .shapes import union
+class _Fuser:
+    """One fusing of platforms (``fuse_platforms``): the specs by name and the parts."""
 
-    by_name = {s.name: s for s in specs}
+    def __init__(self, specs: list[PartSpec], built: dict[str, Part | None], mm: float):
+        self.specs, self.built, self.mm = specs, built, mm
+        self.by_name = {s.name: s for s in specs}
 
-    def world(spec: PartSpec) -> np.ndarray:
-        w = as_matrix(spec.world_in).copy()
-        w[:3, 3] *= mm
-        return w
+    def world(self, spec: PartSpec) -> np.ndarray:
+        return _world_mm(spec, self.mm)
 
-    def take_out_bodies(name: str, inv: np.ndarray, pieces: list) -> bool:
+    def take_out_bodies(self, name: str, inv: np.ndarray, pieces: list) -> bool:
         """Move ``name``'s bodies that ride on its output frame into ``pieces``."""
-        fed = built.get(name)
-        if fed is None or name not in by_name:
+        fed = self.built.get(name)
+        if fed is None or name not in self.by_name:
             return False
         keep = [b for b in fed.bodies if b.moves_with != "out"]
         if len(keep) == len(fed.bodies):
             return False
-        rel = inv @ world(by_name[name])
+        rel = inv @ self.world(self.by_name[name])
         pieces += [
             b.solid.transform((rel @ b.placement)[:3, :])
             for b in fed.bodies
             if b.moves_with == "out"
         ]
-        built[name] = Part(keep, dict(fed.hardware), list(fed.notes), list(fed.bought))
+        self.built[name] = Part(keep, dict(fed.hardware), list(fed.notes), list(fed.bought))
         return True
 
-    for s in specs:
+    def ends(self, s: PartSpec) -> tuple[list[str], list[str]] | None:
+        """The rigid brackets and the out-riding parts ending on ``s``, where it is a
+        platform (two or more of them), else None."""
         if stacking(s) != "rigid" or len(s.before) < 2:
-            continue
+            return None
+        built, by_name = self.built, self.by_name
         ends = [b for b in s.before if b in by_name and built.get(b) is not None]
         rigid = [b for b in ends if stacking(by_name[b]) == "rigid" and built[b].bodies]
         riding = [b for b in ends if any(x.moves_with == "out" for x in built[b].bodies)]
-        if len(rigid) + len(riding) < 2:
-            continue
-        own = built.get(s.name)
-        inv = np.linalg.inv(world(s))
+        return (rigid, riding) if len(rigid) + len(riding) >= 2 else None
+
+    def fuse(self, s: PartSpec, rigid: list[str], riding: list[str]) -> None:
+        """``s``'s part becomes one piece with the brackets ending on it."""
+        from .shapes import union
+
+        own = self.built.get(s.name)
+        inv = np.linalg.inv(self.world(s))
         pieces = [b.solid.transform(b.placement[:3, :]) for b in own.bodies] if own else []
         for name in rigid:
-            rel = inv @ world(by_name[name])
-            part = built[name]
+            rel = inv @ self.world(self.by_name[name])
+            part = self.built[name]
             pieces += [b.solid.transform((rel @ b.placement)[:3, :]) for b in part.bodies]
-            built[name] = Part([], dict(part.hardware), list(part.notes), list(part.bought))
+            self.built[name] = Part([], dict(part.hardware), list(part.notes), list(part.bought))
             # What the bracket is bolted to at its input (a cable's end tab, a ball's stem)
             # is rigid with it too.
-            for feeder in by_name[name].before[:1]:
-                take_out_bodies(feeder, inv, pieces)
+            for feeder in self.by_name[name].before[:1]:
+                self.take_out_bodies(feeder, inv, pieces)
         for name in riding:  # a cable's end tab fixed straight to the platform
-            take_out_bodies(name, inv, pieces)
+            self.take_out_bodies(name, inv, pieces)
         if pieces:
-            hardware = dict(own.hardware) if own else {}
-            built[s.name] = Part(
+            self.built[s.name] = Part(
                 [Body(union(pieces))],
-                hardware,
+                dict(own.hardware) if own else {},
                 list(own.notes) if own else [],
                 list(own.bought) if own else [],
             )
+
+
+def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: float) -> None:
+    """Brackets that all end on one rigid component (a platform's ``Link``s to ``Top``) are
+    one rigid body: their bodies become one printed piece of that component, in its frame
+    (each bracket keeps its bought parts).  In place, on ``built``."""
+    fuser = _Fuser(specs, built, mm)
+    for s in specs:
+        ends = fuser.ends(s)
+        if ends is not None:
+            fuser.fuse(s, *ends)
