@@ -157,8 +157,6 @@ def collision_data(
     ``X``, rows)."""
     parts = list(dict.fromkeys(b.part for b in bodies))
     frames = list(dict.fromkeys(b.frame for b in bodies))
-    component_of = {b.part: b.component for b in bodies}
-    anchored = {b.part: b.component for b in bodies if b.part.endswith(".base")}
     rows = []
     for b in bodies:
         for centre, axes, half in cover(b.solid):
@@ -168,20 +166,26 @@ def collision_data(
                 + axes.ravel().tolist()
                 + (half / mm).tolist()
             )
-    near = joined(analysis.robot_edges(), _is_joint(analysis))
     T = frames_at(analysis, X) if moving and len(X) > 1 else {}
+    pairs = _pairs(analysis, bodies, parts, T)
+    return {"parts": parts, "frames": frames, "boxes": rows, "pairs": pairs}
+
+
+def _pairs(analysis, bodies, parts: list[str], T: dict) -> list[list[int]]:
+    """Index pairs of ``parts`` no joint joins (whose frames move apart over ``T``, if given)."""
+    component_of = {b.part: b.component for b in bodies}  # a base plate: its anchored one
     frame_of = {b.part: b.frame for b in bodies}
+    near = joined(analysis.robot_edges(), _is_joint(analysis))
     pairs = []
     for i, a in enumerate(parts):
         for j in range(i + 1, len(parts)):
-            b = parts[j]
-            ca, cb = anchored.get(a, component_of[a]), anchored.get(b, component_of[b])
+            ca, cb = component_of[a], component_of[parts[j]]
             if ca == cb or frozenset((ca, cb)) in near:
                 continue
-            if T and not _moves(T[frame_of[a]], T[frame_of[b]]):
+            if T and not _moves(T[frame_of[a]], T[frame_of[parts[j]]]):
                 continue
             pairs.append([i, j])
-    return {"parts": parts, "frames": frames, "boxes": rows, "pairs": pairs}
+    return pairs
 
 
 def _moves(Ta: np.ndarray, Tb: np.ndarray) -> bool:
@@ -332,25 +336,29 @@ def map_collisions(analysis, exact: ExactMeshes, data: dict, configurations) -> 
     reached = [i for i, x in enumerate(configurations) if x is not None]
     free: list = [None] * len(configurations)
     pair: list = [None] * len(configurations)
-    if reached:
-        X = np.array([configurations[i] for i in reached])
-        T = frames_at(analysis, X)
-        stack = np.stack([T[f] for f in model.frames], axis=1)
-        pose, box_a, box_b = model.hits(stack)
-        flagged: dict[int, dict] = {}
-        for k, a, b in zip(pose.tolist(), box_a.tolist(), box_b.tolist()):
-            pair_k = (model.parts[model.box_part[a]], model.parts[model.box_part[b]])
-            flagged.setdefault(k, {})[pair_k] = None
-        for row, i in enumerate(reached):
-            free[i] = True
-            if row not in flagged:
-                continue
+    if not reached:
+        return {"collision_free": free, "collision": pair, "collision_free_share": None}
+    T = frames_at(analysis, np.array([configurations[i] for i in reached]))
+    flagged = _flagged(model, np.stack([T[f] for f in model.frames], axis=1))
+    for row, i in enumerate(reached):
+        free[i] = True
+        if row in flagged:
             frames = {f: T[f][row] for f in T}
             hits = exact.contacts(frames, list(flagged[row]), first=True)
             if hits:
-                free[i], pair[i] = False, [hits[0][0], hits[0][1]]
-    share = sum(1 for v in free if v) / len(reached) if reached else None
+                free[i], pair[i] = False, list(hits[0])
+    share = sum(1 for v in free if v) / len(reached)
     return {"collision_free": free, "collision": pair, "collision_free_share": share}
+
+
+def _flagged(model: CollisionModel, T: np.ndarray) -> dict[int, dict]:
+    """Pose index -> the part pairs (in order, as dict keys) the boxes flag there."""
+    pose, box_a, box_b = model.hits(T)
+    out: dict[int, dict] = {}
+    for k, a, b in zip(pose.tolist(), box_a.tolist(), box_b.tolist()):
+        pair = (model.parts[model.box_part[a]], model.parts[model.box_part[b]])
+        out.setdefault(k, {})[pair] = None
+    return out
 
 
 def with_collisions(analysis, bodies, options: dict):
