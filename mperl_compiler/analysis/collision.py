@@ -376,15 +376,17 @@ def with_collisions(analysis, bodies, options: dict):
     X = np.array([home, *(x for x in configurations if x is not None)])
     exact = ExactMeshes(list(bodies), mm)
     # Pairs that already meet at home would stop every move: the parts' own check warns of
-    # them (and so does this one); the controller and the map check the others.
+    # them (and so does this one); the map checks the others.
     at_home, warning = _home_contacts(
         analysis, exact, collision_data(analysis, bodies, mm, X, False)
     )
     data = collision_data(analysis, bodies, mm, X)
-    data["pairs"] = [
-        [i, j] for i, j in data["pairs"] if (data["parts"][i], data["parts"][j]) not in at_home
-    ]
-    changes: dict = {"controller": dataclasses.replace(analysis.controller, collision=data)}
+    data["pairs"] = [p for p in data["pairs"] if _named(data, p) not in at_home]
+    changes: dict = {
+        "controller": dataclasses.replace(
+            analysis.controller, collision=_runtime(data, home, analysis)
+        )
+    }
     if warning is not None:
         changes["warnings"] = (*analysis.warnings, warning)
     if analysis.singularity_map is not None:
@@ -394,6 +396,24 @@ def with_collisions(analysis, bodies, options: dict):
         if warning is not None:
             changes["warnings"] = (*changes.get("warnings", analysis.warnings), warning)
     return dataclasses.replace(analysis, **changes)
+
+
+def _named(data: dict, pair) -> tuple[str, str]:
+    return data["parts"][pair[0]], data["parts"][pair[1]]
+
+
+def _runtime(data: dict, home: np.ndarray, analysis) -> dict:
+    """The controller's copy: without the pairs whose boxes already meet at home (the
+    meshes a hair apart there: the boxes cannot tell, and would refuse every move near
+    home); they are listed as ``"unchecked"``, the map still checks them exactly."""
+    model = CollisionModel(data)
+    T = frames_at(analysis, home)
+    flagged = set(model.contacts_in(np.stack([T[f][0] for f in model.frames])))
+    flagged |= {(b, a) for a, b in flagged}
+    out = dict(data)
+    out["pairs"] = [p for p in data["pairs"] if _named(data, p) not in flagged]
+    out["unchecked"] = [list(_named(data, p)) for p in data["pairs"] if _named(data, p) in flagged]
+    return out
 
 
 def summary_line(smap: dict | None) -> str | None:
