@@ -42,6 +42,7 @@ class Analysis:
     parts: list | None = None  # the STLs' placements (build only: the mesh backend)
     bought: list | None = None  # the motors' boxes (build only)
     home_frames: dict | None = None  # every component frame at home (build: the meshes')
+    map_configurations: tuple | None = None  # the configuration of each map point (build)
 
     @cached_property
     def runtime(self) -> dict:

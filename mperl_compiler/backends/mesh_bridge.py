@@ -185,6 +185,7 @@ class MeshOutput:
     bought: list[dict]
     warnings: tuple[SourceError, ...]
     frames: dict | None = None  # every component frame at home (the page reuses them)
+    bodies: tuple = ()  # every printed body in its frame (analysis/collision.PlacedBody)
 
 
 def _at_component(error: SourceError, spans: dict[str, Span]) -> SourceError:
@@ -211,10 +212,13 @@ def emit(analysis, options: dict) -> MeshOutput:
     warnings = tuple(
         _at_component(SourceError(text, None, severity="warning"), spans) for text in files.warnings
     )
+    from ..analysis.collision import bodies_in_frames
+
     return MeshOutput(
         dict(files),
         placements(frames, files.placements, mm),
         bought_placements(frames, files.bought, mm),
         warnings,
-        frames,
+        frames=frames,
+        bodies=tuple(bodies_in_frames(files, frames, mm)),
     )
