@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 
 from ..model.analytic6r import ur_arm
-from ..model.closed_form import CrankLegs, crank_legs, distance_legs, point_legs
+from ..model.closed_form import CrankLegs, crank_legs, distance_legs, point_legs, rod_legs
 from ..model.controller_model import ClosedForms, KinematicCore, TaskSettings
 from ..runtime.kinematics import Kinematics
 from .home import assembled_near
@@ -43,7 +43,8 @@ def settle(
     cranks = crank_legs(core)
     if cranks is not None and platform_keeps_orientation(kin, home, cranks):
         return dataclasses.replace(forms, cranks=cranks)
-    return forms
+    rods = rod_legs(core)  # cranks or carriages with rods to a platform that may turn
+    return forms if rods is None else dataclasses.replace(forms, rods=rods)
 
 
 def task_settings(mobility: Mobility) -> TaskSettings:
@@ -67,6 +68,8 @@ def solver_data(
     extra.update((key, spec.to_dict()) for key, spec in forms.items())
     if forms.cranks is not None:
         extra["cranks"] = forms.cranks.to_dict()
+    if forms.rods is not None:
+        extra["rods"] = forms.rods.to_dict()
     if settings is not None:
         extra.update(
             task_rows=list(settings.task_rows),

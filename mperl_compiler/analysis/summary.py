@@ -95,6 +95,7 @@ def ik_method(runtime: dict) -> str:
         ("legs", "slide or cable legs to a platform"),
         ("points", "slide or cable legs meeting in one point"),
         ("cranks", "crank legs"),
+        ("rods", "crank or carriage legs with rods"),
     ):
         if runtime.get(key):
             return f"closed form ({len(runtime[key]['legs'])} {shape})"

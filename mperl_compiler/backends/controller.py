@@ -66,6 +66,7 @@ RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = 
     ("legs/distance.py", _uses("legs")),
     ("legs/crank.py", _uses("cranks")),
     ("legs/point.py", _uses("points")),
+    ("legs/rod.py", _uses("rods")),
     ("analytic6r.py", _uses("ur_arm")),
     ("serial.py", _uses("serial")),
     ("kinematics.py", None),

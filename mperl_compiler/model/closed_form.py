@@ -462,3 +462,203 @@ def _crank_spec(leg: dict) -> CrankLeg:
         oriented=leg["oriented"],
         shape=leg["shape"],
     )
+
+
+# --------------------------------------------------------------------------- rod legs
+# A *rod leg* reads ``M0 · J(a) · C1 · [near rotations] · T(rod) · [far rotations] · Ck``: the
+# motor's joint ``J`` (a crank turning about an axis, or a carriage sliding along one) carries
+# the elbow ``M0·J(a)·c1``; passive rotations there turn a rod of fixed length, whose far end
+# reaches the platform point.  The near rotations say what the rod's end can do:
+#
+# * ``sphere``: a universal or ball joint (Z-Y, Z-Y-X): anywhere ``rod`` from the elbow;
+# * ``hinge``: one hinge whose axis stays put in the world (a slide's carriage, or parallel
+#   to the crank): also in the plane through the elbow square to it;
+# * ``parallelogram``: ``Rz(y)·Ry(p)·T(rod)·Ry(-p)·Rz(-y)``: a sphere, and the platform
+#   keeps its orientation (a linear delta).
+#
+# The far rotations must let the platform turn as the rods' ends dictate: a ball joint, a
+# hinge parallel to a planar leg's near hinge (a 3-RRR), or nothing behind a parallelogram.
+# ``RodLegs`` (runtime/legs/rod.py) solves each motor value in closed form (a circle or a
+# line met by a sphere) and the platform pose by Newton on the distance and plane equations.
+
+
+@dataclass(frozen=True)
+class RodLeg:
+    M0: np.ndarray
+    kind: str  # "turn" (a crank) or "slide" (a carriage)
+    axis: int
+    var: int
+    c1: np.ndarray
+    rod: float
+    point: np.ndarray  # the rod's platform end, platform coordinates
+    normal: np.ndarray | None  # a hinge leg's plane normal, world
+    planar: bool  # the far joint is a hinge about the same axis (a planar leg)
+    locked: bool  # a parallelogram: the platform keeps its orientation
+
+    def to_dict(self) -> dict:
+        return {
+            "M0": self.M0.tolist(),
+            "kind": self.kind,
+            "axis": self.axis,
+            "var": self.var,
+            "c1": self.c1.tolist(),
+            "rod": self.rod,
+            "point": self.point.tolist(),
+            "normal": None if self.normal is None else self.normal.tolist(),
+            "planar": self.planar,
+            "locked": self.locked,
+        }
+
+
+@dataclass(frozen=True)
+class RodLegs:
+    """The ``rods`` data of ``runtime/legs/rod.py`` (``RodLegs``)."""
+
+    legs: tuple[RodLeg, ...]
+    point_task: bool
+    locked: np.ndarray | None  # the platform's fixed rotation (world), where it keeps one
+
+    def to_dict(self) -> dict:
+        locked = None if self.locked is None else self.locked.tolist()
+        return {
+            "legs": [leg.to_dict() for leg in self.legs],
+            "point_task": self.point_task,
+            "locked": locked,
+        }
+
+
+def _pure(C: np.ndarray) -> bool:
+    return bool(np.allclose(C[:3, :3], np.eye(3), atol=1e-12))
+
+
+def _driven(ops, roles: list[str]) -> str | None:
+    """``turn`` or ``slide``: the leg's first motion, the motor's (unit scale, no offset)."""
+    first = ops[0]
+    if roles[first[2]] != "actuated" or first[3] != 1.0 or first[4] != 0.0:
+        return None
+    if any(op[0] != ROT or roles[op[2]] not in ("passive", "sensed") for op in ops[1:]):
+        return None
+    return "turn" if first[0] == ROT else "slide" if first[0] == TRANS else None
+
+
+def _rod_shape(near: list, far: list) -> str | None:
+    """The rod's near joint (``sphere``, ``hinge``, ``parallelogram``) from the near and far
+    motions ``(type, axis, var, scale, offset)``, where the far ones let the platform turn
+    as the rod's end dictates (``planar``: a hinge about the near hinge's axis); None."""
+    kinds = [(op[1], op[3], op[4]) for op in near]
+    far_kinds = [(op[1], op[3], op[4]) for op in far]
+    ball = [(2, 1.0, 0.0), (1, 1.0, 0.0), (0, 1.0, 0.0)]
+    if kinds == [(2, 1.0, 0.0), (1, 1.0, 0.0)] and far_kinds[:2] == [
+        (1, -1.0, 0.0),
+        (2, -1.0, 0.0),
+    ]:
+        if [op[2] for op in far[:2]] == [near[1][2], near[0][2]] and not far[2:]:
+            return "parallelogram"
+    if kinds in (ball[:2], ball) and far_kinds == ball:
+        return "sphere"
+    if len(kinds) == 1 and kinds[0][1:] == (1.0, 0.0):
+        if far_kinds == ball:
+            return "hinge"
+        if far_kinds == [(kinds[0][0], 1.0, 0.0)]:
+            return "planar"
+    return None
+
+
+def _rod_leg(frame: RuntimeFrame, roles: list[str]) -> dict | None:
+    """A rod leg's data from its frame (``RodLeg`` fields, ``Mk`` and its variables), or None."""
+    ops, consts = list(frame.ops), list(frame.consts)
+    kind = _driven(ops, roles) if len(ops) >= 3 else None
+    rods = [k for k in range(2, len(consts) - 1) if _translated(consts[k])]
+    if kind is None or len(rods) != 1:
+        return None
+    r = rods[0]  # the rod is the constant between ops[r - 1] and ops[r]
+    inner = consts[2:-1]
+    shape = _rod_shape(ops[1:r], ops[r:])
+    if shape is None or not all(_pure(c) for c in inner):
+        return None
+    first, C1 = ops[0], consts[1]
+    axis, c1 = int(first[1]), C1[:3, 3]
+    a = np.eye(3)[axis]
+    if kind == "turn" and np.linalg.norm(c1 - a * (a @ c1)) < 1e-9:
+        return None  # the elbow on the motor axis: the motor does not move it
+    normal = None
+    if shape in ("hinge", "planar"):
+        local = C1[:3, :3] @ np.eye(3)[int(ops[1][1])]  # the hinge axis in the motor's frame
+        if abs(abs(local @ a) - (1.0 if kind == "turn" else 0.0)) > 1e-12:
+            return None  # the hinge's plane would turn with the crank or move along the slide
+        normal = consts[0][:3, :3] @ local
+    return {
+        "M0": consts[0],
+        "Mk": consts[-1],
+        "kind": kind,
+        "axis": axis,
+        "var": int(first[2]),
+        "c1": c1,
+        "rod": float(np.linalg.norm(consts[r][:3, 3])),
+        "q": np.linalg.inv(consts[-1])[:3, 3],
+        "normal": normal,
+        "shape": shape,
+        "passive": list(dict.fromkeys(int(op[2]) for op in ops[1:])),
+        "rotation": consts[0][:3, :3] @ C1[:3, :3] @ consts[-1][:3, :3],
+    }
+
+
+def rod_legs(core: KinematicCore) -> RodLegs | None:
+    """The ``rods`` data for ``runtime/legs/rod.py``, or None if the robot does not qualify:
+    the end effector's chain and every leg closing on it by a pose closure are rod legs, the
+    motors exactly their first joints, and their equations fix the platform (six of them, or
+    the position's three where a parallelogram keeps the orientation)."""
+    frames, roles = core.frames, core.roles
+    ee_frame = frames[core.end_effector]
+    ee = _rod_leg(ee_frame, roles) if core.closures else None
+    if ee is None:
+        return None
+    legs = [dict(ee, G=np.eye(4))]
+    for closure in core.closures:
+        other = _rod_leg(frames[closure.b], roles)
+        C = _platform_offset(ee_frame, frames[closure.a], True)
+        if closure.kind != "pose" or other is None or C is None:
+            return None
+        legs.append(dict(other, G=C))
+    used = [v for leg in legs for v in (leg["var"], *leg["passive"])]
+    if not _drives_exactly(core, used, [leg["var"] for leg in legs]):
+        return None
+    shapes = [leg["shape"] for leg in legs]
+    locked = "parallelogram" in shapes
+    if locked and any(
+        s != "parallelogram" or leg["kind"] != "slide" for s, leg in zip(shapes, legs)
+    ):
+        return None  # (a crank would turn the parallelogram's frame with it)
+    if "planar" in shapes and any(s != "planar" for s in shapes):
+        return None
+    equations = len(legs) + sum(s in ("hinge", "planar") for s in shapes)
+    if equations < (3 if locked else 6) or ("planar" in shapes and not _one_plane(legs)):
+        return None
+    return RodLegs(
+        tuple(_rod_spec(leg) for leg in legs),
+        point_task=bool(np.linalg.norm(ee["q"]) < 1e-12),
+        locked=_rounded(ee["rotation"]) if locked else None,
+    )
+
+
+def _one_plane(legs: list[dict]) -> bool:
+    """Planar legs: every leg's hinge normal along one line."""
+    n = legs[0]["normal"]
+    return all(np.linalg.norm(np.cross(leg["normal"], n)) < 1e-12 for leg in legs)
+
+
+def _rod_spec(leg: dict) -> RodLeg:
+    G = leg["G"]
+    normal = leg["normal"]
+    return RodLeg(
+        M0=_rounded(leg["M0"]),
+        kind=leg["kind"],
+        axis=leg["axis"],
+        var=leg["var"],
+        c1=_rounded(leg["c1"]),
+        rod=leg["rod"],
+        point=_rounded(G[:3, :3] @ leg["q"] + G[:3, 3]),
+        normal=None if normal is None else _rounded(normal),
+        planar=leg["shape"] == "planar",
+        locked=leg["shape"] == "parallelogram",
+    )

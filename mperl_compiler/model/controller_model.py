@@ -139,6 +139,7 @@ class ClosedForms:
     points: Spec | None = None
     ur_arm: Spec | None = None
     cranks: Spec | None = None
+    rods: Spec | None = None  # (runtime/legs/rod.py)
 
     def items(self) -> list[tuple[str, Spec]]:
         pairs = (("legs", self.legs), ("points", self.points), ("ur_arm", self.ur_arm))
@@ -210,6 +211,8 @@ class ControllerModel:
         out["dof"] = s.dof  # a full pose asks 6: fewer make most poses unreachable
         if self.closed_forms.cranks is not None:
             out["cranks"] = self.closed_forms.cranks.to_dict()
+        if self.closed_forms.rods is not None:
+            out["rods"] = self.closed_forms.rods.to_dict()
         out["home"] = list(self.home)
         out["nodes"] = [n.to_dict() for n in self.nodes]
         if self.loads is not None:

@@ -1,0 +1,331 @@
+"""Rod legs: a motor's crank or carriage carries a rod of fixed length to a platform that may
+turn (a linear delta, a 3-RRR, a rotary 6-RUS hexapod, a 3-PRS tripod), solved in closed
+form per leg; the class docstring has the derivation."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from ..closed_form import ClosedFormLegs, LegValues, PoseFit, solver
+from .common import _pick, _position_step
+
+
+def _turn(w: list) -> list:
+    """``axis_angle_matrix`` of rotation vector ``w`` in plain floats (rows)."""
+    t = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    if t < 1e-300:
+        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    x, y, z = w[0] / t, w[1] / t, w[2] / t
+    c, s = math.cos(t), math.sin(t)
+    v = 1.0 - c
+    return [
+        [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+        [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+        [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
+    ]
+
+
+@solver("rods")
+class RodLegs(ClosedFormLegs):
+    """Legs whose motor moves an elbow -- a crank about an axis, ``e(θ) = M0·R_a(θ)·c1`` on a
+    circle, or a carriage along one, ``e(s) = M0·(c1 + s·a)`` on a line -- carrying a rod
+    of length ``rod`` to platform point ``g`` (``rod_legs`` in ``model/closed_form.py``).
+
+    With the platform at ``(R, p)`` each leg keeps ``|p + R·g − e| = rod``; a leg whose
+    rod turns about one hinge fixed in the world (normal ``n``) keeps its end in the
+    hinge's plane too, ``n·(p + R·g − e) = 0``.  Inverse kinematics, per leg: the crank angle
+    where the circle meets the sphere about ``p + R·g`` (``A·cos θ + B·sin θ = C``), or the
+    carriage where the line does (``s = b ± √(b² − |v|² + rod²)``), the one nearest the
+    current value inside the limits; a hinge leg's plane is checked.  Forward kinematics:
+    Newton on the platform pose (its position alone where parallelograms keep the
+    orientation) with the analytic derivatives of the equations: ``∂/∂p = u``,
+    ``∂/∂ω = (R·g) × u`` (``u`` the rod's unit vector, or ``n`` for a plane)."""
+
+    posed = True
+
+    def __init__(self, data: dict, kin):
+        self.kin = kin
+        legs = data["legs"]
+        self.point_task = bool(data["point_task"])
+        self.locked = None if data["locked"] is None else np.array(data["locked"], dtype=float)
+        self.actuators = np.array([leg["var"] for leg in legs], dtype=int)
+        self.g = np.array([leg["point"] for leg in legs], dtype=float)
+        self.rod = np.array([leg["rod"] for leg in legs], dtype=float)
+        angles = [i for i in range(len(kin.lo)) if i not in set(self.actuators.tolist())]
+        # Every passive angle turns freely: any pose the equations allow is assembled, so the
+        # motor values alone answer a target (``actuator_values``) and Newton's pose is the
+        # forward kinematics (``Kinematics.forward_pose``).
+        self.free = self.values_suffice = bool(np.all(kin.periodic[angles]))
+        # Then, too, the equations are the whole mechanism: what they refuse, nothing
+        # reaches (else the block solver is asked where these legs fail).
+        self.exact = self.free
+        self._legs = [self._leg_floats(leg) for leg in legs]
+        self._limits = [
+            ([float(kin.lo[i])], [float(kin.hi[i])], [bool(kin.periodic[i])])
+            for i in self.actuators.tolist()
+        ]
+        rows = len(legs) + sum(leg["normal"] is not None for leg in legs)
+        self._columns = 3 if self.locked is not None else 6
+        self.square = rows == self._columns  # (else no sides: more equations than motions)
+        size = float(np.max(np.sqrt((self.g * self.g).sum(1))))
+        self._turn_scale = 1.0 / max(size, 1e-3)  # moments in units of the platform's size
+
+    @staticmethod
+    def _leg_floats(leg: dict) -> tuple:
+        """Per leg, in plain floats: kind, base point, M0's rotation (rows), the elbow's
+        circle (``c_par``, ``c_perp``, ``c_side``, ``|c1|²``) or line (``c1``, ``a``), g,
+        rod², the plane's normal (world; None) and its offset ``n·e``."""
+        M0 = np.array(leg["M0"], dtype=float)
+        a = np.eye(3)[leg["axis"]]
+        c1 = np.array(leg["c1"], dtype=float)
+        c_par = a * (a @ c1)
+        c_perp = c1 - c_par
+        circle = (c_par.tolist(), c_perp.tolist(), np.cross(a, c_perp).tolist(), float(c1 @ c1))
+        line = (c1.tolist(), a.tolist())
+        n = leg["normal"]
+        # The hinge's plane does not move with the motor (``rod_legs`` checks it): its
+        # offset is that of the elbow at any value, here at 0.
+        offset = None if n is None else float(np.array(n) @ (M0[:3, 3] + M0[:3, :3] @ c1))
+        return (
+            leg["kind"],
+            M0[:3, 3].tolist(),
+            M0[:3, :3].tolist(),
+            circle if leg["kind"] == "turn" else line,
+            leg["point"],
+            leg["rod"] ** 2,
+            n,
+            offset,
+        )
+
+    # ---- the elbows
+    def _elbow(self, k: int, value: float) -> list:
+        """Leg ``k``'s elbow (world) at motor value ``value``."""
+        kind, o, M, shape = self._legs[k][:4]
+        if kind == "turn":
+            c_par, c_perp, c_side, _ = shape
+            c, s = math.cos(value), math.sin(value)
+            local = [c_par[i] + c * c_perp[i] + s * c_side[i] for i in range(3)]
+        else:
+            c1, a = shape
+            local = [c1[i] + value * a[i] for i in range(3)]
+        return [
+            o[i] + M[i][0] * local[0] + M[i][1] * local[1] + M[i][2] * local[2] for i in range(3)
+        ]
+
+    def _options(self, k: int, end: list) -> list | None:
+        """Leg ``k``'s motor values putting its elbow ``rod`` from ``end`` (both, or None)."""
+        kind, o, M, shape, _, rod_sq = self._legs[k][:6]
+        d = [end[0] - o[0], end[1] - o[1], end[2] - o[2]]
+        u = [M[0][i] * d[0] + M[1][i] * d[1] + M[2][i] * d[2] for i in range(3)]  # M0ᵀ·d
+        if kind == "turn":  # the circle against the sphere: A·cos θ + B·sin θ = C
+            c_par, c_perp, c_side, c1_sq = shape
+            A = u[0] * c_perp[0] + u[1] * c_perp[1] + u[2] * c_perp[2]
+            B = u[0] * c_side[0] + u[1] * c_side[1] + u[2] * c_side[2]
+            C = 0.5 * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + c1_sq - rod_sq)
+            C -= u[0] * c_par[0] + u[1] * c_par[1] + u[2] * c_par[2]
+            rho = math.hypot(A, B)
+            if abs(C) > rho * (1.0 + 1e-12) + 1e-15:
+                return None
+            base = math.atan2(B, A)
+            half = math.acos(min(1.0, max(-1.0, C / rho if rho > 0 else C)))
+            return [base + half, base - half]
+        c1, a = shape  # the line against the sphere: |v − s·a|² = rod²
+        v = [u[0] - c1[0], u[1] - c1[1], u[2] - c1[2]]
+        b = v[0] * a[0] + v[1] * a[1] + v[2] * a[2]
+        disc = b * b - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) + rod_sq
+        if disc < -1e-12 * rod_sq:
+            return None
+        root = math.sqrt(max(disc, 0.0))
+        return [b + root, b - root]
+
+    # ---- inverse kinematics
+    def _values(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()):
+        """The motor values reaching platform pose ``T``, nearest ``x0``'s (the other root
+        for the legs in ``flip``), and the rods' ends; None where a leg cannot."""
+        R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
+        if self.locked is not None and not self.point_task:
+            if float(np.max(np.abs(T[:3, :3] - self.locked))) > 1e-9:
+                return None  # the parallelograms keep the platform turned as it is
+        values, ends = [], []
+        for k, leg in enumerate(self._legs):
+            g, n, offset = leg[4], leg[6], leg[7]
+            end = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] for i in range(3)]
+            if n is not None and abs(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - offset) > 1e-9:
+                return None  # the rod's end off its hinge's plane
+            options = self._options(k, end)
+            if options is None:
+                return None
+            near = [float(x0[self.actuators[k]])]
+            chosen = _pick([(v,) for v in options], near, *self._limits[k])
+            if chosen is not None and k in flip:
+                first = abs(math.remainder(chosen[0] - options[0], 2 * math.pi)) < 1e-8
+                chosen = _pick([(options[1 if first else 0],)], near, *self._limits[k])
+            if chosen is None:
+                return None
+            values += chosen
+            ends.append(end)
+        return values, ends
+
+    def actuator_values(self, T: np.ndarray, x0: np.ndarray) -> LegValues:
+        """The motor values of platform pose ``T`` nearest ``x0``'s and the pose's side."""
+        found = self._values(T, x0)
+        if found is None:
+            return LegValues(None, None)
+        values = np.array(found[0])
+        return LegValues(values, self.side(T, values))
+
+    def solve(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()) -> np.ndarray | None:
+        """Every variable reaching platform pose ``T``: the motor values in closed form, the
+        passive angles by the block solver from ``x0``'s (with the motors held); None."""
+        found = self._values(T, x0, flip)
+        if found is None:
+            return None
+        x = x0.copy()
+        x[self.actuators] = found[0]
+        target = T[:3, 3].copy() if self.point_task else T
+        x, _, ok = self.kin.solve_planned(x, target, fixed=self.actuators)
+        return x if ok and self.kin.mismatch(x, target) < 10 * self.kin.tol else None
+
+    def solve_many(self, T: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``solve`` of poses ``T`` (B, 4, 4), one by one."""
+        X = np.repeat(x0[None], len(T), axis=0)
+        ok = np.zeros(len(T), dtype=bool)
+        for b in range(len(T)):
+            x = self.solve(T[b], x0)
+            if x is not None:
+                X[b], ok[b] = x, True
+        return X, ok
+
+    def values_many(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """``actuator_values`` of poses ``T`` (B, 4, 4), nearest the current state's."""
+        return None
+
+    def alternatives(self) -> list:
+        """The other roots ``solve`` can take (sets of legs), fewest first."""
+        legs = range(len(self._legs))
+        return [set(c) for n in range(1, len(legs) + 1) for c in itertools.combinations(legs, n)]
+
+    # ---- forward kinematics
+    def _equations(self, R: list, p: list, elbows: list, values=None):
+        """The residuals of every equation at platform pose ``(R, p)`` and their rows of the
+        Jacobian (plain floats): distances, then the planes."""
+        r, J, cols = [], [], self._columns
+        planes = []
+        for leg, e, rod in zip(self._legs, elbows, self._rods):
+            g, n, offset = leg[4], leg[6], leg[7]
+            arm = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] for i in range(3)]
+            diff = [arm[0] + p[0] - e[0], arm[1] + p[1] - e[1], arm[2] + p[2] - e[2]]
+            d = math.sqrt(diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2])
+            u = [diff[0] / d, diff[1] / d, diff[2] / d] if d > 0 else [0.0, 0.0, 0.0]
+            r.append(d - rod)
+            J.append(_row(u, arm, cols))
+            if n is not None:
+                height = n[0] * (arm[0] + p[0]) + n[1] * (arm[1] + p[1]) + n[2] * (arm[2] + p[2])
+                planes.append((_row(n, arm, cols), height - offset))
+        for row, res in planes:
+            J.append(row)
+            r.append(res)
+        return r, J
+
+    @property
+    def _rods(self) -> list:
+        return self.rod.tolist()
+
+    def forward(
+        self, T0: np.ndarray, values: np.ndarray, tol: float, max_iter: int = 50
+    ) -> PoseFit:
+        """Platform pose with these motor values, by Newton from ``T0`` (halving steps that
+        do not reduce the error)."""
+        vals = values.tolist()
+        elbows = [self._elbow(k, v) for k, v in enumerate(vals)]
+        R, p = T0[:3, :3].tolist(), T0[:3, 3].tolist()
+        r, J = self._equations(R, p, elbows, vals)
+        cost = sum(x * x for x in r)
+        for _ in range(max_iter):
+            if max(map(abs, r)) < tol:
+                break
+            step = self._step(J, r)
+            if step is None:
+                break
+            for _halving in range(12):
+                p_new = [p[0] + step[0], p[1] + step[1], p[2] + step[2]]
+                R_new = R if len(step) == 3 else _matmul(_turn(step[3:]), R)
+                r_new, J_new = self._equations(R_new, p_new, elbows, vals)
+                cost_new = sum(x * x for x in r_new)
+                if cost_new < cost:
+                    R, p, r, J, cost = R_new, p_new, r_new, J_new, cost_new
+                    break
+                step = [s * 0.5 for s in step]
+            else:
+                break
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, p
+        err = max(map(abs, r))
+        return PoseFit(T, err, err < tol)
+
+    def _step(self, J: list, r: list) -> list | None:
+        """The Newton step: ``J⁻¹·r`` (square), least squares for more equations; None
+        where ``J`` is singular."""
+        if self._columns == 3 and len(r) == 3:
+            step = _position_step(np.array(J), np.array(r))
+            return None if step is None else step.tolist()
+        A, b = np.array(J), np.array(r)
+        try:
+            if A.shape[0] == A.shape[1]:
+                step = np.linalg.solve(A, -b)
+            else:
+                step = np.linalg.solve(A.T @ A, -(A.T @ b))
+        except np.linalg.LinAlgError:
+            return None
+        return step.tolist() if np.all(np.isfinite(step)) else None
+
+    def forward_many(self, T0: np.ndarray, values: np.ndarray, tol: np.ndarray, max_iter=50):
+        """``forward`` of many starts and values, one by one."""
+        T, err, ok = T0.copy(), np.zeros(len(T0)), np.zeros(len(T0), dtype=bool)
+        for b in range(len(T0)):
+            T[b], err[b], ok[b] = self.forward(T0[b], values[b], float(tol[b]), max_iter)
+        return PoseFit(T, err, ok)
+
+    # ---- sides of the singularities
+    def side(self, T: np.ndarray, values: np.ndarray) -> float | None:
+        """The sign of the equations' Jacobian's determinant at platform pose ``T`` with
+        these motor values (0 near a singularity); None where it is not square."""
+        if not self.square:
+            return None
+        elbows = [self._elbow(k, v) for k, v in enumerate(values.tolist())]
+        _, J = self._equations(T[:3, :3].tolist(), T[:3, 3].tolist(), elbows, None)
+        A = np.array(J)
+        if self._columns == 6:
+            A[:, 3:] *= self._turn_scale
+        det = float(np.linalg.det(A))
+        return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 else 0.0
+
+    def sides(self, T: np.ndarray, values: np.ndarray) -> np.ndarray | None:
+        """``side`` of many configurations."""
+        if not self.square:
+            return None
+        return np.array([self.side(T[b], values[b]) for b in range(len(T))])
+
+
+def _row(u: list, arm: list, cols: int) -> list:
+    """A Jacobian row ``[u, arm × u]`` (its first ``cols`` entries)."""
+    if cols == 3:
+        return [u[0], u[1], u[2]]
+    return [
+        u[0],
+        u[1],
+        u[2],
+        arm[1] * u[2] - arm[2] * u[1],
+        arm[2] * u[0] - arm[0] * u[2],
+        arm[0] * u[1] - arm[1] * u[0],
+    ]
+
+
+def _matmul(A: list, B: list) -> list:
+    return [
+        [A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j] for j in range(3)]
+        for i in range(3)
+    ]
