@@ -1,12 +1,17 @@
 """Parallel robots outside the examples (#16): IK and FK medians in µs with success beside
 every time.  Run: ``python benchmarks/bench_parallel.py [--count 1000] [--only STEM ...]``.
 
-Targets: random motor values around home (up to ±25 % of each motor's range) that
-``forward`` assembles from home; their end-effector pose (a point for a position task) is
-the target.  IK is ``Robot().inverse`` from home (it checks its answer with ``forward``);
-success: ``forward`` of the answer within 1e-6 of the target.  FK is ``forward`` of the
-drawn values from home; success: it assembles.  A robot solved by the numeric path is
-given a time budget (``--budget`` s per robot), so its count may be smaller.
+Targets: random motor values around home (up to ``--spread`` of each motor's range, 10 %
+by default) that ``forward`` assembles from home; their end-effector pose is the target
+(a pose for every robot, also where the task is a position: a 3-PRS's point fixes its
+roll and pitch only to second order where it is level, so a point target is the numeric
+solver's there).  "legs IK" is the closed-form legs' answer alone
+(``Kinematics.solve_actuators``, what ``inverse`` computes before its check); "inverse" is
+``Robot().inverse`` from home, which checks its answer with ``forward`` (the motors moved
+there from home).  Success: ``forward`` of the answer within 1e-6 of the target.  FK is
+``forward`` of the drawn values from home, timed where it assembles (the share that does
+is in the last column).  Each robot has a time budget (``--budget`` s), so a robot on the
+numeric path may have fewer targets.
 """
 
 from __future__ import annotations
@@ -35,30 +40,47 @@ def _miss(T: np.ndarray, target: np.ndarray) -> float:
     return float(np.max(np.abs(T - target)))
 
 
-def bench(stem: str, count: int, budget: float, folder: str) -> dict:
+def _ms(times: list, q: float = 50) -> float:
+    return float(np.percentile(times, q)) * 1e6 if times else float("nan")
+
+
+def bench(stem: str, count: int, budget: float, folder: str, spread: float) -> dict:
     a = pipeline.analyse(load(str(ROOT / "tests" / "other_robots" / f"{stem}.mperl")), {})
     robot = import_controller(a, folder, "bench").Robot()
     kin = robot.kinematics
     act = kin.actuated
     lo, hi = kin.lo[act], kin.hi[act]
     home = np.array(a.home)[act]
-    point = len(kin.task_rows) == 3
     rng = np.random.default_rng(0)
+    span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 2.0)
     fk, fk_ok, ik, ik_ok, drawn = [], 0, [], 0, 0
+    legs_ik, legs_ok = [], 0
     start = time.perf_counter()
     while len(ik) < count and time.perf_counter() - start < budget:
         drawn += 1
-        v = np.clip(home + rng.uniform(-0.25, 0.25, len(act)) * (hi - lo), lo, hi)
+        if kin.redundant:  # more motors than freedoms: values of an assembled configuration
+            x = np.array(a.home) + rng.uniform(-spread, spread, kin.lo.size) * span
+            x, assembled = kin.project(x)
+            if not assembled:
+                continue
+            v = x[act]
+        else:
+            v = np.clip(home + rng.uniform(-spread, spread, len(act)) * (hi - lo), lo, hi)
         values = dict(zip(robot.actuators, v.tolist()))
         t0 = time.perf_counter()
         try:
             T = robot.forward(values)
             fk_ok += 1
         except Exception:  # noqa: BLE001 -- not assembled from home: not a target
-            fk.append(time.perf_counter() - t0)
             continue
         fk.append(time.perf_counter() - t0)
-        target = T[:3, 3].copy() if point else T
+        target = T  # (a pose: a 3-PRS's point task is ill-conditioned where it is level)
+        t0 = time.perf_counter()
+        x = kin.solve_actuators(robot.joint_values, target)
+        legs_ik.append(time.perf_counter() - t0)
+        if x is not None:
+            answer = dict(zip(robot.actuators, x[act].tolist()))
+            legs_ok += _miss(robot.forward(answer), target) <= 1e-6
         t0 = time.perf_counter()
         try:
             q = robot.inverse(target)
@@ -70,12 +92,14 @@ def bench(stem: str, count: int, budget: float, folder: str) -> dict:
     return {
         "robot": stem,
         "solver": legs,
-        "ik": np.median(ik) * 1e6,
-        "ik90": np.percentile(ik, 90) * 1e6,
+        "legs": _ms(legs_ik),
+        "legs_ok": 100.0 * legs_ok / max(len(legs_ik), 1),
+        "ik": _ms(ik),
+        "ik90": _ms(ik, 90),
         "ik_ok": 100.0 * ik_ok / max(len(ik), 1),
         "n": len(ik),
-        "fk": np.median(fk) * 1e6,
-        "fk90": np.percentile(fk, 90) * 1e6,
+        "fk": _ms(fk),
+        "fk90": _ms(fk, 90),
         "fk_ok": 100.0 * fk_ok / max(drawn, 1),
         "drawn": drawn,
     }
@@ -85,18 +109,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=1000)
     parser.add_argument("--budget", type=float, default=60.0)
+    parser.add_argument("--spread", type=float, default=0.1)
     parser.add_argument("--only", nargs="*", default=ROBOTS)
     args = parser.parse_args()
     print(
-        "| robot | solver | IK median µs | IK p90 µs | IK success | FK median µs | FK p90 µs"
-        " | FK assembles |"
+        "| robot | solver | legs IK median µs | legs IK success | inverse median µs"
+        " | inverse p90 µs | inverse success | FK median µs | FK p90 µs | FK assembles |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     with tempfile.TemporaryDirectory() as folder:
         for stem in args.only:
-            r = bench(stem, args.count, args.budget, folder)
+            r = bench(stem, args.count, args.budget, folder, args.spread)
             print(
-                f"| {r['robot']} | {r['solver']} | {r['ik']:.0f} | {r['ik90']:.0f}"
+                f"| {r['robot']} | {r['solver']} | {r['legs']:.0f} | {r['legs_ok']:.1f} %"
+                f" | {r['ik']:.0f} | {r['ik90']:.0f}"
                 f" | {r['ik_ok']:.1f} % (n={r['n']}) | {r['fk']:.0f} | {r['fk90']:.0f}"
                 f" | {r['fk_ok']:.1f} % (n={r['drawn']}) |",
                 flush=True,
