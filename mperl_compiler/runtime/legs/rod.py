@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..closed_form import ClosedFormLegs, LegValues, PoseFit, solver
-from .common import _pick, _position_step
+from .common import _I1, _I2, _pick, _position_step
 
 
 def _turn(w: list) -> list:
@@ -70,6 +70,10 @@ class RodLegs(ClosedFormLegs):
         rows = len(legs) + sum(leg["normal"] is not None for leg in legs)
         self._columns = 3 if self.locked is not None else 6
         self.square = rows == self._columns  # (else no sides: more equations than motions)
+        planes = [k for k, leg in enumerate(legs) if leg["normal"] is not None]
+        self._plane_legs = np.array(planes, dtype=int)
+        self._normals = np.array([legs[k]["normal"] for k in planes], dtype=float).reshape(-1, 3)
+        self._offsets = np.array([self._legs[k][7] for k in planes], dtype=float)
         size = float(np.max(np.sqrt((self.g * self.g).sum(1))))
         self._turn_scale = 1.0 / max(size, 1e-3)  # moments in units of the platform's size
 
@@ -209,78 +213,76 @@ class RodLegs(ClosedFormLegs):
         return [set(c) for n in range(1, len(legs) + 1) for c in itertools.combinations(legs, n)]
 
     # ---- forward kinematics
-    def _equations(self, R: list, p: list, elbows: list, values=None):
-        """The residuals of every equation at platform pose ``(R, p)`` and their rows of the
-        Jacobian (plain floats): distances, then the planes."""
-        r, J, cols = [], [], self._columns
-        planes = []
-        for leg, e, rod in zip(self._legs, elbows, self._rods):
-            g, n, offset = leg[4], leg[6], leg[7]
-            arm = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] for i in range(3)]
-            diff = [arm[0] + p[0] - e[0], arm[1] + p[1] - e[1], arm[2] + p[2] - e[2]]
-            d = math.sqrt(diff[0] * diff[0] + diff[1] * diff[1] + diff[2] * diff[2])
-            u = [diff[0] / d, diff[1] / d, diff[2] / d] if d > 0 else [0.0, 0.0, 0.0]
-            r.append(d - rod)
-            J.append(_row(u, arm, cols))
-            if n is not None:
-                height = n[0] * (arm[0] + p[0]) + n[1] * (arm[1] + p[1]) + n[2] * (arm[2] + p[2])
-                planes.append((_row(n, arm, cols), height - offset))
-        for row, res in planes:
-            J.append(row)
-            r.append(res)
+    def _equations(self, R: np.ndarray, p: np.ndarray, elbows: np.ndarray):
+        """The residuals of every equation at platform pose ``(R, p)`` with the elbows at
+        ``elbows`` (L, 3), and the Jacobian's rows: the distances, then the planes."""
+        arm = self.g @ R.T  # R·g of every leg
+        ends = arm + p
+        diff = ends - elbows
+        d = np.sqrt((diff * diff).sum(1))
+        r = d - self.rod
+        U = diff / d[:, None]
+        if self._plane_legs.size:
+            U = np.concatenate([U, self._normals])
+            arm = np.concatenate([arm, arm[self._plane_legs]])
+            heights = (self._normals * ends[self._plane_legs]).sum(1) - self._offsets
+            r = np.concatenate([r, heights])
+        if self._columns == 3:
+            return r, U
+        J = np.empty((len(r), 6))
+        J[:, :3] = U
+        J[:, 3:] = arm[:, _I1] * U[:, _I2] - arm[:, _I2] * U[:, _I1]  # (R·g) × u
         return r, J
 
-    @property
-    def _rods(self) -> list:
-        return self.rod.tolist()
+    def _elbows(self, values: np.ndarray) -> np.ndarray:
+        return np.array([self._elbow(k, v) for k, v in enumerate(values.tolist())])
 
     def forward(
         self, T0: np.ndarray, values: np.ndarray, tol: float, max_iter: int = 50
     ) -> PoseFit:
         """Platform pose with these motor values, by Newton from ``T0`` (halving steps that
         do not reduce the error)."""
-        vals = values.tolist()
-        elbows = [self._elbow(k, v) for k, v in enumerate(vals)]
-        R, p = T0[:3, :3].tolist(), T0[:3, 3].tolist()
-        r, J = self._equations(R, p, elbows, vals)
-        cost = sum(x * x for x in r)
+        elbows = self._elbows(values)
+        R, p = T0[:3, :3], T0[:3, 3]
+        r, J = self._equations(R, p, elbows)
+        cost = float(r @ r)
         for _ in range(max_iter):
-            if max(map(abs, r)) < tol:
+            if float(np.max(np.abs(r))) < tol:
                 break
             step = self._step(J, r)
             if step is None:
                 break
             for _halving in range(12):
-                p_new = [p[0] + step[0], p[1] + step[1], p[2] + step[2]]
-                R_new = R if len(step) == 3 else _matmul(_turn(step[3:]), R)
-                r_new, J_new = self._equations(R_new, p_new, elbows, vals)
-                cost_new = sum(x * x for x in r_new)
+                p_new = p + step[:3]
+                R_new = (
+                    R if len(step) == 3 else np.array(_matmul(_turn(step[3:].tolist()), R.tolist()))
+                )
+                r_new, J_new = self._equations(R_new, p_new, elbows)
+                cost_new = float(r_new @ r_new)
                 if cost_new < cost:
                     R, p, r, J, cost = R_new, p_new, r_new, J_new, cost_new
                     break
-                step = [s * 0.5 for s in step]
+                step = step * 0.5
             else:
                 break
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, p
-        err = max(map(abs, r))
+        err = float(np.max(np.abs(r)))
         return PoseFit(T, err, err < tol)
 
-    def _step(self, J: list, r: list) -> list | None:
+    def _step(self, J: np.ndarray, r: np.ndarray) -> np.ndarray | None:
         """The Newton step: ``J⁻¹·r`` (square), least squares for more equations; None
         where ``J`` is singular."""
-        if self._columns == 3 and len(r) == 3:
-            step = _position_step(np.array(J), np.array(r))
-            return None if step is None else step.tolist()
-        A, b = np.array(J), np.array(r)
+        if J.shape == (3, 3):
+            return _position_step(J, r)
         try:
-            if A.shape[0] == A.shape[1]:
-                step = np.linalg.solve(A, -b)
+            if J.shape[0] == J.shape[1]:
+                step = np.linalg.solve(J, -r)
             else:
-                step = np.linalg.solve(A.T @ A, -(A.T @ b))
+                step = np.linalg.solve(J.T @ J, -(J.T @ r))
         except np.linalg.LinAlgError:
             return None
-        return step.tolist() if np.all(np.isfinite(step)) else None
+        return step if np.all(np.isfinite(step)) else None
 
     def forward_many(self, T0: np.ndarray, values: np.ndarray, tol: np.ndarray, max_iter=50):
         """``forward`` of many starts and values, one by one."""
@@ -295,12 +297,10 @@ class RodLegs(ClosedFormLegs):
         these motor values (0 near a singularity); None where it is not square."""
         if not self.square:
             return None
-        elbows = [self._elbow(k, v) for k, v in enumerate(values.tolist())]
-        _, J = self._equations(T[:3, :3].tolist(), T[:3, 3].tolist(), elbows, None)
-        A = np.array(J)
+        _, J = self._equations(T[:3, :3], T[:3, 3], self._elbows(values))
         if self._columns == 6:
-            A[:, 3:] *= self._turn_scale
-        det = float(np.linalg.det(A))
+            J[:, 3:] *= self._turn_scale
+        det = float(np.linalg.det(J))
         return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 else 0.0
 
     def sides(self, T: np.ndarray, values: np.ndarray) -> np.ndarray | None:
@@ -308,20 +308,6 @@ class RodLegs(ClosedFormLegs):
         if not self.square:
             return None
         return np.array([self.side(T[b], values[b]) for b in range(len(T))])
-
-
-def _row(u: list, arm: list, cols: int) -> list:
-    """A Jacobian row ``[u, arm × u]`` (its first ``cols`` entries)."""
-    if cols == 3:
-        return [u[0], u[1], u[2]]
-    return [
-        u[0],
-        u[1],
-        u[2],
-        arm[1] * u[2] - arm[2] * u[1],
-        arm[2] * u[0] - arm[0] * u[2],
-        arm[0] * u[1] - arm[1] * u[0],
-    ]
 
 
 def _matmul(A: list, B: list) -> list:
