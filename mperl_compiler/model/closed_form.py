@@ -608,6 +608,22 @@ def rod_legs(core: KinematicCore) -> RodLegs | None:
     the end effector's chain and every leg closing on it by a pose closure are rod legs, the
     motors exactly their first joints, and their equations fix the platform (six of them, or
     the position's three where a parallelogram keeps the orientation)."""
+    legs = _rod_chains(core)
+    if legs is None:
+        return None
+    used = [v for leg in legs for v in (leg["var"], *leg["passive"])]
+    if not _drives_exactly(core, used, [leg["var"] for leg in legs]) or not _rods_fix(legs):
+        return None
+    locked = legs[0]["shape"] == "parallelogram"
+    return RodLegs(
+        tuple(_rod_spec(leg) for leg in legs),
+        point_task=bool(np.linalg.norm(legs[0]["q"]) < 1e-12),
+        locked=_rounded(legs[0]["rotation"]) if locked else None,
+    )
+
+
+def _rod_chains(core: KinematicCore) -> list[dict] | None:
+    """The end effector's rod leg and those closing on the platform, or None."""
     frames, roles = core.frames, core.roles
     ee_frame = frames[core.end_effector]
     ee = _rod_leg(ee_frame, roles) if core.closures else None
@@ -620,25 +636,21 @@ def rod_legs(core: KinematicCore) -> RodLegs | None:
         if closure.kind != "pose" or other is None or C is None:
             return None
         legs.append(dict(other, G=C))
-    used = [v for leg in legs for v in (leg["var"], *leg["passive"])]
-    if not _drives_exactly(core, used, [leg["var"] for leg in legs]):
-        return None
+    return legs
+
+
+def _rods_fix(legs: list[dict]) -> bool:
+    """Whether the legs' equations fix the platform: parallelograms all (on carriages: a
+    crank would turn the parallelogram's frame with it) and three of them, or six distance
+    and plane equations (planar legs all in one plane)."""
     shapes = [leg["shape"] for leg in legs]
-    locked = "parallelogram" in shapes
-    if locked and any(
-        s != "parallelogram" or leg["kind"] != "slide" for s, leg in zip(shapes, legs)
-    ):
-        return None  # (a crank would turn the parallelogram's frame with it)
-    if "planar" in shapes and any(s != "planar" for s in shapes):
-        return None
-    equations = len(legs) + sum(s in ("hinge", "planar") for s in shapes)
-    if equations < (3 if locked else 6) or ("planar" in shapes and not _one_plane(legs)):
-        return None
-    return RodLegs(
-        tuple(_rod_spec(leg) for leg in legs),
-        point_task=bool(np.linalg.norm(ee["q"]) < 1e-12),
-        locked=_rounded(ee["rotation"]) if locked else None,
-    )
+    if "parallelogram" in shapes:
+        return len(legs) >= 3 and all(
+            s == "parallelogram" and leg["kind"] == "slide" for s, leg in zip(shapes, legs)
+        )
+    if "planar" in shapes and (any(s != "planar" for s in shapes) or not _one_plane(legs)):
+        return False
+    return len(legs) + sum(s in ("hinge", "planar") for s in shapes) >= 6
 
 
 def _one_plane(legs: list[dict]) -> bool:

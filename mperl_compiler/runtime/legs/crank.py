@@ -66,45 +66,8 @@ class CrankLegs(ClosedFormLegs):
         self._lo, self._hi = kin.lo.tolist(), kin.hi.tolist()
         self._periodic = kin.periodic.tolist()
         self.groups = self._groups(self.shapes, self.oriented, kin)
-        # Where the crank angles alone answer a point target (``actuator_values``): every
-        # leg's joints have a closed form here and turn freely, its elbow hinge is parallel
-        # to its crank, and no end hinge's angle must fit the platform's orientation.  Then
-        # what ``_joints`` checks does not depend on the crank angle: that the platform is
-        # turned as a parallelogram allows (R·``_frame_axis`` along ``_turn``) and that a hinge
-        # leg's rod end lies in its elbow's plane (``_turn``·(end − base) = ``_plane``).
-        e_b = np.eye(3)[[shape["elbow"]["axis"] if shape else 0 for shape in self.shapes]]
-        along = np.einsum("lij,lj,li->l", self.C1[:, :3, :3], e_b, a)  # ±1 where parallel
-        free = self.groups is not None and bool(
-            np.all(kin.periodic[np.concatenate([g["rows"].ravel() for g in self.groups])])
-        )
-        self.values_suffice = bool(
-            free
-            and np.all(np.abs(np.abs(along) - 1.0) < 1e-12)
-            and all(
-                shape["kind"] == "parallelogram" or shape["end"] is None or not known
-                for shape, known in zip(self.shapes, self.oriented)
-            )
-        )
-        if self.values_suffice:  # the numbers ``actuator_values`` checks with, as floats
-            turn = (along[:, None] * np.einsum("lij,lj->li", self.M0[:, :3, :3], a)).tolist()
-            frame_axis = np.einsum("lij,lj->li", self.leg_frame, e_b).tolist()
-            plane = (along * (a * c1).sum(1) + (self.rod_vector * e_b).sum(1)).tolist()
-            kinds = [shape["kind"] for shape in self.shapes]
-            self._hinge_floats = [
-                (k, turn[k], plane[k], 1e-9 * max(1.0, float(self.rod[k])))
-                for k in range(len(legs))
-                if kinds[k] != "parallelogram"
-            ]
-            self._parallelogram_floats = [
-                (turn[k], frame_axis[k]) for k in range(len(legs)) if kinds[k] == "parallelogram"
-            ]
-        # The platform position's motions on which the rods' Jacobian is square (``sides``):
-        # all three for three legs, the plane square to the crank axes for two parallel ones.
-        self.side_basis = np.eye(3) if len(legs) == 3 else None
-        if len(legs) == 2:
-            plane = _plane_basis(np.einsum("lij,lj->li", self.M0[:, :3, :3], a))
-            self.side_basis = None if plane is None else plane.T
-        self._basis_floats = [] if self.side_basis is None else self.side_basis.T.tolist()
+        self._shortcut(kin, a, c1)
+        self._side_setup(a)
         self._crank_limits = [  # ``_pick``'s lo, hi, periodic for each crank
             ([self._lo[i]], [self._hi[i]], [self._periodic[i]]) for i in self.actuators.tolist()
         ]
@@ -122,6 +85,54 @@ class CrankLegs(ClosedFormLegs):
                 self.actuators.tolist(),
             )
         )
+
+    def _shortcut(self, kin, a: np.ndarray, c1: np.ndarray) -> None:
+        """``values_suffice`` and the numbers ``actuator_values`` checks with.
+
+        Where the crank angles alone answer a point target: every leg's joints have a
+        closed form here and turn freely, its elbow hinge is parallel to its crank, and no
+        end hinge's angle must fit the platform's orientation.  Then what ``_joints`` checks
+        does not depend on the crank angle: that the platform is turned as a parallelogram
+        allows (R·``_frame_axis`` along ``_turn``) and that a hinge leg's rod end lies in
+        its elbow's plane (``_turn``·(end − base) = ``_plane``)."""
+        e_b = np.eye(3)[[shape["elbow"]["axis"] if shape else 0 for shape in self.shapes]]
+        along = np.einsum("lij,lj,li->l", self.C1[:, :3, :3], e_b, a)  # ±1 where parallel
+        free = self.groups is not None and bool(
+            np.all(kin.periodic[np.concatenate([g["rows"].ravel() for g in self.groups])])
+        )
+        self.values_suffice = bool(
+            free
+            and np.all(np.abs(np.abs(along) - 1.0) < 1e-12)
+            and all(
+                shape["kind"] == "parallelogram" or shape["end"] is None or not known
+                for shape, known in zip(self.shapes, self.oriented)
+            )
+        )
+        if not self.values_suffice:
+            return
+        turn = (along[:, None] * np.einsum("lij,lj->li", self.M0[:, :3, :3], a)).tolist()
+        frame_axis = np.einsum("lij,lj->li", self.leg_frame, e_b).tolist()
+        plane = (along * (a * c1).sum(1) + (self.rod_vector * e_b).sum(1)).tolist()
+        kinds = [shape["kind"] for shape in self.shapes]
+        self._hinge_floats = [
+            (k, turn[k], plane[k], 1e-9 * max(1.0, float(self.rod[k])))
+            for k in range(len(kinds))
+            if kinds[k] != "parallelogram"
+        ]
+        self._parallelogram_floats = [
+            (turn[k], frame_axis[k]) for k in range(len(kinds)) if kinds[k] == "parallelogram"
+        ]
+
+    def _side_setup(self, a: np.ndarray) -> None:
+        """The platform position's motions on which the rods' Jacobian is square
+        (``sides``): all three for three legs, the plane square to the crank axes for two
+        parallel ones; None otherwise."""
+        count = len(self.actuators)
+        self.side_basis = np.eye(3) if count == 3 else None
+        if count == 2:
+            plane = _plane_basis(np.einsum("lij,lj->li", self.M0[:, :3, :3], a))
+            self.side_basis = None if plane is None else plane.T
+        self._basis_floats = [] if self.side_basis is None else self.side_basis.T.tolist()
 
     def _groups(self, shapes, oriented, kin) -> list[dict] | None:
         """The legs whose joints are solved alike, grouped (one shape, the same axes), with

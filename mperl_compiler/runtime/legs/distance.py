@@ -56,6 +56,27 @@ class DistanceLegs(ClosedFormLegs):
         self.g = self.G[:, :3, 3]  # platform-frame point each leg reaches
         self.o0 = self.M0[:, :3, 3]  # each leg's base point
         self.actuators = np.array([leg["length"] for leg in self.legs], dtype=int)
+        self._group_legs()
+        angles = [v for leg in self.legs for v in (*leg["base"], *leg["end"])]
+        # No angle can leave its limits, no slide can shrink to nothing (``solve_many``
+        # refuses a zero length): every pose the legs' Newton reaches is assembled.
+        self.free = bool(np.all(kin.periodic[angles]) and np.all(kin.lo[self.actuators] > 0))
+        # The lengths alone answer a pose (``actuator_values``; ``lengths`` checks the planar
+        # legs' planes).
+        self.values_suffice = self.free
+        self.side_basis = self._side_basis(kin)
+        self._floats = self._float_table(kin)
+        # The legs' moments (``_sides``) in units of the base's size, so that the threshold
+        # of a singularity does not depend on the robot's scale.
+        size = float(np.max(np.sqrt(((self.o0 - self.o0.mean(0)) ** 2).sum(1))))
+        self._moment_scale = 1.0 / max(size, 1e-3)
+        o_scaled = self.o0 * self._moment_scale
+        self._o0_cross = np.zeros((len(self.legs), 3, 3))  # o0 × v / size = _o0_cross @ v
+        self._o0_cross[:, [2, 0, 1], [1, 2, 0]] = o_scaled
+        self._o0_cross[:, [1, 2, 0], [2, 0, 1]] = -o_scaled
+
+    def _group_legs(self) -> None:
+        """The legs by kind, and each kind's variables as index arrays."""
         # Planar legs (R-P-R: one hinge at each end, about z), spatial ones (U/S-P-S) and
         # S-P-U ones (a ball joint at the base, a universal joint at the end).
         planar = np.array([len(leg["base"]) == 1 for leg in self.legs])
@@ -78,44 +99,35 @@ class DistanceLegs(ClosedFormLegs):
         self.hinge1 = np.array([leg["end"][0] for leg in hinged], dtype=int)
         self.plane_normals = self.M0[self.planar, :3, 2]  # the hinges' axes, world
         self.plane_z = self.G[self.planar, :3, 2]  # their end frames' z, platform frame
-        angles = [v for leg in self.legs for v in (*leg["base"], *leg["end"])]
-        # No angle can leave its limits, no slide can shrink to nothing (``solve_many``
-        # refuses a zero length): every pose the legs' Newton reaches is assembled.
-        self.free = bool(np.all(kin.periodic[angles]) and np.all(kin.lo[self.actuators] > 0))
-        # The lengths alone answer a pose (``actuator_values``; ``lengths`` checks the planar
-        # legs' planes).
-        self.values_suffice = self.free
-        # The platform motions on which the legs' Jacobian is square (``sides``): all six
-        # for six spatial legs; for three planar ones their plane's two slides and the turn
-        # about its normal.  None otherwise (more legs than freedoms: no sides to tell).
-        self.side_basis = None
+
+    def _side_basis(self, kin) -> np.ndarray | None:
+        """The platform motions on which the legs' Jacobian is square (``sides``): all six
+        for six spatial legs; for three planar ones their plane's two slides and the turn
+        about its normal.  None otherwise (more legs than freedoms: no sides to tell)."""
         if len(self.legs) == 6 and not self.planar.size and not kin.redundant:
-            self.side_basis = np.eye(6)
-        elif len(self.legs) == 3 and self.planar.size == 3:
-            normals = self.M0[:, :3, 2]
-            plane = _plane_basis(normals)
-            if plane is not None:
-                self.side_basis = np.zeros((6, 3))
-                self.side_basis[:3, :2] = plane.T
-                self.side_basis[3:, 2] = normals[0] / np.linalg.norm(normals[0])
-        # Per leg, for ``actuator_values``: g, the base point, the length's limits with the
-        # slack ``_stroke`` allows and without, and a planar leg's hinge axis and end z.
+            return np.eye(6)
+        if len(self.legs) != 3 or self.planar.size != 3:
+            return None
+        normals = self.M0[:, :3, 2]
+        plane = _plane_basis(normals)
+        if plane is None:
+            return None
+        basis = np.zeros((6, 3))
+        basis[:3, :2] = plane.T
+        basis[3:, 2] = normals[0] / np.linalg.norm(normals[0])
+        return basis
+
+    def _float_table(self, kin) -> list[tuple]:
+        """Per leg, for ``actuator_values``: g, the base point, the length's limits with the
+        slack ``_stroke`` allows and without, and a planar leg's hinge axis and end z."""
         lo, hi = kin.lo[self.actuators].tolist(), kin.hi[self.actuators].tolist()
         normal = dict(zip(self.planar.tolist(), self.plane_normals.tolist()))
         end_z = dict(zip(self.planar.tolist(), self.plane_z.tolist()))
-        self._floats = [
+        return [
             (g, o, max(lo[k] - LIMIT_SLACK, SHORTEST), hi[k] + LIMIT_SLACK, lo[k], hi[k])
             + (normal.get(k), end_z.get(k))
             for k, (g, o) in enumerate(zip(self.g.tolist(), self.o0.tolist()))
         ]
-        # The legs' moments (``_sides``) in units of the base's size, so that the threshold
-        # of a singularity does not depend on the robot's scale.
-        size = float(np.max(np.sqrt(((self.o0 - self.o0.mean(0)) ** 2).sum(1))))
-        self._moment_scale = 1.0 / max(size, 1e-3)
-        o_scaled = self.o0 * self._moment_scale
-        self._o0_cross = np.zeros((len(self.legs), 3, 3))  # o0 × v / size = _o0_cross @ v
-        self._o0_cross[:, [2, 0, 1], [1, 2, 0]] = o_scaled
-        self._o0_cross[:, [1, 2, 0], [2, 0, 1]] = -o_scaled
 
     # ---- inverse: one platform pose -> every variable
 
