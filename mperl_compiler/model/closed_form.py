@@ -541,65 +541,85 @@ def _driven(ops, roles: list[str]) -> str | None:
     return "turn" if first[0] == ROT else "slide" if first[0] == TRANS else None
 
 
+_BALL = [(2, 1.0, 0.0), (1, 1.0, 0.0), (0, 1.0, 0.0)]  # Z-Y-X, unit scale, no offset
+
+
 def _rod_shape(near: list, far: list) -> str | None:
     """The rod's near joint (``sphere``, ``hinge``, ``parallelogram``) from the near and far
     motions ``(type, axis, var, scale, offset)``, where the far ones let the platform turn
     as the rod's end dictates (``planar``: a hinge about the near hinge's axis); None."""
     kinds = [(op[1], op[3], op[4]) for op in near]
     far_kinds = [(op[1], op[3], op[4]) for op in far]
-    ball = [(2, 1.0, 0.0), (1, 1.0, 0.0), (0, 1.0, 0.0)]
-    if kinds == [(2, 1.0, 0.0), (1, 1.0, 0.0)] and far_kinds[:2] == [
-        (1, -1.0, 0.0),
-        (2, -1.0, 0.0),
-    ]:
-        if [op[2] for op in far[:2]] == [near[1][2], near[0][2]] and not far[2:]:
-            return "parallelogram"
-    if kinds in (ball[:2], ball) and far_kinds == ball:
+    if _parallelogram_rod(near, far):
+        return "parallelogram"
+    if kinds in (_BALL[:2], _BALL) and far_kinds == _BALL:
         return "sphere"
-    if len(kinds) == 1 and kinds[0][1:] == (1.0, 0.0):
-        if far_kinds == ball:
-            return "hinge"
-        if far_kinds == [(kinds[0][0], 1.0, 0.0)]:
-            return "planar"
-    return None
+    if len(kinds) != 1 or kinds[0][1:] != (1.0, 0.0):
+        return None
+    if far_kinds == _BALL:
+        return "hinge"
+    return "planar" if far_kinds == [(kinds[0][0], 1.0, 0.0)] else None
+
+
+def _parallelogram_rod(near: list, far: list) -> bool:
+    """``Rz(y)·Ry(p)·T(rod)·Ry(-p)·Rz(-y)`` and nothing after it."""
+    kinds = [(op[1], op[3], op[4]) for op in near]
+    far_kinds = [(op[1], op[3], op[4]) for op in far]
+    return (
+        kinds == _BALL[:2]
+        and far_kinds == [(1, -1.0, 0.0), (2, -1.0, 0.0)]
+        and [op[2] for op in far] == [near[1][2], near[0][2]]
+    )
+
+
+def _rod_split(ops, consts, roles: list[str]):
+    """``(kind, r, shape)`` of a rod leg's frame (the rod the constant between ``ops[r-1]``
+    and ``ops[r]``, no other constant inside turning or moving), or None."""
+    kind = _driven(ops, roles) if len(ops) >= 3 else None
+    rods = [k for k in range(2, len(consts) - 1) if _translated(consts[k])]
+    if kind is None or len(rods) != 1 or not all(_pure(c) for c in consts[2:-1]):
+        return None
+    shape = _rod_shape(ops[1 : rods[0]], ops[rods[0] :])
+    return None if shape is None else (kind, rods[0], shape)
+
+
+def _hinge_normal(kind: str, ops, consts) -> np.ndarray | None:
+    """A hinge leg's plane normal (world), where the plane stays put as the motor moves (the
+    hinge square to the slide, or along the crank's axis); None where it does not."""
+    a = np.eye(3)[int(ops[0][1])]
+    local = consts[1][:3, :3] @ np.eye(3)[int(ops[1][1])]  # the hinge axis, motor's frame
+    if abs(abs(local @ a) - (1.0 if kind == "turn" else 0.0)) > 1e-12:
+        return None
+    return consts[0][:3, :3] @ local
 
 
 def _rod_leg(frame: RuntimeFrame, roles: list[str]) -> dict | None:
     """A rod leg's data from its frame (``RodLeg`` fields, ``Mk`` and its variables), or None."""
     ops, consts = list(frame.ops), list(frame.consts)
-    kind = _driven(ops, roles) if len(ops) >= 3 else None
-    rods = [k for k in range(2, len(consts) - 1) if _translated(consts[k])]
-    if kind is None or len(rods) != 1:
+    split = _rod_split(ops, consts, roles)
+    if split is None:
         return None
-    r = rods[0]  # the rod is the constant between ops[r - 1] and ops[r]
-    inner = consts[2:-1]
-    shape = _rod_shape(ops[1:r], ops[r:])
-    if shape is None or not all(_pure(c) for c in inner):
-        return None
-    first, C1 = ops[0], consts[1]
-    axis, c1 = int(first[1]), C1[:3, 3]
+    kind, r, shape = split
+    axis, c1 = int(ops[0][1]), consts[1][:3, 3]
     a = np.eye(3)[axis]
     if kind == "turn" and np.linalg.norm(c1 - a * (a @ c1)) < 1e-9:
         return None  # the elbow on the motor axis: the motor does not move it
-    normal = None
-    if shape in ("hinge", "planar"):
-        local = C1[:3, :3] @ np.eye(3)[int(ops[1][1])]  # the hinge axis in the motor's frame
-        if abs(abs(local @ a) - (1.0 if kind == "turn" else 0.0)) > 1e-12:
-            return None  # the hinge's plane would turn with the crank or move along the slide
-        normal = consts[0][:3, :3] @ local
+    normal = _hinge_normal(kind, ops, consts) if shape in ("hinge", "planar") else None
+    if shape in ("hinge", "planar") and normal is None:
+        return None  # the hinge's plane would turn with the crank or move along the slide
     return {
         "M0": consts[0],
         "Mk": consts[-1],
         "kind": kind,
         "axis": axis,
-        "var": int(first[2]),
+        "var": int(ops[0][2]),
         "c1": c1,
         "rod": float(np.linalg.norm(consts[r][:3, 3])),
         "q": np.linalg.inv(consts[-1])[:3, 3],
         "normal": normal,
         "shape": shape,
         "passive": list(dict.fromkeys(int(op[2]) for op in ops[1:])),
-        "rotation": consts[0][:3, :3] @ C1[:3, :3] @ consts[-1][:3, :3],
+        "rotation": consts[0][:3, :3] @ consts[1][:3, :3] @ consts[-1][:3, :3],
     }
 
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..closed_form import ClosedFormLegs, LegValues, PoseFit, solver
-from .common import _I1, _I2, _pick, _position_step
+from .common import _I1, _I2, LIMIT_SLACK, _pick, _position_step
 
 
 def _turn(w: list) -> list:
@@ -70,12 +70,16 @@ class RodLegs(ClosedFormLegs):
         rows = len(legs) + sum(leg["normal"] is not None for leg in legs)
         self._columns = 3 if self.locked is not None else 6
         self.square = rows == self._columns  # (else no sides: more equations than motions)
+        self._planes(legs)
+        size = float(np.max(np.sqrt((self.g * self.g).sum(1))))
+        self._turn_scale = 1.0 / max(size, 1e-3)  # moments in units of the platform's size
+
+    def _planes(self, legs: list) -> None:
+        """The hinge legs (indices), their planes' normals and offsets, as arrays."""
         planes = [k for k, leg in enumerate(legs) if leg["normal"] is not None]
         self._plane_legs = np.array(planes, dtype=int)
         self._normals = np.array([legs[k]["normal"] for k in planes], dtype=float).reshape(-1, 3)
         self._offsets = np.array([self._legs[k][7] for k in planes], dtype=float)
-        size = float(np.max(np.sqrt((self.g * self.g).sum(1))))
-        self._turn_scale = 1.0 / max(size, 1e-3)  # moments in units of the platform's size
 
     @staticmethod
     def _leg_floats(leg: dict) -> tuple:
@@ -159,19 +163,27 @@ class RodLegs(ClosedFormLegs):
             end = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] for i in range(3)]
             if n is not None and abs(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - offset) > 1e-9:
                 return None  # the rod's end off its hinge's plane
-            options = self._options(k, end)
-            if options is None:
+            value = self._leg_value(k, end, float(x0[self.actuators[k]]), k in flip)
+            if value is None:
                 return None
-            near = [float(x0[self.actuators[k]])]
-            chosen = _pick([(v,) for v in options], near, *self._limits[k])
-            if chosen is not None and k in flip:
-                first = abs(math.remainder(chosen[0] - options[0], 2 * math.pi)) < 1e-8
-                chosen = _pick([(options[1 if first else 0],)], near, *self._limits[k])
-            if chosen is None:
-                return None
-            values += chosen
+            values.append(value)
             ends.append(end)
         return values, ends
+
+    def _leg_value(self, k: int, end: list, near: float, flip: bool) -> float | None:
+        """Leg ``k``'s motor value with its rod reaching ``end``: the root nearest ``near``
+        inside the limits (the other one, if it fits, where ``flip``); None."""
+        options = self._options(k, end)
+        if options is None:
+            return None
+        lo, hi, periodic = self._limits[k]
+        if self._legs[k][0] == "slide":  # a length: no turns to wrap
+            return _slide_pick(options, near, lo[0], hi[0], flip)
+        chosen = _pick([(v,) for v in options], [near], lo, hi, periodic)
+        if chosen is not None and flip:
+            first = abs(math.remainder(chosen[0] - options[0], 2 * math.pi)) < 1e-8
+            chosen = _pick([(options[1 if first else 0],)], [near], lo, hi, periodic)
+        return None if chosen is None else chosen[0]
 
     def actuator_values(self, T: np.ndarray, x0: np.ndarray) -> LegValues:
         """The motor values of platform pose ``T`` nearest ``x0``'s and the pose's side."""
@@ -308,6 +320,16 @@ class RodLegs(ClosedFormLegs):
         if not self.square:
             return None
         return np.array([self.side(T[b], values[b]) for b in range(len(T))])
+
+
+def _slide_pick(options: list, near: float, lo: float, hi: float, flip: bool) -> float | None:
+    """Of a carriage's two roots, the one nearest ``near`` inside ``lo``..``hi`` (the farther
+    one, if it fits, where ``flip``), clipped into them; None where none fits."""
+    options = sorted(options, key=lambda v: abs(v - near))
+    if flip:
+        options = options[1:]
+    fits = [v for v in options if lo - LIMIT_SLACK <= v <= hi + LIMIT_SLACK]
+    return min(max(fits[0], lo), hi) if fits else None
 
 
 def _matmul(A: list, B: list) -> list:
