@@ -45,7 +45,10 @@ def _ms(times: list, q: float = 50) -> float:
 
 
 def bench(stem: str, count: int, budget: float, folder: str, spread: float) -> dict:
-    a = pipeline.analyse(load(str(ROOT / "tests" / "other_robots" / f"{stem}.mperl")), {})
+    path = ROOT / "tests" / "other_robots" / f"{stem}.mperl"
+    if not path.exists():  # (benchmarks/robots/: not in the suites that build every robot)
+        path = ROOT / "benchmarks" / "robots" / f"{stem}.mperl"
+    a = pipeline.analyse(load(str(path)), {})
     robot = import_controller(a, folder, "bench").Robot()
     kin = robot.kinematics
     act = kin.actuated
