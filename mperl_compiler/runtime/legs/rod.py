@@ -1,0 +1,339 @@
+"""Rod legs: a motor's crank or carriage carries a rod of fixed length to a platform that may
+turn (a linear delta, a 3-RRR, a rotary 6-RUS hexapod, a 3-PRS tripod), solved in closed
+form per leg; the class docstring has the derivation."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from ..closed_form import ClosedFormLegs, LegValues, PoseFit, solver
+from .common import _I1, _I2, LIMIT_SLACK, _pick, _position_step
+
+
+def _turn(w: list) -> list:
+    """``axis_angle_matrix`` of rotation vector ``w`` in plain floats (rows)."""
+    t = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    if t < 1e-300:
+        return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    x, y, z = w[0] / t, w[1] / t, w[2] / t
+    c, s = math.cos(t), math.sin(t)
+    v = 1.0 - c
+    return [
+        [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+        [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+        [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
+    ]
+
+
+@solver("rods")
+class RodLegs(ClosedFormLegs):
+    """Legs whose motor moves an elbow -- a crank about an axis, ``e(θ) = M0·R_a(θ)·c1`` on a
+    circle, or a carriage along one, ``e(s) = M0·(c1 + s·a)`` on a line -- carrying a rod
+    of length ``rod`` to platform point ``g`` (``rod_legs`` in ``model/closed_form.py``).
+
+    With the platform at ``(R, p)`` each leg keeps ``|p + R·g − e| = rod``; a leg whose
+    rod turns about one hinge fixed in the world (normal ``n``) keeps its end in the
+    hinge's plane too, ``n·(p + R·g − e) = 0``.  Inverse kinematics, per leg: the crank angle
+    where the circle meets the sphere about ``p + R·g`` (``A·cos θ + B·sin θ = C``), or the
+    carriage where the line does (``s = b ± √(b² − |v|² + rod²)``), the one nearest the
+    current value inside the limits; a hinge leg's plane is checked.  Forward kinematics:
+    Newton on the platform pose (its position alone where parallelograms keep the
+    orientation) with the analytic derivatives of the equations: ``∂/∂p = u``,
+    ``∂/∂ω = (R·g) × u`` (``u`` the rod's unit vector, or ``n`` for a plane)."""
+
+    posed = True
+
+    def __init__(self, data: dict, kin):
+        self.kin = kin
+        legs = data["legs"]
+        self.point_task = bool(data["point_task"])
+        self.locked = None if data["locked"] is None else np.array(data["locked"], dtype=float)
+        self.actuators = np.array([leg["var"] for leg in legs], dtype=int)
+        self.g = np.array([leg["point"] for leg in legs], dtype=float)
+        self.rod = np.array([leg["rod"] for leg in legs], dtype=float)
+        angles = [i for i in range(len(kin.lo)) if i not in set(self.actuators.tolist())]
+        # Every passive angle turns freely: any pose the equations allow is assembled, so the
+        # motor values alone answer a target (``actuator_values``) and Newton's pose is the
+        # forward kinematics (``Kinematics.forward_pose``).
+        self.free = self.values_suffice = bool(np.all(kin.periodic[angles]))
+        # Then, too, the equations are the whole mechanism: what they refuse, nothing
+        # reaches (else the block solver is asked where these legs fail).
+        self.exact = self.free
+        self._legs = [self._leg_floats(leg) for leg in legs]
+        self._limits = [
+            ([float(kin.lo[i])], [float(kin.hi[i])], [bool(kin.periodic[i])])
+            for i in self.actuators.tolist()
+        ]
+        rows = len(legs) + sum(leg["normal"] is not None for leg in legs)
+        self._columns = 3 if self.locked is not None else 6
+        self.square = rows == self._columns  # (else no sides: more equations than motions)
+        self._planes(legs)
+        size = float(np.max(np.sqrt((self.g * self.g).sum(1))))
+        self._turn_scale = 1.0 / max(size, 1e-3)  # moments in units of the platform's size
+
+    def _planes(self, legs: list) -> None:
+        """The hinge legs (indices), their planes' normals and offsets, as arrays."""
+        planes = [k for k, leg in enumerate(legs) if leg["normal"] is not None]
+        self._plane_legs = np.array(planes, dtype=int)
+        self._normals = np.array([legs[k]["normal"] for k in planes], dtype=float).reshape(-1, 3)
+        self._offsets = np.array([self._legs[k][7] for k in planes], dtype=float)
+
+    @staticmethod
+    def _leg_floats(leg: dict) -> tuple:
+        """Per leg, in plain floats: kind, base point, M0's rotation (rows), the elbow's
+        circle (``c_par``, ``c_perp``, ``c_side``, ``|c1|²``) or line (``c1``, ``a``), g,
+        rod², the plane's normal (world; None) and its offset ``n·e``."""
+        M0 = np.array(leg["M0"], dtype=float)
+        a = np.eye(3)[leg["axis"]]
+        c1 = np.array(leg["c1"], dtype=float)
+        c_par = a * (a @ c1)
+        c_perp = c1 - c_par
+        circle = (c_par.tolist(), c_perp.tolist(), np.cross(a, c_perp).tolist(), float(c1 @ c1))
+        line = (c1.tolist(), a.tolist())
+        n = leg["normal"]
+        # The hinge's plane does not move with the motor (``rod_legs`` checks it): its
+        # offset is that of the elbow at any value, here at 0.
+        offset = None if n is None else float(np.array(n) @ (M0[:3, 3] + M0[:3, :3] @ c1))
+        return (
+            leg["kind"],
+            M0[:3, 3].tolist(),
+            M0[:3, :3].tolist(),
+            circle if leg["kind"] == "turn" else line,
+            leg["point"],
+            leg["rod"] ** 2,
+            n,
+            offset,
+        )
+
+    # ---- the elbows
+    def _elbow(self, k: int, value: float) -> list:
+        """Leg ``k``'s elbow (world) at motor value ``value``."""
+        kind, o, M, shape = self._legs[k][:4]
+        if kind == "turn":
+            c_par, c_perp, c_side, _ = shape
+            c, s = math.cos(value), math.sin(value)
+            local = [c_par[i] + c * c_perp[i] + s * c_side[i] for i in range(3)]
+        else:
+            c1, a = shape
+            local = [c1[i] + value * a[i] for i in range(3)]
+        return [
+            o[i] + M[i][0] * local[0] + M[i][1] * local[1] + M[i][2] * local[2] for i in range(3)
+        ]
+
+    def _options(self, k: int, end: list) -> list | None:
+        """Leg ``k``'s motor values putting its elbow ``rod`` from ``end`` (both, or None)."""
+        kind, o, M, shape, _, rod_sq = self._legs[k][:6]
+        d = [end[0] - o[0], end[1] - o[1], end[2] - o[2]]
+        u = [M[0][i] * d[0] + M[1][i] * d[1] + M[2][i] * d[2] for i in range(3)]  # M0ᵀ·d
+        if kind == "turn":  # the circle against the sphere: A·cos θ + B·sin θ = C
+            c_par, c_perp, c_side, c1_sq = shape
+            A = u[0] * c_perp[0] + u[1] * c_perp[1] + u[2] * c_perp[2]
+            B = u[0] * c_side[0] + u[1] * c_side[1] + u[2] * c_side[2]
+            C = 0.5 * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + c1_sq - rod_sq)
+            C -= u[0] * c_par[0] + u[1] * c_par[1] + u[2] * c_par[2]
+            rho = math.hypot(A, B)
+            if abs(C) > rho * (1.0 + 1e-12) + 1e-15:
+                return None
+            base = math.atan2(B, A)
+            half = math.acos(min(1.0, max(-1.0, C / rho if rho > 0 else C)))
+            return [base + half, base - half]
+        c1, a = shape  # the line against the sphere: |v − s·a|² = rod²
+        v = [u[0] - c1[0], u[1] - c1[1], u[2] - c1[2]]
+        b = v[0] * a[0] + v[1] * a[1] + v[2] * a[2]
+        disc = b * b - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) + rod_sq
+        if disc < -1e-12 * rod_sq:
+            return None
+        root = math.sqrt(max(disc, 0.0))
+        return [b + root, b - root]
+
+    # ---- inverse kinematics
+    def _values(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()):
+        """The motor values reaching platform pose ``T``, nearest ``x0``'s (the other root
+        for the legs in ``flip``), and the rods' ends; None where a leg cannot."""
+        R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
+        if self.locked is not None and not self.point_task:
+            if float(np.max(np.abs(T[:3, :3] - self.locked))) > 1e-9:
+                return None  # the parallelograms keep the platform turned as it is
+        values, ends = [], []
+        for k, leg in enumerate(self._legs):
+            g, n, offset = leg[4], leg[6], leg[7]
+            end = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] for i in range(3)]
+            if n is not None and abs(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - offset) > 1e-9:
+                return None  # the rod's end off its hinge's plane
+            value = self._leg_value(k, end, float(x0[self.actuators[k]]), k in flip)
+            if value is None:
+                return None
+            values.append(value)
+            ends.append(end)
+        return values, ends
+
+    def _leg_value(self, k: int, end: list, near: float, flip: bool) -> float | None:
+        """Leg ``k``'s motor value with its rod reaching ``end``: the root nearest ``near``
+        inside the limits (the other one, if it fits, where ``flip``); None."""
+        options = self._options(k, end)
+        if options is None:
+            return None
+        lo, hi, periodic = self._limits[k]
+        if self._legs[k][0] == "slide":  # a length: no turns to wrap
+            return _slide_pick(options, near, lo[0], hi[0], flip)
+        chosen = _pick([(v,) for v in options], [near], lo, hi, periodic)
+        if chosen is not None and flip:
+            first = abs(math.remainder(chosen[0] - options[0], 2 * math.pi)) < 1e-8
+            chosen = _pick([(options[1 if first else 0],)], [near], lo, hi, periodic)
+        return None if chosen is None else chosen[0]
+
+    def actuator_values(self, T: np.ndarray, x0: np.ndarray) -> LegValues:
+        """The motor values of platform pose ``T`` nearest ``x0``'s and the pose's side."""
+        found = self._values(T, x0)
+        if found is None:
+            return LegValues(None, None)
+        values = np.array(found[0])
+        return LegValues(values, self.side(T, values))
+
+    def solve(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()) -> np.ndarray | None:
+        """Every variable reaching platform pose ``T``: the motor values in closed form, the
+        passive angles by the block solver from ``x0``'s (with the motors held); None."""
+        found = self._values(T, x0, flip)
+        if found is None:
+            return None
+        x = x0.copy()
+        x[self.actuators] = found[0]
+        target = T[:3, 3].copy() if self.point_task else T
+        x, _, ok = self.kin.solve_planned(x, target, fixed=self.actuators)
+        return x if ok and self.kin.mismatch(x, target) < 10 * self.kin.tol else None
+
+    def solve_many(self, T: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``solve`` of poses ``T`` (B, 4, 4), one by one."""
+        X = np.repeat(x0[None], len(T), axis=0)
+        ok = np.zeros(len(T), dtype=bool)
+        for b in range(len(T)):
+            x = self.solve(T[b], x0)
+            if x is not None:
+                X[b], ok[b] = x, True
+        return X, ok
+
+    def values_many(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """``actuator_values`` of poses ``T`` (B, 4, 4), nearest the current state's."""
+        return None
+
+    def alternatives(self) -> list:
+        """The other roots ``solve`` can take (sets of legs), fewest first."""
+        legs = range(len(self._legs))
+        return [set(c) for n in range(1, len(legs) + 1) for c in itertools.combinations(legs, n)]
+
+    # ---- forward kinematics
+    def _equations(self, R: np.ndarray, p: np.ndarray, elbows: np.ndarray):
+        """The residuals of every equation at platform pose ``(R, p)`` with the elbows at
+        ``elbows`` (L, 3), and the Jacobian's rows: the distances, then the planes."""
+        arm = self.g @ R.T  # R·g of every leg
+        ends = arm + p
+        diff = ends - elbows
+        d = np.sqrt((diff * diff).sum(1))
+        r = d - self.rod
+        U = diff / d[:, None]
+        if self._plane_legs.size:
+            U = np.concatenate([U, self._normals])
+            arm = np.concatenate([arm, arm[self._plane_legs]])
+            heights = (self._normals * ends[self._plane_legs]).sum(1) - self._offsets
+            r = np.concatenate([r, heights])
+        if self._columns == 3:
+            return r, U
+        J = np.empty((len(r), 6))
+        J[:, :3] = U
+        J[:, 3:] = arm[:, _I1] * U[:, _I2] - arm[:, _I2] * U[:, _I1]  # (R·g) × u
+        return r, J
+
+    def _elbows(self, values: np.ndarray) -> np.ndarray:
+        return np.array([self._elbow(k, v) for k, v in enumerate(values.tolist())])
+
+    def forward(
+        self, T0: np.ndarray, values: np.ndarray, tol: float, max_iter: int = 50
+    ) -> PoseFit:
+        """Platform pose with these motor values, by Newton from ``T0`` (halving steps that
+        do not reduce the error)."""
+        elbows = self._elbows(values)
+        R, p = T0[:3, :3], T0[:3, 3]
+        r, J = self._equations(R, p, elbows)
+        cost = float(r @ r)
+        for _ in range(max_iter):
+            if float(np.max(np.abs(r))) < tol:
+                break
+            step = self._step(J, r)
+            if step is None:
+                break
+            for _halving in range(12):
+                p_new = p + step[:3]
+                R_new = (
+                    R if len(step) == 3 else np.array(_matmul(_turn(step[3:].tolist()), R.tolist()))
+                )
+                r_new, J_new = self._equations(R_new, p_new, elbows)
+                cost_new = float(r_new @ r_new)
+                if cost_new < cost:
+                    R, p, r, J, cost = R_new, p_new, r_new, J_new, cost_new
+                    break
+                step = step * 0.5
+            else:
+                break
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, p
+        err = float(np.max(np.abs(r)))
+        return PoseFit(T, err, err < tol)
+
+    def _step(self, J: np.ndarray, r: np.ndarray) -> np.ndarray | None:
+        """The Newton step: ``J⁻¹·r`` (square), least squares for more equations; None
+        where ``J`` is singular."""
+        if J.shape == (3, 3):
+            return _position_step(J, r)
+        try:
+            if J.shape[0] == J.shape[1]:
+                step = np.linalg.solve(J, -r)
+            else:
+                step = np.linalg.solve(J.T @ J, -(J.T @ r))
+        except np.linalg.LinAlgError:
+            return None
+        return step if np.all(np.isfinite(step)) else None
+
+    def forward_many(self, T0: np.ndarray, values: np.ndarray, tol: np.ndarray, max_iter=50):
+        """``forward`` of many starts and values, one by one."""
+        T, err, ok = T0.copy(), np.zeros(len(T0)), np.zeros(len(T0), dtype=bool)
+        for b in range(len(T0)):
+            T[b], err[b], ok[b] = self.forward(T0[b], values[b], float(tol[b]), max_iter)
+        return PoseFit(T, err, ok)
+
+    # ---- sides of the singularities
+    def side(self, T: np.ndarray, values: np.ndarray) -> float | None:
+        """The sign of the equations' Jacobian's determinant at platform pose ``T`` with
+        these motor values (0 near a singularity); None where it is not square."""
+        if not self.square:
+            return None
+        _, J = self._equations(T[:3, :3], T[:3, 3], self._elbows(values))
+        if self._columns == 6:
+            J[:, 3:] *= self._turn_scale
+        det = float(np.linalg.det(J))
+        return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 else 0.0
+
+    def sides(self, T: np.ndarray, values: np.ndarray) -> np.ndarray | None:
+        """``side`` of many configurations."""
+        if not self.square:
+            return None
+        return np.array([self.side(T[b], values[b]) for b in range(len(T))])
+
+
+def _slide_pick(options: list, near: float, lo: float, hi: float, flip: bool) -> float | None:
+    """Of a carriage's two roots, the one nearest ``near`` inside ``lo``..``hi`` (the farther
+    one, if it fits, where ``flip``), clipped into them; None where none fits."""
+    options = sorted(options, key=lambda v: abs(v - near))
+    if flip:
+        options = options[1:]
+    fits = [v for v in options if lo - LIMIT_SLACK <= v <= hi + LIMIT_SLACK]
+    return min(max(fits[0], lo), hi) if fits else None
+
+
+def _matmul(A: list, B: list) -> list:
+    return [
+        [A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j] for j in range(3)]
+        for i in range(3)
+    ]
