@@ -84,6 +84,7 @@ def _frames_and_masses(analysis, options: dict):
             tuple(sorted(spec.dynamics.items())) if _home_shaped(spec.kind) else (),
             spec.flag,
             spec.axis,
+            spec.axis_vector,
             spec.geometry,
             spec.anchored,
             bool(spec.before),

@@ -53,6 +53,7 @@ def part_specs(analysis):
                 bounds={p.local: (float(p.lo), float(p.hi)) for p in c.params if p.dynamic},
                 before=tuple(before.get(name, ())),
                 anchored=name in anchored,
+                axis_vector=c.attrs.get("axis_vector"),  # type: ignore[arg-type]
             )
         )
     anchors = [

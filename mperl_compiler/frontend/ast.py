@@ -102,6 +102,7 @@ class Bound(Argument):
     name: str
     value: Expr
     name_span: Span = field(default=NOWHERE, compare=False, repr=False)
+    negated: bool = False  # `-pitch in (lo, hi)`: about (along) the negative axis
 
 
 @dataclass

@@ -278,6 +278,12 @@ class _Builder(Transformer):
         name, _, value = children
         return ast.Bound(str(name), _value(value), name_span=_tok(name), **_place(children))
 
+    def neg_bound(self, children):
+        _, name, _, value = children
+        return ast.Bound(
+            str(name), _value(value), name_span=_tok(name), negated=True, **_place(children)
+        )
+
     def tuple(self, children):
         items = [_value(c) for c in children[1:-1] if c is not None and not isinstance(c, Token)]
         return ast.Tuple(items, **_place(children))

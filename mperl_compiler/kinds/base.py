@@ -11,7 +11,7 @@ kind needs no parser, checker or backend change.  See ``docs/design/kinds.md``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar, Literal
 
 from ..diagnostics import SourceError, Span, did_you_mean
@@ -20,6 +20,8 @@ from ..ir import Component, Op, Param
 from ..runtime import hardware
 
 if TYPE_CHECKING:  # the parts need manifold3d: imported only where a part is built
+    import numpy as np
+
     from ..backends.parts.base import Part, PartContext, PartSpec
 
 # How a kind's printed parts take part in the layering of ``backends/parts/stack.py``:
@@ -37,7 +39,7 @@ class Arg:
     """One argument as written: ``yaw in (lo, hi)`` (bound), ``length=1`` (value),
     ``length=?`` (unknown), ``actuated`` (flag) or ``geometry="part.stl"`` (string)."""
 
-    form: Literal["bound", "value", "unknown", "flag", "string"]
+    form: Literal["bound", "value", "unknown", "flag", "string", "vector"]
     name: str
     lo: float | None = None
     hi: float | None = None
@@ -47,6 +49,8 @@ class Arg:
     lo_span: Span | None = None
     hi_span: Span | None = None
     value_span: Span | None = None
+    # `-pitch` (a bound or a positional): the joint turns about the negative axis.
+    negated: bool = False
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,13 @@ class ComponentKind:
     dynamics: ClassVar[dict[str, Dynamic]] = {}
     # For Revolute/Prismatic: exactly one of these is the joint variable (default first).
     axis_choice: ClassVar[dict[str, Dynamic]] = {}
+    # The joint variable's name where the axis is written as a vector (``axis=(ax, ay, az)``)
+    # and its default bounds; None: the kind takes no ``axis=``.
+    free_axis: ClassVar[tuple[str, Dynamic] | None] = None
+    # What the chosen axis does: ``rot`` (a hinge) or ``trans`` (a slide); the index of each
+    # axis name in ``axis_choice`` (yaw: 2) says along which local axis.
+    motion: ClassVar[str] = "rot"
+    axis_index: ClassVar[dict[str, int]] = {}
     flaggable: ClassVar[bool] = True  # whether `actuated`/`sensed` may be given
     flag_targets: ClassVar[tuple[str, ...] | None] = None  # None: the chosen axis / all dynamics
     transmits: ClassVar[str] = "generic"
@@ -138,119 +149,202 @@ class ComponentKind:
 
         return generic_part(spec, ctx)
 
-    def _unit(self, local: str) -> str:
-        """The unit of the parameter ``local`` ("m" or "rad")."""
-        decl = self.statics.get(local) or self.dynamics.get(local) or self.axis_choice[local]
-        return decl.unit
-
     # ---------------------------------------------------------------- argument checking
     def configure(self, name: str, args: list[Arg], span: Span | None) -> Component:
         """Check the arguments as written and build the component ``name``."""
-        accepted = set(self.statics) | set(self.dynamics) | set(self.axis_choice)
-        chosen_axis: str | None = None
-        flag: str | None = None
-        geometry: str | None = None
-        bounds: dict[str, tuple[float, float, Span | None]] = {}
-        values: dict[str, tuple[float | None, Span | None]] = {}
-        seen: set[str] = set()
-
+        written = _Written()
         for arg in args:
-            if arg.form == "flag":
-                if arg.name not in FLAGS:
-                    hint = did_you_mean(arg.name, FLAGS + tuple(sorted(accepted)))
-                    raise SourceError(
-                        f"{self.name} takes no flag '{arg.name}' (flags: actuated, sensed){hint}",
-                        arg.span,
-                    )
-                if not self.flaggable:
-                    raise SourceError(f"{self.name} cannot be {arg.name}", arg.span)
-                if flag is not None:
-                    raise SourceError(
-                        f"{self.name} is already {flag}; give one of actuated, sensed", arg.span
-                    )
-                flag = arg.name
-                continue
-            if arg.name == "geometry":
-                if arg.form != "string":
-                    raise SourceError('geometry takes a file name: geometry="part.stl"', arg.span)
-                geometry = str(arg.value)
-                continue
-            if arg.form == "string":
-                raise SourceError(f"{self.name}.{arg.name} takes a number, not a string", arg.span)
-            if arg.name not in accepted:
-                known = sorted(accepted | {"geometry"})
-                raise SourceError(
-                    f"{self.name} has no parameter '{arg.name}'{did_you_mean(arg.name, known)}"
-                    f" (parameters: {', '.join(known)})",
-                    arg.span,
-                )
-            if arg.name in seen:
-                raise SourceError(f"{self.name}.{arg.name} is given twice", arg.span)
-            seen.add(arg.name)
-            if arg.name in self.axis_choice:
-                if chosen_axis is not None:
-                    raise SourceError(
-                        f"{self.name} moves along one axis; '{chosen_axis}' is already given",
-                        arg.span,
-                    )
-                chosen_axis = arg.name
-            if arg.form == "bound":
-                lo, hi = float(arg.lo), float(arg.hi)  # type: ignore[arg-type]
-                quantity = QUANTITIES[self._unit(arg.name)]
-                for v, where, which in ((lo, arg.lo_span, "lower"), (hi, arg.hi_span, "upper")):
-                    problem = quantity.problem(v)
-                    if problem is not None:
-                        raise SourceError(
-                            f"the {which} bound of {name}.{arg.name}: {problem}",
-                            where or arg.span,
-                        )
-                if not lo < hi:
-                    raise SourceError(
-                        f"the lower bound of {arg.name} ({lo:g}) must be below its upper bound"
-                        f" ({hi:g})",
-                        arg.span,
-                    )
-                if arg.name not in self.statics:  # a joint's limits: a node holds them
-                    problem = bounds_problem(lo, hi)
-                    if problem is not None:
-                        raise SourceError(f"{name}.{arg.name}: {problem}", arg.span)
-                bounds[arg.name] = (lo, hi, arg.span)
-            elif arg.form == "unknown":
-                if arg.name not in self.statics:
-                    raise SourceError(
-                        f"{self.name}.{arg.name} is a joint variable; give bounds"
-                        f" '{arg.name} in (lo, hi)' instead of '?'",
-                        arg.span,
-                    )
-                values[arg.name] = (None, arg.span)
-            else:  # value
-                if arg.name not in self.statics:
-                    raise SourceError(
-                        f"{self.name}.{arg.name} is a joint variable: give its bounds as"
-                        f" '{arg.name} in (lo, hi)'",
-                        arg.span,
-                    )
-                v = float(arg.value)  # type: ignore[arg-type]
-                decl = self.statics[arg.name]
-                if not math.isfinite(v):
-                    raise SourceError(f"{self.name}.{arg.name} must be a finite number", arg.span)
-                if decl.positive and v <= 0:
-                    raise SourceError(
-                        f"{self.name}.{arg.name} must be positive (got {v:g})", arg.span
-                    )
-                problem = QUANTITIES[decl.unit].problem(v, positive=decl.positive)
-                if problem is not None:
-                    raise SourceError(f"{name}.{arg.name}: {problem}", arg.value_span or arg.span)
-                values[arg.name] = (v, arg.span)
+            self._read(name, arg, written)
+        chosen = written.chosen
+        if chosen is None and self.axis_choice:
+            chosen = next(iter(self.axis_choice))
+        vector = self._joint_vector(name, written, span)
+        params = self._static_params(name, written, span)
+        params += self._dynamic_params(name, written, chosen, span)
+        full = {p.local: p.name for p in params}
+        ops = self.ops(full) if vector is None else axis_ops(self.motion, full[chosen], vector)
+        transmits = self.transmits
+        if vector is not None and len(ops) > 1 and transmits == "position+axis":
+            # An oblique hinge's axis is no axis of its frames: where loops meet there, the
+            # arrivals agree up to a turn of it (a pose closure with a passive copy).
+            transmits = "generic"
+        attrs: dict[str, object] = {"flag": written.flag, "axis": chosen, "balls": self.balls}
+        if vector is not None:
+            attrs["axis_vector"] = vector
+        return Component(
+            name=name,
+            kind=self.name,
+            params=params,
+            ops=ops,
+            transmits=transmits,
+            geometry=written.geometry,
+            span=span,
+            attrs=attrs,
+        )
 
-        if self.axis_choice and chosen_axis is None:
-            chosen_axis = next(iter(self.axis_choice))
-        params: list[Param] = []
+    def _accepted(self) -> set[str]:
+        names = set(self.statics) | set(self.dynamics) | set(self.axis_choice)
+        if self.free_axis is not None:
+            names |= {"axis", self.free_axis[0]}
+        return names
+
+    def _declared(self, local: str) -> Static | Dynamic:
+        if self.free_axis is not None and local == self.free_axis[0]:
+            return self.free_axis[1]
+        return self.statics.get(local) or self.dynamics.get(local) or self.axis_choice[local]
+
+    def _read(self, name: str, arg: Arg, written: _Written) -> None:
+        """Check one argument and note what it says in ``written``."""
+        if arg.form == "flag":
+            written.flag = self._flag(arg, written.flag)
+            return
+        if arg.name == "geometry" or arg.form == "string":
+            written.geometry = self._geometry(arg)
+            return
+        accepted = self._accepted()
+        if arg.name not in accepted:
+            known = sorted(accepted | {"geometry"})
+            raise SourceError(
+                f"{self.name} has no parameter '{arg.name}'{did_you_mean(arg.name, known)}"
+                f" (parameters: {', '.join(known)})",
+                arg.span,
+            )
+        if arg.name in written.seen:
+            raise SourceError(f"{self.name}.{arg.name} is given twice", arg.span)
+        written.seen.add(arg.name)
+        if arg.name == "axis":
+            written.vector = (_unit_vector(self.name, arg), arg.span)
+            return
+        if arg.form == "vector":
+            raise SourceError(
+                f"{self.name}.{arg.name} takes one number; bounds are written"
+                f" '{arg.name} in (lo, hi)'",
+                arg.span,
+            )
+        self._choose(arg, written)
+        if arg.form == "bound":
+            written.bounds[arg.name] = self._bound(name, arg)
+        elif arg.form == "unknown":
+            written.values[arg.name] = self._unknown(arg)
+        else:
+            written.values[arg.name] = (self._value(name, arg), arg.span)
+
+    def _geometry(self, arg: Arg) -> str:
+        """``geometry="part.stl"``; a string anywhere else is an error."""
+        if arg.name != "geometry":
+            raise SourceError(f"{self.name}.{arg.name} takes a number, not a string", arg.span)
+        if arg.form != "string":
+            raise SourceError('geometry takes a file name: geometry="part.stl"', arg.span)
+        return str(arg.value)
+
+    def _flag(self, arg: Arg, flag: str | None) -> str:
+        if arg.name not in FLAGS:
+            hint = did_you_mean(arg.name, FLAGS + tuple(sorted(self._accepted())))
+            raise SourceError(
+                f"{self.name} takes no flag '{arg.name}' (flags: actuated, sensed){hint}",
+                arg.span,
+            )
+        if not self.flaggable:
+            raise SourceError(f"{self.name} cannot be {arg.name}", arg.span)
+        if flag is not None:
+            raise SourceError(
+                f"{self.name} is already {flag}; give one of actuated, sensed", arg.span
+            )
+        return arg.name
+
+    def _choose(self, arg: Arg, written: _Written) -> None:
+        """Note the joint variable ``arg`` names (one of the axes, or the free axis')."""
+        free = self.free_axis[0] if self.free_axis is not None else None
+        if arg.name not in self.axis_choice and arg.name != free:
+            return
+        if written.chosen is not None:
+            raise SourceError(
+                f"{self.name} moves along one axis; '{written.chosen}' is already given",
+                arg.span,
+            )
+        written.chosen = arg.name
+        written.negated = arg.negated
+
+    def _bound(self, name: str, arg: Arg) -> tuple[float, float, Span | None]:
+        lo, hi = float(arg.lo), float(arg.hi)  # type: ignore[arg-type]
+        quantity = QUANTITIES[self._declared(arg.name).unit]
+        for v, where, which in ((lo, arg.lo_span, "lower"), (hi, arg.hi_span, "upper")):
+            problem = quantity.problem(v)
+            if problem is not None:
+                raise SourceError(
+                    f"the {which} bound of {name}.{arg.name}: {problem}", where or arg.span
+                )
+        if not lo < hi:
+            raise SourceError(
+                f"the lower bound of {arg.name} ({lo:g}) must be below its upper bound ({hi:g})",
+                arg.span,
+            )
+        if arg.name not in self.statics:  # a joint's limits: a node holds them
+            problem = bounds_problem(lo, hi)
+            if problem is not None:
+                raise SourceError(f"{name}.{arg.name}: {problem}", arg.span)
+        return lo, hi, arg.span
+
+    def _unknown(self, arg: Arg) -> tuple[None, Span | None]:
+        if arg.name not in self.statics:
+            raise SourceError(
+                f"{self.name}.{arg.name} is a joint variable; give bounds"
+                f" '{arg.name} in (lo, hi)' instead of '?'",
+                arg.span,
+            )
+        return None, arg.span
+
+    def _value(self, name: str, arg: Arg) -> float:
+        if arg.name not in self.statics:
+            raise SourceError(
+                f"{self.name}.{arg.name} is a joint variable: give its bounds as"
+                f" '{arg.name} in (lo, hi)'",
+                arg.span,
+            )
+        v = float(arg.value)  # type: ignore[arg-type]
+        decl = self.statics[arg.name]
+        if not math.isfinite(v):
+            raise SourceError(f"{self.name}.{arg.name} must be a finite number", arg.span)
+        if decl.positive and v <= 0:
+            raise SourceError(f"{self.name}.{arg.name} must be positive (got {v:g})", arg.span)
+        problem = QUANTITIES[decl.unit].problem(v, positive=decl.positive)
+        if problem is not None:
+            raise SourceError(f"{name}.{arg.name}: {problem}", arg.value_span or arg.span)
+        return v
+
+    def _joint_vector(
+        self, name: str, written: _Written, span: Span | None
+    ) -> tuple[float, float, float] | None:
+        """The joint's axis as a unit vector of its input frame where it is not one of the
+        positive named axes (``axis=``, or a negated name: ``-pitch``); None otherwise."""
+        free = self.free_axis[0] if self.free_axis is not None else None
+        if written.vector is not None:
+            vector, where = written.vector
+            if written.chosen is not None and written.chosen != free:
+                raise SourceError(
+                    f"{self.name} with axis= names its variable '{free}'"
+                    f" ({self.name}(axis=(...), {free} in (lo, hi))), not '{written.chosen}'",
+                    where,
+                )
+            written.chosen = free
+            return vector
+        if written.chosen == free and free is not None:
+            raise SourceError(
+                f"{name}.{free} turns about the axis given by axis=(ax, ay, az): give it", span
+            )
+        if written.negated and written.chosen is not None:
+            unit = [0.0, 0.0, 0.0]
+            unit[self.axis_index[written.chosen]] = -1.0
+            return (unit[0], unit[1], unit[2])
+        return None
+
+    def _static_params(self, name: str, written: _Written, span: Span | None) -> list[Param]:
+        params = []
         for local, decl in self.statics.items():
-            value, pspan = values.get(local, (decl.default, span))
+            value, pspan = written.values.get(local, (decl.default, span))
             lo, hi = -math.inf, math.inf
-            if local in bounds:  # `length in (lo, hi)`: unknown, to be synthesised
-                lo, hi, pspan = bounds[local]
+            if local in written.bounds:  # `length in (lo, hi)`: unknown, to be synthesised
+                lo, hi, pspan = written.bounds[local]
                 value = None
                 if decl.positive and lo <= 0:
                     raise SourceError(
@@ -261,36 +355,92 @@ class ComponentKind:
             params.append(
                 Param(f"{name}.{local}", local, "static", lo, hi, value, decl.unit, pspan)
             )
+        return params
+
+    def _dynamic_params(
+        self, name: str, written: _Written, chosen: str | None, span: Span | None
+    ) -> list[Param]:
         dynamics = dict(self.dynamics)
-        if chosen_axis is not None:
-            dynamics = {chosen_axis: self.axis_choice[chosen_axis], **dynamics}
+        if chosen is not None:
+            dynamics = {chosen: self._declared(chosen), **dynamics}  # type: ignore[dict-item]
         targets = (
             self.flag_targets
             if self.flag_targets is not None
             else tuple(d for d, decl in dynamics.items() if not decl.measured)
         )
+        params = []
         for local, decl in dynamics.items():
-            lo, hi, pspan = bounds.get(local, (decl.lo, decl.hi, span))
+            lo, hi, pspan = written.bounds.get(local, (decl.lo, decl.hi, span))
             if decl.measured:
                 role = "measured"
-            elif flag is not None and local in targets:
-                role = flag
+            elif written.flag is not None and local in targets:
+                role = written.flag
             else:
                 role = "passive"
             params.append(
                 Param(f"{name}.{local}", local, role, lo, hi, None, decl.unit, pspan, decl.periodic)
             )
-        full = {p.local: p.name for p in params}
-        return Component(
-            name=name,
-            kind=self.name,
-            params=params,
-            ops=self.ops(full),
-            transmits=self.transmits,
-            geometry=geometry,
-            span=span,
-            attrs={"flag": flag, "axis": chosen_axis, "balls": self.balls},
-        )
+        return params
+
+
+@dataclass
+class _Written:
+    """What a component's arguments say, collected by :meth:`ComponentKind._read`."""
+
+    flag: str | None = None
+    geometry: str | None = None
+    chosen: str | None = None  # the joint variable of a Revolute/Prismatic
+    negated: bool = False  # written `-pitch`: about the negative axis
+    vector: tuple[tuple[float, float, float], Span | None] | None = None  # axis=(...)
+    bounds: dict[str, tuple[float, float, Span | None]] = field(default_factory=dict)
+    values: dict[str, tuple[float | None, Span | None]] = field(default_factory=dict)
+    seen: set[str] = field(default_factory=set)
+
+
+# An axis this close to a unit axis of the frame is that axis (a URDF's "0 -1 0" written
+# with rounding): one op, and the recognisers see it as such.
+AXIS_SNAP = 1e-12
+
+
+def _unit_vector(kind: str, arg: Arg) -> tuple[float, float, float]:
+    """``axis=(ax, ay, az)`` as a unit vector (a non-unit one is normalised)."""
+    value = arg.value
+    example = f"{kind}(axis=(0, 0, 1), ...)"
+    if arg.form != "vector" or not isinstance(value, tuple) or len(value) != 3:
+        raise SourceError(f"axis= takes three numbers, a direction: {example}", arg.span)
+    v = [float(x) for x in value]
+    norm = math.sqrt(sum(x * x for x in v))
+    if not all(math.isfinite(x) for x in v) or not norm > 1e-9:
+        raise SourceError(f"axis= must be a direction, not a zero vector: {example}", arg.span)
+    return _snapped([x / norm for x in v])
+
+
+def _snapped(v: list[float]) -> tuple[float, float, float]:
+    """A unit axis written with rounding (within :data:`AXIS_SNAP`) is that axis."""
+    for k in range(3):
+        if abs(abs(v[k]) - 1.0) < AXIS_SNAP:
+            v = [math.copysign(1.0, v[k]) if j == k else 0.0 for j in range(3)]
+    return (v[0], v[1], v[2])
+
+
+def axis_ops(motion: str, param: str, vector: tuple[float, float, float]) -> list[Op]:
+    """A turn about (or a slide along) the unit ``vector`` of the input frame by ``param``:
+    one op with a coefficient of ±1 along a unit axis, else ``R·M_z(param)·Rᵀ`` with ``R =
+    R_z(φ)·R_y(θ)`` taking z onto the vector (four fixed turns around one motion)."""
+    for k in range(3):
+        if abs(vector[k]) == 1.0:
+            return [Op(motion, k, param, vector[k])]  # type: ignore[arg-type]
+    theta = math.acos(max(-1.0, min(1.0, vector[2])))
+    phi = math.atan2(vector[1], vector[0])
+    turn_in = [rot("z", const=phi)] if phi else []
+    turn_out = [rot("z", const=-phi)] if phi else []
+    return [
+        *turn_in,
+        rot("y", const=theta),
+        Op(motion, 2, param),  # type: ignore[arg-type]
+        rot("y", const=-theta),
+        *turn_out,
+    ]
 
 
 def rot(
@@ -318,3 +468,34 @@ def trans(
 # The axis a rotation named by its angle turns about: yaw about z, pitch about y, roll about x.
 ANGLE_AXIS = {"yaw": "z", "pitch": "y", "roll": "x"}
 PI = math.pi
+
+
+def turn_onto(k: int, vector: tuple[float, float, float]) -> np.ndarray:
+    """The 4x4 rotation taking the unit axis ``k`` of a frame onto the unit ``vector`` (the
+    shortest turn; a half turn about another axis where the vector is ``-e_k``)."""
+    import numpy as np  # only where a part is printed: the front end stays light
+
+    e = np.zeros(3)
+    e[k] = 1.0
+    v = np.asarray(vector, dtype=float)
+    c = float(e @ v)
+    T = np.eye(4)
+    if c < -1.0 + 1e-12:
+        u = np.zeros(3)
+        u[(k + 1) % 3] = 1.0
+        T[:3, :3] = 2.0 * np.outer(u, u) - np.eye(3)  # a half turn about u
+        return T
+    w = np.cross(e, v)
+    W = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    T[:3, :3] = np.eye(3) + W + W @ W / (1.0 + c)  # Rodrigues with sin = |w|, cos = c
+    return T
+
+
+def turned(part: Part, placement: np.ndarray) -> Part:
+    """``part`` with every body and bought box turned by ``placement`` in the input frame (a
+    joint's part modelled about its named axis, set about its own)."""
+    for body in part.bodies:
+        body.placement = placement @ body.placement
+    for box in part.bought:
+        box.placement = placement @ box.placement
+    return part

@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
@@ -193,18 +192,19 @@ def _rotation(axis, angle):
         (0.3, -0.2, 0.9),
     ],
 )
-def test_revolute_axis_gets_the_chain_that_turns_about_it(axis):
-    message = _message(f"R = Revolute(axis=({', '.join(map(str, axis))}), actuated)\n")
-    assert "has no axis=" in message
-    chain = re.search(r"write (.*?)(?: \(a | \(the |, or |$)", message).group(1)
-    source = f"A = {chain}\nAnchor(A.head, (0, 0, 0))\nEndEffector(A.tail)\n"
-    analysis = pipeline.analyse(load("suggested.mperl", source), {})
+def test_revolute_axis_turns_about_it(axis):
+    """``axis=`` is MPERL now (issue 21): the joint turns about that direction."""
+    source = (
+        f"R = Revolute(axis=({', '.join(map(str, axis))}), actuated)\n"
+        "A = R -> Beam(length=0.2)\nAnchor(R, (0, 0, 0))\nEndEffector(A.tail)\n"
+    )
+    analysis = pipeline.analyse(load("axis.mperl", source), {"allow_underactuated": True})
     kin = analysis.kinematics()
     (joint,) = [i for i, p in enumerate(analysis.model.variables) if p.role == "actuated"]
     for angle in (0.3, -1.1, 2.0):
         x = analysis.home.copy()
         x[joint] = angle
-        assert np.allclose(kin.pose(x)[:3, :3], _rotation(axis, angle), atol=1e-9), chain
+        assert np.allclose(kin.pose(x)[:3, :3], _rotation(axis, angle), atol=1e-9), axis
 
 
 def test_urdf_offsets_limits_and_negated_axes_say_what_to_write():
@@ -214,16 +214,12 @@ def test_urdf_offsets_limits_and_negated_axes_say_what_to_write():
     assert "Revolute(yaw in (-1, 2), actuated)" in message
     message = _message("R = Revolute(yaw in (-1, 1), origin=(1, 2, 3))\n")
     assert "Link(x=1, y=2, z=3) -> Revolute(...)" in message
-    for text in ("R = Revolute(-pitch in (-1, 2), actuated)\n", "R = Revolute(-pitch, actuated)\n"):
-        message = _message(text)
-        assert "Link(roll=pi) -> Revolute(pitch in (" in message and "-> Link(roll=-pi)" in message
-    assert "Revolute(pitch in (-2, 1), actuated)" in _message(
-        "R = Revolute(-pitch in (-1, 2), actuated)\n"
-    )
-    # and the suggestion is the negated axis: turning about -y
-    source = "A = Link(roll=pi) -> Revolute(pitch in (-1, 2), actuated) -> Link(roll=-pi)\nAnchor(A.head, (0, 0, 0))\nEndEffector(A.tail)\n"
-    analysis = pipeline.analyse(load("negated.mperl", source), {})
-    x = analysis.home.copy()
-    (joint,) = [i for i, p in enumerate(analysis.model.variables) if p.role == "actuated"]
-    x[joint] = 0.7
-    assert np.allclose(analysis.kinematics().pose(x)[:3, :3], _rotation((0, -1, 0), 0.7), atol=1e-9)
+    # a negated axis is MPERL now (issue 21): it turns about -y
+    for text in ("R = Revolute(-pitch in (-1, 2), actuated)", "R = Revolute(-pitch, actuated)"):
+        source = f"{text}\nA = R -> Beam(length=0.2)\nAnchor(R, (0, 0, 0))\nEndEffector(A.tail)\n"
+        analysis = pipeline.analyse(load("negated.mperl", source), {"allow_underactuated": True})
+        x = analysis.home.copy()
+        (joint,) = [i for i, p in enumerate(analysis.model.variables) if p.role == "actuated"]
+        x[joint] = 0.7
+        pose = analysis.kinematics().pose(x)[:3, :3]
+        assert np.allclose(pose, _rotation((0, -1, 0), 0.7), atol=1e-9)

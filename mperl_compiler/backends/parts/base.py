@@ -39,6 +39,9 @@ class PartSpec:
     # the one it is fixed to), and whether an Anchor fixes it: how the parts stack.
     before: tuple[str, ...] = ()
     anchored: bool = False
+    # A joint about (along) a unit vector of its input frame (``axis=(...)``, ``-pitch``):
+    # the kind prints its part about that direction; None: about ``axis``.
+    axis_vector: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)

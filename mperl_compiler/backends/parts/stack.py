@@ -38,8 +38,16 @@ def stacking(spec: PartSpec) -> str:
 
 def hinge_axis(spec: PartSpec) -> np.ndarray:
     """A hinge's axis in the world at home."""
-    column = _AXES[ANGLE_AXES.get(spec.axis or "yaw", "z")]
-    return as_matrix(spec.world_in)[:3, column].copy()
+    return _direction(spec, ANGLE_AXES.get(spec.axis or "yaw", "z"))
+
+
+def _direction(spec: PartSpec, named: str) -> np.ndarray:
+    """A joint's axis in the world at home: its ``axis_vector`` where it has one, else the
+    input frame's axis ``named``."""
+    frame = as_matrix(spec.world_in)[:3, :3]
+    if spec.axis_vector is not None:
+        return frame @ np.asarray(spec.axis_vector, dtype=float)
+    return frame[:, _AXES[named]].copy()
 
 
 def _groups(specs: list[PartSpec]) -> dict[str, str]:
@@ -128,7 +136,7 @@ def stack(specs: list[PartSpec], built: dict[str, Part | None], mm: float, clear
         part = built.get(p.name)
         if stacking(p) != "slide" or part is None or not part.bodies:
             continue
-        slide = as_matrix(p.world_in)[:3, _AXES[p.axis or "x"]]
+        slide = _direction(p, p.axis if p.axis in _AXES else "x")
         axes = [axis_of[h.name] for h in hinges if abs(float(axis_of[h.name] @ slide)) > 1 - 1e-9]
         rest = [n for n in members[group[p.name]] if n != p.name]
         if not axes or not rest:

@@ -29,7 +29,7 @@ from ...graph.decompose import serial_chains
 from ...kinds import KINDS, Arg
 from .. import ast
 from ..evaluate import describe
-from ..habits import negative_axis, urdf_habit
+from ..habits import urdf_habit
 from .draft import Draft
 from .expressions import Expressions
 from .names import Scope, signature
@@ -51,9 +51,6 @@ class Structures:
         habit = urdf_habit(node, lambda expr: self.expr.number(expr, scope))
         if habit is not None:  # axis=, xyz=, rpy=, limit=: say what MPERL writes instead
             raise habit
-        negated = _negated_axis(node)
-        if negated is not None:  # Revolute(-pitch): a negative axis, as URDF writes it
-            raise negated
         args = [self.argument(arg, node.func, scope) for arg in node.args]
         name = direct or scope.fresh(node.func, node.span)
         self.draft.add_component(kind.configure(name, args, node.span), node.func, args)
@@ -69,6 +66,10 @@ class Structures:
 
     def _positional(self, arg: ast.Positional, kind: str) -> Arg:
         node = arg.value
+        negated = _negated_name(node)
+        if negated is not None and negated in KINDS[kind].axis_choice:
+            axis = KINDS[kind].axis_choice[negated]  # `Revolute(-pitch)`: about -y
+            return Arg("bound", negated, axis.lo, axis.hi, span=arg.span, negated=True)
         if not isinstance(node, ast.Name):
             raise SourceError(
                 f"{kind} takes named arguments (such as length=1 or yaw in (lo, hi)) and flags"
@@ -86,6 +87,9 @@ class Structures:
             return Arg("unknown", arg.name, span=arg.span)
         if isinstance(node, ast.String):
             return Arg("string", arg.name, value=node.value, span=arg.span)
+        if isinstance(node, ast.Tuple) and arg.name == "axis":  # axis=(ax, ay, az)
+            value = self.expr.value(node, scope)
+            return Arg("vector", arg.name, value=value, span=arg.span, value_span=node.span)
         if isinstance(node, ast.Tuple):
             raise SourceError(
                 f"{kind}.{arg.name} takes one number; bounds are written '{arg.name} in (lo, hi)'",
@@ -106,7 +110,14 @@ class Structures:
         else:  # a named pair: point at the name
             lo_span = hi_span = written.span
         return Arg(
-            "bound", arg.name, value[0], value[1], span=arg.span, lo_span=lo_span, hi_span=hi_span
+            "bound",
+            arg.name,
+            value[0],
+            value[1],
+            span=arg.span,
+            lo_span=lo_span,
+            hi_span=hi_span,
+            negated=arg.negated,
         )
 
     # ------------------------------------------------------------ chains
@@ -388,11 +399,11 @@ def _copied_chains(
     ]
 
 
-def _negated_axis(node: ast.Call) -> SourceError | None:
-    """The error for the first negated axis among a call's positional arguments, or None."""
-    positional = (a.value for a in node.args if isinstance(a, ast.Positional))
-    errors = (negative_axis(value, node.func, node) for value in positional)
-    return next((e for e in errors if e is not None), None)
+def _negated_name(node: ast.Expr) -> str | None:
+    """``pitch`` of a positional ``-pitch``, or None."""
+    if isinstance(node, ast.UnaryOp) and node.op == "-" and isinstance(node.operand, ast.Name):
+        return node.operand.id
+    return None
 
 
 def _chain_name(rec: ChainRec, value: Structure, scope: Scope, direct: str | None) -> str:
