@@ -142,19 +142,35 @@ def test_random_axes_forward_matches_pinocchio(seed, tmp_path):
     check_forward(path, None, tmp_path, count=50, seed=seed)
 
 
-def test_negative_and_oblique_axes_are_written_with_links():
-    source = import_urdf(
+def test_negative_and_oblique_axes_are_one_component_per_joint():
+    imported = import_urdf(
         """<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
         <joint name="neg" type="revolute"><parent link="a"/><child link="b"/>
           <axis xyz="0 -1 0"/><limit lower="-1" upper="1"/></joint>
         <joint name="odd" type="prismatic"><parent link="b"/><child link="c"/>
           <axis xyz="1 1 0"/><limit lower="0" upper="0.5"/></joint></robot>""",
         "r.urdf",
-    ).source
-    assert "neg = Revolute(pitch in (-1, 1), actuated)" in source
-    assert "Link(roll=pi)  # neg's axis (0 -1 0)" in source
-    assert "odd = Prismatic(z in (0, 0.5), actuated)" in source
-    assert "# odd's axis (0.707107 0.707107 0)" in source
+    )
+    source = imported.source
+    assert "neg = Revolute(-pitch in (-1, 1), actuated)" in source
+    assert "odd = Prismatic(axis=(1, 1, 0), distance in (0, 0.5), actuated)" in source
+    assert "Link(" not in source  # no turning Links around the joints
+    assert imported.parameters == {"neg": "neg.pitch", "odd": "odd.distance"}
+    program = load("r.mperl", source)
+    assert sorted(program.components) == ["neg", "odd"]
+
+
+@pytest.mark.skipif(ERD is None, reason="example-robot-data is not installed")
+def test_romeo_arm_is_one_component_per_joint(tmp_path):
+    """Romeo's arm: 6 of its 7 joints about oblique or negative axes, each one component
+    now (it took 3-4 each), its FK still pinocchio's (``check_forward``)."""
+    relative, tip = ARMS["romeo_arm"]
+    imported, _ = check_forward(ERD / relative, tip, tmp_path, count=50)
+    program = load("romeo.mperl", imported.source)
+    joints = [c for c in program.components.values() if c.kind in ("Revolute", "Prismatic")]
+    assert len(joints) == len(imported.parameters)
+    origins = sum(1 for c in program.components.values() if c.kind == "Link")
+    assert origins <= len(imported.parameters) + 2  # the joints' origins, no turning Links
 
 
 # ---------------------------------------------------------------- errors

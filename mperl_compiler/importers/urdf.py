@@ -8,14 +8,14 @@ the same order as the contract's ``Link``) and turning about (or sliding along) 
 * ``Link(x=, y=, z=, roll=, pitch=, yaw=)`` for its origin (left out where it is the
   identity),
 * ``Revolute(yaw|pitch|roll in (lo, hi), actuated)`` or ``Prismatic(z|y|x in (lo, hi),
-  actuated)`` for an axis along +z, +y or +x; an axis along -z (-y, -x) or any other
-  direction gets a ``Link`` rotation before the joint that turns +z onto the axis and its
-  inverse after it, so the joint's value is the URDF's own value;
+  actuated)`` for an axis along +z, +y or +x, the negated name (``-pitch``) for -z, -y, -x,
+  and ``Revolute(axis=(ax, ay, az), angle in (lo, hi), actuated)`` (``Prismatic(axis=...,
+  distance in ...)``) for any other direction: one component per joint, its value the URDF's;
 * a fixed joint is its origin's ``Link`` alone.
 
 Only the chain from the root link to the tip (``tip``, or the tree's only leaf) is written;
-a mimic joint on it is refused (the language has no coupled joints yet), as are floating
-and planar joints.  Numbers are copied as the URDF writes them, so the source's forward
+a mimic joint on it is refused (the language has no coupled joints: the message names what to
+write instead), as are floating and planar joints.  Numbers are copied as the URDF writes them, so the source's forward
 kinematics equals the URDF's.
 
 Errors (not XML, a missing parent, a link with two parents, a cycle, a bad number) are
@@ -68,7 +68,8 @@ class Joint:
     child: str
     xyz: tuple[str, str, str]
     rpy: tuple[str, str, str]
-    axis: tuple[float, float, float]
+    axis: tuple[float, float, float]  # normalised
+    axis_text: tuple[str, ...]  # as the URDF writes it
     lower: str | None
     upper: str | None
     element: Element
@@ -160,11 +161,13 @@ def _joint(element: Element) -> Joint:
     xyz = _numbers(origin, "xyz", 3, "0 0 0") if origin is not None else ("0", "0", "0")
     rpy = _numbers(origin, "rpy", 3, "0 0 0") if origin is not None else ("0", "0", "0")
     axis: tuple[float, float, float] = (1.0, 0.0, 0.0)  # the URDF default
+    axis_text: tuple[str, ...] = ("1", "0", "0")
     lower = upper = None
     if kind != "fixed":
         tag = element.find("axis")
         if tag is not None:
-            axis = tuple(float(v) for v in _numbers(tag, "xyz", 3, "1 0 0"))
+            axis_text = _numbers(tag, "xyz", 3, "1 0 0")
+            axis = tuple(float(v) for v in axis_text)
             norm = math.sqrt(sum(v * v for v in axis))
             if norm < 1e-9:
                 raise SourceError(f"joint '{name}': its axis is zero", tag.span)
@@ -180,7 +183,19 @@ def _joint(element: Element) -> Joint:
                     f"joint '{name}': its lower limit {lower} is not below its upper {upper}",
                     limit.span,
                 )
-    return Joint(name, kind, links["parent"], links["child"], xyz, rpy, axis, lower, upper, element)
+    return Joint(
+        name,
+        kind,
+        links["parent"],
+        links["child"],
+        xyz,
+        rpy,
+        axis,
+        axis_text,
+        lower,
+        upper,
+        element,
+    )
 
 
 def read_tree(root: Element) -> tuple[dict[str, Element], dict[str, Joint]]:
@@ -267,9 +282,10 @@ def chain(links, joints, tip: str | None, root: Element) -> list[Joint]:
         mimic = joint.element.find("mimic")
         if mimic is not None:
             raise SourceError(
-                f"joint '{joint.name}' mimics joint '{mimic.attrib.get('joint', '?')}': coupled"
-                " joints cannot be written in mperl yet; import the chain to a link before it"
-                " (--tip), or remove the <mimic> to make it a joint of its own",
+                f"joint '{joint.name}' mimics joint '{mimic.attrib.get('joint', '?')}': mperl"
+                " has no coupled joints (one motor, several joints); import the chain to a link"
+                " before it (--tip), or remove the <mimic> to give the joint a motor of its own"
+                " (robot.actuate drives both)",
                 mimic.span,
             )
     return path
@@ -331,40 +347,16 @@ def _link(values: dict[str, str]) -> str | None:
     return f"Link({', '.join(args)})" if args else None
 
 
-def _rpy(R) -> tuple[float, float, float]:
-    """Roll, pitch, yaw of a rotation matrix (``R = R_z(yaw)·R_y(pitch)·R_x(roll)``)."""
-    pitch = math.atan2(-R[2][0], math.hypot(R[0][0], R[1][0]))
-    if math.hypot(R[0][0], R[1][0]) < 1e-12:  # gimbal lock: put it all in roll
-        return math.atan2(-R[1][2], R[1][1]), pitch, 0.0
-    return math.atan2(R[2][1], R[2][2]), pitch, math.atan2(R[1][0], R[0][0])
-
-
-def _align(axis: tuple[float, float, float]) -> tuple[int, str | None, str | None]:
-    """For a joint axis: the local axis index the joint is written about, and the ``Link``
-    rotations before and after it (None where the axis is +x, +y or +z)."""
+def _joint_axis(joint: Joint) -> tuple[str, str]:
+    """The joint's axis as the source writes it: its variable (``yaw``, ``-pitch``,
+    ``angle``) and the ``axis=(...)`` argument (empty for a unit axis)."""
+    names = _PRISMATIC_AXES if joint.kind == "prismatic" else _REVOLUTE_AXES
     for k in range(3):
-        if abs(axis[k] - 1.0) < _AXIS_TOL:
-            return k, None, None
-        if abs(axis[k] + 1.0) < _AXIS_TOL:
-            # Half a turn about another axis flips this one: -z and -y by roll, -x by yaw.
-            turn = "yaw" if k == 0 else "roll"
-            return k, f"Link({turn}=pi)", f"Link({turn}=-pi)"
-    # Any other direction: the rotation turning +z onto it (about z × axis).
-    ax, ay, az = axis
-    angle = math.acos(max(-1.0, min(1.0, az)))
-    ux, uy = -ay, ax
-    norm = math.hypot(ux, uy)
-    ux, uy = ux / norm, uy / norm
-    c, s, v = math.cos(angle), math.sin(angle), 1.0 - math.cos(angle)
-    R = [
-        [c + ux * ux * v, ux * uy * v, uy * s],
-        [ux * uy * v, c + uy * uy * v, -ux * s],
-        [-uy * s, ux * s, c],
-    ]
-    Rt = [[R[j][i] for j in range(3)] for i in range(3)]
-    before = dict(zip(("roll", "pitch", "yaw"), (_float(a) for a in _rpy(R))))
-    after = dict(zip(("roll", "pitch", "yaw"), (_float(a) for a in _rpy(Rt))))
-    return 2, _link(before), _link(after)
+        for sign, prefix in ((1.0, ""), (-1.0, "-")):
+            if abs(joint.axis[k] - sign) < _AXIS_TOL:
+                return prefix + names[k], ""
+    free = "distance" if joint.kind == "prismatic" else "angle"
+    return free, f"axis=({', '.join(_number(t) for t in joint.axis_text)}), "
 
 
 def import_urdf(text: str, filename: str, tip: str | None = None) -> Imported:
@@ -386,8 +378,8 @@ def import_urdf(text: str, filename: str, tip: str | None = None) -> Imported:
     lines = [
         f"# {robot}: imported from {Path(filename).name} by `mperlc import`, the chain from link",
         f"# '{root_link}' (anchored at the origin) to link '{tip_link}' (the end effector).",
-        "# Each joint's origin is a Link; its axis, where not +x, +y or +z, is turned onto one",
-        "# by a Link before the joint and back after it, so joint values are the URDF's.",
+        "# Each joint's origin is a Link, each joint one component about (along) the URDF's",
+        "# axis, so joint values are the URDF's.",
         "",
     ]
     items: list[str] = []
@@ -409,26 +401,17 @@ def import_urdf(text: str, filename: str, tip: str | None = None) -> Imported:
             continue
         if origin is not None:
             items.append(origin)
-        index, before, after = _align(joint.axis)
         name = _identifier(joint.name, taken)
-        if joint.kind == "prismatic":
-            param = _PRISMATIC_AXES[index]
-            kind = "Prismatic"
-        else:
-            param = _REVOLUTE_AXES[index]
-            kind = "Revolute"
+        kind = "Prismatic" if joint.kind == "prismatic" else "Revolute"
+        variable, axis = _joint_axis(joint)
         if joint.kind == "continuous":
-            bounds, note = "(-pi, pi)", "  # continuous: every angle is one in (-pi, pi)"
+            # (-pi, pi) spans a turn: the angle wraps round, every angle is reached.
+            bounds, note = "(-pi, pi)", "  # continuous: the range spans a turn and wraps"
         else:
             bounds, note = f"({_number(joint.lower)}, {_number(joint.upper)})", ""
-        lines.append(f"{name} = {kind}({param} in {bounds}, actuated){note}")
-        parameters[joint.name] = f"{name}.{param}"
-        axis = " ".join(f"{v:g}" for v in joint.axis)
-        if before is not None:
-            items.append(f"{before}  # {joint.name}'s axis ({axis})")
+        lines.append(f"{name} = {kind}({axis}{variable} in {bounds}, actuated){note}")
+        parameters[joint.name] = f"{name}.{variable.lstrip('-')}"
         items.append(name)
-        if after is not None:
-            items.append(after)
     lines.append("")
     lines.append("Arm = (")
     for k, item in enumerate(items):
