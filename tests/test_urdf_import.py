@@ -162,10 +162,11 @@ def test_negative_and_oblique_axes_are_one_component_per_joint():
 
 @pytest.mark.skipif(ERD is None, reason="example-robot-data is not installed")
 def test_romeo_arm_is_one_component_per_joint(tmp_path):
-    """Romeo's arm: 6 of its 7 joints about oblique or negative axes, each one component
+    """Romeo's arm (the LAAS model): 6 of its 7 joints about oblique axes, each one component
     now (it took 3-4 each), its FK still pinocchio's (``check_forward``)."""
-    relative, tip = ARMS["romeo_arm"]
+    relative, tip = "romeo_description/urdf/romeo_laas_small.urdf", "l_wrist"
     imported, _ = check_forward(ERD / relative, tip, tmp_path, count=50)
+    assert imported.source.count("Revolute(axis=(") == 6
     program = load("romeo.mperl", imported.source)
     joints = [c for c in program.components.values() if c.kind in ("Revolute", "Prismatic")]
     assert len(joints) == len(imported.parameters)
