@@ -163,6 +163,10 @@ class Program:
     anchors: list[Anchor]
     end_effector: str | None = None
     end_effector_span: Span | None = None
+    # ``EndEffector(X, task=(z, roll, pitch))``: the motions the motors control, named
+    # (None: chosen from the structure, ``analysis/task.py``).
+    task: tuple[str, ...] | None = None
+    task_span: Span | None = None
     home: Home | None = None
     actions: list[Action] = field(default_factory=list)
     options: dict[str, object] = field(default_factory=dict)  # e.g. scale, units

@@ -20,6 +20,7 @@ from .analysis.statics import loads_at_home, workspace_loads
 from .analysis.structure import structure
 from .analysis.summary import ik_method, summary_text
 from .analysis.synthesis import resolve_statics
+from .analysis.task import choose_task
 from .diagnostics import SourceError, Span
 from .graph.ir import build_graph
 from .graph.passes import split_anchors
@@ -62,6 +63,7 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     mobility = generic_mobility(model, g, provisional, first[0], core)
     forms = settle(core, forms, mobility, provisional, first[0])
     settings = task_settings(mobility)
+    settings = choose_task(program, provisional, first[0], mobility, settings)  # the motors' rows
     kin = Kinematics(solver_data(core, shape.tools, forms, settings))
     home = best_home(kin, first)
     mobility_warning = check_mobility(program, mobility, options)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import textwrap
 
+from ..tasks import describe
 from . import statics as motor_statics
 from .cables import summary_line as cable_summary
 from .result import Analysis
@@ -18,7 +19,7 @@ def summary_text(a: Analysis) -> str:
         f" {a.graph.subgraph(set(a.model.components)).number_of_edges()} connections,"
         f" {anchors} anchor{_s(anchors)}",
         *_graph_lines(a),
-        f"  end effector: {a.model.end_effector_component} ({m.task} target)",
+        f"  end effector: {a.model.end_effector_component} ({m.task} target{_task(a)})",
         *_parameter_lines(a),
         _mobility_line(m),
         f"  actuators: {m.actuators} ({m.status})",
@@ -35,6 +36,16 @@ def summary_text(a: Analysis) -> str:
         lines.append(f"    {_vertex(s.start)} -> {inner + ' -> ' if inner else ''}{_vertex(s.end)}")
     # (Synthesised values are printed by the Move actions that asked for them.)
     return "\n".join(lines)
+
+
+def _task(a: Analysis) -> str:
+    """The motions its motors control, where they are not what its targets fix."""
+    rows = tuple(int(r) for r in a.runtime.get("task_rows", range(6)))
+    usual = (0, 1, 2) if a.mobility.task == "position" else (0, 1, 2, 3, 4, 5)
+    named = a.program.task is not None
+    if rows == usual and not named:
+        return ""
+    return f"; task {describe(rows)}{' (as the source names it)' if named else ''}"
 
 
 def _s(count: int) -> str:

@@ -26,6 +26,8 @@ class Draft:
     anchors: list[Anchor] = field(default_factory=list)
     end_effector: str | None = None
     end_effector_span: Span | None = None
+    task: tuple[str, ...] | None = None  # EndEffector(X, task=(...))
+    task_span: Span | None = None
     home_ir: Home | None = None
     actions: list[Action] = field(default_factory=list)
     options: dict[str, object] = field(default_factory=dict)
@@ -98,6 +100,8 @@ class Draft:
             anchors=self.anchors,
             end_effector=self.end_effector,
             end_effector_span=self.end_effector_span,
+            task=self.task,
+            task_span=self.task_span,
             home=self.home_ir,
             actions=self.actions,
             options=self.options,

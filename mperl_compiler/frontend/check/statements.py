@@ -23,6 +23,7 @@ from collections.abc import Callable
 from ...diagnostics import SourceError, Span, did_you_mean
 from ...ir import Action, Anchor, Home, Param
 from ...kinds import KINDS
+from ...tasks import task_names
 from .. import ast
 from ..evaluate import describe
 from ..limits import ANGLE, LENGTH, SCALE_RANGE, scale_problem
@@ -149,8 +150,11 @@ class Statements:
         self.draft.anchors.append(Anchor(component, position, rpy, call.span))
 
     def st_end_effector(self, call: ast.Call) -> None:
-        (target,), _ = signature(call, "EndEffector(X)", (1, 1))
+        usage = "EndEffector(X) or EndEffector(X, task=(z, roll, pitch))"
+        (target,), named = signature(call, usage, (1, 1), ("task",))
         component = self.component_of(target, "tail")
+        if "task" in named:  # the motions it controls, named (analysis/task.py checks them)
+            self.draft.task, self.draft.task_span = task_names(named["task"]), named["task"].span
         if self.draft.end_effector is not None:
             raise SourceError(
                 f"the end effector is already '{self.draft.end_effector}' (line"
