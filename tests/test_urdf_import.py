@@ -252,7 +252,7 @@ def test_command_line(tmp_path):
     )
     result = subprocess.run(run + [str(good), "-o", str(out)], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
-    assert "j = Revolute(yaw in (-pi, pi), actuated)" in out.read_text()
+    assert "j = Revolute(yaw, continuous, actuated)" in out.read_text()
     result = subprocess.run(
         run + [str(good), "-o", str(out), "--tip", "c"], capture_output=True, text=True
     )

@@ -404,12 +404,12 @@ def import_urdf(text: str, filename: str, tip: str | None = None) -> Imported:
         name = _identifier(joint.name, taken)
         kind = "Prismatic" if joint.kind == "prismatic" else "Revolute"
         variable, axis = _joint_axis(joint)
-        if joint.kind == "continuous":
-            # (-pi, pi) spans a turn: the angle wraps round, every angle is reached.
-            bounds, note = "(-pi, pi)", "  # continuous: the range spans a turn and wraps"
+        if joint.kind == "continuous":  # a whole turn that wraps round: every angle
+            angle = "" if variable == "angle" else f"{variable}, "
+            lines.append(f"{name} = {kind}({axis}{angle}continuous, actuated)")
         else:
-            bounds, note = f"({_number(joint.lower)}, {_number(joint.upper)})", ""
-        lines.append(f"{name} = {kind}({axis}{variable} in {bounds}, actuated){note}")
+            bounds = f"({_number(joint.lower)}, {_number(joint.upper)})"
+            lines.append(f"{name} = {kind}({axis}{variable} in {bounds}, actuated)")
         parameters[joint.name] = f"{name}.{variable.lstrip('-')}"
         items.append(name)
     lines.append("")

@@ -31,6 +31,23 @@ if TYPE_CHECKING:  # the parts need manifold3d: imported only where a part is bu
 Stacking = Literal["hinge", "slide", "rigid", "free"]
 
 FLAGS = ("actuated", "sensed")
+# `Revolute(yaw, continuous)`: a joint that turns without end (a URDF's continuous joint),
+# its range one whole turn that wraps round (the default (-pi, pi) is one too, unsaid).
+CONTINUOUS = "continuous"
+# Keywords of coupled (mimic) joints, refused by name: the language has none.
+COUPLING_WORDS = ("mimic", "multiplier", "coupled", "couple", "ratio", "follows")
+
+
+def coupled_joint_message(kind: str) -> str:
+    """Why a coupled joint (``q2 = k·q1 + c``) cannot be written, and what to write."""
+    return (
+        f"{kind}: coupled (mimic) joints, one motor driving several joints, are not in"
+        " mperl; give each joint its own motor (actuated) and drive them together with"
+        " robot.actuate({...}), or model a gripper's fingers as one joint after the"
+        " EndEffector (a tool: actuate drives it, inverse kinematics leaves it)"
+    )
+
+
 UNKNOWN_LENGTH_BOUNDS = (0.01, 10.0)  # where `length=?` gives no bounds of its own
 
 
@@ -155,10 +172,10 @@ class ComponentKind:
         written = _Written()
         for arg in args:
             self._read(name, arg, written)
+        vector = self._joint_vector(name, written, span)  # (axis= chooses its variable)
         chosen = written.chosen
         if chosen is None and self.axis_choice:
             chosen = next(iter(self.axis_choice))
-        vector = self._joint_vector(name, written, span)
         params = self._static_params(name, written, span)
         params += self._dynamic_params(name, written, chosen, span)
         full = {p.local: p.name for p in params}
@@ -195,12 +212,26 @@ class ComponentKind:
 
     def _read(self, name: str, arg: Arg, written: _Written) -> None:
         """Check one argument and note what it says in ``written``."""
-        if arg.form == "flag":
+        if not self._read_word(arg, written):
+            self._read_parameter(name, arg, written)
+
+    def _read_word(self, arg: Arg, written: _Written) -> bool:
+        """A flag, ``continuous``, ``geometry=``, or a coupling keyword (refused); False for
+        a parameter's argument."""
+        if arg.form == "flag" and arg.name == CONTINUOUS and self._turns():
+            written.continuous = arg.span  # `Revolute(pitch, continuous)`: a whole turn
+        elif arg.form == "flag":
             written.flag = self._flag(arg, written.flag)
-            return
-        if arg.name == "geometry" or arg.form == "string":
+        elif arg.name in COUPLING_WORDS:
+            raise SourceError(coupled_joint_message(self.name), arg.span)
+        elif arg.name == "geometry" or arg.form == "string":
             written.geometry = self._geometry(arg)
-            return
+        else:
+            return False
+        return True
+
+    def _read_parameter(self, name: str, arg: Arg, written: _Written) -> None:
+        """A parameter's value, bounds, ``?``, or a joint's ``axis=``."""
         accepted = self._accepted()
         if arg.name not in accepted:
             known = sorted(accepted | {"geometry"})
@@ -224,10 +255,16 @@ class ComponentKind:
         self._choose(arg, written)
         if arg.form == "bound":
             written.bounds[arg.name] = self._bound(name, arg)
+            if arg.lo_span is not None:  # written `in (lo, hi)`, not a bare axis name
+                written.explicit.add(arg.name)
         elif arg.form == "unknown":
             written.values[arg.name] = self._unknown(arg)
         else:
             written.values[arg.name] = (self._value(name, arg), arg.span)
+
+    def _turns(self) -> bool:
+        """Whether its joint variable is an angle about one axis (a Revolute)."""
+        return bool(self.axis_choice) and self.motion == "rot"
 
     def _geometry(self, arg: Arg) -> str:
         """``geometry="part.stl"``; a string anywhere else is an error."""
@@ -368,19 +405,26 @@ class ComponentKind:
             if self.flag_targets is not None
             else tuple(d for d, decl in dynamics.items() if not decl.measured)
         )
+        if written.continuous is not None and chosen is not None:
+            if chosen in written.explicit:
+                raise SourceError(
+                    f"{name}.{chosen} is continuous (every angle): give it no bounds as well",
+                    written.bounds[chosen][2],
+                )
+            written.bounds[chosen] = (-math.pi, math.pi, written.continuous)  # a whole turn
         params = []
         for local, decl in dynamics.items():
             lo, hi, pspan = written.bounds.get(local, (decl.lo, decl.hi, span))
-            if decl.measured:
-                role = "measured"
-            elif written.flag is not None and local in targets:
-                role = written.flag
-            else:
-                role = "passive"
+            role = _role(decl, written.flag if local in targets else None)
             params.append(
                 Param(f"{name}.{local}", local, role, lo, hi, None, decl.unit, pspan, decl.periodic)
             )
         return params
+
+
+def _role(decl: Dynamic, flag: str | None) -> str:
+    """A joint variable's role: measured by its kind, else its flag's, else passive."""
+    return "measured" if decl.measured else (flag or "passive")
 
 
 @dataclass
@@ -392,9 +436,11 @@ class _Written:
     chosen: str | None = None  # the joint variable of a Revolute/Prismatic
     negated: bool = False  # written `-pitch`: about the negative axis
     vector: tuple[tuple[float, float, float], Span | None] | None = None  # axis=(...)
+    continuous: Span | None = None  # written `continuous`
     bounds: dict[str, tuple[float, float, Span | None]] = field(default_factory=dict)
     values: dict[str, tuple[float | None, Span | None]] = field(default_factory=dict)
     seen: set[str] = field(default_factory=set)
+    explicit: set[str] = field(default_factory=set)  # bounds written `in (lo, hi)`
 
 
 # An axis this close to a unit axis of the frame is that axis (a URDF's "0 -1 0" written

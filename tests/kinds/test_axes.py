@@ -91,9 +91,26 @@ def test_axes_parse_into_one_component_each():
     (op,) = r2.ops  # a negative unit axis: one op, coefficient -1
     assert (op.kind, op.axis, op.coeff) == ("rot", 1, -1.0)
     assert p3.param("distance").unit == "m" and p3.param("distance").hi == 0.2
-    # a unit axis written as a vector is that axis
-    (op,) = load("robot.mperl", "R = Revolute(axis=(0, 0, 1))\n").components["R"].ops
-    assert (op.axis, op.coeff) == (2, 1.0)
+    # a unit axis written as a vector is that axis; its variable is the angle
+    r = load("robot.mperl", "R = Revolute(axis=(0, 0, 1))\n").components["R"]
+    ((op,), (p,)) = r.ops, r.params
+    assert (op.axis, op.coeff, op.param) == (2, 1.0, "R.angle")
+    assert (p.name, p.lo, p.hi) == ("R.angle", -math.pi, math.pi)
+
+
+def test_continuous_is_a_whole_turn_and_coupling_is_refused():
+    r = load("robot.mperl", "R = Revolute(-pitch, continuous, actuated)\n").components["R"]
+    (p,) = r.params
+    assert (p.name, p.lo, p.hi, p.role) == ("R.pitch", -math.pi, math.pi, "actuated")
+    r = load("robot.mperl", "R = Revolute(axis=(1, 1, 0), continuous)\n").components["R"]
+    assert r.params[0].name == "R.angle" and r.params[0].hi == math.pi
+    text = errors("R = Revolute(yaw in (-1, 1), continuous)\n")
+    assert "R.yaw is continuous (every angle): give it no bounds as well" in text
+    text = errors("P = Prismatic(x, continuous)\n")
+    assert "Prismatic takes no flag 'continuous'" in text
+    text = errors("R = Revolute(yaw, actuated, mimic=2)\n")
+    assert text.startswith("robot.mperl:1:29: error: Revolute: coupled (mimic) joints")
+    assert "give each joint its own motor" in text and "^" in text
 
 
 def test_forward_matches_rodrigues(arm):
