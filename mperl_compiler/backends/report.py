@@ -6,6 +6,7 @@ import json
 from pathlib import PurePath
 
 from ..ir import Param
+from ..tasks import describe
 
 
 def _param(p: Param, value: float | None = None) -> dict:
@@ -26,7 +27,11 @@ def report_dict(analysis) -> dict:
         "graph": {"vertices": _vertices(analysis), "edges": _edges(analysis)},
         "end_effector": model.end_effector_component,
         "parameters": _parameters(analysis, home),
-        "mobility": _mobility(analysis.mobility),
+        "mobility": {
+            **_mobility(analysis.mobility),
+            # the twist rows the motors control (docs/design/task.md)
+            "task_motions": describe(analysis.runtime.get("task_rows", range(6))).split(", "),
+        },
         "chains": [[_ground(s.start), *s.components, s.end] for s in analysis.segments],
         "path_cover": [[_ground(v) for v in p] for p in analysis.cover],
         "home": {"configuration": home, "pose": kin.pose(analysis.home).tolist()},
