@@ -229,3 +229,55 @@ def test_the_printed_hinge_turns_about_its_axis():
     # the housing is the yaw hinge's, turned so that its z is the axis
     R = oblique.bodies[0].placement @ np.linalg.inv(plain.bodies[0].placement)
     np.testing.assert_allclose(R[:3, :3] @ [0, 0, 1], A1, atol=1e-12)
+
+
+def test_mujoco_moves_the_arm_as_the_controller_does(tmp_path):
+    """The MJCF of the arm, driven in MuJoCo to the controller's configurations, lands where
+    the controller's forward says (``tests/test_mjcf.check_robot``: every body's frame at
+    home, and the end effector after driving)."""
+    pytest.importorskip("mujoco")
+    from ..test_mjcf import check_robot
+
+    path = tmp_path / "axes_mjcf.mperl"
+    path.write_text(ARM_OK)
+    check_robot(str(path))
+
+
+FIVE_BAR = """
+B0 = Beam(length=1)
+B1 = Beam(length=1)
+R0 = Revolute(yaw in (-pi/2, pi/2), actuated)
+R1 = Revolute()
+R2 = {shared}
+Arm1 = R0 -> B0 -> R1 -> B1 -> {tilt}R2
+Arm2 = Clone(Arm1, preserve=R2)
+DualScara = Merge(Arm1, Arm2)
+Anchor(R0, (0, 0, 0))
+Anchor(Arm2.head, (2, 0, 0), rpy=(0, 0, pi))
+EndEffector(R2)
+Home(R2, (1, 1.5, 0))
+"""
+
+
+def test_a_loop_meets_at_an_oblique_hinge(tmp_path):
+    """The five-bar's shared hinge written in a frame tilted by 0.3 rad about x, about the
+    oblique axis that is still the world's z: the loop closes (a pose closure up to a turn
+    of it), and the robot moves as the plain five-bar does."""
+    plain = FIVE_BAR.format(shared="Revolute()", tilt="")
+    tilted = FIVE_BAR.format(
+        shared="Revolute(axis=(0, sin(0.3), cos(0.3)), angle in (-pi, pi))",
+        tilt="Link(roll=0.3) -> ",
+    )
+    robots = []
+    for name, source in (("plain", plain), ("tilted", tilted)):
+        path = tmp_path / f"{name}_five_bar.mperl"
+        path.write_text(source)
+        a = pipeline.analyse(load(str(path)), {})
+        robots.append(import_controller(a, str(tmp_path), "axes").Robot())
+    a_plain, a_tilted = robots
+    assert a_tilted.actuators == a_plain.actuators
+    for target in [(1.0, 1.2, 0.0), (0.8, 1.5, 0.0), (1.3, 1.1, 0.0)]:
+        q = a_plain.inverse(target)
+        np.testing.assert_allclose(a_tilted.forward(q)[:3, 3], target, atol=1e-7)
+        q_tilted = a_tilted.inverse(target)
+        np.testing.assert_allclose(a_plain.forward(q_tilted)[:3, 3], target, atol=1e-7)
