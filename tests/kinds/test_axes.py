@@ -281,3 +281,20 @@ def test_a_loop_meets_at_an_oblique_hinge(tmp_path):
         np.testing.assert_allclose(a_tilted.forward(q)[:3, 3], target, atol=1e-7)
         q_tilted = a_tilted.inverse(target)
         np.testing.assert_allclose(a_plain.forward(q_tilted)[:3, 3], target, atol=1e-7)
+
+
+def test_the_header_drives_each_joint_variable(arm):
+    """A node drives its joint's variable whatever the axis: a rotary stepper for the
+    oblique and negated hinges, a linear one for the oblique slide, with their limits."""
+    import re
+
+    from mperl_compiler.backends import firmware_bridge
+
+    a, _ = arm
+    ((_, header),) = firmware_bridge.emit(a).items()
+    for name, kind, bounds in (
+        ("R1.angle", "rotary_stepper", "rad in [-2, 2]"),
+        ("R2.pitch", "rotary_stepper", "rad in [-1.5, 1.5]"),
+        ("P3.distance", "linear_stepper", "m in [0, 0.2]"),
+    ):
+        assert re.search(rf"/\* {re.escape(name)}: {kind}, {re.escape(bounds)}", header), name
