@@ -359,6 +359,19 @@ def _joint_axis(joint: Joint) -> tuple[str, str]:
     return free, f"axis=({', '.join(_number(t) for t in joint.axis_text)}), "
 
 
+def _joint_line(joint: Joint, name: str) -> tuple[str, str]:
+    """The source line of a moving joint named ``name``, and its variable's local name."""
+    kind = "Prismatic" if joint.kind == "prismatic" else "Revolute"
+    variable, axis = _joint_axis(joint)
+    if joint.kind == "continuous":  # a whole turn that wraps round: every angle
+        angle = "" if variable == "angle" else f"{variable}, "
+        line = f"{name} = {kind}({axis}{angle}continuous, actuated)"
+    else:
+        bounds = f"({_number(joint.lower)}, {_number(joint.upper)})"
+        line = f"{name} = {kind}({axis}{variable} in {bounds}, actuated)"
+    return line, variable.lstrip("-")
+
+
 def import_urdf(text: str, filename: str, tip: str | None = None) -> Imported:
     """The ``.mperl`` source of the chain from ``text``'s root link to ``tip`` (or its only
     leaf); raises :class:`SourceError` for an error in the URDF."""
@@ -402,15 +415,9 @@ def import_urdf(text: str, filename: str, tip: str | None = None) -> Imported:
         if origin is not None:
             items.append(origin)
         name = _identifier(joint.name, taken)
-        kind = "Prismatic" if joint.kind == "prismatic" else "Revolute"
-        variable, axis = _joint_axis(joint)
-        if joint.kind == "continuous":  # a whole turn that wraps round: every angle
-            angle = "" if variable == "angle" else f"{variable}, "
-            lines.append(f"{name} = {kind}({axis}{angle}continuous, actuated)")
-        else:
-            bounds = f"({_number(joint.lower)}, {_number(joint.upper)})"
-            lines.append(f"{name} = {kind}({axis}{variable} in {bounds}, actuated)")
-        parameters[joint.name] = f"{name}.{variable.lstrip('-')}"
+        line, variable = _joint_line(joint, name)
+        lines.append(line)
+        parameters[joint.name] = f"{name}.{variable}"
         items.append(name)
     lines.append("")
     lines.append("Arm = (")
