@@ -60,7 +60,7 @@ def finite_difference_jacobian(robot, q: dict, h: float = 1e-6) -> np.ndarray:
 def test_the_task_is_z_roll_pitch(tripod):
     a, _ = tripod
     assert a.runtime["task_rows"] == [2, 3, 4]
-    assert "task z, roll, pitch" in summary_text(a)
+    assert "end effector: Top (position target; task z, roll, pitch)" in summary_text(a)
 
 
 def test_the_position_rows_lose_a_motion_at_home_and_the_task_rows_do_not(tripod):
@@ -115,7 +115,7 @@ def test_the_source_names_the_task(tmp_path):
     assert program.task == ("z", "roll", "pitch")  # in row order
     a = pipeline.analyse(program, {})
     assert a.runtime["task_rows"] == [2, 3, 4]
-    assert "task z, roll, pitch (as the source names it)" in summary_text(a)
+    assert "(position target; task z, roll, pitch as the source names it)" in summary_text(a)
 
 
 ARM = """
@@ -160,3 +160,32 @@ def test_a_task_the_motors_do_not_control_is_an_error():
     )
     assert text.startswith("robot.mperl:6:23: error: the motors do not control x, y, roll"), text
     assert "the structure's task is x, y, z" in text
+
+
+FIVE = """
+J1 = Revolute(yaw in (-3, 3), actuated)
+J2 = Revolute(pitch in (-2, 2), actuated)
+J3 = Revolute(pitch in (-2.5, 2.5), actuated)
+J4 = Revolute(pitch in (-2, 2), actuated)
+J5 = Revolute(roll in (-3, 3), actuated)
+Arm = J1 -> Link(z=0.1) -> J2 -> Beam(length=0.3) -> J3 -> Beam(length=0.25) -> J4 -> Beam(length=0.05) -> J5 -> Beam(length=0.08)
+Anchor(J1, (0, 0, 0))
+EndEffector(Arm.tail{task})
+"""
+
+
+def test_a_five_joint_arm_can_be_asked_for_its_position(tmp_path):
+    """A 5-joint arm's task is its whole pose (five of six motions); `task=position` makes
+    it a positioning arm: point targets, its singularities measured in x, y, z."""
+    whole = pipeline.analyse(_program(FIVE.format(task="")), {})
+    assert whole.runtime["task_rows"] == [0, 1, 2, 3, 4, 5]
+    a = pipeline.analyse(_program(FIVE.format(task=", task=position")), {})
+    assert a.runtime["task_rows"] == [0, 1, 2]
+    assert "(position target; task x, y, z as the source names it)" in summary_text(a)
+    robot = import_controller(a, str(tmp_path), "task").Robot()
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q = {n: rng.uniform(*robot.limits[n]) * 0.6 for n in robot.actuators}
+        target = robot.forward(q)[:3, 3]
+        found = robot.inverse(tuple(target))
+        np.testing.assert_allclose(robot.forward(found)[:3, 3], target, atol=1e-7)

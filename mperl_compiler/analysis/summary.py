@@ -19,7 +19,7 @@ def summary_text(a: Analysis) -> str:
         f" {a.graph.subgraph(set(a.model.components)).number_of_edges()} connections,"
         f" {anchors} anchor{_s(anchors)}",
         *_graph_lines(a),
-        f"  end effector: {a.model.end_effector_component} ({m.task} target{_task(a)})",
+        f"  end effector: {a.model.end_effector_component} ({_task(a)})",
         *_parameter_lines(a),
         _mobility_line(m),
         f"  actuators: {m.actuators} ({m.status})",
@@ -39,13 +39,15 @@ def summary_text(a: Analysis) -> str:
 
 
 def _task(a: Analysis) -> str:
-    """The motions its motors control, where they are not what its targets fix."""
+    """Its targets (points where the task has three rows, as the controller reads them),
+    and the motions its motors control where they are not what the targets fix."""
     rows = tuple(int(r) for r in a.runtime.get("task_rows", range(6)))
-    usual = (0, 1, 2) if a.mobility.task == "position" else (0, 1, 2, 3, 4, 5)
+    target = "position" if len(rows) == 3 else "pose"
+    usual = (0, 1, 2) if target == "position" else (0, 1, 2, 3, 4, 5)
     named = a.program.task is not None
     if rows == usual and not named:
-        return ""
-    return f"; task {describe(rows)}{' (as the source names it)' if named else ''}"
+        return f"{target} target"
+    return f"{target} target; task {describe(rows)}{' as the source names it' if named else ''}"
 
 
 def _s(count: int) -> str:
