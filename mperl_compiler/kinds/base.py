@@ -364,6 +364,8 @@ class ComponentKind:
                     where,
                 )
             written.chosen = free
+            if written.negated:  # `axis=a, -angle in ...`: about -a
+                vector = (-vector[0] + 0.0, -vector[1] + 0.0, -vector[2] + 0.0)
             return vector
         if written.chosen == free and free is not None:
             raise SourceError(

@@ -98,6 +98,11 @@ def test_axes_parse_into_one_component_each():
     assert (p.name, p.lo, p.hi) == ("R.angle", -math.pi, math.pi)
 
 
+def test_a_negated_angle_turns_about_the_negated_axis():
+    r = load("robot.mperl", "R = Revolute(axis=(0, 3, 4), -angle in (-1, 1))\n").components["R"]
+    assert r.attrs["axis_vector"] == pytest.approx((0.0, -0.6, -0.8))
+
+
 def test_continuous_is_a_whole_turn_and_coupling_is_refused():
     r = load("robot.mperl", "R = Revolute(-pitch, continuous, actuated)\n").components["R"]
     (p,) = r.params
