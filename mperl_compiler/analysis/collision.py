@@ -42,22 +42,6 @@ class PlacedBody:
     solid: object  # manifold3d.Manifold
 
 
-def bodies_in_frames(files, frames_home: dict[str, np.ndarray], mm: float) -> list[PlacedBody]:
-    """The mesh backend's placed bodies (``MeshFiles.placed``, world mm at home) in their
-    frames (``MeshFiles.placed_frames``)."""
-    from ..backends.mesh_bridge import frame_name
-
-    out = []
-    for (part, _, solid), (component, moves_with) in zip(files.placed, files.placed_frames):
-        frame = frame_name(component, moves_with)
-        if frame not in frames_home:
-            frame = f"{component}:out"
-        T = np.array(frames_home[frame], dtype=float)
-        T[:3, 3] *= mm
-        out.append(PlacedBody(part, component, frame, solid.transform(np.linalg.inv(T)[:3, :])))
-    return out
-
-
 # --------------------------------------------------------------------------- boxes
 def _box_of(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """The box of ``points`` in ``axes`` (columns): centre, half sizes, volume."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import textwrap
 
+from ..tasks import describe
 from . import statics as motor_statics
 from .cables import summary_line as cable_summary
 from .result import Analysis
@@ -21,7 +22,7 @@ def summary_text(a: Analysis) -> str:
         f" {connections} connections,"
         f" {anchors} anchor{_s(anchors)}",
         *_graph_lines(a),
-        f"  end effector: {a.model.end_effector_component} ({m.task} target)",
+        f"  end effector: {a.model.end_effector_component} ({_task(a)})",
         *_parameter_lines(a),
         _mobility_line(m),
         f"  actuators: {m.actuators} ({m.status})",
@@ -47,6 +48,18 @@ def _collision_lines(a: Analysis) -> list[str]:
 
     line = summary_line(a.singularity_map)
     return [line] if line else []
+
+
+def _task(a: Analysis) -> str:
+    """Its targets (points where the task has three rows, as the controller reads them),
+    and the motions its motors control where they are not what the targets fix."""
+    rows = tuple(int(r) for r in a.runtime.get("task_rows", range(6)))
+    target = "position" if len(rows) == 3 else "pose"
+    usual = (0, 1, 2) if target == "position" else (0, 1, 2, 3, 4, 5)
+    named = a.program.task is not None
+    if rows == usual and not named:
+        return f"{target} target"
+    return f"{target} target; task {describe(rows)}{' as the source names it' if named else ''}"
 
 
 def _s(count: int) -> str:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.collision import PlacedBody
 from ..diagnostics import SourceError, Span
 from ..model.build import component_poses
 from ..runtime.se3 import pose_matrix
@@ -53,6 +54,7 @@ def part_specs(analysis):
                 bounds={p.local: (float(p.lo), float(p.hi)) for p in c.params if p.dynamic},
                 before=tuple(before.get(name, ())),
                 anchored=name in anchored,
+                axis_vector=c.attrs.get("axis_vector"),  # type: ignore[arg-type]
             )
         )
     anchors = [
@@ -145,6 +147,20 @@ def frame_name(component: str, moves_with: str) -> str:
     return component + {"": "", "out": ":out"}.get(moves_with, f":{moves_with}")
 
 
+def bodies_in_frames(files, frames_home: dict[str, np.ndarray], mm: float) -> list[PlacedBody]:
+    """The mesh backend's placed bodies (``MeshFiles.placed``, world mm at home) in their
+    frames (``MeshFiles.placed_frames``)."""
+    out = []
+    for (part, _, solid), (component, moves_with) in zip(files.placed, files.placed_frames):
+        frame = frame_name(component, moves_with)
+        if frame not in frames_home:
+            frame = f"{component}:out"
+        T = np.array(frames_home[frame], dtype=float)
+        T[:3, 3] *= mm
+        out.append(PlacedBody(part, component, frame, solid.transform(np.linalg.inv(T)[:3, :])))
+    return out
+
+
 def placements(frames: dict[str, np.ndarray], written, mm: float) -> list[dict]:
     """``<module>.json``'s ``"parts"``: per STL its frame and the 4x4 from STL units to that
     frame in model metres (the inverse of the print scale, ``mm`` per metre, included)."""
@@ -212,8 +228,6 @@ def emit(analysis, options: dict) -> MeshOutput:
     warnings = tuple(
         _at_component(SourceError(text, None, severity="warning"), spans) for text in files.warnings
     )
-    from ..analysis.collision import bodies_in_frames
-
     return MeshOutput(
         dict(files),
         placements(frames, files.placements, mm),

@@ -8,7 +8,6 @@ import importlib.util
 import io
 import itertools
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -355,7 +354,8 @@ def test_bill_of_materials() -> None:
     assert any(item.startswith("T8 lead screw") for item in bom)
 
 
-def test_forty_components_build_quickly() -> None:
+def test_forty_components_build() -> None:
+    """A 40-component chain builds its 41 meshes (its time is in benchmarks/bench_compile.py)."""
     kinds = [
         ("Revolute", {}, {"yaw": 0.1}, "actuated", "yaw"),
         ("Beam", {"length": 0.8}, {}, None, None),
@@ -368,10 +368,8 @@ def test_forty_components_build_quickly() -> None:
         s = spec(f"C{i}", kind, statics, dynamics, flag, axis, world_in=pose)
         parts.append(s)
         pose = np.asarray(s.world_out).reshape(4, 4)
-    start = time.perf_counter()
-    options = {"interference": False}  # the pairwise check is the build's, timed elsewhere
+    options = {"interference": False}  # the pairwise check is the build's
     files = emit_meshes("m", parts, [AnchorSpec("C0", tuple(np.eye(4).ravel()))], options)
-    assert time.perf_counter() - start < 2.0
     assert len([f for f in files if f.startswith("meshes/")]) == 41
 
 

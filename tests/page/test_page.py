@@ -148,7 +148,10 @@ def _assert_frames_and_parts(page: OpenPage, robot, report: dict) -> None:
 def test_page_moves_as_the_controller(browser, screenshots, source):
     mod = builds.controller(source)
     report = builds.report(source)
-    robot = mod.Robot()
+    # The page's kinematics against the controller's: the sweep moves one motor at a time
+    # across its range, through poses where some printed parts touch (the controller's
+    # self-collision check, tested in tests/test_collision.py, would refuse those).
+    robot = mod.Robot(collisions=False)
     # A redundantly actuated robot (8 cables, 6 freedoms) assembles only where all its
     # motors agree: one motor moved alone is refused, whatever the value; one try each.
     redundant = report["mobility"]["status"].startswith("redundant")

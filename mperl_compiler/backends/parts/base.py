@@ -43,6 +43,9 @@ class PartSpec:
     # Set by the stacking for a kind that ``reshapes_ends`` (a ``Link``): how far (mm, in
     # the input frame) its input and output ends are moved along their hinges' axes.
     ends: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    # A joint about (along) a unit vector of its input frame (``axis=(...)``, ``-pitch``):
+    # the kind prints its part about that direction; None: about ``axis``.
+    axis_vector: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
