@@ -144,6 +144,8 @@ def preflight(analysis: Analysis, options: dict) -> None:
 
 def run_actions(analysis: Analysis) -> list[str]:
     """The source's compile-time properties and actions, simulated (see ``simulate``)."""
+    if not analysis.program.actions:  # most sources: no need to import the runtime's robot
+        return []
     from .analysis.actions import run_actions as simulate
 
     return simulate(analysis)
