@@ -12,19 +12,20 @@ the mobility tells redundant actuation (8 cables for 6 freedoms).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
 
 from ..diagnostics import SourceError
-from ..graph.ir import induced, is_anchor
+from ..graph.ir import induced
 from ..graph.passes import meetings
 from ..ir import Program
 from ..model.build import KinematicModel
 from ..model.controller_model import KinematicCore
 from ..runtime.kinematics import Kinematics
-from ..runtime.se3 import ROT, motion_matrix
+from ..runtime.se3 import ROT
 from .home import assembled_near
 
 AGREEMENT_FREEDOMS = {"pose": 0, "position": 3, "position+axis": 1}
@@ -104,16 +105,28 @@ def _describe(v: np.ndarray) -> str:
     return " with ".join(parts)
 
 
+def _turn(axis: int, angle: float) -> np.ndarray:
+    """The 3x3 rotation by ``angle`` about local axis ``axis`` (``axis_rotation``'s, for one
+    angle: its array machinery cost more than the product)."""
+    c, s = math.cos(angle), math.sin(angle)
+    R = np.eye(3)
+    a, b = (axis + 1) % 3, (axis + 2) % 3
+    R[a, a], R[a, b], R[b, a], R[b, b] = c, -s, s, c
+    return R
+
+
 def _planar(core: KinematicCore, x: np.ndarray) -> bool:
     """All joint axes parallel and all slides perpendicular to them (at home)."""
     axes, slides = [], []
     for frame in core.frames:
-        # Walk the frame op by op: the world axis of each op.
-        M = frame.consts[0].copy()
+        # Walk the frame op by op: the world axis of each op.  Only the rotation matters (a
+        # slide turns nothing): 3x3 products, one rotation built from two floats per turn.
+        R = frame.consts[0][:3, :3]
         for k, (kind, axis, var, coeff, offset) in enumerate(frame.ops):
-            (axes if kind == ROT else slides).append(M[:3, axis].copy())
-            M = M @ motion_matrix(kind, axis, coeff * x[var] + offset)
-            M = M @ frame.consts[k + 1]
+            (axes if kind == ROT else slides).append(R[:, axis])
+            if kind == ROT:
+                R = R @ _turn(axis, coeff * x[var] + offset)
+            R = R @ frame.consts[k + 1][:3, :3]
     if not axes:
         return False
     n = axes[0]
@@ -127,16 +140,17 @@ def grubler_kutzbach(
 ) -> tuple[int, int, int]:
     """``(M, Σf, L)`` on the robot's graph with all anchors as one ground."""
     robot = set(model.components)
+    anchors = {v for v, data in g.nodes(data=True) if "anchor" in data}  # once, not per edge
     u = nx.MultiGraph()
-    for v in robot:
-        u.add_node(v)
-    for a, b in g.edges():
-        a2 = "ground" if is_anchor(g, a) else a
-        if b in robot and (a2 == "ground" or a in robot):
-            u.add_edge(a2, b)
+    u.add_nodes_from(robot)
+    u.add_edges_from(
+        ("ground" if a in anchors else a, b)
+        for a, b in g.edges()
+        if b in robot and (a in anchors or a in robot)
+    )
     loops = u.number_of_edges() - u.number_of_nodes() + nx.number_connected_components(u)
     freedoms = sum(1 for p in model.variables if p.role != "measured" and ".meet" not in p.name)
-    for m in meetings(induced(g, robot | {a for a in g if is_anchor(g, a)})):
+    for m in meetings(induced(g, robot | anchors)):
         per = AGREEMENT_FREEDOMS.get(m.agreement)
         if per is None:  # generic: the joint's own freedoms between the arrivals
             component = g.nodes[m.vertex]["component"]
