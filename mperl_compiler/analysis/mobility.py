@@ -141,6 +141,15 @@ def grubler_kutzbach(
     """``(M, Σf, L)`` on the robot's graph with all anchors as one ground."""
     robot = set(model.components)
     anchors = {v for v, data in g.nodes(data=True) if "anchor" in data}  # once, not per edge
+    loops = _loops(g, robot, anchors)
+    freedoms = sum(1 for p in model.variables if p.role != "measured" and ".meet" not in p.name)
+    freedoms += _meeting_freedoms(g, robot, anchors)
+    lam = 3 if planar else 6
+    return freedoms - lam * loops, freedoms, loops
+
+
+def _loops(g: nx.MultiDiGraph, robot: set[str], anchors: set[str]) -> int:
+    """Independent loops of the robot's graph, every anchor merged into one ground."""
     u = nx.MultiGraph()
     u.add_nodes_from(robot)
     u.add_edges_from(
@@ -148,16 +157,20 @@ def grubler_kutzbach(
         for a, b in g.edges()
         if b in robot and (a in anchors or a in robot)
     )
-    loops = u.number_of_edges() - u.number_of_nodes() + nx.number_connected_components(u)
-    freedoms = sum(1 for p in model.variables if p.role != "measured" and ".meet" not in p.name)
+    return u.number_of_edges() - u.number_of_nodes() + nx.number_connected_components(u)
+
+
+def _meeting_freedoms(g: nx.MultiDiGraph, robot: set[str], anchors: set[str]) -> int:
+    """The freedoms a meeting of several arrivals adds: its agreement's, or (generic) the
+    joint's own, once per arrival after the first."""
+    freedoms = 0
     for m in meetings(induced(g, robot | anchors)):
         per = AGREEMENT_FREEDOMS.get(m.agreement)
         if per is None:  # generic: the joint's own freedoms between the arrivals
             component = g.nodes[m.vertex]["component"]
             per = sum(1 for p in component.params if p.dynamic)
         freedoms += per * len(m.others)
-    lam = 3 if planar else 6
-    return freedoms - lam * loops, freedoms, loops
+    return freedoms
 
 
 def analyse_mobility(

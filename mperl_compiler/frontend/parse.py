@@ -40,9 +40,11 @@ class _Brackets(PostLex):
 
     def process(self, stream):
         depth = 0
-        for token in stream:
-            if token.type != "_NL":
-                depth = max(0, depth + _DEPTH.get(token.type, 0))
+        for token in stream:  # (once per token of the file: brackets are the rare case)
+            kind = token.type
+            if kind != "_NL":
+                if kind in _DEPTH:
+                    depth = max(0, depth + _DEPTH[kind])
                 yield token
             elif not depth:
                 yield token
@@ -174,6 +176,13 @@ def _place(children: list) -> dict:
     return {"span": Span(line, column, end_line, end_column), "start": start, "end": end}
 
 
+def _place_token(token: Token) -> dict:
+    """``_place([token])`` for a node of one token (a number, a name: most nodes of a file),
+    without the walk over its children."""
+    span = Span(token.line, token.column, token.end_line, token.end_column)
+    return {"span": span, "start": token.start_pos, "end": token.end_pos}
+
+
 def _tok(token: Token) -> Span:
     return Span(token.line, token.column, token.end_line, token.end_column)
 
@@ -247,16 +256,16 @@ class _Builder(Transformer):
 
     def number(self, children):
         text = str(children[0])
-        return ast.Number(float(text), text, **_place(children))
+        return ast.Number(float(text), text, **_place_token(children[0]))
 
     def name(self, children):
-        return ast.Name(str(children[0]), **_place(children))
+        return ast.Name(str(children[0]), **_place_token(children[0]))
 
     def string(self, children):
-        return ast.String(str(children[0])[1:-1], **_place(children))
+        return ast.String(str(children[0])[1:-1], **_place_token(children[0]))
 
     def unknown(self, children):
-        return ast.Unknown(**_place(children))
+        return ast.Unknown(**_place_token(children[0]))
 
     def call(self, children):
         name = children[0]
