@@ -231,13 +231,11 @@ class CollisionGuard:
 ALTERNATIVES = 12  # random starts tried for a collision-free solution of a colliding target
 
 
-def nearest_free(
-    robot, guard: CollisionGuard, x: np.ndarray, t: np.ndarray, accept, required: bool = True
-) -> np.ndarray:
+def nearest_free(robot, guard: CollisionGuard, x: np.ndarray, t: np.ndarray, accept) -> np.ndarray:
     """``x`` if it is collision-free, else the solution of target ``t`` nearest the robot's
     configuration among those found from ``ALTERNATIVES`` random starts that are free and
     that ``accept(x)`` (the caller's own check of an answer); where there is none,
-    ``CollisionError`` naming the pair at ``x`` (``required``), or ``x`` itself."""
+    ``CollisionError`` naming the pair at ``x``."""
     pair = guard.first_contacts(x)[0]
     if pair is None:
         return x
@@ -258,8 +256,6 @@ def nearest_free(
         act = kin.actuated
         here = robot.joint_values[act]
         return min(free, key=lambda y: float(np.linalg.norm(y[act] - here)))
-    if not required:
-        return x
     p = t[:3, 3] if t.shape == (4, 4) else t
     where = f"at the target ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
     raise CollisionError(

@@ -91,8 +91,8 @@ class RobotBase:
         ``seed``: a whole number (or None) for the solvers' random restarts;
         ``solver``: ``"lm"`` (Levenberg–Marquardt, the default) or ``"ccd"`` (cyclic
         coordinate descent on the chain to the end effector, as the MPERL prototype);
-        ``collisions``: False turns off the self-collision check of ``move``, ``actuate``,
-        ``trajectory`` and ``inverse`` (``runtime/collision.py``)."""
+        ``collisions``: False turns off the self-collision check of ``move``, ``actuate``
+        and ``trajectory`` (``runtime/collision.py``; ``inverse`` gives the kinematic answer)."""
         if not isinstance(collisions, bool):
             raise ArgumentError(f"collisions is True or False, not {shown(collisions)}")
         self.collisions = collisions
@@ -534,19 +534,15 @@ class RobotBase:
         does not either, ``Unreachable`` (a trajectory may reach what the straight move
         does not).  The check costs a ``forward`` (about 0.4 ms on the five-bar)."""
         t = self._target_array(target)
+        # The kinematic answer only: ``move`` is where a colliding answer is traded for the
+        # nearest collision-free one (searching here made every call on an arm whose
+        # printed parts touch over most of its workspace 7x slower, for nothing moved).
         x = self.kinematics.solve_actuators(self.joint_values, t)
-        guard = self._collision_guard()
         if x is not None:
-            values = {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
-            if self._miss(values, t) <= self.VERIFY_TOLERANCE and (
-                guard is None or self._free_here(guard, values)
-            ):
+            values = self._actuator_values(x)
+            if self._miss(values, t) <= self.VERIFY_TOLERANCE:
                 return values
         x = self._solve(t)  # every variable (and, where unreachable, the reason)
-        # Among the solutions, the nearest collision-free one (nothing moves: no error).
-        x = self._free(
-            x, t, lambda y: self._miss(self._actuator_values(y), t) <= self.VERIFY_TOLERANCE, False
-        )
         values = self._actuator_values(x)
         miss = self._miss(values, t)
         if miss > self.VERIFY_TOLERANCE:
@@ -556,14 +552,6 @@ class RobotBase:
                 miss,
             )
         return values
-
-    def _free_here(self, guard: CollisionGuard, values: Mapping[str, float]) -> bool:
-        """Whether the mechanism assembled at actuator ``values`` is collision-free."""
-        try:
-            x = self._assemble(values)
-        except MperlError:
-            return False
-        return guard.first_contacts(x)[0] is None
 
     def _actuator_values(self, x: np.ndarray) -> dict[str, float]:
         return {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
@@ -577,11 +565,11 @@ class RobotBase:
             self._guard = CollisionGuard(self.MODEL["collision"], data, self.kinematics.n)
         return self._guard
 
-    def _free(self, x: np.ndarray, t: np.ndarray, accept, required: bool = True) -> np.ndarray:
-        """``x``, or the nearest collision-free solution of ``t``; where none is found,
-        ``CollisionError`` (``required``: ``move``) or ``x`` (``inverse``)."""
+    def _free(self, x: np.ndarray, t: np.ndarray, accept) -> np.ndarray:
+        """``x``, or the nearest collision-free solution of ``t``; ``CollisionError`` where
+        none is found (``move``)."""
         guard = self._collision_guard()
-        return x if guard is None else nearest_free(self, guard, x, t, accept, required)
+        return x if guard is None else nearest_free(self, guard, x, t, accept)
 
     def _miss(self, values: Mapping[str, float], t: np.ndarray) -> float:
         """How far ``forward(values)`` lands from target ``t`` (inf: it does not assemble)."""
