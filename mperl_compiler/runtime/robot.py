@@ -554,6 +554,7 @@ class RobotBase:
         return values
 
     def _actuator_values(self, x: np.ndarray) -> dict[str, float]:
+        """The actuators' values in configuration ``x``, by name."""
         return {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
 
     def _collision_guard(self) -> CollisionGuard | None:
@@ -640,7 +641,7 @@ class RobotBase:
 
     def _drive(self, x: np.ndarray) -> None:
         """Send every actuator its target, then adopt the configuration (all or nothing)."""
-        targets = {n: float(x[self.kinematics.index[n]]) for n in self.actuators}
+        targets = self._actuator_values(x)
         if self.bus is not None:
             self._send(targets)
         for name, value in targets.items():
