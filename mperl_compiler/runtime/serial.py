@@ -12,8 +12,9 @@ every iteration builds batched arrays.  One iteration here is:
   ``R_target·Rᵀ`` (world frame, so the geometric Jacobian's ``ω`` rows are its derivative
   at the solution);
 * one damped step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` -- a 6x6 (or, for a point, 3x3) solve however
-  many joints there are, by numpy's own solver kernel without ``np.linalg.solve``'s
-  wrapper, which costs ten times the solve at this size.
+  many joints there are, in plain floats too (``_damped6``/``_damped3``: the Gram matrix
+  summed column by column, LDLᵀ written out); at this size numpy's per-call cost is four
+  times the arithmetic.
 
 Damping follows the error (``λ = μ·|e|² + λ₀``, Sugihara's choice, so the step is
 Gauss–Newton near the solution and converges quadratically); a step that does not lower the
@@ -63,9 +64,6 @@ import numpy as np
 from .closed_form import solver
 
 TWO_PI = 2.0 * math.pi
-# numpy's gufunc behind ``np.linalg.solve`` (which spends ~90 % of a 6x6 solve in its
-# argument checks and error-state context); the public function where it is missing.
-_SOLVE = getattr(getattr(np.linalg, "_umath_linalg", None), "solve1", None) or np.linalg.solve
 SERIAL_MAX_STEP = 1.0  # largest change of one joint in one step (rad, or m per unit reach)
 SERIAL_ITERATIONS = 40  # iterations of one start before it is given up
 SERIAL_MU = 0.1  # the damping per squared error at the start of a descent
@@ -110,6 +108,134 @@ def _halton(count: int, dims: int) -> np.ndarray:
     return out
 
 
+# The damped step's small solves, written out (generated once by a script; one LM step in
+# numpy calls costs four times as much as these lines at this size).
+def _damped3(cols, e, lam: float) -> list[float]:
+    """``Jᵀ (J Jᵀ + λ I)⁻¹ e`` for the position rows of the Jacobian columns ``cols``
+    (``(variable, vx, vy, vz, wx, wy, wz)`` each), in plain floats: ``J Jᵀ`` summed column by
+    column, then LDLᵀ and two substitutions written out (every pivot of ``J Jᵀ + λ I`` is
+    at least ``λ``; a smaller one is rounding, or a NaN, and is raised to ``λ``)."""
+    a10 = a20 = a21 = 0.0
+    a00 = a11 = a22 = lam
+    for _, j0, j1, j2, _, _, _ in cols:
+        a00 += j0 * j0
+        a10 += j1 * j0
+        a11 += j1 * j1
+        a20 += j2 * j0
+        a21 += j2 * j1
+        a22 += j2 * j2
+    e0, e1, e2 = e[:3]
+    d0 = a00
+    if not d0 > lam:
+        d0 = lam
+    l10 = a10 / d0
+    d1 = a11 - l10 * a10
+    if not d1 > lam:
+        d1 = lam
+    l20 = a20 / d0
+    u21 = a21 - l20 * a10
+    l21 = u21 / d1
+    d2 = a22 - l20 * a20 - l21 * u21
+    if not d2 > lam:
+        d2 = lam
+    z1 = e1 - l10 * e0
+    z2 = e2 - l20 * e0 - l21 * z1
+    y2 = z2 / d2
+    y1 = z1 / d1 - l21 * y2
+    y0 = e0 / d0 - l10 * y1 - l20 * y2
+    return [j0 * y0 + j1 * y1 + j2 * y2 for _, j0, j1, j2, _, _, _ in cols]
+
+
+def _damped6(cols, e, lam: float) -> list[float]:
+    """``Jᵀ (J Jᵀ + λ I)⁻¹ e`` for the pose rows of the Jacobian columns ``cols``
+    (``(variable, vx, vy, vz, wx, wy, wz)`` each), in plain floats: ``J Jᵀ`` summed column by
+    column, then LDLᵀ and two substitutions written out (every pivot of ``J Jᵀ + λ I`` is
+    at least ``λ``; a smaller one is rounding, or a NaN, and is raised to ``λ``)."""
+    a10 = a20 = a21 = a30 = a31 = a32 = a40 = a41 = a42 = a43 = a50 = a51 = a52 = a53 = a54 = 0.0
+    a00 = a11 = a22 = a33 = a44 = a55 = lam
+    for _, j0, j1, j2, j3, j4, j5 in cols:
+        a00 += j0 * j0
+        a10 += j1 * j0
+        a11 += j1 * j1
+        a20 += j2 * j0
+        a21 += j2 * j1
+        a22 += j2 * j2
+        a30 += j3 * j0
+        a31 += j3 * j1
+        a32 += j3 * j2
+        a33 += j3 * j3
+        a40 += j4 * j0
+        a41 += j4 * j1
+        a42 += j4 * j2
+        a43 += j4 * j3
+        a44 += j4 * j4
+        a50 += j5 * j0
+        a51 += j5 * j1
+        a52 += j5 * j2
+        a53 += j5 * j3
+        a54 += j5 * j4
+        a55 += j5 * j5
+    e0, e1, e2, e3, e4, e5 = e
+    d0 = a00
+    if not d0 > lam:
+        d0 = lam
+    l10 = a10 / d0
+    d1 = a11 - l10 * a10
+    if not d1 > lam:
+        d1 = lam
+    l20 = a20 / d0
+    u21 = a21 - l20 * a10
+    l21 = u21 / d1
+    d2 = a22 - l20 * a20 - l21 * u21
+    if not d2 > lam:
+        d2 = lam
+    l30 = a30 / d0
+    u31 = a31 - l30 * a10
+    l31 = u31 / d1
+    u32 = a32 - l30 * a20 - l31 * u21
+    l32 = u32 / d2
+    d3 = a33 - l30 * a30 - l31 * u31 - l32 * u32
+    if not d3 > lam:
+        d3 = lam
+    l40 = a40 / d0
+    u41 = a41 - l40 * a10
+    l41 = u41 / d1
+    u42 = a42 - l40 * a20 - l41 * u21
+    l42 = u42 / d2
+    u43 = a43 - l40 * a30 - l41 * u31 - l42 * u32
+    l43 = u43 / d3
+    d4 = a44 - l40 * a40 - l41 * u41 - l42 * u42 - l43 * u43
+    if not d4 > lam:
+        d4 = lam
+    l50 = a50 / d0
+    u51 = a51 - l50 * a10
+    l51 = u51 / d1
+    u52 = a52 - l50 * a20 - l51 * u21
+    l52 = u52 / d2
+    u53 = a53 - l50 * a30 - l51 * u31 - l52 * u32
+    l53 = u53 / d3
+    u54 = a54 - l50 * a40 - l51 * u41 - l52 * u42 - l53 * u43
+    l54 = u54 / d4
+    d5 = a55 - l50 * a50 - l51 * u51 - l52 * u52 - l53 * u53 - l54 * u54
+    if not d5 > lam:
+        d5 = lam
+    z1 = e1 - l10 * e0
+    z2 = e2 - l20 * e0 - l21 * z1
+    z3 = e3 - l30 * e0 - l31 * z1 - l32 * z2
+    z4 = e4 - l40 * e0 - l41 * z1 - l42 * z2 - l43 * z3
+    z5 = e5 - l50 * e0 - l51 * z1 - l52 * z2 - l53 * z3 - l54 * z4
+    y5 = z5 / d5
+    y4 = z4 / d4 - l54 * y5
+    y3 = z3 / d3 - l43 * y4 - l53 * y5
+    y2 = z2 / d2 - l32 * y3 - l42 * y4 - l52 * y5
+    y1 = z1 / d1 - l21 * y2 - l31 * y3 - l41 * y4 - l51 * y5
+    y0 = e0 / d0 - l10 * y1 - l20 * y2 - l30 * y3 - l40 * y4 - l50 * y5
+    return [
+        j0 * y0 + j1 * y1 + j2 * y2 + j3 * y3 + j4 * y4 + j5 * y5
+        for _, j0, j1, j2, j3, j4, j5 in cols
+    ]
+
+
 @solver("serial")
 class SerialArm:
     """Fast numeric inverse kinematics of one serial arm (see the module docstring)."""
@@ -126,10 +252,7 @@ class SerialArm:
         # ends are one angle); a longer range is travelled as it is (3π is not π).
         self.short = [t and h - lo_ <= TWO_PI + 1e-9 for t, lo_, h in zip(self.turns, lo, hi)]
         # The limits a step must end at (none for full-turn joints).
-        self._lo = np.where(kin.periodic[self.joints], -np.inf, lo)
-        self._hi = np.where(kin.periodic[self.joints], np.inf, hi)
         self._bounded = [None if t else (a, b) for t, a, b in zip(self.turns, self.lo, self.hi)]
-        self._eye = {3: np.eye(3), 6: np.eye(6)}
         self._turns = np.asarray(self.turns, dtype=bool)
         self.fast = frame.fast or self._chain
         self._consts = [np.asarray(m, dtype=float)[:3].tolist() for m in frame.consts]
@@ -308,9 +431,7 @@ class SerialArm:
         """``q`` after one damped step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` (at most
         ``SERIAL_MAX_STEP`` per joint: the linearisation holds no further), ending at the
         joint limits; None where the step is not finite."""
-        JT = np.array(cols)[:, 1 : rows + 1]
-        ev = np.array(e)
-        step = (JT @ _SOLVE(JT.T @ JT + lam * self._eye[rows], ev)).tolist()
+        step = (_damped6 if rows == 6 else _damped3)(cols, e, lam)
         biggest = max(map(abs, step))
         if not biggest <= self.longest:
             if not math.isfinite(biggest):
@@ -325,34 +446,40 @@ class SerialArm:
                 out = True
             trial[j] = v
         if out:  # the step ends at a limit; the rest re-solved
-            qj = np.array([q[j] for j in self.joints])
-            new = self._at_limits(JT, ev, qj, qj + np.array(step), lam, rows)
-            for j, v in zip(self.joints, new.tolist()):
+            for j, v in zip(self.joints, self._at_limits(cols, e, q, step, lam, rows)):
                 trial[j] = v
         return trial
 
-    def _at_limits(self, JT, e, qj, new, lam, rows) -> np.ndarray:
-        """A step to ``new`` that would take joints past their limits: those go to the
-        limit, and the others are solved again for what is left of the error (so a joint at
-        its limit does not stall the rest), until no more joints leave their range."""
-        lo, hi = self._lo, self._hi
-        inside = np.minimum(np.maximum(new, lo), hi)
-        held = inside != new
-        eye = self._eye[rows]
+    def _at_limits(self, cols, e, q, step, lam, rows) -> list[float]:
+        """The joint values of a step that would take joints past their limits: those go to
+        the limit, and the others are solved again for what is left of the error (so a
+        joint at its limit does not stall the rest), until no more joints leave their
+        range."""
+        solve = _damped6 if rows == 6 else _damped3
+        qj = [q[j] for j in self.joints]
+        held = [False] * self.n
+        fixed = [0.0] * self.n  # the held joints' step (to their limit)
+        new = [a + d for a, d in zip(qj, step)]
         for _ in range(self.n):
-            fixed = np.where(held, inside - qj, 0.0)
-            J = JT * (~held)[:, None]
-            step = J @ _SOLVE(J.T @ J + lam * eye, e - JT.T @ fixed) + fixed
-            if not np.isfinite(step).all():
-                return inside
-            new = qj + step
-            clipped = np.minimum(np.maximum(new, lo), hi)
-            more = (clipped != new) & ~held
-            if not more.any():
-                return clipped
-            held |= more
-            inside = np.where(more, clipped, inside)
-        return np.minimum(np.maximum(qj + step, lo), hi)
+            more = False
+            for k, b in enumerate(self._bounded):
+                if held[k] or b is None or b[0] <= new[k] <= b[1]:
+                    continue
+                held[k], more = True, True
+                fixed[k] = min(max(new[k], b[0]), b[1]) - qj[k]
+            if not more:
+                return new
+            left = list(e[:rows])  # the error the held joints' steps leave
+            for c, h, f in zip(cols, held, fixed):
+                if h:
+                    for i in range(rows):
+                        left[i] -= c[1 + i] * f
+            free = solve([c for c, h in zip(cols, held) if not h], left, lam)
+            if not all(map(math.isfinite, free)):
+                break
+            free.reverse()
+            new = [a + (f if h else free.pop()) for a, h, f in zip(qj, held, fixed)]
+        return [min(max(v, b[0]), b[1]) if b else v for v, b in zip(new, self._bounded)]
 
     # ---- distances and wrapping
     def wrap(self, q: list[float], near: list[float]) -> list[float]:
@@ -510,16 +637,15 @@ class SerialArm:
         difference projected on the Jacobian's null space (the whole of it, else a half or
         a quarter: the self-motion is curved), polished back onto the target, kept while
         it comes nearer."""
+        solve = _damped6 if rows == 6 else _damped3
         for _ in range(NEAR_SLIDES):
             _, _, cols = self.fast(q)
-            JT = np.array(cols)[:, 1 : rows + 1]
-            z = np.array([start[j] - q[j] for j in self.joints])
+            z = [start[j] - q[j] for j in self.joints]
             for k in range(self.n):
                 if self.short[k]:
                     z[k] = math.remainder(z[k], TWO_PI)
-            A = JT.T @ JT
-            A.flat[:: rows + 1] += self.floor
-            dz = (z - JT @ _SOLVE(A, JT.T @ z)).tolist()
+            Jz = [sum([c[1 + i] * v for c, v in zip(cols, z)]) for i in range(rows)]
+            dz = [a - b for a, b in zip(z, solve(cols, Jz, self.floor))]
             for share in (1.0, 0.5, 0.25):
                 trial = list(q)
                 for k, j in enumerate(self.joints):
