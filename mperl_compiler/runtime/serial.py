@@ -74,22 +74,31 @@ SPREAD = 8  # the starts are spread out among this many times as many nearest sa
 AVOID = 0.5  # table starts this near a known solution (joint space) are in its basin
 NEAR = 0.5  # a first solution this near the start (joint-space norm) is taken as it is
 BALL = 1.1  # a search start whose iterate goes this much farther than the best is given up
+SETTLED = 1e-6  # a search descent this near its solution is judged by where it ends ...
+SETTLED_GAP = 1e-4  # ... which lies no more than this away (joint-space norm)
 NEAR_SLIDES = 4  # steps of a redundant arm's slide towards the start
 TABLE_SIZE = 4096  # sample configurations whose poses give starts near a target
 TABLE_STARTS = 16  # of them, the starts tried for one target (nearest pose first)
 
 
-def _spread(candidates: list, count: int, avoid: list) -> list:
-    """The first ``count`` of ``candidates`` (joint vectors, best first) none of which lies
-    within ``AVOID`` of one taken before it or of one in ``avoid``."""
-    taken: list = []
+def _spread(candidates: np.ndarray, count: int, avoid: list) -> list:
+    """The first ``count`` of ``candidates`` (joint vectors, rows, best first) none of which
+    lies within ``AVOID`` of one taken before it or of one in ``avoid``."""
     limit = AVOID * AVOID
-    for c in candidates:
-        if all(sum([(a - b) ** 2 for a, b in zip(c, o)]) >= limit for o in taken + avoid):
-            taken.append(c)
+    free = np.ones(len(candidates), dtype=bool)
+    for a in avoid:
+        free &= ((candidates - a) ** 2).sum(1) >= limit
+    # every pair's squared distance at once (one product), then a greedy pass over rows
+    sq = np.einsum("ij,ij->i", candidates, candidates)
+    far = (sq[:, None] + sq[None, :] - 2.0 * (candidates @ candidates.T)) >= limit
+    taken: list = []
+    for i in np.flatnonzero(free).tolist():
+        if free[i]:
+            taken.append(i)
             if len(taken) == count:
                 break
-    return taken
+            free &= far[i]
+    return candidates[taken].tolist()
 
 
 def _halton(count: int, dims: int) -> np.ndarray:
@@ -392,8 +401,9 @@ class SerialArm:
         would exceed the arithmetic (everything but the matrix products and the solve).
         A start that stalls is given up early unless ``patient`` (which goes on to the
         least-squares minimum: the closest miss of a target out of reach); with ``ball``
-        (``(centre, radius)``), so is one whose iterate leaves that ball (the search for a
-        nearer solution: its solution would lie farther)."""
+        (``(centre, radius, known solution)``), so is one whose iterate leaves that ball or
+        settles at the known solution or no nearer (the search for a nearer solution:
+        ``_outside``)."""
         rows = 3 if target[3] is None else 6
         fast, error = self.fast, self._error
         q = list(q)
@@ -409,7 +419,7 @@ class SerialArm:
                 if err > STALL * checkpoint:
                     break
                 checkpoint = err
-            if ball is not None and self.distance(ball[0], q) > ball[1]:
+            if ball is not None and self._outside(ball, q, err):
                 break
             trial = self._step(q, cols, e, mu * cost + self.floor, rows)
             if trial is None:
@@ -426,6 +436,22 @@ class SerialArm:
                 if mu > 1e8:  # no step lowers the error: a local minimum or a limit
                     break
         return q, err, err < tol, cost
+
+    def _outside(self, ball, q: list[float], err: float) -> bool:
+        """Whether a descent searching for a solution nearer ``ball[0]`` than the one known,
+        ``ball[2]`` (``ball[1] / BALL`` from it), is heading elsewhere: its iterate outside
+        the ball ``(ball[0], ball[1])``, or nearly converged (error below ``SETTLED``: what
+        is left of its way is of the error's size, far less than ``SETTLED_GAP``) at the
+        known solution or at one no nearer."""
+        centre, radius, known = ball
+        if self.distance(centre, q) > radius:
+            return True
+        if err >= SETTLED:
+            return False
+        y = self.wrap(q, centre)
+        if self.distance(known, y) < SETTLED_GAP:
+            return True
+        return self.distance(centre, y) > radius / BALL + SETTLED_GAP
 
     def _step(self, q: list[float], cols, e: list[float], lam: float, rows: int):
         """``q`` after one damped step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` (at most
@@ -521,10 +547,13 @@ class SerialArm:
             base = np.where(kin.periodic[self.joints], -math.pi, kin.lo[self.joints])
             X[:, self.joints] = base + _halton(TABLE_SIZE, self.n) * span
             T = kin.frames[kin.ee].evaluate(X, jacobian=False)[0]
+            P, R = T[:, :3, 3], T[:, :3, :3].reshape(-1, 9)
+            # Scores are one product: |p - t|² + w²·(3 - R:Rt) = c - [p, R]·[2t, w²·Rt]
+            # with c = |p|² + |t|² + 3w² (the rows' |p|² kept here).
             self._samples = (
-                X[:, self.joints],
-                T[:, :3, 3].copy(),
-                T[:, :3, :3].reshape(-1, 9).copy(),
+                np.ascontiguousarray(X[:, self.joints]),
+                np.ascontiguousarray(np.concatenate([P, R], axis=1)),
+                np.einsum("ij,ij->i", P, P),
             )
         return self._samples
 
@@ -534,13 +563,17 @@ class SerialArm:
         within ``AVOID`` of one taken before it (it would most likely fall into the same
         basin); with ``near`` (joint values), only samples less than ``radius`` from it, and
         none within ``AVOID`` of the solutions in ``avoid`` (their basins are known)."""
-        Q, P, R = self._table()
+        Q, F, P2 = self._table()
+        # |p - t|², plus for a pose (3 - trace(Rtᵀ R))·reach²: 4 sin²(θ/2) ≈ θ² for the
+        # angle θ between the orientations
+        t = target if target.shape == (3,) else target[:3, 3]
         if target.shape == (3,):
-            score = ((P - target) ** 2).sum(1)
+            score = P2 - F[:, :3] @ (2.0 * t)
         else:
-            score = ((P - target[:3, 3]) ** 2).sum(1)
-            # 3 - trace(Rtᵀ R): 4 sin²(θ/2) ≈ θ² for the angle θ between them
-            score += (3.0 - R @ target[:3, :3].ravel()) * self.reach**2
+            w2 = self.reach**2
+            score = P2 - F @ np.concatenate([2.0 * t, w2 * target[:3, :3].ravel()])
+            score += 3.0 * w2
+        score += float(t @ t)
         if near is not None:
             if self._turns.any():  # full-turn joints: each sample's value nearest ``near``
                 Q = np.where(
@@ -552,7 +585,7 @@ class SerialArm:
         best = np.argpartition(score, pool)[:pool]
         best = best[np.argsort(score[best])]
         best = best[np.isfinite(score[best])]
-        return _spread(Q[best].tolist(), count, [a.tolist() for a in avoid])
+        return _spread(Q[best], count, list(avoid))
 
     def solve(self, x0: np.ndarray, target: np.ndarray, restarts: int = 30):
         """``(x, err, ok)``: the solution nearest ``x0`` found (see the module docstring);
@@ -614,7 +647,7 @@ class SerialArm:
         """The nearest to ``start`` of ``q`` (``gap`` from it) and the solutions the
         descents from ``starts`` reach: ``(q, gap)``."""
         for seed in starts:
-            ball = (start, gap * BALL)
+            ball = (start, gap * BALL, q)
             y, _, ok, _ = self.descend(self._full(start, seed), t, tol, ball=ball)
             if not ok:
                 continue
