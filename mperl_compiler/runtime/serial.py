@@ -12,7 +12,7 @@ every iteration builds batched arrays.  One iteration here is:
   ``R_target·Rᵀ`` (world frame, so the geometric Jacobian's ``ω`` rows are its derivative
   at the solution);
 * one damped step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` -- a 6x6 (or, for a point, 3x3) solve however
-  many joints there are, in plain floats too (``_damped6``/``_damped3``: the Gram matrix
+  many joints there are, in plain floats too (``_gram6``/``_solve6``: the Gram matrix
   summed column by column, LDLᵀ written out); at this size numpy's per-call cost is four
   times the arithmetic.
 
@@ -92,12 +92,12 @@ def _spread(candidates: np.ndarray, count: int, avoid: list) -> list:
     sq = np.einsum("ij,ij->i", candidates, candidates)
     far = (sq[:, None] + sq[None, :] - 2.0 * (candidates @ candidates.T)) >= limit
     taken: list = []
-    for i in np.flatnonzero(free).tolist():
-        if free[i]:
-            taken.append(i)
-            if len(taken) == count:
-                break
-            free &= far[i]
+    while len(taken) < count and len(candidates):
+        i = int(free.argmax())  # the best one still free
+        if not free[i]:
+            break
+        taken.append(i)
+        free &= far[i]
     return candidates[taken].tolist()
 
 
@@ -118,14 +118,13 @@ def _halton(count: int, dims: int) -> np.ndarray:
 
 
 # The damped step's small solves, written out (generated once by a script; one LM step in
-# numpy calls costs four times as much as these lines at this size).
-def _damped3(cols, e, lam: float) -> list[float]:
-    """``Jᵀ (J Jᵀ + λ I)⁻¹ e`` for the position rows of the Jacobian columns ``cols``
-    (``(variable, vx, vy, vz, wx, wy, wz)`` each), in plain floats: ``J Jᵀ`` summed column by
-    column, then LDLᵀ and two substitutions written out (every pivot of ``J Jᵀ + λ I`` is
-    at least ``λ``; a smaller one is rounding, or a NaN, and is raised to ``λ``)."""
-    a10 = a20 = a21 = 0.0
-    a00 = a11 = a22 = lam
+# numpy calls costs four times as much as these lines at this size).  The Gram matrix is kept
+# apart from the solve: a rejected step (more damping) and a step re-solved at the limits
+# (the held columns' share subtracted) reuse it.
+def _gram3(cols) -> list[float]:
+    """The lower triangle of ``J Jᵀ`` (row by row) for the position (3) rows of the Jacobian
+    columns ``cols`` (``(variable, vx, vy, vz, wx, wy, wz)`` each), summed column by column."""
+    a00 = a10 = a11 = a20 = a21 = a22 = 0.0
     for _, j0, j1, j2, _, _, _ in cols:
         a00 += j0 * j0
         a10 += j1 * j0
@@ -133,18 +132,26 @@ def _damped3(cols, e, lam: float) -> list[float]:
         a20 += j2 * j0
         a21 += j2 * j1
         a22 += j2 * j2
+    return [a00, a10, a11, a20, a21, a22]
+
+
+def _solve3(gram: list[float], cols, e, lam: float) -> list[float]:
+    """``Jᵀ (J Jᵀ + λ I)⁻¹ e`` for the columns ``cols`` whose ``_gram3`` is ``gram``: LDLᵀ and
+    two substitutions written out (every pivot of ``J Jᵀ + λ I`` is at least ``λ``; a smaller
+    one is rounding, or a NaN, and is raised to ``λ``)."""
+    a00, a10, a11, a20, a21, a22 = gram
     e0, e1, e2 = e[:3]
-    d0 = a00
+    d0 = a00 + lam
     if not d0 > lam:
         d0 = lam
     l10 = a10 / d0
-    d1 = a11 - l10 * a10
+    d1 = a11 + lam - l10 * a10
     if not d1 > lam:
         d1 = lam
     l20 = a20 / d0
     u21 = a21 - l20 * a10
     l21 = u21 / d1
-    d2 = a22 - l20 * a20 - l21 * u21
+    d2 = a22 + lam - l20 * a20 - l21 * u21
     if not d2 > lam:
         d2 = lam
     z1 = e1 - l10 * e0
@@ -155,13 +162,12 @@ def _damped3(cols, e, lam: float) -> list[float]:
     return [j0 * y0 + j1 * y1 + j2 * y2 for _, j0, j1, j2, _, _, _ in cols]
 
 
-def _damped6(cols, e, lam: float) -> list[float]:
-    """``Jᵀ (J Jᵀ + λ I)⁻¹ e`` for the pose rows of the Jacobian columns ``cols``
-    (``(variable, vx, vy, vz, wx, wy, wz)`` each), in plain floats: ``J Jᵀ`` summed column by
-    column, then LDLᵀ and two substitutions written out (every pivot of ``J Jᵀ + λ I`` is
-    at least ``λ``; a smaller one is rounding, or a NaN, and is raised to ``λ``)."""
-    a10 = a20 = a21 = a30 = a31 = a32 = a40 = a41 = a42 = a43 = a50 = a51 = a52 = a53 = a54 = 0.0
-    a00 = a11 = a22 = a33 = a44 = a55 = lam
+def _gram6(cols) -> list[float]:
+    """The lower triangle of ``J Jᵀ`` (row by row) for the pose (6) rows of the Jacobian
+    columns ``cols`` (``(variable, vx, vy, vz, wx, wy, wz)`` each), summed column by column."""
+    a00 = a10 = a11 = a20 = a21 = a22 = a30 = a31 = a32 = a33 = a40 = a41 = a42 = a43 = a44 = (
+        a50
+    ) = a51 = a52 = a53 = a54 = a55 = 0.0
     for _, j0, j1, j2, j3, j4, j5 in cols:
         a00 += j0 * j0
         a10 += j1 * j0
@@ -184,18 +190,70 @@ def _damped6(cols, e, lam: float) -> list[float]:
         a53 += j5 * j3
         a54 += j5 * j4
         a55 += j5 * j5
+    return [
+        a00,
+        a10,
+        a11,
+        a20,
+        a21,
+        a22,
+        a30,
+        a31,
+        a32,
+        a33,
+        a40,
+        a41,
+        a42,
+        a43,
+        a44,
+        a50,
+        a51,
+        a52,
+        a53,
+        a54,
+        a55,
+    ]
+
+
+def _solve6(gram: list[float], cols, e, lam: float) -> list[float]:
+    """``Jᵀ (J Jᵀ + λ I)⁻¹ e`` for the columns ``cols`` whose ``_gram6`` is ``gram``: LDLᵀ and
+    two substitutions written out (every pivot of ``J Jᵀ + λ I`` is at least ``λ``; a smaller
+    one is rounding, or a NaN, and is raised to ``λ``)."""
+    (
+        a00,
+        a10,
+        a11,
+        a20,
+        a21,
+        a22,
+        a30,
+        a31,
+        a32,
+        a33,
+        a40,
+        a41,
+        a42,
+        a43,
+        a44,
+        a50,
+        a51,
+        a52,
+        a53,
+        a54,
+        a55,
+    ) = gram
     e0, e1, e2, e3, e4, e5 = e
-    d0 = a00
+    d0 = a00 + lam
     if not d0 > lam:
         d0 = lam
     l10 = a10 / d0
-    d1 = a11 - l10 * a10
+    d1 = a11 + lam - l10 * a10
     if not d1 > lam:
         d1 = lam
     l20 = a20 / d0
     u21 = a21 - l20 * a10
     l21 = u21 / d1
-    d2 = a22 - l20 * a20 - l21 * u21
+    d2 = a22 + lam - l20 * a20 - l21 * u21
     if not d2 > lam:
         d2 = lam
     l30 = a30 / d0
@@ -203,7 +261,7 @@ def _damped6(cols, e, lam: float) -> list[float]:
     l31 = u31 / d1
     u32 = a32 - l30 * a20 - l31 * u21
     l32 = u32 / d2
-    d3 = a33 - l30 * a30 - l31 * u31 - l32 * u32
+    d3 = a33 + lam - l30 * a30 - l31 * u31 - l32 * u32
     if not d3 > lam:
         d3 = lam
     l40 = a40 / d0
@@ -213,7 +271,7 @@ def _damped6(cols, e, lam: float) -> list[float]:
     l42 = u42 / d2
     u43 = a43 - l40 * a30 - l41 * u31 - l42 * u32
     l43 = u43 / d3
-    d4 = a44 - l40 * a40 - l41 * u41 - l42 * u42 - l43 * u43
+    d4 = a44 + lam - l40 * a40 - l41 * u41 - l42 * u42 - l43 * u43
     if not d4 > lam:
         d4 = lam
     l50 = a50 / d0
@@ -225,7 +283,7 @@ def _damped6(cols, e, lam: float) -> list[float]:
     l53 = u53 / d3
     u54 = a54 - l50 * a40 - l51 * u41 - l52 * u42 - l53 * u43
     l54 = u54 / d4
-    d5 = a55 - l50 * a50 - l51 * u51 - l52 * u52 - l53 * u53 - l54 * u54
+    d5 = a55 + lam - l50 * a50 - l51 * u51 - l52 * u52 - l53 * u53 - l54 * u54
     if not d5 > lam:
         d5 = lam
     z1 = e1 - l10 * e0
@@ -243,6 +301,9 @@ def _damped6(cols, e, lam: float) -> list[float]:
         j0 * y0 + j1 * y1 + j2 * y2 + j3 * y3 + j4 * y4 + j5 * y5
         for _, j0, j1, j2, j3, j4, j5 in cols
     ]
+
+
+_SMALL = {3: (_gram3, _solve3), 6: (_gram6, _solve6)}
 
 
 @solver("serial")
@@ -411,7 +472,7 @@ class SerialArm:
         e = error(p, R, target)
         cost = sum([v * v for v in e])
         err = max(map(abs, e))
-        mu, checkpoint = SERIAL_MU, err
+        mu, checkpoint, gram = SERIAL_MU, err, None
         for it in range(iterations):
             if err < tol:
                 return q, err, True, cost
@@ -421,14 +482,16 @@ class SerialArm:
                 checkpoint = err
             if ball is not None and self._outside(ball, q, err):
                 break
-            trial = self._step(q, cols, e, mu * cost + self.floor, rows)
+            if gram is None:
+                gram = _SMALL[rows][0](cols)
+            trial = self._step(q, cols, gram, e, mu * cost + self.floor, rows)
             if trial is None:
                 break
             p, R, cols_new = fast(trial)
             e_new = error(p, R, target)
             cost_new = sum([v * v for v in e_new])
             if cost_new < cost:
-                q, cols, e, cost = trial, cols_new, e_new, cost_new
+                q, cols, e, cost, gram = trial, cols_new, e_new, cost_new, None
                 err = max(map(abs, e))
                 mu = max(mu * 0.3, 1e-3)
             else:
@@ -453,11 +516,11 @@ class SerialArm:
             return True
         return self.distance(centre, y) > radius / BALL + SETTLED_GAP
 
-    def _step(self, q: list[float], cols, e: list[float], lam: float, rows: int):
+    def _step(self, q: list[float], cols, gram, e: list[float], lam: float, rows: int):
         """``q`` after one damped step ``Δq = Jᵀ (J Jᵀ + λ I)⁻¹ e`` (at most
         ``SERIAL_MAX_STEP`` per joint: the linearisation holds no further), ending at the
-        joint limits; None where the step is not finite."""
-        step = (_damped6 if rows == 6 else _damped3)(cols, e, lam)
+        joint limits; None where the step is not finite (``gram``: ``J Jᵀ`` of ``cols``)."""
+        step = _SMALL[rows][1](gram, cols, e, lam)
         biggest = max(map(abs, step))
         if not biggest <= self.longest:
             if not math.isfinite(biggest):
@@ -472,16 +535,16 @@ class SerialArm:
                 out = True
             trial[j] = v
         if out:  # the step ends at a limit; the rest re-solved
-            for j, v in zip(self.joints, self._at_limits(cols, e, q, step, lam, rows)):
+            for j, v in zip(self.joints, self._at_limits(cols, gram, e, q, step, lam, rows)):
                 trial[j] = v
         return trial
 
-    def _at_limits(self, cols, e, q, step, lam, rows) -> list[float]:
+    def _at_limits(self, cols, gram, e, q, step, lam, rows) -> list[float]:
         """The joint values of a step that would take joints past their limits: those go to
         the limit, and the others are solved again for what is left of the error (so a
         joint at its limit does not stall the rest), until no more joints leave their
         range."""
-        solve = _damped6 if rows == 6 else _damped3
+        make, solve = _SMALL[rows]
         qj = [q[j] for j in self.joints]
         held = [False] * self.n
         fixed = [0.0] * self.n  # the held joints' step (to their limit)
@@ -494,17 +557,21 @@ class SerialArm:
                 held[k], more = True, True
                 fixed[k] = min(max(new[k], b[0]), b[1]) - qj[k]
             if not more:
-                return new
+                break
             left = list(e[:rows])  # the error the held joints' steps leave
             for c, h, f in zip(cols, held, fixed):
                 if h:
                     for i in range(rows):
                         left[i] -= c[1 + i] * f
-            free = solve([c for c, h in zip(cols, held) if not h], left, lam)
+            # J Jᵀ of the free columns: the held columns' share taken from the whole
+            held_gram = make([c for c, h in zip(cols, held) if h])
+            rest = [a - b for a, b in zip(gram, held_gram)]
+            free = solve(rest, [c for c, h in zip(cols, held) if not h], left, lam)
             if not all(map(math.isfinite, free)):
                 break
-            free.reverse()
+            free.reverse()  # popped from the end: the free joints' steps in order
             new = [a + (f if h else free.pop()) for a, h, f in zip(qj, held, fixed)]
+        # (clipped: a held joint's ``q + (limit - q)`` may round past its limit)
         return [min(max(v, b[0]), b[1]) if b else v for v, b in zip(new, self._bounded)]
 
     # ---- distances and wrapping
@@ -575,11 +642,12 @@ class SerialArm:
             score += 3.0 * w2
         score += float(t @ t)
         if near is not None:
-            if self._turns.any():  # full-turn joints: each sample's value nearest ``near``
-                Q = np.where(
-                    self._turns, near + np.remainder(Q - near + math.pi, TWO_PI) - math.pi, Q
-                )
             D = Q - near
+            if self._turns.any():  # full-turn joints: each sample's value nearest ``near``
+                turns = D[:, self._turns]
+                turns -= TWO_PI * np.rint(turns * (1.0 / TWO_PI))
+                D[:, self._turns] = turns
+                Q = D + near
             score[np.einsum("ij,ij->i", D, D) >= radius * radius] = np.inf
         pool = min(SPREAD * count, len(score) - 1)
         best = np.argpartition(score, pool)[:pool]
@@ -670,7 +738,7 @@ class SerialArm:
         difference projected on the Jacobian's null space (the whole of it, else a half or
         a quarter: the self-motion is curved), polished back onto the target, kept while
         it comes nearer."""
-        solve = _damped6 if rows == 6 else _damped3
+        make, solve = _SMALL[rows]
         for _ in range(NEAR_SLIDES):
             _, _, cols = self.fast(q)
             z = [start[j] - q[j] for j in self.joints]
@@ -678,7 +746,7 @@ class SerialArm:
                 if self.short[k]:
                     z[k] = math.remainder(z[k], TWO_PI)
             Jz = [sum([c[1 + i] * v for c, v in zip(cols, z)]) for i in range(rows)]
-            dz = [a - b for a, b in zip(z, solve(cols, Jz, self.floor))]
+            dz = [a - b for a, b in zip(z, solve(make(cols), cols, Jz, self.floor))]
             for share in (1.0, 0.5, 0.25):
                 trial = list(q)
                 for k, j in enumerate(self.joints):

@@ -10,7 +10,16 @@ import pytest
 from mperl_compiler import pipeline
 from mperl_compiler.frontend import load
 from mperl_compiler.runtime.kinematics import Kinematics
-from mperl_compiler.runtime.serial import SerialArm, _halton
+from mperl_compiler.runtime.serial import (
+    AVOID,
+    SerialArm,
+    _gram3,
+    _gram6,
+    _halton,
+    _solve3,
+    _solve6,
+    _spread,
+)
 
 ARM = """\
 J1 = Revolute(yaw in (-2, 2), actuated)
@@ -97,3 +106,77 @@ def test_halton_points_are_spread():
     assert pts.min() > 0 and pts.max() < 1
     counts = np.histogram(pts[:, 0], bins=8, range=(0, 1))[0]
     assert counts.min() >= 30  # each eighth of the range gets its share (32)
+
+
+@pytest.mark.parametrize("rows", [3, 6])
+@pytest.mark.parametrize("n", [5, 6, 7, 9])
+def test_damped_step_matches_numpy(rows, n):
+    """``Jᵀ (J Jᵀ + λ I)⁻¹ e`` in plain floats against numpy's dense solve, from well
+    conditioned to nearly singular Jacobians (a repeated column)."""
+    gram, solve = (_gram3, _solve3) if rows == 3 else (_gram6, _solve6)
+    rng = np.random.default_rng(n + rows)
+    for trial in range(20):
+        J = rng.normal(size=(6, n))
+        if trial % 2:
+            J[:, 1] = J[:, 0]  # rank-deficient in joint space
+        e = rng.normal(size=6)
+        lam = 10.0 ** rng.uniform(-10, 0)
+        cols = tuple((k, *J[:, k].tolist()) for k in range(n))
+        got = np.array(solve(gram(cols), cols, e.tolist(), lam))
+        Jr = J[:rows]
+        A = Jr @ Jr.T + lam * np.eye(rows)
+        want = Jr.T @ np.linalg.solve(A, e[:rows])
+        # both are rounded by about the condition number times the machine epsilon
+        tol = max(1e-12, np.linalg.cond(A) * 1e-14) * max(1.0, np.abs(want).max())
+        assert np.abs(got - want).max() <= tol
+
+
+def test_a_step_past_the_limits_ends_at_them(kin):
+    """A step that would take joints out of range: those joints end at their limit and the
+    others take numpy's damped least-squares step for the error the held joints leave."""
+    arm = kin.serial
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        x = rng.uniform(kin.lo, kin.hi)
+        q = x.tolist()
+        p, R, cols = arm.fast(q)
+        e = (rng.normal(size=6) * 2.0).tolist()
+        lam = 1e-4
+        step = _solve6(_gram6(cols), cols, e, lam)
+        new = arm._at_limits(cols, _gram6(cols), e, q, step, lam, 6)
+        qj = x[arm.joints]
+        lo, hi = np.array(arm.lo), np.array(arm.hi)
+        inside = np.array([t or (a <= v <= b) for t, a, b, v in zip(arm.turns, lo, hi, new)])
+        assert inside.all()
+        held = np.isclose(new, lo, atol=0) | np.isclose(new, hi, atol=0)
+        J = np.array([c[1:] for c in cols]).T
+        free = ~held
+        left = np.array(e) - J[:, held] @ (np.array(new)[held] - qj[held])
+        Jf = J[:, free]
+        want = Jf.T @ np.linalg.solve(Jf @ Jf.T + lam * np.eye(6), left)
+        moved = np.array(new)[free] - qj[free]
+        # the free joints' step is the reduced solve (unless it was itself clipped last)
+        assert np.allclose(moved, want, atol=1e-9) or held.sum() == arm.n
+
+
+def _spread_by_hand(candidates, count, avoid):
+    taken = []
+    for c in candidates:
+        if all(np.sum((c - o) ** 2) >= AVOID**2 for o in taken + list(avoid)):
+            taken.append(c)
+            if len(taken) == count:
+                break
+    return [t.tolist() for t in taken]
+
+
+def test_spread_starts_keep_their_distance():
+    rng = np.random.default_rng(6)
+    for _ in range(30):
+        candidates = rng.uniform(-1, 1, (int(rng.integers(0, 60)), 4))
+        avoid = list(rng.uniform(-1, 1, (int(rng.integers(0, 3)), 4)))
+        count = int(rng.integers(1, 10))
+        assert np.allclose(
+            np.reshape(_spread(candidates, count, avoid), (-1, 4)),
+            np.reshape(_spread_by_hand(candidates, count, avoid), (-1, 4)),
+        )
+    assert _spread(np.zeros((0, 3)), 4, []) == []
