@@ -168,13 +168,18 @@ def main() -> None:
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="mperl-bench-serial-"))
     arms: dict[str, object] = {}
+    wanted = set(args.only or [])
     for name in ["ur5", *REAL]:
+        if wanted and name not in wanted:
+            continue  # compiled only when asked for (a compile is seconds)
         relative, tip = ARMS[name]
         path = ERD / relative
         arms[name] = compile_source(
             name, import_urdf(path.read_text(), str(path), tip).source, folder
         )
     for seed, joints in ((1, 6), (2, 6), (3, 6), (4, 7), (5, 7), (6, 7)):
+        if wanted and f"random{seed}_{joints}R" not in wanted:
+            continue
         arms[f"random{seed}_{joints}R"] = compile_source(
             f"random{seed}", random_arm_source(seed, joints), folder
         )
