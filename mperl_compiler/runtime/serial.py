@@ -341,6 +341,9 @@ class SerialArm:
         base = np.where(kin.periodic[self.joints], -math.pi, lo)
         self.seeds = (base + _halton(64, self.n) * span).tolist()
         self._samples = None  # (joint values, positions, rotations) of ``_table``
+        # The Jacobian columns where the last descent ended (a slide step starts there; the
+        # columns do not change when full-turn joints are wrapped by whole turns)
+        self.last_columns = None
 
     # ---- the frame in plain floats (where no straight-line code was generated)
     def _chain(self, q):
@@ -475,6 +478,7 @@ class SerialArm:
         mu, checkpoint, gram = SERIAL_MU, err, None
         for it in range(iterations):
             if err < tol:
+                self.last_columns = cols
                 return q, err, True, cost
             if it and not it % STALL_EVERY and not patient:  # a minimum, not a solution
                 if err > STALL * checkpoint:
@@ -498,6 +502,7 @@ class SerialArm:
                 mu *= 10.0
                 if mu > 1e8:  # no step lowers the error: a local minimum or a limit
                     break
+        self.last_columns = cols
         return q, err, err < tol, cost
 
     def _outside(self, ball, q: list[float], err: float) -> bool:
@@ -739,8 +744,8 @@ class SerialArm:
         a quarter: the self-motion is curved), polished back onto the target, kept while
         it comes nearer."""
         make, solve = _SMALL[rows]
+        cols = self.fast(q)[2]
         for _ in range(NEAR_SLIDES):
-            _, _, cols = self.fast(q)
             z = [start[j] - q[j] for j in self.joints]
             for k in range(self.n):
                 if self.short[k]:
@@ -759,7 +764,7 @@ class SerialArm:
                     y = self.wrap(y, start)
                     d = self.distance(start, y)
                     if d < gap - 1e-6:
-                        q, gap = y, d
+                        q, gap, cols = y, d, self.last_columns
                         break
             else:
                 break  # no share of the slide comes nearer: a nearest point of the motion
