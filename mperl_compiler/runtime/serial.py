@@ -549,35 +549,45 @@ class SerialArm:
         the limit, and the others are solved again for what is left of the error (so a
         joint at its limit does not stall the rest), until no more joints leave their
         range."""
-        make, solve = _SMALL[rows]
         qj = [q[j] for j in self.joints]
         held = [False] * self.n
         fixed = [0.0] * self.n  # the held joints' step (to their limit)
         new = [a + d for a, d in zip(qj, step)]
         for _ in range(self.n):
-            more = False
-            for k, b in enumerate(self._bounded):
-                if held[k] or b is None or b[0] <= new[k] <= b[1]:
-                    continue
-                held[k], more = True, True
-                fixed[k] = min(max(new[k], b[0]), b[1]) - qj[k]
-            if not more:
+            if not self._hold(new, qj, held, fixed):
                 break
-            left = list(e[:rows])  # the error the held joints' steps leave
-            for c, h, f in zip(cols, held, fixed):
-                if h:
-                    for i in range(rows):
-                        left[i] -= c[1 + i] * f
-            # J Jᵀ of the free columns: the held columns' share taken from the whole
-            held_gram = make([c for c, h in zip(cols, held) if h])
-            rest = [a - b for a, b in zip(gram, held_gram)]
-            free = solve(rest, [c for c, h in zip(cols, held) if not h], left, lam)
+            free = self._free_step(cols, gram, e, held, fixed, lam, rows)
             if not all(map(math.isfinite, free)):
                 break
             free.reverse()  # popped from the end: the free joints' steps in order
             new = [a + (f if h else free.pop()) for a, h, f in zip(qj, held, fixed)]
         # (clipped: a held joint's ``q + (limit - q)`` may round past its limit)
         return [min(max(v, b[0]), b[1]) if b else v for v, b in zip(new, self._bounded)]
+
+    def _hold(self, new, qj, held, fixed) -> bool:
+        """Hold the joints ``new`` takes past their limits (``held``, ``fixed``: their step
+        to the limit, both updated); whether there were any not held yet."""
+        more = False
+        for k, b in enumerate(self._bounded):
+            if held[k] or b is None or b[0] <= new[k] <= b[1]:
+                continue
+            held[k], more = True, True
+            fixed[k] = min(max(new[k], b[0]), b[1]) - qj[k]
+        return more
+
+    @staticmethod
+    def _free_step(cols, gram, e, held, fixed, lam, rows) -> list[float]:
+        """The damped step of the joints not ``held`` for the error the held joints' steps
+        ``fixed`` leave; ``J Jᵀ`` of the free columns is the held columns' share taken from
+        the whole ``gram``."""
+        make, solve = _SMALL[rows]
+        left = list(e[:rows])
+        for c, h, f in zip(cols, held, fixed):
+            if h:
+                for i in range(rows):
+                    left[i] -= c[1 + i] * f
+        rest = [a - b for a, b in zip(gram, make([c for c, h in zip(cols, held) if h]))]
+        return solve(rest, [c for c, h in zip(cols, held) if not h], left, lam)
 
     # ---- distances and wrapping
     def wrap(self, q: list[float], near: list[float]) -> list[float]:
