@@ -461,8 +461,8 @@ class SerialArm:
         ball=None,
     ):
         """Damped Gauss–Newton from ``q`` (all variables, a list; not changed):
-        ``(q, largest error, converged, |error|²)``.  Plain floats wherever numpy's per-call cost
-        would exceed the arithmetic (everything but the matrix products and the solve).
+        ``(q, largest error, converged, |error|²)``, all in plain floats (numpy's per-call
+        cost would exceed the arithmetic at this size).
         A start that stalls is given up early unless ``patient`` (which goes on to the
         least-squares minimum: the closest miss of a target out of reach); with ``ball``
         (``(centre, radius, known solution)``), so is one whose iterate leaves that ball or
