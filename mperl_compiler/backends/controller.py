@@ -98,6 +98,21 @@ SECTION_NAMES = {
         "UNIT_CODES",
     },
 }
+# The sections of the contract's API (the errors, the bus, the devices, trajectories and the
+# ``Robot``): their public names stay whether or not the module uses them.
+API_SECTIONS = frozenset(
+    {
+        "errors.py",
+        "hardware.py",
+        "bus/protocol.py",
+        "bus/emulator.py",
+        "bus/transports.py",
+        "bus/buses.py",
+        "devices.py",
+        "trajectory.py",
+        "robot.py",
+    }
+)
 # Every module of the runtime is a section or a namespace that is never inlined.
 NOT_INLINED = ("__init__.py", "legs/__init__.py", "bus/__init__.py")
 
@@ -210,37 +225,25 @@ def _sorted_imports(imports: list[str]) -> str:
 
 
 def emit(analysis, version: str) -> dict[str, str]:
+    """The controller module of ``analysis``: ``{"<module>.py": its text}``."""
     model = analysis.model
     kin = analysis.kinematics()
     frame_code, frame_names = frame_functions(analysis.runtime)
     frame_code = _split_long_tuples(name_frame_inputs(frame_code, kin.names))
-    parts = [
-        inline_source(RUNTIME / name, SECTION_NAMES.get(name)) for name in runtime_sections(kin)
-    ]
-    runtime = "\n\n".join(body for _, body in parts)
-    imports = _sorted_imports([i for imp, _ in parts for i in imp])
+    imports, runtime = _runtime_code(kin)
     statics = analysis.statics
     # Escaped for the docstring first (names are the user's), then wrapped.
     equations = [_wrap(py_string_body(describe_frame(f, statics))) for f in model.frames]
     closures = [_wrap(py_string_body(describe_closure(c, model.frames))) for c in model.closures]
-    home_pose = kin.pose(analysis.home)
-    target = ", ".join(f"{v:.3g}" for v in home_pose[:3, 3])
-    actuators = model.actuators
-    values = "{" + ", ".join(f"'{n}': {analysis.home[kin.index[n]]:.3g}" for n in actuators[:2])
-    values += ", ...}" if len(actuators) > 2 else "}"
     data = data_literal(_rounded(analysis.runtime), 0, len("MODEL: dict = "))
     text = render(
         "controller.py.j2",
         module=analysis.program.module,
         source=Path(analysis.program.path).name,
         version=version,
-        example_target=target,
-        example_values=values,
-        actuators=actuators,
+        **_usage(analysis, kin),
+        actuators=model.actuators,
         passive=[p.name for p in model.variables if p.role in ("passive", "sensed")],
-        task=f"{analysis.mobility.task} (x, y, z)"
-        if analysis.mobility.task == "position"
-        else "pose (4x4) or position (x, y, z)",
         equations=equations,
         closures=closures,
         runtime=runtime,
@@ -249,68 +252,175 @@ def emit(analysis, version: str) -> dict[str, str]:
         frame_tuple=_name_tuple(frame_names, indent=4, used=len("    FRAME_FUNCTIONS = ")),
         model=data,
     )
-    return {f"{analysis.program.module}.py": without_unused_helpers(text)}
+    return {f"{analysis.program.module}.py": without_dead_code(text)}
 
 
-def without_unused_helpers(text: str) -> str:
-    """``text`` without the private top-level functions that nothing else uses, directly or
-    through other helpers (a helper of a solver section that another section, not inlined
-    here, calls); each with its decorators and the comment lines just above it."""
+def _runtime_code(kin: Kinematics) -> tuple[str, str]:
+    """The imports and the inlined sections of the runtime a robot uses."""
+    parts = [
+        inline_source(RUNTIME / name, SECTION_NAMES.get(name)) for name in runtime_sections(kin)
+    ]
+    imports = _sorted_imports([i for imp, _ in parts for i in imp])
+    return imports, "\n\n".join(body for _, body in parts)
+
+
+def _usage(analysis, kin: Kinematics) -> dict[str, str]:
+    """The module docstring's example: a target (home), actuator values, the task."""
+    target = ", ".join(f"{v:.3g}" for v in kin.pose(analysis.home)[:3, 3])
+    actuators = analysis.model.actuators
+    values = "{" + ", ".join(f"'{n}': {analysis.home[kin.index[n]]:.3g}" for n in actuators[:2])
+    values += ", ...}" if len(actuators) > 2 else "}"
+    task = analysis.mobility.task
+    task = f"{task} (x, y, z)" if task == "position" else "pose (4x4) or position (x, y, z)"
+    return {"example_target": target, "example_values": values, "task": task}
+
+
+def without_dead_code(text: str) -> str:
+    """``text`` without the code nothing in it uses: the private top-level functions, and in
+    the solver sections (not ``API_SECTIONS``) the undecorated functions, classes and
+    methods, whose names no live code uses (as a name, an attribute or a string), directly
+    or through other dead code -- a helper of a solver that is not inlined here, a method
+    only another robot's solver calls; each with its decorators and the comments above it.
+    A name counts as used wherever it appears, whatever the object: conservative."""
     tree = ast.parse(text)
-    private = {
-        node.name: node
-        for node in tree.body
-        if isinstance(node, ast.FunctionDef) and node.name.startswith("_")
-    }
-    live = _live_helpers(tree, private)
     lines = text.splitlines()
+    candidates = _candidates(tree, _api_lines(lines))
     drop: set[int] = set()
-    for name in private.keys() - live:
-        drop.update(_statement_lines(private[name], lines))
+    for node in _dead(tree, candidates):
+        span = _statement_lines(node, lines)
+        drop.update(span)
+        if node.col_offset:  # a method: with the blank line that parts it from the next
+            blank = span.start - 1 if not lines[span.start - 1].strip() else span.stop
+            drop.add(blank if blank < len(lines) and not lines[blank].strip() else span.start)
     if not drop:
         return text
     kept = "\n".join(line for i, line in enumerate(lines) if i not in drop)
-    return re.sub(r"\n{4,}", "\n\n\n", kept) + "\n"
+    return _without_unused_imports(re.sub(r"\n{4,}", "\n\n\n", kept) + "\n")
 
 
-def _live_helpers(tree: ast.Module, private: dict[str, ast.FunctionDef]) -> set[str]:
-    """The helpers of ``private`` that the rest of the module uses, directly or through
-    other helpers."""
-    calls: dict[str, set[str]] = {}  # the names each helper uses
-    roots: set[str] = set()  # the names the rest of the module uses
+def _without_unused_imports(text: str) -> str:
+    """``text`` without the names its one-line top-level imports bind that nothing uses any
+    more (what only dead code used), and without the imports left empty."""
+    tree = ast.parse(text)
+    used = _words(tree)
+    lines = text.splitlines(keepends=True)
     for node in tree.body:
-        if private.get(getattr(node, "name", None)) is node:
-            calls[node.name] = _names(node) - {node.name}
-        else:
-            roots |= _names(node)
-    live, todo = set(), [n for n in private if n in roots]
-    while todo:
-        name = todo.pop()
-        if name not in live:
-            live.add(name)
-            todo += [n for n in calls[name] if n in private]
-    return live
+        line = _import_kept(node, used)
+        if line is not None:
+            lines[node.lineno - 1] = line
+    return "".join(lines)
+
+
+def _words(tree: ast.Module) -> set[str]:
+    """The names ``tree`` uses, and every word of its strings (an annotation written as one)."""
+    used = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            used.add(node.id)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            used.update(re.findall(r"[A-Za-z_]\w*", node.value))
+    return used
+
+
+def _import_kept(node: ast.stmt, used: set[str]) -> str | None:
+    """A one-line import without the names not in ``used`` ("" where none is left); None
+    where it stays as it is."""
+    if not isinstance(node, (ast.Import, ast.ImportFrom)) or node.lineno != node.end_lineno:
+        return None
+    names = [a for a in node.names if (a.asname or a.name).split(".")[0] in used]
+    if len(names) == len(node.names) or getattr(node, "module", None) == "__future__":
+        return None
+    node.names = names
+    return ast.unparse(node) + "\n" if names else ""
+
+
+def _dead(tree: ast.Module, candidates: list[ast.stmt]) -> list[ast.stmt]:
+    """The ``candidates`` that no live code uses: found a round at a time, since code only
+    dead code used is dead in the next round."""
+    dead: set[int] = set()  # ids of the candidate nodes found dead
+    while True:
+        used = _uses_by_owner(tree, {id(n) for n in candidates} - dead, dead)
+        new = {id(n) for n in candidates if not used.get(n.name, set()) - {id(n)}} - dead
+        if not new:
+            return [n for n in candidates if id(n) in dead]
+        dead |= new
+
+
+def _api_lines(lines: list[str]) -> set[int]:
+    """The (1-based) lines of the contract's API: the template's own code and the sections
+    of ``API_SECTIONS``, whose public names a user's script may call."""
+    out, api = set(), True  # the template's head is the module's own
+    for k, line in enumerate(lines, 1):
+        match = re.match(r"# from mperl_compiler/runtime/(\S+)$", line)
+        if match:
+            api = match[1] in API_SECTIONS
+        elif line.startswith("# fmt: off"):  # the template's model, frames and ``Robot``
+            api = True
+        if api:
+            out.add(k)
+    return out
+
+
+def _candidates(tree: ast.Module, api: set[int]) -> list[ast.FunctionDef | ast.ClassDef]:
+    """The definitions that go where nothing uses them: private top-level functions
+    anywhere; outside the API, undecorated top-level functions and classes (a decorated one
+    may register itself) and the methods of top-level classes (not ``__dunder__``)."""
+    out: list = []
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and node.name.startswith("_"):
+            out.append(node)
+        elif isinstance(node, (ast.FunctionDef, ast.ClassDef)) and node.lineno not in api:
+            out += _solver_candidates(node)
+    return out
+
+
+def _solver_candidates(node: ast.FunctionDef | ast.ClassDef) -> list[ast.stmt]:
+    """A solver section's definition, unless decorated (it may register itself), and the
+    methods of a class (not ``__dunder__``)."""
+    out: list[ast.stmt] = [] if node.decorator_list else [node]
+    if isinstance(node, ast.ClassDef):
+        out += [m for m in node.body if isinstance(m, ast.FunctionDef) and m.name[:2] != "__"]
+    return out
+
+
+def _uses_by_owner(tree: ast.Module, candidates: set[int], dead: set[int]) -> dict[str, set[int]]:
+    """For every name used outside ``dead`` code: the ids of the candidates it is used in
+    (0: code that is no candidate)."""
+    used: dict[str, set[int]] = {}
+
+    def visit(node: ast.AST, owner: int) -> None:
+        for child in ast.iter_child_nodes(node):
+            if id(child) in dead:
+                continue
+            inner = id(child) if id(child) in candidates else owner
+            name = _used_name(child)
+            if name is not None:
+                used.setdefault(name, set()).add(inner)
+            visit(child, inner)
+
+    visit(tree, 0)
+    return used
+
+
+def _used_name(node: ast.AST) -> str | None:
+    """The name ``node`` uses: a name, an attribute, or a string that could be one."""
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        return node.attr
+    if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value.isidentifier():
+        return node.value
+    return None
 
 
 def _statement_lines(node: ast.stmt, lines: list[str]) -> range:
-    """The lines (0-based) of a top-level statement with its decorators and the comment
-    lines just above it."""
+    """The lines (0-based) of a statement with its decorators and the comment lines just
+    above it."""
     decorators = getattr(node, "decorator_list", ())
     start = min([node.lineno] + [d.lineno for d in decorators]) - 1
-    while start > 0 and lines[start - 1].startswith("#"):
+    while start > 0 and lines[start - 1].lstrip().startswith("#"):
         start -= 1
     return range(start, node.end_lineno)
-
-
-def _names(node: ast.AST) -> set[str]:
-    """The names ``node`` uses, as names or as attributes."""
-    out: set[str] = set()
-    for sub in ast.walk(node):
-        if isinstance(sub, ast.Name):
-            out.add(sub.id)
-        elif isinstance(sub, ast.Attribute):
-            out.add(sub.attr)
-    return out
 
 
 def name_frame_inputs(code: str, names: list[str]) -> str:

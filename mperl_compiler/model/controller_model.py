@@ -17,7 +17,7 @@ key and in the same order, that the controller's ``MODEL`` literal is written fr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
@@ -71,15 +71,10 @@ class Variable:
     periodic: bool = True  # False: an angle that must not wrap (a screw's)
 
     def to_dict(self) -> dict:
-        return {
-            "name": self.name,
-            "role": self.role,
-            "lo": self.lo,
-            "hi": self.hi,
-            "unit": self.unit,
-            # said only where an angle must not wrap: other models unchanged
-            **({} if self.periodic else {"periodic": False}),
-        }
+        out = asdict(self)  # the fields, in their order
+        if self.periodic:  # said only where an angle must not wrap: other models unchanged
+            del out["periodic"]
+        return out
 
 
 @dataclass(frozen=True)
@@ -91,13 +86,7 @@ class RuntimeClosure:
     vertex: str
 
     def to_dict(self) -> dict:
-        return {
-            "kind": self.kind,
-            "a": self.a,
-            "b": self.b,
-            "axis": self.axis,
-            "vertex": self.vertex,
-        }
+        return asdict(self)
 
 
 @dataclass(frozen=True)
@@ -154,16 +143,10 @@ class NodeEntry:
     address: int
     kind: str
     unit: str
-    steps_per_unit: float
+    steps_per_unit: float  # the controller's arrival check: one step
 
     def to_dict(self) -> dict:
-        return {
-            "name": self.name,
-            "address": self.address,
-            "kind": self.kind,
-            "unit": self.unit,
-            "steps_per_unit": self.steps_per_unit,  # the controller's arrival check: one step
-        }
+        return asdict(self)
 
 
 @dataclass(frozen=True)
