@@ -90,14 +90,9 @@ def _sweep_stale(parent: Path, name: str) -> None:
             pass
 
 
-def write_atomically(out: Path, write) -> object:
-    """Build into a fresh folder next to ``out``, then swap it into place.
-
-    A failed build leaves the previous ``out`` untouched and no half-written folder: the new
-    folder is made on the same filesystem, renamed in only when complete, and the old one is
-    renamed away first and deleted last.
-    """
-    target = Path(os.path.abspath(out))
+def _fresh_folder(out: Path, target: Path) -> Path:
+    """A new empty folder next to ``target`` (the absolute ``out``), its parents made, stale
+    folders of killed builds swept; ``OutputError`` where it cannot be made."""
     parent = target.parent
     existing = next(p for p in parent.parents if p.exists()) if not parent.exists() else parent
     if not existing.is_dir():
@@ -109,26 +104,44 @@ def write_atomically(out: Path, write) -> object:
         fresh.chmod(0o777 & ~umask())  # mkdtemp makes it private; a build folder is not
     except OSError as error:
         raise OutputError(f"cannot write to '{out}': {error.strerror or error}") from None
+    return fresh
+
+
+def _swap_in(fresh: Path, target: Path) -> None:
+    """Rename the complete folder ``fresh`` to ``target``: the old one renamed away first
+    (and back where the swap fails), deleted last."""
+    if not (target.is_symlink() or target.exists()):
+        os.replace(fresh, target)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+    os.replace(target, old)  # onto the empty placeholder folder
+    try:
+        os.replace(fresh, target)
+    except OSError:
+        os.replace(old, target)
+        raise
+    if old.is_symlink():
+        old.unlink()
+    else:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_atomically(out: Path, write) -> object:
+    """Build into a fresh folder next to ``out``, then swap it into place.
+
+    A failed build leaves the previous ``out`` untouched and no half-written folder: the new
+    folder is made on the same filesystem, renamed in only when complete, and the old one is
+    renamed away first and deleted last.
+    """
+    target = Path(os.path.abspath(out))
+    fresh = _fresh_folder(out, target)
     # SIGTERM (a killed job, a closed terminal's kill) unwinds like Ctrl-C: the folder goes.
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     try:
         result = write(fresh)
         (fresh / MARKER).write_text(f"built by {PROG} {VERSION}\n", encoding="utf-8")
-        if target.is_symlink() or target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
-            os.replace(target, old)  # onto the empty placeholder folder
-            try:
-                os.replace(fresh, target)
-            except OSError:
-                os.replace(old, target)
-                raise
-            if old.is_symlink():
-                old.unlink()
-            else:
-                shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(fresh, target)
+        _swap_in(fresh, target)
     except OSError as error:
         shutil.rmtree(fresh, ignore_errors=True)
         name = error.filename or out

@@ -106,8 +106,8 @@ def _steps_per_second(value: float | None, default: float, spu: float, most: int
     return max(1, min(most, round(si * spu)))
 
 
-def _entry(node: NodeSpec) -> dict[str, object]:
-    what = f"node {node.name!r}"
+def _check_node(node: NodeSpec, what: str) -> None:
+    """ValueError unless the node's kind, unit, address and steps per unit are valid."""
     if node.kind not in KIND_UNITS:
         raise ValueError(f"{what}: unknown kind {node.kind!r} (kinds: {', '.join(KIND_UNITS)})")
     if node.unit != KIND_UNITS[node.kind]:
@@ -118,6 +118,12 @@ def _entry(node: NodeSpec) -> dict[str, object]:
         raise ValueError(f"{what}: address {node.address} is outside 1..{MAX_ADDRESS}")
     if not (math.isfinite(node.steps_per_unit) and node.steps_per_unit > 0):
         raise ValueError(f"{what}: steps_per_unit must be positive, got {node.steps_per_unit!r}")
+
+
+def _entry(node: NodeSpec) -> dict[str, object]:
+    """The header template's data of one node (its limits checked)."""
+    what = f"node {node.name!r}"
+    _check_node(node, what)
     lo, hi, home = (
         _micro(v, f"{node.name}.{k}")
         for k, v in (("lo", node.lo), ("hi", node.hi), ("home", node.home))

@@ -95,39 +95,10 @@ def page_data(analysis, files: dict) -> dict:
     program = analysis.program
     full = analysis.runtime  # the MODEL the controller is written with
     model = {k: full[k] for k in MODEL_KEYS if k in full}
-    meshes: list[dict] = []
-    seen: dict[str, int] = {}
-    parts = []
-    for p in analysis.parts or []:
-        content = files.get(p["stl"])
-        if content is None:
-            continue
-        key = hashlib.sha1(content[80:]).hexdigest()  # the same shape in another leg: once
-        if key not in seen:
-            seen[key] = len(meshes)
-            meshes.append(mesh_data(stl_triangles(content)))
-        component = p["frame"].split(":", 1)[0]
-        kind = (
-            kind_of(program.components[component].kind) if component in program.components else None
-        )
-        base = p["stl"].endswith(".base.stl")
-        parts.append(
-            {
-                "mesh": seen[key],
-                "frame": p["frame"],
-                "mesh_to_frame": p["mesh_to_frame"],
-                "colour": BASE_COLOUR if base or kind is None else kind.colour,
-            }
-        )
+    parts, meshes = _parts(analysis, files)
     motors = [
         {"frame": b["frame"], "size": b["size"], "pose": np.asarray(b["pose"]).tolist()}
         for b in analysis.bought or []
-    ]
-    names = {f["name"] for f in model["component_frames"]}
-    cables = [
-        [c, f"{c}:out"]
-        for c in analysis.model.components
-        if _pulls_only(program.components[c].kind) and c in names and f"{c}:out" in names
     ]
     centre, scale, floor = _extent(analysis, model)
     smap = analysis.singularity_map
@@ -138,7 +109,7 @@ def page_data(analysis, files: dict) -> dict:
         "parts": parts,
         "meshes": meshes,
         "motors": motors,
-        "cables": cables,
+        "cables": _cables(analysis, model),
         "centre": centre,
         "scale": scale,
         "floor": floor,
@@ -146,6 +117,46 @@ def page_data(analysis, files: dict) -> dict:
         if smap is None
         else {k: smap[k] for k in ("points", "msv", "threshold") if k in smap},
     }
+
+
+def _parts(analysis, files: dict) -> tuple[list[dict], list[dict]]:
+    """The printed parts (mesh, frame, placement, colour) and their meshes, each shape once
+    (the same part in another leg shares its mesh)."""
+    components = analysis.program.components
+    meshes: list[dict] = []
+    seen: dict[str, int] = {}
+    parts = []
+    for p in analysis.parts or []:
+        content = files.get(p["stl"])
+        if content is None:
+            continue
+        key = hashlib.sha1(content[80:]).hexdigest()
+        if key not in seen:
+            seen[key] = len(meshes)
+            meshes.append(mesh_data(stl_triangles(content)))
+        component = p["frame"].split(":", 1)[0]
+        kind = kind_of(components[component].kind) if component in components else None
+        base = p["stl"].endswith(".base.stl")
+        parts.append(
+            {
+                "mesh": seen[key],
+                "frame": p["frame"],
+                "mesh_to_frame": p["mesh_to_frame"],
+                "colour": BASE_COLOUR if base or kind is None else kind.colour,
+            }
+        )
+    return parts, meshes
+
+
+def _cables(analysis, model: dict) -> list[list[str]]:
+    """The cables, as the pairs of frames each runs between (its input and output)."""
+    names = {f["name"] for f in model["component_frames"]}
+    components = analysis.program.components
+    return [
+        [c, f"{c}:out"]
+        for c in analysis.model.components
+        if _pulls_only(components[c].kind) and c in names and f"{c}:out" in names
+    ]
 
 
 def _extent(analysis, model: dict) -> tuple[list[float], float, float]:

@@ -93,18 +93,8 @@ class RobotBase:
         coordinate descent on the chain to the end effector, as the MPERL prototype);
         ``collisions``: False turns off the self-collision check of ``move``, ``actuate``
         and ``trajectory`` (``runtime/collision.py``; ``inverse`` gives the kinematic answer)."""
-        if not isinstance(collisions, bool):
-            raise ArgumentError(f"collisions is True or False, not {shown(collisions)}")
+        _check_options(bus, seed, solver, collisions, self.BUS_METHODS)
         self.collisions = collisions
-        if not isinstance(solver, str) or solver not in ("lm", "ccd"):
-            raise ArgumentError(f"solver is 'lm' or 'ccd', not {shown(solver)}")
-        try:
-            if seed is not None and (isinstance(seed, bool) or operator.index(seed) < 0):
-                raise TypeError
-        except TypeError:
-            raise ArgumentError(
-                f"seed is a whole number, at least 0 (or None), not {shown(seed)}"
-            ) from None
         self._lock = threading.RLock()
         self._unknown: str | None = None  # why the state is unknown (None: it is known)
         # The robot's kinematics and its current configuration (every variable, in
@@ -124,24 +114,21 @@ class RobotBase:
         self._loads = None  # MotorLoads, made on the first motor_loads()
         self._component_frames = None  # KinematicFrames, made on the first frames()
         self._guard: CollisionGuard | None = None  # the collision model, made on first use
-        self.devices: dict[str, VirtualDevice] = {}
-        for v in self.MODEL["variables"]:
-            if v["role"] == "measured":
-                self.devices[v["name"]] = VirtualFlexSensor(v["name"])
-            elif v["role"] in ("actuated", "sensed"):
-                self.devices[v["name"]] = VirtualDevice(
-                    v["name"], v["role"], self._value(v["name"])
-                )
+        self.devices: dict[str, VirtualDevice] = self._virtual_devices()
         self.nodes: dict[str, dict] = {n["name"]: n for n in self.MODEL.get("nodes", [])}
-        missing = [m for m in self.BUS_METHODS if not hasattr(bus, m)] if bus is not None else []
-        if missing:
-            raise ArgumentError(
-                f"bus is a SerialBus, a VirtualBus or a MixedBus (a {type(bus).__name__} has"
-                f" no {', '.join(missing)}), or None for simulated devices"
-            )
         self.bus = bus
         if bus is not None:
             self.home()
+
+    def _virtual_devices(self) -> dict[str, VirtualDevice]:
+        """A simulated device for each actuated, sensed or measured parameter (at home)."""
+        devices: dict[str, VirtualDevice] = {}
+        for v in self.MODEL["variables"]:
+            if v["role"] == "measured":
+                devices[v["name"]] = VirtualFlexSensor(v["name"])
+            elif v["role"] in ("actuated", "sensed"):
+                devices[v["name"]] = VirtualDevice(v["name"], v["role"], self._value(v["name"]))
+        return devices
 
     # ------------------------------------------------------------------ devices
     BUS_METHODS = (
@@ -767,6 +754,32 @@ class RobotBase:
             raise AssemblyError("the feedback correction cannot be assembled", err)
         self._drive(corrected)
         return residual
+
+
+def _check_options(bus, seed, solver, collisions, bus_methods: tuple[str, ...]) -> None:
+    """``ArgumentError`` unless ``Robot``'s arguments are of the kinds it takes."""
+    if not isinstance(collisions, bool):
+        raise ArgumentError(f"collisions is True or False, not {shown(collisions)}")
+    if not isinstance(solver, str) or solver not in ("lm", "ccd"):
+        raise ArgumentError(f"solver is 'lm' or 'ccd', not {shown(solver)}")
+    _check_seed(seed)
+    missing = [m for m in bus_methods if not hasattr(bus, m)] if bus is not None else []
+    if missing:
+        raise ArgumentError(
+            f"bus is a SerialBus, a VirtualBus or a MixedBus (a {type(bus).__name__} has"
+            f" no {', '.join(missing)}), or None for simulated devices"
+        )
+
+
+def _check_seed(seed) -> None:
+    """``ArgumentError`` unless ``seed`` is None or a whole number >= 0 (not a bool)."""
+    try:
+        if seed is not None and (isinstance(seed, bool) or operator.index(seed) < 0):
+            raise TypeError
+    except TypeError:
+        raise ArgumentError(
+            f"seed is a whole number, at least 0 (or None), not {shown(seed)}"
+        ) from None
 
 
 def component_poses(frames: list, data: list[dict], x: np.ndarray) -> dict[str, np.ndarray]:

@@ -29,6 +29,19 @@ def trajectory_arguments(waypoints, steps, max_steps: int, max_path: int, target
     """The waypoints as target arrays (``target_array`` of each) and ``steps`` as an int,
     checked: ``ArgumentError`` for anything but two or more targets of one kind and a whole
     ``steps`` of at least 2 within the caps."""
+    points = _waypoints(waypoints, max_path, target_array)
+    count = _steps(steps)
+    if count > max_steps or (count - 1) * (len(points) - 1) + 1 > max_path:
+        raise ArgumentError(
+            f"steps={count} over {len(points) - 1} segments is too long a path: at most"
+            f" {max_steps} steps per segment and {max_path} configurations in"
+            " all (split the motion into several trajectories)"
+        )
+    return points, count
+
+
+def _waypoints(waypoints, max_path: int, target_array) -> list[np.ndarray]:
+    """Two or more targets of one kind (at most ``max_path``), as target arrays."""
     if isinstance(waypoints, (str, bytes)) or not isinstance(waypoints, Iterable):
         raise ArgumentError(f"waypoints are a sequence of targets, not {shown(waypoints)}")
     points = []
@@ -42,21 +55,20 @@ def trajectory_arguments(waypoints, steps, max_steps: int, max_path: int, target
         raise ArgumentError(
             "the waypoints of a trajectory are all points (x, y, z) or all 4x4 poses, not a mix"
         )
+    return points
+
+
+def _steps(steps) -> int:
+    """``steps`` as an int: a whole number (of any integer type, not a bool), at least 2."""
     try:
-        count = operator.index(steps)  # a whole number of any integer type
+        count = operator.index(steps)
     except TypeError:
         count = None
     if isinstance(steps, bool) or count is None or count < 2:
         raise ArgumentError(
             f"steps is a whole number, at least 2 (both ends of each segment), not {steps!r}"
         )
-    if count > max_steps or (count - 1) * (len(points) - 1) + 1 > max_path:
-        raise ArgumentError(
-            f"steps={count} over {len(points) - 1} segments is too long a path: at most"
-            f" {max_steps} steps per segment and {max_path} configurations in"
-            " all (split the motion into several trajectories)"
-        )
-    return points, count
+    return count
 
 
 def interpolate(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:

@@ -156,22 +156,30 @@ class FrameParser:
                 self.errors += 1
             self._last = now
         for byte in data:
-            buf = self._buf
-            if not buf:
-                if byte == SOF:
-                    buf.append(byte)
-                continue
-            buf.append(byte)
-            if len(buf) == 5 and buf[4] > MAX_PAYLOAD:
-                buf.clear()
-                self.errors += 1
-            elif len(buf) >= 5 and len(buf) == buf[4] + 7:
-                try:
-                    frames.append(decode_frame(bytes(buf)))
-                except FrameError:
-                    self.errors += 1
-                buf.clear()
+            frame = self._take(byte)
+            if frame is not None:
+                frames.append(frame)
         return frames
+
+    def _take(self, byte: int) -> Frame | None:
+        """One byte more: the frame it completes, if any (bytes before a SOF are skipped)."""
+        buf = self._buf
+        if not buf:
+            if byte == SOF:
+                buf.append(byte)
+            return None
+        buf.append(byte)
+        frame = None
+        if len(buf) == 5 and buf[4] > MAX_PAYLOAD:
+            buf.clear()
+            self.errors += 1
+        elif len(buf) >= 5 and len(buf) == buf[4] + 7:
+            try:
+                frame = decode_frame(bytes(buf))
+            except FrameError:
+                self.errors += 1
+            buf.clear()
+        return frame
 
 
 def _i32(value: int) -> bytes:
