@@ -1,11 +1,14 @@
 """Shared helper for the tests of the build's outputs: compile a source with ``mperlc`` into
-a folder of this process (once per source) and import the controller it wrote."""
+the test run's folder (once per source and run, whichever worker asks first: the others wait
+for it and read the same build) and import the controller it wrote."""
 
 from __future__ import annotations
 
 import atexit
+import fcntl
 import importlib.util
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -24,6 +27,10 @@ OTHERS = sorted(str(p) for p in (ROOT / "tests" / "other_robots").glob("*.mperl"
 
 @cache
 def _folder() -> Path:
+    """The run's build folder (``MPERL_TEST_BUILDS``, made and removed by ``conftest.py``
+    in the main process and inherited by xdist's workers), else one of this process."""
+    if os.environ.get("MPERL_TEST_BUILDS"):
+        return Path(os.environ["MPERL_TEST_BUILDS"])
     folder = Path(tempfile.mkdtemp(prefix="mperl-test-builds-"))
     atexit.register(shutil.rmtree, folder, True)
     return folder
@@ -34,8 +41,13 @@ def build(source: str) -> Path:
     """The build folder of ``source`` (an example's stem, or a path to a ``.mperl`` file)."""
     path = source_path(source)
     out = _folder() / path.stem
-    code = cli.main([str(path), "-o", str(out)])
-    assert code == 0, f"mperlc {path} failed ({code})"
+    # One worker compiles, the others wait on the lock: mperlc writes the folder whole
+    # (atomically), so one that exists is complete.
+    with open(out.with_name(f"{out.name}.lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not out.is_dir():
+            code = cli.main([str(path), "-o", str(out)])
+            assert code == 0, f"mperlc {path} failed ({code})"
     return out
 
 

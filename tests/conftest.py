@@ -10,6 +10,10 @@ rebuilding their assemblies from the placements), or a minutes-long sweep.
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+
 import pytest
 
 # Node ids (or, for parametrised tests, their start up to the parameter) of the long tests.
@@ -34,3 +38,15 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.nodeid.startswith(LONG):
             item.add_marker(pytest.mark.long)
+
+
+def pytest_configure(config):
+    """The run's build folder (``tests/builds.py``), shared by xdist's workers: they start
+    after this and inherit the environment, so each source is compiled once per run."""
+    if not hasattr(config, "workerinput"):
+        os.environ["MPERL_TEST_BUILDS"] = tempfile.mkdtemp(prefix="mperl-test-builds-")
+
+
+def pytest_unconfigure(config):
+    if not hasattr(config, "workerinput") and "MPERL_TEST_BUILDS" in os.environ:
+        shutil.rmtree(os.environ.pop("MPERL_TEST_BUILDS"), ignore_errors=True)
