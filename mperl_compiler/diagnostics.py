@@ -60,6 +60,30 @@ def did_you_mean(name: str, candidates) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
+def _source_and_caret(line: str, span) -> list[str]:
+    """The source line of ``span`` (a window around it where the line is long) and the caret
+    line under it, marking the span's width on that line."""
+    # One column per character: tabs become one space, invisible characters a visible mark.
+    text = "".join(c if c.isprintable() else " " if c == "\t" else "\ufffd" for c in line)
+    width = 1
+    if span.end_line == span.line and span.end_column and span.end_column > span.column:
+        width = span.end_column - span.column
+    text, column, width = _window(text, span.column - 1, width)
+    return [f"    {text}", "    " + " " * column + "^" + "~" * (width - 1)]
+
+
+def _window(text: str, column: int, width: int) -> tuple[str, int, int]:
+    """A line longer than 120 characters cut to 100 around ``column`` (a generated line is
+    not shown whole), with the column and width of the span in the cut."""
+    if len(text) <= 120:
+        return text, column, width
+    first = max(0, column - 50)
+    last = first + 100
+    column = column - first + (3 if first else 0)
+    text = ("..." if first else "") + text[first:last] + ("..." if last < len(text) else "")
+    return text, column, max(1, min(width, len(text) - column))
+
+
 def render(error: SourceError, source: str, filename: str) -> str:
     """Format one error as ``file:line:col: error: message`` plus the line and a caret."""
     span = error.span or NOWHERE
@@ -71,21 +95,6 @@ def render(error: SourceError, source: str, filename: str) -> str:
     head = f"{terminal(filename)}:{span.line}:{span.column}: {error.severity}:"
     out = [f"{head} {terminal(error.message)}"]
     if 1 <= span.line <= len(lines):
-        # One column per character: tabs become one space, invisible characters a visible mark.
-        text = "".join(
-            c if c.isprintable() else " " if c == "\t" else "\ufffd" for c in lines[span.line - 1]
-        )
-        width = 1
-        if span.end_line == span.line and span.end_column and span.end_column > span.column:
-            width = span.end_column - span.column
-        column = span.column - 1
-        if len(text) > 120:  # show a window around the column, not a whole generated line
-            first = max(0, column - 50)
-            last = first + 100
-            column = column - first + (3 if first else 0)
-            text = ("..." if first else "") + text[first:last] + ("..." if last < len(text) else "")
-            width = max(1, min(width, len(text) - column))
-        out.append(f"    {text}")
-        out.append("    " + " " * column + "^" + "~" * (width - 1))
+        out += _source_and_caret(lines[span.line - 1], span)
     out.extend(f"note: {terminal(note)}" for note in error.notes)
     return "\n".join(out)
