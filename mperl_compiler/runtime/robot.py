@@ -443,21 +443,24 @@ class RobotBase:
         # random restarts for one it cannot take cost seconds; a few settle it.
         deficient = t.shape == (4, 4) and self.MODEL.get("dof", 6) < 6
         restarts = {"restarts": DEFICIENT_RESTARTS} if deficient else {}
-        x, err, ok = self.kinematics.solve_target(
-            self.joint_values if start is None else start, t, self._rng, **restarts
+        start = self.joint_values if start is None else start
+        x, err, ok = self.kinematics.solve_target(start, t, self._rng, **restarts)
+        if ok:
+            return x
+        if deficient and err > 0.0 and not self.MODEL.get("underactuated"):
+            raise self._too_few_freedoms(err)
+        raise self._unreachable(t, x, err, start)
+
+    def _too_few_freedoms(self, err: float) -> Unreachable:
+        """The ``Unreachable`` of a full pose missed by an arm of fewer than 6 freedoms."""
+        dof = self.MODEL["dof"]
+        return Unreachable(
+            f"the pose cannot be reached (closest miss {err:.3g}, metres off plus radians"
+            f" turned): the robot has {dof} degree{'s' if dof != 1 else ''} of freedom and a"
+            f" full pose asks for 6, so it takes only the poses of a {dof}-dimensional set;"
+            " give a point (x, y, z), or a pose it can take (forward of a configuration)",
+            err,
         )
-        if not ok and deficient and err > 0.0 and not self.MODEL.get("underactuated"):
-            dof = self.MODEL["dof"]
-            raise Unreachable(
-                f"the pose cannot be reached (closest miss {err:.3g}, metres off plus radians"
-                f" turned): the robot has {dof} degree{'s' if dof != 1 else ''} of freedom and a"
-                f" full pose asks for 6, so it takes only the poses of a {dof}-dimensional set;"
-                " give a point (x, y, z), or a pose it can take (forward of a configuration)",
-                err,
-            )
-        if not ok:
-            raise self._unreachable(t, x, err, self.joint_values if start is None else start)
-        return x
 
     def _unreachable(self, t: np.ndarray, x: np.ndarray, err: float, start: np.ndarray):
         """The ``Unreachable`` that explains why the solver's best ``x`` (``err`` off) from
@@ -483,24 +486,29 @@ class RobotBase:
                 " go where the motors' moves and the loads push them, not to a target",
                 err,
             )
-        if err == 0.0 and self.kinematics.lies_across(start, t):
+        if err == 0.0:
+            return self._not_reached_from(start, t, what)
+        return Unreachable(
+            f"the {what} cannot be reached within the joint limits (closest miss {err:.3g}{unit})",
+            err,
+        )
+
+    def _not_reached_from(self, start: np.ndarray, t: np.ndarray, what: str) -> Unreachable:
+        """The ``Unreachable`` of a target some configuration reaches (the solver's miss is
+        0) but the motors cannot move to from ``start``."""
+        if self.kinematics.lies_across(start, t):
             return Unreachable(
                 f"the {what} lies across a singularity from the current configuration (the"
                 " legs' Jacobian changes sign between them): no motion of the motors takes"
                 " the mechanism there without passing one",
-                err,
-            )
-        if err == 0.0:
-            return Unreachable(
-                f"the {what} is not reached by moving the motors straight from the current"
-                " configuration: on the way the mechanism meets a singularity or ends in"
-                " another assembly mode; a trajectory of small steps may reach it, if it is"
-                " in this assembly mode",
-                err,
+                0.0,
             )
         return Unreachable(
-            f"the {what} cannot be reached within the joint limits (closest miss {err:.3g}{unit})",
-            err,
+            f"the {what} is not reached by moving the motors straight from the current"
+            " configuration: on the way the mechanism meets a singularity or ends in"
+            " another assembly mode; a trajectory of small steps may reach it, if it is"
+            " in this assembly mode",
+            0.0,
         )
 
     @_locked
