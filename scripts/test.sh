@@ -44,5 +44,6 @@ make -s -C firmware avr ROBOT_HEADER="$out/build/firmware/dual_scara_nodes.h" NO
 rm -rf "$out"
 # Run from outside the checkout's package dir so the installed package (with its package
 # data) is what the tests import.
-# Two workers: the suite is CPU-bound and this machine has two cores.
-"$VENV/bin/python" -m pytest -q -n 2 "$@"
+# Two workers: the suite is CPU-bound and this machine has two cores. loadgroup: the tests
+# of one robot outside the examples on one worker (tests/conftest.py), built once.
+"$VENV/bin/python" -m pytest -q -n 2 --dist loadgroup "$@"

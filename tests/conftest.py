@@ -11,8 +11,10 @@ rebuilding their assemblies from the placements), or a minutes-long sweep.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -34,10 +36,20 @@ LONG = (
 )
 
 
+# The robots outside the examples, whose compiles are the slowest (the 6-RUS ~1.5 min): the
+# tests of one (parametrised by its stem or path) form an xdist group, which
+# ``--dist loadgroup`` (scripts/test.sh) runs on one worker: one compiles, the rest read it.
+OTHER_ROBOTS = {p.stem for p in (Path(__file__).parent / "other_robots").glob("*.mperl")}
+_SOURCE_PARAMETER = re.compile(r"\[(?:[^\]]*/)?(\w+?)(?:\.mperl)?\]$")
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.nodeid.startswith(LONG):
             item.add_marker(pytest.mark.long)
+        source = _SOURCE_PARAMETER.search(item.nodeid)
+        if source and source[1] in OTHER_ROBOTS:
+            item.add_marker(pytest.mark.xdist_group(source[1]))
 
 
 def pytest_configure(config):
