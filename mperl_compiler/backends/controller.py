@@ -335,6 +335,17 @@ def _import_kept(node: ast.stmt, used: set[str]) -> str | None:
 
 
 def _dead(tree: ast.Module, candidates: list[ast.stmt]) -> list[ast.stmt]:
+    """The ``candidates`` that no live code uses, but never every statement of a class that
+    stays (it would have no body): those are kept, and what they use with them."""
+    while True:
+        dead = _unused(tree, candidates)
+        kept = _whole_bodies(tree, {id(n) for n in dead})
+        if not kept:
+            return dead
+        candidates = [n for n in candidates if id(n) not in kept]
+
+
+def _unused(tree: ast.Module, candidates: list[ast.stmt]) -> list[ast.stmt]:
     """The ``candidates`` that no live code uses: found a round at a time, since code only
     dead code used is dead in the next round."""
     dead: set[int] = set()  # ids of the candidate nodes found dead
@@ -344,6 +355,22 @@ def _dead(tree: ast.Module, candidates: list[ast.stmt]) -> list[ast.stmt]:
         if not new:
             return [n for n in candidates if id(n) in dead]
         dead |= new
+
+
+def _whole_bodies(tree: ast.Module, dead: set[int]) -> set[int]:
+    """The ids of the statements of the classes that stay whose every statement (but a
+    docstring) is in ``dead``."""
+    out: set[int] = set()
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef) and id(node) not in dead:
+            body = [s for s in node.body if not _is_docstring(s)]
+            if all(id(s) in dead for s in body):
+                out |= {id(s) for s in body}
+    return out
+
+
+def _is_docstring(node: ast.stmt) -> bool:
+    return isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
 
 
 def _api_lines(lines: list[str]) -> set[int]:

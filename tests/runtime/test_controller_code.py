@@ -119,3 +119,86 @@ def test_straight_line_frames_match_the_product_of_motions(stem):
             T2, J2 = f_slow.evaluate(np.stack([x, x]))  # batch of two: the general path
             np.testing.assert_allclose(T1[0], T2[0], atol=1e-12)
             np.testing.assert_allclose(J1[0], J2[0], atol=1e-12)
+
+
+DEAD_CODE_INPUT = '''"""A module."""
+
+import math
+from abc import ABC, abstractmethod
+
+
+# ----------------------------------------------------------------------
+# from mperl_compiler/runtime/se3.py
+# ----------------------------------------------------------------------
+
+
+def used(x):
+    return math.cos(x)
+
+
+def unused(x):
+    return helper_of_unused(x)
+
+
+def helper_of_unused(x):
+    return x
+
+
+class Base(ABC):
+    @abstractmethod
+    def run(self): ...
+
+
+class Solver:
+    def __init__(self):
+        self.k = 1
+
+    def run(self):
+        return used(self.k)
+
+    # only another robot's solver calls this
+    def spare(self):
+        return self.k
+
+    def named(self):
+        return 2
+
+
+@register
+class Registered:
+    def quiet(self):
+        return 3
+
+
+# ----------------------------------------------------------------------
+# from mperl_compiler/runtime/robot.py
+# ----------------------------------------------------------------------
+
+
+def public_api():
+    return Solver().run() + getattr(Solver(), "named")()
+
+
+def _private_unused():
+    return 0
+'''
+
+
+def test_dead_code_goes_and_the_api_stays():
+    """``without_dead_code`` on a small module: what nothing live names goes (also what only
+    dead code used, and its import), an API section's public names, decorated definitions,
+    ``__dunder__`` methods and names used as strings stay; the result is valid Python."""
+    from mperl_compiler.backends.controller import without_dead_code
+
+    out = without_dead_code(DEAD_CODE_INPUT)
+    tree = ast.parse(out)
+    top = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    assert top == {"used", "Solver", "Registered", "public_api"}
+    methods = {m.name for n in tree.body if isinstance(n, ast.ClassDef) for m in n.body}
+    assert methods == {"__init__", "run", "named", "quiet"}
+    assert "from abc" not in out and "import math" in out  # Base's import went with it
+    assert "only another robot" not in out  # the comment above a dropped method
+    assert "\n\n\n\n" not in out and "    def run(self):\n" in out
+    namespace = {"register": lambda cls: cls}
+    exec(compile(out, "pruned", "exec"), namespace)  # it runs as the original did
+    assert namespace["public_api"]() == pytest.approx(np.cos(1) + 2)
