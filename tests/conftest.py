@@ -10,6 +10,12 @@ rebuilding their assemblies from the placements), or a minutes-long sweep.
 
 from __future__ import annotations
 
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+
 import pytest
 
 # Node ids (or, for parametrised tests, their start up to the parameter) of the long tests.
@@ -30,7 +36,29 @@ LONG = (
 )
 
 
+# The robots outside the examples, whose compiles are the slowest (the 6-RUS ~1.5 min): the
+# tests of one (parametrised by its stem or path) form an xdist group, which
+# ``--dist loadgroup`` (scripts/test.sh) runs on one worker: one compiles, the rest read it.
+OTHER_ROBOTS = {p.stem for p in (Path(__file__).parent / "other_robots").glob("*.mperl")}
+_SOURCE_PARAMETER = re.compile(r"\[(?:[^\]]*/)?(\w+?)(?:\.mperl)?\]$")
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.nodeid.startswith(LONG):
             item.add_marker(pytest.mark.long)
+        source = _SOURCE_PARAMETER.search(item.nodeid)
+        if source and source[1] in OTHER_ROBOTS:
+            item.add_marker(pytest.mark.xdist_group(source[1]))
+
+
+def pytest_configure(config):
+    """The run's build folder (``tests/builds.py``), shared by xdist's workers: they start
+    after this and inherit the environment, so each source is compiled once per run."""
+    if not hasattr(config, "workerinput"):
+        os.environ["MPERL_TEST_BUILDS"] = tempfile.mkdtemp(prefix="mperl-test-builds-")
+
+
+def pytest_unconfigure(config):
+    if not hasattr(config, "workerinput") and "MPERL_TEST_BUILDS" in os.environ:
+        shutil.rmtree(os.environ.pop("MPERL_TEST_BUILDS"), ignore_errors=True)

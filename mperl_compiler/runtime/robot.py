@@ -93,18 +93,8 @@ class RobotBase:
         coordinate descent on the chain to the end effector, as the MPERL prototype);
         ``collisions``: False turns off the self-collision check of ``move``, ``actuate``
         and ``trajectory`` (``runtime/collision.py``; ``inverse`` gives the kinematic answer)."""
-        if not isinstance(collisions, bool):
-            raise ArgumentError(f"collisions is True or False, not {shown(collisions)}")
+        _check_options(bus, seed, solver, collisions, self.BUS_METHODS)
         self.collisions = collisions
-        if not isinstance(solver, str) or solver not in ("lm", "ccd"):
-            raise ArgumentError(f"solver is 'lm' or 'ccd', not {shown(solver)}")
-        try:
-            if seed is not None and (isinstance(seed, bool) or operator.index(seed) < 0):
-                raise TypeError
-        except TypeError:
-            raise ArgumentError(
-                f"seed is a whole number, at least 0 (or None), not {shown(seed)}"
-            ) from None
         self._lock = threading.RLock()
         self._unknown: str | None = None  # why the state is unknown (None: it is known)
         # The robot's kinematics and its current configuration (every variable, in
@@ -124,24 +114,21 @@ class RobotBase:
         self._loads = None  # MotorLoads, made on the first motor_loads()
         self._component_frames = None  # KinematicFrames, made on the first frames()
         self._guard: CollisionGuard | None = None  # the collision model, made on first use
-        self.devices: dict[str, VirtualDevice] = {}
-        for v in self.MODEL["variables"]:
-            if v["role"] == "measured":
-                self.devices[v["name"]] = VirtualFlexSensor(v["name"])
-            elif v["role"] in ("actuated", "sensed"):
-                self.devices[v["name"]] = VirtualDevice(
-                    v["name"], v["role"], self._value(v["name"])
-                )
+        self.devices: dict[str, VirtualDevice] = self._virtual_devices()
         self.nodes: dict[str, dict] = {n["name"]: n for n in self.MODEL.get("nodes", [])}
-        missing = [m for m in self.BUS_METHODS if not hasattr(bus, m)] if bus is not None else []
-        if missing:
-            raise ArgumentError(
-                f"bus is a SerialBus, a VirtualBus or a MixedBus (a {type(bus).__name__} has"
-                f" no {', '.join(missing)}), or None for simulated devices"
-            )
         self.bus = bus
         if bus is not None:
             self.home()
+
+    def _virtual_devices(self) -> dict[str, VirtualDevice]:
+        """A simulated device for each actuated, sensed or measured parameter (at home)."""
+        devices: dict[str, VirtualDevice] = {}
+        for v in self.MODEL["variables"]:
+            if v["role"] == "measured":
+                devices[v["name"]] = VirtualFlexSensor(v["name"])
+            elif v["role"] in ("actuated", "sensed"):
+                devices[v["name"]] = VirtualDevice(v["name"], v["role"], self._value(v["name"]))
+        return devices
 
     # ------------------------------------------------------------------ devices
     BUS_METHODS = (
@@ -456,21 +443,24 @@ class RobotBase:
         # random restarts for one it cannot take cost seconds; a few settle it.
         deficient = t.shape == (4, 4) and self.MODEL.get("dof", 6) < 6
         restarts = {"restarts": DEFICIENT_RESTARTS} if deficient else {}
-        x, err, ok = self.kinematics.solve_target(
-            self.joint_values if start is None else start, t, self._rng, **restarts
+        start = self.joint_values if start is None else start
+        x, err, ok = self.kinematics.solve_target(start, t, self._rng, **restarts)
+        if ok:
+            return x
+        if deficient and err > 0.0 and not self.MODEL.get("underactuated"):
+            raise self._too_few_freedoms(err)
+        raise self._unreachable(t, x, err, start)
+
+    def _too_few_freedoms(self, err: float) -> Unreachable:
+        """The ``Unreachable`` of a full pose missed by an arm of fewer than 6 freedoms."""
+        dof = self.MODEL["dof"]
+        return Unreachable(
+            f"the pose cannot be reached (closest miss {err:.3g}, metres off plus radians"
+            f" turned): the robot has {dof} degree{'s' if dof != 1 else ''} of freedom and a"
+            f" full pose asks for 6, so it takes only the poses of a {dof}-dimensional set;"
+            " give a point (x, y, z), or a pose it can take (forward of a configuration)",
+            err,
         )
-        if not ok and deficient and err > 0.0 and not self.MODEL.get("underactuated"):
-            dof = self.MODEL["dof"]
-            raise Unreachable(
-                f"the pose cannot be reached (closest miss {err:.3g}, metres off plus radians"
-                f" turned): the robot has {dof} degree{'s' if dof != 1 else ''} of freedom and a"
-                f" full pose asks for 6, so it takes only the poses of a {dof}-dimensional set;"
-                " give a point (x, y, z), or a pose it can take (forward of a configuration)",
-                err,
-            )
-        if not ok:
-            raise self._unreachable(t, x, err, self.joint_values if start is None else start)
-        return x
 
     def _unreachable(self, t: np.ndarray, x: np.ndarray, err: float, start: np.ndarray):
         """The ``Unreachable`` that explains why the solver's best ``x`` (``err`` off) from
@@ -496,24 +486,29 @@ class RobotBase:
                 " go where the motors' moves and the loads push them, not to a target",
                 err,
             )
-        if err == 0.0 and self.kinematics.lies_across(start, t):
+        if err == 0.0:
+            return self._not_reached_from(start, t, what)
+        return Unreachable(
+            f"the {what} cannot be reached within the joint limits (closest miss {err:.3g}{unit})",
+            err,
+        )
+
+    def _not_reached_from(self, start: np.ndarray, t: np.ndarray, what: str) -> Unreachable:
+        """The ``Unreachable`` of a target some configuration reaches (the solver's miss is
+        0) but the motors cannot move to from ``start``."""
+        if self.kinematics.lies_across(start, t):
             return Unreachable(
                 f"the {what} lies across a singularity from the current configuration (the"
                 " legs' Jacobian changes sign between them): no motion of the motors takes"
                 " the mechanism there without passing one",
-                err,
-            )
-        if err == 0.0:
-            return Unreachable(
-                f"the {what} is not reached by moving the motors straight from the current"
-                " configuration: on the way the mechanism meets a singularity or ends in"
-                " another assembly mode; a trajectory of small steps may reach it, if it is"
-                " in this assembly mode",
-                err,
+                0.0,
             )
         return Unreachable(
-            f"the {what} cannot be reached within the joint limits (closest miss {err:.3g}{unit})",
-            err,
+            f"the {what} is not reached by moving the motors straight from the current"
+            " configuration: on the way the mechanism meets a singularity or ends in"
+            " another assembly mode; a trajectory of small steps may reach it, if it is"
+            " in this assembly mode",
+            0.0,
         )
 
     @_locked
@@ -767,6 +762,32 @@ class RobotBase:
             raise AssemblyError("the feedback correction cannot be assembled", err)
         self._drive(corrected)
         return residual
+
+
+def _check_options(bus, seed, solver, collisions, bus_methods: tuple[str, ...]) -> None:
+    """``ArgumentError`` unless ``Robot``'s arguments are of the kinds it takes."""
+    if not isinstance(collisions, bool):
+        raise ArgumentError(f"collisions is True or False, not {shown(collisions)}")
+    if not isinstance(solver, str) or solver not in ("lm", "ccd"):
+        raise ArgumentError(f"solver is 'lm' or 'ccd', not {shown(solver)}")
+    _check_seed(seed)
+    missing = [m for m in bus_methods if not hasattr(bus, m)] if bus is not None else []
+    if missing:
+        raise ArgumentError(
+            f"bus is a SerialBus, a VirtualBus or a MixedBus (a {type(bus).__name__} has"
+            f" no {', '.join(missing)}), or None for simulated devices"
+        )
+
+
+def _check_seed(seed) -> None:
+    """``ArgumentError`` unless ``seed`` is None or a whole number >= 0 (not a bool)."""
+    try:
+        if seed is not None and (isinstance(seed, bool) or operator.index(seed) < 0):
+            raise TypeError
+    except TypeError:
+        raise ArgumentError(
+            f"seed is a whole number, at least 0 (or None), not {shown(seed)}"
+        ) from None
 
 
 def component_poses(frames: list, data: list[dict], x: np.ndarray) -> dict[str, np.ndarray]:
