@@ -85,8 +85,8 @@ OWN = {
         M2 = Revolute(pitch in (-1, 1.2), actuated)
         M3 = Revolute(pitch in (-1, 1.2), actuated)
         Leg1 = M1 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5, pitch=0) -> Top
-        Leg2 = M2 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5) -> Top
-        Leg3 = M3 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5) -> Top
+        Leg2 = M2 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5, yaw=-2*pi/3) -> Top
+        Leg3 = M3 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5, yaw=2*pi/3) -> Top
         Anchor(M1, (1.2, 0, 0))
         Anchor(M2, (1.2*cos(2*pi/3), 1.2*sin(2*pi/3), 0), rpy=(0, 0, 2*pi/3))
         Anchor(M3, (1.2*cos(4*pi/3), 1.2*sin(4*pi/3), 0), rpy=(0, 0, 4*pi/3))
@@ -122,7 +122,7 @@ OWN = {
 EXAMPLES = ["dual_scara", "synthesis", "single_scara", "cable_robot", "planar_3rpr", "arm6"]
 # Still interpenetrating at home (issue 17, item 1 remains open for them): the Stewart
 # platforms' rails and the delta's rod cups crowd each other near their platforms.
-NOT_YET = ["delta", "gough_stewart", "delta_wide", "stewart_wide"]
+NOT_YET = ["delta", "gough_stewart", "stewart_wide"]
 
 
 def _meshes(stem: str, text: str | None = None, extra: str = ""):

@@ -198,6 +198,14 @@ class _Stacker:
         for n in self.members[g]:
             self.shift[n] = self.shift[n] + amount * axis
 
+    def at_hinge(self, h: str, g: str) -> list[str]:
+        """The members of group ``g`` that meet at hinge ``h`` (the hinge itself, what it
+        follows, what follows it): a platform's far side does not crowd a leg's elbow."""
+        spec = self.by_name[h]
+        near = {h, *spec.before}
+        near |= {s.name for s in self.specs if h in s.before}
+        return [n for n in self.members[g] if n in near] or self.members[g]
+
     def clear_at_hinges(self, g, axis, meeting, placed) -> bool:
         """Lift ``g`` above every placed group it meets at a hinge; whether it moved."""
         moved = False
@@ -210,7 +218,7 @@ class _Stacker:
             for other in at:
                 if other == g or other not in placed:
                     continue
-                olo, ohi = _extent(self.bodies(self.members[other]), a, o)
+                olo, ohi = _extent(self.bodies(self.at_hinge(h, other)), a, o)
                 if lo < ohi + self.clearance and olo < hi + self.clearance:
                     step = ohi + self.clearance - lo
                     self.lift_group(g, step, a)
