@@ -232,3 +232,76 @@ def test_the_build_warns_interpenetrating_parts():
     a, b, _ = pairs[0]
     assert said[0].startswith(f"{a}: parts '{a}' and '{b}'")
     assert f"and {len(pairs) - MAX_PAIRS_WARNED} more pairs" in said[-1]
+
+
+# ---- the "Done when" list, placed as a user would: "parts" of the JSON and robot.frames()
+BUILT = {
+    "five_bar_long": "a five-bar of other proportions",
+    "delta_wide": "a delta",
+    "stewart_wide": "a Stewart platform",
+    "cable_cam": "a cable robot",
+    "arm6_spread": "a 6R arm",
+    "scara_slide": "a SCARA with a slide",
+}
+
+
+def _solid(tris: np.ndarray):
+    """A closed STL shell (triangle soup, mm) as a manifold3d solid (shared corners merged)."""
+    from manifold3d import Manifold, Mesh
+
+    soup = tris.reshape(-1, 3).astype(np.float32)
+    verts, index = np.unique(soup, axis=0, return_inverse=True)
+    return Manifold(Mesh(vert_properties=verts, tri_verts=index.reshape(-1, 3).astype(np.uint32)))
+
+
+def _part_of(stl: str) -> str:
+    """The part an STL belongs to: ``meshes/pieces/B0.1.stl`` is a piece of ``B0``."""
+    stem = stl.rsplit("/", 1)[-1][: -len(".stl")]
+    return stem.rsplit(".", 1)[0] if stl.startswith("meshes/pieces/") else stem
+
+
+def _placed_by_frames(name: str, tmp_path_factory) -> list[tuple[str, object]]:
+    from ..builds import build, controller, report, stl_triangles
+
+    path = tmp_path_factory.mktemp(name) / f"{name}.mperl"
+    path.write_text(OWN[name])
+    folder, data = build(str(path)), report(str(path))
+    mm = 1000.0 * float(load(str(path)).options.get("scale") or 0.1)
+    frames = controller(str(path)).Robot(collisions=False).frames()
+    placed = []
+    for part in data["parts"]:
+        world = frames[part["frame"]] @ np.asarray(part["mesh_to_frame"])
+        tris = stl_triangles(folder / part["stl"])
+        placed.append((_part_of(part["stl"]), _solid((tris @ world[:3, :3].T + world[:3, 3]) * mm)))
+    return placed
+
+
+def _overlaps(placed) -> list[tuple[str, str, float]]:
+    out = []
+    for i, (a, s) in enumerate(placed):
+        for b, t in placed[i + 1 :]:
+            if a == b:
+                continue
+            lo = np.maximum(s.bounding_box()[:3], t.bounding_box()[:3])
+            hi = np.minimum(s.bounding_box()[3:], t.bounding_box()[3:])
+            if np.all(hi > lo) and (v := (s ^ t).volume()) >= 1.0:
+                out.append((a, b, v))
+    return out
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="rails crowd (issue 17)"))
+        if n in NOT_YET
+        else n
+        for n in BUILT
+    ],
+)
+def test_own_robots_placed_by_frames_do_not_interpenetrate(name, tmp_path_factory):
+    """Each STL of the build placed by its ``"parts"`` entry and ``robot.frames()`` at home:
+    no two parts share 1 mm³ or more (every pair intersected with manifold3d)."""
+    placed = _placed_by_frames(name, tmp_path_factory)
+    assert len({a for a, _ in placed}) > 3
+    bad = _overlaps(placed)
+    assert not bad, f"{BUILT[name]}: " + "; ".join(f"{a}/{b} {v:.0f} mm³" for a, b, v in bad)
