@@ -23,9 +23,11 @@ def flange(z_bottom: float) -> tuple[Manifold, list[Manifold]]:
     return plate, screw_holes(dim.M3, pts, z_bottom, z_bottom + dim.FLANGE_THICK)
 
 
-def motor_housing(motor: dim.Motor, z_top: float) -> Manifold:
+def motor_housing(motor: dim.Motor, z_top: float, flange_plate: bool = True) -> Manifold:
     """A cup the stepper slides into from below, shaft up through the top plate at the
-    origin; screws through the plate into the motor's ears (or face holes)."""
+    origin; screws through the plate into the motor's ears (or face holes).
+    ``flange_plate``: the square flange that bolts it to a base plate (a housing that
+    rides on a link has none: slimmer, out of the way of what turns past it)."""
     clear, wall = dim.CLEARANCE, 2 * dim.WALL
     z_bottom = z_top - dim.PLATE - motor.length
     z_cavity = z_top - dim.PLATE
@@ -80,18 +82,21 @@ def motor_housing(motor: dim.Motor, z_top: float) -> Manifold:
             motor.screw, [(sx * h, sy * h) for sx in (-1, 1) for sy in (-1, 1)], z_cavity, z_top
         )
     spigot = zcyl(motor.boss + 2 * clear + 1, z_cavity - 1, z_top + 1)
+    if not flange_plate:
+        return subtract(outer, [*cavity, *holes, spigot])
     plate, flange_holes = flange(z_bottom)
     return subtract(union([outer, plate]), [*cavity, *holes, spigot, *flange_holes])
 
 
-def pin_housing(z_top: float, sensed: bool) -> Manifold:
+def pin_housing(z_top: float, sensed: bool, flange_plate: bool = True) -> Manifold:
     """A passive pin joint: a 608 seated from the top, an M8 pin through it; a sensed joint
-    adds a pocket underneath for a potentiometer turned by the pin's end."""
+    adds a pocket underneath for a potentiometer turned by the pin's end (``flange_plate``:
+    as for :func:`motor_housing`)."""
     b = dim.B608
     encoder = dim.POT_BODY[1] + 2 * dim.WALL if sensed else 0.0
     z_bottom = z_top - b.width - dim.PLATE - dim.FLANGE_THICK - encoder
     body = zcyl(b.outer + 6 * dim.WALL + 4, z_bottom, z_top)
-    plate, flange_holes = flange(z_bottom)
+    plate, flange_holes = flange(z_bottom) if flange_plate else (body, [])
     cutters = [
         zcyl(b.outer + 2 * dim.PRESS, z_top - b.width, z_top + 1),
         zcyl(dim.PIN + 2 + 2 * dim.CLEARANCE, z_bottom - 1, z_top),  # inner race clearance

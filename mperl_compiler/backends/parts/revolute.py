@@ -21,12 +21,16 @@ def revolute_part(spec: PartSpec, ctx: PartContext) -> Part:
         part = Part([])
         part.add("M8 bolt + nyloc nut")
         return part
+    # Only an anchored housing stands on a base plate and needs its flange; one that rides
+    # on a link is only the cup (the flange would sweep through the links before it).
+    plate = spec.anchored
     if spec.flag == "actuated":
         # Printed as modelled, flange down: the top plate bridges the motor cavity, which
         # prints cleaner than the wide flange overhanging if it were turned over.
-        body = Body(motor_housing(ctx.motor, joint_top()), z_to(axis))
+        body = Body(motor_housing(ctx.motor, joint_top(), plate), z_to(axis))
     else:
-        body = Body(pin_housing(joint_top(), sensed=spec.flag == "sensed"), z_to(axis))
+        sensed = spec.flag == "sensed"
+        body = Body(pin_housing(joint_top(), sensed=sensed, flange_plate=plate), z_to(axis))
     part = Part([body])
     if spec.flag == "actuated":
         size, centre = motor_box(ctx.motor, joint_top())

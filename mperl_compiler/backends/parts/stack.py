@@ -24,6 +24,7 @@ import numpy as np
 
 from ...kinds import kind_of
 from . import build_part
+from . import dimensions as dim
 from .base import Body, Part, PartSpec, as_matrix
 from .shapes import ANGLE_AXES
 
@@ -266,6 +267,90 @@ class _Stacker:
                         break
             placed.append(g)
 
+    # ---- what swings about a hinge must clear the layers it passes
+    def clear_sweeps(self) -> None:
+        """Layers stepped out of the slabs that swinging parts sweep: a group's layer moved
+        away from the housings that turn about one of its hinges (an arm's wrist motor,
+        swinging about the wrist's first axis, sweeps a slab along that axis: the forearm
+        steps out of it), and a group away from the parts before it that it swings past
+        (an upper arm past the base motor).  Only small steps, each kept only if the
+        group still clears, at home, every part and every layer it meets at a hinge."""
+        meeting = self.meetings()
+        movable = self.movable_axes(meeting)
+        for h, at in meeting.items():
+            for g in at:
+                axis = movable.get(g)
+                if axis is None or abs(float(axis @ self.axis_of[h])) < 1 - 1e-9:
+                    continue
+                if g == at[0]:
+                    obstacles = [n for o in at[1:] for n in self.housings_of(o)]
+                else:
+                    obstacles = [n for o in self.upstream(g, meeting) for n in self.members[o]]
+                for n in obstacles:
+                    self.step_clear(g, h, n, meeting)
+
+    def housings_of(self, g: str) -> list[str]:
+        return [n for n in self.members[g] if stacking(self.by_name[n]) == "hinge"]
+
+    def upstream(self, g: str, meeting) -> list[str]:
+        """The groups between ``g`` and the ground (each fixed to the hinge the next turns
+        about), nearest first."""
+        out, seen = [], {g}
+        while True:
+            parents = [at[0] for at in meeting.values() if g in at[1:] and at[0] not in seen]
+            if not parents:
+                return out
+            g = parents[0]
+            seen.add(g)
+            out.append(g)
+
+    def step_clear(self, g: str, h: str, obstacle: str, meeting) -> None:
+        """Move group ``g`` along hinge ``h``'s axis out of ``obstacle``'s slab, if a step
+        under a beam height does it and the group still clears what it meets."""
+        a, o = self.axis_of[h], self.world_mm[h][:3, 3]
+        theirs = self.bodies([obstacle])
+        if not theirs or obstacle in self.members[g]:
+            return
+        near = _radii(theirs, a, o)
+        hitting = [
+            x
+            for x in self.bodies(self.members[g])
+            if _radii([x], a, o)[0] < near[1] and near[0] < _radii([x], a, o)[1]
+        ]
+        if not hitting:
+            return  # what swings passes beyond (or inside) the obstacle's reach
+        lo, hi = _extent(hitting, a, o)
+        hlo, hhi = _extent(theirs, a, o)
+        if not (hlo < hi + self.clearance and lo < hhi + self.clearance):
+            return
+        up, down = hhi + self.clearance - lo, hi + self.clearance - hlo
+        step = up if up < down else -down
+        if abs(step) >= dim.BEAM_HEIGHT:
+            return
+        self.lift_group(g, step, a)
+        if not self.still_clear(g, meeting):
+            self.lift_group(g, -step, a)
+
+    def still_clear(self, g: str, meeting) -> bool:
+        """Whether ``g`` touches no part of another group at home and its layer overlaps
+        no layer of the parts it meets at a hinge."""
+        mine = self.bodies(self.members[g])
+        others = [n for n in self.group if self.group[n] != g]
+        if _touch(mine, self.bodies(others), boxes_first=True):
+            return False
+        for h, at in meeting.items():
+            if g not in at:
+                continue
+            a, o = self.axis_of[h], self.world_mm[h][:3, 3]
+            lo, hi = _extent(self.bodies(self.at_hinge(h, g)), a, o)
+            for other in at:
+                if other == g:
+                    continue
+                olo, ohi = _extent(self.bodies(self.at_hinge(h, other)), a, o)
+                if olo < hi + self.clearance - 1e-6 and lo < ohi + self.clearance - 1e-6:
+                    return False
+        return True
+
     # ---- a group whose hinges are not parallel: its ends move along each hinge's axis
     def end_at(self, g: str, h: str) -> tuple[str, int] | None:
         """The reshapable member of ``g`` with an end on hinge ``h``: (name, 0 in / 1 out)."""
@@ -316,6 +401,20 @@ class _Stacker:
         self.built[name] = build_part(replace(spec, ends=ends), self.ctx_of(name))
 
 
+def _radii(bodies, axis: np.ndarray, origin: np.ndarray) -> tuple[float, float]:
+    """Least and greatest distance (mm) from the line through ``origin`` along ``axis``
+    that placed bodies reach (from their boxes: never narrower than the bodies)."""
+    lo, hi = np.inf, 0.0
+    for body, world, shift in bodies:
+        pts = (world @ body.placement @ _corners(body)).T[:, :3] + shift - origin
+        radial = pts - np.outer(pts @ axis, axis)
+        r = np.linalg.norm(radial, axis=1)
+        half = 0.5 * float(np.linalg.norm(radial.max(axis=0) - radial.min(axis=0)))
+        centre = float(np.linalg.norm(radial.mean(axis=0)))
+        lo, hi = min(lo, max(0.0, centre - half)), max(hi, float(r.max()))
+    return lo, hi
+
+
 def _world_mm(spec: PartSpec, mm: float) -> np.ndarray:
     w = as_matrix(spec.world_in).copy()
     w[:3, 3] *= mm
@@ -334,6 +433,7 @@ def stack(
         stacker = _Stacker(specs, built, mm, clearance, ctx_of, flipped)
         stacker.lower_housings()
         stacker.layer()
+        stacker.clear_sweeps()
         more = stacker.housings_in_the_way() if ctx_of is not None else set()
         if not more:
             break
