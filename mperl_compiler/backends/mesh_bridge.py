@@ -229,10 +229,21 @@ def emit(analysis, options: dict) -> MeshOutput:
         _at_component(SourceError(text, None, severity="warning"), spans) for text in files.warnings
     )
     return MeshOutput(
-        dict(files),
+        {**files, **_assembly_picture(analysis.program.module, parts, files)},
         placements(frames, files.placements, mm),
         bought_placements(frames, files.bought, mm),
         warnings,
         frames=frames,
         bodies=tuple(bodies_in_frames(files, frames, mm)),
     )
+
+
+def _assembly_picture(module: str, parts, files) -> dict[str, bytes]:
+    """``<module>_assembly.png``: the parts at home along the main hinge axis and across."""
+    from .assembly_picture import main_axis, render
+    from .parts.stack import hinge_axis, stacking
+
+    axes = [hinge_axis(s) for s in parts if stacking(s) == "hinge"]
+    if not files.placed:
+        return {}
+    return {f"{module}_assembly.png": render(files.placed, main_axis(axes), module)}

@@ -305,3 +305,24 @@ def test_own_robots_placed_by_frames_do_not_interpenetrate(name, tmp_path_factor
     assert len({a for a, _ in placed}) > 3
     bad = _overlaps(placed)
     assert not bad, f"{BUILT[name]}: " + "; ".join(f"{a}/{b} {v:.0f} mm³" for a, b, v in bad)
+
+
+def test_the_build_draws_the_assembly_with_its_layers(tmp_path):
+    """``<module>_assembly.png``: a plan view along the main hinge axis and a side view in
+    which that axis is vertical (the layers are bands); the five-bar's hinges are all z."""
+    import matplotlib.image
+
+    from mperl_compiler.backends.assembly_picture import main_axis, view_axes
+    from mperl_compiler.backends.mesh_bridge import _assembly_picture
+
+    _, parts, files = _meshes("dual_scara")
+    axes = [hinge_axis(s) for s in parts if s.kind == "Revolute"]
+    assert np.allclose(np.abs(main_axis(axes)), (0, 0, 1))
+    u, v = view_axes(np.array([0.0, 0.0, 1.0]), np.random.default_rng(0).normal(size=(9, 3)))
+    assert abs(u @ v) < 1e-12 and abs(u[2]) < 1e-12 and abs(v[2]) < 1e-12
+    png = _assembly_picture("dual_scara", parts, files)["dual_scara_assembly.png"]
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    (tmp_path / "a.png").write_bytes(png)
+    image = matplotlib.image.imread(tmp_path / "a.png")
+    assert image.shape[0] > 300 and image.shape[1] > 600
+    assert len(np.unique(image.reshape(-1, image.shape[2]), axis=0)) > 8  # parts in colour

@@ -283,7 +283,9 @@ class _Stacker:
                 if axis is None or abs(float(axis @ self.axis_of[h])) < 1 - 1e-9:
                     continue
                 if g == at[0]:
-                    obstacles = [n for o in at[1:] for n in self.housings_of(o)]
+                    obstacles = [
+                        n for o in self.downstream(at, meeting) for n in self.housings_of(o)
+                    ]
                 else:
                     obstacles = [n for o in self.upstream(g, meeting) for n in self.members[o]]
                 for n in obstacles:
@@ -291,6 +293,18 @@ class _Stacker:
 
     def housings_of(self, g: str) -> list[str]:
         return [n for n in self.members[g] if stacking(self.by_name[n]) == "hinge"]
+
+    def downstream(self, at: list[str], meeting) -> list[str]:
+        """The groups that turn about a hinge where ``at`` meet (``at[1:]``) and every group
+        that turns about a hinge of those, nearest first."""
+        out, todo = [], list(at[1:])
+        while todo:
+            g = todo.pop(0)
+            if g in out or g == at[0]:
+                continue
+            out.append(g)
+            todo += [o for m in meeting.values() if m[0] == g for o in m[1:]]
+        return out
 
     def upstream(self, g: str, meeting) -> list[str]:
         """The groups between ``g`` and the ground (each fixed to the hinge the next turns
