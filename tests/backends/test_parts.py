@@ -85,8 +85,8 @@ OWN = {
         M2 = Revolute(pitch in (-1, 1.2), actuated)
         M3 = Revolute(pitch in (-1, 1.2), actuated)
         Leg1 = M1 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5, pitch=0) -> Top
-        Leg2 = M2 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5) -> Top
-        Leg3 = M3 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5) -> Top
+        Leg2 = M2 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5, yaw=-2*pi/3) -> Top
+        Leg3 = M3 -> Beam(length=0.9) -> Revolute(pitch) -> Parallelogram(length=1.8) -> Link(x=-0.5, yaw=2*pi/3) -> Top
         Anchor(M1, (1.2, 0, 0))
         Anchor(M2, (1.2*cos(2*pi/3), 1.2*sin(2*pi/3), 0), rpy=(0, 0, 2*pi/3))
         Anchor(M3, (1.2*cos(4*pi/3), 1.2*sin(4*pi/3), 0), rpy=(0, 0, 4*pi/3))
@@ -122,7 +122,7 @@ OWN = {
 EXAMPLES = ["dual_scara", "synthesis", "single_scara", "cable_robot", "planar_3rpr", "arm6"]
 # Still interpenetrating at home (issue 17, item 1 remains open for them): the Stewart
 # platforms' rails and the delta's rod cups crowd each other near their platforms.
-NOT_YET = ["delta", "gough_stewart", "delta_wide", "stewart_wide"]
+NOT_YET = ["delta", "gough_stewart", "stewart_wide"]
 
 
 def _meshes(stem: str, text: str | None = None, extra: str = ""):
@@ -232,3 +232,97 @@ def test_the_build_warns_interpenetrating_parts():
     a, b, _ = pairs[0]
     assert said[0].startswith(f"{a}: parts '{a}' and '{b}'")
     assert f"and {len(pairs) - MAX_PAIRS_WARNED} more pairs" in said[-1]
+
+
+# ---- the "Done when" list, placed as a user would: "parts" of the JSON and robot.frames()
+BUILT = {
+    "five_bar_long": "a five-bar of other proportions",
+    "delta_wide": "a delta",
+    "stewart_wide": "a Stewart platform",
+    "cable_cam": "a cable robot",
+    "arm6_spread": "a 6R arm",
+    "scara_slide": "a SCARA with a slide",
+}
+
+
+def _solid(tris: np.ndarray):
+    """A closed STL shell (triangle soup, mm) as a manifold3d solid (shared corners merged)."""
+    from manifold3d import Manifold, Mesh
+
+    soup = tris.reshape(-1, 3).astype(np.float32)
+    verts, index = np.unique(soup, axis=0, return_inverse=True)
+    return Manifold(Mesh(vert_properties=verts, tri_verts=index.reshape(-1, 3).astype(np.uint32)))
+
+
+def _part_of(stl: str) -> str:
+    """The part an STL belongs to: ``meshes/pieces/B0.1.stl`` is a piece of ``B0``."""
+    stem = stl.rsplit("/", 1)[-1][: -len(".stl")]
+    return stem.rsplit(".", 1)[0] if stl.startswith("meshes/pieces/") else stem
+
+
+def _placed_by_frames(name: str, tmp_path_factory) -> list[tuple[str, object]]:
+    from ..builds import build, controller, report, stl_triangles
+
+    path = tmp_path_factory.mktemp(name) / f"{name}.mperl"
+    path.write_text(OWN[name])
+    folder, data = build(str(path)), report(str(path))
+    mm = 1000.0 * float(load(str(path)).options.get("scale") or 0.1)
+    frames = controller(str(path)).Robot(collisions=False).frames()
+    placed = []
+    for part in data["parts"]:
+        world = frames[part["frame"]] @ np.asarray(part["mesh_to_frame"])
+        tris = stl_triangles(folder / part["stl"])
+        placed.append((_part_of(part["stl"]), _solid((tris @ world[:3, :3].T + world[:3, 3]) * mm)))
+    return placed
+
+
+def _overlaps(placed) -> list[tuple[str, str, float]]:
+    out = []
+    for i, (a, s) in enumerate(placed):
+        for b, t in placed[i + 1 :]:
+            if a == b:
+                continue
+            lo = np.maximum(s.bounding_box()[:3], t.bounding_box()[:3])
+            hi = np.minimum(s.bounding_box()[3:], t.bounding_box()[3:])
+            if np.all(hi > lo) and (v := (s ^ t).volume()) >= 1.0:
+                out.append((a, b, v))
+    return out
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="rails crowd (issue 17)"))
+        if n in NOT_YET
+        else n
+        for n in BUILT
+    ],
+)
+def test_own_robots_placed_by_frames_do_not_interpenetrate(name, tmp_path_factory):
+    """Each STL of the build placed by its ``"parts"`` entry and ``robot.frames()`` at home:
+    no two parts share 1 mm³ or more (every pair intersected with manifold3d)."""
+    placed = _placed_by_frames(name, tmp_path_factory)
+    assert len({a for a, _ in placed}) > 3
+    bad = _overlaps(placed)
+    assert not bad, f"{BUILT[name]}: " + "; ".join(f"{a}/{b} {v:.0f} mm³" for a, b, v in bad)
+
+
+def test_the_build_draws_the_assembly_with_its_layers(tmp_path):
+    """``<module>_assembly.png``: a plan view along the main hinge axis and a side view in
+    which that axis is vertical (the layers are bands); the five-bar's hinges are all z."""
+    import matplotlib.image
+
+    from mperl_compiler.backends.assembly_picture import main_axis, view_axes
+    from mperl_compiler.backends.mesh_bridge import _assembly_picture
+
+    _, parts, files = _meshes("dual_scara")
+    axes = [hinge_axis(s) for s in parts if s.kind == "Revolute"]
+    assert np.allclose(np.abs(main_axis(axes)), (0, 0, 1))
+    u, v = view_axes(np.array([0.0, 0.0, 1.0]), np.random.default_rng(0).normal(size=(9, 3)))
+    assert abs(u @ v) < 1e-12 and abs(u[2]) < 1e-12 and abs(v[2]) < 1e-12
+    png = _assembly_picture("dual_scara", parts, files)["dual_scara_assembly.png"]
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    (tmp_path / "a.png").write_bytes(png)
+    image = matplotlib.image.imread(tmp_path / "a.png")
+    assert image.shape[0] > 300 and image.shape[1] > 600
+    assert len(np.unique(image.reshape(-1, image.shape[2]), axis=0)) > 8  # parts in colour
