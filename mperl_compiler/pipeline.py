@@ -179,7 +179,7 @@ def build(program: Program, options: dict, out_dir: Path) -> list[str | SourceEr
 
 
 def _picture(analysis: Analysis) -> dict[str, bytes | str]:
-    """``<module>_singularities.png`` (matplotlib, imported only here)."""
+    """``<module>_singularities.png`` (Pillow, imported only here)."""
     from .backends import picture
 
     return dict(picture.emit(analysis))
