@@ -24,7 +24,7 @@ import numpy as np
 
 from ..frontend.escape import py_string_body
 from ..model.describe import describe_closure, describe_frame
-from ..model.symbolic import frame_functions
+from ..model.straight import frame_functions  # (model/symbolic.py: the sympy version)
 from ..runtime.closed_form import SOLVERS
 from ..runtime.kinematics import Kinematics
 from ..templating import render
