@@ -20,49 +20,87 @@ def data_literal(value, indent: int = 0, used: int = 0, width: int = WIDTH) -> s
     flat elements (numbers, short rows) and dicts of flat values filled onto lines of at
     most ``width`` columns, and the 4x4 identity written ``I4`` (a name the generated
     module defines)."""
-    return _layout(value, indent, used, width)
+    return _Writer(width).layout(value, indent, used)
 
 
-def _layout(value, indent: int, used: int, width: int) -> str:
-    if _is_identity(value):
-        return "I4"
-    flat = _flat(value)
-    if used + len(flat) <= width or not isinstance(value, (dict, list, tuple)) or not value:
-        return flat
-    pad = " " * (indent + 4)
-    call = _pose_call(value)
-    if call is not None:  # P4(...) past the width: its numbers filled onto lines
-        name, numbers = call
-        return f"{name}(\n" + _fill(numbers, pad, width) + "\n" + " " * indent + ")"
-    if isinstance(value, dict):
-        return _layout_dict(value, indent, width)
-    return _layout_sequence(value, indent, width)
+class _Writer:
+    """One literal's layout.  Every value's one-line text is made once (``flat``, kept by
+    the value's identity while the literal is written): the layout asks for a value's text
+    and then for its parts', and without the memo a deep table cost time quadratic in its
+    depth (seconds for a long chain's MODEL)."""
 
+    def __init__(self, width: int):
+        self.width = width
+        self.memo: dict[int, str] = {}
+        self.held: list = []  # the values memoised: their ids stay theirs while we write
 
-def _layout_dict(value: dict, indent: int, width: int) -> str:
-    """A dict past the width: plain values filled onto lines, else one item a line."""
-    pad = " " * (indent + 4)
-    if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
-        pieces = [f"{_flat(k)}: {_flat(v)}" for k, v in value.items()]
-        return "{\n" + _fill(pieces, pad, width) + "\n" + " " * indent + "}"
-    items = []
-    for k, v in value.items():
-        key = f"{_flat(k)}: "
-        inner = _layout(v, indent + 4, indent + 4 + len(key) + 1, width)
-        items.append(pad + key + inner)
-    return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
+    def layout(self, value, indent: int, used: int) -> str:
+        if _is_identity(value):
+            return "I4"
+        flat = self.flat(value)
+        if used + len(flat) <= self.width or not isinstance(value, (dict, list, tuple)):
+            return flat
+        if not value:
+            return flat
+        call = _pose_call(value)
+        if call is not None:  # P4(...) past the width: its numbers filled onto lines
+            name, numbers = call
+            pad = " " * (indent + 4)
+            return f"{name}(\n" + _fill(numbers, pad, self.width) + "\n" + " " * indent + ")"
+        if isinstance(value, dict):
+            return self._layout_dict(value, indent)
+        return self._layout_sequence(value, indent)
 
+    def _layout_dict(self, value: dict, indent: int) -> str:
+        """A dict past the width: plain values filled onto lines, else one item a line."""
+        pad = " " * (indent + 4)
+        if all(not isinstance(v, (dict, list, tuple)) for v in value.values()):
+            pieces = [f"{self.flat(k)}: {self.flat(v)}" for k, v in value.items()]
+            return "{\n" + _fill(pieces, pad, self.width) + "\n" + " " * indent + "}"
+        items = []
+        for k, v in value.items():
+            key = f"{self.flat(k)}: "
+            inner = self.layout(v, indent + 4, indent + 4 + len(key) + 1)
+            items.append(pad + key + inner)
+        return "{\n" + ",\n".join(items) + ",\n" + " " * indent + "}"
 
-def _layout_sequence(value: list | tuple, indent: int, width: int) -> str:
-    """A list or tuple past the width: flat elements filled onto lines, else one a line."""
-    pad = " " * (indent + 4)
-    open_, close = ("[", "]") if isinstance(value, list) else ("(", ")")
-    pieces = [_flat(v) for v in value]
-    fits = all(len(pad) + len(p) + 1 <= width for p in pieces)
-    if fits and not any(isinstance(v, dict) for v in value):
-        return open_ + "\n" + _fill(pieces, pad, width) + "\n" + " " * indent + close
-    items = [pad + _layout(v, indent + 4, indent + 4 + 1, width) for v in value]
-    return open_ + "\n" + ",\n".join(items) + ",\n" + " " * indent + close
+    def _layout_sequence(self, value: list | tuple, indent: int) -> str:
+        """A list or tuple past the width: flat elements filled onto lines, else one a
+        line."""
+        pad = " " * (indent + 4)
+        open_, close = ("[", "]") if isinstance(value, list) else ("(", ")")
+        pieces = [self.flat(v) for v in value]
+        fits = all(len(pad) + len(p) + 1 <= self.width for p in pieces)
+        if fits and not any(isinstance(v, dict) for v in value):
+            return open_ + "\n" + _fill(pieces, pad, self.width) + "\n" + " " * indent + close
+        items = [pad + self.layout(v, indent + 4, indent + 4 + 1) for v in value]
+        return open_ + "\n" + ",\n".join(items) + ",\n" + " " * indent + close
+
+    def flat(self, value) -> str:
+        """``value`` on one line (the identity as ``I4``)."""
+        if not isinstance(value, (dict, list, tuple)):
+            return py_string(value) if isinstance(value, str) else repr(value)
+        key = id(value)
+        text = self.memo.get(key)
+        if text is None:
+            text = self.memo[key] = self._flat_container(value)
+            self.held.append(value)
+        return text
+
+    def _flat_container(self, value) -> str:
+        if _is_identity(value):
+            return "I4"
+        call = _pose_call(value)
+        if call is not None:
+            return f"{call[0]}({', '.join(call[1])})"
+        if isinstance(value, dict):
+            return (
+                "{" + ", ".join(f"{self.flat(k)}: {self.flat(v)}" for k, v in value.items()) + "}"
+            )
+        inner = ", ".join(self.flat(v) for v in value)
+        if isinstance(value, list):
+            return "[" + inner + "]"
+        return "(" + inner + ("," if len(value) == 1 else "") + ")"
 
 
 def _is_matrix4(value) -> bool:
@@ -106,22 +144,3 @@ def _fill(pieces: list[str], pad: str, width: int) -> str:
         line += p + ", "
     rows.append(pad + line.rstrip())
     return "\n".join(rows)
-
-
-def _flat(value) -> str:
-    """``value`` on one line (the identity as ``I4``)."""
-    if _is_identity(value):
-        return "I4"
-    call = _pose_call(value)
-    if call is not None:
-        return f"{call[0]}({', '.join(call[1])})"
-    if isinstance(value, str):
-        return py_string(value)
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{_flat(k)}: {_flat(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, list):
-        return "[" + ", ".join(_flat(v) for v in value) + "]"
-    if isinstance(value, tuple):
-        inner = ", ".join(_flat(v) for v in value)
-        return "(" + inner + ("," if len(value) == 1 else "") + ")"
-    return repr(value)
