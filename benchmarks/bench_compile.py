@@ -23,7 +23,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+# As a user's install runs: compiled bytecode cached (PYTHONDONTWRITEBYTECODE, set in some
+# sessions, recompiles ~125 modules in every process: 0.8 s of a compile).
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+ENV["OPENBLAS_NUM_THREADS"] = "1"
 STAGES = (  # (label, module, function): timed in order by ``_stage_times``
     ("analyse", "mperl_compiler.pipeline", "analyse"),
     ("map", "mperl_compiler.pipeline", "with_workspace"),

@@ -95,13 +95,14 @@ def body_tree(analysis) -> BodyTree:
     ``add_masses``)."""
     model, statics = analysis.model, analysis.statics
     variables = {p.name: p for p in model.variables}
+    roles = {p.name: p.role for p in model.variables}  # once: stage_names per component
     home = {p.name: float(v) for p, v in zip(model.variables, analysis.home)}
     bodies: list[Body] = []
     actuators: dict[str, Joint] = {}
 
     def chain(v: str, parent: str | None, offset: np.ndarray, ops, prefix: str) -> str:
         """Bodies for component ``v``'s ops under ``parent``; returns the last one's name."""
-        stages = {count: name for name, count in stage_names(model, v)} if not prefix else {}
+        stages = {count: name for name, count in stage_names(model, v, roles)} if not prefix else {}
         names = (lambda k: stages.get(k, f"{prefix}{v}:{k}")) if not prefix else None
         first = prefix + v
         bodies.append(Body(first, parent, offset))
