@@ -2,8 +2,9 @@
 process (``getrusage(RUSAGE_CHILDREN)``: the machine is shared, CPU is the fairer number), and
 a per-stage breakdown in CPU seconds (a second process timing the pipeline's stages in order).
 
-Robots: every example, ``tests/other_robots/``, the Panda of ``example-robot-data`` (imported
-with ``mperlc import``, when the package is installed) and serial chains of N parts
+Robots: every example, ``tests/other_robots/``, ``benchmarks/robots/``, the serial arms of
+``example-robot-data`` that the URDF tests use (``tests/test_urdf_import.ARMS``, imported with
+``mperlc import``, when the package is installed) and serial chains of N parts
 (``--chain N``, the generator of ``bench_limits``).  Targets (#16): every example <= 2 s, every
 robot of <= 12 joints <= 10 s, the 500-part chain in minutes.
 
@@ -44,9 +45,8 @@ def robots(folder: Path, chains: list[int]) -> list[tuple[str, Path]]:
     """(name, source) of every robot to compile."""
     found = [(p.stem, p) for p in sorted((ROOT / "examples").glob("*.mperl"))]
     found += [(f"other/{p.stem}", p) for p in sorted((ROOT / "tests/other_robots").glob("*.mperl"))]
-    panda = _panda(folder)
-    if panda is not None:
-        found.append(("panda (URDF import)", panda))
+    found += [(f"bench/{p.stem}", p) for p in sorted((ROOT / "benchmarks/robots").glob("*.mperl"))]
+    found += _arms(folder)
     for parts in chains:
         path = folder / f"chain{parts}.mperl"
         path.write_text(_chain(parts // 2), encoding="utf-8")
@@ -61,29 +61,22 @@ def _chain(joints: int) -> str:
     return chain(joints, min(joints, 6))
 
 
-def _panda(folder: Path) -> Path | None:
-    """The Panda URDF of example-robot-data as .mperl (``mperlc import``), or None."""
-    urdf = _package_file("example-robot-data", "panda_description/urdf/panda.urdf")
-    if urdf is None:
-        return None
-    out = folder / "panda.mperl"
-    cmd = [sys.executable, "-m", "mperl_compiler.cli", "import", str(urdf), "-o", str(out)]
-    tip = [*cmd, "--tip", "panda_hand"]
-    done = subprocess.run(tip, capture_output=True, env=ENV, check=False, cwd=folder)
-    return out if done.returncode == 0 else None
+def _arms(folder: Path) -> list[tuple[str, Path]]:
+    """The URDF tests' arms of example-robot-data as .mperl (``mperlc import``), if installed."""
+    sys.path.insert(0, str(ROOT))
+    from tests.test_urdf_import import ARMS, ERD
 
-
-def _package_file(package: str, tail: str) -> Path | None:
-    """A data file an installed distribution ships (example-robot-data's cmeel prefix is
-    not always importable: its ``.pth`` may be missing; its file list always says where)."""
-    from importlib import metadata
-
-    try:
-        files = metadata.files(package) or []
-    except metadata.PackageNotFoundError:
-        return None
-    found = [f for f in files if str(f).endswith(tail)]
-    return Path(found[0].locate()) if found else None
+    if ERD is None:
+        return []
+    found = []
+    for name, (relative, tip) in ARMS.items():
+        out = folder / f"{name}.mperl"
+        cmd = [sys.executable, "-m", "mperl_compiler.cli", "import", str(ERD / relative)]
+        cmd += ["-o", str(out), *(["--tip", tip] if tip else [])]
+        done = subprocess.run(cmd, capture_output=True, env=ENV, check=False, cwd=folder)
+        if done.returncode == 0:
+            found.append((f"{name} (URDF import)", out))
+    return found
 
 
 def whole(path: Path, out: Path) -> tuple[float, float, int]:

@@ -29,6 +29,7 @@ from .model.build import build_model, kinematic_core
 from .model.controller_model import ControllerModel, NodeEntry
 from .model.frames import component_frames
 from .model.plan import ik_plan
+from .model.straight import compiled
 from .nodes import node_table
 from .resources import VERSION
 from .runtime.kinematics import Kinematics
@@ -58,13 +59,15 @@ def analyse(program: Program, options: dict | None = None) -> Analysis:
     statics, synthesis = resolve_statics(program, model)
     core = kinematic_core(model, statics, ik_plan(model))
     forms = recognise(core)
-    provisional = Kinematics(solver_data(core, shape.tools, forms))  # before the task is known
+    data = solver_data(core, shape.tools, forms)
+    provisional = Kinematics(data, compiled(data))  # before the task is known
     first = home_candidates(program, provisional)
     mobility = generic_mobility(model, g, provisional, first[0], core)
     forms = settle(core, forms, mobility, provisional, first[0])
     settings = task_settings(mobility)
     settings = choose_task(program, provisional, first[0], mobility, settings)  # the motors' rows
-    kin = Kinematics(solver_data(core, shape.tools, forms, settings))
+    data = solver_data(core, shape.tools, forms, settings)
+    kin = Kinematics(data, compiled(data))
     home = best_home(kin, first)
     mobility_warning = check_mobility(program, mobility, options)
     cables, cable_warnings = cables_at_home(program, model.variables, kin, home)

@@ -318,3 +318,42 @@ def frame_functions(runtime: dict) -> tuple[str, list[str]]:
         parts.append(frame_function(frame, n, name))
         names.append(name)
     return "\n\n".join(parts), names
+
+
+def compiled(model: dict) -> tuple:
+    """The frames' straight-line functions for ``Kinematics(model, fast_frames)``, which
+    calls them for one configuration: the compiler's own solves (home, the analysis) then
+    run the code the controller runs instead of the general product of motions (~50x
+    slower a call).  Generated and compiled at the first call (a robot nothing solves one
+    configuration at a time for, a 1,000-joint chain's check, never pays for it)."""
+    holder = _Compiled(model)
+    return tuple(_Lazy(holder, k) for k in range(len(model["frames"])))
+
+
+class _Compiled:
+    """Every frame's function of one model, made once, when first asked for."""
+
+    def __init__(self, model: dict):
+        self.model, self.functions = model, None
+
+    def get(self, k: int):
+        if self.functions is None:
+            import math
+
+            code, names = frame_functions(self.model)
+            scope: dict = {"math": math}
+            exec(compile(code, "<mperl frames>", "exec"), scope)  # our own generated code
+            self.functions = [scope[name] for name in names]
+        return self.functions[k]
+
+
+class _Lazy:
+    """Frame ``k``'s function, compiled at its first call."""
+
+    def __init__(self, holder: _Compiled, k: int):
+        self.holder, self.k, self.function = holder, k, None
+
+    def __call__(self, q):
+        if self.function is None:
+            self.function = self.holder.get(self.k)
+        return self.function(q)
