@@ -30,7 +30,9 @@ ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 ENV["OPENBLAS_NUM_THREADS"] = "1"
 STAGES = (  # (label, module, function): timed in order by ``_stage_times``
     ("analyse", "mperl_compiler.pipeline", "analyse"),
+    ("preflight", "mperl_compiler.pipeline", "preflight"),
     ("map", "mperl_compiler.pipeline", "with_workspace"),
+    ("collision", "mperl_compiler.analysis.collision", "with_collisions"),
     ("controller", "mperl_compiler.backends.controller", "emit"),
     ("meshes", "mperl_compiler.backends.mesh_bridge", "emit"),
     ("firmware", "mperl_compiler.backends.firmware_bridge", "emit"),
