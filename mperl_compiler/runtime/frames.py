@@ -59,15 +59,7 @@ class KinematicFrame:
                 T = T @ self.consts[k + 1]
         if not jacobian:
             return T, None
-        J = np.zeros((B, 6, self.n))
-        p = T[:, :3, 3]
-        for kind, var, coeff, w, origin in records:
-            if kind == ROT:
-                J[:, :3, var] += coeff * np.cross(w, p - origin)
-                J[:, 3:, var] += coeff * w
-            else:
-                J[:, :3, var] += coeff * w
-        return T, J
+        return T, _columns(records, T[:, :3, 3], B, self.n)
 
     def _evaluate_fast(self, q: np.ndarray, jacobian: bool):
         p, R, columns = self.fast(q.tolist())
@@ -90,6 +82,23 @@ def _skew_apply(v: np.ndarray, J: np.ndarray) -> np.ndarray:
     vx, vy, vz = v[:, 0, None], v[:, 1, None], v[:, 2, None]
     Jx, Jy, Jz = J[:, 0], J[:, 1], J[:, 2]
     return np.stack([vy * Jz - vz * Jy, vz * Jx - vx * Jz, vx * Jy - vy * Jx], axis=1)
+
+
+def _columns(records: list, p: np.ndarray, B: int, n: int) -> np.ndarray:
+    """The Jacobian ``(B, 6, n)`` from the motions' records: every turn's ``ω × (p - o)``
+    and ``ω``, every slide's axis, all motions at once (one ``np.cross`` per motion was
+    most of a long chain's evaluation), summed per variable in the motions' order."""
+    J = np.zeros((n, B, 6))
+    if not records:
+        return J.transpose(1, 2, 0).copy()
+    turn = np.array([kind == ROT for kind, *_ in records])
+    w = np.stack([r[3] for r in records])  # (motions, B, 3)
+    origin = np.stack([p if r[4] is None else r[4] for r in records])
+    coeff = np.array([r[2] for r in records])[:, None, None]
+    lin = np.where(turn[:, None, None], np.cross(w, p[None] - origin), w)
+    ang = np.where(turn[:, None, None], w, 0.0)
+    np.add.at(J, np.array([r[1] for r in records]), coeff * np.concatenate([lin, ang], axis=2))
+    return J.transpose(1, 2, 0).copy()
 
 
 class Closure:
