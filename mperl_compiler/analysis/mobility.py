@@ -109,10 +109,13 @@ def _turn(axis: int, angle: float) -> np.ndarray:
     """The 3x3 rotation by ``angle`` about local axis ``axis`` (``axis_rotation``'s, for one
     angle: its array machinery cost more than the product)."""
     c, s = math.cos(angle), math.sin(angle)
-    R = np.eye(3)
+    R = _EYE3.copy()  # (np.eye costs ~5x more: one a motion of a long chain)
     a, b = (axis + 1) % 3, (axis + 2) % 3
     R[a, a], R[a, b], R[b, a], R[b, b] = c, -s, s, c
     return R
+
+
+_EYE3 = np.eye(3)
 
 
 def _planar(core: KinematicCore, x: np.ndarray) -> bool:

@@ -325,7 +325,7 @@ def _runtime_frame(frame: FrameDef, statics, index: dict[str, int], parent) -> R
             kind = ROT if op.kind == "rot" else TRANS
             coeff = op.coefficient(statics)
             ops.append(MotionOp(kind, op.axis, index[op.param], coeff, op.const))
-            consts.append(np.eye(4))
+            consts.append(IDENTITY.copy())  # (a copy: np.eye costs ~5x more, per motion)
             plain.append(True)
     rounded = tuple(c if same else np.round(c, 15) for c, same in zip(consts, plain))
     return RuntimeFrame(frame.name, rounded, tuple(ops), parent)
