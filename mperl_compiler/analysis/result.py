@@ -50,7 +50,9 @@ class Analysis:
         return self.controller.to_dict()
 
     def kinematics(self) -> Kinematics:
-        return Kinematics(self.runtime)
+        from ..model.straight import compiled  # the straight-line frames (at first use)
+
+        return Kinematics(self.runtime, compiled(self.runtime))
 
     def robot_edges(self) -> list[tuple[str, str]]:
         """The graph's edges into the robot's components: between them, and from anchors
