@@ -86,6 +86,8 @@ def whole(path: Path, out: Path) -> tuple[float, float, int]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     cmd = [sys.executable, "-m", "mperl_compiler.cli", str(path), "-o", str(out)]
+    if path.stem.startswith("chain"):  # six motors at the base of a longer chain
+        cmd.append("--allow-underactuated")
     # From the output's folder, not the repository's: ``-m`` puts the working directory first
     # on the path, and PYTHONPATH (another checkout, to measure it) must win.
     done = subprocess.run(cmd, capture_output=True, env=ENV, check=False, cwd=out.parent)
@@ -118,7 +120,8 @@ def _stage_times(path: str, out: str) -> None:
     for label, module, name in STAGES:
         _wrap(importlib.import_module(module), name, label, times)
     program = load(path, Path(path).read_text(encoding="utf-8"))
-    pipeline.build(program, build_options(program, Path(path), None, False), Path(out))
+    chain = Path(path).stem.startswith("chain")  # (--allow-underactuated, as whole())
+    pipeline.build(program, build_options(program, Path(path), None, chain), Path(out))
     times["total"] = time.process_time() - t0
     print(json.dumps(times))
 
