@@ -276,12 +276,7 @@ def _box_axis(canvas: _Canvas, frame: _Frame, k: int, panes, label: str) -> None
     """One axis of the 3D box: grid lines on the panes it crosses, ticks on a front edge."""
     sides = dict(panes)
     others = [i for i in range(3) if i != k]
-    # The tick edge: on the floor (or, for z, a vertical edge), on the side facing the eye.
-    edge = [0.0, 0.0, 0.0]
-    for i in others:
-        edge[i] = -sides[i] if i != 2 else sides[2]
-    if k == 2:
-        edge[0], edge[1] = -sides[0], sides[1]
+    edge = _tick_edge(sides, k)
     values = nice_ticks(frame.lo[k], frame.hi[k], 7)
     for value, text in zip(values, _tick_text(values)):
         unit = (value - frame.lo[k]) / (frame.hi[k] - frame.lo[k]) * 2 - 1
@@ -294,6 +289,18 @@ def _box_axis(canvas: _Canvas, frame: _Frame, k: int, panes, label: str) -> None
             _line(canvas, frame, a, b, (210, 210, 210))
         _outward_text(canvas, frame, edge, k, unit, text, 22.0)
     _outward_text(canvas, frame, edge, k, 0.0, label, 68.0 if k == 2 else 50.0)
+
+
+def _tick_edge(sides: dict[int, float], k: int) -> list[float]:
+    """The box edge axis ``k``'s ticks sit on: on the floor (for z, a vertical edge), on
+    the side facing the eye."""
+    edge = [0.0, 0.0, 0.0]
+    for i in range(3):
+        if i != k:
+            edge[i] = -sides[i] if i != 2 else sides[2]
+    if k == 2:
+        edge[0], edge[1] = -sides[0], sides[1]
+    return edge
 
 
 def _outward_text(canvas: _Canvas, frame: _Frame, edge, k: int, unit, text, gap) -> None:

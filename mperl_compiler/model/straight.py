@@ -193,9 +193,13 @@ def frame_equations(frame: dict) -> tuple[_Code, dict]:
             records.append((TRANS, var, coeff, column, None))
             _slide(T, axis, _add(_sym(f"q_{var}", _exact(coeff)) if coeff else {}, _const(offset)))
         T = [[code.name(e) for e in row] for row in _times(T, frame["consts"][k + 1])]
+    return code, _outputs(code, T, records)
+
+
+def _outputs(code: _Code, T: list[list[Form]], records: list) -> dict:
     p = [T[i][3] for i in range(3)]
     R = [T[i][j] for i in range(3) for j in range(3)]
-    return code, {"p": p, "R": R, "J": _jacobian(code, records, p)}
+    return {"p": p, "R": R, "J": _jacobian(code, records, p)}
 
 
 def _slide(T: list[list[Form]], axis: int, value: Form) -> None:
