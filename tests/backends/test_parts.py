@@ -310,7 +310,7 @@ def test_own_robots_placed_by_frames_do_not_interpenetrate(name, tmp_path_factor
 def test_the_build_draws_the_assembly_with_its_layers(tmp_path):
     """``<module>_assembly.png``: a plan view along the main hinge axis and a side view in
     which that axis is vertical (the layers are bands); the five-bar's hinges are all z."""
-    import matplotlib.image
+    from PIL import Image
 
     from mperl_compiler.backends.assembly_picture import main_axis, view_axes
     from mperl_compiler.backends.mesh_bridge import _assembly_picture
@@ -323,6 +323,6 @@ def test_the_build_draws_the_assembly_with_its_layers(tmp_path):
     png = _assembly_picture("dual_scara", parts, files)["dual_scara_assembly.png"]
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     (tmp_path / "a.png").write_bytes(png)
-    image = matplotlib.image.imread(tmp_path / "a.png")
+    image = np.asarray(Image.open(tmp_path / "a.png"))
     assert image.shape[0] > 300 and image.shape[1] > 600
     assert len(np.unique(image.reshape(-1, image.shape[2]), axis=0)) > 8  # parts in colour
