@@ -94,8 +94,178 @@ def test_a_level_lift_from_home_is_a_valid_trajectory(tripod):
         assert abs(pose[0, 3]) < 1e-6 and abs(pose[1, 3]) < 1e-6
     last = robot.forward(path[-1])
     assert last[2, 3] == pytest.approx(0.52, abs=1e-6)
-    slides = [path[-1][n] for n in SLIDES]
-    assert max(slides) - min(slides) < 1e-3  # (level to about 1e-4: see the report)
+    for values in path:  # level all the way: the slides equal, the platform not turned
+        slides = [values[n] for n in SLIDES]
+        assert max(slides) - min(slides) < 1e-10  # (was 1e-4: solved in x, y, z)
+        assert (
+            np.abs(robot.forward(values)[:3, :3] - np.eye(3)).max() < 1e-9
+        )  # (forward: to its assembly tolerance)
+
+
+def test_a_point_target_is_solved_in_the_task(tripod):
+    """A point straight above the centre is reached level (z given, the turns kept): one
+    answer, the slides equal -- not one of the tilts whose parasitic x, y also pass it."""
+    _, robot = tripod
+    for z in (0.35, 0.45, 0.55):
+        q = robot.inverse((0.0, 0.0, z))
+        slides = [q[n] for n in SLIDES]
+        assert max(slides) - min(slides) < 1e-12
+        # by hand: each rod spans 0.35 - 0.12 = 0.23 m across, so it rises sqrt(0.3² - 0.23²)
+        assert slides[0] == pytest.approx(z - np.sqrt(0.3**2 - 0.23**2), abs=1e-12)
+
+
+# ---------------------------------------------------------------- known singularities
+R_COLUMN, R_PLATFORM, ROD = 0.35, 0.12, 0.3
+
+
+def tripod_tilted(theta: float, h: float = 0.45):
+    """The tripod's pose and slides turned by ``theta`` about the y axis (ball 1, on +x,
+    rising), worked out by hand: balls 2 and 3 stay in their legs' planes only if the centre
+    shifts by c = r (cos θ - 1) / 2 along x, which puts ball 1 at r (3 cos θ - 1) / 2 from
+    the axis and balls 2, 3 at r; each slide sits below its ball by the rod's rise."""
+    r, c, s = R_PLATFORM, np.cos(theta), np.sin(theta)
+    T = np.eye(4)
+    T[:3, :3] = [[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]]
+    T[:3, 3] = (r * (c - 1) / 2, 0.0, h)
+    rise = [
+        np.sqrt(max(ROD**2 - (R_COLUMN - r * (3 * c - 1) / 2) ** 2, 0.0)),
+        np.sqrt(ROD**2 - (R_COLUMN - r) ** 2),
+    ]
+    slides = (h + r * s - rise[0], h - r * s / 2 - rise[1], h - r * s / 2 - rise[1])
+    return T, dict(zip(SLIDES, slides))
+
+
+def constraint_wrenches(theta: float) -> np.ndarray:
+    """The six lines of force by which the legs hold the tripod's platform turned by
+    ``theta`` (``tripod_tilted``), as Plücker rows (direction, moment about the origin):
+    each rod's line through its ball, and its hinge's reaction normal to the leg's plane
+    through the ball.  The platform is locked while they span every wrench: where the 6x6
+    matrix is singular, it moves with the motors held (a direct, type-2 singularity)."""
+    T, q = tripod_tilted(theta)
+    rows = []
+    for k, angle in enumerate((0.0, 2 * np.pi / 3, -2 * np.pi / 3)):
+        u = np.array([np.cos(angle), np.sin(angle), 0.0])
+        t = np.array([-np.sin(angle), np.cos(angle), 0.0])
+        ball = T[:3, :3] @ (R_PLATFORM * u) + T[:3, 3]
+        hinge = R_COLUMN * u + (0.0, 0.0, q[SLIDES[k]])
+        rod = (ball - hinge) / np.linalg.norm(ball - hinge)
+        rows += [np.r_[rod, np.cross(ball, rod)], np.r_[t, np.cross(ball, t)]]
+    return np.array(rows)
+
+
+def test_min_singular_value_vanishes_at_the_direct_singularity(tripod):
+    """Tilting the tripod about y (``tripod_tilted``, by hand), the legs' wrench matrix
+    (``constraint_wrenches``, by hand) turns singular at some θ†, found here by bisection on
+    its determinant.  Stepping the motors towards it, forward gives the poses worked out by
+    hand, and the distance to a singularity falls to 0 there, from 0.04 at home."""
+    _, robot = tripod
+    robot = type(robot)(collisions=False)
+    lo, hi = 0.0, 1.2
+    sign = np.sign(np.linalg.det(constraint_wrenches(lo)))
+    assert np.sign(np.linalg.det(constraint_wrenches(hi))) == -sign
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (
+            (mid, hi) if np.sign(np.linalg.det(constraint_wrenches(mid))) == sign else (lo, mid)
+        )
+    singular = lo
+    thetas = np.r_[np.linspace(0.0, 0.98, 20), 1 - np.geomspace(1e-2, 1e-7, 11)] * singular
+    msv = []
+    for theta in thetas:
+        T, q = tripod_tilted(theta)
+        np.testing.assert_allclose(robot.actuate(q), T, atol=1e-8)
+        msv.append(robot.min_singular_value())
+    assert msv[0] > 1e-2 and msv[10] > 1e-2
+    assert msv[-1] < 1e-5 * msv[0], msv[-4:]
+    # it vanishes as the distance to θ† does (a simple root), not just somewhere near
+    assert msv[-1] / msv[-3] == pytest.approx(0.1, rel=0.2)
+
+
+RADIAL = """
+Top = Link()
+Leg1 = Prismatic(x in (0, 0.3), actuated) -> Revolute(pitch) -> Beam(length=0.3) -> Spherical() -> Link(x=-0.12) -> Top
+Leg2 = Prismatic(x in (0, 0.3), actuated) -> Revolute(pitch) -> Beam(length=0.3) -> Spherical() -> Link(x=-0.12, yaw=-2*pi/3) -> Top
+Leg3 = Prismatic(x in (0, 0.3), actuated) -> Revolute(pitch) -> Beam(length=0.3) -> Spherical() -> Link(x=-0.12, yaw=2*pi/3) -> Top
+Anchor(Leg1.head, (0.35, 0, 0), rpy=(0, 0, pi))
+Anchor(Leg2.head, (0.35*cos(2*pi/3), 0.35*sin(2*pi/3), 0), rpy=(0, 0, 2*pi/3 + pi))
+Anchor(Leg3.head, (0.35*cos(2*pi/3), -0.35*sin(2*pi/3), 0), rpy=(0, 0, -2*pi/3 + pi))
+EndEffector(Top)
+Home(Top, (0, 0, 0.3*sin(pi/4)), rpy=(0, 0, 0))
+"""
+RADIAL_SLIDES = ("Leg1.Prismatic1.x", "Leg2.Prismatic1.x", "Leg3.Prismatic1.x")
+
+
+@pytest.fixture(scope="module")
+def radial(tmp_path_factory):
+    """A platform of this file's own: a 3-PRS whose slides are horizontal and radial (they
+    move the hinges in towards the centre), rods at 45 degrees at home.  Its parasitic x and
+    y grow to first order with the tilt (unlike the vertical tripod's), so the position rows
+    see half its motions over the workspace -- and none of two of them at home."""
+    folder = tmp_path_factory.mktemp("radial")
+    path = folder / "radial_3prs.mperl"
+    path.write_text(RADIAL)
+    a = pipeline.analyse(load(str(path)), {})
+    return path, a, import_controller(a, str(folder), "radial").Robot(collisions=False)
+
+
+def test_the_radial_platform_task_is_reported_by_check(radial, capsys):
+    from mperl_compiler import cli
+
+    path, a, _ = radial
+    assert a.runtime["task_rows"] == [2, 3, 4]
+    assert cli.main(["check", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "end effector: Top (position target; task z, roll, pitch)" in out
+
+
+def test_the_radial_platform_is_well_conditioned_at_home_and_singular_with_rods_upright(radial):
+    """Its inverse singularity, by hand: a rod standing upright is perpendicular to its
+    slide, so at slides 0.35 - 0.12 = 0.23 (the hinges under the balls) the platform stands
+    level at 0.3 and no slide moves it to first order (the motors step towards it: at it the
+    follower refuses, and 1e-6 before it too: the distance is taken down to 1e-5)."""
+    _, _, robot = radial
+    home = robot.min_singular_value()
+    assert home > 1e-2
+    J = finite_difference_jacobian_of(robot, dict(robot.configuration), RADIAL_SLIDES)
+    assert home <= np.linalg.svd(J[[2, 3, 4]], compute_uv=False)[-1] * (1 + 1e-4)
+    start = robot.configuration[RADIAL_SLIDES[0]]
+    msv = []
+    for s in np.r_[np.linspace(start, 0.22, 10), 0.23 - np.geomspace(1e-2, 1e-5, 7)]:
+        T = robot.actuate(dict.fromkeys(RADIAL_SLIDES, float(s)))
+        level = np.eye(4)
+        level[2, 3] = np.sqrt(ROD**2 - (R_COLUMN - s - R_PLATFORM) ** 2)
+        np.testing.assert_allclose(T, level, atol=1e-9)
+        msv.append(robot.min_singular_value())
+    assert msv[-1] < 1e-3 * home, msv[-4:]  # (1e-5 m from it: 1.9e-5)
+    assert msv[-1] / msv[-3] == pytest.approx(0.1, rel=0.2)  # as the distance to 0.23
+
+
+def test_the_radial_platform_lifts_level_and_takes_points_in_its_task(radial):
+    _, _, robot = radial
+    robot = type(robot)(collisions=False)
+    h0 = robot.forward(robot.configuration)[2, 3]
+    path = robot.trajectory([(0, 0, h0), (0, 0, 0.27)], steps=10)
+    for values in path:
+        slides = [values[n] for n in RADIAL_SLIDES]
+        assert max(slides) - min(slides) < 1e-10
+        assert (
+            np.abs(robot.forward(values)[:3, :3] - np.eye(3)).max() < 1e-9
+        )  # (forward: to its assembly tolerance)
+    q = robot.inverse((0.0, 0.0, 0.25))
+    # by hand: the hinges 0.12 + sqrt(0.3² - 0.25²) from the axis
+    expected = R_COLUMN - R_PLATFORM - np.sqrt(ROD**2 - 0.25**2)
+    assert [q[n] for n in RADIAL_SLIDES] == pytest.approx([expected] * 3, abs=1e-12)
+
+
+def finite_difference_jacobian_of(robot, q: dict, slides, h: float = 1e-6) -> np.ndarray:
+    """``finite_difference_jacobian`` for the actuators ``slides``."""
+    J = np.zeros((6, len(slides)))
+    for k, name in enumerate(slides):
+        up = robot.forward({**q, name: q[name] + h})
+        down = robot.forward({**q, name: q[name] - h})
+        J[:3, k] = (up[:3, 3] - down[:3, 3]) / (2 * h)
+        J[3:, k] = _rotation_vector(up[:3, :3] @ down[:3, :3].T) / (2 * h)
+    return J
 
 
 def _program(source: str):

@@ -32,6 +32,7 @@ from .mobility import Mobility
 
 BETTER = 3.0  # how much better a chosen task must see the motions than the mobility's
 SPREAD, SAMPLES = 0.6, 6  # configurations over the workspace (fractions of each range)
+LOST = 1e-6  # rows seeing less of a motion than this at home lose it (by symmetry)
 CONTROLLED = 1e-3  # a named task seeing the motions less than this is not controlled
 
 
@@ -55,9 +56,25 @@ def choose_task(
         return settings
     now = _seen(bases, settings.task_rows, dof)
     best = max(combinations(range(6), dof), key=lambda rows: _seen(bases, rows, dof))
-    if _seen(bases, best, dof) >= BETTER * max(now, 1e-12):
+    if (
+        _seen(bases, best, dof) >= BETTER * max(now, 1e-12)
+        or _lost_at_home(at_home, settings.task_rows, best, dof)
+        and _seen(bases, best, dof) >= now
+    ):
         return replace(settings, task_rows=tuple(best))
     return settings
+
+
+def _lost_at_home(at_home: list[np.ndarray], rows, best, dof: int) -> bool:
+    """Whether the rows ``rows`` lose a motion at home (see none of it: a 3-PRS's parasitic
+    x and y are of second order at its level home) where the rows ``best`` see every motion
+    well.  Then ``best`` is the task wherever it sees the motions over the workspace no
+    worse than ``rows`` (a 3-PRS with radial slides: its parasitic x, y grow to first order
+    with the tilt, so ``rows`` see half as much there, not a third); a stretched arm's
+    boundary singularity at home is no such loss, as ``best`` sees worse away from it."""
+    return bool(at_home) and (
+        _seen(at_home, rows, dof) < LOST and _seen(at_home, best, dof) >= 1.0 / BETTER
+    )
 
 
 def _named_task(program: Program, bases: list[np.ndarray], dof: int) -> tuple[int, ...]:
