@@ -51,7 +51,10 @@ class URArm(ClosedForm):
         self.tool_inv = None if np.array_equal(tool, eye) else np.linalg.inv(tool)
         self.lo = [float(kin.lo[j]) for j in self.joints]
         self.hi = [float(kin.hi[j]) for j in self.joints]
-        self._per_joint = list(zip(self.sign, self.theta0, self.lo, self.hi))
+        # A range of exactly one turn has its ends at one angle: crossing them is the short
+        # way (as ``Kinematics._distance`` measures it), so its cost stays the wrapped step.
+        self._one_turn = [abs(h - lo - TWO_PI) <= 1e-9 for lo, h in zip(self.lo, self.hi)]
+        self._per_joint = list(zip(self.sign, self.theta0, self.lo, self.hi, self._one_turn))
 
     # ---- all solutions in DH angles
     def solutions(self, T: np.ndarray, x0: list[float]) -> list[list[float]]:
@@ -128,7 +131,7 @@ class URArm(ClosedForm):
         out = []
         for thetas in self.solutions(T, x0):
             q, cost = [], 0.0
-            for t, n, (s, t0, lo, hi) in zip(thetas, near, per_joint):
+            for t, n, (s, t0, lo, hi, one_turn) in zip(thetas, near, per_joint):
                 step = remainder(s * (t - t0) - n, TWO_PI)  # to the representative nearest n
                 v = n + step
                 if not lo <= v <= hi:
@@ -139,7 +142,8 @@ class URArm(ClosedForm):
                     if not lo - 1e-12 <= v <= hi + 1e-12:
                         break
                     v = min(max(v, lo), hi)
-                    step = v - n
+                    if not one_turn:
+                        step = v - n
                 q.append(v)
                 cost += step * step
             else:

@@ -175,8 +175,8 @@ def test_every_analytic_solution_reproduces_the_pose(which):
 
 
 def _brute_force_nearest(kin: Kinematics, arm: URArm, T: np.ndarray, x0: np.ndarray):
-    """The nearest verified solution: every analytic solution, every 2π representative of
-    every joint inside the limits, checked by forward kinematics."""
+    """The nearest verified solution (``_travel2``): every analytic solution, every 2π
+    representative of every joint inside the limits, checked by forward kinematics."""
     data = kin.model["ur_arm"]
     joints, sign, theta0 = data["joints"], np.array(data["sign"]), np.array(data["theta0"])
     best, best_cost = None, math.inf
@@ -189,7 +189,7 @@ def _brute_force_nearest(kin: Kinematics, arm: URArm, T: np.ndarray, x0: np.ndar
         for combo in itertools.product(*options):
             x = x0.copy()
             x[joints] = np.clip(combo, kin.lo[joints], kin.hi[joints])
-            cost = float(np.sum((x - x0) ** 2))
+            cost = _travel2(kin, x0, x)
             if cost < best_cost and _pose_error(kin.pose(x), T) <= 1e-9:
                 best, best_cost = x, cost
     return best, best_cost
@@ -206,7 +206,16 @@ def test_solution_is_the_nearest_of_the_analytic_set(which):
         x = arm.solve(T, x0)
         best, cost = _brute_force_nearest(kin, arm, T, x0)
         assert x is not None and best is not None
-        assert float(np.sum((x - x0) ** 2)) == pytest.approx(cost, abs=1e-9)
+        assert _travel2(kin, x0, x) == pytest.approx(cost, abs=1e-9)
+
+
+def _travel2(kin: Kinematics, x0: np.ndarray, x: np.ndarray) -> float:
+    """The squared travel from ``x0`` to ``x``: the short way across the ends of a range of
+    exactly one turn (its ends are one angle: the contract's continuous joint), else plain."""
+    d = x - x0
+    one_turn = np.abs(kin.hi - kin.lo - 2 * math.pi) <= 1e-9
+    d = np.where(one_turn, np.remainder(d + math.pi, 2 * math.pi) - math.pi, d)
+    return float(np.sum(d**2))
 
 
 def test_a_nearby_start_gets_its_own_branch_back():
