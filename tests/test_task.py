@@ -359,3 +359,59 @@ def test_a_five_joint_arm_can_be_asked_for_its_position(tmp_path):
         target = robot.forward(q)[:3, 3]
         found = robot.inverse(tuple(target))
         np.testing.assert_allclose(robot.forward(found)[:3, 3], target, atol=1e-7)
+
+
+# ---------------------------------------------------------------- a point and a tool axis
+def _axis_round_trips(robot, rng, count: int, scale: float) -> int:
+    """``inverse((point, axis))`` of the origin and z axis of random configurations' poses:
+    every answer inside the limits, its forward at the point with its z axis along the axis
+    (1e-9); returns how many were solved."""
+    solved = 0
+    for _ in range(count):
+        q = {n: rng.uniform(*robot.limits[n]) * scale for n in robot.actuators}
+        T = robot.forward(q)
+        found = robot.inverse((tuple(T[:3, 3]), tuple(T[:3, 2] * 2.0)))  # (any length)
+        assert all(robot.limits[n][0] <= v <= robot.limits[n][1] for n, v in found.items())
+        F = robot.forward(found)
+        np.testing.assert_allclose(F[:3, 3], T[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(F[:3, 2], T[:3, 2], atol=1e-9)
+        solved += 1
+    return solved
+
+
+def test_a_five_joint_arm_takes_a_point_and_a_tool_axis(tmp_path):
+    a = pipeline.analyse(_program(FIVE.format(task="")), {})
+    module = import_controller(a, str(tmp_path), "axis")
+    robot = module.Robot(collisions=False)
+    assert _axis_round_trips(robot, np.random.default_rng(2), 30, 0.8) == 30
+    # the turn about the axis is the arm's: a full pose it cannot take is refused at once
+    # (tests/frontend/test_hostile_robots.py), a point and axis out of reach too
+    with pytest.raises(module.Unreachable, match="with the tool's z axis along"):
+        robot.inverse(((2.0, 0.0, 0.0), (0.0, 0.0, 1.0)))
+    with pytest.raises(module.ArgumentError, match="a tool axis is a direction"):
+        robot.inverse(((0.2, 0.0, 0.2), (0.0, 0.0, 0.0)))
+
+
+def test_a_point_and_a_tool_axis_is_no_target_of_a_parallel_robot(tripod):
+    _, robot = tripod
+    with pytest.raises(Exception, match="a point and a tool axis is a target of a serial arm"):
+        robot.inverse(((0.0, 0.0, 0.45), (0.0, 0.0, 1.0)))
+
+
+def test_the_so101_takes_a_point_and_its_tool_axis(tmp_path):
+    """The SO-101 (five joints, example-robot-data), imported: asked for the position and z
+    axis of its gripper frame."""
+    from mperl_compiler.importers.urdf import import_urdf
+
+    from .test_urdf_import import ARMS, ERD
+
+    if ERD is None:
+        pytest.skip("example-robot-data is not installed")
+    relative, tip = ARMS["so101"]
+    urdf = ERD / relative
+    path = tmp_path / "so101.mperl"
+    path.write_text(import_urdf(urdf.read_text(), str(urdf), tip).source)
+    module = import_controller(pipeline.analyse(load(str(path)), {}), str(tmp_path), "axis")
+    robot = module.Robot(collisions=False)
+    assert len(robot.actuators) == 5
+    assert _axis_round_trips(robot, np.random.default_rng(4), 20, 1.0) == 20

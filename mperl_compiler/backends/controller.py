@@ -71,6 +71,7 @@ RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = 
     ("legs/rod.py", _uses("rods")),
     ("analytic6r.py", _uses("ur_arm")),
     ("serial.py", _uses("serial")),
+    ("tool_axis.py", None),  # a point and a tool axis (serial arms; others: a clear error)
     ("kinematics.py", None),
     ("statics.py", _has_loads),
     ("collision.py", None),

@@ -41,6 +41,7 @@ from .errors import (
 from .frames import KinematicFrame
 from .kinematics import Kinematics
 from .statics import MotorLoads
+from .tool_axis import axis_target, solve_axis_target
 from .trajectory import PathFollower, trajectory_arguments
 
 
@@ -532,7 +533,15 @@ class RobotBase:
         motors moved straight there from the current state -- lands within
         ``VERIFY_TOLERANCE`` of the target; else the full solver is tried, and if its answer
         does not either, ``Unreachable`` (a trajectory may reach what the straight move
-        does not).  The check costs a ``forward`` (about 0.4 ms on the five-bar)."""
+        does not).  The check costs a ``forward`` (about 0.4 ms on the five-bar).
+
+        A serial arm also takes a point and a tool axis, ``((x, y, z), (ax, ay, az))``: the
+        end effector's origin there, its z axis along the direction (``runtime/tool_axis``)."""
+        axis = axis_target(target)
+        if axis is not None:
+            return self._actuator_values(
+                solve_axis_target(self.kinematics, self.joint_values, *axis, self._rng)
+            )
         t = self._target_array(target)
         # The kinematic answer only: ``move`` is where a colliding answer is traded for the
         # nearest collision-free one (searching here made every call on an arm whose
