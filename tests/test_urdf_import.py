@@ -5,6 +5,7 @@ generated URDFs with negative, oblique and prismatic axes; and the errors of bad
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -287,3 +288,77 @@ def test_real_arm_inverse_of_random_reachable_poses(arm, tmp_path):
         T = pinocchio_pose(model, data, imported, {by_parameter[p]: v for p, v in q.items()})
         solved += float(np.abs(T - target).max()) <= 1e-9
     assert solved >= 99, solved
+
+
+# ---------------------------------------------------------------- one component = four
+def four_component_form(source: str) -> tuple[str, dict[str, str]]:
+    """``source`` with every joint about (along) a signed or oblique axis written the old
+    way, about (along) z between Links that turn z onto the axis and back:
+    ``Link(yaw=ψ) -> Link(pitch=θ) -> Revolute(yaw) -> Link(pitch=-θ) -> Link(yaw=-ψ)``
+    with ψ = atan2(ay, ax), θ = acos(az) -- so Rz(ψ)·Ry(θ) turns z onto the axis.  Returns
+    the text and the new name of each joint's variable."""
+    program = load("robot.mperl", source)
+    lines, renamed = source.splitlines(), {}
+    for name, c in program.components.items():
+        if c.kind not in ("Revolute", "Prismatic") or "axis_vector" not in c.attrs:
+            continue  # (a positive unit axis, roll/pitch/yaw or x/y/z: one form already)
+        ax, ay, az = c.attrs["axis_vector"]
+        (p,) = c.params
+        psi, theta = math.atan2(ay, ax), math.acos(max(-1.0, min(1.0, az)))
+        new = "yaw" if c.kind == "Revolute" else "z"
+        renamed[p.name] = f"{name}.{new}"
+        role = ", actuated" if p.role == "actuated" else ""
+        for k, line in enumerate(lines):
+            if line.startswith(f"{name} = "):
+                lines[k] = f"{name} = {c.kind}({new} in ({p.lo!r}, {p.hi!r}){role})"
+            elif re.search(rf"(?<![\w.]){name}(?![\w.])", line) and " = " not in line:
+                turn = f"Link(yaw={psi!r}) -> Link(pitch={theta!r})"
+                back = f"Link(pitch={-theta!r}) -> Link(yaw={-psi!r})"
+                lines[k] = re.sub(
+                    rf"(?<![\w.]){name}(?![\w.])", f"{turn} -> {name} -> {back}", line
+                )
+    return "\n".join(lines) + "\n", renamed
+
+
+def _forward_equal_to_four_components(source: str, tmp_path: Path, count: int = 60) -> float:
+    """The largest entry of ``forward`` of ``source`` minus ``forward`` of its four-component
+    form, over random joint values inside the limits."""
+    four, renamed = four_component_form(source)
+    assert four != source
+    one = import_controller(load_analysed(source, tmp_path / "one.mperl"), str(tmp_path), "one")
+    old = import_controller(load_analysed(four, tmp_path / "four.mperl"), str(tmp_path), "four")
+    a, b = one.Robot(collisions=False), old.Robot(collisions=False)
+    assert sorted(renamed.get(n, n) for n in a.actuators) == sorted(b.actuators)
+    rng = np.random.default_rng(9)
+    worst = 0.0
+    for _ in range(count):
+        q = {n: float(rng.uniform(*a.limits[n])) for n in a.actuators}
+        Ta = a.forward(q)
+        Tb = b.forward({renamed.get(n, n): v for n, v in q.items()})
+        worst = max(worst, float(np.abs(Ta - Tb).max()))
+    return worst
+
+
+def load_analysed(source: str, path: Path):
+    path.write_text(source)
+    return pipeline.analyse(load(str(path)), {})
+
+
+@pytest.mark.skipif(ERD is None, reason="example-robot-data is not installed")
+def test_romeo_arm_one_component_per_joint_is_the_four_component_form(tmp_path):
+    """Romeo's arm, imported one component per joint (6 oblique axes), has the forward
+    kinematics of the same arm written four components per joint, to 1e-12."""
+    relative, tip = "romeo_description/urdf/romeo_laas_small.urdf", "l_wrist"
+    imported = import_urdf((ERD / relative).read_text(), relative, tip)
+    assert imported.source.count("Revolute(axis=(") == 6
+    assert _forward_equal_to_four_components(imported.source, tmp_path) < 1e-12
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_negative_and_oblique_axes_are_the_four_component_form(seed, tmp_path):
+    """Random URDF chains (signed unit axes, oblique ones, slides), imported one component
+    per joint: the same forward kinematics as the four-component form, to 1e-12."""
+    imported = import_urdf(random_urdf(seed, joints=7), f"random{seed}.urdf", None)
+    source = imported.source
+    assert re.search(r"\(-(roll|pitch|yaw|x|y|z) in|axis=\(", source), source
+    assert _forward_equal_to_four_components(source, tmp_path) < 1e-12
