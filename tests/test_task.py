@@ -415,3 +415,69 @@ def test_the_so101_takes_a_point_and_its_tool_axis(tmp_path):
     robot = module.Robot(collisions=False)
     assert len(robot.actuators) == 5
     assert _axis_round_trips(robot, np.random.default_rng(4), 20, 1.0) == 20
+
+
+# ---------------------------------------------------------------- a 3-RPS of this file's own
+RPS = """
+Top = Link()
+Leg1 = Revolute(pitch) -> Prismatic(x in (0.2, 0.6), actuated) -> Spherical() -> Link(x=-0.12) -> Top
+Leg2 = Revolute(pitch) -> Prismatic(x in (0.2, 0.6), actuated) -> Spherical() -> Link(x=-0.12, yaw=-2*pi/3) -> Top
+Leg3 = Revolute(pitch) -> Prismatic(x in (0.2, 0.6), actuated) -> Spherical() -> Link(x=-0.12, yaw=2*pi/3) -> Top
+Anchor(Leg1.head, (0.35, 0, 0), rpy=(0, 0, pi))
+Anchor(Leg2.head, (0.35*cos(2*pi/3), 0.35*sin(2*pi/3), 0), rpy=(0, 0, 2*pi/3 + pi))
+Anchor(Leg3.head, (0.35*cos(2*pi/3), -0.35*sin(2*pi/3), 0), rpy=(0, 0, -2*pi/3 + pi))
+EndEffector(Top)
+Home(Top, (0, 0, 0.4), rpy=(0, 0, 0))
+"""
+RPS_LEGS = RADIAL_SLIDES  # (the legs' slides: Prismatic1 of each, along its x)
+
+
+@pytest.fixture(scope="module")
+def rps(tmp_path_factory):
+    """A 3-RPS (another family: each leg's length is its motor, on a tangential hinge at
+    the base; balls at the platform).  No closed-form legs: the numeric solver."""
+    folder = tmp_path_factory.mktemp("rps")
+    path = folder / "rps.mperl"
+    path.write_text(RPS)
+    a = pipeline.analyse(load(str(path)), {})
+    return a, import_controller(a, str(folder), "rps").Robot(collisions=False)
+
+
+def test_the_3rps_task_and_its_singularity_with_the_legs_in_the_platform_plane(rps):
+    """Its direct singularity, by hand: lowered level to the base plane, every leg and every
+    hinge reaction lies in one plane, and six lines in a plane span only three wrenches.  The
+    legs of a level platform at height h are sqrt(0.23² + h²) long (by hand), and the
+    distance to a singularity falls to 0 with h, from 0.063 at home."""
+    a, robot = rps
+    assert a.runtime["task_rows"] == [2, 3, 4]
+    robot = type(robot)(collisions=False)
+    home = robot.min_singular_value()
+    assert home > 1e-2
+    msv = []
+    for h in [0.4, 0.3, 0.2, 0.1, 0.05, 0.02, 1e-2, 1e-3]:
+        T = robot.actuate(dict.fromkeys(RPS_LEGS, float(np.hypot(R_COLUMN - R_PLATFORM, h))))
+        level = np.eye(4)
+        level[2, 3] = h
+        np.testing.assert_allclose(T, level, atol=1e-7)
+        msv.append(robot.min_singular_value())
+    assert msv[-1] < 1e-2 * home, msv
+    assert msv[-1] / msv[-2] == pytest.approx(0.1, rel=0.05)  # as h: a simple root
+
+
+def test_the_3rps_takes_points_in_its_task_and_lifts_level(rps):
+    """Solved in the task (z, the turns kept): the legs equal, sqrt(0.23² + z²) by hand --
+    in x, y, z the numeric solver stopped at a tilt of ~3e-5 (legs 7e-6 m apart)."""
+    _, robot = rps
+    robot = type(robot)(collisions=False)
+    for z in (0.3, 0.45):
+        q = robot.inverse((0.0, 0.0, z))
+        legs = [q[n] for n in RPS_LEGS]
+        assert max(legs) - min(legs) < 1e-11
+        # (to the solver's tolerance, 1e-10 of residual)
+        assert legs == pytest.approx([np.hypot(R_COLUMN - R_PLATFORM, z)] * 3, abs=1e-10)
+    path = robot.trajectory([(0, 0, 0.4), (0, 0, 0.3)], steps=8)
+    for values in path:
+        legs = [values[n] for n in RPS_LEGS]
+        assert max(legs) - min(legs) < 1e-10
+    off = robot.inverse((0.01, 0.0, 0.4))  # off the axis: a tilt, solved in x, y, z
+    np.testing.assert_allclose(robot.forward(off)[:3, 3], (0.01, 0.0, 0.4), atol=1e-9)

@@ -54,15 +54,19 @@ def choose_task(
     bases = _motion_bases(kin, home, dof)
     if not bases:
         return settings
-    now = _seen(bases, settings.task_rows, dof)
     best = max(combinations(range(6), dof), key=lambda rows: _seen(bases, rows, dof))
-    if (
-        _seen(bases, best, dof) >= BETTER * max(now, 1e-12)
-        or _lost_at_home(at_home, settings.task_rows, best, dof)
-        and _seen(bases, best, dof) >= now
-    ):
+    if _replaces(bases, at_home, settings.task_rows, best, dof):
         return replace(settings, task_rows=tuple(best))
     return settings
+
+
+def _replaces(bases: list, at_home: list, rows, best, dof: int) -> bool:
+    """Whether the rows ``best`` are the task rather than ``rows``: they see the motions at
+    least ``BETTER`` times better over the workspace, or no worse where ``rows`` lose a
+    motion at home (``_lost_at_home``)."""
+    seen, now = _seen(bases, best, dof), _seen(bases, rows, dof)
+    lost = _lost_at_home(at_home, rows, best, dof)
+    return seen >= BETTER * max(now, 1e-12) or (lost and seen >= now)
 
 
 def _lost_at_home(at_home: list[np.ndarray], rows, best, dof: int) -> bool:

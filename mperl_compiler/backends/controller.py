@@ -71,7 +71,7 @@ RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = 
     ("legs/rod.py", _uses("rods")),
     ("analytic6r.py", _uses("ur_arm")),
     ("serial.py", _uses("serial")),
-    ("tool_axis.py", None),  # a point and a tool axis (serial arms; others: a clear error)
+    ("task_targets.py", None),  # points in a z, roll, pitch task; a point and a tool axis
     ("kinematics.py", None),
     ("statics.py", _has_loads),
     ("collision.py", None),

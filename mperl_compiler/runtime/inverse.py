@@ -16,6 +16,7 @@ import numpy as np
 
 from .assembly import SAME_POSE
 from .lm import solve_least_squares
+from .task_targets import solve_point_in_task
 
 # Once a target is found reachable in another assembly mode only, this many more starts look
 # for a solution in the current one (each is checked by following the motors: slow where
@@ -89,6 +90,8 @@ class InverseKinematics:
         answer = self._solve_serial(x0, target, restarts) if self.solver == "lm" else None
         if answer is None and self.legs is not None:
             answer = self._solve_with_legs(x0, target, same_mode)
+        if answer is None and target.shape == (3,):  # (a z, roll, pitch platform's point)
+            answer = solve_point_in_task(self, x0, target, rng, same_mode)
         if answer is not None:
             return answer
         return self._search(x0, target, rng, restarts, same_mode)

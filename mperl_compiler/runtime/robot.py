@@ -41,7 +41,7 @@ from .errors import (
 from .frames import KinematicFrame
 from .kinematics import Kinematics
 from .statics import MotorLoads
-from .tool_axis import axis_target, solve_axis_target
+from .task_targets import axis_target, solve_axis_target
 from .trajectory import PathFollower, trajectory_arguments
 
 
@@ -536,7 +536,7 @@ class RobotBase:
         does not).  The check costs a ``forward`` (about 0.4 ms on the five-bar).
 
         A serial arm also takes a point and a tool axis, ``((x, y, z), (ax, ay, az))``: the
-        end effector's origin there, its z axis along the direction (``runtime/tool_axis``)."""
+        end effector's origin there, its z axis along the direction (``runtime/task_targets``)."""
         axis = axis_target(target)
         if axis is not None:
             return self._actuator_values(
