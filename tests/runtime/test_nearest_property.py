@@ -13,8 +13,9 @@ exactly one turn (its ends are one angle).
   turns: the eight DH solutions are taken from the closed form, verified here by ``forward``
   and shifted by whole turns here (every representative inside the range, not only the
   nearest), so a wrong wrap, a lost branch or a bad range check in the solver shows.
-* ``examples/arm6.mperl`` itself and a planar 2R arm whose shoulder spans ±3π (both elbows,
-  every shoulder turn, worked out by hand).
+* ``examples/arm6.mperl`` itself (the one-turn case), ``examples/single_scara.mperl`` (its
+  own configuration) and a planar 2R arm whose shoulder spans ±3π (both elbows, every
+  shoulder turn, worked out by hand).
 * Random six-joint arms (random offsets and axes, by seed) have no closed form: the numeric
   solver is held to the pose's own configuration, and there it is *not* always met (see
   ``test_random_arm_never_farther_than_the_own_configuration_strict``).
@@ -144,6 +145,30 @@ def test_ur_arm_never_farther_than_any_closed_form_solution(ranges, tmp_path):
     farther, known = _farther(robot, np.random.default_rng(21), 60, closed_form=True)
     assert not farther, farther
     assert known >= 60 * 5  # (the solutions were there to compare: ~8 per pose, more with turns)
+
+
+def test_single_scara_never_farther_than_the_own_configuration():
+    """``examples/single_scara.mperl`` (a positioning arm: point targets), from random
+    starts: never farther than the configuration the point was made from."""
+    from ..robots import controller_module
+
+    robot = controller_module("single_scara").Robot(collisions=False)
+    names = robot.actuators
+    lo = np.array([robot.limits[n][0] for n in names])
+    hi = np.array([robot.limits[n][1] for n in names])
+    rng = np.random.default_rng(1)
+    farther = []
+    for _ in range(60):
+        start = rng.uniform(lo, hi)
+        robot.actuate(dict(zip(names, start)))
+        own = rng.uniform(lo, hi)
+        point = robot.forward(dict(zip(names, own)))[:3, 3]
+        q = robot.inverse(tuple(point))
+        got = np.array([q[n] for n in names])
+        np.testing.assert_allclose(robot.forward(q)[:3, 3], point, atol=1e-9)
+        if travel(robot, start, got) > travel(robot, start, own) + TOLERANCE:
+            farther.append((travel(robot, start, got), travel(robot, start, own)))
+    assert not farther, farther
 
 
 # ---------------------------------------------------------------- ±3π, worked out by hand
