@@ -15,7 +15,12 @@ from mperl_compiler.analysis import collision
 from mperl_compiler.backends import mesh_bridge
 from mperl_compiler.backends.parts import dimensions as dim
 from mperl_compiler.frontend import load
-from mperl_compiler.runtime.collision import CollisionModel, _overlap
+from mperl_compiler.runtime.collision import (
+    CollisionError,
+    CollisionGuard,
+    CollisionModel,
+    _overlap,
+)
 
 from .backends.test_parts import OWN
 from .builds import controller, report
@@ -184,3 +189,78 @@ def test_the_model_flags_what_it_is_built_from():
     turned[:2, :2] = [[c, -s], [s, c]]
     turned[0, 3] = 2.2  # the corner of the turned box reaches 2.2 - sqrt(2) < 1
     assert model.first_contact({"a": np.eye(4), "b": turned}) == ("A", "B")
+
+
+def _exact_on_the_way(a, exact, pairs, X) -> bool:
+    """Whether the exact meshes touch at any configuration of ``X`` (rows)."""
+    T = collision.frames_at(a, X)
+    for k in range(len(X)):
+        frames = {f: T[f][k] for f in T}
+        near = [p for p in pairs if collision._world_boxes_meet(exact, frames, *p)]
+        if exact.contacts(frames, near, first=True):
+            return True
+    return False
+
+
+def test_a_serial_motion_is_checked_on_the_way():
+    """Motions between random poses the boxes call free: wherever the exact meshes touch
+    at one of 201 configurations on the straight joint path, ``check_motion`` refused it
+    (never a miss), and it refuses few of the others."""
+    a, bodies, data, mm = _prepared("two_link_wall", mapped=False)
+    kin = a.kinematics()
+    guard = CollisionGuard(data, a.runtime["component_frames"], kin.n)
+    exact = collision.ExactMeshes(list(bodies), mm)
+    pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
+    X = collision.random_configurations(a, 200, np.random.default_rng(11))
+    free = [x for x, p in zip(X, guard.first_contacts(X)) if p is None]
+    refused = touching = 0
+    for x0, x1 in zip(free[0:40:2], free[1:40:2]):
+        try:
+            guard.check_motion(x0, x1, None, kin.pose)
+            said = False
+        except CollisionError as e:
+            said = True
+            assert "% of the way" in e.where and e.parts[0] in data["parts"]
+        s = np.linspace(0.0, 1.0, 201)[:, None]
+        truth = _exact_on_the_way(a, exact, pairs, x0 + s * (x1 - x0))
+        assert said or not truth
+        refused += said
+        touching += truth
+    assert refused - touching <= 4  # false alarms: the grown boxes' price
+
+
+def test_a_closed_loop_motion_is_checked_on_the_way():
+    """The five-bar driven between free map points: where the exact meshes touch on the way
+    (the passive joints followed in 120 steps), ``actuate`` refuses and says where, with
+    nothing moved; the target check alone would have let some of these through."""
+    a, bodies, data, mm = _prepared("dual_scara")
+    mod = controller("dual_scara")
+    kin = a.kinematics()
+    exact = collision.ExactMeshes(list(bodies), mm)
+    pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
+    free = [i for i, f in enumerate(a.singularity_map["collision_free"]) if f]
+    act = kin.actuated
+    caught = 0
+    for i, j in zip(free[:6], free[-6:][::-1]):
+        values = [
+            {n: float(a.map_configurations[k][kin.index[n]]) for n in mod.Robot().actuators}
+            for k in (i, j)
+        ]
+        robot = mod.Robot(collisions=False)
+        robot.actuate(values[0])
+        x0 = robot.joint_values.copy()
+        path = [x0]
+        for s in np.linspace(0.0, 1.0, 121)[1:]:
+            t = path[-1].copy()
+            t[act] = x0[act] + s * (a.map_configurations[j][act] - x0[act])
+            path.append(robot.kinematics.follow(path[-1], t, robot._rng)[0])
+        truth = _exact_on_the_way(a, exact, pairs, np.array(path))
+        robot.collisions = True
+        try:
+            robot.actuate(values[1])
+        except mod.CollisionError as e:
+            assert "% of the way" in e.where and np.array_equal(robot.joint_values, x0)
+            caught += truth
+            continue
+        assert not truth
+    assert caught

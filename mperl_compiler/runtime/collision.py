@@ -88,6 +88,9 @@ class CollisionModel:
         self.box_a, self.box_b = np.array(ia, dtype=int), np.array(ib, dtype=int)
         self.box_tag = np.array(tag, dtype=int)
         size = np.linalg.norm(self.half, axis=1)  # each box's bounding sphere
+        # A path's samples are this close (the largest move of any part between two): a
+        # twentieth of a typical box, so growing the boxes by it costs few false alarms.
+        self.step = 0.1 * float(np.median(size)) if size.size else 1.0
         self.reach = size[self.box_a] + size[self.box_b]
 
     def _corners(self, mask: np.ndarray) -> np.ndarray:
@@ -119,28 +122,47 @@ class CollisionModel:
         pairs = dict.fromkeys(zip(self.box_part[a].tolist(), self.box_part[b].tolist()))
         return [(self.parts[i], self.parts[j]) for i, j in pairs]
 
-    def hits(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def centres(self, T: np.ndarray) -> np.ndarray:
+        """The boxes' world centres at a batch of poses (B x F x 4 x 4): B x boxes x 3."""
+        Tf = T[:, self.box_frame]  # (one index array: the batch axis stays first)
+        return (Tf[:, :, :3, :3] @ self.centre[:, :, None])[..., 0] + Tf[:, :, :3, 3]
+
+    def hits(self, T: np.ndarray, grow=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The overlapping box pairs of a batch of poses (``T``: B x F x 4 x 4): pose
-        index, box a, box b (pose by pose, in the model's pair order)."""
+        index, box a, box b (pose by pose, in the model's pair order).  ``grow`` (B x boxes
+        x 3): each box at each pose made larger by that much along each world axis (a
+        path's samples: the part's move to the next and from the last) -- a box that moves
+        in a plane grows in that plane only."""
         none = np.zeros(0, dtype=int)
         if self.piece_a.size == 0:
             return none, none, none
-        R, p = T[:, :, :3, :3], T[:, :, :3, 3]
-        f = self.box_frame
-        centres = np.einsum("bkij,kj->bki", R[:, f], self.centre) + p[:, f]  # B x boxes x 3
+        R, f = T[:, :, :3, :3], self.box_frame
+        centres = self.centres(T)
         gap = np.linalg.norm(centres[:, self.box_a] - centres[:, self.box_b], axis=2)
-        pose, k = np.nonzero(gap < self.reach)  # box pairs whose bounding spheres meet
+        reach = self.reach
+        if grow is not None:
+            g = np.linalg.norm(grow, axis=2)
+            reach = reach + g[:, self.box_a] + g[:, self.box_b]
+        pose, k = np.nonzero(gap < reach)  # box pairs whose bounding spheres meet
         if pose.size == 0:
             return none, none, none
         a, b = self.box_a[k], self.box_b[k]
-        Ra, Rb = R[pose, f[a]], R[pose, f[b]]
-        hit = _overlap(
-            (centres[pose, a], Ra @ self.axes[a]),
-            (centres[pose, b], Rb @ self.axes[b]),
-            self.half[a],
-            self.half[b],
-        )
+        Aa, Ab = R[pose, f[a]] @ self.axes[a], R[pose, f[b]] @ self.axes[b]
+        ha, hb = self.half[a], self.half[b]
+        if grow is not None:  # the world growth on each box's own axes
+            ha = ha + (grow[pose, a, None, :] @ np.abs(Aa))[:, 0]
+            hb = hb + (grow[pose, b, None, :] @ np.abs(Ab))[:, 0]
+        hit = _overlap((centres[pose, a], Aa), (centres[pose, b], Ab), ha, hb)
         return pose[hit], a[hit], b[hit]
+
+    def motion(self, T: np.ndarray) -> np.ndarray:
+        """How far any point of each box moves along each world axis between consecutive
+        poses of a batch (B x F x 4 x 4): (B-1) x boxes x 3 bounds (a corner's move is its
+        centre's plus its frame's turn applied to the corner's offset, at most the turn's
+        row norm times the box's half diagonal on each axis)."""
+        dc = np.abs(np.diff(self.centres(T), axis=0))
+        dR = np.linalg.norm(np.diff(T[:, self.box_frame][:, :, :3, :3], axis=0), axis=3)
+        return dc + dR * np.linalg.norm(self.half, axis=1)[:, None]
 
 
 def _overlap(a, b, ha: np.ndarray, hb: np.ndarray) -> np.ndarray:
@@ -214,6 +236,58 @@ class CollisionGuard:
                 where,
             )
 
+    def check_motion(self, x0: np.ndarray, x1: np.ndarray, at, pose) -> None:
+        """``CollisionError`` if two parts touch anywhere on the motion from configuration
+        ``x0`` to ``x1``, not only at its ends (the motors moved straight).  ``at(x, s)``:
+        a closed loop's configuration a share ``s`` of the way, its passive joints followed
+        from the sample ``x`` before it (None: a serial robot, whose joints move straight);
+        ``pose(x)``: the end-effector pose, for the message.
+
+        Samples are added until no part moves more than ``step`` between two (a closed
+        loop's assembled until ``COARSE`` steps, straight between those), and each box at
+        a sample is grown by ``GROW`` times its move to the next or from the last: a point
+        between two samples is within half a move of one of them, so parts touching
+        between samples have their grown boxes overlap at a sample (conservative; a
+        closed loop's passive joints between its assembled samples are interpolated, a
+        second-order error inside the margin)."""
+        S, X, step = [0.0, 1.0], [x0, x1], self.model.step
+        for _ in range(6 if at is not None else 0):
+            moved = np.linalg.norm(self.model.motion(self.poses(np.array(X))), axis=2).max(1)
+            need = np.ceil(moved / (COARSE * step)).astype(int) - 1
+            if need.max() <= 0 or len(S) >= MAX_ASSEMBLED:
+                break
+            S, X = _refined(S, X, need, MAX_ASSEMBLED, at)
+        for _ in range(3):  # straight between them (a part's move is not linear in the share)
+            T = self.poses(np.array(X))
+            moved = self.model.motion(T)
+            need = np.ceil(np.linalg.norm(moved, axis=2).max(axis=1) / step).astype(int) - 1
+            if need.max() <= 0 or len(S) >= MAX_PATH_SAMPLES:
+                break
+            S, X = _refined(S, X, need, MAX_PATH_SAMPLES, None)
+        else:
+            T = self.poses(np.array(X))
+            moved = self.model.motion(T)
+        # Each box at a sample grows by GROW times its larger move to a neighbour sample.
+        pad = np.zeros((1, *moved.shape[1:]))
+        grow = GROW * np.maximum(np.vstack([pad, moved]), np.vstack([moved, pad]))
+        pose_i, a, b = self.model.hits(T, grow=grow)
+        if pose_i.size:
+            parts = self.model.parts
+            pair = (parts[self.model.box_part[a[0]]], parts[self.model.box_part[b[0]]])
+            k = int(pose_i[0])
+            p = pose(X[k])[:3, 3]
+            place = (
+                f"{100 * S[k]:.0f} % of the way there from the current configuration, near"
+                f" ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
+            )
+            raise CollisionError(
+                f"parts '{pair[0]}' and '{pair[1]}' would touch on the way, {place}; nothing"
+                " was moved (a trajectory through other waypoints may avoid it;"
+                " Robot(collisions=False) turns the check off)",
+                pair,
+                place,
+            )
+
     def check_path(self, X: np.ndarray, where) -> None:
         """``check`` of every configuration of a path (B x n) at once; ``where(k)``
         describes the k-th."""
@@ -226,6 +300,37 @@ class CollisionGuard:
                     pair,
                     place,
                 )
+
+
+GROW = 0.6  # half a move, and a fifth more for the arc a point takes between two samples
+COARSE = 4  # a closed loop's assembled samples: parts move at most this many steps between
+MAX_ASSEMBLED = 24  # (each costs a ``follow``)
+MAX_PATH_SAMPLES = 400  # beyond, the boxes grow by the larger move between samples instead
+
+
+def _refined(S: list, X: list, need: np.ndarray, cap: int, at) -> tuple[list, list]:
+    """The samples ``S`` (shares of the way) and configurations ``X`` with ``need[i]`` more
+    in interval ``i`` (fewer where that would pass ``cap`` in all): from ``at`` (see
+    ``check_motion``), or straight between the interval's ends."""
+    need = np.maximum(need, 0)
+    room, total = max(cap - len(S), 0), int(need.sum())
+    if total > room:
+        need = need * room // total
+    if at is None:  # straight: every new sample at once
+        S0, X0 = np.asarray(S), np.asarray(X)
+        i = np.repeat(np.arange(len(need)), need + 1)
+        j = np.arange(len(i)) - np.repeat(np.cumsum(need + 1) - (need + 1), need + 1)
+        w = (j / (need + 1)[i])[:, None]
+        S2 = np.append(S0[i] + (S0[i + 1] - S0[i]) * w[:, 0], S0[-1])
+        return S2.tolist(), list(np.vstack([X0[i] + w * (X0[i + 1] - X0[i]), X0[-1:]]))
+    S2, X2 = [S[0]], [X[0]]
+    for i, extra in enumerate(need.tolist()):
+        for j in range(1, extra + 1):
+            S2.append(S[i] + (S[i + 1] - S[i]) * j / (extra + 1))
+            X2.append(at(X2[-1], S2[-1]))
+        S2.append(S[i + 1])
+        X2.append(X[i + 1])
+    return S2, X2
 
 
 ALTERNATIVES = 12  # random starts tried for a collision-free solution of a colliding target
@@ -265,3 +370,24 @@ def nearest_free(robot, guard: CollisionGuard, x: np.ndarray, t: np.ndarray, acc
         pair,
         where,
     )
+
+
+def check_motion(robot, guard: CollisionGuard, x1: np.ndarray) -> None:
+    """``guard.check_motion`` of the robot's motors moving straight from its configuration
+    to ``x1`` (``move``, ``actuate``): a serial robot's joints turn together; a closed
+    loop's passive joints follow from each sample to the next (``follow``; where that
+    fails, the straight line between the configurations stands in)."""
+    kin, x0 = robot.kinematics, np.array(robot.joint_values, dtype=float)
+    if np.array_equal(x0, x1):
+        return
+    at = None
+    if kin.closures:
+        act = kin.actuated
+
+        def at(x, s):
+            target = np.array(x, dtype=float)
+            target[act] = x0[act] + s * (x1[act] - x0[act])
+            y, _, ok = kin.follow(x, target, robot._rng)
+            return y if ok else x0 + s * (x1 - x0)
+
+    guard.check_motion(x0, x1, at, kin.pose)

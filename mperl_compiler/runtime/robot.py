@@ -23,7 +23,7 @@ from .bus.protocol import (
     OUT_OF_LIMITS,
     SET_TARGET,
 )
-from .collision import CollisionGuard, nearest_free
+from .collision import CollisionGuard, check_motion, nearest_free
 from .devices import VirtualDevice, VirtualFlexSensor
 from .errors import (
     ArgumentError,
@@ -607,6 +607,7 @@ class RobotBase:
         guard = self._collision_guard()
         if guard is not None:
             guard.check(x, "at these actuator values")
+            check_motion(self, guard, x)  # and on the way there
         self._drive(x)
         pose = self.kinematics.pose(x)
         self._target = self._task_target(pose)  # what ``step`` now holds
@@ -630,6 +631,9 @@ class RobotBase:
                 f" from it (more than {self.VERIFY_TOLERANCE:g}); nothing was moved",
                 miss,
             )
+        guard = self._collision_guard()
+        if guard is not None:  # the target is free (``_free``): now the way there
+            check_motion(self, guard, x)
         self._drive(x)
         self._target = t
         return pose
