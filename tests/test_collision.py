@@ -264,3 +264,17 @@ def test_a_closed_loop_motion_is_checked_on_the_way():
             continue
         assert not truth
     assert caught
+
+
+@pytest.mark.parametrize("name", ["dual_scara", "arm6"])
+def test_one_pose_in_floats_says_what_the_batch_says(name):
+    """``move``'s one-pose test (plain floats) and the batched one (numpy): the same frames
+    (to 1e-12) and the same first pair at 300 random poses."""
+    a, _, data, _ = _prepared(name)
+    guard = CollisionGuard(data, a.runtime["component_frames"], len(a.home))
+    X = collision.random_configurations(a, 300, np.random.default_rng(5))
+    T = guard.poses(X)
+    for k, x in enumerate(X[:30]):
+        F = np.array(guard.single.frames(x)).reshape(-1, 3, 4)
+        assert np.abs(F - T[k][:, :3, :]).max() < 1e-12
+    assert [guard.single.first_contact(x) for x in X] == guard.model.first_contacts(T)

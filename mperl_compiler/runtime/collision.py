@@ -15,6 +15,8 @@ check: those not joined by a joint and whose relative pose changes somewhere.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import MperlError
@@ -209,6 +211,7 @@ class CollisionGuard:
         self.frames = {i: KinematicFrame(component_frames[i], n) for i in self.order}
         self.parent = {i: component_frames[i]["parent"] for i in self.order}
         self.slot = [index[name] for name in self.model.frames]
+        self.single = FloatCheck(self, component_frames)  # one pose: plain floats
 
     def poses(self, X: np.ndarray) -> np.ndarray:
         """The model's frames at configurations ``X`` (B x n): B x F x 4 x 4."""
@@ -222,6 +225,8 @@ class CollisionGuard:
     def first_contacts(self, X: np.ndarray) -> list[tuple[str, str] | None]:
         """The first touching pair of parts at each configuration of ``X`` (or None)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
+        if len(X) == 1:
+            return [self.single.first_contact(X[0])]
         return self.model.first_contacts(self.poses(X))
 
     def check(self, x: np.ndarray, where: str) -> None:
@@ -391,3 +396,213 @@ def check_motion(robot, guard: CollisionGuard, x1: np.ndarray) -> None:
             return y if ok else x0 + s * (x1 - x0)
 
     guard.check_motion(x0, x1, at, kin.pose)
+
+
+# --------------------------------------------------------------------------- one pose
+# ``move`` and ``actuate`` test one configuration at a time, where numpy's per-call cost
+# (a few µs an operation, dozens of operations) outweighs the arithmetic: the same test in
+# plain floats.  A pose is a 3x4 matrix as a flat list of 12 floats, row by row.
+
+
+def _mul(a: list, b: list) -> list:
+    """The product of two 3x4 poses (flat lists)."""
+    out = [0.0] * 12
+    for r in range(0, 12, 4):
+        a0, a1, a2, a3 = a[r], a[r + 1], a[r + 2], a[r + 3]
+        out[r] = a0 * b[0] + a1 * b[4] + a2 * b[8]
+        out[r + 1] = a0 * b[1] + a1 * b[5] + a2 * b[9]
+        out[r + 2] = a0 * b[2] + a1 * b[6] + a2 * b[10]
+        out[r + 3] = a0 * b[3] + a1 * b[7] + a2 * b[11] + a3
+    return out
+
+
+class _FloatFrame:
+    """``KinematicFrame.evaluate`` of one configuration in plain floats (no Jacobian)."""
+
+    def __init__(self, data: dict):
+        eye = np.eye(4)
+        consts = [np.asarray(m, dtype=float) for m in data["consts"]]
+        self.first = [float(v) for v in consts[0][:3].ravel()]
+        self.steps = []
+        for k, (kind, axis, var, coeff, offset) in enumerate(data["ops"]):
+            m = consts[k + 1]
+            after = None if np.all(np.abs(m - eye) <= 1e-5 * eye) else m[:3].ravel().tolist()
+            self.steps.append((int(kind), int(axis), int(var), float(coeff), float(offset), after))
+
+    def is_identity(self) -> bool:
+        """No op and no offset: the frame is its parent's."""
+        return not self.steps and self.first == [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0]
+
+    def pose(self, q: list) -> list:
+        m = list(self.first)
+        for kind, axis, var, coeff, offset, after in self.steps:
+            value = coeff * q[var] + offset
+            if kind == 0:  # ROT about local ``axis``: its two other columns turn
+                a, b = (axis + 1) % 3, (axis + 2) % 3
+                c, s = math.cos(value), math.sin(value)
+                for r in (0, 4, 8):
+                    ca, cb = m[r + a], m[r + b]
+                    m[r + a], m[r + b] = c * ca + s * cb, c * cb - s * ca
+            else:  # TRANS along local ``axis``
+                for r in (0, 4, 8):
+                    m[r + 3] += value * m[r + axis]
+            if after is not None:
+                m = _mul(m, after)
+        return m
+
+
+def _apart(ca, A, ha, cb, B, hb) -> bool:  # noqa: C901 (the 15 axes, written out)
+    """The separating-axis test of two boxes in plain floats (centres, axes as three
+    3-vectors, half sizes): True where some axis separates them (``_overlap``'s test,
+    written out: loops and lists cost more than the arithmetic here)."""
+    (a0, a1, a2), (b0, b1, b2) = A, B
+    dx, dy, dz = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
+    e0, e1, e2 = ha
+    f0, f1, f2 = hb
+    t0 = a0[0] * dx + a0[1] * dy + a0[2] * dz
+    t1 = a1[0] * dx + a1[1] * dy + a1[2] * dz
+    t2 = a2[0] * dx + a2[1] * dy + a2[2] * dz
+    r00 = a0[0] * b0[0] + a0[1] * b0[1] + a0[2] * b0[2]
+    r01 = a0[0] * b1[0] + a0[1] * b1[1] + a0[2] * b1[2]
+    r02 = a0[0] * b2[0] + a0[1] * b2[1] + a0[2] * b2[2]
+    q00, q01, q02 = abs(r00) + 1e-12, abs(r01) + 1e-12, abs(r02) + 1e-12
+    if abs(t0) > e0 + f0 * q00 + f1 * q01 + f2 * q02:
+        return True
+    r10 = a1[0] * b0[0] + a1[1] * b0[1] + a1[2] * b0[2]
+    r11 = a1[0] * b1[0] + a1[1] * b1[1] + a1[2] * b1[2]
+    r12 = a1[0] * b2[0] + a1[1] * b2[1] + a1[2] * b2[2]
+    q10, q11, q12 = abs(r10) + 1e-12, abs(r11) + 1e-12, abs(r12) + 1e-12
+    if abs(t1) > e1 + f0 * q10 + f1 * q11 + f2 * q12:
+        return True
+    r20 = a2[0] * b0[0] + a2[1] * b0[1] + a2[2] * b0[2]
+    r21 = a2[0] * b1[0] + a2[1] * b1[1] + a2[2] * b1[2]
+    r22 = a2[0] * b2[0] + a2[1] * b2[1] + a2[2] * b2[2]
+    q20, q21, q22 = abs(r20) + 1e-12, abs(r21) + 1e-12, abs(r22) + 1e-12
+    if abs(t2) > e2 + f0 * q20 + f1 * q21 + f2 * q22:
+        return True
+    if abs(t0 * r00 + t1 * r10 + t2 * r20) > e0 * q00 + e1 * q10 + e2 * q20 + f0:
+        return True
+    if abs(t0 * r01 + t1 * r11 + t2 * r21) > e0 * q01 + e1 * q11 + e2 * q21 + f1:
+        return True
+    if abs(t0 * r02 + t1 * r12 + t2 * r22) > e0 * q02 + e1 * q12 + e2 * q22 + f2:
+        return True
+    # The nine edge-edge axes a_i x b_j (Gottschalk's table).
+    R = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+    Q = ((q00, q01, q02), (q10, q11, q12), (q20, q21, q22))
+    t, e, f = (t0, t1, t2), ha, hb
+    for i in range(3):
+        i1, i2 = _NEXT[i]
+        Ri1, Ri2, Qi, Qi1, Qi2 = R[i1], R[i2], Q[i], Q[i1], Q[i2]
+        for j in range(3):
+            j1, j2 = _NEXT[j]
+            if abs(t[i2] * Ri1[j] - t[i1] * Ri2[j]) > (
+                e[i1] * Qi2[j] + e[i2] * Qi1[j] + f[j1] * Qi[j2] + f[j2] * Qi[j1]
+            ):
+                return True
+    return False
+
+
+_NEXT = ((1, 2), (2, 0), (0, 1))
+
+
+def _rotate(T: list, v: list) -> tuple:
+    """The rotation of 3x4 pose ``T`` applied to ``v``."""
+    x, y, z = v
+    return (
+        T[0] * x + T[1] * y + T[2] * z,
+        T[4] * x + T[5] * y + T[6] * z,
+        T[8] * x + T[9] * y + T[10] * z,
+    )
+
+
+def _place(T: list, v: list) -> tuple:
+    """Point ``v`` moved by 3x4 pose ``T``."""
+    x, y, z = _rotate(T, v)
+    return x + T[3], y + T[7], z + T[11]
+
+
+def _near(p: tuple, q: tuple, reach: float) -> bool:
+    dx, dy, dz = p[0] - q[0], p[1] - q[1], p[2] - q[2]
+    return dx * dx + dy * dy + dz * dz < reach * reach
+
+
+class FloatCheck:
+    """``CollisionGuard.first_contacts`` of one configuration in plain floats: the frames
+    the boxes ride on, a bounding sphere per piece (a part's boxes in one frame) and per
+    box culling the pairs, the separating-axis test on the rest; the first touching pair
+    in the model's order, as the batched test gives it."""
+
+    def __init__(self, guard: CollisionGuard, component_frames: list[dict]):
+        m = guard.model
+        # Frames that no joint moves (no op on them or above) are placed once, here; a
+        # frame with no op and no offset of its own is its parent's.
+        self.fixed: dict[int, list] = {}
+        self.order = []
+        for i in guard.order:
+            frame, parent = _FloatFrame(component_frames[i]), guard.parent[i]
+            if frame.steps or (parent >= 0 and parent not in self.fixed):
+                self.order.append((i, None if frame.is_identity() else frame, parent))
+            else:
+                T = frame.pose([])
+                self.fixed[i] = T if parent < 0 else _mul(self.fixed[parent], T)
+        self.slot = guard.slot
+        self.parts = m.parts
+        # Per box: its frame, centre and axes (three vectors) in that frame, half sizes,
+        # the radius of its bounding sphere, its part.
+        self.box = [
+            (
+                int(m.box_frame[k]),
+                m.centre[k].tolist(),
+                m.axes[k].T.tolist(),
+                m.half[k].tolist(),
+                float(np.linalg.norm(m.half[k])),
+                int(m.box_part[k]),
+            )
+            for k in range(len(m.half))
+        ]
+        self.pieces = [
+            (int(f), c.tolist(), float(r)) for f, c, r in zip(m.piece_frame, m.sphere, m.radius)
+        ]
+        boxes_of: dict[int, list] = {}
+        for k, (a, b) in enumerate(zip(m.box_a.tolist(), m.box_b.tolist())):
+            boxes_of.setdefault(int(m.box_tag[k]), []).append((a, b))
+        self.pairs = [
+            (int(i), int(j), boxes_of.get(k, []))
+            for k, (i, j) in enumerate(zip(m.piece_a.tolist(), m.piece_b.tolist()))
+        ]
+
+    def frames(self, x) -> list:
+        """The model's frames (flat 3x4 lists, in ``model.frames`` order) at ``x``."""
+        q = [float(v) for v in x]
+        world = dict(self.fixed)
+        for i, frame, parent in self.order:
+            if frame is None:
+                world[i] = world[parent]
+                continue
+            T = frame.pose(q)
+            world[i] = T if parent < 0 else _mul(world[parent], T)
+        return [world[i] for i in self.slot]
+
+    def first_contact(self, x) -> tuple[str, str] | None:
+        """The first pair of parts whose boxes overlap at configuration ``x``, or None."""
+        F = self.frames(x)
+        spheres = [_place(F[f], c) for f, c, _ in self.pieces]
+        world: dict[int, tuple] = {}
+        for i, j, boxes in self.pairs:
+            if not _near(spheres[i], spheres[j], self.pieces[i][2] + self.pieces[j][2]):
+                continue
+            for a, b in boxes:
+                wa, wb = self._world(F, a, world), self._world(F, b, world)
+                if not _near(wa[0], wb[0], self.box[a][4] + self.box[b][4]):
+                    continue
+                if not _apart(wa[0], wa[1], self.box[a][3], wb[0], wb[1], self.box[b][3]):
+                    return self.parts[self.box[a][5]], self.parts[self.box[b][5]]
+        return None
+
+    def _world(self, F: list, k: int, memo: dict) -> tuple:
+        """Box ``k``'s world centre and axes (kept in ``memo`` for the pose)."""
+        if k not in memo:
+            f, c, axes, _, _, _ = self.box[k]
+            T = F[f]
+            memo[k] = (_place(T, c), [_rotate(T, a) for a in axes])
+        return memo[k]
