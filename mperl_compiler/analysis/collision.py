@@ -401,8 +401,16 @@ def _runtime(data: dict, home: np.ndarray, analysis) -> dict:
 
 
 def summary_line(smap: dict | None) -> str | None:
-    """``self-collision: 86 % of 44 reachable map points free (B0/Arm2.B0 at 6)``."""
-    if not smap or smap.get("collision_free_share") is None:
+    """``self-collision: 86 % of 44 reachable map points free (B0/Arm2.B0 at 6)``; where
+    the map holds no verdicts (``mperlc check`` builds neither the parts nor the map), what
+    was not checked and where it is; None where the map reached no point."""
+    if not smap or "collision_free_share" not in smap:
+        return (
+            "  self-collision: not checked by 'check' (it builds neither the printed parts nor"
+            " the workspace map); the build ('mperlc FILE -o DIR') checks the home pose and"
+            " every reachable map point against the printed parts"
+        )
+    if smap["collision_free_share"] is None:
         return None
     free = [v for v in smap["collision_free"] if v is not None]
     counts: dict[tuple, int] = {}
@@ -443,14 +451,22 @@ def _home_contacts(analysis, exact: ExactMeshes, data: dict):
     home = np.asarray(analysis.home, dtype=float)
     frames = {k: v[0] for k, v in frames_at(analysis, home).items()}
     at_home = exact.contacts(frames, pairs)
-    if not at_home:
-        return set(), None
-    a, b = at_home[0]
-    volume = max(exact.volume(frames, x, y) for x in exact.by_part[a] for y in exact.by_part[b])
+
+    def shared(pair) -> float:
+        a, b = pair
+        return max(exact.volume(frames, x, y) for x in exact.by_part[a] for y in exact.by_part[b])
+
+    # Surfaces that meet with no volume in common (two plates side by side) are a contact,
+    # not a collision: their pair is left to the parts' own check, without a warning.
+    volumes = {pair: shared(pair) for pair in at_home}
+    sharing = [pair for pair in at_home if volumes[pair] > TOUCH]
+    if not sharing:
+        return set(at_home), None
+    a, b = max(sharing, key=volumes.get)
     component = a[: -len(".base")] if a.endswith(".base") else a
-    more = f" ({len(at_home)} pairs in all)" if len(at_home) > 1 else ""
+    more = f" ({len(sharing)} pairs in all)" if len(sharing) > 1 else ""
     return set(at_home), SourceError(
-        f"the home pose collides: parts '{a}' and '{b}' share {volume:.0f} mm³{more};"
+        f"the home pose collides: parts '{a}' and '{b}' share {volumes[(a, b)]:.3g} mm³{more};"
         " the controller does not check the pairs that touch at home; give Home(...) a pose"
         " where they are apart, or fix the parts (docs/hardware.md)",
         analysis.program.components[component].span,

@@ -312,16 +312,41 @@ def summary_line(analysis) -> str:
     each = ", ".join(
         f"{n} {abs(v['load']):.3g}/{v['rated']:.3g} {v['unit']}" for n, v in home.items()
     )
-    verdict = (
-        "the motors hold it"
-        if not weak
-        else "overloaded: " + ", ".join(f"{n} ×{home[n]['share']:.1f}" for n in weak)
-    )
+    verdict = "the motors hold it at home" if not weak else _what_to_do(loads, weak)
     g = ", ".join(f"{v:g}" for v in loads["gravity"])
     return (
         f"  motor loads at home (parts {loads['mass']:.3g} kg, payload {loads['payload']:g} kg,"
         f" gravity ({g})): {each or '-'}; {verdict}"
     )
+
+
+def _what_to_do(loads: dict, weak: list[str]) -> str:
+    """The plain verdict where motors are overloaded at home, and what would help: the
+    strongest drive of the hardware table, where its rating covers today's load (it is
+    heavier, so check again), else a smaller print or a lighter payload."""
+    home, kinds = loads["home"], {d["name"]: d["kind"] for d in loads["drives"]}
+    said = ", ".join(f"{n} needs {home[n]['share']:.1f} times its rating" for n in weak)
+    strongest = {
+        n: max(
+            (hardware.drive_train(kinds[n], key) for key in hardware.MOTORS),
+            key=lambda t: t.rated,
+        )
+        for n in weak
+    }
+    fits = [n for n in weak if strongest[n].rated >= abs(home[n]["load"])]
+    advice = []
+    if fits:
+        keys = sorted({strongest[n].motor.key for n in fits})
+        advice.append(
+            f"give {', '.join(fits)} a stronger drive (Settings(motor="
+            f'"{keys[0]}") or motors={{...}}; it is heavier: check again)'
+        )
+    if len(fits) < len(weak):
+        advice.append(
+            f"{', '.join(n for n in weak if n not in fits)}: no motor of the table holds"
+            " that; print smaller (Settings(scale=...)), lighten the payload or the arm"
+        )
+    return f"the motors do NOT hold it: {said}; " + "; ".join(advice)
 
 
 def _value(load: dict) -> str:

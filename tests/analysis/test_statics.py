@@ -176,7 +176,13 @@ def test_arm6_says_whether_its_motors_hold_it():
     a = _example("arm6")
     line = pipeline.summary_text(a)
     assert "motor loads at home" in line
-    assert ("the motors hold it" in line) != ("overloaded" in line)
+    assert ("the motors hold it" in line) != ("the motors do NOT hold it" in line)
+    weak = [n for n, v in a.motor_loads["home"].items() if v["share"] > 1.0]
+    assert weak  # 28BYJ-48s at this scale: the shoulder and the elbow cannot hold the arm
+    for name in weak:  # each is named with its share, and told what to do
+        share = a.motor_loads["home"][name]["share"]
+        assert f"{name} needs {share:.1f} times its rating" in line
+    assert "Settings(motor=" in line or "Settings(scale=" in line
     # NEMA 17s weigh eight times as much but hold twelve times the torque: J2's share falls.
     strong = _example("arm6", 'Settings(motor="nema17")\n')
     weak_share = a.motor_loads["home"]["J2.yaw"]["share"]
