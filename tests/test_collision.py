@@ -78,9 +78,7 @@ def test_the_separating_axis_test_against_sampled_points():
             assert not said
 
 
-@pytest.mark.parametrize(
-    "name", [pytest.param("dual_scara", marks=pytest.mark.slow), "arm6", "scara_slide"]
-)
+@pytest.mark.parametrize("name", ["dual_scara", "arm6", "scara_slide"])
 def test_conservative_against_exact_meshes_on_2000_poses(name):
     """The boxes never call a pose free where the exact meshes touch."""
     a, bodies, data, mm = _prepared(name)

@@ -487,18 +487,33 @@ def random_configurations(analysis, count: int, rng: np.random.Generator) -> np.
     seeds = seeds or [np.asarray(analysis.home, dtype=float)]
     act = kin.actuated
     out: list[np.ndarray] = []
-    for _ in range(20 * count):
-        if len(out) == count:
-            break
-        x = np.array(seeds[rng.integers(len(seeds))], dtype=float)
-        target = x.copy()
-        target[act] = np.clip(
-            x[act] + 0.1 * (hi - lo)[act] * rng.uniform(-1, 1, act.size), lo[act], hi[act]
-        )
-        y, _, ok = kin.follow(x, target, rng)
-        if ok:
-            out.append(y)
+    # Closed-form legs first (a target they cannot follow to is drawn again: the closures'
+    # solver costs a hundred times more), the closures' ``follow`` for the rest.
+    for legs_only in (True, False) if kin.legs is not None else (False,):
+        for _ in range(20 * count):
+            if len(out) == count:
+                break
+            x = np.array(seeds[rng.integers(len(seeds))], dtype=float)
+            target = x.copy()
+            target[act] = np.clip(
+                x[act] + 0.1 * (hi - lo)[act] * rng.uniform(-1, 1, act.size), lo[act], hi[act]
+            )
+            if legs_only:
+                y = _by_legs(kin, x, target)
+            else:
+                y, _, ok = kin.follow(x, target, rng)
+                y = y if ok else None
+            if y is not None:
+                out.append(y)
     return np.array(out)
+
+
+def _by_legs(kin, x: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+    """``follow``'s closed-form part alone: the platform pose followed from ``x`` to the
+    target's actuator values, and the legs' configuration there (None where it fails)."""
+    act = kin.legs.actuators
+    T = kin._follow_pose(*kin._here(x), x[act], target[act])
+    return None if T is None else kin._legs_at(T, target)
 
 
 @dataclass(frozen=True)
