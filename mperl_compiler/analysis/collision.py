@@ -51,11 +51,6 @@ def _box_of(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return axes @ ((lo + hi) / 2), half, float(np.prod(2 * half))
 
 
-def _vertices(solid) -> np.ndarray:
-    mesh = solid.to_mesh()
-    return np.asarray(mesh.vert_properties, dtype=float)[:, :3]
-
-
 def _best_axes(points: np.ndarray) -> np.ndarray:
     """The frame's own axes or the points' principal axes: whichever gives the smaller box."""
     own = np.eye(3)
@@ -66,32 +61,70 @@ def _best_axes(points: np.ndarray) -> np.ndarray:
 
 
 def cover(solid, depth: int = 0, axes: np.ndarray | None = None) -> list[tuple]:
-    """Boxes (centre, 3x3 axes as columns, half sizes; mm) that together hold ``solid``:
-    its box, or the boxes of its two halves where a cut through the box's centre (across
-    whichever of its axes gives the least) makes them ``SPLIT_GAIN`` smaller."""
-    points = _vertices(solid)
-    if points.size == 0:
+    """Boxes (centre, 3x3 axes as columns, half sizes; mm) that together hold ``solid`` (a
+    manifold, or its triangles m x 3 x 3): its box, or the boxes of its two halves where a
+    cut through the box's centre (across whichever of its axes gives the least) makes them
+    ``SPLIT_GAIN`` smaller.
+
+    The halves are the triangles clipped by the cut's plane, not the solid trimmed by it
+    (manifold3d's trim is what cost the seconds): a half's surface is its clipped triangles
+    and the cap on the plane, and the cap's extent is that of its rim, which lies on the
+    clipped triangles' edges, so the clipped triangles' box is the half's box (in the same
+    axes, cut after cut)."""
+    tri = solid if isinstance(solid, np.ndarray) else _triangles_of(solid)
+    if tri.size == 0:
         return []
+    points = tri.reshape(-1, 3)
     axes = _best_axes(points) if axes is None else axes
     centre, half, volume = _box_of(points, axes)
     if depth < MAX_SPLITS:
-        best = min((_halves(solid, axes, centre, k) for k in range(3)), key=lambda h: h[0])
+        best = min((_halves(tri, axes, centre, k) for k in range(3)), key=lambda h: h[0])
         if best[0] < SPLIT_GAIN * volume:
             return [b for piece in best[1] for b in cover(piece, depth + 1, axes)]
     return [(centre, axes, half)]
 
 
-def _halves(solid, axes: np.ndarray, centre: np.ndarray, k: int) -> tuple[float, list]:
-    """The two halves of ``solid`` cut across axis ``k`` at ``centre``, and their boxes'
-    total volume (inf where the cut leaves one side empty)."""
+def _triangles_of(solid) -> np.ndarray:
+    mesh = solid.to_mesh()
+    v = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+    return v[np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3)]
+
+
+def _halves(tri: np.ndarray, axes: np.ndarray, centre: np.ndarray, k: int) -> tuple[float, list]:
+    """The two halves of the triangles ``tri`` cut across axis ``k`` at ``centre``, and
+    their boxes' total volume (inf where the cut leaves one side empty)."""
     normal = axes[:, k]
     offset = float(centre @ normal)
-    pieces = [solid.trim_by_plane(tuple(normal), offset)]
-    pieces.append(solid.trim_by_plane(tuple(-normal), -offset))
-    pieces = [p for p in pieces if not p.is_empty()]
+    pieces = [_clip(tri, normal, offset), _clip(tri, -normal, -offset)]
+    pieces = [p for p in pieces if p.size]
     if len(pieces) < 2:
         return np.inf, pieces
-    return sum(_box_of(_vertices(p), axes)[2] for p in pieces), pieces
+    return sum(_box_of(p.reshape(-1, 3), axes)[2] for p in pieces), pieces
+
+
+def _clip(tri: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """The triangles ``tri`` (m x 3 x 3) clipped to the side ``normal · x >= offset``: kept
+    whole, cut to a triangle (one corner inside) or to a quad as two (two corners inside)."""
+    s = tri @ normal - offset
+    inside = s >= 0
+    count = inside.sum(axis=1)
+    out = [tri[count == 3]]
+    for corners, first in ((1, np.argmax), (2, np.argmin)):
+        rows = np.flatnonzero(count == corners)
+        if not rows.size:
+            continue
+        # Turn each triangle so corner 0 is the odd one (alone on its side).
+        turn = (first(inside[rows], axis=1)[:, None] + np.arange(3)) % 3
+        t = np.take_along_axis(tri[rows], turn[:, :, None], axis=1)
+        d = np.take_along_axis(s[rows], turn, axis=1)
+        p1 = t[:, 0] + (t[:, 1] - t[:, 0]) * (d[:, 0] / (d[:, 0] - d[:, 1]))[:, None]
+        p2 = t[:, 0] + (t[:, 2] - t[:, 0]) * (d[:, 0] / (d[:, 0] - d[:, 2]))[:, None]
+        if corners == 1:
+            out.append(np.stack([t[:, 0], p1, p2], axis=1))
+        else:
+            out.append(np.stack([t[:, 1], t[:, 2], p2], axis=1))
+            out.append(np.stack([t[:, 1], p2, p1], axis=1))
+    return np.concatenate(out)
 
 
 # --------------------------------------------------------------------------- pairs
@@ -361,10 +394,9 @@ def with_collisions(analysis, bodies, options: dict):
     exact = ExactMeshes(list(bodies), mm)
     # Pairs that already meet at home would stop every move: the parts' own check warns of
     # them (and so does this one); the map checks the others.
-    at_home, warning = _home_contacts(
-        analysis, exact, collision_data(analysis, bodies, mm, X, False)
-    )
     data = collision_data(analysis, bodies, mm, X)
+    every = {"parts": data["parts"], "pairs": _pairs(analysis, bodies, data["parts"], {})}
+    at_home, warning = _home_contacts(analysis, exact, every)  # (the boxes made once)
     data["pairs"] = [p for p in data["pairs"] if _named(data, p) not in at_home]
     changes: dict = {
         "controller": dataclasses.replace(
