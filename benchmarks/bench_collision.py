@@ -2,8 +2,9 @@
 each robot (joints uniform in their limits; a closed loop's map configurations moved at
 random), the share of poses it flags where the meshes are apart (false alarms; target
 <= 5 %), the poses it calls free where they touch (misses: must be 0), and its cost per
-pose (the frames and the boxes, batched as ``trajectory`` runs it, and one pose at a time
-as ``move`` does).  Run: ``python benchmarks/bench_collision.py [N] [robots...]``.
+pose (CPU time: the frames and the boxes, batched as ``trajectory`` runs it, and one pose at a time
+as ``move`` does, in plain floats), and for a serial robot the cost of checking the way of a
+``move`` between two random free poses (``check_motion``: the samples and the grown boxes).  Run: ``python benchmarks/bench_collision.py [N] [robots...]``.
 """
 
 from __future__ import annotations
@@ -22,9 +23,10 @@ from mperl_compiler.analysis import collision  # noqa: E402
 from mperl_compiler.backends import mesh_bridge  # noqa: E402
 from mperl_compiler.backends.parts import dimensions as dim  # noqa: E402
 from mperl_compiler.frontend import load  # noqa: E402
-from mperl_compiler.runtime.collision import CollisionGuard  # noqa: E402
+from mperl_compiler.runtime.collision import CollisionError, CollisionGuard  # noqa: E402
 
 ROBOTS = ["dual_scara", "single_scara", "arm6", "synthesis", "planar_3rpr", "delta"]
+# (Robots outside the examples: pass a path, e.g. tests/other_robots/X.mperl.)
 
 
 def prepared(source: str):
@@ -45,27 +47,46 @@ def main() -> None:
     robots = args or ROBOTS
     print(
         "| robot | parts | pairs | boxes | poses | colliding | flagged | false alarms |"
-        " missed | µs/pose batched | µs/pose single |"
+        " missed | µs/pose batched | µs/pose single | ms/move's way |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in robots:
         a, bodies, data, mm = prepared(name)
         X = collision.random_configurations(a, count, np.random.default_rng(1))
         result = collision.audit(a, bodies, data, X, mm)
         guard = CollisionGuard(data, a.runtime["component_frames"], X.shape[1])
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         guard.first_contacts(X)
-        batched = (time.perf_counter() - t0) / len(X) * 1e6
-        t0 = time.perf_counter()
+        batched = (time.process_time() - t0) / len(X) * 1e6
+        t0 = time.process_time()
         for x in X[:200]:
             guard.first_contacts(x)
-        single = (time.perf_counter() - t0) / min(200, len(X)) * 1e6
+        single = (time.process_time() - t0) / min(200, len(X)) * 1e6
+        way = _way(a, guard, X)
         print(
             f"| {name} | {len(data['parts'])} | {len(data['pairs'])} | {len(data['boxes'])} |"
             f" {result.poses} | {result.colliding} | {result.flagged} |"
             f" {100 * result.false_alarm_share:.1f} % | {result.missed} | {batched:.0f} |"
-            f" {single:.0f} |"
+            f" {single:.0f} | {way} |"
         )
+
+
+def _way(a, guard: CollisionGuard, X) -> str:
+    """Mean ms of ``check_motion`` between consecutive free poses (20 motions; a serial
+    robot's: a closed loop's needs the controller's ``follow``)."""
+    kin = a.kinematics()
+    if kin.closures:
+        return "-"
+    free = [x for x, p in zip(X, guard.first_contacts(X)) if p is None][:40]
+    if len(free) < 2:
+        return "- (no free pose)"
+    t0 = time.process_time()
+    for x0, x1 in zip(free[0::2], free[1::2]):
+        try:
+            guard.check_motion(x0, x1, None, kin.pose)
+        except CollisionError:
+            pass
+    return f"{(time.process_time() - t0) / (len(free) // 2) * 1e3:.1f}"
 
 
 if __name__ == "__main__":
