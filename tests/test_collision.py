@@ -224,7 +224,7 @@ def test_a_serial_motion_is_checked_on_the_way():
         assert said or not truth
         refused += said
         touching += truth
-    assert refused - touching <= 4  # false alarms: the grown boxes' price
+    assert refused - touching <= 2  # false alarms: the grown boxes' price (0 here)
 
 
 def test_a_closed_loop_motion_is_checked_on_the_way():

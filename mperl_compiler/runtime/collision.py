@@ -272,14 +272,9 @@ class CollisionGuard:
         else:
             T = self.poses(np.array(X))
             moved = self.model.motion(T)
-        # Each box at a sample grows by GROW times its larger move to a neighbour sample.
-        pad = np.zeros((1, *moved.shape[1:]))
-        grow = GROW * np.maximum(np.vstack([pad, moved]), np.vstack([moved, pad]))
-        pose_i, a, b = self.model.hits(T, grow=grow)
-        if pose_i.size:
-            parts = self.model.parts
-            pair = (parts[self.model.box_part[a[0]]], parts[self.model.box_part[b[0]]])
-            k = int(pose_i[0])
+        hit = self._first_hit(S, X, T, moved)
+        if hit is not None:
+            k, pair = hit
             p = pose(X[k])[:3, 3]
             place = (
                 f"{100 * S[k]:.0f} % of the way there from the current configuration, near"
@@ -292,6 +287,30 @@ class CollisionGuard:
                 pair,
                 place,
             )
+
+    def _first_hit(self, S: list, X: list, T: np.ndarray, moved: np.ndarray):
+        """The first sample (index, part pair) where the grown boxes overlap, or None.
+        Where only the growth makes them overlap (the boxes themselves are apart there),
+        the intervals on either side are cut in four and checked again, up to
+        ``REFINE`` times: the growth shrinks with them, and so do the false alarms."""
+        model = self.model
+        for round_ in range(REFINE + 1):
+            # Each box at a sample grows by GROW times its larger move to a neighbour.
+            pad = np.zeros((1, *moved.shape[1:]))
+            grow = GROW * np.maximum(np.vstack([pad, moved]), np.vstack([moved, pad]))
+            pose_i, a, b = model.hits(T, grow=grow)
+            if not pose_i.size:
+                return None
+            k = int(pose_i[0])
+            bare = model.hits(T[k : k + 1])[0].size > 0
+            if bare or round_ == REFINE or len(S) >= MAX_PATH_SAMPLES:
+                return k, (model.parts[model.box_part[a[0]]], model.parts[model.box_part[b[0]]])
+            need = np.zeros(len(S) - 1, dtype=int)
+            need[max(k - 1, 0) : k + 1] = 3
+            S, X = _refined(S, X, need, MAX_PATH_SAMPLES, None)
+            T = self.poses(np.array(X))
+            moved = model.motion(T)
+        return None
 
     def check_path(self, X: np.ndarray, where) -> None:
         """``check`` of every configuration of a path (B x n) at once; ``where(k)``
@@ -307,6 +326,7 @@ class CollisionGuard:
                 )
 
 
+REFINE = 6  # times the samples around a sample flagged only by the growth are cut in four
 GROW = 0.6  # half a move, and a fifth more for the arc a point takes between two samples
 COARSE = 4  # a closed loop's assembled samples: parts move at most this many steps between
 MAX_ASSEMBLED = 24  # (each costs a ``follow``)
