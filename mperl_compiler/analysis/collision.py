@@ -517,27 +517,37 @@ def random_configurations(analysis, count: int, rng: np.random.Generator) -> np.
         return rng.uniform(lo, hi, size=(count, kin.n))
     seeds = [x for x in (analysis.map_configurations or ()) if x is not None]
     seeds = seeds or [np.asarray(analysis.home, dtype=float)]
-    act = kin.actuated
+    return _nearby_configurations(kin, seeds, (lo, hi), rng, count)
+
+
+def _nearby_configurations(kin, seeds: list, bounds, rng, count: int) -> np.ndarray:
+    """``random_configurations`` of a closed loop (see there)."""
+    lo, hi = bounds
     out: list[np.ndarray] = []
     # Closed-form legs first (a target they cannot follow to is drawn again: the closures'
     # solver costs a hundred times more), the closures' ``follow`` for the rest.
     for legs_only in (True, False) if kin.legs is not None else (False,):
-        for _ in range(20 * count):
+        draws = (_one_nearby(kin, seeds, lo, hi, rng, legs_only) for _ in range(20 * count))
+        for y in draws:
             if len(out) == count:
                 break
-            x = np.array(seeds[rng.integers(len(seeds))], dtype=float)
-            target = x.copy()
-            target[act] = np.clip(
-                x[act] + 0.1 * (hi - lo)[act] * rng.uniform(-1, 1, act.size), lo[act], hi[act]
-            )
-            if legs_only:
-                y = _by_legs(kin, x, target)
-            else:
-                y, _, ok = kin.follow(x, target, rng)
-                y = y if ok else None
-            if y is not None:
-                out.append(y)
+            out += [] if y is None else [y]
     return np.array(out)
+
+
+def _one_nearby(kin, seeds: list, lo, hi, rng, legs_only: bool) -> np.ndarray | None:
+    """A seed with its actuators moved at random (a tenth of their range), assembled by the
+    legs alone (``legs_only``) or by ``follow``; None where that fails."""
+    act = kin.actuated
+    x = np.array(seeds[rng.integers(len(seeds))], dtype=float)
+    target = x.copy()
+    target[act] = np.clip(
+        x[act] + 0.1 * (hi - lo)[act] * rng.uniform(-1, 1, act.size), lo[act], hi[act]
+    )
+    if legs_only:
+        return _by_legs(kin, x, target)
+    y, _, ok = kin.follow(x, target, rng)
+    return y if ok else None
 
 
 def _by_legs(kin, x: np.ndarray, target: np.ndarray) -> np.ndarray | None:

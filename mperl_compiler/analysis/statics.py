@@ -334,6 +334,13 @@ def _what_to_do(loads: dict, weak: list[str]) -> str:
         for n in weak
     }
     fits = [n for n in weak if strongest[n].rated >= abs(home[n]["load"])]
+    advice = _advice(fits, [n for n in weak if n not in fits], strongest)
+    return f"the motors do NOT hold it: {said}; " + "; ".join(advice)
+
+
+def _advice(fits: list[str], beyond: list[str], strongest: dict) -> list[str]:
+    """What to do: a stronger drive for the motors one would hold, a smaller print or a
+    lighter load for the others."""
     advice = []
     if fits:
         keys = sorted({strongest[n].motor.key for n in fits})
@@ -341,12 +348,12 @@ def _what_to_do(loads: dict, weak: list[str]) -> str:
             f"give {', '.join(fits)} a stronger drive (Settings(motor="
             f'"{keys[0]}") or motors={{...}}; it is heavier: check again)'
         )
-    if len(fits) < len(weak):
+    if beyond:
         advice.append(
-            f"{', '.join(n for n in weak if n not in fits)}: no motor of the table holds"
-            " that; print smaller (Settings(scale=...)), lighten the payload or the arm"
+            f"{', '.join(beyond)}: no motor of the table holds that; print smaller"
+            " (Settings(scale=...)), lighten the payload or the arm"
         )
-    return f"the motors do NOT hold it: {said}; " + "; ".join(advice)
+    return advice
 
 
 def _value(load: dict) -> str:

@@ -256,12 +256,8 @@ class CollisionGuard:
         closed loop's passive joints between its assembled samples are interpolated, a
         second-order error inside the margin)."""
         S, X, step = [0.0, 1.0], [x0, x1], self.model.step
-        for _ in range(6 if at is not None else 0):
-            moved = np.linalg.norm(self.model.motion(self.poses(np.array(X))), axis=2).max(1)
-            need = np.ceil(moved / (COARSE * step)).astype(int) - 1
-            if need.max() <= 0 or len(S) >= MAX_ASSEMBLED:
-                break
-            S, X = _refined(S, X, need, MAX_ASSEMBLED, at)
+        if at is not None:
+            S, X = self._assembled(S, X, at)
         for _ in range(3):  # straight between them (a part's move is not linear in the share)
             T = self.poses(np.array(X))
             moved = self.model.motion(T)
@@ -287,6 +283,17 @@ class CollisionGuard:
                 pair,
                 place,
             )
+
+    def _assembled(self, S: list, X: list, at) -> tuple[list, list]:
+        """A closed loop's samples, assembled by ``at``, until parts move at most ``COARSE``
+        steps between two (at most ``MAX_ASSEMBLED``)."""
+        for _ in range(6):
+            moved = np.linalg.norm(self.model.motion(self.poses(np.array(X))), axis=2).max(1)
+            need = np.ceil(moved / (COARSE * self.model.step)).astype(int) - 1
+            if need.max() <= 0 or len(S) >= MAX_ASSEMBLED:
+                break
+            S, X = _refined(S, X, need, MAX_ASSEMBLED, at)
+        return S, X
 
     def _first_hit(self, S: list, X: list, T: np.ndarray, moved: np.ndarray):
         """The first sample (index, part pair) where the grown boxes overlap, or None.
@@ -546,6 +553,33 @@ def _near(p: tuple, q: tuple, reach: float) -> bool:
     return dx * dx + dy * dy + dz * dz < reach * reach
 
 
+def _box_table(m: CollisionModel) -> list[tuple]:
+    """Per box: its frame, centre and axes (three vectors) in that frame, half sizes, the
+    radius of its bounding sphere, its part (plain Python numbers)."""
+    return [
+        (
+            int(m.box_frame[k]),
+            m.centre[k].tolist(),
+            m.axes[k].T.tolist(),
+            m.half[k].tolist(),
+            float(np.linalg.norm(m.half[k])),
+            int(m.box_part[k]),
+        )
+        for k in range(len(m.half))
+    ]
+
+
+def _piece_pairs(m: CollisionModel) -> list[tuple]:
+    """Per piece pair to test (in the model's order): both pieces and their box pairs."""
+    boxes_of: dict[int, list] = {}
+    for k, (a, b) in enumerate(zip(m.box_a.tolist(), m.box_b.tolist())):
+        boxes_of.setdefault(int(m.box_tag[k]), []).append((a, b))
+    return [
+        (int(i), int(j), boxes_of.get(k, []))
+        for k, (i, j) in enumerate(zip(m.piece_a.tolist(), m.piece_b.tolist()))
+    ]
+
+
 class FloatCheck:
     """``CollisionGuard.first_contacts`` of one configuration in plain floats: the frames
     the boxes ride on, a bounding sphere per piece (a part's boxes in one frame) and per
@@ -567,29 +601,11 @@ class FloatCheck:
                 self.fixed[i] = T if parent < 0 else _mul(self.fixed[parent], T)
         self.slot = guard.slot
         self.parts = m.parts
-        # Per box: its frame, centre and axes (three vectors) in that frame, half sizes,
-        # the radius of its bounding sphere, its part.
-        self.box = [
-            (
-                int(m.box_frame[k]),
-                m.centre[k].tolist(),
-                m.axes[k].T.tolist(),
-                m.half[k].tolist(),
-                float(np.linalg.norm(m.half[k])),
-                int(m.box_part[k]),
-            )
-            for k in range(len(m.half))
-        ]
+        self.box = _box_table(m)
         self.pieces = [
             (int(f), c.tolist(), float(r)) for f, c, r in zip(m.piece_frame, m.sphere, m.radius)
         ]
-        boxes_of: dict[int, list] = {}
-        for k, (a, b) in enumerate(zip(m.box_a.tolist(), m.box_b.tolist())):
-            boxes_of.setdefault(int(m.box_tag[k]), []).append((a, b))
-        self.pairs = [
-            (int(i), int(j), boxes_of.get(k, []))
-            for k, (i, j) in enumerate(zip(m.piece_a.tolist(), m.piece_b.tolist()))
-        ]
+        self.pairs = _piece_pairs(m)
 
     def frames(self, x) -> list:
         """The model's frames (flat 3x4 lists, in ``model.frames`` order) at ``x``."""
