@@ -489,16 +489,16 @@ def _home_contacts(analysis, exact: ExactMeshes, data: dict):
         return max(exact.volume(frames, x, y) for x in exact.by_part[a] for y in exact.by_part[b])
 
     # Surfaces that meet with no volume in common (two plates side by side) are a contact,
-    # not a collision: their pair is left to the parts' own check, without a warning.
-    volumes = {pair: shared(pair) for pair in at_home}
-    sharing = [pair for pair in at_home if volumes[pair] > TOUCH]
-    if not sharing:
+    # not a collision: no warning for them (the first pair sharing volume is named; the
+    # volumes cost milliseconds a pair, so no more are computed).
+    first = next(((p, v) for p in at_home if (v := shared(p)) > TOUCH), None)
+    if first is None:
         return set(at_home), None
-    a, b = max(sharing, key=volumes.get)
+    (a, b), volume = first
     component = a[: -len(".base")] if a.endswith(".base") else a
-    more = f" ({len(sharing)} pairs in all)" if len(sharing) > 1 else ""
+    more = f" ({len(at_home)} pairs touch in all)" if len(at_home) > 1 else ""
     return set(at_home), SourceError(
-        f"the home pose collides: parts '{a}' and '{b}' share {volumes[(a, b)]:.3g} mm³{more};"
+        f"the home pose collides: parts '{a}' and '{b}' share {volume:.3g} mm³{more};"
         " the controller does not check the pairs that touch at home; give Home(...) a pose"
         " where they are apart, or fix the parts (docs/hardware.md)",
         analysis.program.components[component].span,
