@@ -140,23 +140,31 @@ def test_the_controller_refuses_a_pose_where_parts_touch():
 
 
 def test_a_path_through_a_collision_says_where():
-    """A trajectory from home to a colliding map point stops with the step and the place."""
+    """A trajectory from a free map point to a colliding neighbour (from home the straight
+    paths leave the five-bar's workspace) stops with the step and the place."""
     a, _, _, _ = _prepared("dual_scara")
     smap = a.singularity_map
     mod = controller("dual_scara")
-    robot = mod.Robot()
-    home = robot.pose[:3, 3]
+    kin = a.kinematics()
+    points = np.array([p if p is not None else [np.nan] * 3 for p in smap["points"]], float)
+    free = [j for j, f in enumerate(smap["collision_free"]) if f]
     for i, f in enumerate(smap["collision_free"]):
         if f is not False:
             continue
+        j = min(free, key=lambda j: float(np.linalg.norm(points[j] - points[i])))
+        robot = mod.Robot()
+        x = a.map_configurations[j]
+        robot.collisions = False
+        robot.actuate({n: float(x[kin.index[n]]) for n in robot.actuators})
+        robot.collisions = True
         try:
-            robot.trajectory([home, smap["points"][i]], steps=20)
+            robot.trajectory([robot.pose[:3, 3], points[i]], steps=20)
         except mod.CollisionError as e:
             assert "step" in e.where and "near (" in e.where
             return
         except mod.MperlError:
             continue
-    pytest.skip("no colliding map point is reached by a straight path from home")
+    pytest.fail("no trajectory to a colliding map point was refused")
 
 
 def test_the_build_warns_where_home_collides():
