@@ -15,7 +15,12 @@ from mperl_compiler.analysis import collision
 from mperl_compiler.backends import mesh_bridge
 from mperl_compiler.backends.parts import dimensions as dim
 from mperl_compiler.frontend import load
-from mperl_compiler.runtime.collision import CollisionModel, _overlap
+from mperl_compiler.runtime.collision import (
+    CollisionError,
+    CollisionGuard,
+    CollisionModel,
+    _overlap,
+)
 
 from .backends.test_parts import OWN
 from .builds import controller, report
@@ -73,9 +78,7 @@ def test_the_separating_axis_test_against_sampled_points():
             assert not said
 
 
-@pytest.mark.parametrize(
-    "name", [pytest.param("dual_scara", marks=pytest.mark.slow), "arm6", "scara_slide"]
-)
+@pytest.mark.parametrize("name", ["dual_scara", "arm6", "scara_slide"])
 def test_conservative_against_exact_meshes_on_2000_poses(name):
     """The boxes never call a pose free where the exact meshes touch."""
     a, bodies, data, mm = _prepared(name)
@@ -137,23 +140,31 @@ def test_the_controller_refuses_a_pose_where_parts_touch():
 
 
 def test_a_path_through_a_collision_says_where():
-    """A trajectory from home to a colliding map point stops with the step and the place."""
+    """A trajectory from a free map point to a colliding neighbour (from home the straight
+    paths leave the five-bar's workspace) stops with the step and the place."""
     a, _, _, _ = _prepared("dual_scara")
     smap = a.singularity_map
     mod = controller("dual_scara")
-    robot = mod.Robot()
-    home = robot.pose[:3, 3]
+    kin = a.kinematics()
+    points = np.array([p if p is not None else [np.nan] * 3 for p in smap["points"]], float)
+    free = [j for j, f in enumerate(smap["collision_free"]) if f]
     for i, f in enumerate(smap["collision_free"]):
         if f is not False:
             continue
+        j = min(free, key=lambda j: float(np.linalg.norm(points[j] - points[i])))
+        robot = mod.Robot()
+        x = a.map_configurations[j]
+        robot.collisions = False
+        robot.actuate({n: float(x[kin.index[n]]) for n in robot.actuators})
+        robot.collisions = True
         try:
-            robot.trajectory([home, smap["points"][i]], steps=20)
+            robot.trajectory([robot.pose[:3, 3], points[i]], steps=20)
         except mod.CollisionError as e:
             assert "step" in e.where and "near (" in e.where
             return
         except mod.MperlError:
             continue
-    pytest.skip("no colliding map point is reached by a straight path from home")
+    pytest.fail("no trajectory to a colliding map point was refused")
 
 
 def test_the_build_warns_where_home_collides():
@@ -184,3 +195,92 @@ def test_the_model_flags_what_it_is_built_from():
     turned[:2, :2] = [[c, -s], [s, c]]
     turned[0, 3] = 2.2  # the corner of the turned box reaches 2.2 - sqrt(2) < 1
     assert model.first_contact({"a": np.eye(4), "b": turned}) == ("A", "B")
+
+
+def _exact_on_the_way(a, exact, pairs, X) -> bool:
+    """Whether the exact meshes touch at any configuration of ``X`` (rows)."""
+    T = collision.frames_at(a, X)
+    for k in range(len(X)):
+        frames = {f: T[f][k] for f in T}
+        near = [p for p in pairs if collision._world_boxes_meet(exact, frames, *p)]
+        if exact.contacts(frames, near, first=True):
+            return True
+    return False
+
+
+def test_a_serial_motion_is_checked_on_the_way():
+    """Motions between random poses the boxes call free: wherever the exact meshes touch
+    at one of 201 configurations on the straight joint path, ``check_motion`` refused it
+    (never a miss), and it refuses few of the others."""
+    a, bodies, data, mm = _prepared("two_link_wall", mapped=False)
+    kin = a.kinematics()
+    guard = CollisionGuard(data, a.runtime["component_frames"], kin.n)
+    exact = collision.ExactMeshes(list(bodies), mm)
+    pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
+    X = collision.random_configurations(a, 200, np.random.default_rng(11))
+    free = [x for x, p in zip(X, guard.first_contacts(X)) if p is None]
+    refused = touching = 0
+    for x0, x1 in zip(free[0:40:2], free[1:40:2]):
+        try:
+            guard.check_motion(x0, x1, None, kin.pose)
+            said = False
+        except CollisionError as e:
+            said = True
+            assert "% of the way" in e.where and e.parts[0] in data["parts"]
+        s = np.linspace(0.0, 1.0, 201)[:, None]
+        truth = _exact_on_the_way(a, exact, pairs, x0 + s * (x1 - x0))
+        assert said or not truth
+        refused += said
+        touching += truth
+    assert refused - touching <= 2  # false alarms: the grown boxes' price (0 here)
+
+
+def test_a_closed_loop_motion_is_checked_on_the_way():
+    """The five-bar driven between free map points: where the exact meshes touch on the way
+    (the passive joints followed in 120 steps), ``actuate`` refuses and says where, with
+    nothing moved; the target check alone would have let some of these through."""
+    a, bodies, data, mm = _prepared("dual_scara")
+    mod = controller("dual_scara")
+    kin = a.kinematics()
+    exact = collision.ExactMeshes(list(bodies), mm)
+    pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
+    free = [i for i, f in enumerate(a.singularity_map["collision_free"]) if f]
+    act = kin.actuated
+    caught = 0
+    for i, j in zip(free[:6], free[-6:][::-1]):
+        values = [
+            {n: float(a.map_configurations[k][kin.index[n]]) for n in mod.Robot().actuators}
+            for k in (i, j)
+        ]
+        robot = mod.Robot(collisions=False)
+        robot.actuate(values[0])
+        x0 = robot.joint_values.copy()
+        path = [x0]
+        for s in np.linspace(0.0, 1.0, 121)[1:]:
+            t = path[-1].copy()
+            t[act] = x0[act] + s * (a.map_configurations[j][act] - x0[act])
+            path.append(robot.kinematics.follow(path[-1], t, robot._rng)[0])
+        truth = _exact_on_the_way(a, exact, pairs, np.array(path))
+        robot.collisions = True
+        try:
+            robot.actuate(values[1])
+        except mod.CollisionError as e:
+            assert "% of the way" in e.where and np.array_equal(robot.joint_values, x0)
+            caught += truth
+            continue
+        assert not truth
+    assert caught
+
+
+@pytest.mark.parametrize("name", ["dual_scara", "arm6"])
+def test_one_pose_in_floats_says_what_the_batch_says(name):
+    """``move``'s one-pose test (plain floats) and the batched one (numpy): the same frames
+    (to 1e-12) and the same first pair at 300 random poses."""
+    a, _, data, _ = _prepared(name)
+    guard = CollisionGuard(data, a.runtime["component_frames"], len(a.home))
+    X = collision.random_configurations(a, 300, np.random.default_rng(5))
+    T = guard.poses(X)
+    for k, x in enumerate(X[:30]):
+        F = np.array(guard.single.frames(x)).reshape(-1, 3, 4)
+        assert np.abs(F - T[k][:, :3, :]).max() < 1e-12
+    assert [guard.single.first_contact(x) for x in X] == guard.model.first_contacts(T)

@@ -51,11 +51,6 @@ def _box_of(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return axes @ ((lo + hi) / 2), half, float(np.prod(2 * half))
 
 
-def _vertices(solid) -> np.ndarray:
-    mesh = solid.to_mesh()
-    return np.asarray(mesh.vert_properties, dtype=float)[:, :3]
-
-
 def _best_axes(points: np.ndarray) -> np.ndarray:
     """The frame's own axes or the points' principal axes: whichever gives the smaller box."""
     own = np.eye(3)
@@ -66,32 +61,70 @@ def _best_axes(points: np.ndarray) -> np.ndarray:
 
 
 def cover(solid, depth: int = 0, axes: np.ndarray | None = None) -> list[tuple]:
-    """Boxes (centre, 3x3 axes as columns, half sizes; mm) that together hold ``solid``:
-    its box, or the boxes of its two halves where a cut through the box's centre (across
-    whichever of its axes gives the least) makes them ``SPLIT_GAIN`` smaller."""
-    points = _vertices(solid)
-    if points.size == 0:
+    """Boxes (centre, 3x3 axes as columns, half sizes; mm) that together hold ``solid`` (a
+    manifold, or its triangles m x 3 x 3): its box, or the boxes of its two halves where a
+    cut through the box's centre (across whichever of its axes gives the least) makes them
+    ``SPLIT_GAIN`` smaller.
+
+    The halves are the triangles clipped by the cut's plane, not the solid trimmed by it
+    (manifold3d's trim is what cost the seconds): a half's surface is its clipped triangles
+    and the cap on the plane, and the cap's extent is that of its rim, which lies on the
+    clipped triangles' edges, so the clipped triangles' box is the half's box (in the same
+    axes, cut after cut)."""
+    tri = solid if isinstance(solid, np.ndarray) else _triangles_of(solid)
+    if tri.size == 0:
         return []
+    points = tri.reshape(-1, 3)
     axes = _best_axes(points) if axes is None else axes
     centre, half, volume = _box_of(points, axes)
     if depth < MAX_SPLITS:
-        best = min((_halves(solid, axes, centre, k) for k in range(3)), key=lambda h: h[0])
+        best = min((_halves(tri, axes, centre, k) for k in range(3)), key=lambda h: h[0])
         if best[0] < SPLIT_GAIN * volume:
             return [b for piece in best[1] for b in cover(piece, depth + 1, axes)]
     return [(centre, axes, half)]
 
 
-def _halves(solid, axes: np.ndarray, centre: np.ndarray, k: int) -> tuple[float, list]:
-    """The two halves of ``solid`` cut across axis ``k`` at ``centre``, and their boxes'
-    total volume (inf where the cut leaves one side empty)."""
+def _triangles_of(solid) -> np.ndarray:
+    mesh = solid.to_mesh()
+    v = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
+    return v[np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3)]
+
+
+def _halves(tri: np.ndarray, axes: np.ndarray, centre: np.ndarray, k: int) -> tuple[float, list]:
+    """The two halves of the triangles ``tri`` cut across axis ``k`` at ``centre``, and
+    their boxes' total volume (inf where the cut leaves one side empty)."""
     normal = axes[:, k]
     offset = float(centre @ normal)
-    pieces = [solid.trim_by_plane(tuple(normal), offset)]
-    pieces.append(solid.trim_by_plane(tuple(-normal), -offset))
-    pieces = [p for p in pieces if not p.is_empty()]
+    pieces = [_clip(tri, normal, offset), _clip(tri, -normal, -offset)]
+    pieces = [p for p in pieces if p.size]
     if len(pieces) < 2:
         return np.inf, pieces
-    return sum(_box_of(_vertices(p), axes)[2] for p in pieces), pieces
+    return sum(_box_of(p.reshape(-1, 3), axes)[2] for p in pieces), pieces
+
+
+def _clip(tri: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """The triangles ``tri`` (m x 3 x 3) clipped to the side ``normal · x >= offset``: kept
+    whole, cut to a triangle (one corner inside) or to a quad as two (two corners inside)."""
+    s = tri @ normal - offset
+    inside = s >= 0
+    count = inside.sum(axis=1)
+    out = [tri[count == 3]]
+    for corners, first in ((1, np.argmax), (2, np.argmin)):
+        rows = np.flatnonzero(count == corners)
+        if not rows.size:
+            continue
+        # Turn each triangle so corner 0 is the odd one (alone on its side).
+        turn = (first(inside[rows], axis=1)[:, None] + np.arange(3)) % 3
+        t = np.take_along_axis(tri[rows], turn[:, :, None], axis=1)
+        d = np.take_along_axis(s[rows], turn, axis=1)
+        p1 = t[:, 0] + (t[:, 1] - t[:, 0]) * (d[:, 0] / (d[:, 0] - d[:, 1]))[:, None]
+        p2 = t[:, 0] + (t[:, 2] - t[:, 0]) * (d[:, 0] / (d[:, 0] - d[:, 2]))[:, None]
+        if corners == 1:
+            out.append(np.stack([t[:, 0], p1, p2], axis=1))
+        else:
+            out.append(np.stack([t[:, 1], t[:, 2], p2], axis=1))
+            out.append(np.stack([t[:, 1], p2, p1], axis=1))
+    return np.concatenate(out)
 
 
 # --------------------------------------------------------------------------- pairs
@@ -361,10 +394,9 @@ def with_collisions(analysis, bodies, options: dict):
     exact = ExactMeshes(list(bodies), mm)
     # Pairs that already meet at home would stop every move: the parts' own check warns of
     # them (and so does this one); the map checks the others.
-    at_home, warning = _home_contacts(
-        analysis, exact, collision_data(analysis, bodies, mm, X, False)
-    )
     data = collision_data(analysis, bodies, mm, X)
+    every = {"parts": data["parts"], "pairs": _pairs(analysis, bodies, data["parts"], {})}
+    at_home, warning = _home_contacts(analysis, exact, every)  # (the boxes made once)
     data["pairs"] = [p for p in data["pairs"] if _named(data, p) not in at_home]
     changes: dict = {
         "controller": dataclasses.replace(
@@ -401,8 +433,16 @@ def _runtime(data: dict, home: np.ndarray, analysis) -> dict:
 
 
 def summary_line(smap: dict | None) -> str | None:
-    """``self-collision: 86 % of 44 reachable map points free (B0/Arm2.B0 at 6)``."""
-    if not smap or smap.get("collision_free_share") is None:
+    """``self-collision: 86 % of 44 reachable map points free (B0/Arm2.B0 at 6)``; where
+    the map holds no verdicts (``mperlc check`` builds neither the parts nor the map), what
+    was not checked and where it is; None where the map reached no point."""
+    if not smap or "collision_free_share" not in smap:
+        return (
+            "  self-collision: not checked by 'check' (it builds neither the printed parts nor"
+            " the workspace map); the build ('mperlc FILE -o DIR') checks the home pose and"
+            " every reachable map point against the printed parts"
+        )
+    if smap["collision_free_share"] is None:
         return None
     free = [v for v in smap["collision_free"] if v is not None]
     counts: dict[tuple, int] = {}
@@ -443,14 +483,22 @@ def _home_contacts(analysis, exact: ExactMeshes, data: dict):
     home = np.asarray(analysis.home, dtype=float)
     frames = {k: v[0] for k, v in frames_at(analysis, home).items()}
     at_home = exact.contacts(frames, pairs)
-    if not at_home:
-        return set(), None
-    a, b = at_home[0]
-    volume = max(exact.volume(frames, x, y) for x in exact.by_part[a] for y in exact.by_part[b])
+
+    def shared(pair) -> float:
+        a, b = pair
+        return max(exact.volume(frames, x, y) for x in exact.by_part[a] for y in exact.by_part[b])
+
+    # Surfaces that meet with no volume in common (two plates side by side) are a contact,
+    # not a collision: no warning for them (the first pair sharing volume is named; the
+    # volumes cost milliseconds a pair, so no more are computed).
+    first = next(((p, v) for p in at_home if (v := shared(p)) > TOUCH), None)
+    if first is None:
+        return set(at_home), None
+    (a, b), volume = first
     component = a[: -len(".base")] if a.endswith(".base") else a
-    more = f" ({len(at_home)} pairs in all)" if len(at_home) > 1 else ""
+    more = f" ({len(at_home)} pairs touch in all)" if len(at_home) > 1 else ""
     return set(at_home), SourceError(
-        f"the home pose collides: parts '{a}' and '{b}' share {volume:.0f} mm³{more};"
+        f"the home pose collides: parts '{a}' and '{b}' share {volume:.3g} mm³{more};"
         " the controller does not check the pairs that touch at home; give Home(...) a pose"
         " where they are apart, or fix the parts (docs/hardware.md)",
         analysis.program.components[component].span,
@@ -469,20 +517,45 @@ def random_configurations(analysis, count: int, rng: np.random.Generator) -> np.
         return rng.uniform(lo, hi, size=(count, kin.n))
     seeds = [x for x in (analysis.map_configurations or ()) if x is not None]
     seeds = seeds or [np.asarray(analysis.home, dtype=float)]
-    act = kin.actuated
+    return _nearby_configurations(kin, seeds, (lo, hi), rng, count)
+
+
+def _nearby_configurations(kin, seeds: list, bounds, rng, count: int) -> np.ndarray:
+    """``random_configurations`` of a closed loop (see there)."""
+    lo, hi = bounds
     out: list[np.ndarray] = []
-    for _ in range(20 * count):
-        if len(out) == count:
-            break
-        x = np.array(seeds[rng.integers(len(seeds))], dtype=float)
-        target = x.copy()
-        target[act] = np.clip(
-            x[act] + 0.1 * (hi - lo)[act] * rng.uniform(-1, 1, act.size), lo[act], hi[act]
-        )
-        y, _, ok = kin.follow(x, target, rng)
-        if ok:
-            out.append(y)
+    # Closed-form legs first (a target they cannot follow to is drawn again: the closures'
+    # solver costs a hundred times more), the closures' ``follow`` for the rest.
+    for legs_only in (True, False) if kin.legs is not None else (False,):
+        draws = (_one_nearby(kin, seeds, lo, hi, rng, legs_only) for _ in range(20 * count))
+        for y in draws:
+            if len(out) == count:
+                break
+            out += [] if y is None else [y]
     return np.array(out)
+
+
+def _one_nearby(kin, seeds: list, lo, hi, rng, legs_only: bool) -> np.ndarray | None:
+    """A seed with its actuators moved at random (a tenth of their range), assembled by the
+    legs alone (``legs_only``) or by ``follow``; None where that fails."""
+    act = kin.actuated
+    x = np.array(seeds[rng.integers(len(seeds))], dtype=float)
+    target = x.copy()
+    target[act] = np.clip(
+        x[act] + 0.1 * (hi - lo)[act] * rng.uniform(-1, 1, act.size), lo[act], hi[act]
+    )
+    if legs_only:
+        return _by_legs(kin, x, target)
+    y, _, ok = kin.follow(x, target, rng)
+    return y if ok else None
+
+
+def _by_legs(kin, x: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+    """``follow``'s closed-form part alone: the platform pose followed from ``x`` to the
+    target's actuator values, and the legs' configuration there (None where it fails)."""
+    act = kin.legs.actuators
+    T = kin._follow_pose(*kin._here(x), x[act], target[act])
+    return None if T is None else kin._legs_at(T, target)
 
 
 @dataclass(frozen=True)
