@@ -188,19 +188,68 @@ def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, m
         step = _position_step(diff / d[:, None], r)
         if step is None:
             break  # a singular configuration: no usable direction
-        for _halving in range(12):
-            p_new = p + step
+
+        def attempt(factor, step=step, p=p):
+            p_new = p + factor * step
             diff_new = p_new - base
             d_new = np.sqrt((diff_new * diff_new).sum(1))
             r_new = d_new - rod
-            cost_new = float(r_new @ r_new)
-            if cost_new < cost:
-                p, diff, d, r, cost = p_new, diff_new, d_new, r_new, cost_new
-                break
-            step = step * 0.5
-        else:
+            return (p_new, diff_new, d_new, r_new), float(r_new @ r_new)
+
+        accepted = backtrack(attempt, cost)
+        if accepted is None:
             break
+        (p, diff, d, r), cost = accepted
     return p, max(map(abs, r.tolist()))
+
+
+def backtrack(attempt, cost: float, halvings: int = 12):
+    """The backtracking line search of the Newton solvers here: ``attempt(factor) ->
+    (state, cost)`` of the step scaled by ``factor`` (1, then halved up to ``halvings``
+    times) until the cost falls below ``cost``.  Returns that ``(state, cost)``, or None
+    where no step reduced it (stuck)."""
+    factor = 1.0
+    for _halving in range(halvings):
+        state, new_cost = attempt(factor)
+        if new_cost < cost:
+            return state, new_cost
+        factor *= 0.5
+    return None
+
+
+def solve_floats(A: list, b: list):
+    """``x`` with ``A·x = b`` and ``det A`` for a small square ``A`` (lists of rows) in plain
+    floats (numpy's solver costs more than the arithmetic on a 6x6), by Gaussian elimination
+    with partial pivoting.  Returns ``(x, det)``; ``x`` None where ``A`` is singular."""
+    n = len(b)
+    M = [list(row) + [v] for row, v in zip(A, b)]
+    det = 1.0
+    for c in range(n):
+        k = max(range(c, n), key=lambda i: abs(M[i][c]))
+        pivot = M[k][c]
+        if pivot == 0.0:
+            return None, 0.0
+        if k != c:
+            M[c], M[k] = M[k], M[c]
+            det = -det
+        det *= pivot
+        top = M[c]
+        for i in range(c + 1, n):
+            row = M[i]
+            f = row[c] / pivot
+            if f != 0.0:
+                for j in range(c + 1, n + 1):
+                    row[j] -= f * top[j]
+    x = [0.0] * n
+    for i in range(n - 1, -1, -1):
+        row = M[i]
+        x[i] = (row[n] - sum(row[j] * x[j] for j in range(i + 1, n))) / row[i]
+    return x, det
+
+
+def det_floats(A: list) -> float:
+    """``det A`` of a small square ``A`` (lists of rows), plain floats (``solve_floats``)."""
+    return solve_floats(A, [0.0] * len(A))[1]
 
 
 def _intersect(p: list, base: list, rod: list):

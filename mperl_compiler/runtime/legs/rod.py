@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..closed_form import ClosedFormLegs, LegValues, PoseFit, solver
-from .common import _I1, _I2, LIMIT_SLACK, _pick, _position_step
+from .common import LIMIT_SLACK, _pick, backtrack, det_floats, solve_floats
 
 
 def _turn(w: list) -> list:
@@ -70,22 +70,16 @@ class RodLegs(ClosedFormLegs):
         rows = len(legs) + sum(leg["normal"] is not None for leg in legs)
         self._columns = 3 if self.locked is not None else 6
         self.square = rows == self._columns  # (else no sides: more equations than motions)
-        self._planes(legs)
+        # The hinge legs (indices): their plane equations follow the distances.
+        self._plane_list = [k for k, leg in enumerate(legs) if leg["normal"] is not None]
         size = float(np.max(np.sqrt((self.g * self.g).sum(1))))
         self._turn_scale = 1.0 / max(size, 1e-3)  # moments in units of the platform's size
-
-    def _planes(self, legs: list) -> None:
-        """The hinge legs (indices), their planes' normals and offsets, as arrays."""
-        planes = [k for k, leg in enumerate(legs) if leg["normal"] is not None]
-        self._plane_legs = np.array(planes, dtype=int)
-        self._normals = np.array([legs[k]["normal"] for k in planes], dtype=float).reshape(-1, 3)
-        self._offsets = np.array([self._legs[k][7] for k in planes], dtype=float)
 
     @staticmethod
     def _leg_floats(leg: dict) -> tuple:
         """Per leg, in plain floats: kind, base point, M0's rotation (rows), the elbow's
         circle (``c_par``, ``c_perp``, ``c_side``, ``|c1|²``) or line (``c1``, ``a``), g,
-        rod², the plane's normal (world; None) and its offset ``n·e``."""
+        rod², the plane's normal (world; None), its offset ``n·e`` and the rod's length."""
         M0 = np.array(leg["M0"], dtype=float)
         a = np.eye(3)[leg["axis"]]
         c1 = np.array(leg["c1"], dtype=float)
@@ -106,6 +100,7 @@ class RodLegs(ClosedFormLegs):
             leg["rod"] ** 2,
             n,
             offset,
+            leg["rod"],
         )
 
     # ---- the elbows
@@ -225,76 +220,74 @@ class RodLegs(ClosedFormLegs):
         return [set(c) for n in range(1, len(legs) + 1) for c in itertools.combinations(legs, n)]
 
     # ---- forward kinematics
-    def _equations(self, R: np.ndarray, p: np.ndarray, elbows: np.ndarray):
-        """The residuals of every equation at platform pose ``(R, p)`` with the elbows at
-        ``elbows`` (L, 3), and the Jacobian's rows: the distances, then the planes."""
-        arm = self.g @ R.T  # R·g of every leg
-        ends = arm + p
-        diff = ends - elbows
-        d = np.sqrt((diff * diff).sum(1))
-        r = d - self.rod
-        U = diff / d[:, None]
-        if self._plane_legs.size:
-            U = np.concatenate([U, self._normals])
-            arm = np.concatenate([arm, arm[self._plane_legs]])
-            heights = (self._normals * ends[self._plane_legs]).sum(1) - self._offsets
-            r = np.concatenate([r, heights])
-        if self._columns == 3:
-            return r, U
-        J = np.empty((len(r), 6))
-        J[:, :3] = U
-        J[:, 3:] = arm[:, _I1] * U[:, _I2] - arm[:, _I2] * U[:, _I1]  # (R·g) × u
+    def _equations(self, R: list, p: list, elbows: list, scale: float = 1.0):
+        """The residuals of every equation at platform pose ``(R, p)`` (plain floats, rows)
+        with the elbows at ``elbows`` (L lists), and the Jacobian's rows (the turn columns
+        times ``scale``): the distances, then the planes."""
+        r, J, arms = [], [], []
+        turns = self._columns == 6
+        for leg, e in zip(self._legs, elbows):
+            g = leg[4]
+            a = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] for i in range(3)]  # R·g
+            d = [a[0] + p[0] - e[0], a[1] + p[1] - e[1], a[2] + p[2] - e[2]]
+            length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+            u = [d[0] / length, d[1] / length, d[2] / length]
+            r.append(length - leg[8])
+            J.append(u + _cross(a, u, scale) if turns else u)
+            arms.append(a)
+        for k in self._plane_list:
+            n, a = self._legs[k][6], arms[k]
+            end = [a[0] + p[0], a[1] + p[1], a[2] + p[2]]
+            r.append(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - self._legs[k][7])
+            J.append(list(n) + _cross(a, n, scale) if turns else list(n))
         return r, J
 
-    def _elbows(self, values: np.ndarray) -> np.ndarray:
-        return np.array([self._elbow(k, v) for k, v in enumerate(values.tolist())])
+    def _elbows(self, values) -> list:
+        return [self._elbow(k, v) for k, v in enumerate(values.tolist())]
 
     def forward(
         self, T0: np.ndarray, values: np.ndarray, tol: float, max_iter: int = 50
     ) -> PoseFit:
         """Platform pose with these motor values, by Newton from ``T0`` (halving steps that
-        do not reduce the error)."""
+        do not reduce the error; ``backtrack``), in plain floats."""
         elbows = self._elbows(values)
-        R, p = T0[:3, :3], T0[:3, 3]
+        R, p = T0[:3, :3].tolist(), T0[:3, 3].tolist()
         r, J = self._equations(R, p, elbows)
-        cost = float(r @ r)
+        cost = sum(v * v for v in r)
         for _ in range(max_iter):
-            if float(np.max(np.abs(r))) < tol:
+            if max(map(abs, r)) < tol:
                 break
             step = self._step(J, r)
             if step is None:
                 break
-            for _halving in range(12):
-                p_new = p + step[:3]
-                R_new = (
-                    R if len(step) == 3 else np.array(_matmul(_turn(step[3:].tolist()), R.tolist()))
-                )
+
+            def attempt(factor, step=step, R=R, p=p):
+                p_new = [p[i] + factor * step[i] for i in range(3)]
+                turn = [factor * w for w in step[3:]]
+                R_new = _matmul(_turn(turn), R) if turn else R
                 r_new, J_new = self._equations(R_new, p_new, elbows)
-                cost_new = float(r_new @ r_new)
-                if cost_new < cost:
-                    R, p, r, J, cost = R_new, p_new, r_new, J_new, cost_new
-                    break
-                step = step * 0.5
-            else:
+                return (R_new, p_new, r_new, J_new), sum(v * v for v in r_new)
+
+            accepted = backtrack(attempt, cost)
+            if accepted is None:
                 break
+            (R, p, r, J), cost = accepted
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, p
-        err = float(np.max(np.abs(r)))
+        err = max(map(abs, r))
         return PoseFit(T, err, err < tol)
 
-    def _step(self, J: np.ndarray, r: np.ndarray) -> np.ndarray | None:
-        """The Newton step: ``J⁻¹·r`` (square), least squares for more equations; None
+    def _step(self, J: list, r: list) -> list | None:
+        """The Newton step: ``-J⁻¹·r`` (square), least squares for more equations; None
         where ``J`` is singular."""
-        if J.shape == (3, 3):
-            return _position_step(J, r)
-        try:
-            if J.shape[0] == J.shape[1]:
-                step = np.linalg.solve(J, -r)
-            else:
-                step = np.linalg.solve(J.T @ J, -(J.T @ r))
-        except np.linalg.LinAlgError:
-            return None
-        return step if np.all(np.isfinite(step)) else None
+        if len(J) != len(J[0]):  # more equations than motions: the normal equations
+            cols = range(len(J[0]))
+            r = [sum(row[i] * v for row, v in zip(J, r)) for i in cols]
+            J = [[sum(row[i] * row[j] for row in J) for j in cols] for i in cols]
+        step, det = solve_floats(J, [-v for v in r])
+        if step is None or (len(step) == 3 and abs(det) < 1e-12):
+            return None  # (a position's step: as ``_position_step`` refuses it)
+        return step if all(map(math.isfinite, step)) else None
 
     def forward_many(self, T0: np.ndarray, values: np.ndarray, tol: np.ndarray, max_iter=50):
         """``forward`` of many starts and values, one by one."""
@@ -309,10 +302,9 @@ class RodLegs(ClosedFormLegs):
         these motor values (0 near a singularity); None where it is not square."""
         if not self.square:
             return None
-        _, J = self._equations(T[:3, :3], T[:3, 3], self._elbows(values))
-        if self._columns == 6:
-            J[:, 3:] *= self._turn_scale
-        det = float(np.linalg.det(J))
+        scale = self._turn_scale if self._columns == 6 else 1.0
+        _, J = self._equations(T[:3, :3].tolist(), T[:3, 3].tolist(), self._elbows(values), scale)
+        det = det_floats(J)
         return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 else 0.0
 
     def sides(self, T: np.ndarray, values: np.ndarray) -> np.ndarray | None:
@@ -320,6 +312,15 @@ class RodLegs(ClosedFormLegs):
         if not self.square:
             return None
         return np.array([self.side(T[b], values[b]) for b in range(len(T))])
+
+
+def _cross(a: list, b: list, scale: float) -> list:
+    """``scale · (a × b)`` of two 3-vectors, plain floats."""
+    return [
+        scale * (a[1] * b[2] - a[2] * b[1]),
+        scale * (a[2] * b[0] - a[0] * b[2]),
+        scale * (a[0] * b[1] - a[1] * b[0]),
+    ]
 
 
 def _slide_pick(options: list, near: float, lo: float, hi: float, flip: bool) -> float | None:
