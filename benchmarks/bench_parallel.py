@@ -58,8 +58,8 @@ def bench(stem: str, count: int, budget: float, folder: str, spread: float) -> d
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 2.0)
     fk, fk_ok, ik, ik_ok, drawn = [], 0, [], 0, 0
     legs_ik, legs_ok = [], 0
-    start = time.perf_counter()
-    while len(ik) < count and time.perf_counter() - start < budget:
+    start = time.process_time()
+    while len(ik) < count and time.process_time() - start < budget:
         drawn += 1
         if kin.redundant:  # more motors than freedoms: values of an assembled configuration
             x = np.array(a.home) + rng.uniform(-spread, spread, kin.lo.size) * span
@@ -70,27 +70,27 @@ def bench(stem: str, count: int, budget: float, folder: str, spread: float) -> d
         else:
             v = np.clip(home + rng.uniform(-spread, spread, len(act)) * (hi - lo), lo, hi)
         values = dict(zip(robot.actuators, v.tolist()))
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             T = robot.forward(values)
             fk_ok += 1
         except Exception:  # noqa: BLE001 -- not assembled from home: not a target
             continue
-        fk.append(time.perf_counter() - t0)
+        fk.append(time.process_time() - t0)
         target = T  # (a pose: a 3-PRS's point task is ill-conditioned where it is level)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         x = kin.solve_actuators(robot.joint_values, target)
-        legs_ik.append(time.perf_counter() - t0)
+        legs_ik.append(time.process_time() - t0)
         if x is not None:
             answer = dict(zip(robot.actuators, x[act].tolist()))
             legs_ok += _miss(robot.forward(answer), target) <= 1e-6
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             q = robot.inverse(target)
-            ik.append(time.perf_counter() - t0)
+            ik.append(time.process_time() - t0)
             ik_ok += _miss(robot.forward(q), target) <= 1e-6
         except Exception:  # noqa: BLE001 -- a failure, counted
-            ik.append(time.perf_counter() - t0)
+            ik.append(time.process_time() - t0)
     legs = type(kin.legs).__name__ if kin.legs is not None else "numeric"
     return {
         "robot": stem,

@@ -90,6 +90,47 @@ def test_hexapod_cranks_are_the_closed_form(tmp):
         assert np.allclose(robot.forward(q), T, atol=1e-9)
 
 
+def test_three_rrr_cranks_are_the_closed_form(tmp):
+    # Motor k at B_k (yaw φ_k), its crank 0.6 along φ_k + θ, a link 0.6 to the platform's
+    # hinge p + 0.2·(cos(ψ + α_k), sin(ψ + α_k)): with d = hinge − B_k, |d − 0.6·u| = 0.6
+    # gives d·u = |d|²/1.2, so φ_k + θ = atan2(d_y, d_x) ± acos(|d|/1.2).  Every target
+    # drawn near home is answered by the legs themselves (``solve_actuators``: no search),
+    # also where the nearest root of a leg lies across a singularity from home.
+    bases = [(0.0, 0.0, 0.0), (1.5, 0.0, 2 * math.pi / 3), (0.75, 1.3, -2 * math.pi / 3)]
+    alphas = [0.0, 2 * math.pi / 3, -2 * math.pi / 3]
+    robot, cases = _targets("three_rrr", tmp, 40, seed=5)
+    kin = robot.kinematics
+    for _, T in cases:
+        x = kin.solve_actuators(robot.joint_values, T)
+        assert x is not None
+        q = dict(zip(robot.actuators, x[kin.actuated].tolist()))
+        psi = math.atan2(T[1, 0], T[0, 0])
+        for (bx, by, phi), alpha, name in zip(bases, alphas, robot.actuators):
+            d = T[:2, 3] + 0.2 * np.array([math.cos(psi + alpha), math.sin(psi + alpha)])
+            d -= (bx, by)
+            spread = math.acos(np.linalg.norm(d) / 1.2)
+            roots = [math.atan2(d[1], d[0]) + s * spread - phi for s in (1.0, -1.0)]
+            assert min(abs(math.remainder(q[name] - r, 2 * math.pi)) for r in roots) < 1e-9
+        assert np.allclose(robot.forward(q), T, atol=1e-9)
+
+
+def test_tripod_carriages_are_the_closed_form(tmp):
+    # Column k at 0.35·(cos β_k, sin β_k), the rod 0.3 from the carriage to the platform's
+    # ball p + 0.12·R·(cos β_k, sin β_k, 0), which the hinge keeps in the column's radial
+    # plane: carriage height z ± √(0.09 − dx² − dy²).
+    robot, cases = _targets("tripod_3prs", tmp, 20, seed=2)
+    for _, T in cases:
+        q = robot.inverse(T)
+        for beta, name in zip((0.0, 2 * math.pi / 3, -2 * math.pi / 3), robot.actuators):
+            radial = np.array([math.cos(beta), math.sin(beta), 0.0])
+            ball = T[:3, 3] + 0.12 * T[:3, :3] @ radial
+            assert abs(ball @ np.array([-radial[1], radial[0], 0.0])) < 1e-9  # in its plane
+            dx, dy = ball[:2] - 0.35 * radial[:2]
+            h = math.sqrt(0.09 - dx * dx - dy * dy)
+            assert min(abs(q[name] - (ball[2] + h)), abs(q[name] - (ball[2] - h))) < 1e-9
+        assert np.allclose(robot.forward(q), T, atol=1e-9)
+
+
 @pytest.mark.parametrize("stem", ["three_rrr", "tripod_3prs"])
 def test_round_trips(stem, tmp):
     robot, cases = _targets(stem, tmp, 15, seed=3)

@@ -217,39 +217,31 @@ def backtrack(attempt, cost: float, halvings: int = 12):
     return None
 
 
-def solve_floats(A: list, b: list):
-    """``x`` with ``A·x = b`` and ``det A`` for a small square ``A`` (lists of rows) in plain
-    floats (numpy's solver costs more than the arithmetic on a 6x6), by Gaussian elimination
-    with partial pivoting.  Returns ``(x, det)``; ``x`` None where ``A`` is singular."""
-    n = len(b)
-    M = [list(row) + [v] for row, v in zip(A, b)]
-    det = 1.0
-    for c in range(n):
-        k = max(range(c, n), key=lambda i: abs(M[i][c]))
-        pivot = M[k][c]
-        if pivot == 0.0:
-            return None, 0.0
-        if k != c:
-            M[c], M[k] = M[k], M[c]
-            det = -det
-        det *= pivot
-        top = M[c]
-        for i in range(c + 1, n):
-            row = M[i]
-            f = row[c] / pivot
-            if f != 0.0:
-                for j in range(c + 1, n + 1):
-                    row[j] -= f * top[j]
-    x = [0.0] * n
-    for i in range(n - 1, -1, -1):
-        row = M[i]
-        x[i] = (row[n] - sum(row[j] * x[j] for j in range(i + 1, n))) / row[i]
-    return x, det
+def solve_small(J: list, r: list):
+    """``(s, det J)`` with ``J·s = -r`` for a square ``J`` (lists of rows); ``s`` None where
+    ``J`` is singular.  A 3x3 by cross products in plain floats; larger ones by numpy (on
+    a 6x6 its solver costs less than the arithmetic written out in Python)."""
+    if len(r) == 3:
+        (a, b, c), (r0, r1, r2) = J, r
+        bc = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
+        ca = (c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0])
+        ab = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+        det = a[0] * bc[0] + a[1] * bc[1] + a[2] * bc[2]
+        if det == 0.0:
+            return None, det
+        return [-(r0 * bc[k] + r1 * ca[k] + r2 * ab[k]) / det for k in range(3)], det
+    try:
+        return np.linalg.solve(J, r).__neg__().tolist(), None
+    except np.linalg.LinAlgError:
+        return None, 0.0
 
 
-def det_floats(A: list) -> float:
-    """``det A`` of a small square ``A`` (lists of rows), plain floats (``solve_floats``)."""
-    return solve_floats(A, [0.0] * len(A))[1]
+def det_small(J: list) -> float:
+    """``det J`` of a square ``J`` (lists of rows): plain floats for a 3x3 (``solve_small``),
+    numpy for larger ones."""
+    if len(J) == 3:
+        return solve_small(J, [0.0, 0.0, 0.0])[1]
+    return float(np.linalg.det(J))
 
 
 def _intersect(p: list, base: list, rod: list):

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..closed_form import ClosedFormLegs, LegValues, PoseFit, solver
-from .common import LIMIT_SLACK, _pick, backtrack, det_floats, solve_floats
+from .common import LIMIT_SLACK, _pick, backtrack, det_small, solve_small
 
 
 def _turn(w: list) -> list:
@@ -63,6 +63,13 @@ class RodLegs(ClosedFormLegs):
         # reaches (else the block solver is asked where these legs fail).
         self.exact = self.free
         self._legs = [self._leg_floats(leg) for leg in legs]
+        self._paths = [self._path(leg) for leg in self._legs]
+        self._perp_sq = [float(np.dot(w1, w1)) if w2 else 0.0 for _, w1, w2 in self._paths]
+        self._fit = None  # (pose and values, the Jacobian there): ``forward``'s last
+        L = range(len(legs))  # the sets of legs on their other root, by how many there are
+        self._flip_sets = [
+            [frozenset(c) for c in itertools.combinations(L, n)] for n in range(1, len(L) + 1)
+        ]
         self._limits = [
             ([float(kin.lo[i])], [float(kin.hi[i])], [bool(kin.periodic[i])])
             for i in self.actuators.tolist()
@@ -105,65 +112,78 @@ class RodLegs(ClosedFormLegs):
 
     # ---- the elbows
     def _elbow(self, k: int, value: float) -> list:
-        """Leg ``k``'s elbow (world) at motor value ``value``."""
-        kind, o, M, shape = self._legs[k][:4]
+        """Leg ``k``'s elbow (world) at motor value ``value``: ``w0 + cos θ·w1 + sin θ·w2``
+        on a crank's circle, ``w0 + s·w1`` on a carriage's line."""
+        w0, w1, w2 = self._paths[k]
+        if w2 is None:
+            return [w0[0] + value * w1[0], w0[1] + value * w1[1], w0[2] + value * w1[2]]
+        c, s = math.cos(value), math.sin(value)
+        return [w0[i] + c * w1[i] + s * w2[i] for i in range(3)]
+
+    @staticmethod
+    def _path(leg: tuple) -> tuple:
+        """Leg ``leg``'s (``_leg_floats``) elbow path in world vectors: ``(w0, w1, w2)``
+        (``w2`` None for a carriage's line)."""
+        kind, o, M, shape = leg[:4]
+        o, M = np.array(o), np.array(M)
         if kind == "turn":
             c_par, c_perp, c_side, _ = shape
-            c, s = math.cos(value), math.sin(value)
-            local = [c_par[i] + c * c_perp[i] + s * c_side[i] for i in range(3)]
+            w = [o + M @ c_par, M @ c_perp, M @ c_side]
         else:
             c1, a = shape
-            local = [c1[i] + value * a[i] for i in range(3)]
-        return [
-            o[i] + M[i][0] * local[0] + M[i][1] * local[1] + M[i][2] * local[2] for i in range(3)
-        ]
+            w = [o + M @ c1, M @ a, None]
+        return tuple(None if v is None else v.tolist() for v in w)
 
     def _options(self, k: int, end: list) -> list | None:
-        """Leg ``k``'s motor values putting its elbow ``rod`` from ``end`` (both, or None)."""
-        kind, o, M, shape, _, rod_sq = self._legs[k][:6]
-        d = [end[0] - o[0], end[1] - o[1], end[2] - o[2]]
-        u = [M[0][i] * d[0] + M[1][i] * d[1] + M[2][i] * d[2] for i in range(3)]  # M0ᵀ·d
-        if kind == "turn":  # the circle against the sphere: A·cos θ + B·sin θ = C
-            c_par, c_perp, c_side, c1_sq = shape
-            A = u[0] * c_perp[0] + u[1] * c_perp[1] + u[2] * c_perp[2]
-            B = u[0] * c_side[0] + u[1] * c_side[1] + u[2] * c_side[2]
-            C = 0.5 * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + c1_sq - rod_sq)
-            C -= u[0] * c_par[0] + u[1] * c_par[1] + u[2] * c_par[2]
-            rho = math.hypot(A, B)
-            if abs(C) > rho * (1.0 + 1e-12) + 1e-15:
+        """Leg ``k``'s motor values putting its elbow ``rod`` from ``end`` (both, or None):
+        on a crank's circle ``w0 + cos θ·w1 + sin θ·w2`` (``w1 ⊥ w2``, both of length
+        ``|c_perp|``) ``A·cos θ + B·sin θ = C`` with ``d = end − w0``, ``A = d·w1``,
+        ``B = d·w2``, ``C = (|d|² + |c_perp|² − rod²)/2``; on a carriage's line ``w0 + s·w1``
+        (``w1`` a unit vector) ``s = b ± √(b² − |d|² + rod²)``, ``b = d·w1``."""
+        w0, w1, w2 = self._paths[k]
+        rod_sq = self._legs[k][5]
+        d0, d1, d2 = end[0] - w0[0], end[1] - w0[1], end[2] - w0[2]
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        A = d0 * w1[0] + d1 * w1[1] + d2 * w1[2]
+        if w2 is None:
+            disc = A * A - dd + rod_sq
+            if disc < -1e-12 * rod_sq:
                 return None
-            base = math.atan2(B, A)
-            half = math.acos(min(1.0, max(-1.0, C / rho if rho > 0 else C)))
-            return [base + half, base - half]
-        c1, a = shape  # the line against the sphere: |v − s·a|² = rod²
-        v = [u[0] - c1[0], u[1] - c1[1], u[2] - c1[2]]
-        b = v[0] * a[0] + v[1] * a[1] + v[2] * a[2]
-        disc = b * b - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) + rod_sq
-        if disc < -1e-12 * rod_sq:
+            root = math.sqrt(max(disc, 0.0))
+            return [A + root, A - root]
+        B = d0 * w2[0] + d1 * w2[1] + d2 * w2[2]
+        C = 0.5 * (dd + self._perp_sq[k] - rod_sq)
+        rho = math.hypot(A, B)
+        if abs(C) > rho * (1.0 + 1e-12) + 1e-15:
             return None
-        root = math.sqrt(max(disc, 0.0))
-        return [b + root, b - root]
+        base = math.atan2(B, A)
+        half = math.acos(min(1.0, max(-1.0, C / rho if rho > 0 else C)))
+        return [base + half, base - half]
 
     # ---- inverse kinematics
-    def _values(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()):
+    def _values(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()) -> list | None:
         """The motor values reaching platform pose ``T``, nearest ``x0``'s (the other root
-        for the legs in ``flip``), and the rods' ends; None where a leg cannot."""
-        R, p = T[:3, :3].tolist(), T[:3, 3].tolist()
+        for the legs in ``flip``); None where a leg cannot."""
         if self.locked is not None and not self.point_task:
-            if float(np.max(np.abs(T[:3, :3] - self.locked))) > 1e-9:
+            if float(np.abs(T[:3, :3] - self.locked).max()) > 1e-9:
                 return None  # the parallelograms keep the platform turned as it is
-        values, ends = [], []
+        (R0, R1, R2), p = T[:3, :3].tolist(), T[:3, 3].tolist()
+        near = x0[self.actuators].tolist()
+        values = []
         for k, leg in enumerate(self._legs):
-            g, n, offset = leg[4], leg[6], leg[7]
-            end = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] + p[i] for i in range(3)]
-            if n is not None and abs(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - offset) > 1e-9:
+            g, n = leg[4], leg[6]
+            end = [
+                R0[0] * g[0] + R0[1] * g[1] + R0[2] * g[2] + p[0],
+                R1[0] * g[0] + R1[1] * g[1] + R1[2] * g[2] + p[1],
+                R2[0] * g[0] + R2[1] * g[1] + R2[2] * g[2] + p[2],
+            ]
+            if n is not None and abs(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - leg[7]) > 1e-9:
                 return None  # the rod's end off its hinge's plane
-            value = self._leg_value(k, end, float(x0[self.actuators[k]]), k in flip)
+            value = self._leg_value(k, end, near[k], k in flip)
             if value is None:
                 return None
             values.append(value)
-            ends.append(end)
-        return values, ends
+        return values
 
     def _leg_value(self, k: int, end: list, near: float, flip: bool) -> float | None:
         """Leg ``k``'s motor value with its rod reaching ``end``: the root nearest ``near``
@@ -174,8 +194,10 @@ class RodLegs(ClosedFormLegs):
         lo, hi, periodic = self._limits[k]
         if self._legs[k][0] == "slide":  # a length: no turns to wrap
             return _slide_pick(options, near, lo[0], hi[0], flip)
+        if not flip:
+            return _angle_pick(options, near, lo[0], hi[0], periodic[0])
         chosen = _pick([(v,) for v in options], [near], lo, hi, periodic)
-        if chosen is not None and flip:
+        if chosen is not None:
             first = abs(math.remainder(chosen[0] - options[0], 2 * math.pi)) < 1e-8
             chosen = _pick([(options[1 if first else 0],)], [near], lo, hi, periodic)
         return None if chosen is None else chosen[0]
@@ -185,8 +207,35 @@ class RodLegs(ClosedFormLegs):
         found = self._values(T, x0)
         if found is None:
             return LegValues(None, None)
-        values = np.array(found[0])
-        return LegValues(values, self.side(T, values))
+        values = np.array(found)
+        side = self.side(T, values)
+        here = self.kin._here(x0)[1] if side is not None else None
+        if here and side != here:
+            # The nearest root of some leg crosses a singularity (a 3-RRR's elbow flipped,
+            # the platform on the other side): the motors cannot take it there from here,
+            # but the other root of that leg may be on this side.
+            other = self._same_side(T, x0, here)
+            if other is not None:
+                return LegValues(other, here)
+        return LegValues(values, side)
+
+    def _same_side(self, T: np.ndarray, x0: np.ndarray, here: float) -> np.ndarray | None:
+        """The motor values of pose ``T`` on side ``here`` of the legs' singularities with
+        the fewest legs on their other root (of those, nearest ``x0``'s); None."""
+        x = x0.copy()
+        for flips in self._flip_sets:
+            best, best_distance = None, math.inf
+            for flip in flips:
+                found = self._values(T, x0, flip)
+                if found is None or self.side(T, np.array(found)) != here:
+                    continue
+                x[self.actuators] = found
+                distance = self.kin._distance(x0, x)
+                if distance < best_distance:
+                    best, best_distance = np.array(found), distance
+            if best is not None:
+                return best
+        return None
 
     def solve(self, T: np.ndarray, x0: np.ndarray, flip=frozenset()) -> np.ndarray | None:
         """Every variable reaching platform pose ``T``: the motor values in closed form, the
@@ -195,7 +244,7 @@ class RodLegs(ClosedFormLegs):
         if found is None:
             return None
         x = x0.copy()
-        x[self.actuators] = found[0]
+        x[self.actuators] = found
         target = T[:3, 3].copy() if self.point_task else T
         x, _, ok = self.kin.solve_planned(x, target, fixed=self.actuators)
         return x if ok and self.kin.mismatch(x, target) < 10 * self.kin.tol else None
@@ -216,14 +265,13 @@ class RodLegs(ClosedFormLegs):
 
     def alternatives(self) -> list:
         """The other roots ``solve`` can take (sets of legs), fewest first."""
-        legs = range(len(self._legs))
-        return [set(c) for n in range(1, len(legs) + 1) for c in itertools.combinations(legs, n)]
+        return [set(flip) for flips in self._flip_sets for flip in flips]
 
     # ---- forward kinematics
-    def _equations(self, R: list, p: list, elbows: list, scale: float = 1.0):
+    def _equations(self, R: list, p: list, elbows: list):
         """The residuals of every equation at platform pose ``(R, p)`` (plain floats, rows)
-        with the elbows at ``elbows`` (L lists), and the Jacobian's rows (the turn columns
-        times ``scale``): the distances, then the planes."""
+        with the elbows at ``elbows`` (L lists), and the Jacobian's rows: the distances,
+        then the planes."""
         r, J, arms = [], [], []
         turns = self._columns == 6
         for leg, e in zip(self._legs, elbows):
@@ -233,13 +281,13 @@ class RodLegs(ClosedFormLegs):
             length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
             u = [d[0] / length, d[1] / length, d[2] / length]
             r.append(length - leg[8])
-            J.append(u + _cross(a, u, scale) if turns else u)
+            J.append(u + _cross(a, u) if turns else u)
             arms.append(a)
         for k in self._plane_list:
             n, a = self._legs[k][6], arms[k]
             end = [a[0] + p[0], a[1] + p[1], a[2] + p[2]]
             r.append(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - self._legs[k][7])
-            J.append(list(n) + _cross(a, n, scale) if turns else list(n))
+            J.append(list(n) + _cross(a, n) if turns else list(n))
         return r, J
 
     def _elbows(self, values) -> list:
@@ -275,6 +323,9 @@ class RodLegs(ClosedFormLegs):
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, p
         err = max(map(abs, r))
+        # ``side`` of the pose reached, asked next by the following (``_follow_pose``), needs
+        # this Jacobian: kept with what it is of.
+        self._fit = (T.tobytes() + values.tobytes(), J)
         return PoseFit(T, err, err < tol)
 
     def _step(self, J: list, r: list) -> list | None:
@@ -284,8 +335,8 @@ class RodLegs(ClosedFormLegs):
             cols = range(len(J[0]))
             r = [sum(row[i] * v for row, v in zip(J, r)) for i in cols]
             J = [[sum(row[i] * row[j] for row in J) for j in cols] for i in cols]
-        step, det = solve_floats(J, [-v for v in r])
-        if step is None or (len(step) == 3 and abs(det) < 1e-12):
+        step, det = solve_small(J, r)
+        if step is None or (det is not None and abs(det) < 1e-12):
             return None  # (a position's step: as ``_position_step`` refuses it)
         return step if all(map(math.isfinite, step)) else None
 
@@ -302,9 +353,14 @@ class RodLegs(ClosedFormLegs):
         these motor values (0 near a singularity); None where it is not square."""
         if not self.square:
             return None
-        scale = self._turn_scale if self._columns == 6 else 1.0
-        _, J = self._equations(T[:3, :3].tolist(), T[:3, 3].tolist(), self._elbows(values), scale)
-        det = det_floats(J)
+        fit = self._fit  # (read once: another thread may replace it)
+        if fit is not None and fit[0] == T.tobytes() + values.tobytes():
+            J = fit[1]
+        else:
+            _, J = self._equations(T[:3, :3].tolist(), T[:3, 3].tolist(), self._elbows(values))
+        # (the turn columns in units of the platform's size: a determinant that does not
+        # depend on the units)
+        det = det_small(J) * (self._turn_scale**3 if self._columns == 6 else 1.0)
         return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 else 0.0
 
     def sides(self, T: np.ndarray, values: np.ndarray) -> np.ndarray | None:
@@ -314,23 +370,37 @@ class RodLegs(ClosedFormLegs):
         return np.array([self.side(T[b], values[b]) for b in range(len(T))])
 
 
-def _cross(a: list, b: list, scale: float) -> list:
-    """``scale · (a × b)`` of two 3-vectors, plain floats."""
-    return [
-        scale * (a[1] * b[2] - a[2] * b[1]),
-        scale * (a[2] * b[0] - a[0] * b[2]),
-        scale * (a[0] * b[1] - a[1] * b[0]),
-    ]
+def _cross(a: list, b: list) -> list:
+    """``a × b`` of two 3-vectors, plain floats."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
 def _slide_pick(options: list, near: float, lo: float, hi: float, flip: bool) -> float | None:
     """Of a carriage's two roots, the one nearest ``near`` inside ``lo``..``hi`` (the farther
     one, if it fits, where ``flip``), clipped into them; None where none fits."""
-    options = sorted(options, key=lambda v: abs(v - near))
-    if flip:
-        options = options[1:]
-    fits = [v for v in options if lo - LIMIT_SLACK <= v <= hi + LIMIT_SLACK]
-    return min(max(fits[0], lo), hi) if fits else None
+    first, second = options
+    if abs(second - near) < abs(first - near):
+        first, second = second, first
+    for v in (second,) if flip else (first, second):
+        if lo - LIMIT_SLACK <= v <= hi + LIMIT_SLACK:
+            return min(max(v, lo), hi)
+    return None
+
+
+def _angle_pick(options: list, near: float, lo: float, hi: float, periodic: bool):
+    """``_pick`` of one angle: of a crank's roots (each wrapped by 2π towards ``near``), the
+    one nearest ``near`` inside ``lo``..``hi`` (a ``periodic`` one wrapped into its range
+    instead); None where none fits."""
+    best, best_cost = None, math.inf
+    for v in options:
+        w = v + 2 * math.pi * round((near - v) / (2 * math.pi))
+        if not periodic and not (lo - LIMIT_SLACK <= w <= hi + LIMIT_SLACK):
+            continue
+        cost = (w - near) ** 2
+        if cost < best_cost:
+            best_cost = cost
+            best = lo + (w - lo) % (2 * math.pi) if periodic else min(max(w, lo), hi)
+    return best
 
 
 def _matmul(A: list, B: list) -> list:
