@@ -11,12 +11,14 @@ solver's there).  "legs IK" is the closed-form legs' answer alone
 there from home).  Success: ``forward`` of the answer within 1e-6 of the target.  FK is
 ``forward`` of the drawn values from home, timed where it assembles (the share that does
 is in the last column).  Each robot has a time budget (``--budget`` s), so a robot on the
-numeric path may have fewer targets.
+numeric path may have fewer targets.  Times are CPU time (``time.process_time``): the
+machine is shared, so the load average is printed with the table.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -120,6 +122,7 @@ def main() -> None:
         " | inverse p90 µs | inverse success | FK median µs | FK p90 µs | FK assembles |"
     )
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(f"(CPU time of this process; load average at the start {os.getloadavg()[0]:.1f})")
     with tempfile.TemporaryDirectory() as folder:
         for stem in args.only:
             r = bench(stem, args.count, args.budget, folder, args.spread)
@@ -130,6 +133,7 @@ def main() -> None:
                 f" | {r['fk_ok']:.1f} % (n={r['drawn']}) |",
                 flush=True,
             )
+    print(f"(load average at the end {os.getloadavg()[0]:.1f})")
 
 
 if __name__ == "__main__":

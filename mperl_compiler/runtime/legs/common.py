@@ -196,14 +196,14 @@ def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, m
             r_new = d_new - rod
             return (p_new, diff_new, d_new, r_new), float(r_new @ r_new)
 
-        accepted = backtrack(attempt, cost)
+        accepted = _backtrack(attempt, cost)
         if accepted is None:
             break
         (p, diff, d, r), cost = accepted
     return p, max(map(abs, r.tolist()))
 
 
-def backtrack(attempt, cost: float, halvings: int = 12):
+def _backtrack(attempt, cost: float, halvings: int = 12):
     """The backtracking line search of the Newton solvers here: ``attempt(factor) ->
     (state, cost)`` of the step scaled by ``factor`` (1, then halved up to ``halvings``
     times) until the cost falls below ``cost``.  Returns that ``(state, cost)``, or None
@@ -217,7 +217,7 @@ def backtrack(attempt, cost: float, halvings: int = 12):
     return None
 
 
-def solve_small(J: list, r: list):
+def _solve_small(J: list, r: list):
     """``(s, det J)`` with ``J·s = -r`` for a square ``J`` (lists of rows); ``s`` None where
     ``J`` is singular.  A 3x3 by cross products in plain floats; larger ones by numpy (on
     a 6x6 its solver costs less than the arithmetic written out in Python)."""
@@ -236,11 +236,11 @@ def solve_small(J: list, r: list):
         return None, 0.0
 
 
-def det_small(J: list) -> float:
-    """``det J`` of a square ``J`` (lists of rows): plain floats for a 3x3 (``solve_small``),
+def _det_small(J: list) -> float:
+    """``det J`` of a square ``J`` (lists of rows): plain floats for a 3x3 (``_solve_small``),
     numpy for larger ones."""
     if len(J) == 3:
-        return solve_small(J, [0.0, 0.0, 0.0])[1]
+        return _solve_small(J, [0.0, 0.0, 0.0])[1]
     return float(np.linalg.det(J))
 
 

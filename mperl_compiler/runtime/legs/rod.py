@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ..closed_form import ClosedFormLegs, LegValues, PoseFit, solver
-from .common import LIMIT_SLACK, _pick, backtrack, det_small, solve_small
+from .common import LIMIT_SLACK, _backtrack, _det_small, _pick, _solve_small
 
 
 def _turn(w: list) -> list:
@@ -297,7 +297,7 @@ class RodLegs(ClosedFormLegs):
         self, T0: np.ndarray, values: np.ndarray, tol: float, max_iter: int = 50
     ) -> PoseFit:
         """Platform pose with these motor values, by Newton from ``T0`` (halving steps that
-        do not reduce the error; ``backtrack``), in plain floats."""
+        do not reduce the error; ``_backtrack``), in plain floats."""
         elbows = self._elbows(values)
         R, p = T0[:3, :3].tolist(), T0[:3, 3].tolist()
         r, J = self._equations(R, p, elbows)
@@ -316,7 +316,7 @@ class RodLegs(ClosedFormLegs):
                 r_new, J_new = self._equations(R_new, p_new, elbows)
                 return (R_new, p_new, r_new, J_new), sum(v * v for v in r_new)
 
-            accepted = backtrack(attempt, cost)
+            accepted = _backtrack(attempt, cost)
             if accepted is None:
                 break
             (R, p, r, J), cost = accepted
@@ -335,7 +335,7 @@ class RodLegs(ClosedFormLegs):
             cols = range(len(J[0]))
             r = [sum(row[i] * v for row, v in zip(J, r)) for i in cols]
             J = [[sum(row[i] * row[j] for row in J) for j in cols] for i in cols]
-        step, det = solve_small(J, r)
+        step, det = _solve_small(J, r)
         if step is None or (det is not None and abs(det) < 1e-12):
             return None  # (a position's step: as ``_position_step`` refuses it)
         return step if all(map(math.isfinite, step)) else None
@@ -360,7 +360,7 @@ class RodLegs(ClosedFormLegs):
             _, J = self._equations(T[:3, :3].tolist(), T[:3, 3].tolist(), self._elbows(values))
         # (the turn columns in units of the platform's size: a determinant that does not
         # depend on the units)
-        det = det_small(J) * (self._turn_scale**3 if self._columns == 6 else 1.0)
+        det = _det_small(J) * (self._turn_scale**3 if self._columns == 6 else 1.0)
         return (1.0 if det > 0 else -1.0) if abs(det) > 1e-9 else 0.0
 
     def sides(self, T: np.ndarray, values: np.ndarray) -> np.ndarray | None:
