@@ -271,23 +271,31 @@ class RodLegs(ClosedFormLegs):
     def _equations(self, R: list, p: list, elbows: list):
         """The residuals of every equation at platform pose ``(R, p)`` (plain floats, rows)
         with the elbows at ``elbows`` (L lists), and the Jacobian's rows: the distances,
-        then the planes."""
+        then the planes.  (Written out: this is most of ``forward``'s time.)"""
+        (R0, R1, R2), (p0, p1, p2) = R, p
         r, J, arms = [], [], []
         turns = self._columns == 6
         for leg, e in zip(self._legs, elbows):
-            g = leg[4]
-            a = [R[i][0] * g[0] + R[i][1] * g[1] + R[i][2] * g[2] for i in range(3)]  # R·g
-            d = [a[0] + p[0] - e[0], a[1] + p[1] - e[1], a[2] + p[2] - e[2]]
-            length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-            u = [d[0] / length, d[1] / length, d[2] / length]
+            g0, g1, g2 = leg[4]
+            a0 = R0[0] * g0 + R0[1] * g1 + R0[2] * g2  # R·g
+            a1 = R1[0] * g0 + R1[1] * g1 + R1[2] * g2
+            a2 = R2[0] * g0 + R2[1] * g1 + R2[2] * g2
+            d0, d1, d2 = a0 + p0 - e[0], a1 + p1 - e[1], a2 + p2 - e[2]
+            length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            u0, u1, u2 = d0 / length, d1 / length, d2 / length
             r.append(length - leg[8])
-            J.append(u + _cross(a, u) if turns else u)
-            arms.append(a)
+            if turns:  # [u, (R·g) × u]
+                J.append([u0, u1, u2, a1 * u2 - a2 * u1, a2 * u0 - a0 * u2, a0 * u1 - a1 * u0])
+            else:
+                J.append([u0, u1, u2])
+            arms.append((a0, a1, a2))
         for k in self._plane_list:
-            n, a = self._legs[k][6], arms[k]
-            end = [a[0] + p[0], a[1] + p[1], a[2] + p[2]]
-            r.append(n[0] * end[0] + n[1] * end[1] + n[2] * end[2] - self._legs[k][7])
-            J.append(list(n) + _cross(a, n) if turns else list(n))
+            (n0, n1, n2), (a0, a1, a2) = self._legs[k][6], arms[k]
+            r.append(n0 * (a0 + p0) + n1 * (a1 + p1) + n2 * (a2 + p2) - self._legs[k][7])
+            if turns:  # [n, (R·g) × n]
+                J.append([n0, n1, n2, a1 * n2 - a2 * n1, a2 * n0 - a0 * n2, a0 * n1 - a1 * n0])
+            else:
+                J.append([n0, n1, n2])
         return r, J
 
     def _elbows(self, values) -> list:
@@ -370,11 +378,6 @@ class RodLegs(ClosedFormLegs):
         return np.array([self.side(T[b], values[b]) for b in range(len(T))])
 
 
-def _cross(a: list, b: list) -> list:
-    """``a × b`` of two 3-vectors, plain floats."""
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-
-
 def _slide_pick(options: list, near: float, lo: float, hi: float, flip: bool) -> float | None:
     """Of a carriage's two roots, the one nearest ``near`` inside ``lo``..``hi`` (the farther
     one, if it fits, where ``flip``), clipped into them; None where none fits."""
@@ -404,7 +407,13 @@ def _angle_pick(options: list, near: float, lo: float, hi: float, periodic: bool
 
 
 def _matmul(A: list, B: list) -> list:
+    """``A·B`` of two 3x3 matrices (rows), plain floats."""
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = B
     return [
-        [A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j] for j in range(3)]
-        for i in range(3)
+        [
+            a0 * b00 + a1 * b10 + a2 * b20,
+            a0 * b01 + a1 * b11 + a2 * b21,
+            a0 * b02 + a1 * b12 + a2 * b22,
+        ]
+        for a0, a1, a2 in A
     ]
