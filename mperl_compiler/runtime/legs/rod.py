@@ -62,14 +62,8 @@ class RodLegs(ClosedFormLegs):
         # Then, too, the equations are the whole mechanism: what they refuse, nothing
         # reaches (else the block solver is asked where these legs fail).
         self.exact = self.free
-        self._legs = [self._leg_floats(leg) for leg in legs]
-        self._paths = [self._path(leg) for leg in self._legs]
-        self._perp_sq = [float(np.dot(w1, w1)) if w2 else 0.0 for _, w1, w2 in self._paths]
+        self._floats(legs)
         self._fit = None  # (pose and values, the Jacobian there): ``forward``'s last
-        L = range(len(legs))  # the sets of legs on their other root, by how many there are
-        self._flip_sets = [
-            [frozenset(c) for c in itertools.combinations(L, n)] for n in range(1, len(L) + 1)
-        ]
         self._limits = [
             ([float(kin.lo[i])], [float(kin.hi[i])], [bool(kin.periodic[i])])
             for i in self.actuators.tolist()
@@ -81,6 +75,17 @@ class RodLegs(ClosedFormLegs):
         self._plane_list = [k for k, leg in enumerate(legs) if leg["normal"] is not None]
         size = float(np.max(np.sqrt((self.g * self.g).sum(1))))
         self._turn_scale = 1.0 / max(size, 1e-3)  # moments in units of the platform's size
+
+    def _floats(self, legs: list) -> None:
+        """The legs in plain floats (``_leg_floats``), their elbows' paths (``_path``) and
+        ``|w1|²``, and the sets of legs on their other root, by how many there are."""
+        self._legs = [self._leg_floats(leg) for leg in legs]
+        self._paths = [self._path(leg) for leg in self._legs]
+        self._perp_sq = [float(np.dot(w1, w1)) if w2 else 0.0 for _, w1, w2 in self._paths]
+        L = range(len(legs))
+        self._flip_sets = [
+            [frozenset(c) for c in itertools.combinations(L, n)] for n in range(1, len(L) + 1)
+        ]
 
     @staticmethod
     def _leg_floats(leg: dict) -> tuple:
@@ -339,10 +344,8 @@ class RodLegs(ClosedFormLegs):
     def _step(self, J: list, r: list) -> list | None:
         """The Newton step: ``-J⁻¹·r`` (square), least squares for more equations; None
         where ``J`` is singular."""
-        if len(J) != len(J[0]):  # more equations than motions: the normal equations
-            cols = range(len(J[0]))
-            r = [sum(row[i] * v for row, v in zip(J, r)) for i in cols]
-            J = [[sum(row[i] * row[j] for row in J) for j in cols] for i in cols]
+        if len(J) != len(J[0]):  # more equations than motions
+            J, r = _normal_equations(J, r)
         step, det = _solve_small(J, r)
         if step is None or (det is not None and abs(det) < 1e-12):
             return None  # (a position's step: as ``_position_step`` refuses it)
@@ -376,6 +379,13 @@ class RodLegs(ClosedFormLegs):
         if not self.square:
             return None
         return np.array([self.side(T[b], values[b]) for b in range(len(T))])
+
+
+def _normal_equations(J: list, r: list) -> tuple[list, list]:
+    """``(JᵀJ, Jᵀr)`` of a tall ``J`` (rows), plain floats: the least-squares step's system."""
+    cols = range(len(J[0]))
+    Jr = [sum(row[i] * v for row, v in zip(J, r)) for i in cols]
+    return [[sum(row[i] * row[j] for row in J) for j in cols] for i in cols], Jr
 
 
 def _slide_pick(options: list, near: float, lo: float, hi: float, flip: bool) -> float | None:
