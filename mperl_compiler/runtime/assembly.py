@@ -33,7 +33,7 @@ def continuation(state, a0: np.ndarray, a1: np.ndarray, span: np.ndarray, step, 
     the branch); a step that fails is halved (and grows back after a success).  Returns
     ``(state, ok)``: ``ok`` False when the steps become 64 times finer than planned, i.e. the
     motors cannot take it there."""
-    n = int(min(max_steps, max(1, math.ceil(float(np.max(np.abs(a1 - a0) / (0.15 * span)))))))
+    n = int(min(max_steps, max(1, math.ceil(float((np.abs(a1 - a0) / (0.15 * span)).max())))))
     done, h = 0.0, 1.0 / n
     while done < 1.0 - 1e-12:
         h = min(h, 1.0 - done)

@@ -333,8 +333,8 @@ class RodLegs(ClosedFormLegs):
             if accepted is None:
                 break
             (R, p, r, J), cost = accepted
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = R, p
+        (R0, R1, R2), (p0, p1, p2) = R, p
+        T = np.array([[*R0, p0], [*R1, p1], [*R2, p2], [0.0, 0.0, 0.0, 1.0]])
         err = max(map(abs, r))
         # ``side`` of the pose reached, asked next by the following (``_follow_pose``), needs
         # this Jacobian: kept with what it is of.
