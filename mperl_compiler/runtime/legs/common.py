@@ -188,19 +188,60 @@ def _trilaterate(p: np.ndarray, base: np.ndarray, rod: np.ndarray, tol: float, m
         step = _position_step(diff / d[:, None], r)
         if step is None:
             break  # a singular configuration: no usable direction
-        for _halving in range(12):
-            p_new = p + step
+
+        def attempt(factor, step=step, p=p):
+            p_new = p + factor * step
             diff_new = p_new - base
             d_new = np.sqrt((diff_new * diff_new).sum(1))
             r_new = d_new - rod
-            cost_new = float(r_new @ r_new)
-            if cost_new < cost:
-                p, diff, d, r, cost = p_new, diff_new, d_new, r_new, cost_new
-                break
-            step = step * 0.5
-        else:
+            return (p_new, diff_new, d_new, r_new), float(r_new @ r_new)
+
+        accepted = _backtrack(attempt, cost)
+        if accepted is None:
             break
+        (p, diff, d, r), cost = accepted
     return p, max(map(abs, r.tolist()))
+
+
+def _backtrack(attempt, cost: float, halvings: int = 12):
+    """The backtracking line search of the Newton solvers here: ``attempt(factor) ->
+    (state, cost)`` of the step scaled by ``factor`` (1, then halved up to ``halvings``
+    times) until the cost falls below ``cost``.  Returns that ``(state, cost)``, or None
+    where no step reduced it (stuck)."""
+    factor = 1.0
+    for _halving in range(halvings):
+        state, new_cost = attempt(factor)
+        if new_cost < cost:
+            return state, new_cost
+        factor *= 0.5
+    return None
+
+
+def _solve_small(J: list, r: list):
+    """``(s, det J)`` with ``J·s = -r`` for a square ``J`` (lists of rows); ``s`` None where
+    ``J`` is singular.  A 3x3 by cross products in plain floats; larger ones by numpy (on
+    a 6x6 its solver costs less than the arithmetic written out in Python)."""
+    if len(r) == 3:
+        (a, b, c), (r0, r1, r2) = J, r
+        bc = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
+        ca = (c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0])
+        ab = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+        det = a[0] * bc[0] + a[1] * bc[1] + a[2] * bc[2]
+        if det == 0.0:
+            return None, det
+        return [-(r0 * bc[k] + r1 * ca[k] + r2 * ab[k]) / det for k in range(3)], det
+    try:
+        return np.linalg.solve(J, r).__neg__().tolist(), None
+    except np.linalg.LinAlgError:
+        return None, 0.0
+
+
+def _det_small(J: list) -> float:
+    """``det J`` of a square ``J`` (lists of rows): plain floats for a 3x3 (``_solve_small``),
+    numpy for larger ones."""
+    if len(J) == 3:
+        return _solve_small(J, [0.0, 0.0, 0.0])[1]
+    return float(np.linalg.det(J))
 
 
 def _intersect(p: list, base: list, rod: list):
