@@ -100,10 +100,12 @@ SECTION_NAMES = {
     },
 }
 # The sections of the contract's API (the errors, the bus, the devices, trajectories and the
-# ``Robot``): their public names stay whether or not the module uses them.
+# ``Robot``, and the ``Kinematics`` that ``robot.kinematics`` hands a user): their public
+# names stay whether or not the module uses them.
 API_SECTIONS = frozenset(
     {
         "errors.py",
+        "kinematics.py",
         "hardware.py",
         "bus/protocol.py",
         "bus/emulator.py",
