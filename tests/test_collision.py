@@ -284,3 +284,56 @@ def test_one_pose_in_floats_says_what_the_batch_says(name):
         F = np.array(guard.single.frames(x)).reshape(-1, 3, 4)
         assert np.abs(F - T[k][:, :3, :]).max() < 1e-12
     assert [guard.single.first_contact(x) for x in X] == guard.model.first_contacts(T)
+
+
+def test_a_trajectory_is_checked_between_its_steps():
+    """Trajectories of the 6-joint arm between random poses the boxes call free, two steps
+    per segment (the planned configurations, ``PathFollower``'s: unwrapped, the motors
+    straight from one to the next): wherever
+    the exact meshes touch at one of 101 configurations between the steps,
+    ``trajectory`` refused it (never a miss), though at some of those both steps are free
+    (a check of the steps alone let them through); it refuses few of the others."""
+    a, bodies, data, mm = _prepared("arm6", mapped=False)
+    mod = controller("arm6")
+    kin = a.kinematics()
+    guard = CollisionGuard(data, a.runtime["component_frames"], kin.n)
+    exact = collision.ExactMeshes(list(bodies), mm)
+    pairs = [(data["parts"][i], data["parts"][j]) for i, j in data["pairs"]]
+    X = collision.random_configurations(a, 200, np.random.default_rng(11))
+    free = [x for x, p in zip(X, guard.first_contacts(X)) if p is None]
+    refused = touching = between = tried = 0
+    for x0, x1 in zip(free[0:60:2], free[1:60:2]):
+        robot = mod.Robot(collisions=False)
+        robot.actuate({n: float(x0[kin.index[n]]) for n in robot.actuators})
+        waypoints = [robot.pose, kin.pose(x1)]
+        try:
+            path = robot.trajectory(waypoints, steps=2)
+        except mod.MperlError:
+            continue  # a branch switch or a singularity on the line: not this test's
+        planned = mod.PathFollower(robot)
+        planned.follow([np.asarray(w, dtype=float) for w in waypoints], 2)
+        steps = np.array(planned.configurations)  # (the path's values, not wrapped)
+        assert np.allclose(
+            np.cos(steps[:, kin.actuated]), [list(map(np.cos, d.values())) for d in path]
+        )
+        s = np.linspace(0.0, 1.0, 101)[:, None]
+        on_the_way = np.vstack([c0 + s * (c1 - c0) for c0, c1 in zip(steps, steps[1:])])
+        truth = _exact_on_the_way(a, exact, pairs, on_the_way)
+        robot.collisions = True
+        try:
+            robot.trajectory(waypoints, steps=2)
+            said = False
+        except mod.CollisionError as e:
+            said = True
+            assert "step" in e.where and "near (" in e.where and e.parts[0] in data["parts"]
+        assert said or not truth
+        tried += 1
+        refused += said
+        touching += truth
+        between += truth and all(p is None for p in guard.first_contacts(steps))
+    assert between  # the old check of the steps alone missed these
+    print(
+        f"{tried} trajectories, {touching} touching ({between} between the steps only),"
+        f" {refused - touching} false alarms"
+    )
+    assert refused - touching <= tried // 4  # false alarms: the boxes' slack on a 6R arm

@@ -246,34 +246,13 @@ class CollisionGuard:
         ``x0`` to ``x1``, not only at its ends (the motors moved straight).  ``at(x, s)``:
         a closed loop's configuration a share ``s`` of the way, its passive joints followed
         from the sample ``x`` before it (None: a serial robot, whose joints move straight);
-        ``pose(x)``: the end-effector pose, for the message.
-
-        Samples are added until no part moves more than ``step`` between two (a closed
-        loop's assembled until ``COARSE`` steps, straight between those), and each box at
-        a sample is grown by ``GROW`` times its move to the next or from the last: a point
-        between two samples is within half a move of one of them, so parts touching
-        between samples have their grown boxes overlap at a sample (conservative; a
-        closed loop's passive joints between its assembled samples are interpolated, a
-        second-order error inside the margin)."""
-        S, X, step = [0.0, 1.0], [x0, x1], self.model.step
-        if at is not None:
-            S, X = self._assembled(S, X, at)
-        for _ in range(3):  # straight between them (a part's move is not linear in the share)
-            T = self.poses(np.array(X))
-            moved = self.model.motion(T)
-            need = np.ceil(np.linalg.norm(moved, axis=2).max(axis=1) / step).astype(int) - 1
-            if need.max() <= 0 or len(S) >= MAX_PATH_SAMPLES:
-                break
-            S, X = _refined(S, X, need, MAX_PATH_SAMPLES, None)
-        else:
-            T = self.poses(np.array(X))
-            moved = self.model.motion(T)
-        hit = self._first_hit(S, X, T, moved)
+        ``pose(x)``: the end-effector pose, for the message (see ``sweep``)."""
+        hit = self.sweep([0.0, 1.0], [x0, x1], at)
         if hit is not None:
-            k, pair = hit
-            p = pose(X[k])[:3, 3]
+            s, x, pair = hit
+            p = pose(x)[:3, 3]
             place = (
-                f"{100 * S[k]:.0f} % of the way there from the current configuration, near"
+                f"{100 * s:.0f} % of the way there from the current configuration, near"
                 f" ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
             )
             raise CollisionError(
@@ -284,19 +263,54 @@ class CollisionGuard:
                 place,
             )
 
-    def _assembled(self, S: list, X: list, at) -> tuple[list, list]:
+    def sweep(self, S: list, X: list, at) -> tuple[float, np.ndarray, tuple[str, str]] | None:
+        """The first place (share of the way, configuration, part pair) where two parts
+        may touch on the motion through the configurations ``X`` at shares ``S`` of the
+        way (the motors straight between consecutive ones; ``at`` as in
+        ``check_motion``), or None: the whole motion is free.
+
+        Samples are added until no part moves more than ``step`` between two (a closed
+        loop's assembled until ``COARSE`` steps, straight between those), and each box at
+        a sample is grown by ``GROW`` times its move to the next or from the last: a point
+        between two samples is within half a move of one of them, so parts touching
+        between samples have their grown boxes overlap at a sample (conservative; a
+        closed loop's passive joints between its assembled samples are interpolated, a
+        second-order error inside the margin).  The caps on samples grow with ``X``: a
+        long path is as finely checked as a short motion."""
+        S, X, step = list(S), list(X), self.model.step
+        cap = max(MAX_PATH_SAMPLES, 2 * len(S))
+        if at is not None:
+            S, X = self._assembled(S, X, at, max(MAX_ASSEMBLED, 2 * len(S)))
+        for _ in range(3):  # straight between them (a part's move is not linear in the share)
+            T = self.poses(np.array(X))
+            moved = self.model.motion(T)
+            need = np.ceil(np.linalg.norm(moved, axis=2).max(axis=1) / step).astype(int) - 1
+            if need.max() <= 0 or len(S) >= cap:
+                break
+            S, X = _refined(S, X, need, cap, None)
+        else:
+            T = self.poses(np.array(X))
+            moved = self.model.motion(T)
+        hit = self._first_hit(S, X, T, moved, cap)
+        if hit is None:
+            return None
+        k, pair, S, X = hit
+        return S[k], X[k], pair
+
+    def _assembled(self, S: list, X: list, at, cap: int) -> tuple[list, list]:
         """A closed loop's samples, assembled by ``at``, until parts move at most ``COARSE``
-        steps between two (at most ``MAX_ASSEMBLED``)."""
+        steps between two (at most ``cap``)."""
         for _ in range(6):
             moved = np.linalg.norm(self.model.motion(self.poses(np.array(X))), axis=2).max(1)
             need = np.ceil(moved / (COARSE * self.model.step)).astype(int) - 1
-            if need.max() <= 0 or len(S) >= MAX_ASSEMBLED:
+            if need.max() <= 0 or len(S) >= cap:
                 break
-            S, X = _refined(S, X, need, MAX_ASSEMBLED, at)
+            S, X = _refined(S, X, need, cap, at)
         return S, X
 
-    def _first_hit(self, S: list, X: list, T: np.ndarray, moved: np.ndarray):
-        """The first sample (index, part pair) where the grown boxes overlap, or None.
+    def _first_hit(self, S: list, X: list, T: np.ndarray, moved: np.ndarray, cap: int):
+        """The first sample (index, part pair, and the samples) where the grown boxes
+        overlap, or None.
         Where only the growth makes them overlap (the boxes themselves are apart there),
         the intervals on either side are cut in four and checked again, up to
         ``REFINE`` times: the growth shrinks with them, and so do the false alarms."""
@@ -310,27 +324,40 @@ class CollisionGuard:
                 return None
             k = int(pose_i[0])
             bare = model.hits(T[k : k + 1])[0].size > 0
-            if bare or round_ == REFINE or len(S) >= MAX_PATH_SAMPLES:
-                return k, (model.parts[model.box_part[a[0]]], model.parts[model.box_part[b[0]]])
+            if bare or round_ == REFINE or len(S) >= cap:
+                pair = (model.parts[model.box_part[a[0]]], model.parts[model.box_part[b[0]]])
+                return k, pair, S, X
             need = np.zeros(len(S) - 1, dtype=int)
             need[max(k - 1, 0) : k + 1] = 3
-            S, X = _refined(S, X, need, MAX_PATH_SAMPLES, None)
+            S, X = _refined(S, X, need, cap, None)
             T = self.poses(np.array(X))
             moved = model.motion(T)
         return None
 
-    def check_path(self, X: np.ndarray, where) -> None:
-        """``check`` of every configuration of a path (B x n) at once; ``where(k)``
-        describes the k-th."""
-        for k, pair in enumerate(self.first_contacts(X)):
-            if pair is not None:
-                place = where(k)
-                raise CollisionError(
-                    f"parts '{pair[0]}' and '{pair[1]}' would touch {place}; nothing was"
-                    " returned (Robot(collisions=False) turns the check off)",
-                    pair,
-                    place,
-                )
+    def check_path(self, X: np.ndarray, at, pose) -> None:
+        """``CollisionError`` if two parts touch anywhere on a path through the
+        configurations ``X`` (B x n, a trajectory's), between its steps as well as at them
+        (the motors straight from each to the next, as ``actuate`` drives them): the
+        ``sweep`` of the whole path at once.  ``at`` and ``pose`` as in ``check_motion``,
+        ``s`` the share of the whole path."""
+        count = len(X)
+        hit = self.sweep(np.linspace(0.0, 1.0, count).tolist(), list(X), at)
+        if hit is None:
+            return
+        s, x, pair = hit
+        p, k = pose(x)[:3, 3], s * (count - 1)
+        step = (
+            f"at step {round(k)} of {count}"
+            if abs(k - round(k)) < 1e-9
+            else f"between steps {math.floor(k)} and {math.floor(k) + 1} of {count}"
+        )
+        place = f"{step} of the path, near ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
+        raise CollisionError(
+            f"parts '{pair[0]}' and '{pair[1]}' would touch {place}; nothing was returned"
+            " (Robot(collisions=False) turns the check off)",
+            pair,
+            place,
+        )
 
 
 REFINE = 6  # times the samples around a sample flagged only by the growth are cut in four
@@ -423,6 +450,27 @@ def check_motion(robot, guard: CollisionGuard, x1: np.ndarray) -> None:
             return y if ok else x0 + s * (x1 - x0)
 
     guard.check_motion(x0, x1, at, kin.pose)
+
+
+def check_trajectory(robot, guard: CollisionGuard, X: np.ndarray) -> None:
+    """``guard.check_path`` of a trajectory's configurations ``X`` (``Robot.trajectory``):
+    between two steps the motors move straight, a serial robot's joints with them; a
+    closed loop's passive joints follow from each sample (``follow``; where that fails,
+    the straight line between the path's configurations stands in)."""
+    kin, X = robot.kinematics, np.asarray(X, dtype=float)
+    at = None
+    if kin.closures and len(X) > 1:
+        act, last = kin.actuated, len(X) - 1
+
+        def at(x, s):
+            i = min(int(s * last), last - 1)  # the path's step the share falls in
+            w = s * last - i
+            target = np.array(x, dtype=float)
+            target[act] = X[i, act] + w * (X[i + 1, act] - X[i, act])
+            y, _, ok = kin.follow(x, target, robot._rng)
+            return y if ok else X[i] + w * (X[i + 1] - X[i])
+
+    guard.check_path(X, at, kin.pose)
 
 
 # --------------------------------------------------------------------------- one pose

@@ -23,7 +23,7 @@ from .bus.protocol import (
     OUT_OF_LIMITS,
     SET_TARGET,
 )
-from .collision import CollisionGuard, check_motion, nearest_free
+from .collision import CollisionGuard, check_motion, check_trajectory, nearest_free
 from .devices import VirtualDevice, VirtualFlexSensor
 from .errors import (
     ArgumentError,
@@ -737,8 +737,7 @@ class RobotBase:
         path = follower.follow(points, steps)
         guard = self._collision_guard()
         if guard is not None:
-            X = np.array(follower.configurations)
-            guard.check_path(X, lambda k: _on_path(self.kinematics.pose(X[k]), k, len(X)))
+            check_trajectory(self, guard, np.array(follower.configurations))  # and between
         return path
 
     @_locked
@@ -812,12 +811,6 @@ def component_poses(frames: list, data: list[dict], x: np.ndarray) -> dict[str, 
         T = frame.evaluate(X, jacobian=False)[0][0]
         poses.append(T if d["parent"] < 0 else poses[d["parent"]] @ T)
     return {f.name: T for f, T in zip(frames, poses)}
-
-
-def _on_path(pose: np.ndarray, k: int, count: int) -> str:
-    """Where configuration ``k`` of a path of ``count`` is, for a message."""
-    p = pose[:3, 3]
-    return f"at step {k} of {count} of the path, near ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})"
 
 
 def _numbers(value, what: str) -> np.ndarray:
