@@ -1,10 +1,8 @@
 """The motor loads at many configurations at once (the workspace map's points): the batched
 twin of ``runtime.statics.MotorLoads.loads``, for the compiler only.
 
-``MotorLoads`` is inlined into every generated controller, so it stays as it is (one
-configuration at a time); here its expensive part — every part's frame, pose and Jacobian —
-is evaluated for the whole batch in one call per frame instead of one call per frame and
-point, and only the small null-space algebra is left per point (the same calls as
+``MotorLoads.gradients`` already takes a batch (the frames' tree, one pass for all points);
+only the small null-space algebra is left per point here (the same calls as
 ``MotorLoads.loads``, so the same numbers).
 """
 
@@ -15,32 +13,9 @@ import numpy as np
 from ..runtime.singularity import null_space
 
 
-def _skews(v: np.ndarray) -> np.ndarray:
-    """``[v]×`` of each row of ``v`` (B, 3): (B, 3, 3)."""
-    zero = np.zeros(len(v))
-    x, y, z = v[:, 0], v[:, 1], v[:, 2]
-    return np.stack(
-        [np.stack([zero, -z, y], 1), np.stack([z, zero, -x], 1), np.stack([-y, x, zero], 1)], 1
-    )
-
-
 def gradients(statics, X: np.ndarray, payload: float) -> np.ndarray:
     """``MotorLoads.gradient`` at every row of ``X`` (B, n): ``∇V`` (B, n)."""
-    kin = statics.kin
-    poses, jacs = {}, {}
-    for k, frame in enumerate(statics.frames):
-        poses[k], jacs[k] = frame.evaluate(X)
-    jacs[-1] = kin.frames[kin.ee].evaluate(X)[1]
-    jacs = kin.angular_rates(jacs)
-    grad = np.zeros((X.shape[0], kin.n))
-    for k, px, py, pz, mass in statics.masses:
-        T, J = poses[int(k)], jacs[int(k)]
-        arm = T[:, :3, :3] @ np.array([px, py, pz])  # from the frame's origin, world axes
-        Jp = J[:, :3] - _skews(arm) @ J[:, 3:]  # a point's velocity: v + ω × r
-        grad -= mass * (statics.gravity @ Jp)
-    if payload:
-        grad -= payload * (statics.gravity @ jacs[-1][:, :3])
-    return grad
+    return statics.gradients(X, payload)
 
 
 def _motions(kin, X: np.ndarray) -> list[np.ndarray]:

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..diagnostics import SourceError
-from ..model.build import FrameDef, runtime_frames
 from ..runtime import hardware
 from ..runtime.statics import MotorLoads
 
@@ -52,28 +51,28 @@ def _frames_and_masses(analysis, options: dict):
     from ..backends.parts import PartContext
     from ..backends.parts import dimensions as dim
 
-    model = analysis.model
     parts, _ = part_specs(analysis)
     check_sizes(analysis, parts, options)  # before modelling a part a mistake made huge
     scale = float(options.get("scale") or dim.DEFAULT_SCALE)
     infill = float(options.get("infill", hardware.DEFAULT_INFILL))
     mm = scale * 1000.0
-    frame_defs: list[FrameDef] = []
-    index: dict[tuple[str, str], int] = {}
+    # The parts ride on the component frames (each relative to its parent): a component's
+    # input frame ``C`` and its output ``C:out``.
+    tree = analysis.controller.component_frames
+    index = {f.name: i for i, f in enumerate(tree)}
 
     def frame_of(name: str, end: str) -> int:
-        if (name, end) not in index:
-            d = model.inputs[name]
-            ops = d.ops + (model.component_ops[name] if end == "out" else [])
-            index[(name, end)] = len(frame_defs)
-            frame_defs.append(FrameDef(f"{name}.{end}", d.base, ops, d.path))
-        return index[(name, end)]
+        return index[name if end == "in" else f"{name}:out"]
 
     rows: list[list[float]] = []
     # Legs of a parallel robot are the same part many times: their solids (not their
     # placements, which follow the home pose) are weighed once.  Building a part is cheap
     # (manifold3d is lazy); turning it into triangles is what costs.
     weighed: dict[tuple, tuple[float, np.ndarray, float]] = {}
+    # A long chain repeats one part at one home pose: the whole answer of a component
+    # equal in everything a part is built from (its home pose relative to its input
+    # frame included) is reused, not rebuilt (building was most of a 1,000-part chain).
+    found: dict[tuple, list] = {}
     for spec in parts:
         motor = _motor(spec, options)
         key = (
@@ -90,11 +89,43 @@ def _frames_and_masses(analysis, options: dict):
             bool(spec.before),
             motor.name,
         )
-        for end, point, kg in _weigh(
-            spec, PartContext(scale=scale, motor=motor), infill, weighed, key
-        ):
+        same = (key, tuple(sorted(spec.dynamics.items())), _relative(spec))
+        if same not in found:
+            ctx = PartContext(scale=scale, motor=motor)
+            found[same] = _weigh(spec, ctx, infill, weighed, key)
+        for end, point, kg in found[same]:
             rows.append([frame_of(spec.name, end), *(point[:3] / mm), kg])
-    return [f.to_dict() for f in runtime_frames(model, analysis.statics, frame_defs)], rows
+    return _subtree(tree, rows)
+
+
+def _relative(spec) -> tuple:
+    """The output frame in the input frame at home and the ends' offsets (rounded): what a
+    part's shape follows beyond its parameters."""
+    from ..backends.parts import local_out
+
+    out = np.asarray(local_out(spec), dtype=float).ravel()
+    ends = np.asarray(spec.ends, dtype=float).ravel()  # (a Link's ends moved by the stacking)
+    return tuple(np.round(np.concatenate([out, ends]), 12).tolist())
+
+
+def _subtree(tree, rows: list[list[float]]) -> tuple[list[dict], list[list[float]]]:
+    """The frames of ``tree`` that carry a part of ``rows`` and their ancestors (parents
+    first, each relative to its parent), and ``rows`` with their frame indices renumbered
+    to that list."""
+    keep: set[int] = set()
+    for row in rows:
+        i = int(row[0])
+        while i >= 0 and i not in keep:
+            keep.add(i)
+            i = tree[i].parent if tree[i].parent is not None else -1
+    order = sorted(keep)
+    new = {old: k for k, old in enumerate(order)}
+    frames = []
+    for i in order:
+        d = tree[i].to_dict()
+        d["parent"] = new.get(d.get("parent", -1), -1)
+        frames.append(d)
+    return frames, [[new[int(r[0])], *r[1:]] for r in rows]
 
 
 def _home_shaped(kind_name: str) -> bool:

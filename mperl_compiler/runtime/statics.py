@@ -20,16 +20,24 @@ from __future__ import annotations
 import numpy as np
 
 from .frames import KinematicFrame
-from .se3 import skew
+from .se3 import ROT
 from .singularity import null_space
 
 
 class MotorLoads:
-    """The gravity loads of one robot's motors (see the module doc)."""
+    """The gravity loads of one robot's motors (see the module doc).
+
+    The frames the parts move with form a tree (each relative to its ``"parent"``, as
+    ``component_frames``; without one, from the world): one pass from the base places
+    them, one pass back sums each subtree's mass ``M`` and first moment ``S = Σ m p``, and
+    a turn of axis ``w`` about ``o`` moving a subtree takes ``∂V/∂q = -g·(w × (S - M o))``
+    (a slide along ``w``: ``-M g·w``), so the loads cost one product per frame and motion,
+    linear in the robot's size."""
 
     def __init__(self, kin, loads: dict):
         self.kin = kin
         self.frames = [KinematicFrame(f, kin.n) for f in loads["frames"]]
+        self.parent = [int(f.get("parent", -1)) for f in loads["frames"]]
         self.masses = np.asarray(loads["masses"], dtype=float).reshape(-1, 5)
         self.gravity = np.asarray(loads.get("gravity", (0.0, 0.0, -9.81)), dtype=float)
         self.payload = float(loads.get("payload", 0.0))
@@ -39,29 +47,55 @@ class MotorLoads:
         # per printed or model metre of travel (both the height and the travel scale).
         scale = float(loads.get("scale", 1.0))
         self.factor = np.array([scale if d["unit"] == "N·m" else 1.0 for d in self.drives])
+        # Each frame's own parts: their mass and first moment in the frame.
+        self.own_mass = np.zeros(len(self.frames))
+        self.own_moment = np.zeros((len(self.frames), 3))
+        for k, px, py, pz, mass in self.masses:
+            self.own_mass[int(k)] += mass
+            self.own_moment[int(k)] += mass * np.array([px, py, pz])
+        # A passive ball's three angles count as its angular velocity about the world axes
+        # (``Kinematics.angular_rates``): the j-th angle's turn is about world axis j.
+        self.ball_axis = {int(v): j for ball in kin.balls for j, v in enumerate(ball)}
+
+    def gradients(self, X: np.ndarray, payload: float) -> np.ndarray:
+        """``∇V`` over every variable at each configuration of ``X`` (B, n): (B, n); the
+        ball joints' columns in angular velocity, as ``Kinematics.angular_rates``."""
+        B, count = X.shape[0], len(self.frames)
+        world, records = [], []
+        for f, frame in enumerate(self.frames):
+            p = self.parent[f]
+            world.append(_walk(frame, None if p < 0 else world[p], X, f, records))
+        mass = np.repeat(self.own_mass[:, None], B, axis=1)  # (frames, B)
+        moment = np.stack(
+            [
+                world[f][:, :3, :3] @ self.own_moment[f] + self.own_mass[f] * world[f][:, :3, 3]
+                for f in range(count)
+            ]
+        ).reshape(count, B, 3)
+        for f in range(count - 1, -1, -1):  # children after parents: sum back to the base
+            p = self.parent[f]
+            if p >= 0:
+                mass[p] += mass[f]
+                moment[p] += moment[f]
+        grad = np.zeros((B, self.kin.n))
+        eye = np.eye(3)
+        for f, kind, var, coeff, w, o in records:
+            if kind == ROT:
+                if var in self.ball_axis:
+                    w, coeff = np.broadcast_to(eye[self.ball_axis[var]], w.shape), 1.0
+                push = np.cross(w, moment[f] - mass[f][:, None] * o)
+            else:
+                push = mass[f][:, None] * w
+            grad[:, var] -= coeff * (push @ self.gravity)
+        if payload:
+            kin = self.kin
+            jac = kin.angular_rates({-1: kin.frames[kin.ee].evaluate(X)[1]})[-1]
+            grad -= payload * (self.gravity @ jac[:, :3])
+        return grad
 
     def gradient(self, x: np.ndarray, payload: float) -> np.ndarray:
-        """``∇V`` over every variable (n) at configuration ``x``; the ball joints' columns in
-        angular velocity, as ``Kinematics.angular_rates`` (also for the closures)."""
-        kin = self.kin
-        q = x[None, :]
-        jacs = {}
-        poses = {}
-        for k, frame in enumerate(self.frames):
-            poses[k], jacs[k] = frame.evaluate(q)
-        ee_pose, ee_jac = kin.frames[kin.ee].evaluate(q)
-        jacs[-1] = ee_jac
-        jacs = kin.angular_rates(jacs)
-        grad = np.zeros(kin.n)
-        for k, px, py, pz, mass in self.masses:
-            T, J = poses[int(k)][0], jacs[int(k)][0]
-            arm = T[:3, :3] @ np.array([px, py, pz])  # from the frame's origin, world axes
-            # A point's velocity is v + ω × r: the rows of J's translation minus [r]×·ω.
-            Jp = J[:3] - skew(arm) @ J[3:]
-            grad -= mass * (self.gravity @ Jp)
-        if payload:
-            grad -= payload * (self.gravity @ jacs[-1][0][:3])
-        return grad
+        """``∇V`` over every variable (n) at configuration ``x`` (see ``gradients``)."""
+        return self.gradients(x[None, :], payload)[0]
 
     def loads(self, x: np.ndarray, payload: float | None = None) -> np.ndarray:
         """The torque (N·m) or force (N) each actuator of the printed robot must deliver at
@@ -98,3 +132,27 @@ class MotorLoads:
                 "share": abs(float(tau[k])) / rated if rated > 0 else float("inf"),
             }
         return out
+
+
+def _walk(frame: KinematicFrame, base: np.ndarray | None, X: np.ndarray, f: int, records):
+    """The world pose (B, 4, 4) of ``frame`` placed on ``base`` (its parent's world pose;
+    None: the world) at configurations ``X``; each motion's world axis and origin appended
+    to ``records`` as ``(f, kind, variable, coeff, axis, origin)``."""
+    B = X.shape[0]
+    T = np.broadcast_to(frame.consts[0], (B, 4, 4)).copy()
+    if base is not None:
+        T = base @ T
+    for k, (kind, axis, var, coeff, offset) in enumerate(frame.ops):
+        value = coeff * X[:, var] + offset
+        records.append((f, kind, int(var), coeff, T[:, :3, axis].copy(), T[:, :3, 3].copy()))
+        if kind == ROT:
+            a, b = (axis + 1) % 3, (axis + 2) % 3
+            c, s = np.cos(value)[:, None], np.sin(value)[:, None]
+            ca, cb = T[:, :3, a].copy(), T[:, :3, b]
+            T[:, :3, a] = c * ca + s * cb
+            T[:, :3, b] = c * cb - s * ca
+        else:
+            T[:, :3, 3] += value[:, None] * T[:, :3, axis]
+        if not frame._identity[k + 1]:
+            T = T @ frame.consts[k + 1]
+    return T

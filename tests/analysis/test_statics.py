@@ -50,6 +50,18 @@ def _configuration(a, values: dict) -> np.ndarray:
     return x
 
 
+def _placed(loads: dict, n: int, x: np.ndarray) -> tuple[list, list]:
+    """Each loads frame's world pose at ``x`` (composed along its parents, one 4x4 product
+    each) and the variables that move it (its own and its ancestors')."""
+    poses, moved = [], []
+    for d in loads["frames"]:
+        frame, p = KinematicFrame(d, n), d.get("parent", -1)
+        T = frame.evaluate(x[None, :], jacobian=False)[0][0]
+        poses.append(T if p < 0 else poses[p] @ T)
+        moved.append(set(frame.variables) | (moved[p] if p >= 0 else set()))
+    return poses, moved
+
+
 def test_two_link_payload_by_hand(tmp_path):
     a = _analyse(tmp_path, TWO_LINK + "Settings(scale=0.1)\n")
     statics = MotorLoads(a.kinematics(), a.runtime["loads"])
@@ -72,16 +84,16 @@ def test_two_link_parts_by_hand(tmp_path):
     statics = MotorLoads(a.kinematics(), loads)
     x = _configuration(a, {"R1.pitch": -0.7, "R2.pitch": 1.1})
     poses = component_poses(a.model, a.statics, x)
-    frames = [KinematicFrame(f, a.kinematics().n) for f in loads["frames"]]
+    placed, moved = _placed(loads, a.kinematics().n, x)
     g = np.array(loads["gravity"])
     index = a.kinematics().index
     joints = {"R1": index["R1.pitch"], "R2": index["R2.pitch"]}
     expected = np.zeros(2)
     assert len(loads["masses"]) >= 4  # two housings, two beams
     for k, px, py, pz, mass in loads["masses"]:
-        T = frames[int(k)].evaluate(x[None, :], jacobian=False)[0][0]
+        T = placed[int(k)]
         p = T[:3, :3] @ [px, py, pz] + T[:3, 3]
-        moved_by = set(frames[int(k)].variables)  # the joints between it and the anchor
+        moved_by = moved[int(k)]  # the joints between it and the anchor
         for j, (joint, var) in enumerate(joints.items()):
             if var in moved_by:
                 o = poses[joint][0][:3, 3]
@@ -95,8 +107,12 @@ def _potential(statics: MotorLoads, x: np.ndarray, payload: float) -> float:
     """-Σ m g·p over the mass points and the payload (model metres)."""
     q = x[None, :]
     V = 0.0
+    placed = []
+    for frame, p in zip(statics.frames, statics.parent):
+        T = frame.evaluate(q, jacobian=False)[0][0]
+        placed.append(T if p < 0 else placed[p] @ T)
     for k, px, py, pz, mass in statics.masses:
-        T = statics.frames[int(k)].evaluate(q, jacobian=False)[0][0]
+        T = placed[int(k)]
         V -= mass * statics.gravity @ (T[:3, :3] @ [px, py, pz] + T[:3, 3])
     kin = statics.kin
     V -= payload * statics.gravity @ kin.frames[kin.ee].evaluate(q, jacobian=False)[0][0][:3, 3]
@@ -225,3 +241,66 @@ def test_motor_loads_in_the_controller(tmp_path):
         assert v["share"] == pytest.approx(abs(v["load"]) / v["rated"])
     with pytest.raises(module.ArgumentError):
         robot.motor_loads(payload=-1)
+
+
+def _from_the_world(loads: dict) -> list[dict]:
+    """The loads frames as the statics had them before the tree: each one a single frame
+    from the world (its ancestors' constants and motions joined in front of its own)."""
+    flat: list[dict] = []
+    for d in loads["frames"]:
+        p = d.get("parent", -1)
+        if p < 0:
+            flat.append({"name": d["name"], "consts": d["consts"], "ops": d["ops"]})
+            continue
+        up = flat[p]
+        joint = (np.asarray(up["consts"][-1]) @ np.asarray(d["consts"][0])).tolist()
+        consts = [*up["consts"][:-1], joint, *d["consts"][1:]]
+        flat.append({"name": d["name"], "consts": consts, "ops": [*up["ops"], *d["ops"]]})
+    return flat
+
+
+def _jacobian_gradient(statics: MotorLoads, x: np.ndarray, payload: float) -> np.ndarray:
+    """∇V the way the statics worked it out before the tree: every mass frame from the
+    world with its full Jacobian (``Kinematics.angular_rates`` for the balls), a point's
+    velocity v + ω × r."""
+    kin = statics.kin
+    flat = _from_the_world(statics.loads_data)
+    jacs, poses = {}, {}
+    for k in {int(row[0]) for row in statics.masses}:  # (the frames that carry a part)
+        poses[k], jacs[k] = KinematicFrame(flat[k], kin.n).evaluate(x[None, :])
+    jacs[-1] = kin.frames[kin.ee].evaluate(x[None, :])[1]
+    jacs = kin.angular_rates(jacs)
+    grad = np.zeros(kin.n)
+    for k, px, py, pz, mass in statics.masses:
+        T, J = poses[int(k)][0], jacs[int(k)][0]
+        r = T[:3, :3] @ [px, py, pz]
+        skew = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+        grad -= mass * (statics.gravity @ (J[:3] - skew @ J[3:]))
+    return grad - payload * (statics.gravity @ jacs[-1][0][:3])
+
+
+BRANCHED = [
+    *(ROOT / "examples" / f"{s}.mperl" for s in ("dual_scara", "arm6", "delta", "gough_stewart")),
+    *(ROOT / "examples" / f"{s}.mperl" for s in ("single_scara", "planar_3rpr", "cable_robot")),
+    ROOT / "tests" / "other_robots" / "three_rrr.mperl",  # three legs from one base
+    ROOT / "tests" / "other_robots" / "hexapod_6rus.mperl",  # six legs, ball joints
+]
+
+
+@pytest.mark.parametrize("path", BRANCHED, ids=lambda p: p.stem)
+def test_the_tree_gives_what_the_jacobians_gave(path):
+    """The loads from the frames' tree (subtree masses and moments) equal, to 1e-10, the
+    gradient of every mass frame's full Jacobian from the world (the old way) at home and
+    at three configurations near it, with a payload."""
+    program = load(str(path))
+    a = pipeline.analyse(program, dict(program.options))
+    loads = a.runtime["loads"]
+    assert any(d.get("parent", -1) >= 0 for d in loads["frames"])  # a tree, not paths
+    statics = MotorLoads(a.kinematics(), loads)
+    statics.loads_data = loads
+    rng = np.random.default_rng(2)
+    X = [a.home, *(a.home + 0.05 * rng.standard_normal(a.home.size) for _ in range(3))]
+    for x in X:  # (not assembled: the gradient is defined off the closures too)
+        old = _jacobian_gradient(statics, x, 0.25)
+        new = statics.gradient(x, 0.25)
+        assert new == pytest.approx(old, rel=1e-10, abs=1e-10 * max(1.0, np.abs(old).max()))
