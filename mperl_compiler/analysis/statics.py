@@ -211,11 +211,12 @@ def _motor_key(name: str) -> str:
     return name.lower().replace("-", "").replace(" ", "").replace("_", "")
 
 
-#: Motor loads are worked out for robots of at most this many components: each part's frame
-#: is evaluated from the base, with a Jacobian over every variable (quadratic in the chain's
-#: length, here and in the controller's ``motor_loads``), and no printable robot has more;
-#: past it the summary says the loads were not computed.
-MAX_WEIGHED_COMPONENTS = 200
+#: Motor loads are worked out for robots of at most this many components (past it the
+#: summary says they were not).  The loads are linear in the robot's size (the frames'
+#: tree: ``benchmarks/bench_statics.py``, about 0.5 ms a part), so this is a time budget,
+#: not a limit of the method: no printable robot has more, and the 1,000-joint chain's
+#: ``mperlc check`` (2,000 components, issue 14's 2 s) is kept from paying ~0.7 s for them.
+MAX_WEIGHED_COMPONENTS = 1000
 
 
 @dataclass(frozen=True)

@@ -304,3 +304,21 @@ def test_the_tree_gives_what_the_jacobians_gave(path):
         old = _jacobian_gradient(statics, x, 0.25)
         new = statics.gradient(x, 0.25)
         assert new == pytest.approx(old, rel=1e-10, abs=1e-10 * max(1.0, np.abs(old).max()))
+
+
+def test_a_chain_past_the_old_cap_gets_its_loads():
+    """300 components (the cap was 200): the loads are worked out, in the summary, and
+    equal the Jacobian way's (gravity across the yaw axes, so every joint carries some)."""
+    from benchmarks.bench_limits import chain
+    from mperl_compiler.analysis.statics import summary_line
+
+    program = load("chain.mperl", chain(150, 6, "Settings(gravity=(0, -9.81, 0))\n"))
+    a = pipeline.analyse(program, {**program.options, "allow_underactuated": True})
+    assert len(a.model.components) == 300 and a.motor_loads is not None
+    assert "motor loads at home" in summary_line(a)
+    statics = MotorLoads(a.kinematics(), a.runtime["loads"])
+    statics.loads_data = a.runtime["loads"]
+    old = _jacobian_gradient(statics, a.home, 0.1)
+    new = statics.gradient(a.home, 0.1)
+    assert np.abs(old[:6]).min() > 0
+    assert new == pytest.approx(old, rel=1e-10, abs=1e-10 * np.abs(old).max())
