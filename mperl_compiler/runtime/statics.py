@@ -60,24 +60,12 @@ class MotorLoads:
     def gradients(self, X: np.ndarray, payload: float) -> np.ndarray:
         """``∇V`` over every variable at each configuration of ``X`` (B, n): (B, n); the
         ball joints' columns in angular velocity, as ``Kinematics.angular_rates``."""
-        B, count = X.shape[0], len(self.frames)
         world, records = [], []
         for f, frame in enumerate(self.frames):
             p = self.parent[f]
             world.append(_walk(frame, None if p < 0 else world[p], X, f, records))
-        mass = np.repeat(self.own_mass[:, None], B, axis=1)  # (frames, B)
-        moment = np.stack(
-            [
-                world[f][:, :3, :3] @ self.own_moment[f] + self.own_mass[f] * world[f][:, :3, 3]
-                for f in range(count)
-            ]
-        ).reshape(count, B, 3)
-        for f in range(count - 1, -1, -1):  # children after parents: sum back to the base
-            p = self.parent[f]
-            if p >= 0:
-                mass[p] += mass[f]
-                moment[p] += moment[f]
-        grad = np.zeros((B, self.kin.n))
+        mass, moment = self._subtrees(world, X.shape[0])
+        grad = np.zeros((X.shape[0], self.kin.n))
         eye = np.eye(3)
         for f, kind, var, coeff, w, o in records:
             if kind == ROT:
@@ -92,6 +80,24 @@ class MotorLoads:
             jac = kin.angular_rates({-1: kin.frames[kin.ee].evaluate(X)[1]})[-1]
             grad -= payload * (self.gravity @ jac[:, :3])
         return grad
+
+    def _subtrees(self, world: list, B: int) -> tuple[np.ndarray, np.ndarray]:
+        """Each frame's subtree mass (frames, B) and first moment in the world (frames, B,
+        3), from the frames' world poses."""
+        count = len(self.frames)
+        mass = np.repeat(self.own_mass[:, None], B, axis=1)
+        moment = np.stack(
+            [
+                world[f][:, :3, :3] @ self.own_moment[f] + self.own_mass[f] * world[f][:, :3, 3]
+                for f in range(count)
+            ]
+        ).reshape(count, B, 3)
+        for f in range(count - 1, -1, -1):  # children after parents: sum back to the base
+            p = self.parent[f]
+            if p >= 0:
+                mass[p] += mass[f]
+                moment[p] += moment[f]
+        return mass, moment
 
     def gradient(self, x: np.ndarray, payload: float) -> np.ndarray:
         """``∇V`` over every variable (n) at configuration ``x`` (see ``gradients``)."""
