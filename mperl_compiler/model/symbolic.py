@@ -1,4 +1,8 @@
-"""Symbolic kinematics (sympy) and their straight-line code for the generated controller.
+"""Symbolic kinematics (sympy): the reference for the straight-line frame code.
+
+The generated controller's frame code now comes from ``model/straight.py`` (the same DAG
+without sympy's import and ``expand``/``cse``, for compile time); this module builds it
+with sympy and the tests hold the two to each other and to the product of motions.
 
 Each frame of the model is built as a sympy expression of its joint variables, one joint
 motion at a time: after every motion the frame's entries become named intermediates, so the
@@ -201,17 +205,6 @@ def _split_long(line: str, width: int = 100) -> str:
     inner = indent + "    "
     body = "\n".join(inner + t for t in terms)
     return f"{indent}{name} = (\n{body}\n{indent})"
-
-
-def frame_functions(runtime: dict) -> tuple[str, list[str]]:
-    """Source of every frame's function, and their names in frame order."""
-    n = len(runtime["variables"])
-    names, parts = [], []
-    for k, frame in enumerate(runtime["frames"]):
-        name = f"_frame_{k}"
-        parts.append(frame_function(frame, n, name))
-        names.append(name)
-    return "\n\n".join(parts), names
 
 
 def _symbol_name(param: str) -> str:
