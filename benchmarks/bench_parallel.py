@@ -31,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 from mperl_compiler import pipeline  # noqa: E402
 from mperl_compiler.frontend import load  # noqa: E402
+from mperl_compiler.runtime.kinematics import Kinematics  # noqa: E402
 from tests.robots import import_controller  # noqa: E402
 
 ROBOTS = ["linear_delta", "three_rrr", "hexapod_6rus", "tripod_3prs", "cable4_planar"]
@@ -58,6 +59,8 @@ def bench(stem: str, count: int, budget: float, folder: str, spread: float) -> d
     home = np.array(a.home)[act]
     rng = np.random.default_rng(0)
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 2.0)
+    # (the compiler's own solver draws them: a controller holds only what its robot uses)
+    drawer = Kinematics(a.runtime) if kin.redundant else None
     fk, fk_ok, ik, ik_ok, drawn = [], 0, [], 0, 0
     legs_ik, legs_ok = [], 0
     start = time.process_time()
@@ -65,7 +68,7 @@ def bench(stem: str, count: int, budget: float, folder: str, spread: float) -> d
         drawn += 1
         if kin.redundant:  # more motors than freedoms: values of an assembled configuration
             x = np.array(a.home) + rng.uniform(-spread, spread, kin.lo.size) * span
-            x, assembled = kin.project(x)
+            x, assembled = drawer.project(x)
             if not assembled:
                 continue
             v = x[act]

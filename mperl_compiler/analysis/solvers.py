@@ -16,7 +16,14 @@ import dataclasses
 import numpy as np
 
 from ..model.analytic6r import ur_arm
-from ..model.closed_form import CrankLegs, crank_legs, distance_legs, point_legs, rod_legs
+from ..model.closed_form import (
+    CrankLegs,
+    carriage_legs,
+    crank_legs,
+    distance_legs,
+    point_legs,
+    rod_legs,
+)
 from ..model.controller_model import ClosedForms, KinematicCore, TaskSettings
 from ..runtime.kinematics import Kinematics
 from .home import assembled_near
@@ -40,6 +47,9 @@ def settle(
         forms = dataclasses.replace(forms, points=None)
     if forms.legs is not None or forms.points is not None:
         return forms
+    carriage = carriage_legs(core)  # distance legs on a carriage of passive joints
+    if carriage is not None:
+        return dataclasses.replace(forms, carriage=carriage)
     cranks = crank_legs(core)
     if cranks is not None and platform_keeps_orientation(kin, home, cranks):
         return dataclasses.replace(forms, cranks=cranks)

@@ -121,6 +121,7 @@ def ik_method(runtime: dict) -> str:
         ("points", "slide or cable legs meeting in one point"),
         ("cranks", "crank legs"),
         ("rods", "crank or carriage legs with rods"),
+        ("carriage", "cable or slide legs to a carriage of passive joints"),
     ):
         if runtime.get(key):
             return f"closed form ({len(runtime[key]['legs'])} {shape})"

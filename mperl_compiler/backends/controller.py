@@ -69,6 +69,7 @@ RUNTIME_SECTIONS: tuple[tuple[str, Callable[[Kinematics], bool] | None], ...] = 
     ("legs/crank.py", _uses("cranks")),
     ("legs/point.py", _uses("points")),
     ("legs/rod.py", _uses("rods")),
+    ("legs/carriage.py", _uses("carriage")),
     ("analytic6r.py", _uses("ur_arm")),
     ("serial.py", _uses("serial")),
     ("task_targets.py", None),  # points in a z, roll, pitch task; a point and a tool axis

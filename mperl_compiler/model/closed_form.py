@@ -694,3 +694,94 @@ def _rod_spec(leg: dict) -> RodLeg:
         planar=leg["shape"] == "planar",
         locked=leg["shape"] == "parallelogram",
     )
+
+
+# --------------------------------------------------------------------------- carriage legs
+# A *carriage* robot's end effector rides a chain of passive joints of its own (a planar
+# cable robot's plate on an x-y table with a turntable, a gantry), and every closure is a
+# distance leg (a cable, a strut) on it: ``M0 · T(slides along distinct axes) · R(one
+# turn) · Mk``.  The task pose fixes the carriage's joints by reading them off
+# ``M0⁻¹·T·Mk⁻¹`` (checked against their limits), the legs' lengths are the distances from
+# their anchors to their attachment points, and the forward kinematics is Newton on the
+# carriage's few joints (``runtime/legs/carriage.py``).
+
+
+@dataclass(frozen=True)
+class Carriage:
+    """``M0 · T(Σ t_j·e_axis_j) · R_axis(θ) · Mk``: the slides (axis, variable), the turn."""
+
+    M0: np.ndarray
+    Mk: np.ndarray
+    slides: tuple[tuple[int, int], ...]
+    turn: tuple[int, int] | None
+
+    def to_dict(self) -> dict:
+        return {
+            "M0": self.M0.tolist(),
+            "Mk": self.Mk.tolist(),
+            "slides": [list(s) for s in self.slides],
+            "turn": None if self.turn is None else list(self.turn),
+        }
+
+
+@dataclass(frozen=True)
+class CarriageLegs:
+    """The ``carriage`` data of ``runtime/legs/carriage.py``: the distance legs of the
+    closures (``DistanceLegs``' data) and the carriage."""
+
+    legs: DistanceLegs
+    carriage: Carriage
+
+    def to_dict(self) -> dict:
+        return {**self.legs.to_dict(), "carriage": self.carriage.to_dict()}
+
+
+def _carriage(frame: RuntimeFrame, roles: list[str]) -> Carriage | None:
+    """The carriage of an end-effector frame of passive slides along distinct axes, then at
+    most one turn, nothing between the motions; None otherwise."""
+    ops, consts = list(frame.ops), list(frame.consts)
+    if not ops or any(not np.allclose(c, np.eye(4), atol=1e-12) for c in consts[1:-1]):
+        return None
+    if any(op[3] != 1.0 or op[4] != 0.0 or roles[op[2]] == "actuated" for op in ops):
+        return None
+    turns = [op for op in ops if op[0] == ROT]
+    slides = [op for op in ops if op[0] == TRANS]
+    if len(turns) > 1 or (turns and ops[-1] is not turns[0]):
+        return None  # (a slide after the turn would move along a turning axis)
+    if len({op[1] for op in slides}) != len(slides):
+        return None
+    return Carriage(
+        _rounded(consts[0]),
+        _rounded(consts[-1]),
+        tuple((int(op[1]), int(op[2])) for op in slides),
+        (int(turns[0][1]), int(turns[0][2])) if turns else None,
+    )
+
+
+def carriage_legs(core: KinematicCore) -> CarriageLegs | None:
+    """The ``carriage`` data for ``runtime/legs/carriage.py``, or None if the end effector
+    is not a carriage held by distance legs whose slides are exactly the actuators."""
+    frames = core.frames
+    ee_frame = frames[core.end_effector]
+    carriage = _carriage(ee_frame, list(core.roles))
+    if carriage is None or not core.closures:
+        return None
+    legs = [_platform_leg(frames, ee_frame, closure) for closure in core.closures]
+    if any(leg is None for leg in legs):
+        return None
+    used = [v for leg in legs for v in (*leg.base, leg.length, *leg.end)]
+    used += [v for _, v in carriage.slides] + ([carriage.turn[1]] if carriage.turn else [])
+    lengths = [leg.length for leg in legs]
+    if _reaches_back(core, lengths) or not _drives_exactly(core, used, lengths):
+        return None
+    actuated = [i for i, r in enumerate(core.roles) if r == "actuated"]
+    spec = DistanceLegs(
+        tuple(
+            DistanceLeg(
+                _rounded(leg.M0), _rounded(leg.G), tuple(leg.base), leg.length, tuple(leg.end)
+            )
+            for leg in legs
+        ),
+        tuple(lengths.index(i) for i in actuated),
+    )
+    return CarriageLegs(spec, carriage)

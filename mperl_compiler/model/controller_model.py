@@ -129,9 +129,11 @@ class ClosedForms:
     ur_arm: Spec | None = None
     cranks: Spec | None = None
     rods: Spec | None = None  # (runtime/legs/rod.py)
+    carriage: Spec | None = None  # (runtime/legs/carriage.py)
 
     def items(self) -> list[tuple[str, Spec]]:
         pairs = (("legs", self.legs), ("points", self.points), ("ur_arm", self.ur_arm))
+        pairs += (("carriage", self.carriage),)
         return [(k, v) for k, v in pairs if v is not None]
 
 

@@ -30,14 +30,15 @@ from .assembly import Assembly
 from .closed_form import SOLVERS
 from .frames import Closure, KinematicFrame, task_residual
 from .inverse import InverseKinematics
-from .legs import crank, distance, point, rod  # noqa: E402, F401
+from .legs import carriage, crank, distance, point, rod  # noqa: E402, F401
 from .lm import solve_least_squares
 from .se3 import rotvec
 from .singularity import Velocities
 
 # inline: strip-end
 
-LEG_KEYS = ("legs", "points", "cranks", "rods")  # model keys of closed-form legs, in this order
+# The model keys of closed-form legs, in this order.
+LEG_KEYS = ("legs", "points", "cranks", "rods", "carriage")
 
 
 class Kinematics(Assembly, InverseKinematics, Velocities):
