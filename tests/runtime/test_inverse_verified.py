@@ -20,7 +20,8 @@ import sys
 import numpy as np
 import pytest
 
-from tests.robots import controller_module, random_configurations, same_mode
+from mperl_compiler.runtime.kinematics import Kinematics
+from tests.robots import analysis, controller_module, random_configurations, same_mode
 
 LEGS = ["dual_scara", "delta", "cable_robot", "gough_stewart", "planar_3rpr"]
 
@@ -84,16 +85,18 @@ def test_a_perturbed_leg_value_is_never_returned(stem, monkeypatch):
             _check_not_planted(robot, target, bad, _answered_with(robot, monkeypatch, target, bad))
 
 
-def _other_assembly(kin, home: np.ndarray, count: int, seed: int) -> list[np.ndarray]:
+def _other_assembly(kin, stem: str, home: np.ndarray, count: int, seed: int) -> list[np.ndarray]:
     """Assembled configurations inside the limits in another assembly mode than ``home``'s
-    (their actuator values, followed from home, give another pose)."""
+    (their actuator values, followed from home, give another pose), projected by the
+    compiler's own solver (a controller holds only what its robot uses)."""
+    drawer = Kinematics(analysis(stem).runtime)
     rng = np.random.default_rng(seed)
     span = np.where(np.isfinite(kin.hi - kin.lo), kin.hi - kin.lo, 2.0)
     out: list[np.ndarray] = []
     for _ in range(200):
         x = home.copy()
         x[kin.solvable] += rng.uniform(-0.5, 0.5, kin.solvable.size) * span[kin.solvable]
-        x, ok = kin.project(np.clip(x, kin.lo, kin.hi))
+        x, ok = drawer.project(np.clip(x, kin.lo, kin.hi))
         inside = np.all(x >= kin.lo - 1e-12) and np.all(x <= kin.hi + 1e-12)
         if ok and inside and kin.min_singular_value(x) > 1e-3 and not same_mode(kin, home, x):
             out.append(x)
@@ -110,7 +113,7 @@ def test_an_answer_in_another_assembly_mode_is_never_returned(stem, monkeypatch)
     mod = controller_module(stem)
     robot = mod.Robot()
     kin = robot.kinematics
-    others = _other_assembly(kin, robot.joint_values, 3, seed=34)
+    others = _other_assembly(kin, stem, robot.joint_values, 3, seed=34)
     assert others, stem
     for y in others:
         target = _target(robot, y)
