@@ -6,6 +6,9 @@ round trips through ``forward``."""
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -142,3 +145,31 @@ def test_other_cable_robots_keep_their_legs():
     """A cable robot whose platform hangs only from its cables is distance legs, as before."""
     a = pipeline.analyse(load(str(ROOT / "examples" / "cable_robot.mperl")), {})
     assert "legs" in a.runtime and "carriage" not in a.runtime
+
+
+def test_the_controller_is_clean_and_stands_alone(tmp_path):
+    """The planar cable robot's controller (with ``legs/carriage.py`` inlined) is formatted,
+    lint-clean, and solves in a process of its own without ``mperl_compiler``."""
+    a, mod = _compile(tmp_path, "planar", PLANAR)
+    path = Path(mod.__file__)
+    assert "# from mperl_compiler/runtime/legs/carriage.py" in path.read_text()
+    ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
+    for args in (["format", "--check"], ["check", "--select", "E,F,W", "--no-cache"]):
+        done = subprocess.run(
+            [ruff, *args, "--line-length", "100", str(path)], capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stdout + done.stderr
+    script = (
+        "import importlib.util, sys\n"
+        f"spec = importlib.util.spec_from_file_location('planar', {str(path)!r})\n"
+        "m = sys.modules['planar'] = importlib.util.module_from_spec(spec)\n"
+        "spec.loader.exec_module(m)\n"
+        "r = m.Robot(); T = r.pose.copy(); T[0, 3] += 0.1\n"
+        "q = r.inverse(T); assert abs(r.forward(q) - T).max() < 1e-9\n"
+        "assert 'mperl_compiler' not in sys.modules\n"
+        "print('ok')\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert done.stdout.strip() == "ok", done.stderr
