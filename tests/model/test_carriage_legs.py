@@ -173,3 +173,18 @@ def test_the_controller_is_clean_and_stands_alone(tmp_path):
         [sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True
     )
     assert done.stdout.strip() == "ok", done.stderr
+
+
+@pytest.mark.parametrize("joints", [1, 2, 3, 4])
+def test_the_gauss_newton_step_is_least_squares(joints):
+    """``forward``'s step in plain floats (Cramer's rule for three joints, elimination
+    otherwise) against numpy's least squares; None where the legs cannot fix a joint."""
+    from mperl_compiler.runtime.legs.carriage import _gauss_newton_step
+
+    rng = np.random.default_rng(joints)
+    for _ in range(50):
+        J, r = rng.normal(size=(joints + 2, joints)), rng.normal(size=joints + 2)
+        expected = np.linalg.lstsq(J, r, rcond=None)[0]
+        np.testing.assert_allclose(_gauss_newton_step(J.tolist(), r.tolist()), expected, atol=1e-9)
+    J[:, -1] = J[:, 0]  # two joints moving every length alike
+    assert _gauss_newton_step(J.tolist(), r.tolist()) is None or joints == 1

@@ -299,6 +299,8 @@ def _gauss_newton_step(J: list[list[float]], r: list[float]) -> list[float] | No
             for j in range(n):
                 Ai[j] += x * row[j]
     scale = max(A[i][i] for i in range(n)) or 1.0
+    if n == 3:  # (the planar carriage, a gantry: Cramer's rule, cheaper than elimination)
+        return _solve3(A, b, scale)
     for c in range(n):
         p = max(range(c, n), key=lambda k: abs(A[k][c]))
         if abs(A[p][c]) <= 1e-14 * scale:
@@ -312,6 +314,23 @@ def _gauss_newton_step(J: list[list[float]], r: list[float]) -> list[float] | No
     for c in reversed(range(n)):
         x[c] = (b[c] - sum(A[c][k] * x[k] for k in range(c + 1, n))) / A[c][c]
     return x
+
+
+def _solve3(A: list[list[float]], b: list[float], scale: float) -> list[float] | None:
+    """``A⁻¹·b`` of a symmetric 3x3 ``A`` by cofactors; None where ``A`` is singular
+    (its determinant below ``1e-14·scale³``)."""
+    (a, d, e), (_, b2, f), (_, _, c) = A
+    c0, c1, c2 = b2 * c - f * f, e * f - d * c, d * f - e * b2  # the first row's cofactors
+    det = a * c0 + d * c1 + e * c2
+    if abs(det) <= 1e-14 * scale**3:
+        return None
+    c4, c5, c8 = a * c - e * e, d * e - a * f, a * b2 - d * d
+    x, y, z = b
+    return [
+        (c0 * x + c1 * y + c2 * z) / det,
+        (c1 * x + c4 * y + c5 * z) / det,
+        (c2 * x + c5 * y + c8 * z) / det,
+    ]
 
 
 def _spatial_leg(leg: tuple, TR: list, Tp: list, near: list) -> list | None:
