@@ -51,6 +51,8 @@ def bench(stem: str, count: int, budget: float, folder: str, spread: float) -> d
     path = ROOT / "tests" / "other_robots" / f"{stem}.mperl"
     if not path.exists():  # (benchmarks/robots/: not in the suites that build every robot)
         path = ROOT / "benchmarks" / "robots" / f"{stem}.mperl"
+    if not path.exists():  # an example, for comparison (``--only cable_robot``)
+        path = ROOT / "examples" / f"{stem}.mperl"
     a = pipeline.analyse(load(str(path)), {})
     robot = import_controller(a, folder, "bench").Robot()
     kin = robot.kinematics

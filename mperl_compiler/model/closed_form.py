@@ -740,22 +740,27 @@ def _carriage(frame: RuntimeFrame, roles: list[str]) -> Carriage | None:
     """The carriage of an end-effector frame of passive slides along distinct axes, then at
     most one turn, nothing between the motions; None otherwise."""
     ops, consts = list(frame.ops), list(frame.consts)
-    if not ops or any(not np.allclose(c, np.eye(4), atol=1e-12) for c in consts[1:-1]):
+    if not _plain_passive(ops, consts, roles):
         return None
-    if any(op[3] != 1.0 or op[4] != 0.0 or roles[op[2]] == "actuated" for op in ops):
-        return None
-    turns = [op for op in ops if op[0] == ROT]
-    slides = [op for op in ops if op[0] == TRANS]
-    if len(turns) > 1 or (turns and ops[-1] is not turns[0]):
-        return None  # (a slide after the turn would move along a turning axis)
-    if len({op[1] for op in slides}) != len(slides):
+    slides, turn = ops, None
+    if ops[-1][0] == ROT:  # (a slide after the turn would move along a turning axis)
+        slides, turn = ops[:-1], (int(ops[-1][1]), int(ops[-1][2]))
+    if any(op[0] != TRANS for op in slides) or len({op[1] for op in slides}) != len(slides):
         return None
     return Carriage(
         _rounded(consts[0]),
         _rounded(consts[-1]),
         tuple((int(op[1]), int(op[2])) for op in slides),
-        (int(turns[0][1]), int(turns[0][2])) if turns else None,
+        turn,
     )
+
+
+def _plain_passive(ops: list, consts: list[np.ndarray], roles: list[str]) -> bool:
+    """Whether the motions ``ops`` are passive, of unit scale and no offset, with nothing
+    between them."""
+    if not ops or any(not np.allclose(c, np.eye(4), atol=1e-12) for c in consts[1:-1]):
+        return False
+    return not any(op[3] != 1.0 or op[4] != 0.0 or roles[op[2]] == "actuated" for op in ops)
 
 
 def carriage_legs(core: KinematicCore) -> CarriageLegs | None:
@@ -767,15 +772,26 @@ def carriage_legs(core: KinematicCore) -> CarriageLegs | None:
     if carriage is None or not core.closures:
         return None
     legs = [_platform_leg(frames, ee_frame, closure) for closure in core.closures]
-    if any(leg is None for leg in legs):
+    if None in legs:
         return None
-    used = [v for leg in legs for v in (*leg.base, leg.length, *leg.end)]
-    used += [v for _, v in carriage.slides] + ([carriage.turn[1]] if carriage.turn else [])
+    used = _variables(legs, carriage)
     lengths = [leg.length for leg in legs]
     if _reaches_back(core, lengths) or not _drives_exactly(core, used, lengths):
         return None
+    return CarriageLegs(_distance_spec(core, legs), carriage)
+
+
+def _variables(legs: list[DistanceLeg], carriage: Carriage) -> list[int]:
+    """Every variable of the legs, then the carriage's: its slides', then its turn's."""
+    used = [v for leg in legs for v in (*leg.base, leg.length, *leg.end)]
+    return used + [v for _, v in carriage.slides] + ([carriage.turn[1]] if carriage.turn else [])
+
+
+def _distance_spec(core: KinematicCore, legs: list[DistanceLeg]) -> DistanceLegs:
+    """The ``DistanceLegs`` data of ``legs``, rounded, with the actuators' rows."""
+    lengths = [leg.length for leg in legs]
     actuated = [i for i, r in enumerate(core.roles) if r == "actuated"]
-    spec = DistanceLegs(
+    return DistanceLegs(
         tuple(
             DistanceLeg(
                 _rounded(leg.M0), _rounded(leg.G), tuple(leg.base), leg.length, tuple(leg.end)
@@ -784,4 +800,3 @@ def carriage_legs(core: KinematicCore) -> CarriageLegs | None:
         ),
         tuple(lengths.index(i) for i in actuated),
     )
-    return CarriageLegs(spec, carriage)

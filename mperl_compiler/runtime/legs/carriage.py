@@ -58,6 +58,10 @@ class CarriageLegs(DistanceLegs):
         self.values_suffice = self.free
         self.free = False
         self.side_basis = None  # (the legs' Jacobian is on the carriage's joints, not six)
+        self._float_tables(kin)
+
+    def _float_tables(self, kin) -> None:
+        """The constants of the plain-float paths (``forward``, ``solve``)."""
         # Per leg: its attachment point before the turn (``h = Mk·g``), its anchor in the
         # carriage's base frame (``M0⁻¹·o``), for ``forward`` in plain floats.
         h = self.g @ self.Ck[:3, :3].T + self.Ck[:3, 3]
@@ -250,20 +254,24 @@ class CarriageLegs(DistanceLegs):
             if max(map(abs, r)) < tol:
                 break
             step = _gauss_newton_step(J, r)
-            if step is None:
+            moved = None if step is None else self._halved(q, step, target, cost)
+            if moved is None:
                 break
-            for _halving in range(12):
-                trial = [a - b for a, b in zip(q, step)]
-                r_new, J_new = self._residual(trial, target)
-                cost_new = sum(e * e for e in r_new)
-                if cost_new < cost:
-                    q, r, J, cost = trial, r_new, J_new, cost_new
-                    break
-                step = [s * 0.5 for s in step]
-            else:
-                break
+            q, r, J, cost = moved
         err = max(map(abs, r))
         return PoseFit(self._pose(q), err, err < tol)
+
+    def _halved(self, q: list[float], step: list[float], target: list[float], cost: float):
+        """``q - step``, the step halved until the squared error falls below ``cost`` (at
+        most 12 times): the new joints, errors, Jacobian and cost; None where none does."""
+        for _halving in range(12):
+            trial = [a - b for a, b in zip(q, step)]
+            r, J = self._residual(trial, target)
+            new = sum(e * e for e in r)
+            if new < cost:
+                return trial, r, J, new
+            step = [s * 0.5 for s in step]
+        return None
 
     def forward_many(
         self, T0: np.ndarray, lengths: np.ndarray, tol: np.ndarray, max_iter=50
@@ -289,6 +297,15 @@ class CarriageLegs(DistanceLegs):
 def _gauss_newton_step(J: list[list[float]], r: list[float]) -> list[float] | None:
     """The least-squares step ``(JᵀJ)⁻¹·Jᵀ·r`` of a few joints (None where ``JᵀJ`` is
     singular), by Gaussian elimination with partial pivoting in plain floats."""
+    A, b = _normal_equations(J, r)
+    scale = max(A[i][i] for i in range(len(A))) or 1.0
+    if len(A) == 3:  # (the planar carriage, a gantry: Cramer's rule, cheaper than elimination)
+        return _solve3(A, b, scale)
+    return _eliminate(A, b, scale)
+
+
+def _normal_equations(J: list[list[float]], r: list[float]):
+    """``JᵀJ`` and ``Jᵀr``."""
     n = len(J[0])
     A = [[0.0] * n for _ in range(n)]
     b = [0.0] * n
@@ -298,9 +315,13 @@ def _gauss_newton_step(J: list[list[float]], r: list[float]) -> list[float] | No
             Ai = A[i]
             for j in range(n):
                 Ai[j] += x * row[j]
-    scale = max(A[i][i] for i in range(n)) or 1.0
-    if n == 3:  # (the planar carriage, a gantry: Cramer's rule, cheaper than elimination)
-        return _solve3(A, b, scale)
+    return A, b
+
+
+def _eliminate(A: list[list[float]], b: list[float], scale: float) -> list[float] | None:
+    """``A⁻¹·b`` by Gaussian elimination with partial pivoting; None where a pivot is below
+    ``1e-14·scale``."""
+    n = len(A)
     for c in range(n):
         p = max(range(c, n), key=lambda k: abs(A[k][c]))
         if abs(A[p][c]) <= 1e-14 * scale:
@@ -338,12 +359,7 @@ def _spatial_leg(leg: tuple, TR: list, Tp: list, near: list) -> list | None:
     ``DistanceLegs._spatial`` for one pose): the length, the base's yaw and pitch aiming the
     slide, nearest ``near``, the end's Z-Y-X angles; None where one leaves its limits."""
     M0R, o0, GR, g, length, stroke, aim, roll, end, (lo, hi, periodic) = leg
-    w = [TR[i][0] * g[0] + TR[i][1] * g[1] + TR[i][2] * g[2] + Tp[i] - o0[i] for i in range(3)]
-    v = (
-        w
-        if M0R is None
-        else [M0R[0][i] * w[0] + M0R[1][i] * w[1] + M0R[2][i] * w[2] for i in range(3)]
-    )
+    v = _from_base(M0R, o0, g, TR, Tp)
     d = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
     if not stroke[0] <= d <= stroke[1]:
         return None
@@ -353,26 +369,41 @@ def _spatial_leg(leg: tuple, TR: list, Tp: list, near: list) -> list | None:
     if base is None:
         return None
     P = _zyx(base[0], base[1], near[roll] if roll is not None else 0.0)
-    if M0R is not None:
-        P = [[sum(M0R[i][k] * P[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-    N = (
-        TR
-        if GR is None
-        else [[sum(TR[i][k] * GR[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    ends = _end_options(
+        P if M0R is None else _matmul(M0R, P), TR if GR is None else _matmul(TR, GR)
     )
-
-    def rest(i: int, j: int) -> float:  # (Pᵀ·N)[i][j]: the end's rotation
-        return P[0][i] * N[0][j] + P[1][i] * N[1][j] + P[2][i] * N[2][j]
-
-    r00, r10, r20 = rest(0, 0), rest(1, 0), rest(2, 0)
-    yaw, roll_end = math.atan2(r10, r00), math.atan2(rest(2, 1), rest(2, 2))
-    pitch = math.atan2(-r20, math.hypot(r00, r10))
-    ends = ((yaw, pitch, roll_end), (yaw + math.pi, math.pi - pitch, roll_end + math.pi))
     angles = _pick(ends, [near[i] for i in end], lo[2:], hi[2:], periodic[2:])
     if angles is None:
         return None
     clamped = min(max(d, stroke[2]), stroke[3])
     return [(length, clamped), *zip(aim, base), *zip(end, angles)]
+
+
+def _from_base(M0R: list | None, o0: list, g: list, TR: list, Tp: list) -> list:
+    """The leg's end point ``T·g`` from its base point, in the base's frame (``M0R``; None:
+    the world's)."""
+    w = [TR[i][0] * g[0] + TR[i][1] * g[1] + TR[i][2] * g[2] + Tp[i] - o0[i] for i in range(3)]
+    if M0R is None:
+        return w
+    return [M0R[0][i] * w[0] + M0R[1][i] * w[1] + M0R[2][i] * w[2] for i in range(3)]
+
+
+def _matmul(A: list, B: list) -> list:
+    """``A·B`` of 3x3 nested lists."""
+    return [[sum(A[i][k] * B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+
+def _end_options(P: list, N: list) -> tuple:
+    """Both Z-Y-X triples of the end's rotation ``Pᵀ·N`` (``P``: the base's frame, ``N``:
+    the leg's end frame; only the five entries the angles need)."""
+
+    def rest(i: int, j: int) -> float:  # (Pᵀ·N)[i][j]
+        return P[0][i] * N[0][j] + P[1][i] * N[1][j] + P[2][i] * N[2][j]
+
+    r00, r10, r20 = rest(0, 0), rest(1, 0), rest(2, 0)
+    yaw, roll = math.atan2(r10, r00), math.atan2(rest(2, 1), rest(2, 2))
+    pitch = math.atan2(-r20, math.hypot(r00, r10))
+    return ((yaw, pitch, roll), (yaw + math.pi, math.pi - pitch, roll + math.pi))
 
 
 def _zyx(yaw: float, pitch: float, roll: float) -> list:
