@@ -49,6 +49,13 @@ GANTRY_ANCHORS = [(1, 1, 2), (-1, 1, 2), (-1, -1, 2), (1, -1, 2)]
 GANTRY_CORNERS = [(0.1, 0.1, 0.05), (-0.1, 0.1, 0.05), (-0.1, -0.1, 0.05), (0.1, -0.1, 0.05)]
 
 
+# The planar robot with its table turned 0.3 rad about z on the floor (the carriage's frame
+# is no longer the world's; the plate's home turned with it).
+TURNED = PLANAR.replace(
+    "Anchor(Table.head, (0, 0, 0))", "Anchor(Table.head, (0, 0, 0), rpy=(0, 0, 0.3))"
+).replace("rpy=(0, 0, 0))", "rpy=(0, 0, 0.3))")
+
+
 def _compile(tmp_path, name: str, text: str):
     a = pipeline.analyse(load(f"{name}.mperl", text), {})
     return a, import_controller(a, str(tmp_path), name)
@@ -60,6 +67,14 @@ def _planar_pose(rng) -> np.ndarray:
     T[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
     T[:3, 3] = (x, y, 0.0)
     return T
+
+
+def _turned_pose(rng) -> np.ndarray:
+    """``Rz(0.3)`` (the table's turn) times a pose of the table's own x, y and turn."""
+    c, s = np.cos(0.3), np.sin(0.3)
+    table = np.eye(4)
+    table[:2, :2] = [[c, -s], [s, c]]
+    return table @ _planar_pose(rng)
 
 
 def _gantry_pose(rng) -> np.ndarray:
@@ -77,6 +92,7 @@ def _lengths(T: np.ndarray, anchors, corners) -> np.ndarray:
 CASES = [
     ("planar", PLANAR, PLANAR_ANCHORS, PLANAR_CORNERS, _planar_pose),
     ("gantry", GANTRY, GANTRY_ANCHORS, GANTRY_CORNERS, _gantry_pose),
+    ("turned", TURNED, PLANAR_ANCHORS, PLANAR_CORNERS, _turned_pose),
 ]
 
 
