@@ -60,6 +60,7 @@ from .parts import (
     to_mm,
 )
 from .parts import dimensions as dim
+from .parts.parallelogram import rod_spacing
 from .parts.stack import PIN_BOLT, fuse_platforms, pin_lengths, shifted, stack
 
 DEFAULT_CLEARANCE = 0.3  # mm between parts that move against each other (Settings)
@@ -170,13 +171,19 @@ def _build_parts(parts: list[PartSpec], opt: _Options):
     context it was built in."""
     built: dict[str, Part | None] = {}
     contexts: dict[str, PartContext] = {}
+    spacing = rod_spacing(parts, opt.mm, opt.clearance)
     for spec in parts:
         motor = None
         if spec.name in opt.per_component:
             motor = _motor(str(opt.per_component[spec.name]))
         elif opt.given_motor is None:
             motor = _motor(kind_motor(spec.kind))
-        ctx = contexts[spec.name] = PartContext(scale=opt.scale, motor=motor or opt.default_motor)
+        ctx = contexts[spec.name] = PartContext(
+            scale=opt.scale,
+            motor=motor or opt.default_motor,
+            rod_spacing=spacing,
+            clearance=opt.clearance,
+        )
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware
             body = load_geometry(spec.geometry, opt.base_dir, spec.name)

@@ -119,10 +119,18 @@ OWN = {
         EndEffector(Arm.tail)
     """,
 }
-EXAMPLES = ["dual_scara", "synthesis", "single_scara", "cable_robot", "planar_3rpr", "arm6"]
+EXAMPLES = [
+    "dual_scara",
+    "synthesis",
+    "single_scara",
+    "cable_robot",
+    "planar_3rpr",
+    "arm6",
+    "delta",
+]
 # Still interpenetrating at home (issue 17, item 1 remains open for them): the Stewart
-# platforms' rails and the delta's rod cups crowd each other near their platforms.
-NOT_YET = ["delta", "gough_stewart", "stewart_wide"]
+# platforms' rails crowd each other near their platforms.
+NOT_YET = ["gough_stewart", "stewart_wide"]
 
 
 def _meshes(stem: str, text: str | None = None, extra: str = ""):

@@ -62,6 +62,10 @@ class PartContext:
 
     scale: float = dim.DEFAULT_SCALE  # metres of kinematics -> scale * 1000 mm of print
     motor: dim.Motor = dim.BYJ48
+    # A parallelogram's twin rod spacing (mm): narrower where the platform leaves less room
+    # (``parallelogram.rod_spacing``).  The kinematics do not depend on it.
+    rod_spacing: float = dim.PARALLEL_SPACING
+    clearance: float = 0.3  # mm between parts that move against each other (Settings)
 
     @property
     def mm(self) -> float:
@@ -120,6 +124,9 @@ class Part:
     hardware: dict[str, int] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     bought: list[Bought] = field(default_factory=list)
+    # Room the part needs around it at home, in its input frame (mm): a rigid part fused to
+    # it is cut back there (a rod's cup swings on a platform's ball stud).
+    keep_clear: list[Manifold] = field(default_factory=list)
 
     def add(self, item: str, count: int = 1) -> None:
         self.hardware[item] = self.hardware.get(item, 0) + count

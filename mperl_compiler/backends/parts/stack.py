@@ -556,6 +556,19 @@ class _Fuser:
         self.built[name] = Part(keep, dict(fed.hardware), list(fed.notes), list(fed.bought))
         return True
 
+    def room_of(self, rigid: list[str], inv: np.ndarray) -> list:
+        """The room the brackets' feeders keep clear (``Part.keep_clear``: a rod's cups),
+        in the platform's frame ``inv``: the platform is cut back there."""
+        room = []
+        for name in rigid:
+            for feeder in self.by_name[name].before[:1]:
+                part = self.built.get(feeder)
+                if part is None or feeder not in self.by_name:
+                    continue
+                rel = inv @ self.world(self.by_name[feeder])
+                room += [c.transform(rel[:3, :]) for c in part.keep_clear]
+        return room
+
     def ends(self, s: PartSpec) -> tuple[list[str], list[str]] | None:
         """The rigid brackets and the out-riding parts ending on ``s``, where it is a
         platform (two or more of them), else None."""
@@ -569,7 +582,7 @@ class _Fuser:
 
     def fuse(self, s: PartSpec, rigid: list[str], riding: list[str]) -> None:
         """``s``'s part becomes one piece with the brackets ending on it."""
-        from .shapes import union
+        from .shapes import subtract, union
 
         own = self.built.get(s.name)
         inv = np.linalg.inv(self.world(s))
@@ -587,7 +600,7 @@ class _Fuser:
             self.take_out_bodies(name, inv, pieces)
         if pieces:
             self.built[s.name] = Part(
-                [Body(union(pieces))],
+                [Body(subtract(union(pieces), self.room_of(rigid, inv)))],
                 dict(own.hardware) if own else {},
                 list(own.notes) if own else [],
                 list(own.bought) if own else [],
