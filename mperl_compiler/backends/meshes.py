@@ -61,6 +61,7 @@ from .parts import (
 )
 from .parts import dimensions as dim
 from .parts.parallelogram import rod_spacing
+from .parts.spherical import seats
 from .parts.stack import PIN_BOLT, fuse_platforms, pin_lengths, shifted, stack
 
 DEFAULT_CLEARANCE = 0.3  # mm between parts that move against each other (Settings)
@@ -172,6 +173,7 @@ def _build_parts(parts: list[PartSpec], opt: _Options):
     built: dict[str, Part | None] = {}
     contexts: dict[str, PartContext] = {}
     spacing = rod_spacing(parts, opt.mm, opt.clearance)
+    seated = seats(parts)
     for spec in parts:
         motor = None
         if spec.name in opt.per_component:
@@ -183,6 +185,8 @@ def _build_parts(parts: list[PartSpec], opt: _Options):
             motor=motor or opt.default_motor,
             rod_spacing=spacing,
             clearance=opt.clearance,
+            seat=seated.get(spec.name, (0.0, 0.0))[0],
+            roll=seated.get(spec.name, (0.0, 0.0))[1],
         )
         part = build_part(spec, ctx)
         if spec.geometry:  # the user's part replaces the printed bodies, not the hardware

@@ -129,8 +129,8 @@ EXAMPLES = [
     "delta",
 ]
 # Still interpenetrating at home (issue 17, item 1 remains open for them): the Stewart
-# platforms' rails crowd each other near their platforms.
-NOT_YET = ["gough_stewart", "stewart_wide"]
+# platform's rails crowd each other near the platform (its legs are short for their travel).
+NOT_YET = ["gough_stewart"]
 
 
 def _meshes(stem: str, text: str | None = None, extra: str = ""):

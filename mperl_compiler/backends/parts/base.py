@@ -66,6 +66,10 @@ class PartContext:
     # (``parallelogram.rod_spacing``).  The kinematics do not depend on it.
     rod_spacing: float = dim.PARALLEL_SPACING
     clearance: float = 0.3  # mm between parts that move against each other (Settings)
+    # A slide's carriage ends this far (mm) short of its output frame: the depth of a ball
+    # socket seated on the carriage's end face along the travel (``spherical.seats``).
+    seat: float = 0.0
+    roll: float = 0.0  # and the slide's rail and carriage turned this much about the travel
 
     @property
     def mm(self) -> float:
@@ -127,6 +131,9 @@ class Part:
     # Room the part needs around it at home, in its input frame (mm): a rigid part fused to
     # it is cut back there (a rod's cup swings on a platform's ball stud).
     keep_clear: list[Manifold] = field(default_factory=list)
+    # Where (mm, in its output frame) a bracket fused onto it takes hold, if not at the
+    # frame's origin: a ball's stem flange (the platform stands off on the stems).
+    standoff: tuple[float, float, float] | None = None
 
     def add(self, item: str, count: int = 1) -> None:
         self.hardware[item] = self.hardware.get(item, 0) + count

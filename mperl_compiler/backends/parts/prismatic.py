@@ -17,6 +17,7 @@ from .shapes import (
     box,
     cbox,
     circle_points,
+    rotation,
     screw_holes,
     subtract,
     translation,
@@ -47,6 +48,7 @@ class _Rail:
     z_block: float
     z_motor_top: float
     half_y: float
+    back: float  # the carriage's centre behind the output frame (``carriage_back``)
 
 
 def _rail_geometry(spec: PartSpec, ctx: PartContext, lo: float, hi: float, home: float) -> _Rail:
@@ -54,8 +56,9 @@ def _rail_geometry(spec: PartSpec, ctx: PartContext, lo: float, hi: float, home:
     z_axis = joint_top() - cz / 2
     actuated = spec.flag == "actuated"
     motor = ctx.motor
-    x0 = min(lo, home) * ctx.mm - cx / 2 - (COUPLER_ROOM if actuated else 0.0) - dim.RAIL_END
-    x1 = max(hi, home) * ctx.mm + cx / 2 + dim.RAIL_END
+    back = carriage_back(ctx, lo, home)
+    x0 = min(lo, home) * ctx.mm - back - cx / 2 - (COUPLER_ROOM if actuated else 0.0) - dim.RAIL_END
+    x1 = max(hi, home) * ctx.mm - back + cx / 2 + dim.RAIL_END
     below = motor.body / 2 + 2 * dim.WALL if actuated and not motor.round else 0.0
     z_base = min(z_axis - cz / 2 - 1 - dim.BASE_THICK, z_axis - below)
     z_block = z_axis + dim.ROD / 2 + 3 * dim.WALL
@@ -65,14 +68,27 @@ def _rail_geometry(spec: PartSpec, ctx: PartContext, lo: float, hi: float, home:
         z_motor_top = z_axis + motor.shaft_offset + motor.body / 2 + dim.WALL
     else:
         z_motor_top = z_axis + (motor.body / 2 + dim.WALL if actuated else 0)
-    return _Rail(x0, x1, z_axis, z_base, z_block, z_motor_top, half_y)
+    return _Rail(x0, x1, z_axis, z_base, z_block, z_motor_top, half_y, back)
+
+
+def carriage_back(ctx: PartContext, lo: float, home: float) -> float:
+    """How far (mm) the carriage's centre sits behind the output frame along the travel:
+    so far that its end face is the base of the ball socket seated on it, where the rail
+    still starts in front of its input frame (else 0: it would reach back through the
+    joint before it)."""
+    if ctx.seat <= 0:
+        return 0.0
+    cx = dim.CARRIAGE[0]
+    back = ctx.seat + cx / 2
+    near = min(lo, home) * ctx.mm - back - cx / 2 - COUPLER_ROOM - dim.RAIL_END
+    return back if near >= 0 else 0.0
 
 
 def _rods(r: _Rail) -> list[tuple[float, float]]:
     return [(sy * dim.ROD_SPACING / 2, r.z_axis) for sy in (-1, 1)]
 
 
-def _rail_body(r: _Rail, motor, actuated: bool, axis: str) -> Body:
+def _rail_body(r: _Rail, motor, actuated: bool, axis: str, roll: float = 0.0) -> Body:
     """The rail: base plate, two end blocks, rod and screw holes (and the motor's face)."""
     cy = dim.CARRIAGE[1]
     rail = union(
@@ -98,7 +114,7 @@ def _rail_body(r: _Rail, motor, actuated: bool, axis: str) -> Body:
     )
     if actuated:
         cutters += _drive_cutters(r, motor)
-    return Body(subtract(rail, cutters), x_to(axis))
+    return Body(subtract(rail, cutters), x_to(axis) @ rotation("x", roll))
 
 
 def _drive_cutters(r: _Rail, motor) -> list:
@@ -145,7 +161,9 @@ def _carriage_body(r: _Rail, spec: PartSpec, ctx: PartContext, home: float, axis
         ]
     if spec.flag == "sensed":  # the slide pot's knob rides in a slot under the carriage
         cut.append(box(-2, 2, -3, 3, z_axis - cz / 2 - 1, z_axis - cz / 2 + 6))
-    return Body(subtract(carriage, cut), x_to(axis) @ translation(home * ctx.mm, 0, 0), "out")
+    # Centred on the output frame, or set back behind the socket seated on its end face.
+    at = translation(home * ctx.mm - r.back, 0, 0)
+    return Body(subtract(carriage, cut), x_to(axis) @ rotation("x", ctx.roll) @ at, "out")
 
 
 def _rail_hardware(part: Part, r: _Rail, motor, flag: str | None) -> None:
@@ -169,7 +187,7 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
     actuated = spec.flag == "actuated"
     motor = ctx.motor
     r = _rail_geometry(spec, ctx, lo, hi, home)
-    rail_body = _rail_body(r, motor, actuated, axis)
+    rail_body = _rail_body(r, motor, actuated, axis, ctx.roll)
     part = Part([rail_body, _carriage_body(r, spec, ctx, home, axis)])
     if actuated:  # the motor outside the input end block, shaft along x into the screw
         centre = translation(

@@ -26,6 +26,42 @@ from .shapes import (
 
 FLANGE_D = 30.0
 FLANGE_T = 4.0
+STEM_TOP = dim.BALL / 2 + 14  # ball centre to the stem's flange face
+SOCKET_DEPTH = dim.BALL / 2 + dim.CLEARANCE + 3 * dim.WALL  # ball centre to the socket's base
+
+
+def seats(specs: list[PartSpec]) -> dict[str, tuple[float, float]]:
+    """The slides whose output carries a ball socket facing along their travel (a Stewart
+    leg's actuator): slide name -> (the socket's depth behind the ball centre, mm; the
+    roll about the travel, radians, that turns the rail's body away from the platform the
+    ball holds).  The carriage ends at the socket instead of reaching past the ball into
+    the platform, and the rail passes the platform on its outside."""
+    by_name = {s.name: s for s in specs}
+    after = {s.before[0]: s for s in specs if s.before}
+    out = {}
+    for s in specs:
+        feeder = by_name.get(s.before[0]) if s.kind == "Spherical" and s.before else None
+        if (
+            feeder is not None
+            and feeder.kind == "Prismatic"
+            and (feeder.axis or "x") == "x"
+            and feeder.axis_vector in (None, (1.0, 0.0, 0.0))
+        ):
+            out[feeder.name] = (SOCKET_DEPTH, _roll_away(feeder, after.get(s.name)))
+    return out
+
+
+def _roll_away(slide: PartSpec, bracket: PartSpec | None) -> float:
+    """The roll about the slide's x that points its print frame's +z at the far end of
+    ``bracket`` (the platform's centre): the rail's body (on -z) then lies outside."""
+    if bracket is None:
+        return 0.0
+    world = np.asarray(slide.world_in, dtype=float).reshape(4, 4)
+    far = np.asarray(bracket.world_out, dtype=float).reshape(4, 4)[:3, 3]
+    d = world[:3, :3].T @ (far - world[:3, 3])
+    if math.hypot(d[1], d[2]) < 1e-9:
+        return 0.0
+    return math.atan2(-d[1], d[2])
 
 
 def socket_solid() -> Manifold:
@@ -34,7 +70,7 @@ def socket_solid() -> Manifold:
     r_mouth = dim.BALL / 2 - dim.SOCKET_LIP
     z_mouth = math.sqrt(r_cavity**2 - r_mouth**2)
     outer_d = dim.BALL + 2 * dim.CLEARANCE + 6 * dim.WALL
-    z_bottom = -(r_cavity + 3 * dim.WALL)
+    z_bottom = -SOCKET_DEPTH
     body = union([zcyl(outer_d, z_bottom, z_mouth), zcyl(FLANGE_D, z_bottom, z_bottom + FLANGE_T)])
     holes = screw_holes(dim.M3, circle_points(3, FLANGE_D / 2 - 4), z_bottom, z_bottom + FLANGE_T)
     # A cone past the mouth clears the stem through ±40° of tilt.
@@ -48,7 +84,7 @@ def _cone(d0: float, d1: float, z0: float, height: float) -> Manifold:
 
 def ball_solid() -> Manifold:
     """The ball on a stem, ball centre at the origin, stem and flange towards +z."""
-    stem_top = dim.BALL / 2 + 14
+    stem_top = STEM_TOP
     solid = union(
         [
             sphere(dim.BALL),
@@ -60,6 +96,19 @@ def ball_solid() -> Manifold:
     return subtract(solid, holes)
 
 
+def socket_room(clearance: float) -> list[Manifold]:
+    """The socket and its flange, ``clearance`` around them (socket frame, mouth +z): what
+    the platform bracket holding the ball must leave free."""
+    r_cavity = dim.BALL / 2 + dim.CLEARANCE
+    z_mouth = math.sqrt(r_cavity**2 - (dim.BALL / 2 - dim.SOCKET_LIP) ** 2)
+    outer_d = dim.BALL + 2 * dim.CLEARANCE + 6 * dim.WALL
+    z0 = -SOCKET_DEPTH - clearance
+    return [
+        zcyl(outer_d + 2 * clearance, z0, z_mouth + clearance),
+        zcyl(FLANGE_D + 2 * clearance, z0, -SOCKET_DEPTH + FLANGE_T + clearance),
+    ]
+
+
 def spherical_part(spec: PartSpec, ctx: PartContext) -> Part:
     out = to_mm(local_out(spec), ctx.mm)
     flip = np.diag([1.0, -1.0, -1.0, 1.0])  # print the ball flange-down
@@ -69,6 +118,8 @@ def spherical_part(spec: PartSpec, ctx: PartContext) -> Part:
             Body(ball_solid().rotate((180, 0, 0)), out @ z_to("x") @ flip, "out"),
         ]
     )
+    part.keep_clear = [c.transform(z_to("x")[:3, :]) for c in socket_room(ctx.clearance)]
+    part.standoff = (STEM_TOP, 0.0, 0.0)  # the stem runs along the output's +x
     part.add(f"{dim.M3.name}x10 screw + nut", 6)
     drive_hardware(part, ctx.motor, spec.flag, count=3)
     return part

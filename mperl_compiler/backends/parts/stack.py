@@ -25,7 +25,7 @@ import numpy as np
 from ...kinds import kind_of
 from . import build_part
 from . import dimensions as dim
-from .base import Body, Part, PartSpec, as_matrix
+from .base import Body, Part, PartContext, PartSpec, as_matrix
 from .shapes import ANGLE_AXES
 
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -553,8 +553,21 @@ class _Fuser:
             for b in fed.bodies
             if b.moves_with == "out"
         ]
-        self.built[name] = Part(keep, dict(fed.hardware), list(fed.notes), list(fed.bought))
+        self.built[name] = Part(
+            keep, dict(fed.hardware), list(fed.notes), list(fed.bought), list(fed.keep_clear)
+        )
         return True
+
+    def standing_off(self, name: str) -> Part:
+        """The bracket ``name``'s part, rebuilt with its input end where its feeder's part
+        takes hold (``Part.standoff``: a ball's stem flange), clear of the socket."""
+        part, spec = self.built[name], self.by_name[name]
+        feeder = self.built.get(spec.before[0]) if spec.before else None
+        kind = kind_of(spec.kind)
+        if feeder is None or feeder.standoff is None or not getattr(kind, "reshapes_ends", False):
+            return part
+        moved = replace(spec, ends=(tuple(feeder.standoff), spec.ends[1]))
+        return build_part(moved, PartContext(scale=self.mm / 1000.0)) or part
 
     def room_of(self, rigid: list[str], inv: np.ndarray) -> list:
         """The room the brackets' feeders keep clear (``Part.keep_clear``: a rod's cups),
@@ -587,20 +600,24 @@ class _Fuser:
         own = self.built.get(s.name)
         inv = np.linalg.inv(self.world(s))
         pieces = [b.solid.transform(b.placement[:3, :]) for b in own.bodies] if own else []
+        taken: list = []  # fixed to the platform but not cut back (a ball in its socket)
         for name in rigid:
             rel = inv @ self.world(self.by_name[name])
-            part = self.built[name]
+            part = self.standing_off(name)
             pieces += [b.solid.transform((rel @ b.placement)[:3, :]) for b in part.bodies]
             self.built[name] = Part([], dict(part.hardware), list(part.notes), list(part.bought))
             # What the bracket is bolted to at its input (a cable's end tab, a ball's stem)
             # is rigid with it too.
             for feeder in self.by_name[name].before[:1]:
-                self.take_out_bodies(feeder, inv, pieces)
+                self.take_out_bodies(feeder, inv, taken)
         for name in riding:  # a cable's end tab fixed straight to the platform
-            self.take_out_bodies(name, inv, pieces)
-        if pieces:
+            self.take_out_bodies(name, inv, taken)
+        if pieces or taken:
+            # The brackets are cut back where their feeders keep room (a socket, a cup).
+            cut = [subtract(union(pieces), self.room_of(rigid, inv))] if pieces else []
+            solid = union(cut + taken)
             self.built[s.name] = Part(
-                [Body(subtract(union(pieces), self.room_of(rigid, inv)))],
+                [Body(solid)],
                 dict(own.hardware) if own else {},
                 list(own.notes) if own else [],
                 list(own.bought) if own else [],
