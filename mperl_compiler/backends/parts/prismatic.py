@@ -49,6 +49,7 @@ class _Rail:
     z_motor_top: float
     half_y: float
     back: float  # the carriage's centre behind the output frame (``carriage_back``)
+    roll: float  # about x: the rail and carriage turned off the platform (set back only)
 
 
 def _rail_geometry(spec: PartSpec, ctx: PartContext, lo: float, hi: float, home: float) -> _Rail:
@@ -68,7 +69,10 @@ def _rail_geometry(spec: PartSpec, ctx: PartContext, lo: float, hi: float, home:
         z_motor_top = z_axis + motor.shaft_offset + motor.body / 2 + dim.WALL
     else:
         z_motor_top = z_axis + (motor.body / 2 + dim.WALL if actuated else 0)
-    return _Rail(x0, x1, z_axis, z_base, z_block, z_motor_top, half_y, back)
+    # Only a set-back carriage's rail is rolled off the platform: a leg too short for it
+    # keeps the plain rail (rolled, it would swing into the neighbouring joints).
+    roll = ctx.roll if back > 0 else 0.0
+    return _Rail(x0, x1, z_axis, z_base, z_block, z_motor_top, half_y, back, roll)
 
 
 def carriage_back(ctx: PartContext, lo: float, home: float) -> float:
@@ -163,7 +167,7 @@ def _carriage_body(r: _Rail, spec: PartSpec, ctx: PartContext, home: float, axis
         cut.append(box(-2, 2, -3, 3, z_axis - cz / 2 - 1, z_axis - cz / 2 + 6))
     # Centred on the output frame, or set back behind the socket seated on its end face.
     at = translation(home * ctx.mm - r.back, 0, 0)
-    return Body(subtract(carriage, cut), x_to(axis) @ rotation("x", ctx.roll) @ at, "out")
+    return Body(subtract(carriage, cut), x_to(axis) @ rotation("x", r.roll) @ at, "out")
 
 
 def _rail_hardware(part: Part, r: _Rail, motor, flag: str | None) -> None:
@@ -187,7 +191,7 @@ def prismatic_part(spec: PartSpec, ctx: PartContext) -> Part:
     actuated = spec.flag == "actuated"
     motor = ctx.motor
     r = _rail_geometry(spec, ctx, lo, hi, home)
-    rail_body = _rail_body(r, motor, actuated, axis, ctx.roll)
+    rail_body = _rail_body(r, motor, actuated, axis, r.roll)
     part = Part([rail_body, _carriage_body(r, spec, ctx, home, axis)])
     if actuated:  # the motor outside the input end block, shaft along x into the screw
         centre = translation(

@@ -97,16 +97,12 @@ def ball_solid() -> Manifold:
 
 
 def socket_room(clearance: float) -> list[Manifold]:
-    """The socket and its flange, ``clearance`` around them (socket frame, mouth +z): what
-    the platform bracket holding the ball must leave free."""
-    r_cavity = dim.BALL / 2 + dim.CLEARANCE
-    z_mouth = math.sqrt(r_cavity**2 - (dim.BALL / 2 - dim.SOCKET_LIP) ** 2)
-    outer_d = dim.BALL + 2 * dim.CLEARANCE + 6 * dim.WALL
-    z0 = -SOCKET_DEPTH - clearance
-    return [
-        zcyl(outer_d + 2 * clearance, z0, z_mouth + clearance),
-        zcyl(FLANGE_D + 2 * clearance, z0, -SOCKET_DEPTH + FLANGE_T + clearance),
-    ]
+    """The sphere about the ball centre that holds the socket and its flange in every
+    tilt, ``clearance`` beyond: what the platform bracket holding the ball leaves free,
+    so that the socket swings under it without touching (the ball's stem flange, above
+    the sphere, carries the bracket)."""
+    reach = math.hypot(SOCKET_DEPTH, FLANGE_D / 2)
+    return [sphere(2 * (reach + clearance))]
 
 
 def spherical_part(spec: PartSpec, ctx: PartContext) -> Part:

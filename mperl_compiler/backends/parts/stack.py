@@ -595,7 +595,7 @@ class _Fuser:
 
     def fuse(self, s: PartSpec, rigid: list[str], riding: list[str]) -> None:
         """``s``'s part becomes one piece with the brackets ending on it."""
-        from .shapes import subtract, union
+        from .shapes import union
 
         own = self.built.get(s.name)
         inv = np.linalg.inv(self.world(s))
@@ -614,14 +614,26 @@ class _Fuser:
             self.take_out_bodies(name, inv, taken)
         if pieces or taken:
             # The brackets are cut back where their feeders keep room (a socket, a cup).
-            cut = [subtract(union(pieces), self.room_of(rigid, inv))] if pieces else []
-            solid = union(cut + taken)
+            solid = union(
+                ([_cut_back(union(pieces), self.room_of(rigid, inv))] if pieces else []) + taken
+            )
             self.built[s.name] = Part(
                 [Body(solid)],
                 dict(own.hardware) if own else {},
                 list(own.notes) if own else [],
                 list(own.bought) if own else [],
             )
+
+
+def _cut_back(solid, room: list):
+    """``solid`` without ``room``, unless that would cut it in pieces (a platform too
+    small for its sockets keeps its material: the build's check then reports it)."""
+    from .shapes import subtract
+
+    if not room:
+        return solid
+    cut = subtract(solid, room)
+    return cut if len(cut.decompose()) <= len(solid.decompose()) else solid
 
 
 def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: float) -> None:
