@@ -105,17 +105,35 @@ def socket_room(clearance: float) -> list[Manifold]:
     return [sphere(2 * (reach + clearance))]
 
 
+def _x_onto(d: np.ndarray) -> np.ndarray:
+    """The shortest rotation (4x4) taking +x onto the unit vector ``d``."""
+    x = np.array([1.0, 0.0, 0.0])
+    axis, c = np.cross(x, d), float(x @ d)
+    s = float(np.linalg.norm(axis))
+    out = np.eye(4)
+    if s < 1e-12:
+        out[:3, :3] = np.eye(3) if c > 0 else np.diag([-1.0, -1.0, 1.0])
+        return out
+    k = axis / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    out[:3, :3] = np.eye(3) + s * K + (1 - c) * K @ K
+    return out
+
+
 def spherical_part(spec: PartSpec, ctx: PartContext) -> Part:
     out = to_mm(local_out(spec), ctx.mm)
     flip = np.diag([1.0, -1.0, -1.0, 1.0])  # print the ball flange-down
+    # The stem leaves the socket along its axis at home (the input's +x, in the output
+    # frame): the joint starts untilted, with the mouth's whole cone to swing in.
+    stem = out[:3, :3].T @ np.array([1.0, 0.0, 0.0])
     part = Part(
         [
             Body(socket_solid(), z_to("x")),
-            Body(ball_solid().rotate((180, 0, 0)), out @ z_to("x") @ flip, "out"),
+            Body(ball_solid().rotate((180, 0, 0)), out @ _x_onto(stem) @ z_to("x") @ flip, "out"),
         ]
     )
     part.keep_clear = [c.transform(z_to("x")[:3, :]) for c in socket_room(ctx.clearance)]
-    part.standoff = (STEM_TOP, 0.0, 0.0)  # the stem runs along the output's +x
+    part.standoff = tuple(float(v) for v in STEM_TOP * stem)  # where the bracket holds
     part.add(f"{dim.M3.name}x10 screw + nut", 6)
     drive_hardware(part, ctx.motor, spec.flag, count=3)
     return part
