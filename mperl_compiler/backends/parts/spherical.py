@@ -41,14 +41,19 @@ def seats(specs: list[PartSpec]) -> dict[str, tuple[float, float]]:
     out = {}
     for s in specs:
         feeder = by_name.get(s.before[0]) if s.kind == "Spherical" and s.before else None
-        if (
-            feeder is not None
-            and feeder.kind == "Prismatic"
-            and (feeder.axis or "x") == "x"
-            and feeder.axis_vector in (None, (1.0, 0.0, 0.0))
-        ):
+        if _slides_along_x(feeder):
             out[feeder.name] = (SOCKET_DEPTH, _roll_away(feeder, after.get(s.name)))
     return out
+
+
+def _slides_along_x(spec: PartSpec | None) -> bool:
+    """Whether ``spec`` is a slide along its input's +x (where a socket faces)."""
+    return (
+        spec is not None
+        and spec.kind == "Prismatic"
+        and (spec.axis or "x") == "x"
+        and spec.axis_vector in (None, (1.0, 0.0, 0.0))
+    )
 
 
 def _roll_away(slide: PartSpec, bracket: PartSpec | None) -> float:
