@@ -334,3 +334,30 @@ def test_the_build_draws_the_assembly_with_its_layers(tmp_path):
     image = np.asarray(Image.open(tmp_path / "a.png"))
     assert image.shape[0] > 300 and image.shape[1] > 600
     assert len(np.unique(image.reshape(-1, image.shape[2]), axis=0)) > 8  # parts in colour
+
+
+def test_rod_spacing_narrows_only_where_the_platform_is_small():
+    """The delta example's platform (15 mm at 1:3) leaves its cups no room at the 40 mm
+    spacing: the rods close up; the wide delta keeps the full spacing."""
+    from mperl_compiler.backends.parts import dimensions as dim
+    from mperl_compiler.backends.parts.parallelogram import CUP, rod_spacing
+
+    _, narrow, _ = _meshes("delta")
+    _, wide, _ = _meshes("delta_wide", OWN["delta_wide"])
+    spacing = rod_spacing(narrow, 300.0, 0.3)
+    assert CUP + 2 * dim.WALL <= spacing < dim.PARALLEL_SPACING
+    assert rod_spacing(wide, 100.0, 0.3) == dim.PARALLEL_SPACING
+
+
+@pytest.mark.parametrize("name", ["delta", "stewart_wide", "gough_stewart"])
+def test_a_platform_cut_back_for_its_joints_stays_one_piece(name):
+    """The room kept for cups and sockets is cut from the platform only where it stays one
+    printed piece, and a seated carriage ends at its socket (stewart_wide)."""
+    _, parts, files = _meshes(name, OWN.get(name))
+    (top,) = [s for n, _, s in files.placed if n == "Top"]
+    assert len(top.decompose()) == 1
+    if name == "stewart_wide":
+        for leg in range(1, 7):
+            rail = [s for n, _, s in files.placed if n == f"Leg{leg}.Prismatic1"]
+            socket = [s for n, _, s in files.placed if n == f"Leg{leg}.Spherical1"]
+            assert all((r ^ k).volume() < 1.0 for r in rail for k in socket)
