@@ -25,7 +25,7 @@ import numpy as np
 from ...kinds import kind_of
 from . import build_part
 from . import dimensions as dim
-from .base import Body, Part, PartSpec, as_matrix
+from .base import Body, Part, PartContext, PartSpec, as_matrix
 from .shapes import ANGLE_AXES
 
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -553,8 +553,34 @@ class _Fuser:
             for b in fed.bodies
             if b.moves_with == "out"
         ]
-        self.built[name] = Part(keep, dict(fed.hardware), list(fed.notes), list(fed.bought))
+        self.built[name] = Part(
+            keep, dict(fed.hardware), list(fed.notes), list(fed.bought), list(fed.keep_clear)
+        )
         return True
+
+    def standing_off(self, name: str) -> Part:
+        """The bracket ``name``'s part, rebuilt with its input end where its feeder's part
+        takes hold (``Part.standoff``: a ball's stem flange), clear of the socket."""
+        part, spec = self.built[name], self.by_name[name]
+        feeder = self.built.get(spec.before[0]) if spec.before else None
+        kind = kind_of(spec.kind)
+        if feeder is None or feeder.standoff is None or not getattr(kind, "reshapes_ends", False):
+            return part
+        moved = replace(spec, ends=(tuple(feeder.standoff), spec.ends[1]))
+        return build_part(moved, PartContext(scale=self.mm / 1000.0)) or part
+
+    def room_of(self, rigid: list[str], inv: np.ndarray) -> list:
+        """The room the brackets' feeders keep clear (``Part.keep_clear``: a rod's cups),
+        in the platform's frame ``inv``: the platform is cut back there."""
+        room = []
+        for name in rigid:
+            for feeder in self.by_name[name].before[:1]:
+                part = self.built.get(feeder)
+                if part is None or feeder not in self.by_name:
+                    continue
+                rel = inv @ self.world(self.by_name[feeder])
+                room += [c.transform(rel[:3, :]) for c in part.keep_clear]
+        return room
 
     def ends(self, s: PartSpec) -> tuple[list[str], list[str]] | None:
         """The rigid brackets and the out-riding parts ending on ``s``, where it is a
@@ -574,24 +600,40 @@ class _Fuser:
         own = self.built.get(s.name)
         inv = np.linalg.inv(self.world(s))
         pieces = [b.solid.transform(b.placement[:3, :]) for b in own.bodies] if own else []
+        taken: list = []  # fixed to the platform but not cut back (a ball in its socket)
         for name in rigid:
             rel = inv @ self.world(self.by_name[name])
-            part = self.built[name]
+            part = self.standing_off(name)
             pieces += [b.solid.transform((rel @ b.placement)[:3, :]) for b in part.bodies]
             self.built[name] = Part([], dict(part.hardware), list(part.notes), list(part.bought))
             # What the bracket is bolted to at its input (a cable's end tab, a ball's stem)
             # is rigid with it too.
             for feeder in self.by_name[name].before[:1]:
-                self.take_out_bodies(feeder, inv, pieces)
+                self.take_out_bodies(feeder, inv, taken)
         for name in riding:  # a cable's end tab fixed straight to the platform
-            self.take_out_bodies(name, inv, pieces)
-        if pieces:
+            self.take_out_bodies(name, inv, taken)
+        if pieces or taken:
+            # The brackets are cut back where their feeders keep room (a socket, a cup).
+            solid = union(
+                ([_cut_back(union(pieces), self.room_of(rigid, inv))] if pieces else []) + taken
+            )
             self.built[s.name] = Part(
-                [Body(union(pieces))],
+                [Body(solid)],
                 dict(own.hardware) if own else {},
                 list(own.notes) if own else [],
                 list(own.bought) if own else [],
             )
+
+
+def _cut_back(solid, room: list):
+    """``solid`` without ``room``, unless that would cut it in pieces (a platform too
+    small for its sockets keeps its material: the build's check then reports it)."""
+    from .shapes import subtract
+
+    if not room:
+        return solid
+    cut = subtract(solid, room)
+    return cut if len(cut.decompose()) <= len(solid.decompose()) else solid
 
 
 def fuse_platforms(specs: list[PartSpec], built: dict[str, Part | None], mm: float) -> None:
