@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Compile every example and render its assembly and singularity map into docs/images/.
+# Needs matplotlib for the shaded 3-D pictures: pip install ".[docs]"
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="$(mktemp -d)"
