@@ -137,6 +137,11 @@ class ComponentKind:
     part_depends_on_home: ClassVar[bool] = False
     # Whether its part honours ``PartSpec.ends`` (its ends moved along a hinge's axis).
     reshapes_ends: ClassVar[bool] = False
+    # Whether its part is a ball in a socket (a slide that feeds it ends at the socket).
+    ball_socket: ClassVar[bool] = False
+    # Whether its part is a pair of parallel rods whose spacing the kinematics leaves free
+    # (the parts narrow it where neighbouring legs crowd each other).
+    twin_rods: ClassVar[bool] = False
 
     def ops(self, p: dict[str, str]) -> list[Op]:
         """The component's state as ops; ``p`` maps a local parameter name to its full name."""

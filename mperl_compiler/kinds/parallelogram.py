@@ -13,6 +13,7 @@ class Parallelogram(ComponentKind):
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch")}
     transmits = "generic"
     summary = "twin-rod forearm that keeps orientation"
+    twin_rods = True
     order = 160
 
     def ops(self, p):

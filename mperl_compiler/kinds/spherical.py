@@ -9,6 +9,7 @@ class Spherical(ComponentKind):
     dynamics = {a: Dynamic(-PI, PI, "rad") for a in ("yaw", "pitch", "roll")}
     transmits = "position"
     balls = (("yaw", "pitch", "roll"),)
+    ball_socket = True
     summary = "ball joint"
     order = 140
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from manifold3d import Manifold
 
+from ...kinds import kind_of
 from . import dimensions as dim
 from .base import Body, Part, PartContext, PartSpec, local_out
 from .housings import drive_hardware
@@ -51,7 +52,7 @@ def rod_spacing(specs: list[PartSpec], mm: float, clearance: float) -> float:
     parallelograms' rods and cups come within ``clearance`` of each other at home (a small
     delta platform brings the cups of neighbouring legs together).  One spacing for all,
     so that the legs stay alike."""
-    rods = [s for s in specs if s.kind == "Parallelogram"]
+    rods = [s for s in specs if getattr(kind_of(s.kind), "twin_rods", False)]
     if len(rods) < 2:
         return dim.PARALLEL_SPACING
     poses = []

@@ -11,6 +11,7 @@ import math
 import numpy as np
 from manifold3d import Manifold
 
+from ...kinds import kind_of
 from . import dimensions as dim
 from .base import Body, Part, PartContext, PartSpec, local_out, to_mm
 from .housings import drive_hardware
@@ -40,17 +41,22 @@ def seats(specs: list[PartSpec]) -> dict[str, tuple[float, float]]:
     after = {s.before[0]: s for s in specs if s.before}
     out = {}
     for s in specs:
-        feeder = by_name.get(s.before[0]) if s.kind == "Spherical" and s.before else None
+        feeder = by_name.get(s.before[0]) if _is_socket(s) and s.before else None
         if _slides_along_x(feeder):
             out[feeder.name] = (SOCKET_DEPTH, _roll_away(feeder, after.get(s.name)))
     return out
+
+
+def _is_socket(spec: PartSpec) -> bool:
+    """Whether ``spec``'s part is a ball in a socket (``ComponentKind.ball_socket``)."""
+    return bool(getattr(kind_of(spec.kind), "ball_socket", False))
 
 
 def _slides_along_x(spec: PartSpec | None) -> bool:
     """Whether ``spec`` is a slide along its input's +x (where a socket faces)."""
     return (
         spec is not None
-        and spec.kind == "Prismatic"
+        and getattr(kind_of(spec.kind), "stacking", None) == "slide"
         and (spec.axis or "x") == "x"
         and spec.axis_vector in (None, (1.0, 0.0, 0.0))
     )
