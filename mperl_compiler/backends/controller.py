@@ -351,14 +351,36 @@ def _dead(tree: ast.Module, candidates: list[ast.stmt]) -> list[ast.stmt]:
 
 def _unused(tree: ast.Module, candidates: list[ast.stmt]) -> list[ast.stmt]:
     """The ``candidates`` that no live code uses: found a round at a time, since code only
-    dead code used is dead in the next round."""
+    dead code used is dead in the next round.  The module is walked once (the names each
+    candidate's own code uses, and the candidate it sits in); the rounds then only read
+    those sets."""
+    names, outer = _uses_by_owner(tree, {id(n) for n in candidates})
     dead: set[int] = set()  # ids of the candidate nodes found dead
     while True:
-        used = _uses_by_owner(tree, {id(n) for n in candidates} - dead, dead)
+        used = _users(names, outer, dead)
         new = {id(n) for n in candidates if not used.get(n.name, set()) - {id(n)}} - dead
         if not new:
             return [n for n in candidates if id(n) in dead]
         dead |= new
+
+
+def _users(names: dict[int, set[str]], outer: dict[int, int], dead: set[int]):
+    """For every name the live code uses: the owners that use it."""
+    used: dict[str, set[int]] = {}
+    for owner, words in names.items():
+        if _live(owner, outer, dead):
+            for word in words:
+                used.setdefault(word, set()).add(owner)
+    return used
+
+
+def _live(owner: int, outer: dict[int, int], dead: set[int]) -> bool:
+    """Whether ``owner`` (0: code that is no candidate) and every candidate around it live."""
+    while owner:
+        if owner in dead:
+            return False
+        owner = outer[owner]
+    return True
 
 
 def _whole_bodies(tree: ast.Module, dead: set[int]) -> set[int]:
@@ -414,23 +436,29 @@ def _solver_candidates(node: ast.FunctionDef | ast.ClassDef) -> list[ast.stmt]:
     return out
 
 
-def _uses_by_owner(tree: ast.Module, candidates: set[int], dead: set[int]) -> dict[str, set[int]]:
-    """For every name used outside ``dead`` code: the ids of the candidates it is used in
-    (0: code that is no candidate)."""
-    used: dict[str, set[int]] = {}
+def _uses_by_owner(
+    tree: ast.Module, candidates: set[int]
+) -> tuple[dict[int, set[str]], dict[int, int]]:
+    """The names each owner's own code uses (an owner: a candidate's id, 0 for code that is
+    no candidate; a candidate's code excludes the candidates nested in it), and for every
+    candidate the owner it sits in."""
+    names: dict[int, set[str]] = {0: set()}
+    outer: dict[int, int] = {}
 
     def visit(node: ast.AST, owner: int) -> None:
         for child in ast.iter_child_nodes(node):
-            if id(child) in dead:
-                continue
-            inner = id(child) if id(child) in candidates else owner
+            inner = owner
+            if id(child) in candidates:
+                inner = id(child)
+                outer[inner] = owner
+                names.setdefault(inner, set())
             name = _used_name(child)
             if name is not None:
-                used.setdefault(name, set()).add(inner)
+                names[inner].add(name)
             visit(child, inner)
 
     visit(tree, 0)
-    return used
+    return names, outer
 
 
 def _used_name(node: ast.AST) -> str | None:
